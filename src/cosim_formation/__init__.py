@@ -1,0 +1,3 @@
+"""cosim-formation: FMI co-simulation of leader-follower quadcopter formation flight."""
+
+__version__ = "0.1.0"
