@@ -1,0 +1,26 @@
+"""The master algorithm: the block protocol, diagrams, fixed-step stepping and recording.
+
+See :mod:`cosim_formation.master.block` for the protocol every block follows and
+:mod:`cosim_formation.master.simulation` for the stepping semantics.
+"""
+
+from cosim_formation.master.block import DIMENSIONLESS, Block, Port
+from cosim_formation.master.diagram import Diagram, Endpoint, Wiring, parse_endpoint
+from cosim_formation.master.recorder import Recorder, Result, column_names
+from cosim_formation.master.simulation import BlockFailedError, Master, simulate
+
+__all__ = [
+    "DIMENSIONLESS",
+    "Block",
+    "BlockFailedError",
+    "Diagram",
+    "Endpoint",
+    "Master",
+    "Port",
+    "Recorder",
+    "Result",
+    "Wiring",
+    "column_names",
+    "parse_endpoint",
+    "simulate",
+]

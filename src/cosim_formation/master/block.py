@@ -1,0 +1,265 @@
+"""The block protocol: what every block of a diagram offers, FMU or Python.
+
+A block has a unique ``name``, ordered input and output :class:`Port` s (name, shape, unit),
+the set of its inputs with *direct feedthrough*, a ``period`` (a whole multiple of the
+master's base step h) and explicit state. Signals are ``float64`` numpy arrays.
+
+Signal storage
+--------------
+The master owns one flat ``float64`` buffer holding every output port of the diagram; the
+outputs of one block lie side by side in declaration order. Before a run it calls
+:meth:`Block.bind`, which gives the block
+
+- ``self.y[name]``: a writable view of each output port's slot, shape ``port.shape``
+  (a 0-d array for a scalar port: write ``y[...] = value``, read ``float(y)``);
+- ``self.u[name]``: a read-only view of the slot of the output wired to each input, same
+  shape. An input *is* its source's output: there is no copy, so an input always shows the
+  source's value as last written.
+
+The views stay valid for the whole run; cache them in :meth:`Block.on_bind` rather than
+looking them up in the dicts on every step.
+
+Order of calls
+--------------
+With t_k = t0 + k*h (k a whole number, never a running sum) a run is::
+
+    bind(...) ; on_bind()                       every block, before the run
+    initialize(t0)                              every block, in feedthrough order
+    for k = 0, 1, ..., N:
+        output(t_k)        blocks due at k, in feedthrough (topological) order
+        (the recorder samples every output at t_k)
+        if k == N: stop
+        update(t_k, p*h)   stateful blocks due at k, any order (Jacobi)
+    terminate()                                 every block, always (also after an error)
+
+A block with period p is *due* at the steps k with k % p == 0. Between its runs its outputs
+are held (the master never touches an output slot; only the block writes it), and its
+update advances its state over the whole interval p*h with the inputs it read at t_k.
+
+Contract of each phase:
+
+- :meth:`Block.output` computes the block's outputs at t_k from its state and, for the
+  inputs in ``feedthrough`` only, from the inputs at t_k. When it runs, every block that
+  feeds it through a feedthrough input has already written its outputs for t_k. It may read
+  non-feedthrough inputs only as they were (no ordering is promised for them), and it must
+  not change the state.
+- :meth:`Block.update` advances the state from t_k to t_k + p*h with the inputs held at
+  their t_k values (zero-order hold). It must **not** write outputs: the new outputs appear
+  at the next :meth:`Block.output`. Because no update writes a signal, all stateful blocks
+  (FMUs and Python alike) see the same inputs at t_k: they are stepped together (Jacobi).
+- A block is *stateful* when its class overrides :meth:`Block.update`; the master calls
+  update only on those. A block with no feedthrough input that is stateful (an FMU plant, a
+  unit delay, an integrator) breaks an algebraic loop.
+
+So a sampled controller around a plant is the standard zero-order-hold co-simulation: at
+t_k the plant's outputs (its state at t_k) are available, the controller evaluates its
+command from them, then the plant integrates to t_{k+1} with that command held.
+
+State
+-----
+All state that :meth:`Block.update` changes lives in the block and is reachable through
+:meth:`Block.get_state` (an independent snapshot) and :meth:`Block.set_state`.
+:meth:`Block.initialize` sets the initial state for a run (it can be called again for a new
+run); :meth:`Block.reset` returns the state to what it was right after the last
+:meth:`Block.initialize`. Random generators belong to the state.
+
+Errors
+------
+A block raises a :class:`~cosim_formation.errors.CosimError` subclass; the master stops the
+run and raises a :class:`~cosim_formation.errors.SimulationError` that names the block, the
+phase and the time, and carries the result recorded so far. :meth:`Block.terminate` must be
+safe to call after a failed or partial :meth:`Block.initialize` and more than once.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from cosim_formation.errors import DiagramError
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+#: the unit string of a dimensionless signal
+DIMENSIONLESS = "1"
+
+
+@dataclass(frozen=True)
+class Port:
+    """A named input or output of a block.
+
+    Parameters
+    ----------
+    name : str
+        An identifier (letters, digits, ``_``), unique among the block's inputs and among its
+        outputs.
+    shape : tuple of int
+        ``()`` for a scalar, ``(n,)`` for a vector, any numpy shape otherwise.
+    unit : str or tuple of str or None
+        SI unit string (``"m"``, ``"m/s"``, ``"rad"``, ``"N"``; ``"1"`` or ``""`` for
+        dimensionless); for a 1-D port a tuple with one unit per element; ``None`` for a
+        port that accepts or gives any unit (a generic delay, a channel), which the unit check
+        skips.
+
+    """
+
+    name: str
+    shape: tuple[int, ...] = ()
+    unit: str | tuple[str, ...] | None = DIMENSIONLESS
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            raise DiagramError(f"port name {self.name!r} is not an identifier")
+        shape = tuple(int(n) for n in self.shape)
+        if any(n < 1 for n in shape):
+            raise DiagramError(f"port {self.name!r}: shape {shape} has an empty dimension")
+        object.__setattr__(self, "shape", shape)
+        unit = self.unit
+        if isinstance(unit, str):
+            object.__setattr__(self, "unit", unit or DIMENSIONLESS)
+        elif unit is not None:
+            units = tuple(u or DIMENSIONLESS for u in unit)
+            if len(shape) != 1 or len(units) != shape[0]:
+                raise DiagramError(
+                    f"port {self.name!r}: {len(units)} units given for shape {shape}; "
+                    "a unit tuple needs a 1-D port with one unit per element"
+                )
+            object.__setattr__(self, "unit", units)
+
+    @property
+    def size(self) -> int:
+        """Number of float64 elements of the port."""
+        return math.prod(self.shape)
+
+    def element_units(self) -> tuple[str, ...] | None:
+        """Return the unit of each element in C order, or None for a port of any unit."""
+        if self.unit is None:
+            return None
+        if isinstance(self.unit, str):
+            return (self.unit,) * self.size
+        return self.unit
+
+
+def _port_map(ports: Iterable[Port], block: str, kind: str) -> Mapping[str, Port]:
+    result: dict[str, Port] = {}
+    for port in ports:
+        if not isinstance(port, Port):
+            raise DiagramError(f"block {block!r}: {kind} {port!r} is not a Port")
+        if port.name in result:
+            raise DiagramError(f"block {block!r}: two {kind}s named {port.name!r}")
+        result[port.name] = port
+    return MappingProxyType(result)
+
+
+class Block:
+    """Base class of every block; see the module docstring for the protocol.
+
+    Parameters
+    ----------
+    name : str
+        Unique name of the block in its diagram (an identifier, no ``.``).
+    inputs, outputs : sequence of Port
+        The ports, in order.
+    feedthrough : iterable of str
+        Names of the inputs that :meth:`output` reads (direct feedthrough).
+    period : int
+        The block runs every ``period`` base steps (1: every step).
+
+    """
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        inputs: Sequence[Port] = (),
+        outputs: Sequence[Port] = (),
+        feedthrough: Iterable[str] = (),
+        period: int = 1,
+    ) -> None:
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise DiagramError(f"block name {name!r} is not an identifier")
+        self.name = name
+        self.inputs: Mapping[str, Port] = _port_map(inputs, name, "input")
+        self.outputs: Mapping[str, Port] = _port_map(outputs, name, "output")
+        feed = frozenset(feedthrough)
+        unknown = sorted(feed - set(self.inputs))
+        if unknown:
+            raise DiagramError(
+                f"block {name!r}: feedthrough names {unknown} that are not inputs "
+                f"(inputs: {list(self.inputs)})"
+            )
+        self.feedthrough: frozenset[str] = feed
+        if isinstance(period, bool) or not isinstance(period, int | np.integer) or period < 1:
+            raise DiagramError(
+                f"block {name!r}: period must be a whole number >= 1, got {period!r}"
+            )
+        self.period = int(period)
+        self.u: Mapping[str, np.ndarray] = MappingProxyType({})
+        self.y: Mapping[str, np.ndarray] = MappingProxyType({})
+        self.t0 = 0.0
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"
+
+    @property
+    def stateful(self) -> bool:
+        """True when the class overrides :meth:`update`; the master then calls it."""
+        return type(self).update is not Block.update
+
+    # --- wiring -----------------------------------------------------------------------
+    def bind(self, inputs: Mapping[str, np.ndarray], outputs: Mapping[str, np.ndarray]) -> None:
+        """Receive the views of the master's signal buffer, then call :meth:`on_bind`.
+
+        Parameters
+        ----------
+        inputs : mapping of str to ndarray
+            Read-only view of the source of each input, shape ``inputs[name].shape``.
+        outputs : mapping of str to ndarray
+            Writable view of each output slot, shape ``outputs[name].shape``.
+
+        """
+        self.u = MappingProxyType(dict(inputs))
+        self.y = MappingProxyType(dict(outputs))
+        self.on_bind()
+
+    def on_bind(self) -> None:
+        """Cache views of ``self.u`` / ``self.y`` for the hot loop (optional hook)."""
+
+    # --- life cycle -------------------------------------------------------------------
+    def start(self, t0: float) -> None:
+        """Record the start time, then :meth:`initialize` (called by the master)."""
+        self.t0 = float(t0)
+        self.initialize(self.t0)
+
+    def initialize(self, t0: float) -> None:
+        """Set the initial state for a run that starts at ``t0`` (s). Inputs are not valid."""
+
+    def output(self, t: float) -> None:
+        """Write the outputs at time ``t`` (s) from the state and the feedthrough inputs."""
+
+    def update(self, t: float, h: float) -> None:
+        """Advance the state from ``t`` to ``t + h`` (s) with the inputs held at time ``t``."""
+        raise NotImplementedError  # pragma: no cover - never called on stateless blocks
+
+    def terminate(self) -> None:
+        """Free what :meth:`initialize` acquired; safe after a failed start, idempotent."""
+
+    # --- state ------------------------------------------------------------------------
+    def get_state(self) -> Any:
+        """Return an independent snapshot of the state (None for a stateless block)."""
+        return None
+
+    def set_state(self, state: Any) -> None:
+        """Restore a snapshot taken by :meth:`get_state`."""
+        if state is not None:
+            raise NotImplementedError(f"block {self.name!r} has no state to set")
+
+    def reset(self) -> None:
+        """Return the state to what it was right after the last :meth:`initialize`."""
+        self.initialize(self.t0)

@@ -1,0 +1,208 @@
+"""Record chosen signals in memory during a run and write them as CSV.
+
+The :class:`Recorder` samples the master's signal buffer after the output phase of every
+``every``-th step, so a row holds every recorded signal at the same communication point
+t_k = t0 + k*h. Rows go into preallocated chunks (grown a chunk at a time); a run that fails
+keeps every row taken before the failure.
+
+CSV convention (:meth:`Result.write_csv`): the first column is ``time`` (s), then one column
+per element, named ``block.port`` for a scalar port, ``block.port[i]`` for the elements of a
+1-D port and ``block.port[i,j]`` (C order) for higher dimensions. Numbers are written with
+17 significant digits, so a file read back gives the same float64 values. A file is written
+whole or not at all (a temporary file in the same folder, then :func:`os.replace`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cosim_formation.errors import DiagramError
+
+#: rows per chunk when the number of rows is not known in advance
+CHUNK_ROWS = 4096
+
+
+def column_names(endpoint: str, shape: tuple[int, ...]) -> list[str]:
+    """Column names of one port: ``name``, ``name[i]`` or ``name[i,j]`` in C order."""
+    if shape == ():
+        return [endpoint]
+    if len(shape) == 1:
+        return [f"{endpoint}[{i}]" for i in range(shape[0])]
+    return [
+        f"{endpoint}[{','.join(map(str, idx))}]"
+        for idx in itertools.product(*(range(n) for n in shape))
+    ]
+
+
+@dataclass(frozen=True)
+class Result:
+    """Recorded signals of one run.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_rows,)
+        Communication points of the rows, s.
+    columns : tuple of str
+        Column names (see the module docstring), one per column of ``values``.
+    values : ndarray, shape (n_rows, n_columns)
+        The recorded values, float64.
+    ports : dict of str to tuple
+        For each recorded ``block.port``: (first column, port shape).
+    complete : bool
+        False when the run stopped early (the rows end at the last step before the failure).
+
+    """
+
+    time: np.ndarray
+    columns: tuple[str, ...]
+    values: np.ndarray
+    ports: dict[str, tuple[int, tuple[int, ...]]]
+    complete: bool = True
+
+    def __len__(self) -> int:
+        return self.time.shape[0]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """One port's samples, shape ``(n_rows,) + port.shape``, or one column by name."""
+        if name == "time":
+            return self.time
+        if name in self.ports:
+            first, shape = self.ports[name]
+            size = int(np.prod(shape, dtype=int))
+            return self.values[:, first:first + size].reshape((len(self), *shape))
+        if name in self.columns:
+            return self.values[:, self.columns.index(name)]
+        raise KeyError(f"no recorded signal {name!r} (recorded: {list(self.ports)})")
+
+    def write_csv(self, path: str | os.PathLike[str]) -> Path:
+        """Write ``time`` and every column to ``path`` (whole or not at all).
+
+        Returns
+        -------
+        Path
+            The file written.
+
+        """
+        path = Path(path)
+        header = ",".join(("time", *self.columns))
+        table = np.column_stack([self.time, self.values]) if len(self) else np.empty(
+            (0, 1 + len(self.columns)))
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w", newline="") as handle:
+                np.savetxt(handle, table, delimiter=",", header=header, comments="",
+                           fmt="%.17g")
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+
+class Recorder:
+    """Keeps chosen output signals of a run in memory.
+
+    Parameters
+    ----------
+    signals : sequence of str, optional
+        ``"block.port"`` names of outputs, or of inputs (recorded as their source); all
+        outputs of the diagram when omitted.
+    every : int
+        Decimation: record the steps k with ``k % every == 0`` (1: every step).
+
+    """
+
+    def __init__(self, signals: Sequence[str] | None = None, *, every: int = 1) -> None:
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise DiagramError(f"recorder: every must be a whole number >= 1, got {every!r}")
+        self.signals = None if signals is None else tuple(signals)
+        self.every = every
+        self._buffer = np.empty(0)
+        self._index = np.empty(0, dtype=np.intp)
+        self._chunks: list[np.ndarray] = []
+        self._rows = 0
+        self._chunk_rows = CHUNK_ROWS
+        self._columns: tuple[str, ...] = ()
+        self._ports: dict[str, tuple[int, tuple[int, ...]]] = {}
+        self._t0 = 0.0
+        self._h = 0.0
+        self._rows_in_chunk = 0
+
+    def attach(
+        self,
+        buffer: np.ndarray,
+        slots: dict[str, tuple[int, tuple[int, ...]]],
+        *,
+        t0: float,
+        h: float,
+        expected_rows: int | None = None,
+    ) -> None:
+        """Bind to the master's signal buffer before a run.
+
+        Parameters
+        ----------
+        buffer : ndarray, shape (n,)
+            The master's flat signal buffer.
+        slots : dict of str to (int, tuple)
+            For each ``block.port`` that can be recorded: (offset in ``buffer``, shape).
+        t0, h : float
+            Start time and base step, s.
+        expected_rows : int, optional
+            Rows the run will produce; the first chunk is allocated to that size.
+
+        """
+        names = list(slots) if self.signals is None else list(self.signals)
+        unknown = [n for n in names if n not in slots]
+        if unknown:
+            raise DiagramError(
+                f"recorder: unknown signals {unknown} (known: {sorted(slots)})"
+            )
+        index: list[int] = []
+        columns: list[str] = []
+        ports: dict[str, tuple[int, tuple[int, ...]]] = {}
+        for name in names:
+            offset, shape = slots[name]
+            ports[name] = (len(columns), shape)
+            size = int(np.prod(shape, dtype=int))
+            index.extend(range(offset, offset + size))
+            columns.extend(column_names(name, shape))
+        self._buffer = buffer
+        self._index = np.asarray(index, dtype=np.intp)
+        self._columns = tuple(columns)
+        self._ports = ports
+        self._t0, self._h = float(t0), float(h)
+        self._rows = 0
+        self._chunk_rows = max(1, expected_rows or CHUNK_ROWS)
+        self._chunks = [np.empty((self._chunk_rows, len(index)))]
+        self._rows_in_chunk = 0
+
+    def sample(self) -> None:
+        """Append one row: the recorded signals as they are now in the buffer."""
+        i = self._rows_in_chunk
+        chunk = self._chunks[-1]
+        if i == chunk.shape[0]:
+            chunk = np.empty((CHUNK_ROWS, self._index.size))
+            self._chunks.append(chunk)
+            i = 0
+        np.take(self._buffer, self._index, out=chunk[i])
+        self._rows_in_chunk = i + 1
+        self._rows += 1
+
+    def result(self, *, complete: bool = True) -> Result:
+        """Return the rows recorded so far as a :class:`Result`."""
+        if self._chunks:
+            last = self._chunks[-1][: self._rows_in_chunk]
+            values = np.concatenate([*self._chunks[:-1], last], axis=0)
+        else:
+            values = np.empty((0, len(self._columns)))
+        steps = np.arange(self._rows, dtype=float) * self.every
+        time = self._t0 + steps * self._h
+        return Result(time=time, columns=self._columns, values=values,
+                      ports=dict(self._ports), complete=complete)

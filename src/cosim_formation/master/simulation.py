@@ -1,0 +1,294 @@
+"""The fixed-step master algorithm.
+
+:class:`Master` takes a :class:`~cosim_formation.master.diagram.Diagram`, checks it, lays
+every output port into one flat ``float64`` buffer and binds each block to views of it (an
+input is a read-only view of its source's slot: the wiring is resolved once, nothing is
+looked up or copied per step). A run then follows the block protocol of
+:mod:`cosim_formation.master.block`:
+
+- time is t_k = t0 + k*h with a whole step count k, never a running sum;
+- at each t_k the blocks due at k write their outputs in feedthrough order, the recorder
+  samples, then every stateful block due at k advances to t_k + p*h with its inputs held at
+  t_k (Jacobi: no update writes a signal, so FMUs and Python blocks all see t_k values);
+- a block of period p is due at the steps k with k % p == 0 and holds its outputs between;
+- every block that was started is terminated, also after an error; a failure raises
+  :class:`~cosim_formation.errors.SimulationError` naming the block, the phase and the time,
+  with the rows recorded until then in its ``result``.
+
+The schedule (which calls are due at k) is precomputed for one hyper-period
+L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from cosim_formation.errors import DiagramError, SimulationError
+from cosim_formation.master.block import Block
+from cosim_formation.master.diagram import Diagram, Endpoint
+from cosim_formation.master.recorder import Recorder, Result
+
+#: largest hyper-period (lcm of the block periods, in base steps) the schedule accepts
+MAX_HYPERPERIOD = 100_000
+#: relative tolerance for the stop time to be a whole number of steps
+STEP_TOLERANCE = 1e-9
+
+
+class Master:
+    """Steps a checked diagram with a fixed base step.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        The blocks and their connections; checked here (raises DiagramError).
+    step : float
+        Base (macro) step h, s; a block of period p runs every p*h.
+    recorder : Recorder, optional
+        What to record; by default every output at every step.
+    check_finite : bool
+        After each output phase, stop the run when a signal is NaN or infinite.
+
+    """
+
+    def __init__(
+        self,
+        diagram: Diagram,
+        *,
+        step: float,
+        recorder: Recorder | None = None,
+        check_finite: bool = False,
+    ) -> None:
+        h = float(step)
+        if not (math.isfinite(h) and h > 0.0):
+            raise DiagramError(
+                f"master: the step must be a positive number of seconds, got {step!r}"
+            )
+        self.step = h
+        self.wiring = diagram.check()
+        self.blocks: tuple[Block, ...] = self.wiring.blocks
+        self.recorder = Recorder() if recorder is None else recorder
+        self.check_finite = check_finite
+        self.buffer, self.slots = self._bind()
+        self._outs, self._upds, self._out_owner, self._upd_owner = self._schedule()
+
+    # --- set-up -----------------------------------------------------------------------
+    def _bind(self) -> tuple[np.ndarray, dict[str, tuple[int, tuple[int, ...]]]]:
+        size = sum(p.size for b in self.blocks for p in b.outputs.values())
+        buffer = np.full(size, np.nan)
+        slots: dict[str, tuple[int, tuple[int, ...]]] = {}
+        views: dict[Endpoint, np.ndarray] = {}
+        offset = 0
+        for block in self.blocks:
+            for port in block.outputs.values():
+                end = Endpoint(block.name, port.name)
+                views[end] = buffer[offset:offset + port.size].reshape(port.shape)
+                slots[str(end)] = (offset, port.shape)
+                offset += port.size
+        sources = self.wiring.sources
+        for block in self.blocks:
+            inputs = {}
+            for name in block.inputs:
+                src = sources[Endpoint(block.name, name)]
+                view = views[src].view()
+                view.flags.writeable = False
+                inputs[name] = view
+                slots[f"{block.name}.{name}"] = slots[str(src)]
+            outputs = {name: views[Endpoint(block.name, name)] for name in block.outputs}
+            block.bind(inputs, outputs)
+        return buffer, slots
+
+    def _schedule(self) -> tuple[list, list, list, list]:
+        period = 1
+        for block in self.blocks:
+            period = math.lcm(period, block.period)
+        if period > MAX_HYPERPERIOD:
+            raise DiagramError(
+                f"master: the block periods {sorted({b.period for b in self.blocks})} have a "
+                f"hyper-period of {period} steps, more than {MAX_HYPERPERIOD}"
+            )
+        emitting = [b for b in self.blocks if type(b).output is not Block.output]
+        stateful = [b for b in self.blocks if b.stateful]
+        outs, upds, out_owner, upd_owner = [], [], [], []
+        for r in range(period):
+            due_out = [b for b in emitting if r % b.period == 0]
+            due_upd = [b for b in stateful if r % b.period == 0]
+            outs.append([b.output for b in due_out])
+            upds.append([(b.update, b.period * self.step) for b in due_upd])
+            out_owner.append(due_out)
+            upd_owner.append(due_upd)
+        return outs, upds, out_owner, upd_owner
+
+    def _steps_to(self, start_time: float, stop_time: float) -> int:
+        span = (float(stop_time) - float(start_time)) / self.step
+        n = round(span)
+        if n < 0 or abs(n - span) > STEP_TOLERANCE * max(1.0, abs(span)):
+            raise SimulationError(
+                f"master: stop time {stop_time!r} s is not start time {start_time!r} s plus a "
+                f"whole number of steps of {self.step!r} s"
+            )
+        return n
+
+    # --- run --------------------------------------------------------------------------
+    def run(self, stop_time: float, *, start_time: float = 0.0) -> Result:
+        """Run from ``start_time`` to ``stop_time`` (s).
+
+        Returns
+        -------
+        Result
+            The recorded signals (``complete`` True).
+
+        Raises
+        ------
+        SimulationError
+            When a block fails; ``.result`` holds the rows recorded before the failure,
+            ``.block``, ``.phase`` and ``.time`` say where it happened.
+
+        """
+        n = self._steps_to(start_time, stop_time)
+        t0 = float(start_time)
+        recorder = self.recorder
+        every = recorder.every
+        recorder.attach(self.buffer, self.slots, t0=t0, h=self.step,
+                        expected_rows=n // every + 1)
+        self.buffer.fill(np.nan)
+        started: list[Block] = []
+        try:
+            for block in self.blocks:
+                started.append(block)
+                try:
+                    block.start(t0)
+                except Exception as exc:
+                    raise _failure(block, "initialize", t0, 0, exc, recorder) from exc
+            self._loop(t0, n, recorder)
+        except BaseException as exc:
+            _terminate(started, exc)
+            raise
+        _terminate(started, None)
+        return recorder.result()
+
+    def _loop(self, t0: float, n: int, recorder: Recorder) -> None:
+        h = self.step
+        every = recorder.every if recorder.signals is None or recorder.signals else 0
+        sample: Callable[[], None] = recorder.sample
+        outs, upds = self._outs, self._upds
+        period = len(outs)
+        check = self._check_finite if self.check_finite else None
+        k = 0
+        t = t0
+        phase = "output"
+        try:
+            for k in range(n + 1):
+                t = t0 + k * h
+                r = k % period
+                phase = "output"
+                for f in outs[r]:
+                    f(t)
+                if check is not None:
+                    check()
+                if every and k % every == 0:
+                    sample()
+                if k == n:
+                    break
+                phase = "update"
+                for f, hh in upds[r]:
+                    f(t, hh)
+        except Exception as exc:
+            block = self._culprit(k % period, phase, exc)
+            raise _failure(block, phase, t, k, exc, recorder) from exc
+
+    def _culprit(self, r: int, phase: str, exc: Exception) -> Block | None:
+        """Find the block whose call raised ``exc`` (from the traceback's frames)."""
+        owners = self._out_owner[r] if phase == "output" else self._upd_owner[r]
+        tb = exc.__traceback__
+        while tb is not None:
+            obj = tb.tb_frame.f_locals.get("self")
+            if any(obj is b for b in owners):
+                return obj
+            tb = tb.tb_next
+        return owners[0] if len(owners) == 1 else None
+
+    def _check_finite(self) -> None:
+        if math.isfinite(float(self.buffer.sum())):
+            return
+        bad = np.flatnonzero(~np.isfinite(self.buffer))
+        if bad.size == 0:
+            return
+        names = [name for name, (off, shape) in self.slots.items()
+                 if off <= bad[0] < off + int(np.prod(shape, dtype=int))]
+        raise SimulationError(
+            f"signal {names[0]} is not finite ({self.buffer[bad[0]]!r})"
+        )
+
+
+class BlockFailedError(SimulationError):
+    """A block raised during a run.
+
+    Attributes
+    ----------
+    result : Result
+        The rows recorded before the failure (``complete`` False).
+    block : str or None
+        Name of the block that failed.
+    phase : str
+        ``"initialize"``, ``"output"`` or ``"update"``.
+    time : float
+        Communication point t_k of the failing call, s.
+    step : int
+        Its step count k.
+
+    """
+
+    def __init__(self, message: str, *, result: Result, block: str | None, phase: str,
+                 time: float, step: int) -> None:
+        super().__init__(message)
+        self.result = result
+        self.block = block
+        self.phase = phase
+        self.time = time
+        self.step = step
+
+
+def _failure(
+    block: Block | None, phase: str, t: float, k: int, exc: Exception, recorder: Recorder
+) -> BlockFailedError:
+    result = recorder.result(complete=False)
+    who = f"block {block.name!r}" if block is not None else "a block"
+    last = f"up to t = {result.time[-1]:.10g} s" if len(result) else "no rows"
+    return BlockFailedError(
+        f"{who} failed in {phase}() at t = {t:.10g} s (step {k}): {exc}; "
+        f"the result recorded so far ({len(result)} rows, {last}) is in this error's .result",
+        result=result, block=None if block is None else block.name, phase=phase, time=t, step=k,
+    )
+
+
+def _terminate(started: list[Block], running: BaseException | None) -> None:
+    """Terminate every started block, last started first; report failures."""
+    problems = []
+    for block in reversed(started):
+        try:
+            block.terminate()
+        except Exception as exc:  # keep freeing the others
+            problems.append(f"block {block.name!r} failed in terminate(): {exc}")
+    if not problems:
+        return
+    if running is not None:
+        for problem in problems:
+            running.add_note(problem)
+        return
+    raise SimulationError("; ".join(problems))
+
+
+def simulate(
+    diagram: Diagram,
+    *,
+    step: float,
+    stop_time: float,
+    start_time: float = 0.0,
+    recorder: Recorder | None = None,
+) -> Result:
+    """Check ``diagram``, run it from ``start_time`` to ``stop_time`` (s) and return the result."""
+    return Master(diagram, step=step, recorder=recorder).run(stop_time, start_time=start_time)
+
