@@ -1,0 +1,102 @@
+"""Text and JSON forms of an :class:`~cosim_formation.control.analysis.Analysis`."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+
+def format_report(data: dict[str, Any]) -> str:
+    """Format a readable summary of the analysis data (the dict of ``Analysis.to_dict``).
+
+    Parameters
+    ----------
+    data : dict
+        Analysis data.
+
+    Returns
+    -------
+    str
+        Several lines of text, ending with a newline.
+
+    """
+    leader, follower, closed = data["leader"], data["follower"], data["closed_loop"]
+    appendix = leader["appendix_gain"]
+    lines = [
+        "Leader (pole placement, m = {:g} kg)".format(leader["mass"]),
+        "  desired poles        " + _poles(leader["desired_poles"]),
+        "  placed poles: largest distance to the desired ones {:.2e}".format(
+            leader["pole_error_max"]),
+        "  Appendix gain: largest pole distance {:.4f} ({:.1%} of |pole|), Hurwitz: {}".format(
+            appendix["pole_error_max"], appendix["pole_error_max_relative"],
+            "yes" if appendix["hurwitz"] else "NO"),
+        "  ||G_L||_inf = {:.4f} ({:+.2f} dB) at {:.4f} rad/s   (r -> Y_L)".format(
+            leader["G_L_hinf_norm"], _db(leader["G_L_hinf_norm"]),
+            leader["G_L_peak_frequency"]),
+        "",
+        "Follower (LQR-PI, m = {:g} kg)".format(follower["mass"]),
+        "  controllability rank of (A_F, B_F): {} of {}".format(
+            follower["controllability_rank"], follower["n_states"]),
+        "  augmented system: {} states, controllability rank {} (leader block "
+        "not reachable, Hurwitz)".format(follower["augmented_states"],
+                                         follower["augmented_controllability_rank"]),
+        "  Riccati residual (largest entry): {:.2e}".format(follower["riccati_residual"]),
+        "  ||K||_inf = {:.4f}   ({})".format(follower["K_inf_norm"],
+                                             follower["K_inf_norm_definition"]),
+        "",
+        "Augmented closed loop A~ - B~ K (Definition 1)",
+        "  {} poles, largest real part {:.4f}: {}".format(
+            len(closed["poles"]), closed["max_real_part"],
+            "stable" if closed["hurwitz"] else "NOT stable"),
+        "  H-inf norm of {} = {:.4f} = {:.2f} dB at {:.3f} rad/s (paper: {} dB, {})".format(
+            closed["system"], closed["hinf_norm"], closed["hinf_norm_db"],
+            closed["peak_frequency"], closed["paper_hinf_norm_db"], closed["paper_hinf_norm"]),
+        "    = " + closed["system_description"],
+        "  other transfers of the closed loop:",
+    ]
+    for name, norm in closed["candidates"].items():
+        lines.append("    {:14s} {:8.4f}  {:7.2f} dB  at {:.3g} rad/s".format(
+            name, norm["hinf_norm"], norm["hinf_norm_db"], norm["peak_frequency"]))
+    return "\n".join(lines) + "\n"
+
+
+def write_json(path: str | Path, data: dict[str, Any]) -> Path:
+    """Write JSON atomically: a temporary file in the same folder, then ``os.replace``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        Target file; its folder is created.
+    data : dict
+        JSON-serialisable data.
+
+    Returns
+    -------
+    pathlib.Path
+
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            json.dump(data, stream, indent=2, allow_nan=True)
+            stream.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _poles(pairs: list[list[float]]) -> str:
+    return ", ".join(f"{re:.4f}{im:+.4f}j" for re, im in pairs)
+
+
+def _db(value: float) -> float:
+    import math
+
+    return 20.0 * math.log10(value)
