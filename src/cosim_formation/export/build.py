@@ -1,0 +1,156 @@
+"""Export Modelica plant models to FMI 2.0 FMUs (Co-Simulation and Model Exchange).
+
+The route: pymoca flattens the class into CasADi expressions (``frontend``), CasADi
+generates plain C for them (``codegen``), the generic FMI shell with its embedded
+Dormand-Prince 5(4) integrator (``c/``) wraps that C, the C compiler makes the binary
+(``package``), fmpy's validation checks the result, and the FMU is zipped into place whole
+or not at all. ``manifest`` then describes every FMU of the folder in its README.md.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from cosim_formation.errors import ExportError
+from cosim_formation.export.codegen import write_model_code
+from cosim_formation.export.frontend import ParsedLibrary, flatten_model, parse_library
+from cosim_formation.export.manifest import write_manifest
+from cosim_formation.export.model_description import (
+    ToolVersions,
+    model_description_xml,
+    model_guid,
+)
+from cosim_formation.export.package import compile_binary, write_fmu_atomically
+from cosim_formation.fmu.platform import (
+    FMI2_HEADERS,
+    fmi2_platform,
+    fmi_header_dir,
+    shared_library_suffix,
+)
+from cosim_formation.fmu.validation import validation_problems
+
+#: The package whose models ``build-fmus`` exports by default.
+PLANTS_PACKAGE = "QuadcopterFormation.Plants"
+#: The generic FMI shell's C files, shipped with this package.
+SHELL_DIR = Path(__file__).parent / "c"
+SHELL_FILES = ("fmi2_shell.c", "dopri5.c", "dopri5.h", "model_interface.h")
+
+
+def default_modelica_dir() -> Path:
+    """``./modelica`` when it exists, else the ``modelica/`` folder of this source tree."""
+    here = Path.cwd() / "modelica"
+    if here.is_dir():
+        return here
+    return Path(__file__).resolve().parents[3] / "modelica"
+
+
+def plant_models(library: ParsedLibrary) -> list[str]:
+    """Full names of the models of :data:`PLANTS_PACKAGE`, in ``package.order`` order."""
+    prefix = PLANTS_PACKAGE + "."
+    names = [n for n in library.class_files if n.startswith(prefix) and n.count(".") == 2]
+    package_file = library.class_files.get(PLANTS_PACKAGE)
+    order: list[str] = []
+    if package_file is not None and (package_file.parent / "package.order").is_file():
+        order = (package_file.parent / "package.order").read_text().split()
+    rank = {prefix + short: i for i, short in enumerate(order)}
+    return sorted(names, key=lambda n: (rank.get(n, len(rank)), n))
+
+
+def resolve_models(library: ParsedLibrary, requested: Sequence[str] | None) -> list[str]:
+    """Full class names of the requested models (short names allowed), all plants if None.
+
+    Raises
+    ------
+    ExportError
+        A name that matches no model; the message lists the models there are.
+
+    """
+    available = plant_models(library)
+    if not requested:
+        return available
+    resolved = []
+    for name in requested:
+        if name in library.class_files:
+            resolved.append(name)
+            continue
+        matches = [n for n in available if n.rsplit(".", 1)[-1] == name]
+        if not matches:
+            names = ", ".join(n.rsplit(".", 1)[-1] for n in available)
+            raise ExportError(f"no model named '{name}'; the plant models are: {names}")
+        resolved.append(matches[0])
+    return resolved
+
+
+def build_fmus(
+    *,
+    out_dir: Path,
+    models: Sequence[str] | None = None,
+    modelica_dir: Path | None = None,
+) -> dict[str, Path]:
+    """Export Modelica models to FMUs in ``out_dir`` and describe them in its README.md.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Folder of the FMUs (created if missing).
+    models : sequence of str, optional
+        Model names, short (``Nonlinear``) or full; every plant model by default.
+    modelica_dir : Path, optional
+        Folder with the Modelica package; :func:`default_modelica_dir` by default.
+
+    Returns
+    -------
+    dict of str to Path
+        Model identifier (``Nonlinear``) to the FMU written.
+
+    Raises
+    ------
+    ExportError
+        A model that does not parse, flatten, compile or validate. FMUs written before
+        the failure stay; the failing one is not written.
+
+    """
+    library = parse_library(modelica_dir or default_modelica_dir())
+    tools = ToolVersions.installed()
+    out_dir = Path(out_dir)
+    written: dict[str, Path] = {}
+    for name in resolve_models(library, models):
+        path = build_fmu(library, name, out_dir=out_dir, tools=tools)
+        written[path.stem] = path
+    write_manifest(out_dir)
+    return written
+
+
+def build_fmu(library: ParsedLibrary, model_name: str, *, out_dir: Path,
+              tools: ToolVersions) -> Path:
+    """Export one model to ``out_dir/<identifier>.fmu``; see :func:`build_fmus`."""
+    model = flatten_model(library, model_name)
+    guid = model_guid(model, tools)
+    with tempfile.TemporaryDirectory(prefix="cosim-fmu-") as tmp:
+        content = Path(tmp) / model.identifier
+        sources = content / "sources"
+        sources.mkdir(parents=True)
+        for name in SHELL_FILES:
+            shutil.copyfile(SHELL_DIR / name, sources / name)
+        for name in FMI2_HEADERS:
+            shutil.copyfile(fmi_header_dir() / name, sources / name)
+        c_files = sorted([n for n in SHELL_FILES if n.endswith(".c")]
+                         + write_model_code(model, sources, guid=guid))
+        (content / "modelDescription.xml").write_bytes(
+            model_description_xml(model, guid=guid, sources=c_files, tools=tools)
+        )
+        binary = content / "binaries" / fmi2_platform() / (
+            model.identifier + shared_library_suffix())
+        compile_binary(sources, c_files, binary, model=model_name)
+        problems = validation_problems(content)
+        if problems:
+            raise ExportError(
+                f"model {model_name}: the FMU fails fmpy's validation:\n  "
+                + "\n  ".join(problems)
+            )
+        target = out_dir / f"{model.identifier}.fmu"
+        write_fmu_atomically(content, target)
+    return target

@@ -1,0 +1,125 @@
+"""The README.md of an FMU folder: each FMU, its model, the tools that built it, checksums.
+
+Made from the FMUs themselves, so it is right whichever of them were rebuilt. Three
+checksums per FMU: of ``modelDescription.xml``, of the ``sources/`` tree (both identical on
+every rebuild of the same model with the same tools) and of the whole ``.fmu`` file (which
+also depends on the C compiler that made the binary).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+MANIFEST_NAME = "README.md"
+
+_HEADER = """\
+# FMUs
+
+Built by `cosim-formation build-fmus` from the Modelica package in `modelica/`; this file
+is written by the same command. Each FMU is FMI 2.0 with Co-Simulation (an embedded
+adaptive Dormand-Prince 5(4) integrator; parameter `tolerance`) and Model Exchange, the
+binary for the platform that built it and the C sources for any other platform.
+
+The FMU files themselves are not kept in version control: build them with
+`cosim-formation build-fmus`. Rebuilding with the same tools gives the same
+`modelDescription.xml` and `sources/` (the checksums below; the tests check them); the
+`.fmu` checksum also depends on the C compiler.
+"""
+
+
+@dataclass(frozen=True)
+class FMUSummary:
+    """What the manifest says of one FMU."""
+
+    file: str
+    model_name: str
+    description: str
+    generation_tool: str
+    guid: str
+    platforms: tuple[str, ...]
+    n_variables: int
+    model_description_sha256: str
+    sources_sha256: str
+    fmu_sha256: str
+
+
+def sources_digest(archive: zipfile.ZipFile) -> str:
+    """SHA-256 over the names and bytes of the ``sources/`` entries, in name order."""
+    digest = hashlib.sha256()
+    for name in sorted(n for n in archive.namelist() if n.startswith("sources/")):
+        digest.update(name.encode() + b"\0" + archive.read(name) + b"\0")
+    return digest.hexdigest()
+
+
+def summarize(path: Path) -> FMUSummary:
+    """Read an FMU's summary from its archive."""
+    with zipfile.ZipFile(path) as archive:
+        xml = archive.read("modelDescription.xml")
+        root = ET.fromstring(xml)
+        platforms = sorted({n.split("/")[1] for n in archive.namelist()
+                            if n.startswith("binaries/") and n.count("/") >= 2})
+        sources = sources_digest(archive)
+    return FMUSummary(
+        file=path.name,
+        model_name=root.get("modelName", ""),
+        description=root.get("description", ""),
+        generation_tool=root.get("generationTool", ""),
+        guid=root.get("guid", ""),
+        platforms=tuple(platforms),
+        n_variables=len(root.findall("ModelVariables/ScalarVariable")),
+        model_description_sha256=hashlib.sha256(xml).hexdigest(),
+        sources_sha256=sources,
+        fmu_sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+    )
+
+
+def manifest_text(summaries: list[FMUSummary]) -> str:
+    """The README.md text for these FMUs."""
+    lines = [_HEADER]
+    for s in summaries:
+        lines += [
+            f"## {s.file}",
+            "",
+            f"- model: `{s.model_name}` — {s.description}",
+            f"- built by: {s.generation_tool}",
+            f"- GUID: `{s.guid}`",
+            f"- binaries: {', '.join(s.platforms)}; {s.n_variables} variables",
+            f"- sha256 modelDescription.xml: `{s.model_description_sha256}`",
+            f"- sha256 sources/: `{s.sources_sha256}`",
+            f"- sha256 {s.file}: `{s.fmu_sha256}`",
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def write_manifest(folder: Path) -> Path:
+    """Write ``folder/README.md`` for every ``.fmu`` in ``folder``, atomically."""
+    summaries = [summarize(p) for p in sorted(Path(folder).glob("*.fmu"))]
+    target = Path(folder) / MANIFEST_NAME
+    handle, temporary = tempfile.mkstemp(prefix=".README.", dir=folder)
+    with os.fdopen(handle, "w", encoding="utf-8") as out:
+        out.write(manifest_text(summaries))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(temporary, 0o666 & ~umask)
+    os.replace(temporary, target)
+    return target
+
+
+def read_manifest_checksums(path: Path) -> dict[str, dict[str, str]]:
+    """Checksums per FMU file name from a README.md written by :func:`write_manifest`."""
+    result: dict[str, dict[str, str]] = {}
+    current = None
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if line.startswith("## "):
+            current = result.setdefault(line[3:].strip(), {})
+        elif current is not None and line.startswith("- sha256 "):
+            what, _, value = line[len("- sha256 "):].partition(": ")
+            current[what] = value.strip("`")
+    return result

@@ -1,0 +1,327 @@
+"""The FMI 2.0 modelDescription.xml of an exported model.
+
+Deterministic: the same model gives the same bytes (no date, attributes in a fixed order,
+the GUID a hash of the model's interface and equations).
+
+Variables come in value-reference order (see :class:`~cosim_formation.export.codegen.Layout`):
+states (outputs of the plant), their derivatives, inputs, parameters, the integrator
+tolerance, algebraic outputs. ``ModelStructure`` lists the outputs, the derivatives and the
+initial unknowns with their dependencies, computed from the sparsity of the CasADi
+expressions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import uuid
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+import casadi as ca
+
+from cosim_formation import __version__
+from cosim_formation.export.codegen import DEFAULT_TOLERANCE, Layout, start_values
+from cosim_formation.export.frontend import FlatModel
+from cosim_formation.export.units import BASE_UNITS, base_unit_exponents
+
+DEFAULT_STOP_TIME = 10.0
+DEFAULT_STEP_SIZE = 0.01
+
+
+@dataclass(frozen=True)
+class ToolVersions:
+    """Versions of the tools that build an FMU, written into ``generationTool``."""
+
+    pymoca: str
+    casadi: str
+
+    @classmethod
+    def installed(cls) -> ToolVersions:
+        """The versions installed in this environment."""
+        import pymoca
+
+        return cls(pymoca=pymoca.__version__, casadi=ca.__version__)
+
+    def text(self) -> str:
+        """E.g. ``cosim-formation 0.1.0 (pymoca 0.12.0, casadi 3.7.2)``."""
+        return f"cosim-formation {__version__} (pymoca {self.pymoca}, casadi {self.casadi})"
+
+
+def model_guid(model: FlatModel, tools: ToolVersions) -> str:
+    """A GUID that changes whenever the model's variables or equations change.
+
+    Returns
+    -------
+    str
+        ``{8-4-4-4-12}`` hex digits, a name-based UUID of a SHA-256 digest.
+
+    """
+    digest = hashlib.sha256()
+    for part in (
+        model.name,
+        tools.text(),
+        repr([(v.name, v.unit) for v in model.states]),
+        repr([(v.name, v.unit, v.start) for v in model.inputs]),
+        repr([(v.name, v.unit, v.value) for v in model.parameters]),
+        repr(model.outputs),
+        str(model.derivatives),
+        str(model.algebraic_output_values),
+        str(model.start),
+    ):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
+
+
+def model_description_xml(
+    model: FlatModel, *, guid: str, sources: list[str], tools: ToolVersions
+) -> bytes:
+    """The modelDescription.xml of ``model``.
+
+    Parameters
+    ----------
+    model : FlatModel
+        The model.
+    guid : str
+        From :func:`model_guid`.
+    sources : list of str
+        The C files in ``sources/`` to compile, listed under ``SourceFiles``.
+    tools : ToolVersions
+        Written into ``generationTool``.
+
+    Returns
+    -------
+    bytes
+        UTF-8 XML.
+
+    """
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "2.0",
+            "modelName": model.name,
+            "guid": guid,
+            "description": model.description,
+            "generationTool": tools.text(),
+            "variableNamingConvention": "structured",
+            "numberOfEventIndicators": "0",
+        },
+    )
+    _interfaces(root, model, sources)
+    _unit_definitions(root, model)
+    categories = ET.SubElement(root, "LogCategories")
+    ET.SubElement(categories, "Category", {"name": "logStatusError",
+                                           "description": "Errors, with function and time"})
+    ET.SubElement(root, "DefaultExperiment", {
+        "startTime": "0",
+        "stopTime": repr(DEFAULT_STOP_TIME),
+        "tolerance": repr(DEFAULT_TOLERANCE),
+        "stepSize": repr(DEFAULT_STEP_SIZE),
+    })
+    _model_variables(root, model)
+    _model_structure(root, model)
+    ET.indent(root, space="  ")
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8",
+                                                                    xml_declaration=False) + b"\n"
+
+
+def _interfaces(root: ET.Element, model: FlatModel, sources: list[str]) -> None:
+    common = {
+        "modelIdentifier": model.identifier,
+        "needsExecutionTool": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "true",
+        "canGetAndSetFMUstate": "true",
+        "canSerializeFMUstate": "true",
+        "providesDirectionalDerivative": "true",
+    }
+    me = ET.SubElement(root, "ModelExchange", {**common,
+                                                "completedIntegratorStepNotNeeded": "true"})
+    cs = ET.SubElement(root, "CoSimulation", {
+        **common,
+        "canHandleVariableCommunicationStepSize": "true",
+        "canInterpolateInputs": "false",
+        "maxOutputDerivativeOrder": "0",
+        "canRunAsynchronuously": "false",
+    })
+    for element in (me, cs):
+        files = ET.SubElement(element, "SourceFiles")
+        for name in sources:
+            ET.SubElement(files, "File", {"name": name})
+
+
+def _units_used(model: FlatModel) -> list[str]:
+    units = {v.unit for v in (*model.states, *model.inputs, *model.parameters,
+                              *model.algebraic_outputs)}
+    units |= {_derivative_unit(v.unit) for v in model.states}
+    units.add("1")  # the tolerance parameter
+    return sorted(u for u in units if u)
+
+
+def _derivative_unit(unit: str) -> str:
+    """Unit of a time derivative: ``m`` -> ``m/s``, ``m/s`` -> ``m/s2``, ``1`` -> ``1/s``."""
+    if not unit or unit == "1":
+        return "1/s"
+    numerator, _, denominator = unit.partition("/")
+    if not denominator:
+        return f"{numerator}/s"
+    factors = denominator.split(".")
+    for i, factor in enumerate(factors):
+        if factor == "s" or (factor.startswith("s") and factor[1:].isdigit()):
+            power = int(factor[1:] or 1) + 1
+            factors[i] = f"s{power}"
+            return f"{numerator}/{'.'.join(factors)}"
+    return f"{numerator}/{denominator}.s"
+
+
+def _unit_definitions(root: ET.Element, model: FlatModel) -> None:
+    definitions = ET.SubElement(root, "UnitDefinitions")
+    for unit in _units_used(model):
+        exponents, factor = base_unit_exponents(unit)
+        element = ET.SubElement(definitions, "Unit", {"name": unit})
+        attrs = {base: str(exponents[base]) for base in BASE_UNITS if base in exponents}
+        if factor != 1.0:
+            attrs["factor"] = repr(factor)
+        ET.SubElement(element, "BaseUnit", attrs)
+
+
+def _real(parent: ET.Element, attrs: dict[str, str], real_attrs: dict[str, str]) -> None:
+    variable = ET.SubElement(parent, "ScalarVariable", attrs)
+    ET.SubElement(variable, "Real", real_attrs)
+
+
+def _model_variables(root: ET.Element, model: FlatModel) -> None:
+    layout = Layout.of(model)
+    starts = start_values(model)
+    calculated = model.start_is_calculated()
+    variables = ET.SubElement(root, "ModelVariables")
+    for i, state in enumerate(model.states):
+        vr = layout.vr_x + i
+        causality = "output" if state.name in model.outputs else "local"
+        attrs = {"name": state.name, "valueReference": str(vr), "description": state.description,
+                 "causality": causality, "variability": "continuous"}
+        real = {"unit": state.unit} if state.unit else {}
+        if calculated[i]:
+            attrs["initial"] = "calculated"
+        else:
+            attrs["initial"] = "exact"
+            real["start"] = repr(starts[vr])
+        _real(variables, attrs, real)
+    for i, state in enumerate(model.states):
+        unit = _derivative_unit(state.unit)
+        _real(variables, {"name": f"der({state.name})", "valueReference": str(layout.vr_dx + i),
+                          "description": f"Time derivative of {state.name}",
+                          "causality": "local", "variability": "continuous",
+                          "initial": "calculated"},
+              {"unit": unit, "derivative": str(layout.vr_x + i + 1)})
+    for i, var in enumerate(model.inputs):
+        _real(variables, {"name": var.name, "valueReference": str(layout.vr_u + i),
+                          "description": var.description, "causality": "input",
+                          "variability": "continuous"},
+              {**({"unit": var.unit} if var.unit else {}), "start": repr(var.start)})
+    for i, par in enumerate(model.parameters):
+        real = {"unit": par.unit} if par.unit else {}
+        if par.min is not None:
+            real["min"] = repr(par.min)
+        if par.max is not None:
+            real["max"] = repr(par.max)
+        real["start"] = repr(par.value)
+        _real(variables, {"name": par.name, "valueReference": str(layout.vr_p + i),
+                          "description": par.description, "causality": "parameter",
+                          "variability": "fixed", "initial": "exact"}, real)
+    _real(variables, {"name": "tolerance", "valueReference": str(layout.vr_tol),
+                      "description": "Relative and absolute tolerance of the embedded "
+                      "Dormand-Prince 5(4) integrator (Co-Simulation); a tolerance given to "
+                      "fmi2SetupExperiment takes its place",
+                      "causality": "parameter", "variability": "fixed", "initial": "exact"},
+          {"unit": "1", "min": "0.0", "start": repr(DEFAULT_TOLERANCE)})
+    for i, var in enumerate(model.algebraic_outputs):
+        _real(variables, {"name": var.name, "valueReference": str(layout.vr_ya + i),
+                          "description": var.description, "causality": "output",
+                          "variability": "continuous", "initial": "calculated"},
+              {"unit": var.unit} if var.unit else {})
+
+
+def _dependencies(expr: ca.SX, knowns: ca.SX, indices: list[int]) -> list[list[int]]:
+    """For each entry of ``expr``, the sorted indices of the ``knowns`` it depends on."""
+    if expr.numel() == 0:
+        return []
+    jac = ca.jacobian(expr, knowns).sparsity()
+    rows: list[list[int]] = [[] for _ in range(expr.numel())]
+    for row, col in zip(jac.get_triplet()[0], jac.get_triplet()[1], strict=True):
+        rows[row].append(indices[col])
+    return [sorted(set(r)) for r in rows]
+
+
+def _unknown(parent: ET.Element, index: int, dependencies: list[int]) -> None:
+    ET.SubElement(parent, "Unknown", {"index": str(index),
+                                      "dependencies": " ".join(map(str, dependencies))})
+
+
+def _model_structure(root: ET.Element, model: FlatModel) -> None:
+    layout = Layout.of(model)
+    structure = ET.SubElement(root, "ModelStructure")
+    x_u = ca.vertcat(model.x, model.u)
+    x_u_index = [layout.vr_x + i + 1 for i in range(layout.nx)]
+    x_u_index += [layout.vr_u + i + 1 for i in range(layout.nu)]
+
+    outputs = ET.SubElement(structure, "Outputs")
+    output_rows = _output_unknowns(model, layout)
+    ya_deps = _dependencies(model.algebraic_output_values, x_u, x_u_index)
+    for kind, k, index in output_rows:
+        _unknown(outputs, index, [index] if kind == "state" else ya_deps[k])
+
+    derivatives = ET.SubElement(structure, "Derivatives")
+    dx_deps = _dependencies(model.derivatives, x_u, x_u_index)
+    for i in range(layout.nx):
+        _unknown(derivatives, layout.vr_dx + i + 1, dx_deps[i])
+
+    _initial_unknowns(structure, model, layout)
+
+
+def _output_unknowns(model: FlatModel, layout: Layout) -> list[tuple[str, int, int]]:
+    """(kind, position, index) of each output, sorted by index."""
+    rows = []
+    state_names = [s.name for s in model.states]
+    alg_names = [v.name for v in model.algebraic_outputs]
+    for name in model.outputs:
+        if name in state_names:
+            k = state_names.index(name)
+            rows.append(("state", k, layout.vr_x + k + 1))
+        else:
+            k = alg_names.index(name)
+            rows.append(("algebraic", k, layout.vr_ya + k + 1))
+    return sorted(rows, key=lambda r: r[2])
+
+
+def _initial_unknowns(structure: ET.Element, model: FlatModel, layout: Layout) -> None:
+    """Calculated states, derivatives and algebraic outputs, as functions of the knowns.
+
+    Knowns at initialisation: states with an exact start, inputs and parameters.
+    """
+    calculated = model.start_is_calculated()
+    exact = [i for i in range(layout.nx) if not calculated[i]]
+    knowns = ca.vertcat(*[model.x[i] for i in exact], model.u, model.p)
+    known_index = [layout.vr_x + i + 1 for i in exact]
+    known_index += [layout.vr_u + i + 1 for i in range(layout.nu)]
+    known_index += [layout.vr_p + i + 1 for i in range(layout.np)]
+    # Calculated states take their start from the parameters.
+    x_init = ca.vertcat(*[model.start[i] if calculated[i] else model.x[i]
+                          for i in range(layout.nx)])
+
+    def at_start(expr: ca.SX) -> ca.SX:
+        return ca.substitute(expr, model.x, x_init) if layout.nx else expr
+
+    entries: list[tuple[int, list[int]]] = []
+    start_deps = _dependencies(model.start, knowns, known_index)
+    for i in range(layout.nx):
+        if calculated[i]:
+            entries.append((layout.vr_x + i + 1, start_deps[i]))
+    for i, deps in enumerate(_dependencies(at_start(model.derivatives), knowns, known_index)):
+        entries.append((layout.vr_dx + i + 1, deps))
+    ya = at_start(model.algebraic_output_values)
+    for i, deps in enumerate(_dependencies(ya, knowns, known_index)):
+        entries.append((layout.vr_ya + i + 1, deps))
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for index, deps in sorted(entries):
+        _unknown(initial, index, deps)
