@@ -14,6 +14,7 @@ whole or not at all (a temporary file in the same folder, then :func:`os.replace
 
 from __future__ import annotations
 
+import ctypes
 import itertools
 import os
 import tempfile
@@ -143,6 +144,7 @@ class Recorder:
         t0: float,
         h: float,
         expected_rows: int | None = None,
+        default: Sequence[str] | None = None,
     ) -> None:
         """Bind to the master's signal buffer before a run.
 
@@ -156,9 +158,14 @@ class Recorder:
             Start time and base step, s.
         expected_rows : int, optional
             Rows the run will produce; the first chunk is allocated to that size.
+        default : sequence of str, optional
+            What to record when no signals were chosen (all of ``slots`` if omitted).
 
         """
-        names = list(slots) if self.signals is None else list(self.signals)
+        if self.signals is not None:
+            names = list(self.signals)
+        else:
+            names = list(slots) if default is None else list(default)
         unknown = [n for n in names if n not in slots]
         if unknown:
             raise DiagramError(
@@ -180,19 +187,28 @@ class Recorder:
         self._t0, self._h = float(t0), float(h)
         self._rows = 0
         self._chunk_rows = max(1, expected_rows or CHUNK_ROWS)
-        self._chunks = [np.empty((self._chunk_rows, len(index)))]
+        self._runs = _copy_runs(buffer, self._index)
+        self._new_chunk(self._chunk_rows)
+
+    def _new_chunk(self, rows: int) -> None:
+        chunk = np.empty((rows, self._index.size))
+        if not self._rows:
+            self._chunks = []
+        self._chunks.append(chunk)
+        self._capacity = rows
         self._rows_in_chunk = 0
+        self._row_bytes = 8 * self._index.size
+        self._next_row = chunk.__array_interface__["data"][0]
 
     def sample(self) -> None:
         """Append one row: the recorded signals as they are now in the buffer."""
-        i = self._rows_in_chunk
-        chunk = self._chunks[-1]
-        if i == chunk.shape[0]:
-            chunk = np.empty((CHUNK_ROWS, self._index.size))
-            self._chunks.append(chunk)
-            i = 0
-        np.take(self._buffer, self._index, out=chunk[i])
-        self._rows_in_chunk = i + 1
+        if self._rows_in_chunk == self._capacity:
+            self._new_chunk(CHUNK_ROWS)
+        row = self._next_row
+        for src, dst, size in self._runs:
+            _memmove(row + dst, src, size)
+        self._next_row = row + self._row_bytes
+        self._rows_in_chunk += 1
         self._rows += 1
 
     def result(self, *, complete: bool = True) -> Result:
@@ -206,3 +222,18 @@ class Recorder:
         time = self._t0 + steps * self._h
         return Result(time=time, columns=self._columns, values=values,
                       ports=dict(self._ports), complete=complete)
+
+
+_memmove = ctypes.memmove
+
+
+def _copy_runs(buffer: np.ndarray, index: np.ndarray) -> list[tuple[int, int, int]]:
+    """(source address, byte offset in the row, bytes) for each run of adjacent indices."""
+    base = buffer.__array_interface__["data"][0]
+    runs: list[list[int]] = []
+    for column, i in enumerate(index.tolist()):
+        if runs and runs[-1][0] + runs[-1][2] == i:
+            runs[-1][2] += 1
+        else:
+            runs.append([i, column, 1])
+    return [(base + 8 * i, 8 * column, 8 * n) for i, column, n in runs]

@@ -72,7 +72,8 @@ class Master:
         self.recorder = Recorder() if recorder is None else recorder
         self.check_finite = check_finite
         self.buffer, self.slots = self._bind()
-        self._outs, self._upds, self._out_owner, self._upd_owner = self._schedule()
+        self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
+        self._hyperperiod()
 
     # --- set-up -----------------------------------------------------------------------
     def _bind(self) -> tuple[np.ndarray, dict[str, tuple[int, tuple[int, ...]]]]:
@@ -100,7 +101,7 @@ class Master:
             block.bind(inputs, outputs)
         return buffer, slots
 
-    def _schedule(self) -> tuple[list, list, list, list]:
+    def _hyperperiod(self) -> int:
         period = 1
         for block in self.blocks:
             period = math.lcm(period, block.period)
@@ -109,6 +110,15 @@ class Master:
                 f"master: the block periods {sorted({b.period for b in self.blocks})} have a "
                 f"hyper-period of {period} steps, more than {MAX_HYPERPERIOD}"
             )
+        return period
+
+    def _schedule(self) -> tuple[list, list, list, list]:
+        """Due calls for each residue k % L, taken after the blocks started.
+
+        The bound ``output`` / ``update`` attributes are read here, once per run, so a
+        block may install faster callables for them in :meth:`Block.initialize`.
+        """
+        period = self._hyperperiod()
         emitting = [b for b in self.blocks if type(b).output is not Block.output]
         stateful = [b for b in self.blocks if b.stateful]
         outs, upds, out_owner, upd_owner = [], [], [], []
@@ -152,7 +162,7 @@ class Master:
         recorder = self.recorder
         every = recorder.every
         recorder.attach(self.buffer, self.slots, t0=t0, h=self.step,
-                        expected_rows=n // every + 1)
+                        expected_rows=n // every + 1, default=self.output_names)
         self.buffer.fill(np.nan)
         started: list[Block] = []
         try:
@@ -162,6 +172,7 @@ class Master:
                     block.start(t0)
                 except Exception as exc:
                     raise _failure(block, "initialize", t0, 0, exc, recorder) from exc
+            self._outs, self._upds, self._out_owner, self._upd_owner = self._schedule()
             self._loop(t0, n, recorder)
         except BaseException as exc:
             _terminate(started, exc)
@@ -179,6 +190,7 @@ class Master:
         k = 0
         t = t0
         phase = "output"
+        f = None
         try:
             for k in range(n + 1):
                 t = t0 + k * h
@@ -187,6 +199,7 @@ class Master:
                 for f in outs[r]:
                     f(t)
                 if check is not None:
+                    phase = "check"
                     check()
                 if every and k % every == 0:
                     sample()
@@ -196,19 +209,21 @@ class Master:
                 for f, hh in upds[r]:
                     f(t, hh)
         except Exception as exc:
-            block = self._culprit(k % period, phase, exc)
+            block = self._culprit(k % period, phase, f)
             raise _failure(block, phase, t, k, exc, recorder) from exc
 
-    def _culprit(self, r: int, phase: str, exc: Exception) -> Block | None:
-        """Find the block whose call raised ``exc`` (from the traceback's frames)."""
-        owners = self._out_owner[r] if phase == "output" else self._upd_owner[r]
-        tb = exc.__traceback__
-        while tb is not None:
-            obj = tb.tb_frame.f_locals.get("self")
-            if any(obj is b for b in owners):
-                return obj
-            tb = tb.tb_next
-        return owners[0] if len(owners) == 1 else None
+    def _culprit(self, r: int, phase: str, fn: object) -> Block | None:
+        """Find the block that owns the call ``fn`` that raised."""
+        if phase == "output":
+            calls, owners = self._outs[r], self._out_owner[r]
+        elif phase == "update":
+            calls, owners = [c for c, _ in self._upds[r]], self._upd_owner[r]
+        else:
+            return None
+        for call, owner in zip(calls, owners, strict=True):
+            if call is fn:
+                return owner
+        return None
 
     def _check_finite(self) -> None:
         if math.isfinite(float(self.buffer.sum())):
@@ -255,10 +270,10 @@ def _failure(
     block: Block | None, phase: str, t: float, k: int, exc: Exception, recorder: Recorder
 ) -> BlockFailedError:
     result = recorder.result(complete=False)
-    who = f"block {block.name!r}" if block is not None else "a block"
     last = f"up to t = {result.time[-1]:.10g} s" if len(result) else "no rows"
+    where = "the run stopped" if block is None else f"block {block.name!r} failed in {phase}()"
     return BlockFailedError(
-        f"{who} failed in {phase}() at t = {t:.10g} s (step {k}): {exc}; "
+        f"{where} at t = {t:.10g} s (step {k}): {exc}; "
         f"the result recorded so far ({len(result)} rows, {last}) is in this error's .result",
         result=result, block=None if block is None else block.name, phase=phase, time=t, step=k,
     )
