@@ -66,7 +66,8 @@ class FMUBlock(Block):
         The ``.fmu`` file (FMI 2.0 or 3.0, Co-Simulation).
     inputs, outputs : sequence of str or mapping, optional
         Variables to expose: a list of variable names (one scalar port each), or a mapping
-        port name -> variable name or list of variable names (a vector port). Default: all
+        port name -> variable name (a scalar port) or list of variable names (a vector
+        port, also for a list of one). Default: all
         real inputs / all real outputs, as scalar ports.
     start : mapping of str to value, optional
         Start values (parameters, inputs, initial values) set before initialisation.
@@ -97,13 +98,13 @@ class FMUBlock(Block):
         feed = self._feedthrough(in_groups, out_groups)
         super().__init__(
             name,
-            inputs=[self._port(p, vs) for p, vs in in_groups],
-            outputs=[self._port(p, vs) for p, vs in out_groups],
+            inputs=[self._port(p, vs, vec) for p, vs, vec in in_groups],
+            outputs=[self._port(p, vs, vec) for p, vs, vec in out_groups],
             feedthrough=feed,
             period=period,
         )
-        self._in_vars = [v for _, vs in in_groups for v in vs]
-        self._out_vars = [v for _, vs in out_groups for v in vs]
+        self._in_vars = [v for _, vs, _ in in_groups for v in vs]
+        self._out_vars = [v for _, vs, _ in out_groups for v in vs]
         self._start = self._start_values(start or {})
         self.tolerance = tolerance
         self._unzip = fmpy.extract(str(self.path))
@@ -112,16 +113,17 @@ class FMUBlock(Block):
 
     # --- construction helpers ---------------------------------------------------------
     def _groups(self, block: str, spec: PortSpec, causalities: tuple[str, ...],
-                what: str) -> list[tuple[str, list[ModelVariable]]]:
+                what: str) -> list[tuple[str, list[ModelVariable], bool]]:
         md = self.description
         if spec is None:
             chosen = [v for v in md.modelVariables
                       if v.causality == causalities[0] and v.type in REAL_TYPES]
-            return [(port_name(v.name), [v]) for v in chosen]
+            return [(port_name(v.name), [v], False) for v in chosen]
         items = spec.items() if isinstance(spec, Mapping) else [(port_name(n), n) for n in spec]
         groups = []
         for port, names in items:
-            names = [names] if isinstance(names, str) else list(names)
+            vector = not isinstance(names, str)
+            names = list(names) if vector else [names]
             found = []
             for var_name in names:
                 var = self._vars.get(var_name)
@@ -132,26 +134,24 @@ class FMUBlock(Block):
                     raise FMUError(f"block {block!r}: {what} {var_name!r} is {var.type}; "
                                    "only real (Float64) variables can be ports")
                 found.append(var)
-            groups.append((port, found))
+            groups.append((port, found, vector))
         return groups
 
     @staticmethod
-    def _port(port: str, variables: list[ModelVariable]) -> Port:
+    def _port(port: str, variables: list[ModelVariable], vector: bool) -> Port:
         units = [variable_unit(v) for v in variables]
-        shape_unit: Any = None if any(u is None for u in units) else tuple(units)
-        if len(variables) == 1 and isinstance(shape_unit, tuple):
-            return Port(port, (), shape_unit[0])
-        if len(variables) == 1:
-            return Port(port, (), None)
-        return Port(port, (len(variables),), shape_unit)
+        unit: Any = None if any(u is None for u in units) else tuple(units)
+        if vector:
+            return Port(port, (len(variables),), unit)
+        return Port(port, (), None if unit is None else unit[0])
 
     def _feedthrough(self, in_groups: list, out_groups: list) -> list[str]:
         """Input ports that some exposed output depends on (all, if undeclared)."""
         deps: dict[str, list[ModelVariable] | None] = {
             o.variable.name: o.dependencies for o in self.description.outputs}
-        out_names = {v.name for _, vs in out_groups for v in vs}
+        out_names = {v.name for _, vs, _ in out_groups for v in vs}
         feed = []
-        for port, variables in in_groups:
+        for port, variables, _ in in_groups:
             names = {v.name for v in variables}
             for out in out_names:
                 listed = deps.get(out, [])
