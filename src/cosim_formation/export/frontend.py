@@ -13,6 +13,7 @@ file and, where the parser knows it, the line.
 from __future__ import annotations
 
 import logging
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -237,7 +238,7 @@ def _run_pymoca(library: ParsedLibrary, model_name: str, where: str) -> tuple[ob
     except ExportError:
         raise
     except Exception as exc:  # pymoca raises many kinds; each one is a model problem
-        line = getattr(exc, "lineno", None)
+        line = getattr(exc, "lineno", None) or _locate(str(exc), library.file_of(model_name))
         at = f", line {line}" if line else ""
         raise ExportError(
             f"{where}{at}: the Modelica front end (pymoca) cannot translate it: "
@@ -245,6 +246,28 @@ def _run_pymoca(library: ParsedLibrary, model_name: str, where: str) -> tuple[ob
         ) from None
     flat_class = next(iter(flat.classes.values()))
     return model, flat_class
+
+
+#: Messages of pymoca that name a construct, and the text that construct starts with.
+_CONSTRUCTS = (
+    (re.compile(r"Unknown function (\w+)"), r"\b{}\s*\("),
+    (re.compile(r"Statements are currently supported inside functions only"), r"^\s*algorithm\b"),
+)
+
+
+def _locate(message: str, source: Path | None) -> int | None:
+    """The first line of ``source`` with the construct a pymoca message names, if any."""
+    if source is None or not source.is_file():
+        return None
+    for pattern, template in _CONSTRUCTS:
+        match = pattern.search(message)
+        if not match:
+            continue
+        needle = re.compile(template.format(*(re.escape(g) for g in match.groups())))
+        for number, text in enumerate(source.read_text(encoding="utf-8").splitlines(), 1):
+            if needle.search(text):
+                return number
+    return None
 
 
 def _describe(flat_class: object, name: str) -> tuple[str, str]:

@@ -1,0 +1,34 @@
+"""Building twice gives the same modelDescription.xml and sources; fmus/README.md is current."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+from cosim_formation.export import build_fmus
+from cosim_formation.export.manifest import read_manifest_checksums, summarize
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def contents(path):
+    with zipfile.ZipFile(path) as archive:
+        return {n: archive.read(n) for n in archive.namelist()
+                if n == "modelDescription.xml" or n.startswith("sources/")}
+
+
+def test_two_builds_are_byte_identical(plant_fmus, tmp_path):
+    again = build_fmus(out_dir=tmp_path, modelica_dir=REPO / "modelica")
+    assert sorted(again) == sorted(plant_fmus)
+    for name, path in again.items():
+        assert contents(path) == contents(plant_fmus[name]), name
+
+
+def test_committed_manifest_matches_a_fresh_build(plant_fmus):
+    committed = read_manifest_checksums(REPO / "fmus" / "README.md")
+    assert sorted(committed) == sorted(f"{name}.fmu" for name in plant_fmus)
+    for name, path in plant_fmus.items():
+        fresh = summarize(path)
+        sums = committed[f"{name}.fmu"]
+        assert sums["modelDescription.xml"] == fresh.model_description_sha256, name
+        assert sums["sources/"] == fresh.sources_sha256, name
