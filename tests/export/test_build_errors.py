@@ -79,8 +79,7 @@ def test_a_failing_model_leaves_the_others_written(library, capsys):
     for path in out.glob("*.fmu"):
         path.unlink()
     assert cli.main(["build-fmus", "--out", str(out), "--modelica", str(modelica)]) == 2
-    assert sorted(p.name for p in out.iterdir()) == ["LinearHover.fmu", "Nonlinear.fmu",
-                                                     "README.md"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(before)
     assert {p.name: p.read_bytes() for p in out.glob("*.fmu")} == {
         k: v for k, v in before.items() if k.endswith(".fmu")}
 

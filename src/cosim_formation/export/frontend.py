@@ -364,18 +364,15 @@ def _unknown_names(m: object) -> list[str]:
 
 
 def _solve_linear(residual: ca.SX, unknowns: ca.SX, where: str, *, names: list[str]) -> ca.SX:
-    """Solve ``residual(unknowns) = 0``, linear in the unknowns, by forward substitution.
+    """Solve ``residual(unknowns) = 0`` by forward substitution.
 
     Equations with a single unsolved unknown are solved one at a time (exact: no
-    factorisation round-off); what remains coupled is solved with CasADi's symbolic solve.
+    factorisation round-off); each must be linear in that unknown, but may be nonlinear in
+    the unknowns already solved (``a = sqrt(b)`` with ``b`` computed before). What remains
+    coupled must be linear in its unknowns and is solved with CasADi's symbolic solve.
     """
     n = unknowns.numel()
     jac = ca.jacobian(residual, unknowns)
-    if ca.depends_on(jac, unknowns):
-        raise ExportError(
-            f"{where}: the equations are nonlinear in the derivatives or algebraic variables "
-            f"({', '.join(names)}); only explicit ODE models are supported"
-        )
     values: dict[int, ca.SX] = {}
     pending = list(range(n))
     sparsity = [set(jac[i, :].sparsity().get_col()) for i in range(n)]
@@ -389,6 +386,8 @@ def _solve_linear(residual: ca.SX, unknowns: ca.SX, where: str, *, names: list[s
             col = unsolved[0]
             known = _substitute_known(residual[row], unknowns, values)
             coefficient = ca.jacobian(known, unknowns[col])
+            if ca.depends_on(coefficient, unknowns[col]):
+                raise _nonlinear(where, names[col])
             rest = ca.substitute(known, unknowns[col], ca.SX(0))
             values[col] = -rest / coefficient
             pending.remove(row)
@@ -398,6 +397,8 @@ def _solve_linear(residual: ca.SX, unknowns: ca.SX, where: str, *, names: list[s
         rows = ca.vertcat(*[_substitute_known(residual[r], unknowns, values) for r in pending])
         sub_unknowns = ca.vertcat(*[unknowns[c] for c in cols])
         sub_jac = ca.jacobian(rows, sub_unknowns)
+        if ca.depends_on(sub_jac, sub_unknowns):
+            raise _nonlinear(where, ", ".join(names[c] for c in cols))
         if ca.sum1(ca.sum2(ca.SX(sub_jac.sparsity(), 1))).is_zero() or len(pending) != len(cols):
             raise ExportError(f"{where}: the equations are singular in {names}")
         rest = ca.substitute(rows, sub_unknowns, ca.SX.zeros(len(cols)))
@@ -413,6 +414,13 @@ def _solve_linear(residual: ca.SX, unknowns: ca.SX, where: str, *, names: list[s
     if n and ca.depends_on(result, unknowns):
         raise ExportError(f"{where}: could not make the equations explicit in {names}")
     return result
+
+
+def _nonlinear(where: str, names: str) -> ExportError:
+    return ExportError(
+        f"{where}: the equations are nonlinear in the derivatives or algebraic variables "
+        f"({names}); only explicit ODE models are supported"
+    )
 
 
 def _substitute_known(expr: ca.SX, unknowns: ca.SX, values: dict[int, ca.SX]) -> ca.SX:
