@@ -1,0 +1,44 @@
+"""The leader's command generator: r(t) = (x, y, z) in m, one time function per axis."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from cosim_formation.blocks.timefunctions import TimeFunction
+from cosim_formation.blocks.units import OUTPUT_UNITS
+from cosim_formation.master.block import Block, Port
+
+
+class CommandGenerator(Block):
+    """Writes the command ``r`` (shape (3,), m) at every communication point.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    axes : sequence of TimeFunction
+        The command along x, y and z (three functions of time, m).
+
+    """
+
+    def __init__(self, name: str, *, axes: Sequence[TimeFunction]) -> None:
+        super().__init__(name, outputs=[Port("r", (3,), OUTPUT_UNITS)])
+        self.axes = tuple(axes)
+        if len(self.axes) != 3:
+            raise ValueError(f"block {name!r}: expected 3 axis functions, got {len(self.axes)}")
+
+    def on_bind(self) -> None:
+        """Cache the output view."""
+        self._r = self.y["r"]
+
+    def output(self, t: float) -> None:
+        """Write r(t), m."""
+        r = self._r
+        for i, axis in enumerate(self.axes):
+            r[i] = axis.value_at(t)
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """The command at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
+        return np.stack([axis.values(t) for axis in self.axes], axis=-1)

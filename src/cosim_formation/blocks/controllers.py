@@ -1,0 +1,133 @@
+"""The sampled controllers: the leader's pole placement and the followers' LQR-PI.
+
+Both are evaluated at every communication point and held over the step (zero-order hold,
+DESIGN.md "Co-simulation rules"):
+
+- :class:`LeaderController`: ``U = -K_L (X - E r)`` (no state);
+- :class:`FollowerController`: paper eq. (21),
+  ``U = -K_I e_y - K_XF (X_F - E d) - K_XL X_L``, with the integrator state advanced by
+  forward Euler over the step, ``e_y(t_k+h) = e_y(t_k) + h (Y_F - Y_L - d)(t_k)``, where
+  X_L and Y_L are the leader's states and outputs as received over the channel.
+
+The gains come from :mod:`cosim_formation.control`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
+from cosim_formation.control.follower import FollowerDesign
+from cosim_formation.control.leader import LeaderDesign
+from cosim_formation.master.block import Block, Port
+
+#: unit of the integrated tracking error e_y
+INTEGRAL_UNITS = ("m.s", "m.s", "m.s")
+
+
+class LeaderController(Block):
+    """Pole-placement tracking of the command: ``U = -K_L (X - E r)``.
+
+    Inputs: ``r`` (3,) command, m; ``x`` (12,) the leader's state. Output: ``U`` (4,).
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    design : LeaderDesign
+        The leader's gain K_L (4x12) and embedding E (12x3).
+
+    """
+
+    def __init__(self, name: str, *, design: LeaderDesign) -> None:
+        super().__init__(name, inputs=[Port("r", (3,), OUTPUT_UNITS),
+                                       Port("x", (12,), STATE_UNITS)],
+                         outputs=[Port("U", (4,), INPUT_UNITS)], feedthrough=["r", "x"])
+        self.K = np.array(design.K, dtype=float)
+        self.KE = self.K @ np.asarray(design.E, dtype=float)
+        self._scratch = np.empty(4)
+
+    def on_bind(self) -> None:
+        """Cache the views."""
+        self._r, self._x, self._U = self.u["r"], self.u["x"], self.y["U"]
+
+    def output(self, t: float) -> None:
+        """Write U at ``t``."""
+        np.dot(self.KE, self._r, out=self._U)
+        np.dot(self.K, self._x, out=self._scratch)
+        self._U -= self._scratch
+
+
+class FollowerController(Block):
+    """LQR-PI follower, paper eq. (21), with its integrator e_y as state.
+
+    Inputs: ``x`` (12,) the follower's own state; ``xl`` (12,) the leader's state and
+    ``yl`` (3,) its outputs, as received; ``d`` (3,) the desired separation, m.
+    Outputs: ``U`` (4,); ``e_y`` (3,) the integrator state, m*s.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    design : FollowerDesign
+        Gains K_I (4x3), K_XF (4x12), K_XL (4x12) and embedding E (12x3).
+
+    """
+
+    def __init__(self, name: str, *, design: FollowerDesign) -> None:
+        super().__init__(
+            name,
+            inputs=[Port("x", (12,), STATE_UNITS), Port("xl", (12,), STATE_UNITS),
+                    Port("yl", (3,), OUTPUT_UNITS), Port("d", (3,), OUTPUT_UNITS)],
+            outputs=[Port("U", (4,), INPUT_UNITS), Port("e_y", (3,), INTEGRAL_UNITS)],
+            feedthrough=["x", "xl", "d"],
+        )
+        self.K_I = np.array(design.K_I, dtype=float)
+        self.K_XF = np.array(design.K_XF, dtype=float)
+        self.K_XL = np.array(design.K_XL, dtype=float)
+        self.K_XFE = self.K_XF @ np.asarray(design.E, dtype=float)
+        self._positions = np.asarray(POSITION_INDEX, dtype=np.intp)
+        self.e_y = np.zeros(3)
+        self._scratch = np.empty(4)
+        self._rate = np.empty(3)
+
+    def on_bind(self) -> None:
+        """Cache the views."""
+        u = self.u
+        self._x, self._xl, self._yl, self._d = u["x"], u["xl"], u["yl"], u["d"]
+        self._U, self._e = self.y["U"], self.y["e_y"]
+
+    def initialize(self, t0: float) -> None:
+        """Start with a zero integrator."""
+        self.e_y = np.zeros(3)
+
+    def output(self, t: float) -> None:
+        """Write U and e_y at ``t``."""
+        U, s = self._U, self._scratch
+        np.dot(self.K_XFE, self._d, out=U)
+        np.dot(self.K_I, self.e_y, out=s)
+        U -= s
+        np.dot(self.K_XF, self._x, out=s)
+        U -= s
+        np.dot(self.K_XL, self._xl, out=s)
+        U -= s
+        self._e[...] = self.e_y
+
+    def update(self, t: float, h: float) -> None:
+        """Advance e_y over ``h`` (s) by forward Euler with the inputs at ``t``."""
+        rate = self._rate
+        np.take(self._x, self._positions, out=rate)
+        rate -= self._yl
+        rate -= self._d
+        rate *= h
+        self.e_y += rate
+
+    def get_state(self) -> Any:
+        """Return a copy of e_y."""
+        return self.e_y.copy()
+
+    def set_state(self, state: Any) -> None:
+        """Restore e_y."""
+        self.e_y = np.array(state, dtype=float).reshape(3)

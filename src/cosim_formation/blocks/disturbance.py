@@ -1,0 +1,103 @@
+"""Disturbances: added to a plant's inputs, or to a plant's position outputs.
+
+:class:`InputDisturbance` sits between a controller and its plant: ``u_out = u_in + d(t)``
+per control channel (u1 in N, u2..u4 in rad/s^2). :class:`OutputDisturbance` sits after the
+plant: it adds ``d(t)`` (m) to the x, y, z entries of the state vector, as the paper does
+for a wind gust ("a step function on the quadcopter's outputs"), and also gives the
+disturbed positions alone. Both have direct feedthrough and no state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from cosim_formation.blocks.timefunctions import TimeFunction
+from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
+from cosim_formation.master.block import Block, Port
+
+
+def _functions(name: str, functions: Sequence[TimeFunction] | None, size: int
+               ) -> tuple[TimeFunction, ...]:
+    if functions is None:
+        return tuple(TimeFunction() for _ in range(size))
+    functions = tuple(functions)
+    if len(functions) != size:
+        raise ValueError(f"block {name!r}: expected {size} time functions, got {len(functions)}")
+    return functions
+
+
+class InputDisturbance(Block):
+    """``u_out = u_in + d(t)``, shape (4,), one time function per control channel.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    channels : sequence of 4 TimeFunction, optional
+        The disturbance on u1 (N), u2, u3, u4 (rad/s^2); zero when omitted.
+
+    """
+
+    def __init__(self, name: str, *, channels: Sequence[TimeFunction] | None = None) -> None:
+        super().__init__(name, inputs=[Port("u_in", (4,), INPUT_UNITS)],
+                         outputs=[Port("u_out", (4,), INPUT_UNITS)], feedthrough=["u_in"])
+        self.channels = _functions(name, channels, 4)
+        self._active = [(i, f) for i, f in enumerate(self.channels) if f.terms]
+
+    def on_bind(self) -> None:
+        """Cache the views."""
+        self._in, self._out = self.u["u_in"], self.y["u_out"]
+
+    def output(self, t: float) -> None:
+        """Write ``u_in + d(t)``."""
+        out = self._out
+        out[...] = self._in
+        for i, function in self._active:
+            out[i] += function.value_at(t)
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """The disturbance d at the times ``t`` (s), shape ``t.shape + (4,)``."""
+        return np.stack([f.values(t) for f in self.channels], axis=-1)
+
+
+class OutputDisturbance(Block):
+    """Adds d(t) (m) to the positions of a state vector; gives the state and the positions.
+
+    Inputs: ``x_in`` (12,) the plant's state. Outputs: ``x_out`` (12,) the state with
+    ``d`` added to x, y, z; ``y_out`` (3,) the disturbed x, y, z.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    axes : sequence of 3 TimeFunction, optional
+        The disturbance on x, y, z (m); zero when omitted.
+
+    """
+
+    def __init__(self, name: str, *, axes: Sequence[TimeFunction] | None = None) -> None:
+        super().__init__(name, inputs=[Port("x_in", (12,), STATE_UNITS)],
+                         outputs=[Port("x_out", (12,), STATE_UNITS),
+                                  Port("y_out", (3,), OUTPUT_UNITS)],
+                         feedthrough=["x_in"])
+        self.axes = _functions(name, axes, 3)
+        self._active = [(POSITION_INDEX[i], f) for i, f in enumerate(self.axes) if f.terms]
+        self._positions = np.asarray(POSITION_INDEX, dtype=np.intp)
+
+    def on_bind(self) -> None:
+        """Cache the views."""
+        self._in, self._x, self._y = self.u["x_in"], self.y["x_out"], self.y["y_out"]
+
+    def output(self, t: float) -> None:
+        """Write the disturbed state and positions."""
+        x = self._x
+        x[...] = self._in
+        for i, function in self._active:
+            x[i] += function.value_at(t)
+        np.take(x, self._positions, out=self._y)
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """The disturbance d at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
+        return np.stack([f.values(t) for f in self.axes], axis=-1)

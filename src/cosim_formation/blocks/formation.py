@@ -1,0 +1,81 @@
+"""The formation geometry: each follower's desired separation from the leader.
+
+The separations switch at given times (paper Figs. 6-7).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from cosim_formation.blocks.timefunctions import TIME_EPS, active
+from cosim_formation.blocks.units import OUTPUT_UNITS
+from cosim_formation.master.block import Block, Port
+
+
+class FormationGeometry(Block):
+    """Writes the separation d_i (shape (3,), m) of each follower from the leader.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    schedule : sequence of (float, mapping of str to array_like)
+        Switching times (s, increasing, the first usually 0) with the separations that
+        hold from then on: follower name -> (x, y, z) in m. Before the first time, and for
+        a follower a switch does not name, the previous separation holds; each follower
+        must be named at the first time.
+
+    Outputs: one port per follower, named after it, shape (3,), m.
+
+    """
+
+    def __init__(self, name: str, *,
+                 schedule: Sequence[tuple[float, Mapping[str, Sequence[float]]]]) -> None:
+        if not schedule:
+            raise ValueError(f"block {name!r}: the schedule is empty")
+        followers = list(schedule[0][1])
+        super().__init__(name, outputs=[Port(f, (3,), OUTPUT_UNITS) for f in followers])
+        times = [float(t) for t, _ in schedule]
+        if any(b <= a for a, b in itertools.pairwise(times)):
+            raise ValueError(f"block {name!r}: switching times must increase strictly")
+        table = np.empty((len(schedule), len(followers), 3))
+        current = {f: np.asarray(schedule[0][1][f], dtype=float) for f in followers}
+        for row, (_, separations) in enumerate(schedule):
+            unknown = set(separations) - set(followers)
+            if unknown:
+                raise ValueError(f"block {name!r}: unknown followers {sorted(unknown)}")
+            for f, value in separations.items():
+                current[f] = np.asarray(value, dtype=float).reshape(3)
+            table[row] = [current[f] for f in followers]
+        self.followers = tuple(followers)
+        self.times = tuple(times)
+        self.table = table
+
+    def on_bind(self) -> None:
+        """Cache the views."""
+        self._views = [self.y[f] for f in self.followers]
+
+    def row(self, t: float) -> int:
+        """Index of the geometry in force at time ``t`` (s)."""
+        row = 0
+        for i, time in enumerate(self.times):
+            if active(t, time):
+                row = i
+        return row
+
+    def output(self, t: float) -> None:
+        """Write the separations in force at ``t``."""
+        current = self.table[self.row(t)]
+        for i, view in enumerate(self._views):
+            view[...] = current[i]
+
+    def values(self, t: np.ndarray, follower: str) -> np.ndarray:
+        """Separation of ``follower`` at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
+        column = self.followers.index(follower)
+        rows = np.zeros(np.shape(t), dtype=np.intp)
+        for i, time in enumerate(self.times):
+            rows = np.where(np.asarray(t) >= time - TIME_EPS, i, rows)
+        return self.table[rows, column]

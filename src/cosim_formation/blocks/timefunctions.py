@@ -1,0 +1,219 @@
+"""Scalar functions of time: steps, pulses, ramps, sines, waypoints, and their sums.
+
+Commands and disturbances are sums of these terms, each with an activation time. A term
+that switches at a time ``start`` is active at every communication point t with
+``t >= start - TIME_EPS``, so a switch placed on a communication point t0 + k*h takes
+effect at that point even when k*h rounds slightly below it.
+
+Every term offers ``value(t)`` for one time (s) and ``values(t)`` for an array of times;
+both give the same numbers.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Tolerance (s) of the comparison of a communication point with a switching time.
+TIME_EPS = 1e-9
+
+
+def active(t: float, start: float) -> bool:
+    """Tell whether a switch at ``start`` (s) has happened at time ``t`` (s)."""
+    return t >= start - TIME_EPS
+
+
+def _active(t: np.ndarray, start: float) -> np.ndarray:
+    return t >= start - TIME_EPS
+
+
+@dataclass(frozen=True)
+class Step:
+    """``value`` from ``start`` on; a pulse when ``duration`` is given.
+
+    Parameters
+    ----------
+    value : float
+        Height of the step, in the unit of the signal.
+    start : float
+        Activation time, s.
+    duration : float or None
+        Length of the pulse, s (the value is back to zero from ``start + duration``).
+
+    """
+
+    value: float
+    start: float = 0.0
+    duration: float | None = None
+
+    def value_at(self, t: float) -> float:
+        """Value at time ``t`` (s)."""
+        if not active(t, self.start):
+            return 0.0
+        if self.duration is not None and active(t, self.start + self.duration):
+            return 0.0
+        return self.value
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """Values at the times ``t`` (s), shape of ``t``."""
+        on = _active(t, self.start)
+        if self.duration is not None:
+            on &= ~_active(t, self.start + self.duration)
+        return np.where(on, self.value, 0.0)
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """``slope * (t - start)`` from ``start`` on, held from ``stop`` on.
+
+    Parameters
+    ----------
+    slope : float
+        Rate, unit of the signal per second.
+    start : float
+        Activation time, s.
+    stop : float or None
+        Time from which the ramp holds its value, s; never when None.
+
+    """
+
+    slope: float
+    start: float = 0.0
+    stop: float | None = None
+
+    def value_at(self, t: float) -> float:
+        """Value at time ``t`` (s)."""
+        if not active(t, self.start):
+            return 0.0
+        end = t if self.stop is None else min(t, self.stop)
+        return self.slope * (end - self.start)
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """Values at the times ``t`` (s), shape of ``t``."""
+        end = t if self.stop is None else np.minimum(t, self.stop)
+        return np.where(_active(t, self.start), self.slope * (end - self.start), 0.0)
+
+
+@dataclass(frozen=True)
+class Sine:
+    """``bias + amplitude * sin(omega * (t - start) + phase)`` from ``start`` on.
+
+    Parameters
+    ----------
+    amplitude : float
+        Amplitude, unit of the signal.
+    omega : float
+        Angular frequency, rad/s.
+    phase : float
+        Phase at ``start``, rad.
+    bias : float
+        Offset added while active, unit of the signal.
+    start : float
+        Activation time, s.
+
+    """
+
+    amplitude: float
+    omega: float
+    phase: float = 0.0
+    bias: float = 0.0
+    start: float = 0.0
+
+    def value_at(self, t: float) -> float:
+        """Value at time ``t`` (s)."""
+        if not active(t, self.start):
+            return 0.0
+        return self.bias + self.amplitude * math.sin(self.omega * (t - self.start) + self.phase)
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """Values at the times ``t`` (s), shape of ``t``."""
+        wave = self.bias + self.amplitude * np.sin(self.omega * (t - self.start) + self.phase)
+        return np.where(_active(t, self.start), wave, 0.0)
+
+
+@dataclass(frozen=True)
+class Waypoints:
+    """Piecewise-linear through ``(times[i], points[i])``, held before and after.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Strictly increasing times, s, at least one.
+    points : sequence of float
+        Values at those times, unit of the signal.
+
+    """
+
+    times: tuple[float, ...]
+    points: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "times", tuple(float(v) for v in self.times))
+        object.__setattr__(self, "points", tuple(float(v) for v in self.points))
+        if not self.times or len(self.times) != len(self.points):
+            raise ValueError("waypoints: times and points need the same length >= 1")
+        if any(b <= a for a, b in itertools.pairwise(self.times)):
+            raise ValueError("waypoints: times must increase strictly")
+
+    def value_at(self, t: float) -> float:
+        """Value at time ``t`` (s)."""
+        return float(np.interp(t, self.times, self.points))
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """Values at the times ``t`` (s), shape of ``t``."""
+        return np.interp(t, self.times, self.points)
+
+
+Term = Step | Ramp | Sine | Waypoints
+
+
+@dataclass(frozen=True)
+class TimeFunction:
+    """A sum of terms; zero when there is none.
+
+    Parameters
+    ----------
+    terms : sequence of Step, Ramp, Sine or Waypoints
+        The terms, added.
+
+    """
+
+    terms: tuple[Term, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "terms", tuple(self.terms))
+
+    def value_at(self, t: float) -> float:
+        """Value at time ``t`` (s)."""
+        total = 0.0
+        for term in self.terms:
+            total += term.value_at(t)
+        return total
+
+    def values(self, t: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Values at the times ``t`` (s), shape of ``t``."""
+        t = np.asarray(t, dtype=float)
+        total = np.zeros_like(t)
+        for term in self.terms:
+            total = total + term.values(t)
+        return total
+
+    def switch_times(self) -> tuple[float, ...]:
+        """Times at which a term switches on or off, s, sorted."""
+        times: set[float] = set()
+        for term in self.terms:
+            if isinstance(term, Waypoints):
+                times.update(term.times)
+                continue
+            times.add(term.start)
+            end = getattr(term, "duration", None)
+            if end is not None:
+                times.add(term.start + end)
+            stop = getattr(term, "stop", None)
+            if stop is not None:
+                times.add(stop)
+        return tuple(sorted(times))
