@@ -33,6 +33,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "cosim_formation.fmu.cli",
         "inspect, validate or simulate any FMI 2.0 / 3.0 Co-Simulation FMU",
     ),
+    "run": ("cosim_formation.scenario.cli", "fly a formation scenario, write results and figures"),
 }
 
 

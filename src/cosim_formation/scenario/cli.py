@@ -1,0 +1,51 @@
+"""``cosim-formation run SCENARIO [--out DIR]``: fly a scenario, write results and figures."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from cosim_formation.errors import SimulationError
+from cosim_formation.scenario.loader import load_scenario
+from cosim_formation.scenario.run import run_scenario
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``run``."""
+    parser.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default: results/<scenario name>)")
+    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
+                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
+                             "and the source tree's fmus/)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load, fly and write; raise SimulationError after writing a run that stopped early."""
+    loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
+    out = args.out if args.out is not None else Path("results") / args.scenario.stem
+    outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress)
+    summary = outcome.summary
+    if not outcome.complete:
+        raise SimulationError(
+            f"{args.scenario}: the run stopped at t = {summary['time_reached']} s: "
+            f"{outcome.error}\nthe results up to the failure are in {out} "
+            "(summary.json says complete: false)")
+    lines = [f"{args.scenario}: {summary['steps']} steps in {summary['wall_time']:.3g} s "
+             f"({summary['real_time_factor']:.3g} x real time); results in {out}"]
+    for name, metrics in summary["followers"].items():
+        rms, peak = metrics["rms_after_settle"], metrics["max_after_settle"]
+        if rms is None:
+            lines.append(f"  {name}: the run ended before the settle time")
+            continue
+        lines.append(f"  {name}: formation error after {summary['settle_time']:g} s: "
+                     f"RMS {rms:.4g} m, max {peak:.4g} m, final "
+                     f"{metrics['final_error_norm']:.4g} m")
+    if summary["min_distance"] is not None:
+        md = summary["min_distance"]
+        lines.append(f"  closest approach: {md['distance']:.4g} m ({' - '.join(md['pair'])}, "
+                     f"t = {md['time']:g} s)")
+    sys.stdout.write("\n".join(lines) + "\n")
+    return 0

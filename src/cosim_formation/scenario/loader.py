@@ -1,0 +1,278 @@
+"""Load a scenario file: read the TOML, validate it whole, find the plant FMUs.
+
+Every problem is reported at once, one per line, each naming the file, the key (written
+``vehicles[0].mass``) and what is allowed; see :class:`~cosim_formation.errors.ScenarioError`.
+Plant FMU paths are looked up relative to the scenario file, then in the FMU folders
+given (by default ``./fmus`` and the ``fmus/`` folder of this source tree).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tomllib
+import types
+import typing
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from cosim_formation.errors import ScenarioError
+from cosim_formation.scenario.schema import Scenario
+
+#: the discriminator values of the command terms (they appear in pydantic's error paths)
+_TAGS = frozenset({"step", "ramp", "sine", "waypoints"})
+_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_TYPE_WORDS = frozenset({"float", "int", "str", "bool", "list", "dict", "none", "tuple"})
+_EXPECTED = {
+    "float_type": "expected a number", "float_parsing": "expected a number",
+    "int_type": "expected a whole number", "int_from_float": "expected a whole number",
+    "string_type": "expected a string", "list_type": "expected a list",
+    "dict_type": "expected a table", "model_type": "expected a table",
+    "model_attributes_type": "expected a table", "bool_type": "expected true or false",
+    "finite_number": "expected a finite number",
+    "union_tag_not_found": "expected a table with kind = 'step', 'ramp', 'sine' or "
+                           "'waypoints'",
+}
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A validated scenario and where its files are.
+
+    Attributes
+    ----------
+    path : Path
+        The scenario file.
+    scenario : Scenario
+        The validated content.
+    plants : dict of str to Path
+        Each vehicle's plant FMU, resolved.
+
+    """
+
+    path: Path
+    scenario: Scenario
+    plants: dict[str, Path] = field(default_factory=dict)
+
+
+def default_fmu_dirs() -> list[Path]:
+    """``./fmus`` and the ``fmus/`` folder of this source tree."""
+    return [Path.cwd() / "fmus", Path(__file__).resolve().parents[3] / "fmus"]
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Read and parse a TOML file.
+
+    Raises
+    ------
+    ScenarioError
+        When the file cannot be read, is not UTF-8 or is not valid TOML.
+
+    """
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read the file ({exc.strerror or exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file ({exc.reason} at byte "
+                            f"{exc.start})") from exc
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+    except (RecursionError, ValueError) as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+
+
+def load_scenario(path: str | os.PathLike[str], *,
+                  fmu_dirs: Sequence[str | os.PathLike[str]] | None = None) -> LoadedScenario:
+    """Read, validate and resolve a scenario file.
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML scenario file.
+    fmu_dirs : sequence of path-like, optional
+        Folders searched for plant FMUs after the scenario's own folder;
+        :func:`default_fmu_dirs` when omitted.
+
+    Returns
+    -------
+    LoadedScenario
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem, each with the file, the key and what is allowed.
+
+    """
+    path = Path(path)
+    data = read_toml(path)
+    scenario = validate(data, source=str(path))
+    dirs = default_fmu_dirs() if fmu_dirs is None else [Path(d) for d in fmu_dirs]
+    plants, problems = {}, []
+    for i, vehicle in enumerate(scenario.vehicles):
+        found = find_plant(vehicle.plant, base=path.parent, fmu_dirs=dirs)
+        if found is None:
+            places = [str(path.parent), *map(str, dirs)]
+            problems.append(f"vehicles[{i}].plant: no FMU file {vehicle.plant!r} "
+                            f"(looked in {places}; build ours with "
+                            "'cosim-formation build-fmus --out fmus')")
+        else:
+            plants[vehicle.name] = found
+    if problems:
+        raise _error(str(path), problems)
+    return LoadedScenario(path=path, scenario=scenario, plants=plants)
+
+
+def find_plant(name: str, *, base: Path, fmu_dirs: Sequence[Path]) -> Path | None:
+    """Find an FMU file; None when there is none.
+
+    It is looked for as given (absolute, or relative to ``base``), then by its file name
+    in each of ``fmu_dirs``.
+    """
+    given = Path(name)
+    candidates = [given] if given.is_absolute() else [base / given]
+    candidates += [Path(d) / given.name for d in fmu_dirs]
+    for candidate in candidates:
+        try:
+            if candidate.is_file():
+                return candidate.resolve()
+        except OSError:
+            continue
+    return None
+
+
+def validate(data: Any, *, source: str) -> Scenario:
+    """Validate parsed TOML against the schema.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem found.
+
+    """
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise _error(source, _messages(exc)) from None
+
+
+def _error(source: str, problems: list[str]) -> ScenarioError:
+    if len(problems) == 1:
+        return ScenarioError(f"{source}: {problems[0]}")
+    lines = "\n".join(f"  {source}: {p}" for p in problems)
+    return ScenarioError(f"{source}: {len(problems)} problems:\n{lines}")
+
+
+# --- turning pydantic's errors into the file's keys -----------------------------------
+def _clean(loc: tuple[Any, ...]) -> tuple[Any, ...]:
+    """Drop union tags and cut at pydantic's union-member descriptors."""
+    kept: list[Any] = []
+    for part in loc:
+        if isinstance(part, int):
+            kept.append(part)
+            continue
+        part = str(part)
+        if part in _TAGS and kept and isinstance(kept[-1], int):
+            continue
+        if not _KEY.match(part) or part in _TYPE_WORDS:
+            break
+        kept.append(part)
+    return tuple(kept)
+
+
+def key_name(loc: tuple[Any, ...]) -> str:
+    """``("vehicles", 0, "mass")`` -> ``"vehicles[0].mass"``."""
+    text = ""
+    for part in loc:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text or "(top level)"
+
+
+def _messages(exc: ValidationError) -> list[str]:
+    merged: dict[tuple[Any, ...], list[str]] = {}
+    for err in exc.errors(include_url=False):
+        loc = _clean(tuple(err["loc"]))
+        merged.setdefault(loc, [])
+        text = _message(err, loc)
+        for line in text.split("\n"):
+            if line not in merged[loc]:
+                merged[loc].append(line)
+    problems = []
+    for loc, texts in merged.items():
+        if len(texts) > 1 and all(t.startswith("expected") for t in texts):
+            problems.append(f"{key_name(loc)}: " + ", or ".join(texts))
+            continue
+        # the checks across tables (at the top level) name their keys themselves
+        problems.extend(f"{key_name(loc)}: {t}" if loc else t for t in texts)
+    return problems
+
+
+def _found(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _message(err: dict[str, Any], loc: tuple[Any, ...]) -> str:
+    kind = err["type"]
+    if kind == "missing":
+        return "required key is missing"
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(loc[:-1])
+        where = f" (allowed: {', '.join(allowed)})" if allowed else ""
+        return f"unknown key{where}"
+    if kind in _EXPECTED:
+        return f"{_EXPECTED[kind]}, found {_found(err.get('input'))}"
+    if kind == "string_pattern_mismatch":
+        return ("expected a name of letters and digits, starting with a letter (single '_' "
+                f"between parts allowed), found {_found(err.get('input'))}")
+    message = str(err["msg"])
+    if kind == "value_error":
+        return message.removeprefix("Value error, ")
+    if "input" in err and kind not in ("union_tag_invalid", "literal_error"):
+        return f"{message}, found {_found(err['input'])}"
+    return message.replace("Input should be", "expected")
+
+
+def _unwrap(tp: Any) -> list[Any]:
+    """The concrete alternatives of an annotation (Annotated and unions removed)."""
+    origin = typing.get_origin(tp)
+    if origin is typing.Annotated:
+        return _unwrap(typing.get_args(tp)[0])
+    if origin in (typing.Union, types.UnionType):
+        return [alt for arg in typing.get_args(tp) for alt in _unwrap(arg)]
+    return [tp]
+
+
+def _allowed_keys(loc: tuple[Any, ...]) -> list[str]:
+    """The keys allowed in the table at ``loc`` (empty when it cannot be told)."""
+    current: list[Any] = [Scenario]
+    for part in loc:
+        following: list[Any] = []
+        for tp in current:
+            for alt in _unwrap(tp):
+                following += _child(alt, part)
+        current = following
+    models = [alt for tp in current for alt in _unwrap(tp)
+              if isinstance(alt, type) and issubclass(alt, BaseModel)]
+    keys: list[str] = []
+    for model in models:
+        keys += [k for k in model.model_fields if k not in keys]
+    return keys
+
+
+def _child(tp: Any, part: Any) -> list[Any]:
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        info = tp.model_fields.get(part) if isinstance(part, str) else None
+        return [] if info is None else [info.annotation]
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is list and isinstance(part, int):
+        return [args[0]]
+    if origin is dict and isinstance(part, str):
+        return [args[1]]
+    return []

@@ -1,0 +1,417 @@
+"""The scenario schema: what a formation flight is made of, validated whole (pydantic v2).
+
+Every table forbids unknown keys and every value has a strict type (a number is a TOML
+integer or float, never a string or a boolean; NaN and infinity are refused). Units are SI
+throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``):
+
+- ``[[vehicles]]``: ``name``, ``role`` (``"leader"`` / ``"follower"``), ``plant`` (an FMU
+  file), ``mass`` (kg), ``position`` (initial x, y, z, m), optional ``parameters`` (start
+  values of other FMU variables) and ``tolerance`` (the FMU's integrator tolerance);
+- ``[command]``: ``x``, ``y``, ``z``: lists of terms added together, each a table with
+  ``kind`` = ``"step"`` (value, start, duration), ``"ramp"`` (slope, start, stop),
+  ``"sine"`` (amplitude, omega, phase, bias, start) or ``"waypoints"`` (times, points);
+- ``[formation]``: ``separation`` (follower -> [x, y, z] from the leader, m) and
+  ``[[formation.switches]]`` (``time``, ``separation`` of the followers that change);
+- ``[[disturbances.input]]`` (``vehicle``, ``value`` per channel u1..u4, ``start``,
+  optional ``duration``) and ``[[disturbances.output]]`` (``vehicle``, ``value`` on x, y, z
+  in m, ``start``, optional ``duration``); a start or duration is one number or one per
+  channel / axis;
+- ``[[links]]``: ``sender``, ``receiver``, ``delay_states``, ``delay_outputs`` (s),
+  ``down`` (windows ``{start, end}``; no end: down to the end), ``loss`` (probability),
+  ``rate`` (Hz; every step when omitted); ``[channel]``: ``relay`` (``"newest"``/``"none"``);
+- ``[design]``: ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``, ``follower_mass``
+  (the keys of ``cosim-formation analyze``; the paper's design when omitted; the design
+  masses default to each vehicle's mass);
+- ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
+  (``vehicle.signal`` names for timeseries.csv; all when omitted);
+- ``[report]``: ``settle_time`` (s; the formation error statistics start there).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+#: largest number of steps a run may have
+MAX_STEPS = 10_000_000
+#: relative tolerance of "a whole number of steps"
+WHOLE_STEPS = 1e-9
+
+Name = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*$", max_length=40)]
+Number = float
+NonNegative = Annotated[float, Field(ge=0.0)]
+Positive = Annotated[float, Field(gt=0.0)]
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Vec4 = Annotated[list[float], Field(min_length=4, max_length=4)]
+
+#: signals of every vehicle in timeseries.csv (``vehicle.signal``)
+STATE_SIGNALS = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi",
+                 "dphi")
+COMMON_SIGNALS = (*STATE_SIGNALS, "plant_x", "plant_y", "plant_z", "u1", "u2", "u3", "u4",
+                  "pwm1", "pwm2", "pwm3", "pwm4")
+LEADER_SIGNALS = (*COMMON_SIGNALS, "r_x", "r_y", "r_z")
+FOLLOWER_SIGNALS = (*COMMON_SIGNALS, "d_x", "d_y", "d_z", "e_x", "e_y", "e_z",
+                    "leader_x", "leader_y", "leader_z", "age_states", "age_outputs")
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False,
+                              frozen=True)
+
+
+# --- vehicles -------------------------------------------------------------------------
+class Vehicle(_Table):
+    """One quadcopter: its plant FMU, mass and initial position."""
+
+    name: Name
+    role: Literal["leader", "follower"]
+    plant: Annotated[str, Field(min_length=1)]
+    mass: Positive
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    parameters: dict[Name, Number] = Field(default_factory=dict)
+    tolerance: Positive | None = None
+
+
+# --- command terms --------------------------------------------------------------------
+class StepTerm(_Table):
+    """``value`` from ``start`` on (a pulse of ``duration`` s when given)."""
+
+    kind: Literal["step"]
+    value: Number
+    start: NonNegative = 0.0
+    duration: Positive | None = None
+
+
+class RampTerm(_Table):
+    """``slope * (t - start)`` from ``start`` on, held from ``stop`` on."""
+
+    kind: Literal["ramp"]
+    slope: Number
+    start: NonNegative = 0.0
+    stop: NonNegative | None = None
+
+    @model_validator(mode="after")
+    def _stop_after_start(self) -> RampTerm:
+        if self.stop is not None and self.stop <= self.start:
+            raise ValueError(f"stop ({self.stop}) must be after start ({self.start})")
+        return self
+
+
+class SineTerm(_Table):
+    """``bias + amplitude * sin(omega (t - start) + phase)`` from ``start`` on."""
+
+    kind: Literal["sine"]
+    amplitude: Number
+    omega: NonNegative
+    phase: Number = 0.0
+    bias: Number = 0.0
+    start: NonNegative = 0.0
+
+
+class WaypointsTerm(_Table):
+    """Piecewise-linear through (times[i], points[i]), held before and after."""
+
+    kind: Literal["waypoints"]
+    times: Annotated[list[NonNegative], Field(min_length=1)]
+    points: Annotated[list[Number], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _same_length_increasing(self) -> WaypointsTerm:
+        if len(self.times) != len(self.points):
+            raise ValueError(f"times ({len(self.times)}) and points ({len(self.points)}) "
+                             "must have the same length")
+        if any(b <= a for a, b in itertools.pairwise(self.times)):
+            raise ValueError("times must increase strictly")
+        return self
+
+
+Term = Annotated[StepTerm | RampTerm | SineTerm | WaypointsTerm, Field(discriminator="kind")]
+
+
+class Command(_Table):
+    """The leader's command along each axis: a sum of terms (zero when empty)."""
+
+    x: list[Term] = Field(default_factory=list)
+    y: list[Term] = Field(default_factory=list)
+    z: list[Term] = Field(default_factory=list)
+
+
+# --- formation ------------------------------------------------------------------------
+class Switch(_Table):
+    """From ``time`` on, the followers named in ``separation`` take new separations."""
+
+    time: Positive
+    separation: dict[Name, Vec3]
+
+
+class Formation(_Table):
+    """Separation of each follower from the leader (m), and switches of the geometry."""
+
+    separation: dict[Name, Vec3] = Field(default_factory=dict)
+    switches: list[Switch] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _increasing(self) -> Formation:
+        times = [s.time for s in self.switches]
+        if any(b <= a for a, b in itertools.pairwise(times)):
+            raise ValueError(f"switch times must increase strictly, got {times}")
+        return self
+
+
+# --- disturbances ---------------------------------------------------------------------
+class InputDisturbance(_Table):
+    """Added to the plant inputs u1 (N), u2, u3, u4 (rad/s^2) from ``start`` on."""
+
+    vehicle: Name
+    value: Vec4
+    start: NonNegative | Annotated[list[NonNegative], Field(min_length=4, max_length=4)] = 0.0
+    duration: Positive | Annotated[list[Positive], Field(min_length=4, max_length=4)] | None \
+        = None
+
+
+class OutputDisturbance(_Table):
+    """Added to the position outputs x, y, z (m) from ``start`` on: a step, or a pulse."""
+
+    vehicle: Name
+    value: Vec3
+    start: NonNegative | Annotated[list[NonNegative], Field(min_length=3, max_length=3)] = 0.0
+    duration: Positive | Annotated[list[Positive], Field(min_length=3, max_length=3)] | None \
+        = None
+
+
+class Disturbances(_Table):
+    """Input and output disturbances (any number of each; they add up)."""
+
+    input: list[InputDisturbance] = Field(default_factory=list)
+    output: list[OutputDisturbance] = Field(default_factory=list)
+
+
+# --- communication --------------------------------------------------------------------
+class Window(_Table):
+    """A time window [start, end) in s; no end: until the end of the run."""
+
+    start: NonNegative
+    end: Positive | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Window:
+        if self.end is not None and self.end <= self.start:
+            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
+        return self
+
+
+class LinkSpec(_Table):
+    """A directed link: the sender's states and outputs reach the receiver."""
+
+    sender: Name
+    receiver: Name
+    delay_states: NonNegative = 0.0
+    delay_outputs: NonNegative = 0.0
+    down: list[Window] = Field(default_factory=list)
+    loss: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
+    rate: Positive | None = None
+
+
+class ChannelOptions(_Table):
+    """How the channel relays a vehicle's data."""
+
+    relay: Literal["newest", "none"] = "newest"
+
+
+# --- design, simulation, report -------------------------------------------------------
+Pole = Number | Annotated[list[Number], Field(min_length=2, max_length=2)]
+
+
+class Design(_Table):
+    """Controller design; the paper's (Appendix) for every key left out."""
+
+    leader_poles: Annotated[list[Pole], Field(min_length=12, max_length=12)] | None = None
+    Q: list[Number] | list[list[Number]] | None = None
+    R: list[Number] | list[list[Number]] | None = None
+    g: Positive = 9.81
+    leader_mass: Positive | None = None
+    follower_mass: Positive | None = None
+
+
+class Simulation(_Table):
+    """Fixed step, stop time, seed of the random generators, signals to write."""
+
+    step: Positive = 0.01
+    stop_time: Positive
+    seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
+    record: list[str] | None = None
+
+
+class Report(_Table):
+    """Options of the summary."""
+
+    settle_time: NonNegative = 20.0
+
+
+class Scenario(_Table):
+    """A whole formation flight."""
+
+    title: str = ""
+    description: str = ""
+    vehicles: Annotated[list[Vehicle], Field(min_length=1)]
+    command: Command = Field(default_factory=Command)
+    formation: Formation = Field(default_factory=Formation)
+    disturbances: Disturbances = Field(default_factory=Disturbances)
+    links: list[LinkSpec] = Field(default_factory=list)
+    channel: ChannelOptions = Field(default_factory=ChannelOptions)
+    design: Design = Field(default_factory=Design)
+    simulation: Simulation
+    report: Report = Field(default_factory=Report)
+
+    @property
+    def leader(self) -> Vehicle:
+        """The one vehicle with role leader."""
+        return next(v for v in self.vehicles if v.role == "leader")
+
+    @property
+    def followers(self) -> list[Vehicle]:
+        """The vehicles with role follower, in file order."""
+        return [v for v in self.vehicles if v.role == "follower"]
+
+    @property
+    def steps(self) -> int:
+        """Number of steps of the run."""
+        return round(self.simulation.stop_time / self.simulation.step)
+
+    def vehicle(self, name: str) -> Vehicle:
+        """The vehicle called ``name``."""
+        return next(v for v in self.vehicles if v.name == name)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        problems = [*self._vehicle_problems(), *self._formation_problems(),
+                    *self._disturbance_problems(), *self._link_problems(),
+                    *self._simulation_problems()]
+        if problems:
+            raise ValueError("\n".join(problems))
+        return self
+
+    def _vehicle_problems(self) -> list[str]:
+        names = [v.name for v in self.vehicles]
+        problems = [f"vehicles: name {n!r} is used twice" for n in sorted(set(names))
+                    if names.count(n) > 1]
+        leaders = [v.name for v in self.vehicles if v.role == "leader"]
+        if len(leaders) != 1:
+            problems.append(f"vehicles: exactly one must have role 'leader', found {leaders}")
+        return problems
+
+    def _known(self, name: str) -> bool:
+        return any(v.name == name for v in self.vehicles)
+
+    def _formation_problems(self) -> list[str]:
+        followers = {v.name for v in self.vehicles if v.role == "follower"}
+        given = set(self.formation.separation)
+        problems = []
+        if followers - given:
+            problems.append(f"formation.separation: missing followers "
+                            f"{sorted(followers - given)} (followers: {sorted(followers)})")
+        if given - followers:
+            problems.append(f"formation.separation: {sorted(given - followers)} are not "
+                            f"followers (allowed: {sorted(followers)})")
+        for i, switch in enumerate(self.formation.switches):
+            unknown = set(switch.separation) - followers
+            if unknown:
+                problems.append(f"formation.switches[{i}].separation: {sorted(unknown)} are "
+                                f"not followers (allowed: {sorted(followers)})")
+        return problems
+
+    def _disturbance_problems(self) -> list[str]:
+        problems = []
+        for kind in ("input", "output"):
+            for i, item in enumerate(getattr(self.disturbances, kind)):
+                if not self._known(item.vehicle):
+                    problems.append(f"disturbances.{kind}[{i}].vehicle: unknown vehicle "
+                                    f"{item.vehicle!r} (vehicles: "
+                                    f"{[v.name for v in self.vehicles]})")
+        return problems
+
+    def _link_problems(self) -> list[str]:
+        problems = []
+        names = [v.name for v in self.vehicles]
+        seen = set()
+        for i, link in enumerate(self.links):
+            for end in ("sender", "receiver"):
+                if not self._known(getattr(link, end)):
+                    problems.append(f"links[{i}].{end}: unknown vehicle "
+                                    f"{getattr(link, end)!r} (vehicles: {names})")
+            if link.sender == link.receiver:
+                problems.append(f"links[{i}]: sender and receiver are both {link.sender!r}")
+            pair = (link.sender, link.receiver)
+            if pair in seen:
+                problems.append(f"links[{i}]: a second link {link.sender} -> {link.receiver}")
+            seen.add(pair)
+        if problems or not any(v.role == "leader" for v in self.vehicles):
+            return problems
+        reach = self._reachable_from_leader()
+        for f in self.followers:
+            if f.name not in reach:
+                problems.append(f"links: no link brings the leader's data to {f.name!r} "
+                                f"(add a link with sender = {self.leader.name!r} and "
+                                f"receiver = {f.name!r})")
+        return problems
+
+    def _reachable_from_leader(self) -> set[str]:
+        leader = self.leader.name
+        direct = {k.receiver for k in self.links if k.sender == leader}
+        if self.channel.relay == "none":
+            return direct
+        reach, frontier = set(direct), list(direct)
+        while frontier:
+            node = frontier.pop()
+            for k in self.links:
+                if k.sender == node and k.receiver not in reach and k.receiver != leader:
+                    reach.add(k.receiver)
+                    frontier.append(k.receiver)
+        return reach
+
+    def _simulation_problems(self) -> list[str]:
+        sim = self.simulation
+        problems = []
+        span = sim.stop_time / sim.step
+        if abs(span - round(span)) > WHOLE_STEPS * max(1.0, span):
+            problems.append(
+                f"simulation.stop_time: {sim.stop_time} s is not a whole number of steps "
+                f"of {sim.step} s (allowed: a multiple of simulation.step, e.g. "
+                f"{max(1, round(span)) * sim.step:.10g})")
+        elif span > MAX_STEPS:
+            problems.append(f"simulation.stop_time: {round(span)} steps; at most {MAX_STEPS}")
+        for i, link in enumerate(self.links):
+            for key in ("delay_states", "delay_outputs"):
+                if getattr(link, key) > sim.stop_time:
+                    problems.append(f"links[{i}].{key}: {getattr(link, key)} s is longer "
+                                    f"than the run (allowed: 0 to {sim.stop_time} s)")
+            if link.rate is not None:
+                period = 1.0 / (link.rate * sim.step)
+                if period < 1.0 - WHOLE_STEPS or abs(period - round(period)) > \
+                        WHOLE_STEPS * max(1.0, period) or not math.isfinite(period):
+                    problems.append(
+                        f"links[{i}].rate: {link.rate} Hz is not 1 / (a whole number of steps "
+                        f"of {sim.step} s) (allowed: {1.0 / sim.step:.10g} Hz divided by a "
+                        "whole number)")
+        problems += self._record_problems()
+        return problems
+
+    def _record_problems(self) -> list[str]:
+        if self.simulation.record is None:
+            return []
+        roles = {v.name: v.role for v in self.vehicles}
+        problems = []
+        for i, name in enumerate(self.simulation.record):
+            vehicle, _, signal = name.partition(".")
+            if vehicle not in roles:
+                problems.append(f"simulation.record[{i}]: {name!r} names no vehicle "
+                                f"(allowed: vehicle.signal with vehicles {list(roles)})")
+                continue
+            allowed = LEADER_SIGNALS if roles[vehicle] == "leader" else FOLLOWER_SIGNALS
+            if signal not in allowed:
+                problems.append(f"simulation.record[{i}]: {vehicle!r} has no signal "
+                                f"{signal!r} (allowed: {', '.join(allowed)})")
+        return problems
