@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from cosim_formation.errors import ExportError
+from cosim_formation.export.build3 import build_fmu3
 from cosim_formation.export.codegen import write_model_code
 from cosim_formation.export.frontend import ParsedLibrary, flatten_model, parse_library
 from cosim_formation.export.manifest import write_manifest
@@ -89,6 +90,7 @@ def build_fmus(
     out_dir: Path,
     models: Sequence[str] | None = None,
     modelica_dir: Path | None = None,
+    fmi_version: int = 2,
 ) -> dict[str, Path]:
     """Export Modelica models to FMUs in ``out_dir`` and describe them in its README.md.
 
@@ -100,6 +102,9 @@ def build_fmus(
         Model names, short (``Nonlinear``) or full; every plant model by default.
     modelica_dir : Path, optional
         Folder with the Modelica package; :func:`default_modelica_dir` by default.
+    fmi_version : int
+        2 (FMI 2.0, the default) or 3 (FMI 3.0); both with Co-Simulation and Model
+        Exchange from the same generated model code.
 
     Returns
     -------
@@ -113,12 +118,15 @@ def build_fmus(
         the failure stay; the failing one is not written.
 
     """
+    if fmi_version not in (2, 3):
+        raise ExportError(f"FMI version must be 2 or 3, got {fmi_version!r}")
+    build = build_fmu if fmi_version == 2 else build_fmu3
     library = parse_library(modelica_dir or default_modelica_dir())
     tools = ToolVersions.installed()
     out_dir = Path(out_dir)
     written: dict[str, Path] = {}
     for name in resolve_models(library, models):
-        path = build_fmu(library, name, out_dir=out_dir, tools=tools)
+        path = build(library, name, out_dir=out_dir, tools=tools)
         written[path.stem] = path
     write_manifest(out_dir)
     return written

@@ -6,16 +6,22 @@ import argparse
 import time
 from pathlib import Path
 
+#: default folder of the FMUs per FMI version, so that FMI 2.0 and 3.0 FMUs can coexist
+DEFAULT_OUT = {2: Path("fmus"), 3: Path("fmus") / "fmi3"}
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``build-fmus``."""
-    parser.add_argument("--out", type=Path, default=Path("fmus"), metavar="DIR",
-                        help="folder of the FMUs (default: fmus)")
+    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
+                        help="folder of the FMUs (default: fmus for FMI 2.0, fmus/fmi3 for "
+                        "FMI 3.0)")
     parser.add_argument("--model", action="append", dest="models", metavar="NAME",
                         help="model to export, e.g. Nonlinear (repeatable; default: all "
                         "models of QuadcopterFormation.Plants)")
     parser.add_argument("--modelica", type=Path, default=None, metavar="DIR",
                         help="folder with the Modelica package (default: ./modelica)")
+    parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                        help="FMI version of the FMUs (default: 2)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -23,7 +29,9 @@ def run(args: argparse.Namespace) -> int:
     from cosim_formation.export.build import build_fmus
 
     start = time.perf_counter()
-    written = build_fmus(out_dir=args.out, models=args.models, modelica_dir=args.modelica)
+    out = args.out if args.out is not None else DEFAULT_OUT[args.fmi_version]
+    written = build_fmus(out_dir=out, models=args.models, modelica_dir=args.modelica,
+                         fmi_version=args.fmi_version)
     for identifier, path in written.items():
         print(f"{identifier}: {path}")
     print(f"built {len(written)} FMU(s) in {time.perf_counter() - start:.1f} s")

@@ -22,12 +22,12 @@ _HEADER = """\
 # FMUs
 
 Built by `cosim-formation build-fmus` from the Modelica package in `modelica/`; this file
-is written by the same command. Each FMU is FMI 2.0 with Co-Simulation (an embedded
+is written by the same command. Each FMU is FMI {fmi_version} with Co-Simulation (an embedded
 adaptive Dormand-Prince 5(4) integrator; parameter `tolerance`) and Model Exchange, the
 binary for the platform that built it and the C sources for any other platform.
 
 The FMU files themselves are not kept in version control: build them with
-`cosim-formation build-fmus`. Rebuilding with the same tools gives the same
+`cosim-formation build-fmus{option}`. Rebuilding with the same tools gives the same
 `modelDescription.xml` and `sources/` (the checksums below; the tests check them); the
 `.fmu` checksum also depends on the C compiler.
 """
@@ -38,6 +38,7 @@ class FMUSummary:
     """What the manifest says of one FMU."""
 
     file: str
+    fmi_version: str
     model_name: str
     description: str
     generation_tool: str
@@ -67,12 +68,13 @@ def summarize(path: Path) -> FMUSummary:
         sources = sources_digest(archive)
     return FMUSummary(
         file=path.name,
+        fmi_version=root.get("fmiVersion", ""),
         model_name=root.get("modelName", ""),
         description=root.get("description", ""),
         generation_tool=root.get("generationTool", ""),
-        guid=root.get("guid", ""),
+        guid=root.get("guid") or root.get("instantiationToken", ""),
         platforms=tuple(platforms),
-        n_variables=len(root.findall("ModelVariables/ScalarVariable")),
+        n_variables=len(root.findall("ModelVariables/*")),
         model_description_sha256=hashlib.sha256(xml).hexdigest(),
         sources_sha256=sources,
         fmu_sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
@@ -81,7 +83,9 @@ def summarize(path: Path) -> FMUSummary:
 
 def manifest_text(summaries: list[FMUSummary]) -> str:
     """The README.md text for these FMUs."""
-    lines = [_HEADER]
+    versions = sorted({s.fmi_version for s in summaries}) or ["2.0"]
+    lines = [_HEADER.format(fmi_version=" or ".join(versions),
+                            option="" if versions == ["2.0"] else " --fmi-version 3")]
     for s in summaries:
         lines += [
             f"## {s.file}",

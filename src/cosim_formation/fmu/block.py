@@ -219,21 +219,22 @@ class FMUBlock(Block):
     def get_state(self) -> bytes:
         """Return a serialised FMU state (needs canSerializeFMUstate)."""
         fmu = self._require_state_support()
-        state = fmu.getFMUstate()
+        v3 = self._slave.version == 3
+        state = fmu.getFMUState() if v3 else fmu.getFMUstate()
         try:
-            return bytes(fmu.serializeFMUstate(state))
+            return bytes(fmu.serializeFMUState(state) if v3 else fmu.serializeFMUstate(state))
         finally:
-            fmu.freeFMUstate(state)
+            (fmu.freeFMUState if v3 else fmu.freeFMUstate)(state)
 
     def set_state(self, state: bytes) -> None:
         """Restore a state from :meth:`get_state`."""
         fmu = self._require_state_support()
-        fmu_state = fmu.deSerializeFMUstate(state) if self._slave.version == 2 else \
-            fmu.deserializeFMUState(state)
+        v3 = self._slave.version == 3
+        fmu_state = fmu.deserializeFMUState(state) if v3 else fmu.deSerializeFMUstate(state)
         try:
-            fmu.setFMUstate(fmu_state)
+            (fmu.setFMUState if v3 else fmu.setFMUstate)(fmu_state)
         finally:
-            fmu.freeFMUstate(fmu_state)
+            (fmu.freeFMUState if v3 else fmu.freeFMUstate)(fmu_state)
 
     def reset(self) -> None:
         """Reset the instance and initialise it again at the run's start time."""
@@ -305,6 +306,7 @@ class FMUBlock(Block):
         if v3:
             flags = [ctypes.c_bool() for _ in range(3)] + [ctypes.c_double()]
             terminate_flag = flags[1]
+            self._last_successful = flags[3]
             step_args = (comp, tc, hc, ctypes.c_bool(True), *map(ctypes.byref, flags))
 
             def update(t: float, h: float) -> None:
@@ -338,7 +340,8 @@ class FMUBlock(Block):
         slave = self._slave
         detail = ""
         if function.endswith("DoStep") and status == DISCARD:
-            last = slave.last_successful_time(t)
+            last = (self._last_successful.value if slave.version == 3
+                    else slave.last_successful_time(t))
             when = f" (last successful time {last:.10g} s)" if last is not None else ""
             detail = (f"the FMU could not complete the step{when}; the master's step is "
                       "fixed, so the run stops")

@@ -13,6 +13,8 @@ from pathlib import Path
 
 #: The FMI 2.0 headers an FMU's C sources need.
 FMI2_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: The FMI 3.0 headers an FMU's C sources need.
+FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
 
 
 def fmi_header_dir() -> Path:
@@ -43,6 +45,13 @@ def fmi2_platform() -> str:
     if system is None:
         raise RuntimeError(f"FMI 2.0 has no binaries folder for platform {sys.platform}")
     return f"{system}{bits}"
+
+
+def fmi3_platform() -> str:
+    """The FMI 3.0 ``binaries/`` folder name of this machine, e.g. ``x86_64-linux``."""
+    import fmpy
+
+    return fmpy.platform_tuple
 
 
 def shared_library_suffix() -> str:
