@@ -1,0 +1,317 @@
+"""Linearise an FMU about an operating point through its Model Exchange interface.
+
+The FMU is initialised with the given start values and inputs, and at that point
+
+    d(dx) = A dx + B du,    dy = C dx + D du
+
+is read off ``fmi2GetDirectionalDerivative`` when the FMU provides it, else by central
+finite differences of ``fmi2GetDerivatives`` and the outputs (states moved with
+``fmi2SetContinuousStates``, inputs with ``fmi2SetReal``). The states are the FMU's
+continuous states in its order (the ``Derivatives`` of its ``ModelStructure``), so an FMU
+with internal states (rotor speeds, body rates) gives n > 12; mapping the result onto the
+paper's twelve states is done by :mod:`cosim_formation.control.from_plant`.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Mapping, Sequence
+from ctypes import POINTER
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import fmpy
+import numpy as np
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, fmi2Real
+from fmpy.model_description import ModelDescription, ModelVariable
+
+from cosim_formation.errors import FMUError
+from cosim_formation.fmu.description import REAL_TYPES, variables_by_name
+from cosim_formation.fmu.plant import INPUTS, OUTPUTS, WIND
+
+Method = Literal["auto", "directional", "finite-differences"]
+
+#: Relative step of the central differences (the step is this times max(1, |value|)).
+FD_STEP = 1e-6
+
+
+@dataclass(frozen=True)
+class Linearization:
+    """An FMU's linearisation ``d(dx) = A dx + B du``, ``dy = C dx + D du`` at a point.
+
+    Attributes
+    ----------
+    A, B, C, D : numpy.ndarray
+        Shapes (n, n), (n, m), (p, n), (p, m), in the FMU's SI units.
+    state_names, input_names, output_names : tuple of str
+        Names of the n states, m inputs and p outputs.
+    x0, u0, y0 : numpy.ndarray
+        The operating point: states (n,), inputs (m,), outputs (p,).
+    dx0 : numpy.ndarray
+        The state derivatives there (n,); zero at an equilibrium.
+    method : str
+        ``"directional"`` or ``"finite-differences"``: how the matrices were obtained.
+
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    x0: np.ndarray
+    u0: np.ndarray
+    y0: np.ndarray
+    dx0: np.ndarray
+    method: str
+
+
+def linearize_fmu(
+    path: str | os.PathLike[str],
+    *,
+    inputs: Sequence[str],
+    outputs: Sequence[str],
+    start: Mapping[str, float] | None = None,
+    method: Method = "auto",
+) -> Linearization:
+    """Linearise an FMI 2.0 Model Exchange FMU at its initial state.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` file; it must have a Model Exchange interface.
+    inputs, outputs : sequence of str
+        Names of the real inputs (columns of B, D) and outputs (rows of C, D).
+    start : mapping of str to float, optional
+        Start values set before initialisation: parameters, initial states, the inputs'
+        operating values (inputs not given keep their start values).
+    method : {"auto", "directional", "finite-differences"}
+        ``"auto"`` uses directional derivatives when the FMU provides them.
+
+    Returns
+    -------
+    Linearization
+
+    Raises
+    ------
+    FMUError
+        The file is not an FMI 2.0 Model Exchange FMU, a name is missing or not a real of
+        the expected causality, directional derivatives are asked for but not provided,
+        or an FMI call fails.
+
+    """
+    path = Path(path)
+    md = _model_exchange_description(path)
+    variables = variables_by_name(md)
+    in_vars = [_variable(md, variables, n, ("input",)) for n in inputs]
+    out_vars = [_variable(md, variables, n, ("output", "local")) for n in outputs]
+    start_vars = [(_variable(md, variables, n, ("parameter", "input", "local", "output")),
+                   float(v)) for n, v in (start or {}).items()]
+    provides = bool(md.modelExchange.providesDirectionalDerivative)
+    if method == "directional" and not provides:
+        raise FMUError(f"{path.name}: the FMU does not provide directional derivatives")
+    use = "directional" if method != "finite-differences" and provides else "finite-differences"
+    unzip = fmpy.extract(str(path))
+    try:
+        with _ModelInstance(md, unzip, name=path.stem) as model:
+            model.initialize(start_vars)
+            return model.linearize(in_vars, out_vars, method=use)
+    finally:
+        shutil.rmtree(unzip, ignore_errors=True)
+
+
+def linearize_plant(
+    path: str | os.PathLike[str],
+    *,
+    start: Mapping[str, float] | None = None,
+    method: Method = "auto",
+) -> Linearization:
+    """Linearise a plant FMU about hover: inputs u1..u4, the twelve interface outputs.
+
+    The operating point is the plant's initial state with u1 = u2 = u3 = u4 = 0 and no
+    wind (the inputs' start values are overridden), at rest and level.
+
+    Parameters
+    ----------
+    path : path-like
+        A plant FMU that offers the plant interface and Model Exchange.
+    start : mapping of str to float, optional
+        Further start values, e.g. ``{"m": 2.0}``.
+    method : {"auto", "directional", "finite-differences"}
+        See :func:`linearize_fmu`.
+
+    Returns
+    -------
+    Linearization
+        B of shape (n, 4) for [u1 u2 u3 u4], C of shape (12, n) in the paper's state order
+        x, vx, y, vy, z, vz, psi, dpsi, theta, dtheta, phi, dphi.
+
+    """
+    md = _model_exchange_description(Path(path))
+    names = {v.name for v in md.modelVariables}
+    hover = {name: 0.0 for name in (*INPUTS, *WIND) if name in names}
+    return linearize_fmu(path, inputs=list(INPUTS), outputs=list(OUTPUTS),
+                         start={**hover, **(start or {})}, method=method)
+
+
+def _model_exchange_description(path: Path) -> ModelDescription:
+    if not path.is_file():
+        raise FMUError(f"no FMU file at {str(path)!r}")
+    try:
+        md = fmpy.read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises bare exceptions for broken archives
+        raise FMUError(f"cannot read the model description of {str(path)!r}: {exc}") from exc
+    if md.fmiVersion != "2.0":
+        raise FMUError(f"{path.name}: FMI version {md.fmiVersion!r}; linearisation needs 2.0")
+    if md.modelExchange is None:
+        raise FMUError(f"{path.name}: no Model Exchange interface; linearisation needs one")
+    return md
+
+
+def _variable(md: ModelDescription, variables: Mapping[str, ModelVariable], name: str,
+              causalities: tuple[str, ...]) -> ModelVariable:
+    var = variables.get(name)
+    if var is None or var.causality not in causalities or var.type not in REAL_TYPES:
+        offered = [v.name for v in md.modelVariables if v.causality in causalities]
+        raise FMUError(f"{md.modelName}: no real {'/'.join(causalities)} variable {name!r} "
+                       f"(offered: {offered})")
+    return var
+
+
+class _ModelInstance:
+    """One Model Exchange instance, every call checked, freed on exit."""
+
+    def __init__(self, md: ModelDescription, unzip: str, *, name: str) -> None:
+        self.md = md
+        self.name = name
+        self.fmu = FMU2Model(guid=md.guid, unzipDirectory=unzip,
+                             modelIdentifier=md.modelExchange.modelIdentifier,
+                             instanceName=name)
+        self.states = [d.variable.derivative for d in md.derivatives]
+        self.derivatives = [d.variable for d in md.derivatives]
+        self.n = len(self.states)
+        self.instantiated = False
+
+    def __enter__(self) -> _ModelInstance:
+        self._call("fmi2Instantiate", self.fmu.instantiate)
+        self.instantiated = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.instantiated:
+            self.fmu.freeInstance()
+        else:
+            self.fmu.freeLibrary()
+
+    def _call(self, function: str, method, *args: object) -> object:
+        try:
+            return method(*args)
+        except FMICallException as exc:
+            raise FMUError(f"{self.name}: {exc.function} returned status {exc.status}") from exc
+        except Exception as exc:  # fmpy raises bare exceptions (library, instantiation)
+            raise FMUError(f"{self.name}: {function} failed: {exc}") from exc
+
+    def initialize(self, start: Sequence[tuple[ModelVariable, float]]) -> None:
+        """Set up, set the start values, initialise, settle events, continuous-time mode."""
+        self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, 0.0)
+        for var, value in start:
+            self._call("fmi2SetReal", self.fmu.setReal, [var.valueReference], [value])
+        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+        self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+        for _ in range(100):
+            if not self._call("fmi2NewDiscreteStates", self.fmu.newDiscreteStates)[0]:
+                break
+        self._call("fmi2EnterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
+
+    # --- evaluation ---------------------------------------------------------------
+    def get_states(self) -> np.ndarray:
+        x = np.zeros(self.n)
+        if self.n:
+            self._call("fmi2GetContinuousStates", self.fmu.getContinuousStates,
+                       x.ctypes.data_as(POINTER(fmi2Real)), self.n)
+        return x
+
+    def set_states(self, x: np.ndarray) -> None:
+        x = np.ascontiguousarray(x, dtype=float)
+        if self.n:
+            self._call("fmi2SetContinuousStates", self.fmu.setContinuousStates,
+                       x.ctypes.data_as(POINTER(fmi2Real)), self.n)
+
+    def get_derivatives(self) -> np.ndarray:
+        dx = np.zeros(self.n)
+        if self.n:
+            self._call("fmi2GetDerivatives", self.fmu.getDerivatives,
+                       dx.ctypes.data_as(POINTER(fmi2Real)), self.n)
+        return dx
+
+    def get_reals(self, variables: Sequence[ModelVariable]) -> np.ndarray:
+        refs = [v.valueReference for v in variables]
+        return np.array(self._call("fmi2GetReal", self.fmu.getReal, refs), dtype=float)
+
+    def set_reals(self, variables: Sequence[ModelVariable], values: np.ndarray) -> None:
+        self._call("fmi2SetReal", self.fmu.setReal, [v.valueReference for v in variables],
+                   [float(v) for v in values])
+
+    # --- linearisation --------------------------------------------------------------
+    def linearize(self, inputs: Sequence[ModelVariable], outputs: Sequence[ModelVariable], *,
+                  method: str) -> Linearization:
+        x0, u0 = self.get_states(), self.get_reals(inputs)
+        dx0, y0 = self.get_derivatives(), self.get_reals(outputs)
+        if method == "directional":
+            jac = self._directional(inputs, outputs)
+        else:
+            jac = self._finite_differences(inputs, outputs, x0, u0)
+        n = self.n
+        return Linearization(
+            A=jac[:n, :n], B=jac[:n, n:], C=jac[n:, :n], D=jac[n:, n:],
+            state_names=tuple(v.name for v in self.states),
+            input_names=tuple(v.name for v in inputs),
+            output_names=tuple(v.name for v in outputs),
+            x0=x0, u0=u0, y0=y0, dx0=dx0, method=method,
+        )
+
+    def _directional(self, inputs: Sequence[ModelVariable],
+                     outputs: Sequence[ModelVariable]) -> np.ndarray:
+        """d[dx; y]/d[x; u], one directional derivative per column."""
+        unknowns = [v.valueReference for v in (*self.derivatives, *outputs)]
+        knowns = [v.valueReference for v in (*self.states, *inputs)]
+        jac = np.zeros((len(unknowns), len(knowns)))
+        for j in range(len(knowns)):
+            seed = [0.0] * len(knowns)
+            seed[j] = 1.0
+            jac[:, j] = self._call("fmi2GetDirectionalDerivative",
+                                   self.fmu.getDirectionalDerivative, unknowns, knowns, seed)
+        return jac
+
+    def _finite_differences(self, inputs: Sequence[ModelVariable],
+                            outputs: Sequence[ModelVariable], x0: np.ndarray,
+                            u0: np.ndarray) -> np.ndarray:
+        """d[dx; y]/d[x; u] by central differences, restoring the point after each."""
+        def evaluate() -> np.ndarray:
+            return np.concatenate([self.get_derivatives(), self.get_reals(outputs)])
+
+        columns = []
+        for j in range(self.n):
+            h = FD_STEP * max(1.0, abs(x0[j]))
+            sides = []
+            for sign in (1.0, -1.0):
+                x = x0.copy()
+                x[j] += sign * h
+                self.set_states(x)
+                sides.append(evaluate())
+            columns.append((sides[0] - sides[1]) / (2 * h))
+        self.set_states(x0)
+        for j, var in enumerate(inputs):
+            h = FD_STEP * max(1.0, abs(u0[j]))
+            sides = []
+            for sign in (1.0, -1.0):
+                self.set_reals([var], [u0[j] + sign * h])
+                sides.append(evaluate())
+            self.set_reals([var], [u0[j]])
+            columns.append((sides[0] - sides[1]) / (2 * h))
+        return np.column_stack(columns)
