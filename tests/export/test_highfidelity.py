@@ -3,7 +3,7 @@
 Co-Simulation with 10 ms communication steps, inputs held over each step; the reference is
 DOP853 (rtol = atol = 1e-12) of a rotation-matrix form of the same physics. Tolerance:
 1e-6 on every interface output (m, m/s, rad, rad/s), 1e-8 of the hover speed (2.2e-6 rad/s)
-on the rotor speeds (measured: 5e-9 on the outputs, 7e-7 rad/s on the rotor speeds).
+on the rotor speeds (measured: 2e-8 on the outputs, 7e-7 rad/s on the rotor speeds).
 """
 
 from __future__ import annotations
@@ -75,7 +75,18 @@ def tilt_inputs(t):
     return u
 
 
-CASES = {"climb": (8.0, climb_inputs), "tilt": (6.0, tilt_inputs)}
+def large_angle_inputs(t):
+    """Yaw, pitch and roll to about 0.3 rad together, where the nonlinear terms matter."""
+    u = np.zeros((len(t), 7))
+    u[t < 0.4, 1:4] = [1.5, 2.0, -1.8]
+    u[(t >= 0.4) & (t < 0.8), 1:4] = [-1.5, -2.0, 1.8]
+    u[:, 0] = 0.8
+    u[:, 4] = 1.0
+    return u
+
+
+CASES = {"climb": (8.0, climb_inputs), "tilt": (6.0, tilt_inputs),
+         "large": (2.0, large_angle_inputs)}
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -84,8 +95,10 @@ def test_matches_the_reference_equations(plant_fmus, case):
     inputs = make_inputs(times(stop))
     outputs, rotors = simulate(plant_fmus["HighFidelity"], stop, inputs)
     ref_outputs, ref_rotors = reference(stop, inputs, PARAMS)
-    assert np.ptp(ref_outputs[:, OUTPUTS.index("z")]) > 0.1 or case != "climb"
-    assert np.abs(ref_outputs[:, [6, 8, 10]]).max() > 0.01 or case != "tilt"
+    angles = np.abs(ref_outputs[:, [6, 8, 10]]).max(axis=0)    # psi, theta, phi
+    moves = {"climb": np.ptp(ref_outputs[:, OUTPUTS.index("z")]) > 1.0,
+             "tilt": angles.min() > 0.005, "large": angles.min() > 0.25}
+    assert moves[case]   # the comparison is not vacuous
     error = np.abs(outputs - ref_outputs).max(axis=0)
     assert error.max() <= TOLERANCE, dict(zip(OUTPUTS, error, strict=True))
     assert np.abs(rotors - ref_rotors).max() <= 1e-8 * hover_speed(PARAMS)
