@@ -15,6 +15,7 @@ thread and nothing is shown on screen.
 from __future__ import annotations
 
 import itertools
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -131,15 +132,29 @@ def controls(record: FlightRecord, path: Path, *, note: str = "") -> Path:
 
 
 def pwm(record: FlightRecord, path: Path, *, note: str = "") -> Path:
-    """The motor PWM values of eq. (22)."""
-    return _four_channels(
-        record, path, ("pwm1", "pwm2", "pwm3", "pwm4"),
-        ("PWM M1", "PWM M2", "PWM M3", "PWM M4"), "Motor PWM values, eq. (22)", note)
+    """The motor PWM values of eq. (22): one column per vehicle (each its own scale)."""
+    n = len(record.vehicles)
+    fig = Figure(figsize=(4.2 * n + 1, 8.5), layout="constrained")
+    axes = np.asarray(fig.subplots(4, n, sharex=True, sharey="col", squeeze=False))
+    for j, v in enumerate(record.vehicles):
+        for i in range(4):
+            ax = axes[i, j]
+            ax.plot(record.time, record.get(v, f"pwm{i + 1}"), color=_color(record, v), lw=0.9)
+            ax.grid(True, alpha=0.3)
+            if j == 0:
+                ax.set_ylabel(f"PWM M{i + 1}")
+        axes[0, j].set_title(v, fontsize=10)
+        axes[-1, j].set_xlabel("time [s]")
+    _title(fig, "Motor PWM values, eq. (22): u + tau terms (u = u1 + m g)", note)
+    return _save(fig, path)
 
 
 def write_figures(record: FlightRecord, folder: Path, *, note: str = "") -> list[Path]:
     """Write every figure of :data:`FIGURES` into ``folder``; returns the paths."""
     folder = Path(folder)
     makers = (positions, trajectory3d, separations, controls, pwm)
-    return [make(record, folder / name, note=note)
-            for make, name in zip(makers, FIGURES, strict=True)]
+    # a run stopped by a diverging signal has huge values: draw them without warnings
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return [make(record, folder / name, note=note)
+                for make, name in zip(makers, FIGURES, strict=True)]

@@ -234,9 +234,17 @@ def _message(err: dict[str, Any], loc: tuple[Any, ...]) -> str:
     message = str(err["msg"])
     if kind == "value_error":
         return message.removeprefix("Value error, ")
-    if "input" in err and kind not in ("union_tag_invalid", "literal_error"):
+    if kind == "union_tag_invalid":
+        ctx = err.get("ctx", {})
+        return (f"kind = {ctx.get('tag')!r} is not allowed (allowed: "
+                f"{ctx.get('expected_tags')})")
+    message = message.replace("Input should be", "expected").replace(
+        "List should have", "expected a list with").replace(
+        "expected greater", "expected a value greater").replace(
+        "expected less", "expected a value less")
+    if "input" in err and kind != "literal_error":
         return f"{message}, found {_found(err['input'])}"
-    return message.replace("Input should be", "expected")
+    return message
 
 
 def _unwrap(tp: Any) -> list[Any]:

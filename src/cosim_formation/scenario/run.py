@@ -163,7 +163,7 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path
 
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
-                 progress: bool = False) -> Outcome:
+                 progress: bool = False, figures: bool = True) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -174,6 +174,8 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         Output folder (created when missing; files of the same names are replaced).
     progress : bool
         Show a progress bar.
+    figures : bool
+        Also draw the figures.
 
     Returns
     -------
@@ -190,19 +192,22 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
         stop_time=sc.simulation.stop_time)
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
-    files = _write_all(Path(out_dir), record, signal_names(loaded), summary, note)
+    files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
+                       note if figures else None)
     return Outcome(record=record, summary=summary, complete=error is None, error=error,
                    files=files)
 
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
-               note: str) -> list[Path]:
+               note: str | None) -> list[Path]:
+    """Stage every file, then move them into ``out``; no figures when ``note`` is None."""
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
         staged = [write_timeseries(record, names, stage / TIMESERIES)]
-        staged += write_figures(record, stage, note=note)
+        if note is not None:
+            staged += write_figures(record, stage, note=note)
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)

@@ -380,7 +380,7 @@ class Scenario(_Table):
             problems.append(
                 f"simulation.stop_time: {sim.stop_time} s is not a whole number of steps "
                 f"of {sim.step} s (allowed: a multiple of simulation.step, e.g. "
-                f"{max(1, round(span)) * sim.step:.10g})")
+                f"{max(1, round(span)) * sim.step:.10g} s)")
         elif span > MAX_STEPS:
             problems.append(f"simulation.stop_time: {round(span)} steps; at most {MAX_STEPS}")
         for i, link in enumerate(self.links):
