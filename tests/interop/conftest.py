@@ -17,3 +17,33 @@ def fmi3_plant_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]
     out = tmp_path_factory.mktemp("fmi3_plants")
     return build_fmus(out_dir=out, models=["LinearHover", "Nonlinear"],
                       modelica_dir=REPO / "modelica", fmi_version=3)
+
+
+@pytest.fixture(scope="session")
+def controller_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, dict[str, Path]]:
+    """The controller FMUs, FMI 2.0 and FMI 3.0: ``{2: {"LeaderStateFeedback": ...}, 3: ...}``."""
+    from cosim_formation.export import build_fmus
+    from cosim_formation.export.build import CONTROLLERS_PACKAGE
+
+    return {version: build_fmus(out_dir=tmp_path_factory.mktemp(f"controllers{version}"),
+                                modelica_dir=REPO / "modelica", fmi_version=version,
+                                package=CONTROLLERS_PACKAGE)
+            for version in (2, 3)}
+
+
+@pytest.fixture(scope="session")
+def paper_designs():
+    """The paper's leader (2 kg) and follower (0.64 kg) designs."""
+    from cosim_formation.control import design_follower, design_leader, linear_model
+    from cosim_formation.control.paper import (
+        PAPER_FOLLOWER_MASS,
+        PAPER_G,
+        PAPER_LEADER_MASS,
+        PAPER_Q,
+        PAPER_R,
+    )
+
+    leader = design_leader(linear_model(mass=PAPER_LEADER_MASS, g=PAPER_G))
+    follower = design_follower(linear_model(mass=PAPER_FOLLOWER_MASS, g=PAPER_G), leader,
+                               Q=PAPER_Q, R=PAPER_R)
+    return leader, follower

@@ -35,6 +35,8 @@ from cosim_formation.fmu.validation import validation_problems
 
 #: The package whose models ``build-fmus`` exports by default.
 PLANTS_PACKAGE = "QuadcopterFormation.Plants"
+#: The package of the formation's controllers (``build-fmus --package Controllers``).
+CONTROLLERS_PACKAGE = "QuadcopterFormation.Controllers"
 #: The generic FMI shell's C files, shipped with this package.
 SHELL_DIR = Path(__file__).parent / "c"
 SHELL_FILES = ("fmi2_shell.c", "dopri5.c", "dopri5.h", "model_interface.h")
@@ -48,11 +50,12 @@ def default_modelica_dir() -> Path:
     return Path(__file__).resolve().parents[3] / "modelica"
 
 
-def plant_models(library: ParsedLibrary) -> list[str]:
-    """Full names of the models of :data:`PLANTS_PACKAGE`, in ``package.order`` order."""
-    prefix = PLANTS_PACKAGE + "."
-    names = [n for n in library.class_files if n.startswith(prefix) and n.count(".") == 2]
-    package_file = library.class_files.get(PLANTS_PACKAGE)
+def plant_models(library: ParsedLibrary, package: str = PLANTS_PACKAGE) -> list[str]:
+    """Full names of the models of ``package``, in ``package.order`` order."""
+    prefix = package + "."
+    depth = package.count(".") + 1
+    names = [n for n in library.class_files if n.startswith(prefix) and n.count(".") == depth]
+    package_file = library.class_files.get(package)
     order: list[str] = []
     if package_file is not None and (package_file.parent / "package.order").is_file():
         order = (package_file.parent / "package.order").read_text().split()
@@ -60,8 +63,9 @@ def plant_models(library: ParsedLibrary) -> list[str]:
     return sorted(names, key=lambda n: (rank.get(n, len(rank)), n))
 
 
-def resolve_models(library: ParsedLibrary, requested: Sequence[str] | None) -> list[str]:
-    """Full class names of the requested models (short names allowed), all plants if None.
+def resolve_models(library: ParsedLibrary, requested: Sequence[str] | None,
+                   package: str = PLANTS_PACKAGE) -> list[str]:
+    """Full class names of the requested models (short names allowed), all of ``package``.
 
     Raises
     ------
@@ -69,7 +73,10 @@ def resolve_models(library: ParsedLibrary, requested: Sequence[str] | None) -> l
         A name that matches no model; the message lists the models there are.
 
     """
-    available = plant_models(library)
+    available = plant_models(library, package)
+    if not available:
+        raise ExportError(f"package {package} has no models to export (is it in the "
+                          "Modelica folder, with a package.mo?)")
     if not requested:
         return available
     resolved = []
@@ -80,7 +87,7 @@ def resolve_models(library: ParsedLibrary, requested: Sequence[str] | None) -> l
         matches = [n for n in available if n.rsplit(".", 1)[-1] == name]
         if not matches:
             names = ", ".join(n.rsplit(".", 1)[-1] for n in available)
-            raise ExportError(f"no model named '{name}'; the plant models are: {names}")
+            raise ExportError(f"no model named '{name}'; the models of {package} are: {names}")
         resolved.append(matches[0])
     return resolved
 
@@ -91,6 +98,7 @@ def build_fmus(
     models: Sequence[str] | None = None,
     modelica_dir: Path | None = None,
     fmi_version: int = 2,
+    package: str = PLANTS_PACKAGE,
 ) -> dict[str, Path]:
     """Export Modelica models to FMUs in ``out_dir`` and describe them in its README.md.
 
@@ -105,6 +113,9 @@ def build_fmus(
     fmi_version : int
         2 (FMI 2.0, the default) or 3 (FMI 3.0); both with Co-Simulation and Model
         Exchange from the same generated model code.
+    package : str
+        The Modelica package whose models are exported (short names are looked up there);
+        :data:`PLANTS_PACKAGE` by default, :data:`CONTROLLERS_PACKAGE` for the controllers.
 
     Returns
     -------
@@ -125,7 +136,7 @@ def build_fmus(
     tools = ToolVersions.installed()
     out_dir = Path(out_dir)
     written: dict[str, Path] = {}
-    for name in resolve_models(library, models):
+    for name in resolve_models(library, models, package):
         path = build(library, name, out_dir=out_dir, tools=tools)
         written[path.stem] = path
     write_manifest(out_dir)

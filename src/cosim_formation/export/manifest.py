@@ -84,8 +84,11 @@ def summarize(path: Path) -> FMUSummary:
 def manifest_text(summaries: list[FMUSummary]) -> str:
     """The README.md text for these FMUs."""
     versions = sorted({s.fmi_version for s in summaries}) or ["2.0"]
-    lines = [_HEADER.format(fmi_version=" or ".join(versions),
-                            option="" if versions == ["2.0"] else " --fmi-version 3")]
+    packages = sorted({s.model_name.rsplit(".", 2)[-2] for s in summaries
+                       if s.model_name.count(".") >= 2} - {"Plants"})
+    option = "" if versions == ["2.0"] else " --fmi-version 3"
+    option += "".join(f" --package {p}" for p in packages[:1])
+    lines = [_HEADER.format(fmi_version=" or ".join(versions), option=option)]
     for s in summaries:
         lines += [
             f"## {s.file}",

@@ -271,10 +271,11 @@ def _model_structure(root: ET.Element, model: FlatModel) -> None:
     for kind, k, index in output_rows:
         _unknown(outputs, index, [index] if kind == "state" else ya_deps[k])
 
-    derivatives = ET.SubElement(structure, "Derivatives")
-    dx_deps = _dependencies(model.derivatives, x_u, x_u_index)
-    for i in range(layout.nx):
-        _unknown(derivatives, layout.vr_dx + i + 1, dx_deps[i])
+    if layout.nx:  # the schema wants no empty Derivatives element
+        derivatives = ET.SubElement(structure, "Derivatives")
+        dx_deps = _dependencies(model.derivatives, x_u, x_u_index)
+        for i in range(layout.nx):
+            _unknown(derivatives, layout.vr_dx + i + 1, dx_deps[i])
 
     _initial_unknowns(structure, model, layout)
 
