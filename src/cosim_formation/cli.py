@@ -34,6 +34,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "inspect, validate or simulate any FMI 2.0 / 3.0 Co-Simulation FMU",
     ),
     "run": ("cosim_formation.scenario.cli", "fly a formation scenario, write results and figures"),
+    "compare-results": ("cosim_formation.ssp.compare_cli", "compare two result CSVs in a band"),
 }
 
 
