@@ -130,3 +130,45 @@ def test_cli_reports_malformed_files_without_a_traceback(data, plant, capsys):
         assert err.startswith("cosim-formation run: error: ")
         assert "Traceback" not in err
         assert not out.exists()
+
+
+@st.composite
+def plausible(draw, plant):
+    """Valid-looking scenarios with random numbers; short runs."""
+    data = base_scenario(plant, stop_time=0.2)
+    small = st.floats(-0.5, 0.5)
+    for v in data["vehicles"]:
+        v["mass"] = draw(st.floats(0.2, 5.0))
+        v["position"] = draw(st.lists(small, min_size=3, max_size=3))
+    for link in data["links"]:
+        link["delay_states"] = draw(st.floats(0.0, 0.2))
+        link["delay_outputs"] = draw(st.floats(0.0, 0.2))
+        link["loss"] = draw(st.floats(0.0, 1.0))
+        link["rate"] = draw(st.sampled_from([100.0, 50.0, 20.0, 7.0]))
+        link["down"] = [{"start": draw(st.floats(0.0, 0.2))}]
+    data["command"]["x"] = [draw(st.sampled_from([
+        {"kind": "sine", "amplitude": 0.1, "omega": 2.0},
+        {"kind": "waypoints", "times": [0.0, 0.1], "points": [0.0, 0.3]},
+        {"kind": "step", "value": 0.2, "start": 0.05, "duration": 0.05}]))]
+    data["design"] = {"follower_mass": draw(st.floats(0.2, 5.0))}
+    data["simulation"]["seed"] = draw(st.integers(0, 2**32))
+    return data
+
+
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_cli_flies_random_valid_scenarios_or_says_why(data, plant, capsys):
+    scenario = data.draw(plausible(plant))
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "random.toml"
+        path.write_text(to_toml(scenario), encoding="utf-8")
+        out = Path(folder) / "out"
+        code = cli.main(["run", str(path), "--out", str(out), "--no-progress",
+                         "--no-figures"])
+        captured = capsys.readouterr()
+        assert "Traceback" not in captured.err
+        if code == 0:
+            assert (out / "summary.json").exists() and (out / "timeseries.csv").exists()
+        else:
+            assert code == 2 and captured.err.startswith("cosim-formation run: error: ")

@@ -20,13 +20,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder to search for plant FMUs (repeatable; default: ./fmus "
                              "and the source tree's fmus/)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-figures", action="store_true", help="write no figures")
 
 
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
-    outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress)
+    outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
+                           figures=not args.no_figures)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(
