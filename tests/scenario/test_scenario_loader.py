@@ -181,3 +181,31 @@ def test_signal_lists_match_what_the_builder_records(linear_fmu, write):
     expected = {f"leader.{s}" for s in LEADER_SIGNALS}
     expected |= {f"{f}.{s}" for f in ("follower1", "follower2") for s in FOLLOWER_SIGNALS}
     assert set(flight.signals) == expected
+
+
+def test_an_fmu_without_the_plant_interface_is_refused(write, linear_fmu, tmp_path):
+    import zipfile
+
+    from cosim_formation.scenario import build
+
+    xml = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="NotAPlant" guid="{0}">
+  <CoSimulation modelIdentifier="NotAPlant"/>
+  <ModelVariables>
+    <ScalarVariable name="u1" valueReference="0" causality="input" variability="continuous">
+      <Real start="0"/></ScalarVariable>
+    <ScalarVariable name="x" valueReference="1" causality="output" variability="continuous">
+      <Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="2"/></Outputs></ModelStructure>
+</fmiModelDescription>
+"""
+    fmu = tmp_path / "NotAPlant.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", xml)
+    file = write(mutate(base_scenario(linear_fmu), ("vehicles", 2, "plant"), str(fmu)))
+    with pytest.raises(ScenarioError) as exc:
+        build(load_scenario(file))
+    message = str(exc.value)
+    assert f"{file}: vehicles[2].plant" in message
+    assert "does not offer the plant interface" in message and "'vx'" in message

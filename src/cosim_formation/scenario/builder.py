@@ -229,15 +229,15 @@ def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:
 
 
 def _plant(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle) -> Block:
-    from cosim_formation.fmu import FMUBlock  # fmpy is imported only when a plant is built
+    from cosim_formation.fmu import PlantBlock  # fmpy is imported only when a plant is built
 
     x0, y0, z0 = vehicle.position
     start = {"m": vehicle.mass, "g": loaded.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
              **vehicle.parameters}
     try:
-        return FMUBlock(f"{vehicle.name}__plant", loaded.plants[vehicle.name],
-                        inputs={"U": list(INPUT_NAMES)}, outputs={"X": list(STATE_NAMES)},
-                        start=start, tolerance=vehicle.tolerance)
+        # ports U (u1..u4) and X (the paper's state order); the plant interface is checked
+        return PlantBlock(f"{vehicle.name}__plant", loaded.plants[vehicle.name], vector=True,
+                          start=start, tolerance=vehicle.tolerance)
     except CosimError as exc:
         raise ScenarioError(f"{loaded.path}: vehicles[{i}].plant: {exc}") from exc
 
