@@ -1,0 +1,249 @@
+"""Load a campaign file: read the TOML, validate it whole, check its base and key paths.
+
+Every problem is reported at once, one per line, each naming the campaign file and the
+key (``parameters[1].low``), like the scenario loader does. The base scenario is loaded
+with :func:`~cosim_formation.scenario.load_scenario` (its errors name the base file),
+then the ``[set]`` values are applied and the result validated; each key path of
+``[set]`` and of the parameters must exist in the base scenario (only its last key may
+be new, and then it must be a key the scenario schema allows).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from cosim_formation.errors import ScenarioError
+from cosim_formation.scenario import schema as scenario_schema
+from cosim_formation.scenario.loader import key_name, load_scenario, read_toml, validate
+from cosim_formation.sweep import keypath
+from cosim_formation.sweep.schema import (
+    FOLLOWER_METRICS,
+    METRICS,
+    Campaign,
+    CampaignReport,
+    ChoiceParameter,
+    GridParameter,
+    NormalParameter,
+    UniformParameter,
+)
+
+_EXPECTED = {
+    "float_type": "expected a number", "int_type": "expected a whole number",
+    "int_from_float": "expected a whole number", "string_type": "expected a string",
+    "list_type": "expected a list", "dict_type": "expected a table",
+    "model_type": "expected a table", "model_attributes_type": "expected a table",
+    "bool_type": "expected true or false", "finite_number": "expected a finite number",
+    "union_tag_not_found": "expected a table with kind = 'grid', 'choice', 'uniform' or "
+                           "'normal'",
+}
+_TAGS = frozenset({"grid", "choice", "uniform", "normal"})
+
+
+@dataclass(frozen=True)
+class LoadedCampaign:
+    """A validated campaign and its base scenario.
+
+    Attributes
+    ----------
+    path : Path
+        The campaign file.
+    campaign : Campaign
+        Its validated content.
+    base_path : Path
+        The base scenario file.
+    base : dict
+        The base scenario's parsed TOML with ``[set]`` applied (every run starts from it).
+    fmu_dirs : list of Path or None
+        Folders searched for plant FMUs (None: the scenario loader's defaults).
+    fingerprint : str
+        SHA-256 of the campaign and of ``base``: runs of one campaign share it.
+
+    """
+
+    path: Path
+    campaign: Campaign
+    base_path: Path
+    base: dict[str, Any]
+    fmu_dirs: list[Path] | None
+    fingerprint: str
+
+
+def load_campaign(path: str | os.PathLike[str], *,
+                  fmu_dirs: Sequence[str | os.PathLike[str]] | None = None) -> LoadedCampaign:
+    """Read and check a campaign file.
+
+    Parameters
+    ----------
+    path : path-like
+        The campaign TOML file.
+    fmu_dirs : sequence of path-like, optional
+        Folders searched for plant FMUs after the base scenario's folder.
+
+    Returns
+    -------
+    LoadedCampaign
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem, each with the file and the key.
+
+    """
+    path = Path(path)
+    data = read_toml(path)
+    try:
+        campaign = Campaign.model_validate(data)
+    except ValidationError as exc:
+        raise _error(str(path), _messages(exc)) from None
+    base_path = (path.parent / campaign.base).resolve()
+    if not base_path.is_file():
+        raise _error(str(path), [f"base: no scenario file {campaign.base!r} (looked for "
+                                 f"{base_path})"])
+    dirs = None if fmu_dirs is None else [Path(d) for d in fmu_dirs]
+    load_scenario(base_path, fmu_dirs=dirs)
+    base = read_toml(base_path)
+    problems = _apply_set(base, campaign)
+    if problems:
+        raise _error(str(path), problems)
+    validate(base, source=f"{path} (base {campaign.base} with [set] applied)")
+    problems = _key_problems(base, campaign) + _metric_problems(base, campaign)
+    if problems:
+        raise _error(str(path), problems)
+    text = json.dumps({"campaign": campaign.model_dump(mode="json"), "base": base},
+                      sort_keys=True)
+    fingerprint = hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return LoadedCampaign(path=path, campaign=campaign, base_path=base_path, base=base,
+                          fmu_dirs=dirs, fingerprint=fingerprint)
+
+
+def _apply_set(base: dict[str, Any], campaign: Campaign) -> list[str]:
+    problems = []
+    for key, value in campaign.set.items():
+        try:
+            keypath.assign(base, key, value)
+        except ScenarioError as exc:
+            problems.append(f"set.{json.dumps(key)}: {exc}")
+    return problems
+
+
+def _first_value(parameter: Any) -> Any:
+    if isinstance(parameter, GridParameter | ChoiceParameter):
+        return parameter.values[0]
+    if isinstance(parameter, NormalParameter):
+        return parameter.mean
+    return parameter.low
+
+
+def _key_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
+    """Key paths that name nothing, or a new key the scenario schema does not allow."""
+    problems = []
+    trial = copy.deepcopy(base)
+    owners: dict[tuple[Any, ...], str] = {}
+    for i, parameter in enumerate(campaign.parameters):
+        for j, key in enumerate(parameter.keys):
+            where = f"parameters[{i}].key" + (f"[{j}]" if not isinstance(parameter.key, str)
+                                              else "")
+            try:
+                places = keypath.locate(trial, key)
+            except ScenarioError as exc:
+                problems.append(f"{where}: {exc}")
+                continue
+            for container, item in places:
+                if isinstance(container, dict) and item not in container:
+                    container[item] = _first_value(parameter)
+                    owners[_location(trial, container, item)] = f"{where} ({key!r})"
+    if owners:
+        try:
+            scenario_schema.Scenario.model_validate(trial)
+        except ValidationError as exc:
+            for err in exc.errors(include_url=False):
+                loc = tuple(err["loc"])
+                if err["type"] == "extra_forbidden" and loc in owners:
+                    problems.append(f"{owners[loc]}: the scenario has no key "
+                                    f"{key_name(loc)!r}")
+    return problems
+
+
+def _metric_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
+    followers = [v.get("name") for v in base.get("vehicles", []) if v.get("role") == "follower"]
+    allowed = [*METRICS, *(f"{f}.{m}" for f in followers for m in FOLLOWER_METRICS)]
+    if campaign.report.metric in allowed:
+        return []
+    return [f"report.metric: unknown metric {campaign.report.metric!r} (allowed: "
+            f"{', '.join(allowed)})"]
+
+
+def _location(root: Any, target: Any, item: Any) -> tuple[Any, ...]:
+    """The path of ``target[item]`` inside ``root`` (keys and indices)."""
+    stack: list[tuple[Any, tuple[Any, ...]]] = [(root, ())]
+    while stack:
+        node, loc = stack.pop()
+        if node is target:
+            return (*loc, item)
+        children = node.items() if isinstance(node, dict) else \
+            enumerate(node) if isinstance(node, list) else ()
+        stack += [(child, (*loc, k)) for k, child in children]
+    return (item,)
+
+
+def _error(source: str, problems: list[str]) -> ScenarioError:
+    if len(problems) == 1:
+        return ScenarioError(f"{source}: {problems[0]}")
+    lines = "\n".join(f"  {source}: {p}" for p in problems)
+    return ScenarioError(f"{source}: {len(problems)} problems:\n{lines}")
+
+
+def _messages(exc: ValidationError) -> list[str]:
+    problems = []
+    for err in exc.errors(include_url=False):
+        loc = tuple(p for p in err["loc"] if p not in _TAGS)
+        cut = next((n for n, p in enumerate(loc) if isinstance(p, str) and
+                    not p.replace("_", "a").isalnum()), len(loc))
+        loc = loc[:cut]
+        text = _message(err)
+        if err["type"] == "extra_forbidden":
+            text += f" (allowed: {', '.join(_allowed(tuple(err['loc'])))})"
+        line = f"{key_name(loc)}: {text}" if loc else text
+        for part in line.split("\n"):
+            if part not in problems:
+                problems.append(part)
+    return problems
+
+
+def _allowed(raw: tuple[Any, ...]) -> list[str]:
+    """The keys allowed in the table that holds the unknown key at ``raw``."""
+    if raw[0] == "report" and len(raw) == 2:
+        return list(CampaignReport.model_fields)
+    if raw[0] == "parameters" and len(raw) == 4 and raw[2] in _TAGS:
+        model = {"grid": GridParameter, "choice": ChoiceParameter,
+                 "uniform": UniformParameter, "normal": NormalParameter}[raw[2]]
+        return list(model.model_fields)
+    return list(Campaign.model_fields)
+
+
+def _message(err: dict[str, Any]) -> str:
+    kind = err["type"]
+    found = repr(err.get("input"))
+    found = found if len(found) <= 60 else found[:57] + "..."
+    if kind == "missing":
+        return "required key is missing"
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind in _EXPECTED:
+        return f"{_EXPECTED[kind]}, found {found}"
+    if kind == "value_error":
+        return str(err["msg"]).removeprefix("Value error, ")
+    if kind == "union_tag_invalid":
+        ctx = err.get("ctx", {})
+        return f"kind = {ctx.get('tag')!r} is not allowed (allowed: {ctx.get('expected_tags')})"
+    message = str(err["msg"]).replace("Input should be", "expected")
+    return f"{message}, found {found}" if kind != "literal_error" else message

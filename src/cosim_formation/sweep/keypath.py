@@ -1,0 +1,167 @@
+"""Key paths: address one value of a scenario's TOML structure, and set it.
+
+A key path is the scenario's keys joined by dots, with list elements (and table keys, if
+wanted) in brackets -- the way scenario errors name keys:
+
+- ``simulation.stop_time``, ``formation.separation.follower1[1]``;
+- ``vehicles[2].mass`` (by index), ``vehicles[follower1].mass`` (by ``name``);
+- ``links[leader->follower1].delay_states`` (a link by ``sender->receiver``);
+- ``disturbances.input[0].value[3]``;
+- ``links[*].loss``: every element of the list (the same value is set in each).
+
+Only the last key of a path may be missing from the data (it is then added to its
+table); every other part must exist.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from cosim_formation.errors import ScenarioError
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_BRACKET = re.compile(r"\[([^\[\]]+)\]")
+ALL = "*"
+
+
+@dataclass(frozen=True)
+class Part:
+    """One step of a key path: a table key (``key``) or a list selector (``item``)."""
+
+    text: str
+    item: bool
+
+    def __str__(self) -> str:
+        return f"[{self.text}]" if self.item else self.text
+
+
+def parse(path: str) -> tuple[Part, ...]:
+    """Split a key path into its parts.
+
+    Raises
+    ------
+    ScenarioError
+        When the text is not a key path (the message shows where it goes wrong).
+
+    """
+    parts: list[Part] = []
+    pos = 0
+    while pos < len(path):
+        if path[pos] == "[":
+            match = _BRACKET.match(path, pos)
+            if match is None:
+                raise ScenarioError(f"key path {path!r}: unclosed or empty '[' at character "
+                                    f"{pos + 1}")
+            parts.append(Part(match.group(1).strip(), item=True))
+            pos = match.end()
+            continue
+        if parts:
+            if path[pos] != ".":
+                raise ScenarioError(f"key path {path!r}: expected '.' or '[' at character "
+                                    f"{pos + 1}, found {path[pos]!r}")
+            pos += 1
+        match = _NAME.match(path, pos)
+        if match is None:
+            raise ScenarioError(f"key path {path!r}: expected a key (letters, digits, '_') at "
+                                f"character {pos + 1}")
+        parts.append(Part(match.group(0), item=False))
+        pos = match.end()
+    if not parts:
+        raise ScenarioError("key path '': expected a key such as 'vehicles[follower1].mass'")
+    return tuple(parts)
+
+
+def _label(element: Any) -> str | None:
+    if not isinstance(element, dict):
+        return None
+    if isinstance(element.get("name"), str):
+        return element["name"]
+    if isinstance(element.get("sender"), str) and isinstance(element.get("receiver"), str):
+        return f"{element['sender']}->{element['receiver']}"
+    return None
+
+
+def _select(container: list[Any], part: Part, where: str) -> list[int]:
+    """Indices of a list that a selector picks."""
+    if part.text == ALL:
+        return list(range(len(container)))
+    if part.text.isdigit():
+        index = int(part.text)
+        if index >= len(container):
+            raise ScenarioError(f"{where}{part}: index out of range (the list has "
+                                f"{len(container)} elements)")
+        return [index]
+    hits = [i for i, e in enumerate(container) if _label(e) == part.text]
+    if len(hits) != 1:
+        labels = [lb for lb in map(_label, container) if lb is not None]
+        problem = "no element" if not hits else f"{len(hits)} elements"
+        raise ScenarioError(f"{where}{part}: {problem} called {part.text!r} (allowed: an "
+                            f"index 0..{len(container) - 1}, '*', or one of {labels})")
+    return hits
+
+
+def locate(data: Any, path: str) -> list[tuple[Any, Any]]:
+    """Find the places a key path names.
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML of a scenario.
+    path : str
+        Key path.
+
+    Returns
+    -------
+    list of (container, key)
+        ``container[key]`` is each addressed value (one place, or several with ``[*]``);
+        the last key may be missing from its table.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the part of the path that does not exist and what does.
+
+    """
+    parts = parse(path)
+    current: list[Any] = [data]
+    where = ""
+    for n, part in enumerate(parts):
+        last = n == len(parts) - 1
+        places: list[tuple[Any, Any]] = []
+        for node in current:
+            if isinstance(node, list) and part.item:
+                places += [(node, i) for i in _select(node, part, where)]
+            elif isinstance(node, dict):
+                if part.text not in node and not last:
+                    raise ScenarioError(f"{where or 'the scenario'}: no key {part.text!r} "
+                                        f"(keys here: {sorted(node)})")
+                places.append((node, part.text))
+            else:
+                kind = "a list" if isinstance(node, list) else f"a value {node!r}"
+                expected = "[index], [name] or [*]" if isinstance(node, list) else "nothing"
+                raise ScenarioError(f"{where}{'.' if where and not part.item else ''}{part}: "
+                                    f"{where or 'the scenario'} is {kind}; after it comes "
+                                    f"{expected}")
+        where = f"{where}{'.' if where and not part.item else ''}{part}"
+        if last:
+            return places
+        current = [container[key] for container, key in places]
+    raise AssertionError("unreachable")
+
+
+def assign(data: Any, path: str, value: Any) -> int:
+    """Set the value(s) a key path names, in place.
+
+    Returns
+    -------
+    int
+        How many places were set.
+
+    """
+    places = locate(data, path)
+    for container, key in places:
+        container[key] = copy.deepcopy(value)
+    return len(places)

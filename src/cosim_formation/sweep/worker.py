@@ -1,0 +1,133 @@
+"""One run of a campaign, as it runs on a worker: validate, fly, summarise, never raise.
+
+:func:`execute_run` returns a JSON-ready record whatever happens. Its ``status`` is
+
+- ``"ok"``: the co-simulation ran to the stop time;
+- ``"failed"``: it stopped part way (a diverging plant, a failing FMU call) or its diagram
+  could not be built; the metrics describe the run up to the failure;
+- ``"invalid"``: the scenario refused the run's values (e.g. a negative mass);
+- ``"error"``: anything else went wrong (the message says what).
+
+The metrics come from the run's summary (see :mod:`cosim_formation.report.summary`):
+``max_error``, ``rms_error``, ``final_error`` (the largest over the followers of their
+``max_after_settle``, ``rms_after_settle``, ``final_error_norm``, m), ``min_distance`` (m),
+``lost_fraction`` (samples lost on the links / samples sent), ``time_reached`` (s),
+``wall_time`` (s of the master's run), and per follower ``<name>.max_after_settle``,
+``<name>.rms_after_settle``, ``<name>.final_error_norm``, ``<name>.age_states_max``,
+``<name>.age_outputs_max``.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from cosim_formation.errors import CosimError, ScenarioError
+from cosim_formation.report.summary import summarize
+from cosim_formation.scenario.loader import (
+    LoadedScenario,
+    default_fmu_dirs,
+    find_plant,
+    validate,
+)
+from cosim_formation.scenario.run import fly
+from cosim_formation.sweep.sampling import RunSpec
+
+
+def _largest(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return max(known) if known else None
+
+
+def metrics(summary: dict[str, Any]) -> dict[str, Any]:
+    """The flat metrics of a run from its summary (see the module docstring)."""
+    followers = summary.get("followers", {})
+    out: dict[str, Any] = {
+        "max_error": _largest([f["max_after_settle"] for f in followers.values()]),
+        "rms_error": _largest([f["rms_after_settle"] for f in followers.values()]),
+        "final_error": _largest([f["final_error_norm"] for f in followers.values()]),
+        "min_distance": (summary.get("min_distance") or {}).get("distance"),
+        "lost_fraction": _lost_fraction(summary.get("links")),
+        "time_reached": summary.get("time_reached"),
+        "wall_time": summary.get("wall_time"),
+    }
+    for name, f in followers.items():
+        out[f"{name}.max_after_settle"] = f["max_after_settle"]
+        out[f"{name}.rms_after_settle"] = f["rms_after_settle"]
+        out[f"{name}.final_error_norm"] = f["final_error_norm"]
+        out[f"{name}.age_states_max"] = f["age_states"]["max"]
+        out[f"{name}.age_outputs_max"] = f["age_outputs"]["max"]
+    return out
+
+
+def _lost_fraction(channel: dict[str, Any] | None) -> float | None:
+    if not channel or not channel.get("links"):
+        return None
+    sent = lost = 0
+    for link in channel["links"].values():
+        for kind in link.values():
+            sent += kind.get("sent", 0)
+            lost += kind.get("lost", 0)
+    return lost / sent if sent else None
+
+
+def _loaded(run: RunSpec, base: Path, fmu_dirs: list[Path] | None) -> LoadedScenario:
+    scenario = validate(run.scenario, source=f"run {run.index}")
+    dirs = default_fmu_dirs() if fmu_dirs is None else fmu_dirs
+    plants = {}
+    for i, vehicle in enumerate(scenario.vehicles):
+        found = find_plant(vehicle.plant, base=base.parent, fmu_dirs=dirs)
+        if found is None:
+            raise ScenarioError(f"run {run.index}: vehicles[{i}].plant: no FMU file "
+                                f"{vehicle.plant!r} on this worker (looked in "
+                                f"{[str(base.parent), *map(str, dirs)]})")
+        plants[vehicle.name] = found
+    return LoadedScenario(path=base, scenario=scenario, plants=plants)
+
+
+def execute_run(run: RunSpec, *, base: Path, fmu_dirs: list[Path] | None = None
+                ) -> dict[str, Any]:
+    """Fly one run and describe it; never raises for a problem of the run.
+
+    Parameters
+    ----------
+    run : RunSpec
+        The run.
+    base : Path
+        The base scenario file (plant FMUs are looked up beside it first).
+    fmu_dirs : list of Path, optional
+        Further folders for plant FMUs (the scenario loader's defaults when None).
+
+    Returns
+    -------
+    dict
+        ``run``, ``status``, ``error`` (None or the message), ``scenario_seed``,
+        ``parameters`` (column -> value) and ``metrics`` (see :data:`METRICS`).
+
+    """
+    record: dict[str, Any] = {"run": run.index, "status": "ok", "error": None,
+                              "scenario_seed": run.scenario_seed,
+                              "parameters": dict(run.values), "metrics": {}}
+    start = time.perf_counter()
+    try:
+        loaded = _loaded(run, base, fmu_dirs)
+        flight_record, flight, wall, error = fly(loaded)
+        sc = loaded.scenario
+        summary = summarize(
+            flight_record, settle_time=sc.report.settle_time,
+            channel=None if flight.channel is None else flight.channel.statistics(),
+            wall_time=wall, complete=error is None, error=error, scenario=str(base),
+            stop_time=sc.simulation.stop_time)
+        record["metrics"] = metrics(summary)
+        if error is not None:
+            record.update(status="failed", error=error)
+    except ScenarioError as exc:
+        record.update(status="invalid", error=str(exc))
+    except CosimError as exc:
+        record.update(status="failed", error=str(exc))
+    except Exception as exc:  # a run must never stop the campaign: record why it failed
+        record.update(status="error", error=f"{type(exc).__name__}: {exc}")
+    if record["metrics"].get("wall_time") is None:
+        record["metrics"]["wall_time"] = round(time.perf_counter() - start, 6)
+    return record
