@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The project's two entry points; each sets up what it needs first, and both are idempotent.
-#   ./run.sh paper   build the FMUs from modelica/, fly the paper's scenario, write results/
+#   ./run.sh paper   build the FMUs from modelica/, fly the paper's Table 1 scenario and
+#                    analyse its controllers, write results/
 #   ./run.sh test    run the linter and the test suite
 # Set-up: a virtual environment in .venv with the pinned versions of pyproject.toml,
 # reinstalled only when pyproject.toml changes. PYTHON picks the interpreter (python3).
@@ -35,7 +36,8 @@ case "$job" in
     paper)
         setup
         .venv/bin/cosim-formation build-fmus --out fmus
-        .venv/bin/cosim-formation analyze --out results/analysis
+        .venv/bin/cosim-formation run scenarios/paper-table1.toml --out results/paper-table1
+        .venv/bin/cosim-formation analyze scenarios/paper-table1.toml --out results/analysis
         ;;
     test)
         setup

@@ -6,7 +6,8 @@ imported only when its command runs, so a slow import (casadi, fmpy) costs nothi
 the other commands.
 
 User errors (:class:`~cosim_formation.errors.CosimError`) print one clear message on
-stderr and exit with status 2; no traceback.
+stderr and exit with status 2; a run that fails part way
+(:class:`~cosim_formation.errors.SimulationError`) exits with status 1. No traceback.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import sys
 from collections.abc import Sequence
 
 from cosim_formation import __version__
-from cosim_formation.errors import CosimError
+from cosim_formation.errors import CosimError, SimulationError
 
 #: command name -> (module that implements it, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -76,6 +77,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(args_list)
     try:
         return int(module.run(args))
+    except SimulationError as exc:  # the input was fine, the run failed part way
+        print(f"cosim-formation {known.command}: run failed: {exc}", file=sys.stderr)
+        return 1
     except CosimError as exc:
         print(f"cosim-formation {known.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -104,7 +104,7 @@ def test_run_writes_timeseries_summary_and_figures(linear_fmu, write, tmp_path, 
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+@pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_a_run_that_fails_part_way_keeps_its_results_marked_incomplete(
         plant_fmus, write, tmp_path, capsys):
     data = base_scenario(plant_fmus["Nonlinear"], stop_time=2.0)
@@ -113,7 +113,7 @@ def test_a_run_that_fails_part_way_keeps_its_results_marked_incomplete(
     out = tmp_path / "out"
     code = cli.main(["run", str(write(data)), "--out", str(out), "--no-progress"])
     err = capsys.readouterr().err
-    assert code != 0
+    assert code == 1  # the input was valid; the run failed part way
     assert "the run stopped at t = " in err and "complete: false" in err
     assert "Traceback" not in err
     summary = json.loads((out / "summary.json").read_text())

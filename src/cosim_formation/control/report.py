@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
+
+from cosim_formation.atomic import write_text_atomically
 
 
 def format_report(data: dict[str, Any]) -> str:
@@ -78,18 +78,7 @@ def write_json(path: str | Path, data: dict[str, Any]) -> Path:
     pathlib.Path
 
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            json.dump(data, stream, indent=2, allow_nan=True)
-            stream.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text_atomically(path, json.dumps(data, indent=2, allow_nan=True) + "\n")
 
 
 def _poles(pairs: list[list[float]]) -> str:

@@ -9,12 +9,12 @@ also depends on the C compiler that made the binary).
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from cosim_formation.atomic import write_text_atomically
 
 MANIFEST_NAME = "README.md"
 
@@ -109,13 +109,7 @@ def write_manifest(folder: Path) -> Path:
     """Write ``folder/README.md`` for every ``.fmu`` in ``folder``, atomically."""
     summaries = [summarize(p) for p in sorted(Path(folder).glob("*.fmu"))]
     target = Path(folder) / MANIFEST_NAME
-    handle, temporary = tempfile.mkstemp(prefix=".README.", dir=folder)
-    with os.fdopen(handle, "w", encoding="utf-8") as out:
-        out.write(manifest_text(summaries))
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(temporary, 0o666 & ~umask)
-    os.replace(temporary, target)
+    write_text_atomically(target, manifest_text(summaries))
     return target
 
 

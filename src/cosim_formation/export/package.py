@@ -12,10 +12,10 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import tempfile
 import zipfile
 from pathlib import Path
 
+from cosim_formation.atomic import atomic_path
 from cosim_formation.errors import ExportError
 
 #: Timestamp of every archive entry (the earliest a zip file can hold).
@@ -70,22 +70,11 @@ def write_fmu_atomically(content_dir: Path, target: Path) -> None:
         The ``.fmu`` file to write.
 
     """
-    target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part",
-                                         dir=target.parent)
-    os.close(handle)
-    try:
-        with zipfile.ZipFile(temporary, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-            for path in sorted(p for p in content_dir.rglob("*") if p.is_file()):
-                name = path.relative_to(content_dir).as_posix()
-                info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
-                info.compress_type = zipfile.ZIP_DEFLATED
-                info.external_attr = (0o755 if os.access(path, os.X_OK) else 0o644) << 16
-                archive.writestr(info, path.read_bytes())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)
-        os.replace(temporary, target)
-    finally:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
+    with atomic_path(target) as temporary, \
+            zipfile.ZipFile(temporary, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for path in sorted(p for p in content_dir.rglob("*") if p.is_file()):
+            name = path.relative_to(content_dir).as_posix()
+            info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if os.access(path, os.X_OK) else 0o644) << 16
+            archive.writestr(info, path.read_bytes())

@@ -17,13 +17,13 @@ from __future__ import annotations
 import ctypes
 import itertools
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from cosim_formation.atomic import atomic_open
 from cosim_formation.errors import DiagramError
 
 #: rows per chunk when the number of rows is not known in advance
@@ -95,15 +95,8 @@ class Result:
         header = ",".join(("time", *self.columns))
         table = np.column_stack([self.time, self.values]) if len(self) else np.empty(
             (0, 1 + len(self.columns)))
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", newline="") as handle:
-                np.savetxt(handle, table, delimiter=",", header=header, comments="",
-                           fmt="%.17g")
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_open(path, "w", newline="") as handle:
+            np.savetxt(handle, table, delimiter=",", header=header, comments="", fmt="%.17g")
         return path
 
 

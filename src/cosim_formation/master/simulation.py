@@ -226,10 +226,11 @@ class Master:
         return None
 
     def _check_finite(self) -> None:
-        if math.isfinite(float(self.buffer.sum())):
-            return
+        with np.errstate(over="ignore", invalid="ignore"):
+            if math.isfinite(float(self.buffer.sum())):
+                return
         bad = np.flatnonzero(~np.isfinite(self.buffer))
-        if bad.size == 0:
+        if bad.size == 0:  # the sum overflowed, every value is finite
             return
         names = [name for name, (off, shape) in self.slots.items()
                  if off <= bad[0] < off + int(np.prod(shape, dtype=int))]
