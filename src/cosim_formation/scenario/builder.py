@@ -46,12 +46,12 @@ from cosim_formation.control import (
     LeaderDesign,
     design_follower,
     design_leader,
-    linear_model,
 )
 from cosim_formation.control.paper import PAPER_LEADER_POLES, PAPER_Q, PAPER_R
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
 from cosim_formation.scenario import schema
+from cosim_formation.scenario.design_models import DesignModels
 from cosim_formation.scenario.loader import LoadedScenario
 
 CHANNEL = "channel"
@@ -147,19 +147,21 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
     d = sc.design
     poles = PAPER_LEADER_POLES if d.leader_poles is None else np.array(
         [complex(*p) if isinstance(p, list) else complex(p) for p in d.leader_poles])
+    models = DesignModels(design=d, plants=loaded.plants)  # eq. (2) or from the plant FMUs
     try:
-        leader = design_leader(linear_model(mass=d.leader_mass or sc.leader.mass, g=d.g),
+        leader = design_leader(models.model(sc.leader, mass=d.leader_mass or sc.leader.mass),
                                poles=poles)
         followers: dict[str, FollowerDesign] = {}
-        by_mass: dict[float, FollowerDesign] = {}
+        by_model: dict[tuple[object, ...], FollowerDesign] = {}
         for f in sc.followers:
             mass = d.follower_mass or f.mass
-            if mass not in by_mass:
-                by_mass[mass] = design_follower(
-                    linear_model(mass=mass, g=d.g), leader,
+            key = models.key(f, mass=mass)
+            if key not in by_model:
+                by_model[key] = design_follower(
+                    models.model(f, mass=mass), leader,
                     Q=PAPER_Q if d.Q is None else np.array(d.Q, dtype=float),
                     R=PAPER_R if d.R is None else np.array(d.R, dtype=float))
-            followers[f.name] = by_mass[mass]
+            followers[f.name] = by_model[key]
     except (CosimError, ValueError) as exc:
         raise ScenarioError(f"{loaded.path}: design: {exc}") from exc
     return leader, followers

@@ -19,9 +19,10 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
 - ``[[links]]``: ``sender``, ``receiver``, ``delay_states``, ``delay_outputs`` (s),
   ``down`` (windows ``{start, end}``; no end: down to the end), ``loss`` (probability),
   ``rate`` (Hz; every step when omitted); ``[channel]``: ``relay`` (``"newest"``/``"none"``);
-- ``[design]``: ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``, ``follower_mass``
-  (the keys of ``cosim-formation analyze``; the paper's design when omitted; the design
-  masses default to each vehicle's mass);
+- ``[design]``: ``method`` (``"paper"``: eq. (2); ``"from-plant"``: each plant FMU
+  linearised about hover), ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``,
+  ``follower_mass`` (the keys of ``cosim-formation analyze``; the paper's design when
+  omitted; the design masses default to each vehicle's mass);
 - ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
   (``vehicle.signal`` names for timeseries.csv; all when omitted);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
@@ -226,8 +227,13 @@ Pole = Number | Annotated[list[Number], Field(min_length=2, max_length=2)]
 
 
 class Design(_Table):
-    """Controller design; the paper's (Appendix) for every key left out."""
+    """Controller design; the paper's (Appendix) for every key left out.
 
+    ``method``: ``"paper"`` designs on the model of eq. (2); ``"from-plant"`` on each
+    vehicle's plant FMU linearised about hover (its Model Exchange interface).
+    """
+
+    method: Literal["paper", "from-plant"] = "paper"
     leader_poles: Annotated[list[Pole], Field(min_length=12, max_length=12)] | None = None
     Q: list[Number] | list[list[Number]] | None = None
     R: list[Number] | list[list[Number]] | None = None
