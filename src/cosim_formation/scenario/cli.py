@@ -7,8 +7,15 @@ import sys
 from pathlib import Path
 
 from cosim_formation.errors import SimulationError
+from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
 from cosim_formation.scenario.run import run_scenario
+from cosim_formation.scenario.swap import (
+    check_plants,
+    parse_plant_options,
+    with_design,
+    with_plants,
+)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,13 +26,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
                         help="folder to search for plant FMUs (repeatable; default: ./fmus "
                              "and the source tree's fmus/)")
+    parser.add_argument("--plant", action="append", default=[], metavar="VEHICLE=PATH",
+                        help="fly VEHICLE on the plant FMU at PATH (repeatable; any FMU "
+                             "that offers the plant interface)")
+    parser.add_argument("--design", choices=METHODS, default=None,
+                        help="design the controllers on eq. (2) ('paper') or on each plant "
+                             "FMU linearised about hover ('from-plant'); default: the "
+                             "scenario's [design] method")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
 
 
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
-    loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
+    loaded = with_plants(load_scenario(args.scenario, fmu_dirs=args.fmu_dir),
+                         parse_plant_options(args.plant), fmu_dirs=args.fmu_dir)
+    if args.design is not None:
+        loaded = with_design(loaded, args.design)
+    check_plants(loaded)  # every plant's interface, before anything runs or is written
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
     outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
                            figures=not args.no_figures)

@@ -1,0 +1,136 @@
+"""Swap plant FMUs and the design method of a loaded scenario; check every plant up front.
+
+``cosim-formation run SCENARIO --plant follower1=PATH --design from-plant`` goes through
+:func:`parse_plant_options`, :func:`with_plants`, :func:`with_design` and
+:func:`check_plants`: any FMU that offers the plant interface (DESIGN.md) may replace a
+vehicle's plant, whatever tool made it; one that does not is refused before the run, the
+message naming the vehicle, the file, what is missing and what the FMU offers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from cosim_formation.errors import CosimError, ScenarioError
+from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs, find_plant
+
+
+def parse_plant_options(options: Sequence[str]) -> dict[str, str]:
+    """``["follower1=HighFidelity.fmu", ...]`` -> ``{"follower1": "HighFidelity.fmu"}``.
+
+    Raises
+    ------
+    ScenarioError
+        An option is not ``VEHICLE=PATH`` or names a vehicle twice.
+
+    """
+    plants: dict[str, str] = {}
+    for option in options:
+        name, sep, path = option.partition("=")
+        name, path = name.strip(), path.strip()
+        if not sep or not name or not path:
+            raise ScenarioError(f"--plant {option!r}: expected VEHICLE=PATH, e.g. "
+                                "follower1=fmus/HighFidelity.fmu")
+        if name in plants:
+            raise ScenarioError(f"--plant {option!r}: vehicle {name!r} is given twice")
+        plants[name] = path
+    return plants
+
+
+def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]], *,
+                fmu_dirs: Sequence[str | os.PathLike[str]] | None = None) -> LoadedScenario:
+    """The scenario with other plant FMUs for the named vehicles.
+
+    Parameters
+    ----------
+    loaded : LoadedScenario
+        The scenario.
+    plants : mapping of str to path-like
+        Vehicle name -> FMU file, looked up as given (relative to the working folder),
+        then by its file name in ``fmu_dirs``.
+    fmu_dirs : sequence of path-like, optional
+        :func:`~cosim_formation.scenario.loader.default_fmu_dirs` when omitted.
+
+    Returns
+    -------
+    LoadedScenario
+        A copy; ``vehicles[i].plant`` and ``plants`` name the new files.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every unknown vehicle and every file not found.
+
+    """
+    sc = loaded.scenario
+    names = [v.name for v in sc.vehicles]
+    dirs = default_fmu_dirs() if fmu_dirs is None else [Path(d) for d in fmu_dirs]
+    problems, found = [], {}
+    for name, path in plants.items():
+        if name not in names:
+            problems.append(f"--plant {name}={path}: no vehicle {name!r} in "
+                            f"{loaded.path} (vehicles: {names})")
+            continue
+        resolved = find_plant(os.fspath(path), base=Path.cwd(), fmu_dirs=dirs)
+        if resolved is None:
+            problems.append(f"--plant {name}={path}: no FMU file {os.fspath(path)!r} "
+                            f"(looked in {[str(Path.cwd()), *map(str, dirs)]})")
+            continue
+        found[name] = resolved
+    if problems:
+        raise ScenarioError("\n".join(problems))
+    vehicles = [v.model_copy(update={"plant": str(found[v.name])}) if v.name in found else v
+                for v in sc.vehicles]
+    return dataclasses.replace(loaded, scenario=sc.model_copy(update={"vehicles": vehicles}),
+                               plants={**loaded.plants, **found})
+
+
+def with_design(loaded: LoadedScenario, method: str) -> LoadedScenario:
+    """The scenario with ``[design] method`` set to ``method`` (``paper``, ``from-plant``).
+
+    Raises
+    ------
+    ScenarioError
+        An unknown method.
+
+    """
+    from cosim_formation.scenario.design_models import METHODS
+
+    if method not in METHODS:
+        raise ScenarioError(f"--design {method!r}: allowed {list(METHODS)}")
+    sc = loaded.scenario
+    design = sc.design.model_copy(update={"method": method})
+    return dataclasses.replace(loaded, scenario=sc.model_copy(update={"design": design}))
+
+
+def check_plants(loaded: LoadedScenario) -> None:
+    """Check that every vehicle's plant FMU offers the plant interface; load no binary.
+
+    Only each FMU's ``modelDescription.xml`` is read.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every refused plant: the vehicle, its key, the file, what is missing or
+        wrong and what the FMU offers.
+
+    """
+    from cosim_formation.fmu.description import load_description  # fmu/ imports fmpy
+    from cosim_formation.fmu.plant import check_plant_interface
+
+    problems = []
+    for i, vehicle in enumerate(loaded.scenario.vehicles):
+        path = loaded.plants[vehicle.name]
+        where = f"vehicles[{i}].plant: vehicle {vehicle.name!r}: plant {str(path)!r}"
+        try:
+            check_plant_interface(load_description(path), where=where)
+        except CosimError as exc:
+            problems.append(str(exc) if str(exc).startswith(where) else f"{where}: {exc}")
+    if len(problems) == 1:
+        raise ScenarioError(f"{loaded.path}: {problems[0]}")
+    if problems:
+        lines = "\n".join(f"  {p}" for p in problems)
+        raise ScenarioError(f"{loaded.path}: {len(problems)} plants refused:\n{lines}")
