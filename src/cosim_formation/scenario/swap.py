@@ -13,9 +13,13 @@ import dataclasses
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs, find_plant
+
+if TYPE_CHECKING:
+    from fmpy.model_description import ModelDescription
 
 
 def parse_plant_options(options: Sequence[str]) -> dict[str, str]:
@@ -126,11 +130,45 @@ def check_plants(loaded: LoadedScenario) -> None:
         path = loaded.plants[vehicle.name]
         where = f"vehicles[{i}].plant: vehicle {vehicle.name!r}: plant {str(path)!r}"
         try:
-            check_plant_interface(load_description(path), where=where)
+            md = load_description(path)
+            check_plant_interface(md, where=where)
         except CosimError as exc:
             problems.append(str(exc) if str(exc).startswith(where) else f"{where}: {exc}")
+            continue
+        feedthrough = direct_feedthrough(md)
+        if feedthrough:
+            problems.append(
+                f"{where}: {md.modelName}: the outputs are the plant's states and must not "
+                f"depend directly on its inputs, but {'; '.join(feedthrough)} (declare "
+                'dependencies="" on them in ModelStructure/Outputs)')
     if len(problems) == 1:
         raise ScenarioError(f"{loaded.path}: {problems[0]}")
     if problems:
         lines = "\n".join(f"  {p}" for p in problems)
         raise ScenarioError(f"{loaded.path}: {len(problems)} plants refused:\n{lines}")
+
+
+def direct_feedthrough(md: ModelDescription) -> list[str]:
+    """The interface outputs that may depend directly on an input, each with why.
+
+    FMI 2.0 and 3.0: an output without a ``dependencies`` attribute depends on every
+    input. Such a plant would close an algebraic loop with its controller.
+    """
+    from cosim_formation.fmu.plant import OUTPUTS
+
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    found = []
+    undeclared = []
+    for unknown in md.outputs:
+        name = unknown.variable.name
+        if name not in OUTPUTS:
+            continue
+        if unknown.dependencies is None:
+            undeclared.append(name)
+            continue
+        direct = sorted(d.name for d in unknown.dependencies if d.name in inputs)
+        if direct:
+            found.append(f"{name!r} depends on {direct}")
+    if undeclared:
+        found.insert(0, f"{undeclared} declare no dependencies (FMI: every input)")
+    return found
