@@ -144,7 +144,7 @@ def _first_value(parameter: Any) -> Any:
 
 
 def _key_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
-    """Key paths that name nothing, or a new key the scenario schema does not allow."""
+    """Key paths that name nothing, or add a key the scenario schema does not allow."""
     problems = []
     trial = copy.deepcopy(base)
     owners: dict[tuple[Any, ...], str] = {}
@@ -153,24 +153,27 @@ def _key_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
             where = f"parameters[{i}].key" + (f"[{j}]" if not isinstance(parameter.key, str)
                                               else "")
             try:
-                places = keypath.locate(trial, key)
+                places = keypath.locate(copy.deepcopy(trial), key, create=True)
+                keypath.assign(trial, key, _first_value(parameter))
             except ScenarioError as exc:
                 problems.append(f"{where}: {exc}")
                 continue
-            for container, item in places:
-                if isinstance(container, dict) and item not in container:
-                    container[item] = _first_value(parameter)
-                    owners[_location(trial, container, item)] = f"{where} ({key!r})"
+            owners.update({new: f"{where} ({key!r})" for _, _, new in places if new})
     if owners:
-        try:
-            scenario_schema.Scenario.model_validate(trial)
-        except ValidationError as exc:
-            for err in exc.errors(include_url=False):
-                loc = tuple(err["loc"])
-                if err["type"] == "extra_forbidden" and loc in owners:
-                    problems.append(f"{owners[loc]}: the scenario has no key "
-                                    f"{key_name(loc)!r}")
+        problems += _unknown(trial, owners)
     return problems
+
+
+def _unknown(trial: dict[str, Any], owners: dict[tuple[Any, ...], str]) -> list[str]:
+    """The added keys (``owners``: location -> who added it) the scenario refuses."""
+    try:
+        scenario_schema.Scenario.model_validate(trial)
+    except ValidationError as exc:
+        return [f"{owners[tuple(err['loc'])]}: the scenario has no key "
+                f"{key_name(tuple(err['loc']))!r}"
+                for err in exc.errors(include_url=False)
+                if err["type"] == "extra_forbidden" and tuple(err["loc"]) in owners]
+    return []
 
 
 def _metric_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
@@ -180,19 +183,6 @@ def _metric_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
         return []
     return [f"report.metric: unknown metric {campaign.report.metric!r} (allowed: "
             f"{', '.join(allowed)})"]
-
-
-def _location(root: Any, target: Any, item: Any) -> tuple[Any, ...]:
-    """The path of ``target[item]`` inside ``root`` (keys and indices)."""
-    stack: list[tuple[Any, tuple[Any, ...]]] = [(root, ())]
-    while stack:
-        node, loc = stack.pop()
-        if node is target:
-            return (*loc, item)
-        children = node.items() if isinstance(node, dict) else \
-            enumerate(node) if isinstance(node, list) else ()
-        stack += [(child, (*loc, k)) for k, child in children]
-    return (item,)
 
 
 def _error(source: str, problems: list[str]) -> ScenarioError:

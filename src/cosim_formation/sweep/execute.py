@@ -106,7 +106,9 @@ def dask_client(*, workers: int | None, scheduler: str | None) -> Iterator[Any]:
         return
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                            processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.ERROR,
+                           # its HTTP server on a free port, not on 8787 (maybe taken)
+                           scheduler_kwargs={"dashboard_address": ":0"})
     try:
         with Client(cluster) as client:
             yield client
@@ -125,7 +127,7 @@ def _progress_bar(enabled: bool, *, total: int, initial: int, title: str) -> Any
 def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
                  workers: int | None = None, scheduler: str | None = None,
                  progress: bool = False, max_runs: int | None = None,
-                 report: bool = True,
+                 report: bool = True, client: Any = None,
                  on_record: Callable[[dict[str, Any]], None] | None = None
                  ) -> CampaignResult:
     """Fly the campaign's missing runs, then write the table and the report.
@@ -148,6 +150,8 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
         Fly at most this many of the missing runs in this call.
     report : bool
         Write the report (figures, percentiles) besides the table.
+    client : distributed.Client, optional
+        A Dask client to use (left open); ``workers`` and ``scheduler`` are then ignored.
     on_record : callable, optional
         Called with each run's record once it is written.
 
@@ -179,7 +183,9 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
             on_record(rec)
 
     try:
-        if missing and workers == 0 and scheduler is None:
+        if missing and client is not None:
+            _on_dask(client, loaded, missing, record)
+        elif missing and workers == 0 and scheduler is None:
             for run in sampling.specs(loaded, missing):
                 record(execute_run(run, base=loaded.base_path, fmu_dirs=loaded.fmu_dirs))
         elif missing:

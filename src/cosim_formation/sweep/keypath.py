@@ -9,8 +9,8 @@ wanted) in brackets -- the way scenario errors name keys:
 - ``disturbances.input[0].value[3]``;
 - ``links[*].loss``: every element of the list (the same value is set in each).
 
-Only the last key of a path may be missing from the data (it is then added to its
-table); every other part must exist.
+Keys missing from the data are added when a value is set (``design.follower_mass``
+adds the table ``design`` when the scenario has none); list elements must exist.
 """
 
 from __future__ import annotations
@@ -103,7 +103,8 @@ def _select(container: list[Any], part: Part, where: str) -> list[int]:
     return hits
 
 
-def locate(data: Any, path: str) -> list[tuple[Any, Any]]:
+def locate(data: Any, path: str, *, create: bool = False
+           ) -> list[tuple[Any, Any, tuple[Any, ...]]]:
     """Find the places a key path names.
 
     Parameters
@@ -112,12 +113,16 @@ def locate(data: Any, path: str) -> list[tuple[Any, Any]]:
         Parsed TOML of a scenario.
     path : str
         Key path.
+    create : bool
+        Add missing tables on the way (``design.follower_mass`` adds ``design``).
 
     Returns
     -------
-    list of (container, key)
+    list of (container, key, location)
         ``container[key]`` is each addressed value (one place, or several with ``[*]``);
-        the last key may be missing from its table.
+        the last key may be missing from its table. ``location`` is the first key of the
+        path missing from the data (keys and indices from the top; ``()`` when only the
+        value is new or nothing is).
 
     Raises
     ------
@@ -126,19 +131,23 @@ def locate(data: Any, path: str) -> list[tuple[Any, Any]]:
 
     """
     parts = parse(path)
-    current: list[Any] = [data]
+    current: list[tuple[Any, tuple[Any, ...], tuple[Any, ...]]] = [(data, (), ())]
     where = ""
     for n, part in enumerate(parts):
         last = n == len(parts) - 1
-        places: list[tuple[Any, Any]] = []
-        for node in current:
+        places: list[tuple[Any, Any, tuple[Any, ...], tuple[Any, ...]]] = []
+        for node, loc, new in current:
             if isinstance(node, list) and part.item:
-                places += [(node, i) for i in _select(node, part, where)]
+                places += [(node, i, (*loc, i), new) for i in _select(node, part, where)]
             elif isinstance(node, dict):
-                if part.text not in node and not last:
+                missing = part.text not in node
+                if missing and not last and not (create and not parts[n + 1].item):
                     raise ScenarioError(f"{where or 'the scenario'}: no key {part.text!r} "
                                         f"(keys here: {sorted(node)})")
-                places.append((node, part.text))
+                first_new = (*loc, part.text) if missing and not new else new
+                if missing and not last:
+                    node[part.text] = {}
+                places.append((node, part.text, (*loc, part.text), first_new))
             else:
                 kind = "a list" if isinstance(node, list) else f"a value {node!r}"
                 expected = "[index], [name] or [*]" if isinstance(node, list) else "nothing"
@@ -147,13 +156,13 @@ def locate(data: Any, path: str) -> list[tuple[Any, Any]]:
                                     f"{expected}")
         where = f"{where}{'.' if where and not part.item else ''}{part}"
         if last:
-            return places
-        current = [container[key] for container, key in places]
+            return [(container, key, new) for container, key, _, new in places]
+        current = [(container[key], loc, new) for container, key, loc, new in places]
     raise AssertionError("unreachable")
 
 
 def assign(data: Any, path: str, value: Any) -> int:
-    """Set the value(s) a key path names, in place.
+    """Set the value(s) a key path names, in place (missing tables on the way are added).
 
     Returns
     -------
@@ -161,7 +170,7 @@ def assign(data: Any, path: str, value: Any) -> int:
         How many places were set.
 
     """
-    places = locate(data, path)
-    for container, key in places:
+    places = locate(data, path, create=True)
+    for container, key, _ in places:
         container[key] = copy.deepcopy(value)
     return len(places)

@@ -11,7 +11,7 @@
 The metrics come from the run's summary (see :mod:`cosim_formation.report.summary`):
 ``max_error``, ``rms_error``, ``final_error`` (the largest over the followers of their
 ``max_after_settle``, ``rms_after_settle``, ``final_error_norm``, m), ``min_distance`` (m),
-``lost_fraction`` (samples lost on the links / samples sent), ``time_reached`` (s),
+``lost_fraction`` (samples lost / samples sent while their link was up), ``time_reached`` (s),
 ``wall_time`` (s of the master's run), and per follower ``<name>.max_after_settle``,
 ``<name>.rms_after_settle``, ``<name>.final_error_norm``, ``<name>.age_states_max``,
 ``<name>.age_outputs_max``.
@@ -22,6 +22,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.report.summary import summarize
@@ -64,12 +66,12 @@ def metrics(summary: dict[str, Any]) -> dict[str, Any]:
 def _lost_fraction(channel: dict[str, Any] | None) -> float | None:
     if not channel or not channel.get("links"):
         return None
-    sent = lost = 0
+    up = lost = 0
     for link in channel["links"].values():
         for kind in link.values():
-            sent += kind.get("sent", 0)
+            up += kind.get("sent", 0) - kind.get("down", 0)
             lost += kind.get("lost", 0)
-    return lost / sent if sent else None
+    return lost / up if up else None
 
 
 def _loaded(run: RunSpec, base: Path, fmu_dirs: list[Path] | None) -> LoadedScenario:
@@ -114,11 +116,12 @@ def execute_run(run: RunSpec, *, base: Path, fmu_dirs: list[Path] | None = None
         loaded = _loaded(run, base, fmu_dirs)
         flight_record, flight, wall, error = fly(loaded)
         sc = loaded.scenario
-        summary = summarize(
-            flight_record, settle_time=sc.report.settle_time,
-            channel=None if flight.channel is None else flight.channel.statistics(),
-            wall_time=wall, complete=error is None, error=error, scenario=str(base),
-            stop_time=sc.simulation.stop_time)
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverged run overflows
+            summary = summarize(
+                flight_record, settle_time=sc.report.settle_time,
+                channel=None if flight.channel is None else flight.channel.statistics(),
+                wall_time=wall, complete=error is None, error=error, scenario=str(base),
+                stop_time=sc.simulation.stop_time)
         record["metrics"] = metrics(summary)
         if error is not None:
             record.update(status="failed", error=error)
