@@ -73,6 +73,7 @@ safe to call after a failed or partial :meth:`Block.initialize` and more than on
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
@@ -263,3 +264,97 @@ class Block:
     def reset(self) -> None:
         """Return the state to what it was right after the last :meth:`initialize`."""
         self.initialize(self.t0)
+
+
+def _root(array: np.ndarray) -> np.ndarray:
+    """The array that owns the memory of a view (follows ``.base``)."""
+    while isinstance(array.base, np.ndarray):
+        array = array.base
+    return array
+
+
+def stack_views(views: Sequence[np.ndarray], *, width: int | None = None) -> np.ndarray | None:
+    """One ``(len(views), size)`` view over equally spaced slots of the same buffer.
+
+    A bank block that serves many vehicles reads (or writes) one array instead of a port
+    per vehicle when the master laid the ports out at equal distances, which it does for the
+    outputs of one block declared one after another (see "Signal storage"), and for the
+    outputs of blocks of the same kind added one after another.
+
+    Parameters
+    ----------
+    views : sequence of ndarray
+        Views of the master's buffer (``self.u[...]`` or ``self.y[...]``), all of the same
+        size, C-contiguous.
+    width : int, optional
+        Elements per row of the result (default: the size of a view); a row may span the
+        slots that follow each view, up to the next view.
+
+    Returns
+    -------
+    ndarray or None
+        Shape ``(len(views), width)``, float64, sharing the memory (read-only when the first
+        view is); None when the slots are not equally spaced in one buffer.
+
+    """
+    if not views:
+        return None
+    size = views[0].size
+    root = _root(views[0])
+    if any(v.size != size or not v.flags.c_contiguous or _root(v) is not root
+           for v in views):
+        return None
+    addresses = [v.__array_interface__["data"][0] for v in views]
+    width = size if width is None else int(width)
+    stride = addresses[1] - addresses[0] if len(views) > 1 else 8 * width
+    if stride < 8 * width or any(b - a != stride for a, b in itertools.pairwise(addresses)):
+        return None
+    start = addresses[0] - root.__array_interface__["data"][0]
+    if start + stride * (len(views) - 1) + 8 * width > root.nbytes:
+        return None
+    stacked = np.ndarray((len(views), width), dtype=np.float64, buffer=root, offset=start,
+                         strides=(stride, 8))
+    if not views[0].flags.writeable:
+        stacked.flags.writeable = False
+    return stacked
+
+
+class Gather:
+    """Copy many equally sized input views into one ``(n, size)`` array, fast.
+
+    When the views are already equally spaced in one buffer (:func:`stack_views`) the
+    array *is* that view and :meth:`__call__` copies nothing; otherwise the views are
+    grouped into runs that are, and each run is copied with one numpy assignment.
+
+    Parameters
+    ----------
+    views : sequence of ndarray
+        The input views, each of ``size`` elements.
+
+    """
+
+    def __init__(self, views: Sequence[np.ndarray]) -> None:
+        views = list(views)
+        size = views[0].size if views else 0
+        whole = stack_views(views)
+        self.copies: list[tuple[slice, np.ndarray]] = []
+        if whole is not None:
+            self.array = whole
+            return
+        self.array = np.empty((len(views), size))
+        start = 0
+        while start < len(views):
+            stop = start + 1
+            while stop < len(views) and stack_views(views[start:stop + 1]) is not None:
+                stop += 1
+            run = stack_views(views[start:stop])
+            source = run if run is not None else views[start].reshape(1, size)
+            self.copies.append((slice(start, stop), source))
+            start = stop
+
+    def __call__(self) -> np.ndarray:
+        """Return the ``(n, size)`` array with the views' current values."""
+        array = self.array
+        for rows, source in self.copies:
+            array[rows] = source
+        return array
