@@ -7,7 +7,11 @@ Each follows the block protocol of :mod:`cosim_formation.master.block`.
 
 from cosim_formation.blocks.channel import Channel, Link, Stream, delay_steps
 from cosim_formation.blocks.command import CommandGenerator
-from cosim_formation.blocks.controllers import FollowerController, LeaderController
+from cosim_formation.blocks.controllers import (
+    FollowerController,
+    FollowerControllers,
+    LeaderController,
+)
 from cosim_formation.blocks.disturbance import InputDisturbance, OutputDisturbance
 from cosim_formation.blocks.formation import FormationGeometry
 from cosim_formation.blocks.mixer import MotorMixer, mix
@@ -17,6 +21,7 @@ __all__ = [
     "Channel",
     "CommandGenerator",
     "FollowerController",
+    "FollowerControllers",
     "FormationGeometry",
     "InputDisturbance",
     "LeaderController",

@@ -21,7 +21,7 @@ import numpy as np
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
 from cosim_formation.control.follower import FollowerDesign
 from cosim_formation.control.leader import LeaderDesign
-from cosim_formation.master.block import Block, Port
+from cosim_formation.master.block import Block, Gather, Port, stack_views
 
 #: unit of the integrated tracking error e_y
 INTEGRAL_UNITS = ("m.s", "m.s", "m.s")
@@ -131,3 +131,96 @@ class FollowerController(Block):
     def set_state(self, state: Any) -> None:
         """Restore e_y."""
         self.e_y = np.array(state, dtype=float).reshape(3)
+
+
+class FollowerControllers(Block):
+    """The LQR-PI controllers of many followers (paper eq. 21), evaluated together as arrays.
+
+    The same law as :class:`FollowerController`, for followers ``f`` in one block: inputs
+    ``{f}__x`` (12,), ``{f}__xl`` (12,), ``{f}__yl`` (3,), ``{f}__d`` (3,); outputs
+    ``{f}__U`` (4,) and ``{f}__e_y`` (3,) (all the U ports first, then all the e_y ports,
+    so each kind lies in one (n, 4) / (n, 3) array of the master's buffer). With
+    ``Z = [d, e_y, x, xl]`` (n, 30) per follower, ``U = Z G^T`` with
+    ``G = [K_XF E, -K_I, -K_XF, -K_XL]``: one matrix product for all followers that share
+    a design (the products are summed in another order than in :class:`FollowerController`,
+    so U may differ in the last bits). The integrators advance by forward Euler,
+    ``e_y += h (Y_F - Y_L - d)``, as there.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    designs : mapping of str to FollowerDesign
+        Follower name -> its design, in the order of the ports.
+
+    """
+
+    def __init__(self, name: str, *, designs: dict[str, FollowerDesign]) -> None:
+        self.followers = tuple(designs)
+        inputs = []
+        for f in self.followers:
+            inputs += [Port(f"{f}__x", (12,), STATE_UNITS), Port(f"{f}__xl", (12,), STATE_UNITS),
+                       Port(f"{f}__yl", (3,), OUTPUT_UNITS), Port(f"{f}__d", (3,), OUTPUT_UNITS)]
+        outputs = [Port(f"{f}__U", (4,), INPUT_UNITS) for f in self.followers]
+        outputs += [Port(f"{f}__e_y", (3,), INTEGRAL_UNITS) for f in self.followers]
+        feed = [p.name for p in inputs if not p.name.endswith("__yl")]
+        super().__init__(name, inputs=inputs, outputs=outputs, feedthrough=feed)
+        gains = np.stack([gain_matrix(d) for d in designs.values()]) if designs else \
+            np.zeros((0, 4, 30))
+        self.shared = bool(len(gains)) and bool(np.all(gains == gains[:1]))
+        self.G = gains
+        self._GT = gains[0].T.copy() if self.shared else None
+        n = len(self.followers)
+        self.e_y = np.zeros((n, 3))
+        self._Z = np.zeros((n, 30))
+        self._rate = np.empty((n, 3))
+
+    def on_bind(self) -> None:
+        """Gather the inputs into (n, ...) arrays and view the outputs as (n, 4), (n, 3)."""
+        fs = self.followers
+        self._x, self._xl, self._yl, self._d = (
+            Gather([self.u[f"{f}__{p}"] for f in fs]) for p in ("x", "xl", "yl", "d"))
+        self._U = stack_views([self.y[f"{f}__U"] for f in fs])
+        self._e = stack_views([self.y[f"{f}__e_y"] for f in fs])
+
+    def initialize(self, t0: float) -> None:
+        """Start with zero integrators."""
+        self.e_y = np.zeros((len(self.followers), 3))
+
+    def output(self, t: float) -> None:
+        """Write every U and e_y at ``t``."""
+        Z = self._Z
+        Z[:, 0:3] = self._d()
+        Z[:, 3:6] = self.e_y
+        Z[:, 6:18] = self._x()
+        Z[:, 18:30] = self._xl()
+        if self._GT is not None:
+            np.matmul(Z, self._GT, out=self._U)
+        else:
+            np.matmul(self.G, Z[:, :, None], out=self._U[:, :, None])
+        self._e[...] = self.e_y
+
+    def update(self, t: float, h: float) -> None:
+        """Advance every e_y over ``h`` (s) by forward Euler with the inputs at ``t``."""
+        rate = self._rate
+        x = self._x()
+        np.subtract(x[:, 0:5:2], self._yl(), out=rate)
+        rate -= self._d()
+        rate *= h
+        self.e_y += rate
+
+    def get_state(self) -> Any:
+        """Return a copy of the integrators, shape (n, 3)."""
+        return self.e_y.copy()
+
+    def set_state(self, state: Any) -> None:
+        """Restore the integrators."""
+        self.e_y = np.array(state, dtype=float).reshape(len(self.followers), 3)
+
+
+def gain_matrix(design: FollowerDesign) -> np.ndarray:
+    """``G = [K_XF E, -K_I, -K_XF, -K_XL]`` (4, 30): U = G [d, e_y, X_F, X_L] (eq. 21)."""
+    K_XF = np.asarray(design.K_XF, dtype=float)
+    return np.hstack([K_XF @ np.asarray(design.E, dtype=float),
+                      -np.asarray(design.K_I, dtype=float), -K_XF,
+                      -np.asarray(design.K_XL, dtype=float)])

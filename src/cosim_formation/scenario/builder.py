@@ -26,7 +26,7 @@ import numpy as np
 from cosim_formation.blocks import (
     Channel,
     CommandGenerator,
-    FollowerController,
+    FollowerControllers,
     FormationGeometry,
     InputDisturbance,
     LeaderController,
@@ -55,6 +55,10 @@ from cosim_formation.scenario.design_models import DesignModels
 from cosim_formation.scenario.loader import LoadedScenario
 
 CHANNEL = "channel"
+#: the block of every follower's controller (one bank, evaluated as arrays)
+FOLLOWERS = "followers__ctrl"
+#: the order of the blocks of each kind in the diagram (block name suffixes)
+_KINDS = ("plant", "out", "ctrl", "in", "mixer")
 COMMAND = "command"
 FORMATION = "formation"
 STREAMS = (Stream("states", 12, STATE_UNITS), Stream("outputs", 3, OUTPUT_UNITS))
@@ -186,7 +190,9 @@ def build(loaded: LoadedScenario) -> Flight:
     blocks: dict[str, Block] = {}
 
     def add(block: Block) -> Block:
-        diagram.add(block)
+        # added to the diagram at the end, by kind (all plants, then all output
+        # disturbances, ...), so that the ports of one kind lie at equal distances in the
+        # master's buffer and a bank block reads them as one array
         blocks[block.name] = block
         return block
 
@@ -200,11 +206,24 @@ def build(loaded: LoadedScenario) -> Flight:
     channel = _channel(loaded) if followers else None
     if channel is not None:
         add(channel)
+    if followers:
+        add(FollowerControllers(FOLLOWERS, designs=follower_designs))
     for i, vehicle in enumerate(sc.vehicles):
         _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_designs)
+    diagram.add(*sorted(blocks.values(), key=_kind_rank))
     return Flight(diagram=diagram, signals=signals, channel=channel,
                   leader_design=leader_design, follower_designs=follower_designs,
                   blocks=blocks)
+
+
+def _kind_rank(block: Block) -> int:
+    kind = block.name.rpartition("__")[2]
+    return _KINDS.index(kind) if kind in _KINDS else -1
+
+
+def _ctrl(v: str, role: str, port: str) -> str:
+    """The controller port of vehicle ``v``: its own block, or its slot in the bank."""
+    return f"{v}__ctrl.{port}" if role == "leader" else f"{FOLLOWERS}.{v}__{port}"
 
 
 def _channel(loaded: LoadedScenario) -> Channel:
@@ -260,13 +279,12 @@ def _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_
         add(LeaderController(f"{v}__ctrl", design=leader_design))
         diagram.connect(f"{COMMAND}.r", f"{v}__ctrl.r")
     else:
-        add(FollowerController(f"{v}__ctrl", design=follower_designs[v]))
-        diagram.connect(f"{CHANNEL}.{v}__{leader}__states", f"{v}__ctrl.xl")
-        diagram.connect(f"{CHANNEL}.{v}__{leader}__outputs", f"{v}__ctrl.yl")
-        diagram.connect(f"{FORMATION}.{v}", f"{v}__ctrl.d")
+        diagram.connect(f"{CHANNEL}.{v}__{leader}__states", _ctrl(v, "follower", "xl"))
+        diagram.connect(f"{CHANNEL}.{v}__{leader}__outputs", _ctrl(v, "follower", "yl"))
+        diagram.connect(f"{FORMATION}.{v}", _ctrl(v, "follower", "d"))
     diagram.connect(f"{v}__plant.X", f"{v}__out.x_in")
-    diagram.connect(f"{v}__out.x_out", f"{v}__ctrl.x")
-    diagram.connect(f"{v}__ctrl.U", f"{v}__in.u_in")
+    diagram.connect(f"{v}__out.x_out", _ctrl(v, vehicle.role, "x"))
+    diagram.connect(_ctrl(v, vehicle.role, "U"), f"{v}__in.u_in")
     diagram.connect(f"{v}__in.u_out", f"{v}__plant.U")
     diagram.connect(f"{v}__in.u_out", f"{v}__mixer.U")
     if any(k.sender == v for k in sc.links):
@@ -292,7 +310,7 @@ def _signals(signals: dict[str, tuple[str, int | None]], v: str, role: str, lead
     for j, axis in enumerate("xyz"):
         signals[f"{v}.d_{axis}"] = (f"{FORMATION}.{v}", j)
     for j, axis in enumerate("xyz"):
-        signals[f"{v}.e_{axis}"] = (f"{v}__ctrl.e_y", j)
+        signals[f"{v}.e_{axis}"] = (_ctrl(v, role, "e_y"), j)
     for j, axis in enumerate("xyz"):
         signals[f"{v}.leader_{axis}"] = (f"{CHANNEL}.{v}__{leader}__outputs", j)
     signals[f"{v}.age_states"] = (f"{CHANNEL}.{v}__{leader}__states_age", None)
