@@ -18,7 +18,8 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   channel / axis;
 - ``[[links]]``: ``sender``, ``receiver``, ``delay_states``, ``delay_outputs`` (s),
   ``down`` (windows ``{start, end}``; no end: down to the end), ``loss`` (probability),
-  ``rate`` (Hz; every step when omitted); ``[channel]``: ``relay`` (``"newest"``/``"none"``);
+  ``rate`` (Hz; every step when omitted); ``[channel]``: ``relay``
+  (``"newest"``/``"shortest"``/``"none"``);
 - ``[design]``: ``method`` (``"paper"``: eq. (2); ``"from-plant"``: each plant FMU
   linearised about hover), ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``,
   ``follower_mass`` (the keys of ``cosim-formation analyze``; the paper's design when
@@ -219,7 +220,7 @@ class LinkSpec(_Table):
 class ChannelOptions(_Table):
     """How the channel relays a vehicle's data."""
 
-    relay: Literal["newest", "none"] = "newest"
+    relay: Literal["newest", "shortest", "none"] = "newest"
 
 
 # --- design, simulation, report -------------------------------------------------------
