@@ -1,0 +1,107 @@
+"""Write a system of FMUs as an SSP 1.0 ``SystemStructure.ssd``, and its parameter sets.
+
+The namespaces keep the prefixes of the SSP standard (``ssd``, ``ssc``, ``ssv``) and of
+the Open Simulation Platform's annotations (``osp``), which some tools (ECOS) match
+literally. Each component carries its step size hint as ``osp:StepSizeHint`` and binds one
+parameter set file ``ssv/<component>.ssv``; all these sets have one name
+(:data:`PARAMETER_SET`), so a tool that selects parameter sets by name applies them
+together. The default experiment has the start and stop time and, as
+``osp:FixedStepAlgorithm``, the base step.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping
+from pathlib import Path
+
+from cosim_formation.ssp.system import SystemSpec
+
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+OSP_TYPE = "com.opensimulationplatform"
+NAMESPACES = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS}
+#: name of the parameter set every component binds
+PARAMETER_SET = "initialValues"
+
+for _prefix, _uri in NAMESPACES.items():
+    ET.register_namespace(_prefix, _uri)
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{NAMESPACES[prefix]}}}{tag}"
+
+
+def ssd_tree(system: SystemSpec, *, resources: Mapping[str, str]) -> ET.ElementTree:
+    """The ``SystemStructure.ssd`` of ``system``.
+
+    Parameters
+    ----------
+    system : SystemSpec
+        The components, connections and experiment.
+    resources : mapping of str to str
+        Component name -> its FMU's path inside the package (``resources/...``).
+
+    """
+    root = ET.Element(_q("ssd", "SystemStructureDescription"),
+                      {"name": system.name, "version": "1.0"})
+    sys_el = ET.SubElement(root, _q("ssd", "System"),
+                           {"name": system.name, "description": system.description})
+    elements = ET.SubElement(sys_el, _q("ssd", "Elements"))
+    kinds = _connector_kinds(system)
+    for comp in system.components:
+        el = ET.SubElement(elements, _q("ssd", "Component"),
+                           {"name": comp.name, "source": resources[comp.name]})
+        connectors = ET.SubElement(el, _q("ssd", "Connectors"))
+        for variable, kind in kinds.get(comp.name, {}).items():
+            c = ET.SubElement(connectors, _q("ssd", "Connector"),
+                              {"name": variable, "kind": kind})
+            ET.SubElement(c, _q("ssc", "Real"))
+        if comp.parameters:
+            bindings = ET.SubElement(el, _q("ssd", "ParameterBindings"))
+            ET.SubElement(bindings, _q("ssd", "ParameterBinding"),
+                          {"source": f"ssv/{comp.name}.ssv"})
+        annotations = ET.SubElement(el, _q("ssd", "Annotations"))
+        annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP_TYPE})
+        ET.SubElement(annotation, _q("osp", "StepSizeHint"), {"value": repr(comp.step)})
+    connections = ET.SubElement(sys_el, _q("ssd", "Connections"))
+    for conn in system.connections:
+        ET.SubElement(connections, _q("ssd", "Connection"), {
+            "startElement": conn.start[0], "startConnector": conn.start[1],
+            "endElement": conn.end[0], "endConnector": conn.end[1]})
+    experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
+                               {"startTime": "0", "stopTime": repr(system.stop_time)})
+    annotations = ET.SubElement(experiment, _q("ssd", "Annotations"))
+    annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP_TYPE})
+    algorithm = ET.SubElement(annotation, _q("osp", "Algorithm"))
+    ET.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"),
+                  {"baseStepSize": repr(system.base_step)})
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def ssv_tree(parameters: Mapping[str, float], *, name: str = PARAMETER_SET) -> ET.ElementTree:
+    """An SSP 1.0 parameter set (``.ssv``) of real values, written with 17 digits."""
+    root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": name})
+    params = ET.SubElement(root, _q("ssv", "Parameters"))
+    for variable, value in parameters.items():
+        p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": variable})
+        ET.SubElement(p, _q("ssv", "Real"), {"value": repr(float(value))})
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def write_xml(tree: ET.ElementTree, path: Path) -> Path:
+    """Write an XML tree as UTF-8 with a declaration."""
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+    return path
+
+
+def _connector_kinds(system: SystemSpec) -> dict[str, dict[str, str]]:
+    kinds: dict[str, dict[str, str]] = {}
+    for conn in system.connections:
+        kinds.setdefault(conn.start[0], {})[conn.start[1]] = "output"
+        kinds.setdefault(conn.end[0], {})[conn.end[1]] = "input"
+    return kinds
