@@ -16,7 +16,7 @@ spacings times ``delay`` seconds, at least one step):
 - ``"star"``: the leader to every follower;
 - ``"chain"``: every follower from its predecessor (the leader for the first of a line or
   of each V wing, the follower one place ahead otherwise);
-- ``"mesh"``: every vehicle to every follower (N (N + 1) links: for small formations).
+- ``"mesh"``: every vehicle to every follower (N^2 links: for small formations).
 
 The followers start at their separations from the leader, which starts at the origin; the
 leader climbs to 1 m and moves along x at ``speed`` m/s.
