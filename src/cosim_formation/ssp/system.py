@@ -7,15 +7,17 @@ For the leader ``L`` and each follower ``F`` of a scenario (component names)::
     F_plant --X--> F_ctrl (FollowerFeedback) --U--> F_plant           d: start values
     F_plant --Y--> F_integrator (TrackingErrorIntegrator) --e_y--> F_ctrl
 
-Timing, for a fixed-step Jacobi master whose FMUs pass values only between steps (ECOS):
-the plants, the links and the integrators step at the scenario's step h; the controllers,
-whose outputs follow their inputs directly, carry a step size hint of h/2. A controller
-then sees the plant's state at t_k half a step before the plant's next step and answers
-in time, so the plant steps over [t_k, t_k+1] with U(t_k) as in our master, where a
-controller is evaluated at t_k in feedthrough order. The link's output is its state (no
-feedthrough) and equals the leader's state one step earlier, the channel's smallest delay,
-in both masters; the integrator steps with the plants and so advances e_y by forward
-Euler, e_y(t_k+1) = e_y(t_k) + h (Y_F(t_k) - Y_L(t_k-1) - d), like the Python controller.
+Timing. The plants, the links and the integrators step at the scenario's step h; the
+controllers, whose outputs follow their inputs directly, carry a step size hint of h/2,
+and the system's base step is h/2. A Jacobi master that passes values only between steps
+(ECOS) then hands a controller the plant's state X(t_k) half a step before the plant's
+next step, and the plant steps over [t_k, t_k+1] with U(t_k), as in our master, which
+evaluates the controllers at t_k in feedthrough order (ECOS also re-reads every FMU's
+outputs after setting its inputs, so there it is the base step h/2 that matters; at the
+base step h it answers one step late). The link's outputs are its states (no
+feedthrough): at t_k they hold the leader's state of t_k-1, the channel's smallest delay,
+in both masters. The integrator steps with the plants, so e_y advances by forward Euler,
+e_y(t_k+1) = e_y(t_k) + h (Y_F(t_k) - Y_L(t_k-1) - d), like the Python controller's.
 """
 
 from __future__ import annotations
