@@ -31,21 +31,21 @@ AXES = ("x", "y", "z")
 
 
 @pytest.fixture(scope="module")
-def scenario_flight():
-    """Our master flying the scenario: the FlightRecord, the vehicle names."""
-    loaded = load_scenario(SCENARIO)
+def scenario_flight(plant_fmus):
+    """Our master flying the scenario (plants of this session): loaded scenario, record."""
+    loaded = load_scenario(SCENARIO, fmu_dirs=[plant_fmus["Nonlinear"].parent])
     record, _, _, error = fly(loaded)
     assert error is None
     return loaded, record
 
 
 @pytest.fixture(scope="module")
-def ssp_file(tmp_path_factory, controller_fmus):
+def ssp_file(tmp_path_factory, plant_fmus, controller_fmus):
     """The scenario exported through the command line, with the session's controller FMUs."""
     out = tmp_path_factory.mktemp("ssp") / "formation.ssp"
     folder = controller_fmus[2]["LeaderStateFeedback"].parent
-    assert main(["export-ssp", str(SCENARIO), "--out", str(out),
-                 "--controllers", str(folder)]) == 0
+    assert main(["export-ssp", str(SCENARIO), "--out", str(out), "--controllers", str(folder),
+                 "--fmu-dir", str(plant_fmus["Nonlinear"].parent)]) == 0
     return out
 
 

@@ -67,10 +67,10 @@ def test_links_that_do_not_start_at_the_leader_are_left_out():
     assert _problems(data) == []
 
 
-def test_cli_refuses_table1_listing_every_key(capsys, tmp_path):
+def test_cli_refuses_table1_listing_every_key(capsys, tmp_path, plant_fmus):
     out = tmp_path / "t.ssp"
-    assert main(["export-ssp", str(REPO / "scenarios" / "paper-table1.toml"),
-                 "--out", str(out)]) == 2
+    assert main(["export-ssp", str(REPO / "scenarios" / "paper-table1.toml"), "--out", str(out),
+                 "--fmu-dir", str(plant_fmus["LinearHover"].parent)]) == 2
     err = capsys.readouterr().err
     for key in ("command.y[1]: a ramp term", "formation.switches", "disturbances.input[0]",
                 "disturbances.output[0]", "links[0].delay_states", "links[0].down"):
