@@ -90,3 +90,15 @@ def test_reader_refuses_what_it_cannot_fly(tmp_path):
                     'version="1.0"/>')
     with pytest.raises(CosimError):
         read_ssp(bad)
+
+
+def test_a_vehicle_on_a_non_plant_fmu_is_refused_by_key(controller_fmus, plant_fmus):
+    from cosim_formation.errors import ScenarioError
+    from cosim_formation.scenario.loader import LoadedScenario
+    from cosim_formation.ssp.system import formation_system
+
+    plants = {"leader": plant_fmus["Nonlinear"], "follower1": controller_fmus[2]["LinkHold"],
+              "follower2": plant_fmus["Nonlinear"]}
+    loaded = LoadedScenario(path=SCENARIO, scenario=validate(_base(), source="t"), plants=plants)
+    with pytest.raises(ScenarioError, match=r"vehicles\[1\].plant: .*missing input 'u1'"):
+        formation_system(loaded, controllers=controller_fmus[2])

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cosim_formation.blocks.units import STATE_NAMES
+from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.export.controller_parameters import follower_parameters, leader_parameters
 from cosim_formation.scenario import schema
 from cosim_formation.scenario.builder import design
@@ -121,7 +122,8 @@ def formation_system(loaded: LoadedScenario, *, controllers: Mapping[str, Path])
     Raises
     ------
     ScenarioError
-        When the scenario has a feature SSP cannot express, or its design fails.
+        When the scenario has a feature SSP cannot express, a plant FMU lacks the plant
+        interface, or the design fails.
 
     """
     check_expressible(loaded)
@@ -162,6 +164,15 @@ def formation_system(loaded: LoadedScenario, *, controllers: Mapping[str, Path])
 
 
 def _plant(loaded: LoadedScenario, vehicle: schema.Vehicle) -> Component:
+    from cosim_formation.fmu.description import load_description
+    from cosim_formation.fmu.plant import check_plant_interface
+
+    i = loaded.scenario.vehicles.index(vehicle)
+    try:
+        check_plant_interface(load_description(loaded.plants[vehicle.name]),
+                              where=f"vehicle {vehicle.name!r}")
+    except CosimError as exc:
+        raise ScenarioError(f"{loaded.path}: vehicles[{i}].plant: {exc}") from exc
     x0, y0, z0 = vehicle.position
     start = {"m": vehicle.mass, "g": loaded.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
              **vehicle.parameters}
