@@ -1,33 +1,48 @@
-"""Export Modelica plant models to FMI 2.0 FMUs (Co-Simulation and Model Exchange).
+"""Export Modelica models to FMI 2.0 or 3.0 FMUs (Co-Simulation and Model Exchange).
 
 The route: pymoca flattens the class into CasADi expressions (``frontend``), CasADi
 generates plain C for them (``codegen``), the generic FMI shell with its embedded
 Dormand-Prince 5(4) integrator (``c/``) wraps that C, the C compiler makes the binary
 (``package``), fmpy's validation checks the result, and the FMU is zipped into place whole
 or not at all. ``manifest`` then describes every FMU of the folder in its README.md.
+
+FMI 2.0 and 3.0 share all of it but the shell, the headers, the model description and the
+binaries folder name: :class:`FMIVersion` holds those differences.
 """
 
 from __future__ import annotations
 
 import shutil
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from cosim_formation.errors import ExportError
-from cosim_formation.export.build3 import build_fmu3
 from cosim_formation.export.codegen import write_model_code
-from cosim_formation.export.frontend import ParsedLibrary, flatten_model, parse_library
+from cosim_formation.export.frontend import (
+    FlatModel,
+    ParsedLibrary,
+    flatten_model,
+    parse_library,
+)
 from cosim_formation.export.manifest import write_manifest
 from cosim_formation.export.model_description import (
     ToolVersions,
     model_description_xml,
     model_guid,
 )
+from cosim_formation.export.model_description3 import (
+    build_description_xml,
+    instantiation_token,
+    model_description3_xml,
+)
 from cosim_formation.export.package import compile_binary, write_fmu_atomically
 from cosim_formation.fmu.platform import (
     FMI2_HEADERS,
+    FMI3_HEADERS,
     fmi2_platform,
+    fmi3_platform,
     fmi_header_dir,
     shared_library_suffix,
 )
@@ -37,9 +52,62 @@ from cosim_formation.fmu.validation import validation_problems
 PLANTS_PACKAGE = "QuadcopterFormation.Plants"
 #: The package of the formation's controllers (``build-fmus --package Controllers``).
 CONTROLLERS_PACKAGE = "QuadcopterFormation.Controllers"
-#: The generic FMI shell's C files, shipped with this package.
+#: The generic FMI shells' C files, shipped with this package.
 SHELL_DIR = Path(__file__).parent / "c"
-SHELL_FILES = ("fmi2_shell.c", "dopri5.c", "dopri5.h", "model_interface.h")
+#: The shell's files both FMI versions use.
+CORE_FILES = ("model_core.c", "model_core.h", "dopri5.c", "dopri5.h", "model_interface.h")
+
+
+@dataclass(frozen=True)
+class FMIVersion:
+    """What differs between an FMI 2.0 and an FMI 3.0 export.
+
+    Attributes
+    ----------
+    label : str
+        ``"FMI 2.0"`` or ``"FMI 3.0"``, for messages.
+    shell : str
+        The shell's C file in :data:`SHELL_DIR`.
+    headers : tuple of str
+        The standard's C headers copied into ``sources/``.
+    platform : callable
+        The ``binaries/`` folder name of this machine.
+    identity : callable
+        ``(model, tools) -> str``: the GUID (2.0) or instantiation token (3.0).
+    describe : callable
+        ``(model, content_dir, c_files, identity, tools) -> None``: writes the model
+        description (and for 3.0 ``sources/buildDescription.xml``).
+
+    """
+
+    label: str
+    shell: str
+    headers: tuple[str, ...]
+    platform: Callable[[], str]
+    identity: Callable[[FlatModel, ToolVersions], str]
+    describe: Callable[[FlatModel, Path, list[str], str, ToolVersions], None]
+
+
+def _describe2(model: FlatModel, content: Path, c_files: list[str], guid: str,
+               tools: ToolVersions) -> None:
+    (content / "modelDescription.xml").write_bytes(
+        model_description_xml(model, guid=guid, sources=c_files, tools=tools))
+
+
+def _describe3(model: FlatModel, content: Path, c_files: list[str], token: str,
+               tools: ToolVersions) -> None:
+    (content / "sources" / "buildDescription.xml").write_bytes(
+        build_description_xml(model, sources=c_files))
+    (content / "modelDescription.xml").write_bytes(
+        model_description3_xml(model, token=token, tools=tools))
+
+
+FMI_VERSIONS = {
+    2: FMIVersion("FMI 2.0", "fmi2_shell.c", FMI2_HEADERS, fmi2_platform, model_guid,
+                  _describe2),
+    3: FMIVersion("FMI 3.0", "fmi3_shell.c", FMI3_HEADERS, fmi3_platform,
+                  instantiation_token, _describe3),
+}
 
 
 def default_modelica_dir() -> Path:
@@ -129,45 +197,43 @@ def build_fmus(
         the failure stay; the failing one is not written.
 
     """
-    if fmi_version not in (2, 3):
+    if fmi_version not in FMI_VERSIONS:
         raise ExportError(f"FMI version must be 2 or 3, got {fmi_version!r}")
-    build = build_fmu if fmi_version == 2 else build_fmu3
+    version = FMI_VERSIONS[fmi_version]
     library = parse_library(modelica_dir or default_modelica_dir())
     tools = ToolVersions.installed()
     out_dir = Path(out_dir)
     written: dict[str, Path] = {}
     for name in resolve_models(library, models, package):
-        path = build(library, name, out_dir=out_dir, tools=tools)
+        path = build_fmu(library, name, out_dir=out_dir, tools=tools, version=version)
         written[path.stem] = path
     write_manifest(out_dir)
     return written
 
 
 def build_fmu(library: ParsedLibrary, model_name: str, *, out_dir: Path,
-              tools: ToolVersions) -> Path:
+              tools: ToolVersions, version: FMIVersion = FMI_VERSIONS[2]) -> Path:
     """Export one model to ``out_dir/<identifier>.fmu``; see :func:`build_fmus`."""
     model = flatten_model(library, model_name)
-    guid = model_guid(model, tools)
+    identity = version.identity(model, tools)
     with tempfile.TemporaryDirectory(prefix="cosim-fmu-") as tmp:
         content = Path(tmp) / model.identifier
         sources = content / "sources"
         sources.mkdir(parents=True)
-        for name in SHELL_FILES:
+        for name in (version.shell, *CORE_FILES):
             shutil.copyfile(SHELL_DIR / name, sources / name)
-        for name in FMI2_HEADERS:
+        for name in version.headers:
             shutil.copyfile(fmi_header_dir() / name, sources / name)
-        c_files = sorted([n for n in SHELL_FILES if n.endswith(".c")]
-                         + write_model_code(model, sources, guid=guid))
-        (content / "modelDescription.xml").write_bytes(
-            model_description_xml(model, guid=guid, sources=c_files, tools=tools)
-        )
-        binary = content / "binaries" / fmi2_platform() / (
+        c_files = sorted([n for n in (version.shell, *CORE_FILES) if n.endswith(".c")]
+                         + write_model_code(model, sources, guid=identity))
+        version.describe(model, content, c_files, identity, tools)
+        binary = content / "binaries" / version.platform() / (
             model.identifier + shared_library_suffix())
         compile_binary(sources, c_files, binary, model=model_name)
         problems = validation_problems(content)
         if problems:
             raise ExportError(
-                f"model {model_name}: the FMU fails fmpy's validation:\n  "
+                f"model {model_name}: the {version.label} FMU fails fmpy's validation:\n  "
                 + "\n  ".join(problems)
             )
         target = out_dir / f"{model.identifier}.fmu"

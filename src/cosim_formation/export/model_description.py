@@ -150,15 +150,16 @@ def _interfaces(root: ET.Element, model: FlatModel, sources: list[str]) -> None:
             ET.SubElement(files, "File", {"name": name})
 
 
-def _units_used(model: FlatModel) -> list[str]:
+def units_used(model: FlatModel) -> list[str]:
+    """Every unit the model description uses, sorted (derivatives' and ``1`` included)."""
     units = {v.unit for v in (*model.states, *model.inputs, *model.parameters,
                               *model.algebraic_outputs)}
-    units |= {_derivative_unit(v.unit) for v in model.states}
+    units |= {derivative_unit(v.unit) for v in model.states}
     units.add("1")  # the tolerance parameter
     return sorted(u for u in units if u)
 
 
-def _derivative_unit(unit: str) -> str:
+def derivative_unit(unit: str) -> str:
     """Unit of a time derivative: ``m`` -> ``m/s``, ``m/s`` -> ``m/s2``, ``1`` -> ``1/s``."""
     if not unit or unit == "1":
         return "1/s"
@@ -176,7 +177,7 @@ def _derivative_unit(unit: str) -> str:
 
 def _unit_definitions(root: ET.Element, model: FlatModel) -> None:
     definitions = ET.SubElement(root, "UnitDefinitions")
-    for unit in _units_used(model):
+    for unit in units_used(model):
         exponents, factor = base_unit_exponents(unit)
         element = ET.SubElement(definitions, "Unit", {"name": unit})
         attrs = {base: str(exponents[base]) for base in BASE_UNITS if base in exponents}
@@ -208,7 +209,7 @@ def _model_variables(root: ET.Element, model: FlatModel) -> None:
             real["start"] = repr(starts[vr])
         _real(variables, attrs, real)
     for i, state in enumerate(model.states):
-        unit = _derivative_unit(state.unit)
+        unit = derivative_unit(state.unit)
         _real(variables, {"name": f"der({state.name})", "valueReference": str(layout.vr_dx + i),
                           "description": f"Time derivative of {state.name}",
                           "causality": "local", "variability": "continuous",
@@ -242,7 +243,7 @@ def _model_variables(root: ET.Element, model: FlatModel) -> None:
               {"unit": var.unit} if var.unit else {})
 
 
-def _dependencies(expr: ca.SX, knowns: ca.SX, indices: list[int]) -> list[list[int]]:
+def dependencies_of(expr: ca.SX, knowns: ca.SX, indices: list[int]) -> list[list[int]]:
     """For each entry of ``expr``, the sorted indices of the ``knowns`` it depends on."""
     if expr.numel() == 0:
         return []
@@ -267,13 +268,13 @@ def _model_structure(root: ET.Element, model: FlatModel) -> None:
 
     outputs = ET.SubElement(structure, "Outputs")
     output_rows = _output_unknowns(model, layout)
-    ya_deps = _dependencies(model.algebraic_output_values, x_u, x_u_index)
+    ya_deps = dependencies_of(model.algebraic_output_values, x_u, x_u_index)
     for kind, k, index in output_rows:
         _unknown(outputs, index, [index] if kind == "state" else ya_deps[k])
 
     if layout.nx:  # the schema wants no empty Derivatives element
         derivatives = ET.SubElement(structure, "Derivatives")
-        dx_deps = _dependencies(model.derivatives, x_u, x_u_index)
+        dx_deps = dependencies_of(model.derivatives, x_u, x_u_index)
         for i in range(layout.nx):
             _unknown(derivatives, layout.vr_dx + i + 1, dx_deps[i])
 
@@ -314,14 +315,14 @@ def _initial_unknowns(structure: ET.Element, model: FlatModel, layout: Layout) -
         return ca.substitute(expr, model.x, x_init) if layout.nx else expr
 
     entries: list[tuple[int, list[int]]] = []
-    start_deps = _dependencies(model.start, knowns, known_index)
+    start_deps = dependencies_of(model.start, knowns, known_index)
     for i in range(layout.nx):
         if calculated[i]:
             entries.append((layout.vr_x + i + 1, start_deps[i]))
-    for i, deps in enumerate(_dependencies(at_start(model.derivatives), knowns, known_index)):
+    for i, deps in enumerate(dependencies_of(at_start(model.derivatives), knowns, known_index)):
         entries.append((layout.vr_dx + i + 1, deps))
     ya = at_start(model.algebraic_output_values)
-    for i, deps in enumerate(_dependencies(ya, knowns, known_index)):
+    for i, deps in enumerate(dependencies_of(ya, knowns, known_index)):
         entries.append((layout.vr_ya + i + 1, deps))
     initial = ET.SubElement(structure, "InitialUnknowns")
     for index, deps in sorted(entries):

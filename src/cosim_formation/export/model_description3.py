@@ -23,17 +23,11 @@ from cosim_formation.export.model_description import (
     DEFAULT_STEP_SIZE,
     DEFAULT_STOP_TIME,
     ToolVersions,
+    derivative_unit,
     model_guid,
+    units_used,
 )
-from cosim_formation.export.model_description import (
-    _dependencies as dependencies,
-)
-from cosim_formation.export.model_description import (
-    _derivative_unit as derivative_unit,
-)
-from cosim_formation.export.model_description import (
-    _units_used as units_used,
-)
+from cosim_formation.export.model_description import dependencies_of as dependencies
 from cosim_formation.export.units import BASE_UNITS, base_unit_exponents
 
 _XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'

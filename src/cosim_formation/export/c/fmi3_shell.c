@@ -9,9 +9,8 @@
  * fmi3EnterInitializationMode when one is defined there.
  *
  * Value references are those of model_defs.h, plus VR_TIME = NV for the independent
- * variable "time". All values of an instance that define its future live in one plain
- * struct, so that FMU states are copies of it and serialisation is a byte copy with a
- * header that checks the model and the size.
+ * variable "time". What does not depend on the FMI version (variables, evaluation, the
+ * step, FMU states) is in model_core.c, shared with the FMI 2.0 shell.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -19,58 +18,21 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dopri5.h"
 #include "fmi3Functions.h"
-#include "model_defs.h"
-#include "model_interface.h"
+#include "model_core.h"
 
-#define NYA_ALLOC (NYA > 0 ? NYA : 1)
-#define NJ_ROWS (NX + NYA)
-#define NJ_COLS (NX + NU)
-#define MAX_STEPS_PER_DOSTEP 1000000L
 #define VR_TIME NV
-
-typedef enum {
-    PHASE_INSTANTIATED = 1,
-    PHASE_INITIALIZATION = 2,
-    PHASE_RUNNING = 4, /* CS: step mode; ME: event or continuous-time mode */
-    PHASE_TERMINATED = 8,
-    PHASE_ERROR = 16
-} Phase;
 
 typedef enum { KIND_ME = 0, KIND_CS = 1 } Kind;
 
-/* Everything that defines the instance's future: an FMU state is a copy of this. */
 typedef struct {
-    double v[NV];       /* every real variable, indexed by value reference */
-    double time;        /* current time, s */
-    double h_next;      /* step size the integrator proposes next, s (0: not yet known) */
-    int phase;          /* a Phase */
-    int dirty;          /* derivatives and algebraic outputs need recomputing */
-    int tolerance_from_experiment;
-    double experiment_tolerance;
-} InstanceState;
-
-typedef struct {
-    InstanceState s;
+    ModelCore core;
     fmi3InstanceEnvironment environment;
     fmi3LogMessageCallback logger;
     char *name;
     Kind kind;
     fmi3Boolean logging_on;
-    double work[DOPRI5_WORK_SIZE(NX > 0 ? NX : 1)];
-    double jac[NJ_ROWS * NJ_COLS];
-    dopri5_counters counters;
 } Instance;
-
-/* Serialised state: this header, then the InstanceState bytes. */
-typedef struct {
-    char magic[8];
-    char token[40];
-    size_t size;
-} SerialHeader;
-
-static const char SERIAL_MAGIC[8] = "CFSTAT3";
 
 /* ---------------------------------------------------------------- logging and checks */
 
@@ -100,79 +62,12 @@ static fmi3Status fail(Instance *inst, const char *function, const char *format,
 /* Is a call of this function allowed in the instance's phase? */
 static int allowed(Instance *inst, const char *function, int phases) {
     if (!inst) return 0;
-    if (inst->s.phase & phases) return 1;
-    fail(inst, function, "not allowed in the current phase (%d)", inst->s.phase);
+    if (inst->core.s.phase & phases) return 1;
+    fail(inst, function, "not allowed in the current phase (%d)", inst->core.s.phase);
     return 0;
-}
-
-#define ALL_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_RUNNING | \
-                    PHASE_TERMINATED | PHASE_ERROR)
-#define SETUP_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION)
-#define LIVE_PHASES (PHASE_INITIALIZATION | PHASE_RUNNING | PHASE_TERMINATED)
-
-/* ---------------------------------------------------------------- model evaluation */
-
-static double *states(Instance *inst) { return inst->s.v + VR_X; }
-static double *inputs(Instance *inst) { return inst->s.v + VR_U; }
-static double *parameters(Instance *inst) { return inst->s.v + VR_P; }
-
-static double tolerance(const Instance *inst) {
-    return inst->s.tolerance_from_experiment ? inst->s.experiment_tolerance
-                                             : inst->s.v[VR_TOL];
-}
-
-/* States whose start depends on parameters take it from the current parameters. */
-static int apply_calculated_starts(Instance *inst) {
-    double x_start[NX > 0 ? NX : 1];
-    int i;
-    if (model_start(parameters(inst), x_start) != 0) return -1;
-    for (i = 0; i < NX; i++) {
-        if (MODEL_STATE_START_CALCULATED[i]) inst->s.v[VR_X + i] = x_start[i];
-    }
-    inst->s.dirty = 1;
-    return 0;
-}
-
-static int update(Instance *inst) {
-    double ya[NYA_ALLOC];
-    int i;
-    if (!inst->s.dirty) return 0;
-    if (model_derivatives(states(inst), inputs(inst), parameters(inst), inst->s.v + VR_DX))
-        return -1;
-    if (NYA > 0) {
-        if (model_outputs(states(inst), inputs(inst), parameters(inst), ya)) return -1;
-        for (i = 0; i < NYA; i++) inst->s.v[VR_YA + i] = ya[i];
-    }
-    inst->s.dirty = 0;
-    return 0;
-}
-
-static int rhs(void *context, double t, const double *x, double *dx) {
-    Instance *inst = (Instance *)context;
-    (void)t;
-    return model_derivatives(x, inputs(inst), parameters(inst), dx);
-}
-
-static const char *first_not_finite(Instance *inst, int first_vr, int count) {
-    int i;
-    for (i = 0; i < count; i++) {
-        if (!isfinite(inst->s.v[first_vr + i])) return MODEL_VARIABLE_NAMES[first_vr + i];
-    }
-    return NULL;
 }
 
 /* ---------------------------------------------------------------- life cycle */
-
-static void reset_state(Instance *inst) {
-    memcpy(inst->s.v, MODEL_START_VALUES, sizeof inst->s.v);
-    inst->s.time = 0.0;
-    inst->s.h_next = 0.0;
-    inst->s.phase = PHASE_INSTANTIATED;
-    inst->s.tolerance_from_experiment = 0;
-    inst->s.experiment_tolerance = 0.0;
-    memset(&inst->counters, 0, sizeof inst->counters);
-    apply_calculated_starts(inst);
-}
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
@@ -200,7 +95,7 @@ static Instance *instantiate(fmi3String instanceName, fmi3String token, Kind kin
         free(inst);
         return NULL;
     }
-    reset_state(inst);
+    core_reset(&inst->core);
     return inst;
 }
 
@@ -279,12 +174,12 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     if (toleranceDefined && !(tolerance_ > 0.0))
         return fail(inst, "fmi3EnterInitializationMode", "tolerance must be > 0, got %g",
                     tolerance_);
-    inst->s.tolerance_from_experiment = toleranceDefined ? 1 : 0;
-    inst->s.experiment_tolerance = tolerance_;
-    inst->s.time = startTime;
-    if (apply_calculated_starts(inst))
+    inst->core.s.tolerance_from_experiment = toleranceDefined ? 1 : 0;
+    inst->core.s.experiment_tolerance = tolerance_;
+    inst->core.s.time = startTime;
+    if (core_apply_calculated_starts(&inst->core))
         return fail(inst, "fmi3EnterInitializationMode", "start values failed");
-    inst->s.phase = PHASE_INITIALIZATION;
+    inst->core.s.phase = PHASE_INITIALIZATION;
     return fmi3OK;
 }
 
@@ -292,13 +187,14 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     Instance *inst = (Instance *)instance;
     const char *bad;
     if (!allowed(inst, "fmi3ExitInitializationMode", PHASE_INITIALIZATION)) return fmi3Error;
-    if (!(tolerance(inst) > 0.0))
+    if (!(core_tolerance(&inst->core) > 0.0))
         return fail(inst, "fmi3ExitInitializationMode", "tolerance must be > 0, got %g",
-                    tolerance(inst));
-    if (update(inst)) return fail(inst, "fmi3ExitInitializationMode", "model evaluation failed");
-    if ((bad = first_not_finite(inst, 0, NV)))
+                    core_tolerance(&inst->core));
+    if (core_update(&inst->core))
+        return fail(inst, "fmi3ExitInitializationMode", "model evaluation failed");
+    if ((bad = core_first_not_finite(&inst->core, 0, NV)))
         return fail(inst, "fmi3ExitInitializationMode", "%s is not finite", bad);
-    inst->s.phase = PHASE_RUNNING;
+    inst->core.s.phase = PHASE_RUNNING;
     return fmi3OK;
 }
 
@@ -310,14 +206,14 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
 fmi3Status fmi3Terminate(fmi3Instance instance) {
     Instance *inst = (Instance *)instance;
     if (!allowed(inst, "fmi3Terminate", PHASE_RUNNING | PHASE_ERROR)) return fmi3Error;
-    inst->s.phase = PHASE_TERMINATED;
+    inst->core.s.phase = PHASE_TERMINATED;
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
     Instance *inst = (Instance *)instance;
     if (!allowed(inst, "fmi3Reset", ALL_PHASES)) return fmi3Error;
-    reset_state(inst);
+    core_reset(&inst->core);
     return fmi3OK;
 }
 
@@ -331,29 +227,22 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     if (nValues != nValueReferences)
         return fail(inst, "fmi3GetFloat64", "%zu values for %zu scalar variables", nValues,
                     nValueReferences);
-    if (inst->s.phase & (PHASE_INSTANTIATED | PHASE_INITIALIZATION)) {
-        if (apply_calculated_starts(inst)) return fail(inst, "fmi3GetFloat64", "start failed");
+    if (inst->core.s.phase & SETUP_PHASES) {
+        if (core_apply_calculated_starts(&inst->core))
+            return fail(inst, "fmi3GetFloat64", "start failed");
     }
-    if (update(inst)) return fail(inst, "fmi3GetFloat64", "model evaluation failed");
+    if (core_update(&inst->core))
+        return fail(inst, "fmi3GetFloat64", "model evaluation failed");
     for (i = 0; i < nValueReferences; i++) {
         fmi3ValueReference vr = valueReferences[i];
         if (vr == VR_TIME) {
-            values[i] = inst->s.time;
+            values[i] = inst->core.s.time;
             continue;
         }
         if (vr >= NV) return fail(inst, "fmi3GetFloat64", "unknown value reference %u", vr);
-        values[i] = inst->s.v[vr];
+        values[i] = inst->core.s.v[vr];
     }
     return fmi3OK;
-}
-
-/* May the variable with value reference vr be set now? */
-static int settable(Instance *inst, fmi3ValueReference vr) {
-    int setup = (inst->s.phase & SETUP_PHASES) != 0;
-    if (vr >= VR_U && vr < VR_U + NU) return 1;
-    if (vr >= VR_P && vr <= VR_TOL) return setup;
-    if (vr < VR_X + NX) return setup && !MODEL_STATE_START_CALCULATED[vr - VR_X];
-    return 0;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -361,26 +250,22 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValues) {
     Instance *inst = (Instance *)instance;
     size_t i;
-    int parameter_changed = 0;
+    long bad;
+    int unknown;
     if (!allowed(inst, "fmi3SetFloat64", SETUP_PHASES | PHASE_RUNNING)) return fmi3Error;
     if (nValues != nValueReferences)
         return fail(inst, "fmi3SetFloat64", "%zu values for %zu scalar variables", nValues,
                     nValueReferences);
     for (i = 0; i < nValueReferences; i++) {
-        fmi3ValueReference vr = valueReferences[i];
-        if (vr == VR_TIME)
+        if (valueReferences[i] == VR_TIME)
             return fail(inst, "fmi3SetFloat64", "the independent variable time cannot be set");
-        if (vr >= NV) return fail(inst, "fmi3SetFloat64", "unknown value reference %u", vr);
-        if (!settable(inst, vr))
-            return fail(inst, "fmi3SetFloat64", "variable %s cannot be set in this phase",
-                        MODEL_VARIABLE_NAMES[vr]);
     }
-    for (i = 0; i < nValueReferences; i++) {
-        inst->s.v[valueReferences[i]] = values[i];
-        if (valueReferences[i] >= VR_P && valueReferences[i] < VR_P + NP) parameter_changed = 1;
-    }
-    if (parameter_changed) apply_calculated_starts(inst);
-    inst->s.dirty = 1;
+    bad = core_set_reals(&inst->core, valueReferences, nValueReferences, values, &unknown);
+    if (bad >= 0 && unknown)
+        return fail(inst, "fmi3SetFloat64", "unknown value reference %u", valueReferences[bad]);
+    if (bad >= 0)
+        return fail(inst, "fmi3SetFloat64", "variable %s cannot be set in this phase",
+                    MODEL_VARIABLE_NAMES[valueReferences[bad]]);
     return fmi3OK;
 }
 
@@ -498,12 +383,10 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     Instance *inst = (Instance *)instance;
-    InstanceState *copy;
+    CoreState *copy;
     if (!allowed(inst, "fmi3GetFMUState", ALL_PHASES)) return fmi3Error;
-    copy = *FMUState ? (InstanceState *)*FMUState
-                     : (InstanceState *)malloc(sizeof(InstanceState));
-    if (!copy) return fail(inst, "fmi3GetFMUState", "out of memory");
-    *copy = inst->s;
+    if (!(copy = core_save(&inst->core, *FMUState)))
+        return fail(inst, "fmi3GetFMUState", "out of memory");
     *FMUState = copy;
     return fmi3OK;
 }
@@ -512,7 +395,7 @@ fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     Instance *inst = (Instance *)instance;
     if (!allowed(inst, "fmi3SetFMUState", ALL_PHASES)) return fmi3Error;
     if (!FMUState) return fail(inst, "fmi3SetFMUState", "the FMU state is NULL");
-    inst->s = *(InstanceState *)FMUState;
+    core_restore(&inst->core, FMUState);
     return fmi3OK;
 }
 
@@ -529,71 +412,38 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
                                       size_t *size) {
     (void)instance;
     (void)FMUState;
-    *size = sizeof(SerialHeader) + sizeof(InstanceState);
+    *size = core_serialized_size();
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
                                  fmi3Byte serializedState[], size_t size) {
     Instance *inst = (Instance *)instance;
-    SerialHeader header;
     if (!allowed(inst, "fmi3SerializeFMUState", ALL_PHASES)) return fmi3Error;
     if (!FMUState) return fail(inst, "fmi3SerializeFMUState", "the FMU state is NULL");
-    if (size < sizeof header + sizeof(InstanceState))
+    if (size < core_serialized_size())
         return fail(inst, "fmi3SerializeFMUState", "buffer of %zu bytes is too small", size);
-    memset(&header, 0, sizeof header);
-    memcpy(header.magic, SERIAL_MAGIC, sizeof header.magic);
-    strncpy(header.token, MODEL_GUID, sizeof header.token - 1);
-    header.size = sizeof(InstanceState);
-    memcpy(serializedState, &header, sizeof header);
-    memcpy(serializedState + sizeof header, FMUState, sizeof(InstanceState));
+    core_serialize(FMUState, serializedState);
     return fmi3OK;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
                                    size_t size, fmi3FMUState *FMUState) {
     Instance *inst = (Instance *)instance;
-    SerialHeader header;
-    InstanceState *copy;
+    CoreState *copy;
+    int status;
     if (!allowed(inst, "fmi3DeserializeFMUState", ALL_PHASES)) return fmi3Error;
-    if (size != sizeof header + sizeof(InstanceState))
-        return fail(inst, "fmi3DeserializeFMUState", "expected %zu bytes, got %zu",
-                    sizeof header + sizeof(InstanceState), size);
-    memcpy(&header, serializedState, sizeof header);
-    if (memcmp(header.magic, SERIAL_MAGIC, sizeof header.magic) != 0 ||
-        strncmp(header.token, MODEL_GUID, sizeof header.token) != 0 ||
-        header.size != sizeof(InstanceState))
-        return fail(inst, "fmi3DeserializeFMUState", "the bytes are not a state of this FMU");
-    copy = *FMUState ? (InstanceState *)*FMUState
-                     : (InstanceState *)malloc(sizeof(InstanceState));
-    if (!copy) return fail(inst, "fmi3DeserializeFMUState", "out of memory");
-    memcpy(copy, serializedState + sizeof header, sizeof(InstanceState));
+    status = core_deserialize(serializedState, size, *FMUState, &copy);
+    if (status == -2) return fail(inst, "fmi3DeserializeFMUState", "out of memory");
+    if (status != 0)
+        return fail(inst, "fmi3DeserializeFMUState",
+                    "the %zu bytes are not a state of this FMU (expected %zu)", size,
+                    core_serialized_size());
     *FMUState = copy;
     return fmi3OK;
 }
 
 /* ---------------------------------------------------------------- partial derivatives */
-
-/* Row of d[dx; ya]/d[x; u] for an unknown, -1 for a state (identity), -2 if not an unknown. */
-static int jacobian_row(fmi3ValueReference vr) {
-    if (vr >= VR_DX && vr < VR_DX + NX) return (int)(vr - VR_DX);
-    if (NYA > 0 && vr >= VR_YA && vr < VR_YA + NYA) return NX + (int)(vr - VR_YA);
-    if (vr < VR_X + NX) return -1;
-    return -2;
-}
-
-static int jacobian_column(fmi3ValueReference vr) {
-    if (vr < VR_X + NX) return (int)(vr - VR_X);
-    if (vr >= VR_U && vr < VR_U + NU) return NX + (int)(vr - VR_U);
-    return -1;
-}
-
-/* d(unknown)/d(known) at the current point; 0 for an unknown state against another known. */
-static double partial(Instance *inst, fmi3ValueReference unknown, fmi3ValueReference known) {
-    int row = jacobian_row(unknown);
-    if (row == -1) return unknown == known ? 1.0 : 0.0;
-    return inst->jac[jacobian_column(known) * NJ_ROWS + row];
-}
 
 /* Check the references and evaluate the Jacobian; 0 when all is well. */
 static int prepare_jacobian(Instance *inst, const char *function,
@@ -601,19 +451,19 @@ static int prepare_jacobian(Instance *inst, const char *function,
                             const fmi3ValueReference knowns[], size_t nKnowns) {
     size_t i;
     for (i = 0; i < nKnowns; i++) {
-        if (jacobian_column(knowns[i]) < 0) {
+        if (core_jacobian_column(knowns[i]) < 0) {
             fail(inst, function, "value reference %u is not a state or an input", knowns[i]);
             return -1;
         }
     }
     for (i = 0; i < nUnknowns; i++) {
-        if (jacobian_row(unknowns[i]) == -2) {
+        if (core_jacobian_row(unknowns[i]) == -2) {
             fail(inst, function, "value reference %u is not a derivative or an output",
                  unknowns[i]);
             return -1;
         }
     }
-    if (model_jacobian(states(inst), inputs(inst), parameters(inst), inst->jac)) {
+    if (core_evaluate_jacobian(&inst->core)) {
         fail(inst, function, "Jacobian evaluation failed");
         return -1;
     }
@@ -635,7 +485,7 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance,
         return fmi3Error;
     for (i = 0; i < nUnknowns; i++) {
         double sum = 0.0;
-        for (j = 0; j < nKnowns; j++) sum += partial(inst, unknowns[i], knowns[j]) * seed[j];
+        for (j = 0; j < nKnowns; j++) sum += core_partial(&inst->core, unknowns[i], knowns[j]) * seed[j];
         sensitivity[i] = sum;
     }
     return fmi3OK;
@@ -655,7 +505,7 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
         return fmi3Error;
     for (j = 0; j < nKnowns; j++) {
         double sum = 0.0;
-        for (i = 0; i < nUnknowns; i++) sum += seed[i] * partial(inst, unknowns[i], knowns[j]);
+        for (i = 0; i < nUnknowns; i++) sum += seed[i] * core_partial(&inst->core, unknowns[i], knowns[j]);
         sensitivity[j] = sum;
     }
     return fmi3OK;
@@ -749,51 +599,20 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
                       fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
     Instance *inst = (Instance *)instance;
-    dopri5_options options;
-    double t_end, t_reached, h;
-    const char *bad;
+    char message[320];
     int status;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!allowed(inst, "fmi3DoStep", PHASE_RUNNING)) return fmi3Error;
     *eventHandlingNeeded = fmi3False;
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
-    *lastSuccessfulTime = inst->s.time;
+    *lastSuccessfulTime = inst->core.s.time;
     if (inst->kind != KIND_CS)
         return fail(inst, "fmi3DoStep", "the instance is not a Co-Simulation instance");
-    if (fabs(currentCommunicationPoint - inst->s.time) >
-        1e-9 * fmax(1.0, fabs(inst->s.time)))
-        return fail(inst, "fmi3DoStep", "step from t=%.17g but the FMU is at t=%.17g",
-                    currentCommunicationPoint, inst->s.time);
-    if (!(communicationStepSize >= 0.0))
-        return fail(inst, "fmi3DoStep", "step size must be >= 0, got %g", communicationStepSize);
-    if ((bad = first_not_finite(inst, VR_U, NU))) {
-        inst->s.phase = PHASE_ERROR;
-        return fail(inst, "fmi3DoStep", "input %s is not finite at t=%.17g", bad,
-                    currentCommunicationPoint);
-    }
-    options.rtol = tolerance(inst);
-    options.atol = tolerance(inst);
-    options.max_steps = MAX_STEPS_PER_DOSTEP;
-    t_end = currentCommunicationPoint + communicationStepSize;
-    h = inst->s.h_next;
-    status = dopri5_integrate(rhs, inst, NX, states(inst), currentCommunicationPoint, t_end, &h,
-                              &options, inst->work, &inst->counters, &t_reached);
-    inst->s.dirty = 1;
-    if (status != DOPRI5_OK) {
-        static const char *const reasons[] = {"", "the model evaluation failed",
-                                              "the state became NaN or infinite",
-                                              "the step size fell below round-off",
-                                              "too many integration steps"};
-        inst->s.time = t_reached;
-        inst->s.phase = PHASE_ERROR;
-        *lastSuccessfulTime = t_reached;
-        return fail(inst, "fmi3DoStep", "integration from t=%.17g failed at t=%.17g: %s",
-                    currentCommunicationPoint, t_reached, reasons[status]);
-    }
-    inst->s.h_next = h;
-    inst->s.time = t_end;
-    *lastSuccessfulTime = t_end;
+    status = core_do_step(&inst->core, currentCommunicationPoint, communicationStepSize,
+                          message, sizeof message);
+    *lastSuccessfulTime = inst->core.s.time;
+    if (status) return fail(inst, "fmi3DoStep", "%s", message);
     return fmi3OK;
 }
 
@@ -820,7 +639,7 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
     Instance *inst = (Instance *)instance;
     if (!allowed(inst, "fmi3SetTime", SETUP_PHASES | PHASE_RUNNING)) return fmi3Error;
-    inst->s.time = time;
+    inst->core.s.time = time;
     return fmi3OK;
 }
 
@@ -831,8 +650,8 @@ fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 cont
     if (nContinuousStates != NX)
         return fail(inst, "fmi3SetContinuousStates", "expected %d states, got %zu", NX,
                     nContinuousStates);
-    memcpy(states(inst), continuousStates, NX * sizeof(double));
-    inst->s.dirty = 1;
+    memcpy(inst->core.s.v + VR_X, continuousStates, NX * sizeof(double));
+    inst->core.s.dirty = 1;
     return fmi3OK;
 }
 
@@ -843,9 +662,9 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 
     if (nContinuousStates != NX)
         return fail(inst, "fmi3GetContinuousStateDerivatives", "expected %d states, got %zu",
                     NX, nContinuousStates);
-    if (update(inst))
+    if (core_update(&inst->core))
         return fail(inst, "fmi3GetContinuousStateDerivatives", "model evaluation failed");
-    memcpy(derivatives, inst->s.v + VR_DX, NX * sizeof(double));
+    memcpy(derivatives, inst->core.s.v + VR_DX, NX * sizeof(double));
     return fmi3OK;
 }
 
@@ -866,7 +685,7 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuous
     if (nContinuousStates != NX)
         return fail(inst, "fmi3GetContinuousStates", "expected %d states, got %zu", NX,
                     nContinuousStates);
-    memcpy(continuousStates, states(inst), NX * sizeof(double));
+    memcpy(continuousStates, inst->core.s.v + VR_X, NX * sizeof(double));
     return fmi3OK;
 }
 
