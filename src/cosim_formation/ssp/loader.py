@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cosim_formation.errors import CosimError
+from cosim_formation.fmu.ssd import SsdElement, read_system_structure
 from cosim_formation.master import Diagram, Master, Recorder, Result
 from cosim_formation.ssp.package import SSD_NAME
 from cosim_formation.ssp.ssd import NAMESPACES, OSP_TYPE
@@ -158,13 +159,11 @@ def read_ssp(path: str | os.PathLike[str]) -> SspSystem:
         not real, a connection to or from the system's own connectors, or no base step.
 
     """
-    from fmpy.ssp.ssd import Component, read_ssd
-
     path = Path(path)
     if not zipfile.is_zipfile(path):
         raise SspError(f"{path}: not an SSP package (a zip file)")
     try:
-        ssd = read_ssd(str(path), validate=True)
+        ssd = read_system_structure(str(path))
         with zipfile.ZipFile(path) as zf:
             root = ET.fromstring(zf.read(SSD_NAME))
     except (KeyError, OSError, ET.ParseError) as exc:
@@ -173,19 +172,18 @@ def read_ssp(path: str | os.PathLike[str]) -> SspSystem:
         raise SspError(f"{path}: {exc}") from exc
     hints = _step_size_hints(root)
     components = []
-    for element in ssd.system.elements:
-        if not isinstance(element, Component):
+    for element in ssd.elements:
+        if element.kind != "Component":
             raise SspError(f"{path}: element {element.name!r} is a "
-                           f"{type(element).__name__}; only FMU components are supported")
+                           f"{element.kind}; only FMU components are supported")
         components.append(_component(path, element, hints.get(element.name), root))
     connections = []
-    for c in ssd.system.connections:
-        if c.startElement is None or c.endElement is None:
-            raise SspError(f"{path}: connection {c.startElement}.{c.startConnector} -> "
-                           f"{c.endElement}.{c.endConnector} uses the system's connectors; "
+    for start, start_connector, end, end_connector in ssd.connections:
+        if start is None or end is None:
+            raise SspError(f"{path}: connection {start}.{start_connector} -> "
+                           f"{end}.{end_connector} uses the system's connectors; "
                            "only connections between components are supported")
-        connections.append(((c.startElement, c.startConnector),
-                            (c.endElement, c.endConnector)))
+        connections.append(((start, start_connector), (end, end_connector)))
     start, stop, base = _experiment(root)
     if base is None:
         given = [h for h in hints.values() if h is not None]
@@ -193,7 +191,7 @@ def read_ssp(path: str | os.PathLike[str]) -> SspSystem:
             raise SspError(f"{path}: no base step: neither osp:FixedStepAlgorithm "
                            "baseStepSize nor any osp:StepSizeHint")
         base = min(given)
-    return SspSystem(path=path, name=ssd.system.name, components=tuple(components),
+    return SspSystem(path=path, name=ssd.name, components=tuple(components),
                      connections=tuple(connections), base_step=base, start_time=start,
                      stop_time=stop)
 
@@ -282,10 +280,8 @@ def _positive(text: str | None, where: str | None) -> float:
     return value
 
 
-def _component(path: Path, element, hint: float | None, root: ET.Element) -> SspComponent:
-    kinds: dict[str, list[str]] = {"input": [], "output": []}
-    for connector in element.connectors:
-        kinds.setdefault(connector.kind, []).append(connector.name)
+def _component(path: Path, element: SsdElement, hint: float | None,
+               root: ET.Element) -> SspComponent:
     for el in root.iter(_q("ssd", "Component")):
         if el.get("name") != element.name:
             continue
@@ -293,12 +289,6 @@ def _component(path: Path, element, hint: float | None, root: ET.Element) -> Ssp
             if c.find(_q("ssc", "Real")) is None and len(c):
                 raise SspError(f"{path}: component {element.name!r}, connector "
                                f"{c.get('name')!r}: only real connectors are supported")
-    parameters: dict[str, str] = {}
-    for binding in element.parameterBindings:
-        for parameter_set in binding.parameterValues:
-            for p in parameter_set.parameters:
-                name = p.name if not binding.prefix else p.name.removeprefix(binding.prefix)
-                parameters[name] = p.value
     return SspComponent(name=element.name, source=element.source, step_size_hint=hint,
-                        parameters=parameters, inputs=tuple(kinds["input"]),
-                        outputs=tuple(kinds["output"]))
+                        parameters=dict(element.parameters), inputs=element.inputs,
+                        outputs=element.outputs)
