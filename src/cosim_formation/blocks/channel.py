@@ -68,6 +68,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim_formation.blocks.channel_steady import SteadyPath
 from cosim_formation.blocks.timefunctions import TIME_EPS, active
 from cosim_formation.errors import DiagramError
 from cosim_formation.master.block import Block, Port, stack_views
@@ -173,10 +174,14 @@ class _Group:
         self.ok = np.zeros((length, n_links), dtype=bool)
         self.ring_stamp = np.full((length, n_links, n_tracked), -1, dtype=np.int64)
         self.ring_value = np.zeros((length, n_links, n_tracked, self.size))
+        # the sender's stamp of every value in flight (carried or not): the steady path
+        # rebuilds ring_value from it
+        self.ring_src = np.full((length, n_links, n_tracked), -1, dtype=np.int64)
 
     def clear(self) -> None:
         self.ok.fill(False)
         self.ring_stamp.fill(-1)
+        self.ring_src.fill(-1)
 
 
 class Channel(Block):
@@ -202,6 +207,10 @@ class Channel(Block):
         Seed of the loss generator.
     relay : {"newest", "shortest", "none"}
         Relay policy (see the module docstring).
+    steady : bool
+        Take the steady-state fast path (:mod:`cosim_formation.blocks.channel_steady`)
+        when no link loses packets and every link sends at every step; the results are
+        the same bit for bit.
 
     """
 
@@ -217,6 +226,7 @@ class Channel(Block):
         step: float,
         seed: int = 0,
         relay: str = "newest",
+        steady: bool = True,
     ) -> None:
         self.vehicles = tuple(vehicles)
         self.streams = tuple(streams)
@@ -252,6 +262,8 @@ class Channel(Block):
         self._index = index
         self._senders = tuple(senders)
         self._setup_arrays(index, initial)
+        fast = steady and bool(self.taps) and self._every_step and not self._loss.any()
+        self._steady = SteadyPath(self) if fast else None
         self.initialize(0.0)
 
     # --- construction -----------------------------------------------------------------
@@ -336,10 +348,18 @@ class Channel(Block):
         self._route_key: int | None = None
         self._next_hop = [np.full((n, nt), -1, dtype=np.int64) for _ in self._groups]
         self._accept_from = [np.full((n, nt), -1, dtype=np.int64) for _ in self._groups]
+        if self._steady is not None:
+            self._steady.reset()
+
+    def _settle(self) -> None:
+        """Bring the arrays up to date when on the steady fast path."""
+        if self._steady is not None:
+            self._steady.leave()
 
     @property
     def held(self) -> list[np.ndarray]:
         """Per stream: the held samples, shape (n_vehicles, n_tracked_origins, size)."""
+        self._settle()
         out: list[np.ndarray] = [np.empty(0)] * len(self.streams)
         for g, held in zip(self._groups, self._held, strict=True):
             for j, cols in zip(g.streams, g.columns, strict=True):
@@ -373,6 +393,10 @@ class Channel(Block):
         if not self.taps:
             return
         k = self._step_of(t)
+        steady = self._steady
+        if steady is not None and steady.active:
+            steady.output(k)
+            return
         h = self.h
         r, o = self._tap_r, self._tap_o
         for held, stamp, values, ages in zip(self._held, self._stamp, self._out_values,
@@ -413,6 +437,12 @@ class Channel(Block):
     def update(self, t: float, h: float) -> None:
         """Send the packets of step k, then deliver those that arrive at step k + 1."""
         k = self._step_of(t)
+        steady = self._steady
+        if steady is not None and steady.active:
+            if k == steady.step and k + 1 < steady.end:
+                steady.push(k)
+                return
+            steady.leave()
         t_now = self.t0 + k * self.h
         self._count_relayed_steps()
         links = len(self.links)
@@ -436,6 +466,9 @@ class Channel(Block):
         down_next = self._down(self.t0 + (k + 1) * self.h)
         for gi, g in enumerate(self._groups):
             self._deliver(gi, g, k + 1, down_next, shortest)
+        if steady is not None:
+            steady.record(k)
+            steady.watch(k, bisect.bisect_right(self._thresholds, self.t0 + (k + 1) * self.h))
 
     def _count_relayed_steps(self) -> None:
         r, o, origin = self._tap_r, self._tap_o, self._tap_origin
@@ -458,7 +491,9 @@ class Channel(Block):
         carry = self._carry & (via[S] >= 0) & ok[:, None]
         if shortest:
             carry &= self._accept_from[gi][self._R] == S[:, None]
-        g.ring_stamp[slots, idx] = np.where(carry, stamp[S], -1)
+        sent = stamp[S]
+        g.ring_stamp[slots, idx] = np.where(carry, sent, -1)
+        g.ring_src[slots, idx] = sent
         g.ring_value[slots, idx] = held[S]
 
     def _deliver(self, gi: int, g: _Group, k: int, down: np.ndarray, shortest: bool) -> None:
@@ -501,9 +536,10 @@ class Channel(Block):
     # --- state ------------------------------------------------------------------------
     def get_state(self) -> dict[str, Any]:
         """Return a deep copy of the held samples, rings, generator and counters."""
+        self._settle()
         return copy.deepcopy({
             "held": self._held, "stamp": self._stamp, "via": self._via,
-            "rings": [(g.ok, g.ring_stamp, g.ring_value) for g in self._groups],
+            "rings": [(g.ok, g.ring_stamp, g.ring_value, g.ring_src) for g in self._groups],
             "rng": self.rng.bit_generator.state, "counts": self.counts,
             "relayed_steps": self.relayed_steps, "route_key": self._route_key,
             "accept_from": self._accept_from,
@@ -513,8 +549,12 @@ class Channel(Block):
         """Restore a snapshot from :meth:`get_state`."""
         state = copy.deepcopy(state)
         self._held, self._stamp, self._via = state["held"], state["stamp"], state["via"]
-        for g, (ok, ring_stamp, ring_value) in zip(self._groups, state["rings"], strict=True):
+        for g, (ok, ring_stamp, ring_value, ring_src) in zip(self._groups, state["rings"],
+                                                             strict=True):
             g.ok[...], g.ring_stamp[...], g.ring_value[...] = ok, ring_stamp, ring_value
+            g.ring_src[...] = ring_src
+        if self._steady is not None:
+            self._steady.reset()
         self.rng = np.random.default_rng()
         self.rng.bit_generator.state = state["rng"]
         self.counts, self.relayed_steps = state["counts"], state["relayed_steps"]
@@ -533,6 +573,7 @@ class Channel(Block):
             {relayed_steps} (steps at which the held sample had come through a relay).
 
         """
+        self._settle()
         links = {}
         for i, link in enumerate(self.links):
             links[link.label] = {

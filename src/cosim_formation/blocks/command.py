@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cosim_formation.blocks.timefunctions import TimeFunction
+from cosim_formation.blocks.timefunctions import HeldFunction, TimeFunction
 from cosim_formation.blocks.units import OUTPUT_UNITS
 from cosim_formation.master.block import Block, Port
 
@@ -28,16 +28,19 @@ class CommandGenerator(Block):
         self.axes = tuple(axes)
         if len(self.axes) != 3:
             raise ValueError(f"block {name!r}: expected 3 axis functions, got {len(self.axes)}")
+        self._held = [HeldFunction(a) for a in self.axes]
 
     def on_bind(self) -> None:
         """Cache the output view."""
         self._r = self.y["r"]
 
     def output(self, t: float) -> None:
-        """Write r(t), m."""
+        """Write r(t), m (steps evaluated only when t crosses a switch time)."""
         r = self._r
-        for i, axis in enumerate(self.axes):
-            r[i] = axis.value_at(t)
+        x, y, z = self._held
+        r[0] = x(t)
+        r[1] = y(t)
+        r[2] = z(t)
 
     def values(self, t: np.ndarray) -> np.ndarray:
         """The command at the times ``t`` (s), shape ``t.shape + (3,)``, m."""

@@ -4,7 +4,9 @@
 per control channel (u1 in N, u2..u4 in rad/s^2). :class:`OutputDisturbance` sits after the
 plant: it adds ``d(t)`` (m) to the x, y, z entries of the state vector, as the paper does
 for a wind gust ("a step function on the quadcopter's outputs"), and also gives the
-disturbed positions alone. Both have direct feedthrough and no state.
+disturbed positions alone. Both have direct feedthrough and no state. Disturbances that
+are sums of steps are evaluated only when the time crosses one of their switch times
+(:class:`~cosim_formation.blocks.timefunctions.HeldVector`).
 """
 
 from __future__ import annotations
@@ -13,9 +15,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cosim_formation.blocks.timefunctions import TimeFunction
+from cosim_formation.blocks.timefunctions import HeldVector, TimeFunction
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
 from cosim_formation.master.block import Block, Port
+
+#: x, y, z in the state vector as a slice (a strided view, no copy)
+_POSITIONS = slice(POSITION_INDEX[0], POSITION_INDEX[-1] + 1, POSITION_INDEX[1] - POSITION_INDEX[0])
+if tuple(range(12)[_POSITIONS]) != POSITION_INDEX:  # pragma: no cover - the state order
+    raise ImportError(f"positions {POSITION_INDEX} are not equally spaced in the state")
 
 
 def _functions(name: str, functions: Sequence[TimeFunction] | None, size: int
@@ -44,18 +51,24 @@ class InputDisturbance(Block):
         super().__init__(name, inputs=[Port("u_in", (4,), INPUT_UNITS)],
                          outputs=[Port("u_out", (4,), INPUT_UNITS)], feedthrough=["u_in"])
         self.channels = _functions(name, channels, 4)
-        self._active = [(i, f) for i, f in enumerate(self.channels) if f.terms]
+        self._active = [i for i, f in enumerate(self.channels) if f.terms]
+        self._held = HeldVector(self.channels)
 
     def on_bind(self) -> None:
         """Cache the views."""
         self._in, self._out = self.u["u_in"], self.y["u_out"]
 
     def output(self, t: float) -> None:
-        """Write ``u_in + d(t)``."""
+        """Write ``u_in + d(t)`` (a channel without disturbance is copied as it is)."""
         out = self._out
+        if len(self._active) == 4:
+            np.add(self._in, self._held(t), out=out)
+            return
         out[...] = self._in
-        for i, function in self._active:
-            out[i] += function.value_at(t)
+        if self._active:
+            d = self._held(t)
+            for i in self._active:
+                out[i] += d[i]
 
     def values(self, t: np.ndarray) -> np.ndarray:
         """The disturbance d at the times ``t`` (s), shape ``t.shape + (4,)``."""
@@ -83,20 +96,25 @@ class OutputDisturbance(Block):
                                   Port("y_out", (3,), OUTPUT_UNITS)],
                          feedthrough=["x_in"])
         self.axes = _functions(name, axes, 3)
-        self._active = [(POSITION_INDEX[i], f) for i, f in enumerate(self.axes) if f.terms]
-        self._positions = np.asarray(POSITION_INDEX, dtype=np.intp)
+        self._active = [i for i, f in enumerate(self.axes) if f.terms]
+        self._held = HeldVector(self.axes)
 
     def on_bind(self) -> None:
         """Cache the views."""
         self._in, self._x, self._y = self.u["x_in"], self.y["x_out"], self.y["y_out"]
+        self._positions = self._x[_POSITIONS]
 
     def output(self, t: float) -> None:
         """Write the disturbed state and positions."""
         x = self._x
         x[...] = self._in
-        for i, function in self._active:
-            x[i] += function.value_at(t)
-        np.take(x, self._positions, out=self._y)
+        if len(self._active) == 3:
+            np.add(self._positions, self._held(t), out=self._positions)
+        elif self._active:
+            d = self._held(t)
+            for i in self._active:
+                x[POSITION_INDEX[i]] += d[i]
+        self._y[...] = self._positions
 
     def values(self, t: np.ndarray) -> np.ndarray:
         """The disturbance d at the times ``t`` (s), shape ``t.shape + (3,)``, m."""

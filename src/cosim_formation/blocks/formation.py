@@ -6,6 +6,7 @@ The separations switch at given times (paper Figs. 6-7).
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -57,6 +58,13 @@ class FormationGeometry(Block):
     def on_bind(self) -> None:
         """Cache the views."""
         self._views = [self.y[f] for f in self.followers]
+        self._written = -1
+        self._until = -math.inf
+
+    def initialize(self, t0: float) -> None:
+        """Write the outputs again at the first step."""
+        self._written = -1
+        self._until = -math.inf
 
     def row(self, t: float) -> int:
         """Index of the geometry in force at time ``t`` (s)."""
@@ -67,10 +75,18 @@ class FormationGeometry(Block):
         return row
 
     def output(self, t: float) -> None:
-        """Write the separations in force at ``t``."""
-        current = self.table[self.row(t)]
+        """Write the separations in force at ``t`` (only when they change: outputs hold)."""
+        if self._written >= 0 and t < self._until:
+            return
+        row = self.row(t)
+        nxt = row + 1
+        self._until = self.times[nxt] - TIME_EPS if nxt < len(self.times) else math.inf
+        if row == self._written:
+            return
+        current = self.table[row]
         for i, view in enumerate(self._views):
             view[...] = current[i]
+        self._written = row
 
     def values(self, t: np.ndarray, follower: str) -> np.ndarray:
         """Separation of ``follower`` at the times ``t`` (s), shape ``t.shape + (3,)``, m."""

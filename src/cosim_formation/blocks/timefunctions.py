@@ -11,6 +11,7 @@ both give the same numbers.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from collections.abc import Sequence
@@ -217,3 +218,93 @@ class TimeFunction:
             if stop is not None:
                 times.add(stop)
         return tuple(sorted(times))
+
+
+class HeldFunction:
+    """``function.value_at(t)``, the same numbers, with its steps evaluated once per interval.
+
+    The leading :class:`Step` terms of a sum are constant between their switch times: their
+    sum is kept and computed again only when ``t`` leaves the interval between two switches
+    (``start - TIME_EPS``, the comparison :func:`active` makes). The terms after them (a
+    ramp, a sine, waypoints, or a step after those) are evaluated at every call, added in
+    the same order as :meth:`TimeFunction.value_at`, so the result is the same float.
+
+    Parameters
+    ----------
+    function : TimeFunction
+        The function.
+
+    """
+
+    def __init__(self, function: TimeFunction) -> None:
+        terms = function.terms
+        n = 0
+        while n < len(terms) and isinstance(terms[n], Step):
+            n += 1
+        self.head = TimeFunction(terms[:n])
+        self.tail = terms[n:]
+        self.thresholds = sorted({x - TIME_EPS for x in self.head.switch_times()})
+        self.constant = not self.tail
+        self.forget()
+
+    def forget(self) -> None:
+        """Drop the kept value (the next call evaluates)."""
+        self.lo, self.hi = math.inf, -math.inf
+        self.value = 0.0
+
+    def interval(self, t: float) -> tuple[float, float]:
+        """The times [lo, hi) around ``t`` (s) in which the steps do not switch."""
+        i = bisect.bisect_right(self.thresholds, t)
+        lo = self.thresholds[i - 1] if i else -math.inf
+        hi = self.thresholds[i] if i < len(self.thresholds) else math.inf
+        return lo, hi
+
+    def __call__(self, t: float) -> float:
+        """Value at time ``t`` (s), equal to ``function.value_at(t)``."""
+        if not self.lo <= t < self.hi:
+            self.lo, self.hi = self.interval(t)
+            self.value = self.head.value_at(t)
+        total = self.value
+        for term in self.tail:
+            total += term.value_at(t)
+        return total
+
+
+class HeldVector:
+    """The values of several time functions at ``t`` as one array, kept between switches.
+
+    When every function is a sum of steps the array is computed again only when ``t``
+    crosses a switch time of any of them; otherwise each entry is a :class:`HeldFunction`.
+
+    Parameters
+    ----------
+    functions : sequence of TimeFunction
+        One per entry.
+
+    """
+
+    def __init__(self, functions: Sequence[TimeFunction]) -> None:
+        self.functions = [HeldFunction(f) for f in functions]
+        self.constant = all(f.constant for f in self.functions)
+        self.thresholds = sorted({x for f in self.functions for x in f.thresholds})
+        self.values = np.zeros(len(self.functions))
+        self.forget()
+
+    def forget(self) -> None:
+        """Drop the kept values (the next call evaluates)."""
+        self.lo, self.hi = math.inf, -math.inf
+        for f in self.functions:
+            f.forget()
+
+    def __call__(self, t: float) -> np.ndarray:
+        """The values at ``t`` (s), shape (n,); the same array object at every call."""
+        values = self.values
+        if self.constant:
+            if self.lo <= t < self.hi:
+                return values
+            i = bisect.bisect_right(self.thresholds, t)
+            self.lo = self.thresholds[i - 1] if i else -math.inf
+            self.hi = self.thresholds[i] if i < len(self.thresholds) else math.inf
+        for i, f in enumerate(self.functions):
+            values[i] = f(t)
+        return values

@@ -28,6 +28,8 @@ from cosim_formation.errors import DiagramError
 
 #: rows per chunk when the number of rows is not known in advance
 CHUNK_ROWS = 4096
+#: more runs of adjacent recorded signals than this: a row is copied with one np.take
+GATHER_RUNS = 2
 
 
 def column_names(endpoint: str, shape: tuple[int, ...]) -> list[str]:
@@ -181,6 +183,8 @@ class Recorder:
         self._rows = 0
         self._chunk_rows = max(1, expected_rows or CHUNK_ROWS)
         self._runs = _copy_runs(buffer, self._index)
+        # a few runs of adjacent signals: one memmove each; many: one gather (np.take)
+        self._gather = len(self._runs) > GATHER_RUNS
         self._new_chunk(self._chunk_rows)
 
     def _new_chunk(self, rows: int) -> None:
@@ -188,6 +192,7 @@ class Recorder:
         if not self._rows:
             self._chunks = []
         self._chunks.append(chunk)
+        self._chunk = chunk
         self._capacity = rows
         self._rows_in_chunk = 0
         self._row_bytes = 8 * self._index.size
@@ -197,6 +202,12 @@ class Recorder:
         """Append one row: the recorded signals as they are now in the buffer."""
         if self._rows_in_chunk == self._capacity:
             self._new_chunk(CHUNK_ROWS)
+        if self._gather:
+            np.take(self._buffer, self._index, out=self._chunk[self._rows_in_chunk],
+                    mode="clip")
+            self._rows_in_chunk += 1
+            self._rows += 1
+            return
         row = self._next_row
         for src, dst, size in self._runs:
             _memmove(row + dst, src, size)

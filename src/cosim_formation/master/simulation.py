@@ -72,6 +72,7 @@ class Master:
         self.recorder = Recorder() if recorder is None else recorder
         self.check_finite = check_finite
         self.buffer, self.slots = self._bind()
+        self._finite = np.empty(self.buffer.shape, dtype=bool)
         self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
         self._hyperperiod()
 
@@ -226,12 +227,11 @@ class Master:
         return None
 
     def _check_finite(self) -> None:
-        with np.errstate(over="ignore", invalid="ignore"):
-            if math.isfinite(float(self.buffer.sum())):
-                return
-        bad = np.flatnonzero(~np.isfinite(self.buffer))
-        if bad.size == 0:  # the sum overflowed, every value is finite
+        finite = self._finite
+        np.isfinite(self.buffer, out=finite)
+        if finite.all():
             return
+        bad = np.flatnonzero(~finite)
         names = [name for name, (off, shape) in self.slots.items()
                  if off <= bad[0] < off + int(np.prod(shape, dtype=int))]
         raise SimulationError(

@@ -1,0 +1,120 @@
+"""The channel's steady fast path gives the numbers of plain stepping, bit for bit."""
+
+import numpy as np
+import pytest
+
+from cosim_formation.blocks import Channel, Link, Stream
+from cosim_formation.master import Block, Diagram, Master, Port
+
+H = 0.1
+STREAMS = [Stream("s", 3, None), Stream("o", 2, None)]
+
+
+class Source(Block):
+    """Writes a different smooth signal per vehicle at every step."""
+
+    def __init__(self, name, offset):
+        super().__init__(name, outputs=[Port("s", (3,), None), Port("o", (2,), None)])
+        self.offset = offset
+
+    def output(self, t):
+        self.y["s"][...] = [np.sin(t + self.offset), t * self.offset, np.cos(3 * t)]
+        self.y["o"][...] = [self.offset - t, np.sin(2 * t) * self.offset]
+
+
+def random_links(rng, vehicles):
+    links = []
+    for s in vehicles:
+        for r in vehicles:
+            if s == r or rng.random() < 0.35:
+                continue
+            down = ()
+            if rng.random() < 0.4:
+                a = float(rng.integers(5, 40)) * H
+                b = np.inf if rng.random() < 0.5 else a + float(rng.integers(1, 30)) * H
+                down = ((a, b),)
+            same = rng.random() < 0.5
+            d_s = float(rng.integers(1, 6)) * H
+            links.append(Link(s, r, delays={"s": d_s, "o": d_s if same else
+                                            float(rng.integers(1, 6)) * H}, down=down))
+    return links
+
+
+def fly(links, vehicles, taps, relay, *, steady, stop, snapshot_at=None):
+    channel = Channel("ch", vehicles=vehicles, streams=STREAMS, links=links, taps=taps,
+                      initial={v: {"s": np.full(3, i + 0.5), "o": np.full(2, -i)}
+                               for i, v in enumerate(vehicles)},
+                      step=H, seed=4, relay=relay, steady=steady)
+    d = Diagram().add(channel)
+    for i, v in enumerate(vehicles):
+        if f"{v}__s" in channel.inputs:
+            d.add(Source(v, i + 1))
+            d.connect(f"{v}.s", f"ch.{v}__s").connect(f"{v}.o", f"ch.{v}__o")
+    master = Master(d, step=H)
+    snap = None
+    if snapshot_at is not None:
+        master.run(snapshot_at)
+        snap = channel.get_state()
+    result = master.run(stop)
+    return result, channel, snap
+
+
+def same_state(a, b):
+    assert a.keys() == b.keys()
+    for key in a:
+        left, right = a[key], b[key]
+        if isinstance(left, np.ndarray):
+            np.testing.assert_array_equal(left, right)
+        elif isinstance(left, list):
+            for x, y in zip(left, right, strict=True):
+                if isinstance(x, tuple):
+                    for xa, ya in zip(x, y, strict=True):
+                        np.testing.assert_array_equal(xa, ya)
+                else:
+                    np.testing.assert_array_equal(x, y)
+        else:
+            assert left == right, key
+
+
+@pytest.mark.parametrize("relay", ["newest", "shortest", "none"])
+@pytest.mark.parametrize("seed", range(6))
+def test_random_channels_give_the_same_numbers_with_and_without_the_fast_path(relay, seed):
+    rng = np.random.default_rng(seed)
+    vehicles = tuple("LABCD"[: int(rng.integers(3, 6))])
+    links = random_links(rng, vehicles)
+    if not links:
+        links = [Link("L", "A", delays={"s": H})]
+    taps = [(v, "L") for v in vehicles[1:]] + ([("L", "A")] if rng.random() < 0.5 else [])
+    stop = 80.0
+    fast, ch_fast, snap_fast = fly(links, vehicles, taps, relay, steady=True, stop=stop,
+                                   snapshot_at=30.0)
+    slow, ch_slow, snap_slow = fly(links, vehicles, taps, relay, steady=False, stop=stop,
+                                   snapshot_at=30.0)
+    if relay != "none":  # without relay some taps never hear the leader: no steady state
+        assert ch_fast._steady.entries > 0
+    np.testing.assert_array_equal(fast.values, slow.values)
+    assert ch_fast.statistics() == ch_slow.statistics()
+    same_state(snap_fast, snap_slow)
+    same_state(ch_fast.get_state(), ch_slow.get_state())
+
+
+def test_a_steady_channel_takes_the_fast_path_and_leaves_it_at_a_link_switch():
+    links = [Link("L", "A", delays={"s": 0.3, "o": 0.3}, down=((20.0, np.inf),)),
+             Link("L", "B", delays={"s": 0.2, "o": 0.2}),
+             Link("B", "A", delays={"s": 0.4, "o": 0.4})]
+    result, channel, _ = fly(links, ("L", "A", "B"), [("A", "L"), ("B", "L")], "newest",
+                             steady=True, stop=40.0)
+    steady = channel._steady
+    assert steady.entries == 2  # before the switch and after the relay took over
+    t = result.time
+    age = result["ch.A__L__s_age"]
+    np.testing.assert_allclose(age[(t > 1.0) & (t < 20.0 - 1e-9)], 0.3, atol=1e-12)
+    np.testing.assert_allclose(age[t > 21.0], 0.6, atol=1e-12)
+
+
+def test_loss_or_a_slow_link_keeps_the_exact_stepping():
+    lossy = Channel("ch", vehicles=("L", "A"), streams=STREAMS,
+                    links=[Link("L", "A", loss=0.1)], taps=[("A", "L")], initial={}, step=H)
+    slow = Channel("ch", vehicles=("L", "A"), streams=STREAMS,
+                   links=[Link("L", "A", period=2)], taps=[("A", "L")], initial={}, step=H)
+    assert lossy._steady is None and slow._steady is None
