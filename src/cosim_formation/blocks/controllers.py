@@ -14,6 +14,7 @@ The gains come from :mod:`cosim_formation.control`.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -174,6 +175,7 @@ class FollowerControllers(Block):
         self.e_y = np.zeros((n, 3))
         self._Z = np.zeros((n, 30))
         self._rate = np.empty((n, 3))
+        self._z_time = math.nan
 
     def on_bind(self) -> None:
         """Gather the inputs into (n, ...) arrays and view the outputs as (n, 4), (n, 3)."""
@@ -186,6 +188,7 @@ class FollowerControllers(Block):
     def initialize(self, t0: float) -> None:
         """Start with zero integrators."""
         self.e_y = np.zeros((len(self.followers), 3))
+        self._z_time = math.nan
 
     def output(self, t: float) -> None:
         """Write every U and e_y at ``t``."""
@@ -199,13 +202,18 @@ class FollowerControllers(Block):
         else:
             np.matmul(self.G, Z[:, :, None], out=self._U[:, :, None])
         self._e[...] = self.e_y
+        self._z_time = t
 
     def update(self, t: float, h: float) -> None:
         """Advance every e_y over ``h`` (s) by forward Euler with the inputs at ``t``."""
         rate = self._rate
-        x = self._x()
+        Z = self._Z
+        if t == self._z_time:  # the inputs at t are in Z since output(t)
+            x, d = Z[:, 6:18], Z[:, 0:3]
+        else:
+            x, d = self._x(), self._d()
         np.subtract(x[:, 0:5:2], self._yl(), out=rate)
-        rate -= self._d()
+        rate -= d
         rate *= h
         self.e_y += rate
 

@@ -137,8 +137,8 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
         bar = tqdm(total=sc.steps, unit="step", desc=loaded.path.stem, leave=False)
         period = max(1, sc.steps // 200)
         flight.diagram.add(ProgressBlock("progress", bar=bar, step=h, period=period))
-    master = Master(flight.diagram, step=h, recorder=Recorder(flight.recorded_ports),
-                    check_finite=True)
+    recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
+    master = Master(flight.diagram, step=h, recorder=recorder, check_finite=True)
     error = None
     start = time.perf_counter()
     try:

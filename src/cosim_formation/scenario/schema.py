@@ -25,7 +25,10 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   ``follower_mass`` (the keys of ``cosim-formation analyze``; the paper's design when
   omitted; the design masses default to each vehicle's mass);
 - ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
-  (``vehicle.signal`` names for timeseries.csv; all when omitted);
+  (``vehicle.signal`` names for timeseries.csv; all when omitted), ``record_every``
+  (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
+  are computed from the recorded rows, so a decimated run's RMS, maximum and final error
+  are those of its samples, and its last row is the last recorded step);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -250,6 +253,7 @@ class Simulation(_Table):
     stop_time: Positive
     seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
     record: list[str] | None = None
+    record_every: Annotated[int, Field(ge=1)] = 1
 
 
 class Report(_Table):
