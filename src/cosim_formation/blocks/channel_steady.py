@@ -113,18 +113,16 @@ class SteadyPath:
 
     def push(self, k: int) -> None:
         """Fast update of step ``k``: keep the origins' samples; nothing else moves."""
-        for gi, pairs in enumerate(self.pairs):
-            m = k % self.length[gi]
-            for o, parts in self.own[gi]:
-                for cols, view in parts:
-                    pairs[o][:, m, cols] = view
+        for n, targets in self.own:
+            m = k % n
+            for rows, view in targets:
+                rows[:, m] = view
         self.step = k + 1
 
     def output(self, k: int) -> None:
         """Write every tap's sample at step ``k`` (the ages do not change)."""
-        for gi, values in enumerate(self.ch._out_values):
-            np.add(self.base[gi], k % self.length[gi], out=self.index[gi])
-            values[...] = self.flat[gi][self.index[gi]]
+        for n, rows, flat, values in self.taps:
+            np.take(flat, rows[k % n], axis=0, out=values, mode="clip")
 
     # --- entering -----------------------------------------------------------------------
     def watch(self, k: int, key: int) -> None:
@@ -209,15 +207,19 @@ class SteadyPath:
         self.end = end
         self.count_step = ch.counts - snap.counts
         self.relayed_step = ch.relayed_steps - snap.relayed_steps
-        n_taps = len(ch.taps)
-        self.base, self.index = [], []
+        # per group: the history rows each tap reads at a step k, by k % n
+        self.taps = []
         for gi, n in enumerate(self.length):
             stamp = ch._stamp[gi][ch._tap_r, ch._tap_o]        # of step state_step
             offset = (stamp - state_step) % n                 # row of step 0, mod n
-            self.base.append((ch._tap_o * 2 * n + offset).astype(np.intp))
-            self.index.append(np.empty(n_taps, dtype=np.intp))
-        self.own = [[(o, parts[gi]) for _, o, parts in self._own_parts()]
-                    for gi in range(len(ch._groups))]
+            base = (ch._tap_o * 2 * n + offset).astype(np.intp)
+            rows = base[None, :] + np.arange(n, dtype=np.intp)[:, None]
+            self.taps.append((n, rows, self.flat[gi], ch._out_values[gi]))
+        # per group: (both copies of each own origin's rows and columns, input view)
+        own_parts = self._own_parts()
+        self.own = [(n, [(self.pairs[gi][o][:, :, cols], view) for _, o, parts in own_parts
+                         for cols, view in parts[gi]])
+                    for gi, n in enumerate(self.length)]
 
     def _own_parts(self) -> list[tuple[int, int, list[list[tuple[slice, np.ndarray]]]]]:
         """Per own origin: per group, (columns, input view) pairs, merged when adjacent."""

@@ -172,8 +172,12 @@ class FollowerControllers(Block):
         self.G = gains
         self._GT = gains[0].T.copy() if self.shared else None
         n = len(self.followers)
-        self.e_y = np.zeros((n, 3))
-        self._Z = np.zeros((n, 30))
+        Z = np.zeros((n, 30))
+        self._Z = Z
+        # the integrators live in Z (a view): output() does not copy them
+        self.e_y = Z[:, 3:6]
+        self._Zd, self._Zx, self._Zxl = Z[:, 0:3], Z[:, 6:18], Z[:, 18:30]
+        self._Zpos = self._Zx[:, 0:5:2]
         self._rate = np.empty((n, 3))
         self._z_time = math.nan
 
@@ -184,35 +188,36 @@ class FollowerControllers(Block):
             Gather([self.u[f"{f}__{p}"] for f in fs]) for p in ("x", "xl", "yl", "d"))
         self._U = stack_views([self.y[f"{f}__U"] for f in fs])
         self._e = stack_views([self.y[f"{f}__e_y"] for f in fs])
+        # inputs already laid out as one array are read in place, without a call
+        self._into = [(dst, g.array if not g.copies else g) for dst, g in
+                      ((self._Zd, self._d), (self._Zx, self._x), (self._Zxl, self._xl))]
+        self._yl_now = self._yl.array if not self._yl.copies else None
 
     def initialize(self, t0: float) -> None:
         """Start with zero integrators."""
-        self.e_y = np.zeros((len(self.followers), 3))
+        self.e_y[...] = 0.0
         self._z_time = math.nan
 
     def output(self, t: float) -> None:
         """Write every U and e_y at ``t``."""
-        Z = self._Z
-        Z[:, 0:3] = self._d()
-        Z[:, 3:6] = self.e_y
-        Z[:, 6:18] = self._x()
-        Z[:, 18:30] = self._xl()
+        for dst, src in self._into:
+            dst[...] = src if isinstance(src, np.ndarray) else src()
         if self._GT is not None:
-            np.matmul(Z, self._GT, out=self._U)
+            np.matmul(self._Z, self._GT, out=self._U)
         else:
-            np.matmul(self.G, Z[:, :, None], out=self._U[:, :, None])
+            np.matmul(self.G, self._Z[:, :, None], out=self._U[:, :, None])
         self._e[...] = self.e_y
         self._z_time = t
 
     def update(self, t: float, h: float) -> None:
         """Advance every e_y over ``h`` (s) by forward Euler with the inputs at ``t``."""
         rate = self._rate
-        Z = self._Z
         if t == self._z_time:  # the inputs at t are in Z since output(t)
-            x, d = Z[:, 6:18], Z[:, 0:3]
+            positions, d = self._Zpos, self._Zd
         else:
-            x, d = self._x(), self._d()
-        np.subtract(x[:, 0:5:2], self._yl(), out=rate)
+            positions, d = self._x()[:, 0:5:2], self._d()
+        yl = self._yl_now if self._yl_now is not None else self._yl()
+        np.subtract(positions, yl, out=rate)
         rate -= d
         rate *= h
         self.e_y += rate
@@ -223,7 +228,7 @@ class FollowerControllers(Block):
 
     def set_state(self, state: Any) -> None:
         """Restore the integrators."""
-        self.e_y = np.array(state, dtype=float).reshape(len(self.followers), 3)
+        self.e_y[...] = np.array(state, dtype=float).reshape(len(self.followers), 3)
 
 
 def gain_matrix(design: FollowerDesign) -> np.ndarray:
