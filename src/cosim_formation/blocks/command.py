@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -29,18 +30,28 @@ class CommandGenerator(Block):
         if len(self.axes) != 3:
             raise ValueError(f"block {name!r}: expected 3 axis functions, got {len(self.axes)}")
         self._held = [HeldFunction(a) for a in self.axes]
+        self._varying = [(i, f) for i, f in enumerate(self._held) if not f.constant]
+        self._constant = [(i, f) for i, f in enumerate(self._held) if f.constant]
+        self.initialize(0.0)
 
     def on_bind(self) -> None:
         """Cache the output view."""
         self._r = self.y["r"]
 
+    def initialize(self, t0: float) -> None:
+        """Write every axis again at the first step."""
+        self._lo, self._hi = math.inf, -math.inf
+
     def output(self, t: float) -> None:
-        """Write r(t), m (steps evaluated only when t crosses a switch time)."""
+        """Write r(t), m (sums of steps written only when t crosses a switch time)."""
         r = self._r
-        x, y, z = self._held
-        r[0] = x(t)
-        r[1] = y(t)
-        r[2] = z(t)
+        for i, f in self._varying:
+            r[i] = f(t)
+        if not self._lo <= t < self._hi:  # the outputs hold between two writes
+            for i, f in self._constant:
+                r[i] = f(t)
+            self._lo = max((f.lo for _, f in self._constant), default=-math.inf)
+            self._hi = min((f.hi for _, f in self._constant), default=math.inf)
 
     def values(self, t: np.ndarray) -> np.ndarray:
         """The command at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
