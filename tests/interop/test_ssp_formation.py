@@ -32,7 +32,7 @@ AXES = ("x", "y", "z")
 
 @pytest.fixture(scope="module")
 def scenario_flight(plant_fmus):
-    """Our master flying the scenario (plants of this session): loaded scenario, record."""
+    """Our master flying the scenario with the test session's plants: loaded scenario, record."""
     loaded = load_scenario(SCENARIO, fmu_dirs=[plant_fmus["Nonlinear"].parent])
     record, _, _, error = fly(loaded)
     assert error is None
@@ -41,7 +41,7 @@ def scenario_flight(plant_fmus):
 
 @pytest.fixture(scope="module")
 def ssp_file(tmp_path_factory, plant_fmus, controller_fmus):
-    """The scenario exported through the command line, with the session's controller FMUs."""
+    """The scenario exported by the command line, with the test session's controller FMUs."""
     out = tmp_path_factory.mktemp("ssp") / "formation.ssp"
     folder = controller_fmus[2]["LeaderStateFeedback"].parent
     assert main(["export-ssp", str(SCENARIO), "--out", str(out), "--controllers", str(folder),

@@ -26,7 +26,7 @@ FOLLOWERS = ("follower1", "follower2")
 
 @pytest.fixture(scope="session")
 def foreign_fmu(tmp_path_factory) -> Path:
-    """eq. (2) written as a pythonfmu slave, exported by pythonfmu in this session."""
+    """eq. (2) written as a pythonfmu slave, exported by pythonfmu in this test session."""
     pytest.importorskip("pythonfmu")
     out = tmp_path_factory.mktemp("foreign")
     subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(FOREIGN),
