@@ -145,6 +145,24 @@ def test_check_finite_names_the_signal():
         master.run(1.0)
 
 
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("bad", [np.nan, -np.inf])
+def test_check_finite_names_nan_and_minus_inf_without_warnings(bad):
+    d = Diagram().add(Constant("ok", 1.0), Constant("bad", [2.0, bad]))
+    master = Master(d, step=0.1, check_finite=True)
+    with pytest.raises(BlockFailedError, match=r"signal bad\.y is not finite"):
+        master.run(1.0)
+
+
+@pytest.mark.filterwarnings("error")
+def test_check_finite_lets_huge_finite_signals_pass_without_warnings():
+    # squares of these overflow to inf; they are finite all the same
+    d = Diagram().add(Constant("big", [1e300, -1e200, np.finfo(float).max]))
+    result = Master(d, step=0.1, check_finite=True).run(1.0)
+    assert result.complete
+    assert np.all(np.isfinite(result["big.y"]))
+
+
 def test_state_snapshot_and_reset():
     i = Integrator("i", x0=2.0)
     d = Diagram().add(Constant("one", 1.0), i).connect("one.y", "i.u")

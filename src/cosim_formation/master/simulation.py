@@ -25,6 +25,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
+from scipy.linalg.blas import ddot
 
 from cosim_formation.errors import DiagramError, SimulationError
 from cosim_formation.master.block import Block
@@ -227,8 +228,14 @@ class Master:
         return None
 
     def _check_finite(self) -> None:
+        # The sum of squares is finite exactly when every signal is finite, unless a finite
+        # signal above ~1e154 overflows it: only then is the element-wise test needed. BLAS
+        # ddot sets no numpy error state, so NaN, inf and overflow raise no RuntimeWarning.
+        buffer = self.buffer
+        if math.isfinite(ddot(buffer, buffer)):
+            return
         finite = self._finite
-        np.isfinite(self.buffer, out=finite)
+        np.isfinite(buffer, out=finite)
         if finite.all():
             return
         bad = np.flatnonzero(~finite)
