@@ -118,3 +118,36 @@ def test_loss_or_a_slow_link_keeps_the_exact_stepping():
     slow = Channel("ch", vehicles=("L", "A"), streams=STREAMS,
                    links=[Link("L", "A", period=2)], taps=[("A", "L")], initial={}, step=H)
     assert lossy._steady is None and slow._steady is None
+
+
+def relay_ring(down_at):
+    """Direct links of 10 and 12 steps, and relays whose packets are never taken."""
+    return [Link("L", "A", delays={"s": 1.0, "o": 1.0}, down=((down_at, np.inf),)),
+            Link("L", "B", delays={"s": 1.2, "o": 1.2}),
+            Link("A", "B", delays={"s": 3.0, "o": 3.0}),
+            Link("B", "A", delays={"s": 3.0, "o": 2.5})]
+
+
+@pytest.mark.parametrize("snapshot_at", [0.6, 2.3, 3.4, 3.9, 5.0, 9.0, 13.2, 14.1, 16.4])
+def test_packets_that_are_never_taken_do_not_delay_the_fast_path(snapshot_at):
+    # the relayed packets (30 steps in flight) are older than what their receivers hold;
+    # the fast path starts before the first of them leave the ring, and every snapshot,
+    # also one taken before the ring turned once on the fast path, is that of stepping
+    vehicles, taps = ("L", "A", "B"), [("A", "L"), ("B", "L")]
+    links = relay_ring(10.0)
+    fast, ch_fast, snap_fast = fly(links, vehicles, taps, "newest", steady=True, stop=20.0,
+                                   snapshot_at=snapshot_at)
+    slow, ch_slow, snap_slow = fly(links, vehicles, taps, "newest", steady=False, stop=20.0,
+                                   snapshot_at=snapshot_at)
+    np.testing.assert_array_equal(fast.values, slow.values)
+    same_state(snap_fast, snap_slow)
+    same_state(ch_fast.get_state(), ch_slow.get_state())
+    assert ch_fast.statistics() == ch_slow.statistics()
+
+
+def test_the_fast_path_starts_before_the_relayed_packets_of_the_start_arrive():
+    vehicles, taps = ("L", "A", "B"), [("A", "L"), ("B", "L")]
+    _, channel, _ = fly(relay_ring(np.inf), vehicles, taps, "newest", steady=True, stop=4.0)
+    # the first relayed packets carrying the leader's data are sent at step 10 and arrive
+    # at step 40: the fast path does not wait for them to leave the ring
+    assert channel._steady.entries == 1

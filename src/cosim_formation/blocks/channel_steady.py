@@ -12,14 +12,19 @@ every stamp of real data (held stamps of nodes that received data, ring stamps >
 senders' stamps of the packets in flight) and turns the rings by one slot. So when the
 state after a step is the shift of the state before it, and the masks stay the same, every
 later state is that state shifted once per step: every receiver's sample of an origin keeps
-its age, and its value is the origin's sample of that many steps ago.
+its age, and its value is the origin's sample of that many steps ago. Packets in flight
+that are older than the sample their receiver holds are never taken (held stamps never
+decrease) and change nothing but their own ring slots: the comparison leaves them out, so
+the fast path need not wait for them to arrive.
 
 :class:`SteadyPath` watches for that (comparing the state with a snapshot taken one step
 earlier, every ``CHECK_EVERY`` steps), then, until the masks are about to change, keeps
 only a ring of each tracked origin's own samples and writes each tap's output from it.
 When it leaves the fast path (a link switch ahead, a snapshot or the statistics asked for)
-it rebuilds the full state as the shift of the state it entered with, bit for bit what
-stepping would have given, the loss generator advanced by the draws it skipped.
+it rebuilds the full state, bit for bit what stepping would have given: the held samples
+and the packets sent on the fast path as shifts of those of the step it entered at, the
+older packets as they were (no longer in flight once arrived), the loss generator advanced
+by the draws it skipped.
 """
 
 from __future__ import annotations
@@ -46,10 +51,20 @@ class _Snapshot:
     stamp: list[np.ndarray]
     via: list[np.ndarray]
     ok: list[np.ndarray]
-    ring_stamp: list[np.ndarray]
-    ring_src: list[np.ndarray]
+    ring_stamp: list[np.ndarray]  # live stamps only (see _live_stamps)
     counts: np.ndarray
     relayed_steps: np.ndarray
+
+
+def _live_stamps(channel: Channel, gi: int) -> np.ndarray:
+    """The group's ring stamps with the packets that can never be taken set to -1.
+
+    A packet older than the sample its receiver already holds is never taken (a receiver's
+    stamps never decrease), so it changes nothing but its own slot of the ring.
+    """
+    g = channel._groups[gi]
+    held = channel._stamp[gi][channel._R]                 # (n_links, nt)
+    return np.where(g.ring_stamp < held[None], -1, g.ring_stamp)
 
 
 def _shift(array: np.ndarray, steps: int, *, keep_negative: bool) -> np.ndarray:
@@ -144,8 +159,7 @@ class SteadyPath:
                 step=state_step, key=key,
                 stamp=[s.copy() for s in ch._stamp], via=[v.copy() for v in ch._via],
                 ok=[g.ok.copy() for g in ch._groups],
-                ring_stamp=[g.ring_stamp.copy() for g in ch._groups],
-                ring_src=[g.ring_src.copy() for g in ch._groups],
+                ring_stamp=[_live_stamps(ch, gi) for gi in range(len(ch._groups))],
                 counts=ch.counts.copy(), relayed_steps=ch.relayed_steps.copy())
 
     def _shifted(self, snap: _Snapshot) -> bool:
@@ -158,11 +172,8 @@ class SteadyPath:
                 return False
             if not np.array_equal(g.ok, np.roll(snap.ok[gi], 1, axis=0)):
                 return False
-            if not np.array_equal(g.ring_stamp, _shift(snap.ring_stamp[gi], 1,
-                                                       keep_negative=True)):
-                return False
-            if not np.array_equal(g.ring_src, _shift(snap.ring_src[gi], 1,
-                                                     keep_negative=False)):
+            if not np.array_equal(_live_stamps(ch, gi), _shift(snap.ring_stamp[gi], 1,
+                                                               keep_negative=True)):
                 return False
         return True
 
@@ -181,19 +192,39 @@ class SteadyPath:
         return j
 
     def _fits(self, state_step: int) -> bool:
-        """The samples the state refers to are still in the history ring."""
+        """The samples the state refers to are still in the history ring.
+
+        Those are the held samples, and the samples of the packets sent on the fast path:
+        the packets of step ``state_step - 1`` shifted by up to one ring length.
+        """
         ch = self.ch
+        valid_from = self.valid_from or 0
         for gi, g in enumerate(ch._groups):
+            n = self.length[gi]
             live = ch._via[gi] >= 0
-            oldest = [state_step]
             if live.any():
-                oldest.append(int(ch._stamp[gi][live].min()))
-            if g.ring_src.size:
-                oldest.append(int(g.ring_src.min()))
-            first = min(oldest)
-            if state_step - first >= self.length[gi] - 1 or first < (self.valid_from or 0):
-                return False
+                first = int(ch._stamp[gi][live].min())
+                if state_step - first >= n - 1 or first < valid_from:
+                    return False
+            src = self._last_sent(gi, state_step)[1][live[ch._S]]
+            if src.size:
+                first = int(src.min())
+                if state_step + g.length - first >= n - 1 or first < valid_from:
+                    return False
         return True
+
+    def _last_sent(self, gi: int, state_step: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The packets each link sent at step ``state_step - 1``.
+
+        Returns ok (n_links,), the sender's stamp (n_links, nt), the stamp carried (-1: none,
+        (n_links, nt)) and the value (n_links, nt, size), as views of the rings.
+        """
+        g = self.ch._groups[gi]
+        slots = g.slots[(state_step - 1) % g.length]
+        idx = self.ch._link_index
+        return (g.ok[slots, idx], g.ring_src[slots, idx], g.ring_stamp[slots, idx],
+                g.ring_value[slots, idx])
 
     def _taps_live(self) -> bool:
         ch = self.ch
@@ -246,19 +277,14 @@ class SteadyPath:
         self.active = False
         if steps == 0:
             return
-        for gi, g in enumerate(ch._groups):
-            n = self.length[gi]
+        for gi, n in enumerate(self.length):
             hist = self.hist[gi]
             via, stamp, held = ch._via[gi], ch._stamp[gi], ch._held[gi]
             live = via >= 0
+            self._rebuild_rings(gi, live[ch._S])
             stamp += steps * live
             nodes, origins = np.nonzero(live)
             held[nodes, origins] = hist[origins, stamp[nodes, origins] % n]
-            g.ok[...] = np.roll(g.ok, steps, axis=0)
-            g.ring_stamp[...] = _shift(g.ring_stamp, steps, keep_negative=True)
-            g.ring_src[...] = _shift(g.ring_src, steps, keep_negative=False)
-            origin = np.arange(hist.shape[0])[None, None, :]
-            g.ring_value[...] = hist[origin, g.ring_src % n]
         ch.counts += steps * self.count_step
         ch.relayed_steps += steps * self.relayed_step
         draws = steps * len(ch.links)
@@ -268,6 +294,33 @@ class SteadyPath:
             draws -= chunk
         if len(ch.links):
             ch._uniform[...] = last[-len(ch.links):]
+
+
+    def _rebuild_rings(self, gi: int, sender_live: np.ndarray) -> None:
+        """The group's rings at step ``self.step``, from those of step ``self.entered``.
+
+        The packets sent on the fast path (steps e .. K-1, at most one ring length of them)
+        are those of step e - 1 shifted (a sender's stamp moves on when it holds real data,
+        ``sender_live``, shape (n_links, nt)); the older packets stay as they are, except
+        that those that arrived (steps e+1 .. K) are no longer in flight.
+        """
+        ch = self.ch
+        g = ch._groups[gi]
+        e, K, L, n = self.entered, self.step, g.length, self.length[gi]
+        ok, src, ring_stamp, value = self._last_sent(gi, e)
+        ok, src, ring_stamp, value = ok.copy(), src.copy(), ring_stamp.copy(), value.copy()
+        g.ok[np.arange(e + 1, min(K, e + L) + 1) % L] = False
+        sent = np.arange(max(e, K - L), K)                          # (c,)
+        delta = (sent - (e - 1))[:, None, None]                     # (c, 1, 1)
+        slots = g.slots[sent % L]                                   # (c, n_links)
+        idx = ch._link_index[None, :]
+        g.ok[slots, idx] = ok[None, :] & (sent[:, None] + g.steps[None, :] > K)
+        g.ring_stamp[slots, idx] = np.where(ring_stamp >= 0, ring_stamp + delta, -1)
+        new_src = src + delta * sender_live
+        g.ring_src[slots, idx] = new_src
+        origin = np.arange(len(ch._tracked))[None, None, :]
+        g.ring_value[slots, idx] = np.where(sender_live[None, :, :, None],
+                                            self.hist[gi][origin, new_src % n], value)
 
 
 def _adjacent(parts: list[tuple[slice, np.ndarray]], size: int) -> np.ndarray | None:
