@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
+from fmpy_driver import held_input_table, input_table, states_at
 from plant_equations import INPUTS, RHS, STATES, zoh_reference
 
 from cosim_formation.cli import main
@@ -50,29 +51,13 @@ def sine_inputs(t):
     return u
 
 
-def table(times, inputs):
-    rows = np.zeros(len(times), dtype=[("time", float)] + [(n, float) for n in INPUTS])
-    rows["time"] = times
-    for i, name in enumerate(INPUTS):
-        rows[name] = inputs[:, i]
-    return rows
-
-
-def states_of(result):
-    _, first = np.unique(result["time"], return_index=True)
-    rows = result[first]
-    np.testing.assert_allclose(rows["time"], TIMES, atol=1e-9)
-    return np.column_stack([rows[name] for name in STATES])
-
-
 def simulate(path, fmi_type):
-    inputs = table(TIMES, sine_inputs(TIMES))
-    if fmi_type == "ModelExchange":  # held between points: a step at every point
-        inputs = table(np.repeat(TIMES, 2)[1:], np.repeat(sine_inputs(TIMES), 2, axis=0)[:-1])
-    return states_of(fmpy.simulate_fmu(
+    make = held_input_table if fmi_type == "ModelExchange" else input_table
+    return states_at(fmpy.simulate_fmu(
         str(path), fmi_type=fmi_type, stop_time=STOP, output_interval=STEP,
-        start_values=START, input=inputs, output=list(STATES), relative_tolerance=1e-12,
-    ))
+        start_values=START, input=make(TIMES, sine_inputs(TIMES)), output=list(STATES),
+        relative_tolerance=1e-12,
+    ), TIMES)
 
 
 @pytest.mark.parametrize("model", MODELS)

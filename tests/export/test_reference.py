@@ -11,6 +11,7 @@ from __future__ import annotations
 import fmpy
 import numpy as np
 import pytest
+from fmpy_driver import held_input_table, input_table, states_at
 from plant_equations import INPUTS, RHS, STATES, zoh_reference
 
 STEP = 0.01
@@ -48,19 +49,6 @@ CASES = {
 }
 
 
-def table(times, inputs):
-    rows = np.zeros(len(times), dtype=[("time", float)] + [(n, float) for n in INPUTS])
-    rows["time"] = times
-    for i, name in enumerate(INPUTS):
-        rows[name] = inputs[:, i]
-    return rows
-
-
-def held_table(times, inputs):
-    """Each value held until the next point: a step at every point (fmpy's input events)."""
-    return table(np.repeat(times, 2)[1:], np.repeat(inputs, 2, axis=0)[:-1])
-
-
 @pytest.fixture(scope="module")
 def references():
     cache = {}
@@ -77,23 +65,16 @@ def references():
     return get
 
 
-def states_of(result):
-    _, first = np.unique(result["time"], return_index=True)
-    rows = result[first]
-    np.testing.assert_allclose(rows["time"], TIMES, atol=1e-9)
-    return np.column_stack([rows[name] for name in STATES])
-
-
 @pytest.mark.parametrize("case", sorted(CASES))
 @pytest.mark.parametrize("model", ["LinearHover", "Nonlinear"])
 def test_co_simulation_matches_scipy(plant_fmus, references, model, case):
     make_inputs, params = CASES[case]
     result = fmpy.simulate_fmu(
         str(plant_fmus[model]), fmi_type="CoSimulation", stop_time=STOP, output_interval=STEP,
-        start_values={**START, **params}, input=table(TIMES, make_inputs(TIMES)),
+        start_values={**START, **params}, input=input_table(TIMES, make_inputs(TIMES)),
         output=list(STATES),
     )
-    error = np.abs(states_of(result) - references(model, case)).max()
+    error = np.abs(states_at(result, TIMES) - references(model, case)).max()
     assert error <= TOLERANCE, f"{model} {case}: max error {error:.3g}"
 
 
@@ -103,10 +84,10 @@ def test_model_exchange_matches_scipy(plant_fmus, references, model, case):
     make_inputs, params = CASES[case]
     result = fmpy.simulate_fmu(
         str(plant_fmus[model]), fmi_type="ModelExchange", stop_time=STOP, output_interval=STEP,
-        start_values={**START, **params}, input=held_table(TIMES, make_inputs(TIMES)),
+        start_values={**START, **params}, input=held_input_table(TIMES, make_inputs(TIMES)),
         output=list(STATES), relative_tolerance=1e-12,
     )
-    error = np.abs(states_of(result) - references(model, case)).max()
+    error = np.abs(states_at(result, TIMES) - references(model, case)).max()
     assert error <= TOLERANCE, f"{model} {case}: max error {error:.3g}"
 
 

@@ -1,8 +1,8 @@
 import copy
 
 import pytest
+from campaign_files import small_campaign
 
-from conftest import small_campaign
 from cosim_formation.cli import main
 from cosim_formation.errors import ScenarioError
 from cosim_formation.sweep import load_campaign
@@ -81,7 +81,7 @@ def test_every_problem_is_listed_at_once(write_campaign):
 def test_not_toml_and_bad_base(write_campaign, plant_fmus):
     with pytest.raises(ScenarioError, match="not valid TOML"):
         load_campaign(write_campaign("base = \n"))
-    from conftest import base_scenario
+    from campaign_files import base_scenario
 
     base = base_scenario(plant_fmus["LinearHover"])
     broken = copy.deepcopy(base)

@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from campaign_files import child_processes, small_campaign
 
-from conftest import child_processes, small_campaign
 from cosim_formation.cli import main
 from cosim_formation.sweep import load_campaign, run_campaign
 from cosim_formation.sweep.report import FIGURES

@@ -111,8 +111,32 @@ def load_scenario(path: str | os.PathLike[str], *,
 
     """
     path = Path(path)
-    data = read_toml(path)
-    scenario = validate(data, source=str(path))
+    return scenario_from_data(read_toml(path), path=path, source=str(path), fmu_dirs=fmu_dirs)
+
+
+def scenario_from_data(data: Any, *, path: Path, source: str,
+                       fmu_dirs: Sequence[str | os.PathLike[str]] | None = None
+                       ) -> LoadedScenario:
+    """Validate scenario data (a parsed TOML table) and find its plant FMUs.
+
+    Parameters
+    ----------
+    data : Any
+        The scenario as a dict, e.g. from :func:`read_toml`.
+    path : Path
+        The scenario file it stands for: plant FMUs are looked up beside it first.
+    source : str
+        What error messages call it (the file, or a campaign run).
+    fmu_dirs : sequence of path-like, optional
+        Further folders for plant FMUs; :func:`default_fmu_dirs` when omitted.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem, each with the source, the key and what is allowed.
+
+    """
+    scenario = validate(data, source=source)
     dirs = default_fmu_dirs() if fmu_dirs is None else [Path(d) for d in fmu_dirs]
     plants, problems = {}, []
     for i, vehicle in enumerate(scenario.vehicles):
@@ -125,7 +149,7 @@ def load_scenario(path: str | os.PathLike[str], *,
         else:
             plants[vehicle.name] = found
     if problems:
-        raise _error(str(path), problems)
+        raise _error(source, problems)
     return LoadedScenario(path=path, scenario=scenario, plants=plants)
 
 

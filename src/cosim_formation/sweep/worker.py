@@ -27,12 +27,7 @@ import numpy as np
 
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.report.summary import summarize
-from cosim_formation.scenario.loader import (
-    LoadedScenario,
-    default_fmu_dirs,
-    find_plant,
-    validate,
-)
+from cosim_formation.scenario.loader import scenario_from_data
 from cosim_formation.scenario.run import fly
 from cosim_formation.sweep.sampling import RunSpec
 
@@ -74,20 +69,6 @@ def _lost_fraction(channel: dict[str, Any] | None) -> float | None:
     return lost / up if up else None
 
 
-def _loaded(run: RunSpec, base: Path, fmu_dirs: list[Path] | None) -> LoadedScenario:
-    scenario = validate(run.scenario, source=f"run {run.index}")
-    dirs = default_fmu_dirs() if fmu_dirs is None else fmu_dirs
-    plants = {}
-    for i, vehicle in enumerate(scenario.vehicles):
-        found = find_plant(vehicle.plant, base=base.parent, fmu_dirs=dirs)
-        if found is None:
-            raise ScenarioError(f"run {run.index}: vehicles[{i}].plant: no FMU file "
-                                f"{vehicle.plant!r} on this worker (looked in "
-                                f"{[str(base.parent), *map(str, dirs)]})")
-        plants[vehicle.name] = found
-    return LoadedScenario(path=base, scenario=scenario, plants=plants)
-
-
 def execute_run(run: RunSpec, *, base: Path, fmu_dirs: list[Path] | None = None
                 ) -> dict[str, Any]:
     """Fly one run and describe it; never raises for a problem of the run.
@@ -113,7 +94,8 @@ def execute_run(run: RunSpec, *, base: Path, fmu_dirs: list[Path] | None = None
                               "parameters": dict(run.values), "metrics": {}}
     start = time.perf_counter()
     try:
-        loaded = _loaded(run, base, fmu_dirs)
+        loaded = scenario_from_data(run.scenario, path=base, source=f"run {run.index}",
+                                    fmu_dirs=fmu_dirs)
         flight_record, flight, wall, error = fly(loaded)
         sc = loaded.scenario
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged run overflows
