@@ -24,7 +24,7 @@ from cosim_formation.errors import CosimError, SimulationError
 COMMANDS: dict[str, tuple[str, str]] = {
     "build-fmus": (
         "cosim_formation.export.cli",
-        "export the Modelica plant models to FMI Co-Simulation FMUs",
+        "export the Modelica models (the plants by default) to FMI 2.0 or 3.0 FMUs",
     ),
     "analyze": (
         "cosim_formation.control.cli",
