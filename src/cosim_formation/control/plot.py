@@ -13,6 +13,28 @@ from cosim_formation.control.norms import HinfNorm, singular_values
 SIGMA_OMEGA = np.logspace(-3, 3, 600)
 
 
+def sigma_range(db: np.ndarray, peak_db: float, *, pad: float = 10.0) -> tuple[float, float]:
+    """The dB range of the plot: every singular value drawn and the peak, with ``pad`` dB.
+
+    Parameters
+    ----------
+    db : ndarray
+        Singular values in dB (of non-zero singular values), any shape.
+    peak_db : float
+        The marked peak, dB.
+    pad : float
+        Margin below and above, dB.
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        dB.
+
+    """
+    values = np.append(db[np.isfinite(db)], peak_db)
+    return float(values.min() - pad), float(values.max() + pad)
+
+
 def plot_sigma(path: str | Path, *, open_loop: Transfer, closed_loop: Transfer,
                peak: HinfNorm, omega: np.ndarray = SIGMA_OMEGA) -> Path:
     """Write a PNG with every singular value of both systems, dB against rad/s (log).
@@ -41,24 +63,26 @@ def plot_sigma(path: str | Path, *, open_loop: Transfer, closed_loop: Transfer,
 
     path = Path(path)
     fig, ax = plt.subplots(figsize=(7.5, 4.5), layout="constrained")
+    finite = []
     for system, colour, label in ((open_loop, "tab:red", "open loop $\\tilde G$"),
                                   (closed_loop, "tab:blue", "closed loop $\\tilde G_{cl}$")):
         sv = singular_values(system.A, system.B, system.C, system.D, omega)
         db = 20.0 * np.log10(np.maximum(sv, 1e-300))
+        finite.append(db[sv > 0])
         for k in range(db.shape[1]):
             ax.semilogx(omega, db[:, k], color=colour, lw=1.2,
                         label=label if k == 0 else None)
     ax.axhline(0.0, color="0.4", lw=0.8, ls="--")
-    ax.plot([peak.peak_frequency], [peak.db], "o", color="tab:blue")
-    ax.annotate(f"peak {peak.db:.1f} dB at {peak.peak_frequency:.2f} rad/s",
-                (peak.peak_frequency, peak.db), textcoords="offset points",
-                xytext=(-40, -22), color="tab:blue")
+    # the peak's value goes into the legend, which matplotlib places away from the curves
+    ax.plot([peak.peak_frequency], [peak.db], "o", color="tab:blue", ls="",
+            label=f"peak {peak.db:.1f} dB at {peak.peak_frequency:.2f} rad/s")
     ax.set_xlabel("frequency [rad/s]")
     ax.set_ylabel("singular values [dB]")
     ax.set_title(f"Sigma plot ({closed_loop.name}); x and y channels coincide")
-    ax.set_ylim(max(ax.get_ylim()[0], -200.0), ax.get_ylim()[1])
+    ax.set_ylim(*sigma_range(np.concatenate(finite), peak.db))
+    ax.set_xlim(omega[0], omega[-1])
     ax.grid(True, which="both", lw=0.3)
-    ax.legend()
+    ax.legend(loc="best", fontsize=9)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)

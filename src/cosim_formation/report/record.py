@@ -54,8 +54,12 @@ class FlightRecord:
             np.empty((0, len(names)))
 
     def positions(self, vehicle: str) -> np.ndarray:
-        """Measured position x, y, z, shape (n, 3), m."""
+        """Measured position x, y, z (plant + output disturbance), shape (n, 3), m."""
         return self.stack(vehicle, ("x", "y", "z"))
+
+    def true_positions(self, vehicle: str) -> np.ndarray:
+        """Where the vehicle really is: the plant's x, y, z, shape (n, 3), m."""
+        return self.stack(vehicle, ("plant_x", "plant_y", "plant_z"))
 
     def separations(self, follower: str) -> np.ndarray:
         """Desired separation of a follower from the leader, shape (n, 3), m."""

@@ -28,6 +28,7 @@ import numpy as np
 
 from cosim_formation.errors import SimulationError
 from cosim_formation.master import Block, Master, Recorder, Result
+from cosim_formation.report.events import Event, flight_events
 from cosim_formation.report.figures import write_figures
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import summarize
@@ -193,13 +194,13 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         stop_time=sc.simulation.stop_time)
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
-                       note if figures else None)
+                       note if figures else None, events=flight_events(sc, record))
     return Outcome(record=record, summary=summary, complete=error is None, error=error,
                    files=files)
 
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
-               note: str | None) -> list[Path]:
+               note: str | None, *, events: list[Event]) -> list[Path]:
     """Stage every file, then move them into ``out``; no figures when ``note`` is None."""
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -207,7 +208,7 @@ def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[
     try:
         staged = [write_timeseries(record, names, stage / TIMESERIES)]
         if note is not None:
-            staged += write_figures(record, stage, note=note)
+            staged += write_figures(record, stage, note=note, events=events)
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)

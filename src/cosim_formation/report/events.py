@@ -1,0 +1,146 @@
+"""The events of a flight that the figures mark: switches, links, relays, disturbances.
+
+Most events come from the scenario (geometry switches, link down windows, input and output
+disturbances). When the relay takes over is not in the scenario: it is read from the
+record. While a follower's direct link from the leader is down, nothing reaches it on that
+link (a packet whose arrival falls in a down window is dropped too), so the first step at
+which the age of its leader data grows by less than the time step is the step at which a
+newer sample came in through a relay.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cosim_formation.report.record import FlightRecord
+
+if TYPE_CHECKING:  # the scenario package imports this one
+    from cosim_formation.scenario import schema
+
+#: event kinds in the order of the legends
+KINDS = ("geometry switch", "link down", "relay takes over", "input disturbance",
+         "output disturbance")
+
+
+@dataclass(frozen=True)
+class Event:
+    """One event of a flight.
+
+    Attributes
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    start : float
+        When it starts, s.
+    end : float or None
+        When it ends, s (None: an instant, or a step that lasts to the end of the run).
+    label : str
+        What happened, e.g. ``"leader->follower1 down"``.
+    vehicles : tuple of str
+        The vehicles it concerns (empty: all).
+
+    """
+
+    kind: str
+    start: float
+    end: float | None
+    label: str
+    vehicles: tuple[str, ...] = ()
+
+
+def _channel_times(start: float | list[float], duration: float | list[float] | None,
+                   n: int) -> list[tuple[float, float | None]]:
+    starts = start if isinstance(start, list) else [start] * n
+    durations = duration if isinstance(duration, list) else [duration] * n
+    return [(s, None if d is None else s + d) for s, d in zip(starts, durations, strict=True)]
+
+
+def _disturbances(sc: schema.Scenario) -> list[Event]:
+    events = []
+    for kind, items, n in (("input disturbance", sc.disturbances.input, 4),
+                           ("output disturbance", sc.disturbances.output, 3)):
+        for d in items:
+            windows = {w for w, value in zip(_channel_times(d.start, d.duration, n),
+                                             d.value, strict=True) if value != 0.0}
+            for start, end in sorted(windows, key=lambda w: (w[0], w[1] or math.inf)):
+                events.append(Event(kind, start, end, f"{kind} on {d.vehicle}", (d.vehicle,)))
+    return events
+
+
+def scenario_events(sc: schema.Scenario) -> list[Event]:
+    """The events a scenario states: switches, link down windows, disturbances.
+
+    Parameters
+    ----------
+    sc : Scenario
+        The scenario.
+
+    Returns
+    -------
+    list of Event
+        Sorted by start time; a window without an end ends at the stop time.
+
+    """
+    stop = sc.simulation.stop_time
+    events = [Event("geometry switch", s.time, None, "geometry switch")
+              for s in sc.formation.switches]
+    for link in sc.links:
+        for w in link.down:
+            end = stop if w.end is None else min(w.end, stop)
+            events.append(Event("link down", w.start, end,
+                                f"{link.sender}->{link.receiver} down",
+                                (link.sender, link.receiver)))
+    events += _disturbances(sc)
+    return sorted(events, key=lambda e: (e.start, KINDS.index(e.kind)))
+
+
+def relay_events(record: FlightRecord, down: Iterable[Event]) -> list[Event]:
+    """When each follower's leader data first comes through a relay in a down window.
+
+    Parameters
+    ----------
+    record : FlightRecord
+        The run (``age_outputs`` of the followers).
+    down : iterable of Event
+        The ``link down`` events; those of a link from the leader to a follower count.
+
+    Returns
+    -------
+    list of Event
+        One ``relay takes over`` instant per down window in which relayed data arrived.
+
+    """
+    events = []
+    t = record.time
+    for e in down:
+        if e.kind != "link down" or len(e.vehicles) != 2 or e.vehicles[0] != record.leader:
+            continue
+        follower = e.vehicles[1]
+        key = f"{follower}.age_outputs"
+        if key not in record.signals or len(t) < 2:
+            continue
+        age = record.signals[key]
+        end = math.inf if e.end is None else e.end
+        inside = (t[1:] > e.start + 1e-9) & (t[1:] < end - 1e-9)
+        fresher = np.flatnonzero(inside & (age[1:] < age[:-1] + np.diff(t) - 1e-9))
+        if len(fresher):
+            events.append(Event("relay takes over", float(t[fresher[0] + 1]), None,
+                                f"{follower}: relayed leader data", (follower,)))
+    return events
+
+
+def flight_events(sc: schema.Scenario, record: FlightRecord) -> list[Event]:
+    """Every event of a flight: :func:`scenario_events` and :func:`relay_events`.
+
+    Events after the last recorded time are left out (a run that stopped early).
+    """
+    events = scenario_events(sc)
+    events += relay_events(record, events)
+    last = float(record.time[-1]) if len(record) else -math.inf
+    return sorted((e for e in events if e.start <= last + 1e-9),
+                  key=lambda e: (e.start, KINDS.index(e.kind)))
