@@ -32,7 +32,6 @@ from matplotlib.axes import Axes
 from matplotlib.cm import ScalarMappable
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.ticker import MaxNLocator
 
 from cosim_formation.report import style
 from cosim_formation.report.events import Event
@@ -145,27 +144,6 @@ def _mark_paths(look: _Look, ax: Axes, paths: dict[str, np.ndarray], t: np.ndarr
         look.kinds.add(e.kind)
 
 
-#: in 3-D, z is stretched when its extent is less than this share of the horizontal one
-FLAT = 0.3
-
-
-def _to_scale(ax: Axes, points: np.ndarray) -> float:
-    """Equal scales on x, y, z; a flight flatter than :data:`FLAT` gets z stretched.
-
-    Returns the factor z is drawn with (1.0: to scale).
-    """
-    if not len(points) or not np.isfinite(points).all():
-        return 1.0
-    extent = np.maximum(np.ptp(points, axis=0), 1e-6)
-    horizontal = max(extent[0], extent[1])
-    if extent[2] >= FLAT * horizontal:
-        ax.set_aspect("equal")
-        return 1.0
-    ax.set_box_aspect((extent[0], extent[1], FLAT * horizontal))
-    ax.zaxis.set_major_locator(MaxNLocator(4))
-    return float(FLAT * horizontal / extent[2])
-
-
 def trajectory3d(record: FlightRecord, events: Sequence[Event] = (), *, note: str = ""
                  ) -> Figure:
     """The true paths in 3-D and from above, to scale; circles start, squares end."""
@@ -188,7 +166,7 @@ def trajectory3d(record: FlightRecord, events: Sequence[Event] = (), *, note: st
     _mark_paths(look, top, paths, record.time, 2)
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
-    stretch = _to_scale(ax3, np.concatenate(list(paths.values())))
+    stretch = style.to_scale(ax3, np.concatenate(list(paths.values())))
     ax3.set_zlabel("z [m]" if stretch == 1.0 else f"z [m], drawn ×{stretch:.3g}")
     top.set_xlabel("x [m]")
     top.set_ylabel("y [m]")

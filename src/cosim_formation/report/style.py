@@ -23,6 +23,7 @@ from matplotlib.colors import ListedColormap, Normalize, to_hex
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
 
 from cosim_formation.report.events import KINDS, Event
 
@@ -182,3 +183,24 @@ def bin_max(values: np.ndarray, columns: int = 800) -> np.ndarray:
     edges = np.linspace(0, n, columns + 1).astype(int)
     with np.errstate(all="ignore"):
         return np.maximum.reduceat(values, edges[:-1], axis=1)
+
+
+#: in 3-D, z is stretched when its extent is less than this share of the horizontal one
+FLAT = 0.3
+
+
+def to_scale(ax: Axes, points: np.ndarray) -> float:
+    """Equal scales on x, y, z; a flight flatter than :data:`FLAT` gets z stretched.
+
+    Returns the factor z is drawn with (1.0: to scale).
+    """
+    if not len(points) or not np.isfinite(points).all():
+        return 1.0
+    extent = np.maximum(np.ptp(points, axis=0), 1e-6)
+    horizontal = max(extent[0], extent[1])
+    if extent[2] >= FLAT * horizontal:
+        ax.set_aspect("equal")
+        return 1.0
+    ax.set_box_aspect((extent[0], extent[1], FLAT * horizontal))
+    ax.zaxis.set_major_locator(MaxNLocator(4))
+    return float(FLAT * horizontal / extent[2])

@@ -35,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "scenario's [design] method")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
+    parser.add_argument("--animate", action="store_true",
+                        help="also write animation.gif (and animation.mp4 when ffmpeg is "
+                             "installed): the formation from above and in 3-D, links by "
+                             "state; 100 frames, one drawing each, the time it took is printed")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -46,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     check_plants(loaded)  # every plant's interface, before anything runs or is written
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
     outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
-                           figures=not args.no_figures)
+                           figures=not args.no_figures, animate=args.animate)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(
@@ -67,5 +71,7 @@ def run(args: argparse.Namespace) -> int:
         md = summary["min_distance"]
         lines.append(f"  closest approach: {md['distance']:.4g} m ({' - '.join(md['pair'])}, "
                      f"t = {md['time']:g} s)")
+    if outcome.animation_seconds is not None:
+        lines.append(f"  animation written in {outcome.animation_seconds:.3g} s")
     sys.stdout.write("\n".join(lines) + "\n")
     return 0

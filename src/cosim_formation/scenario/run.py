@@ -6,7 +6,8 @@ failure, marked incomplete. :func:`run_scenario` also writes, into the output fo
 
 - ``timeseries.csv``: ``time`` then ``vehicle.signal`` columns (17 significant digits);
 - ``summary.json``: see :mod:`cosim_formation.report.summary`;
-- the figures of :mod:`cosim_formation.report.figures`.
+- the figures of :mod:`cosim_formation.report.figures`;
+- on request, ``animation.gif`` (and ``.mp4``) of :mod:`cosim_formation.report.animation`.
 
 All files are first written into a staging folder beside the output folder and then
 moved into it, ``summary.json`` last: a crash while writing leaves the output folder as
@@ -28,6 +29,7 @@ import numpy as np
 
 from cosim_formation.errors import SimulationError
 from cosim_formation.master import Block, Master, Recorder, Result
+from cosim_formation.report.animation import LinkSchedule, animate, schedules
 from cosim_formation.report.events import Event, flight_events
 from cosim_formation.report.figures import write_figures
 from cosim_formation.report.record import FlightRecord
@@ -76,6 +78,8 @@ class Outcome:
         Why it stopped.
     files : list of Path
         The files written (empty when nothing was written).
+    animation_seconds : float or None
+        Seconds the animation took to write (None: none written).
 
     """
 
@@ -84,6 +88,7 @@ class Outcome:
     complete: bool
     error: str | None
     files: list[Path]
+    animation_seconds: float | None = None
 
 
 def signal_names(loaded: LoadedScenario) -> list[str]:
@@ -164,7 +169,8 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path
 
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
-                 progress: bool = False, figures: bool = True) -> Outcome:
+                 progress: bool = False, figures: bool = True, animate: bool = False
+                 ) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -177,6 +183,8 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         Show a progress bar.
     figures : bool
         Also draw the figures.
+    animate : bool
+        Also write the animation (see :mod:`cosim_formation.report.animation`).
 
     Returns
     -------
@@ -193,22 +201,37 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
         stop_time=sc.simulation.stop_time)
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
-    files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
-                       note if figures else None, events=flight_events(sc, record))
+    extra = _Extras(note=note if figures else None, events=flight_events(sc, record),
+                    links=schedules(sc) if animate else None)
+    files = _write_all(Path(out_dir), record, signal_names(loaded), summary, extra)
     return Outcome(record=record, summary=summary, complete=error is None, error=error,
-                   files=files)
+                   files=files, animation_seconds=extra.animation_seconds)
+
+
+@dataclass
+class _Extras:
+    """What is drawn beside the data: figures (note None: none), the animation."""
+
+    note: str | None
+    events: list[Event]
+    links: list[LinkSchedule] | None
+    animation_seconds: float | None = None
 
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
-               note: str | None, *, events: list[Event]) -> list[Path]:
-    """Stage every file, then move them into ``out``; no figures when ``note`` is None."""
+               extra: _Extras) -> list[Path]:
+    """Stage every file, then move them into ``out``."""
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
         staged = [write_timeseries(record, names, stage / TIMESERIES)]
-        if note is not None:
-            staged += write_figures(record, stage, note=note, events=events)
+        if extra.note is not None:
+            staged += write_figures(record, stage, note=extra.note, events=extra.events)
+        if extra.links is not None:
+            written = animate(record, extra.links, stage)
+            staged += written.files
+            extra.animation_seconds = written.seconds
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)

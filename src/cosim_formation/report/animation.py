@@ -1,0 +1,273 @@
+"""An animation of a flight: the formation from above and in 3-D, the links by state.
+
+Each frame shows where the vehicles really are (plant positions), every link of the
+scenario as a line coloured by its state at that time, each follower coloured by the age
+of the leader data it holds (its value written beside it in formations of up to
+:data:`~cosim_formation.report.style.MANY` vehicles), and the time.
+
+Link states:
+
+- **down**: the time lies in one of the link's down windows (red, dashed);
+- **relayed**: the link is up, its sender is a follower, and its receiver holds leader
+  data newer than the last sample its own link from the leader brought before that link
+  went down -- so the data came through a relay; every such link into the receiver is
+  drawn so (green, thick). This is read from the record and the schedule, not from the
+  channel's packets;
+- **up**: otherwise (grey).
+
+The file is a GIF written by matplotlib's Pillow writer, and also an MP4 when ffmpeg is
+installed. Cost: one Agg drawing per frame and file (100 frames by default);
+:func:`animate` returns what it wrote with the seconds it took, which ``run --animate``
+prints.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib import animation
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.colors import Normalize
+from matplotlib.lines import Line2D
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+from cosim_formation.report import style
+from cosim_formation.report.figures import TRUE
+from cosim_formation.report.record import FlightRecord
+
+#: file names written
+GIF, MP4 = "animation.gif", "animation.mp4"
+#: resolution of the frames, dots per inch (960 x 480 pixels)
+DPI = 80
+#: link state -> colour, line style, width
+LINK_STYLE = {"up": ("#9e9e9e", "-", 0.8), "down": ("#d62728", "--", 1.2),
+              "relayed": ("#2ca02c", "-", 2.2)}
+STATES = tuple(LINK_STYLE)
+
+
+@dataclass(frozen=True)
+class LinkSchedule:
+    """A directed link and its down windows.
+
+    Attributes
+    ----------
+    sender, receiver : str
+        Vehicle names.
+    down : tuple of (float, float)
+        Windows [start, end) in s.
+
+    """
+
+    sender: str
+    receiver: str
+    down: tuple[tuple[float, float], ...] = ()
+
+    def is_down(self, t: float) -> bool:
+        """Whether ``t`` (s) lies in a down window."""
+        return any(a <= t < b for a, b in self.down)
+
+
+@dataclass(frozen=True)
+class Written:
+    """What :func:`animate` wrote: files, frames, seconds it took."""
+
+    files: list[Path]
+    frames: int
+    seconds: float
+
+
+def schedules(scenario: object) -> list[LinkSchedule]:
+    """The links of a :class:`~cosim_formation.scenario.schema.Scenario` with windows."""
+    stop = scenario.simulation.stop_time  # type: ignore[attr-defined]
+    return [LinkSchedule(k.sender, k.receiver,
+                         tuple((w.start, stop if w.end is None else w.end) for w in k.down))
+            for k in scenario.links]  # type: ignore[attr-defined]
+
+
+def link_states(record: FlightRecord, links: Sequence[LinkSchedule], k: int) -> list[str]:
+    """The state of every link at the record's step ``k`` (see the module docstring)."""
+    t = float(record.time[k])
+    direct = {link.receiver: link for link in links if link.sender == record.leader}
+    relayed_into = {r for r, link in direct.items() if _fresher_than_direct(record, link, k)}
+    states = []
+    for link in links:
+        if link.is_down(t):
+            states.append("down")
+        elif link.sender != record.leader and link.receiver in relayed_into:
+            states.append("relayed")
+        else:
+            states.append("up")
+    return states
+
+
+def _fresher_than_direct(record: FlightRecord, link: LinkSchedule, k: int) -> bool:
+    """Whether the receiver holds data newer than its direct link's last sample."""
+    t = record.time
+    key = f"{link.receiver}.age_outputs"
+    window = next(((a, b) for a, b in link.down if a <= t[k] < b), None)
+    if window is None or key not in record.signals:
+        return False
+    start = int(np.searchsorted(t, window[0] - 1e-9))
+    if start >= k:
+        return False
+    age = record.signals[key]
+    # the last direct sample only grows older from the start of the window on
+    return bool(age[k] < age[start] + (t[k] - t[start]) - 1e-9)
+
+
+def frame_steps(record: FlightRecord, frames: int) -> np.ndarray:
+    """Indices of the record shown: ``frames`` evenly spaced ones (fewer if short)."""
+    n = len(record)
+    return np.unique(np.linspace(0, n - 1, min(frames, n)).round().astype(int))
+
+
+class _Scene:
+    """The artists of one animation and how a frame moves them."""
+
+    def __init__(self, record: FlightRecord, links: Sequence[LinkSchedule]) -> None:
+        self.record, self.links = record, list(links)
+        self.fig = style.new_figure(12, 6)
+        FigureCanvasAgg(self.fig)
+        self.top = self.fig.add_subplot(1, 2, 1)
+        self.ax3 = self.fig.add_subplot(1, 2, 2, projection="3d")
+        self.p = np.stack([record.true_positions(v) for v in record.vehicles], axis=1)
+        self.index = {v: i for i, v in enumerate(record.vehicles)}
+        self.ages = np.array([record.signals.get(f"{v}.age_outputs", np.zeros(len(record)))
+                              for v in record.followers])
+        finite = self.p[np.isfinite(self.p).all(axis=2)]
+        self.norm = Normalize(0.0, max(float(np.nanmax(self.ages)) if self.ages.size else 0.0,
+                                       1e-3))
+        self._axes(finite)
+        self._artists()
+        self.fig.suptitle(f"shows: {TRUE}", fontsize=9)
+
+    def _axes(self, points: np.ndarray) -> None:
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        pad = 0.05 * max(float(np.max(hi - lo)), 0.2)
+        self.top.set_xlim(lo[0] - pad, hi[0] + pad)
+        self.top.set_ylim(lo[1] - pad, hi[1] + pad)
+        self.top.set_aspect("equal", adjustable="box")
+        self.top.set_xlabel("x [m]")
+        self.top.set_ylabel("y [m]")
+        self.top.grid(True, alpha=0.3)
+        self.top.set_title("from above", fontsize=9)
+        for i, a in enumerate("xyz"):
+            getattr(self.ax3, f"set_{a}lim")(lo[i] - pad, hi[i] + pad)
+        stretch = style.to_scale(self.ax3, points)
+        self.ax3.set_xlabel("x [m]")
+        self.ax3.set_ylabel("y [m]")
+        self.ax3.set_zlabel("z [m]" if stretch == 1.0 else f"z [m], drawn ×{stretch:.3g}")
+
+    def _artists(self) -> None:
+        rec = self.record
+        cmap = "viridis"
+        self.lines2 = LineCollection([], zorder=1)
+        self.lines3 = Line3DCollection([], zorder=1)
+        self.top.add_collection(self.lines2)
+        self.ax3.add_collection(self.lines3)
+        li = self.index[rec.leader]
+        self.leader2 = self.top.scatter([], [], color=style.LEADER_COLOR, marker="^", s=60,
+                                        zorder=3)
+        self.leader3 = self.ax3.scatter([self.p[0, li, 0]], [self.p[0, li, 1]],
+                                        [self.p[0, li, 2]], color=style.LEADER_COLOR,
+                                        marker="^", s=60)
+        fi = [self.index[f] for f in rec.followers]
+        self.fi = np.array(fi, dtype=int)
+        size = 12 if len(fi) > style.MANY else 40
+        self.fol2 = self.top.scatter([], [], c=[], cmap=cmap, norm=self.norm, s=size,
+                                     edgecolors="k", linewidths=0.4, zorder=3)
+        self.fol3 = self.ax3.scatter(self.p[0, fi, 0], self.p[0, fi, 1], self.p[0, fi, 2],
+                                     c=self.ages[:, 0] if len(fi) else [], cmap=cmap,
+                                     norm=self.norm, s=size, edgecolors="k", linewidths=0.4)
+        bar = self.fig.colorbar(self.fol2, ax=[self.top, self.ax3], location="bottom",
+                                shrink=0.5, aspect=50, pad=0.02)
+        bar.set_label("age of the leader data a follower holds [s]", fontsize=8)
+        self.labels = ([self.top.text(0, 0, "", fontsize=7) for _ in fi]
+                       if len(rec.vehicles) <= style.MANY else [])
+        self.clock = self.top.text(0.02, 0.97, "", transform=self.top.transAxes, va="top",
+                                   fontsize=10, bbox={"fc": "white", "alpha": 0.8, "lw": 0})
+        handles = [Line2D([], [], color=c, ls=ls, lw=w, label=f"link {s}")
+                   for s, (c, ls, w) in LINK_STYLE.items()]
+        handles.insert(0, Line2D([], [], color=style.LEADER_COLOR, marker="^", ls="",
+                                 label=rec.leader))
+        style.outside_legend(self.fig, handles)
+
+    def draw(self, k: int) -> None:
+        """Move every artist to the record's step ``k``."""
+        p = self.p[k]
+        states = link_states(self.record, self.links, k)
+        segs = [(p[self.index[link.sender]], p[self.index[link.receiver]])
+                for link in self.links]
+        colors = [LINK_STYLE[s][0] for s in states]
+        styles = [LINK_STYLE[s][1] for s in states]
+        widths = [LINK_STYLE[s][2] for s in states]
+        self.lines2.set_segments([np.array(s)[:, :2] for s in segs])
+        self.lines3.set_segments([np.array(s) for s in segs])
+        for lines in (self.lines2, self.lines3):
+            lines.set_color(colors)
+            lines.set_linestyle(styles)
+            lines.set_linewidth(widths)
+        li = self.index[self.record.leader]
+        self.leader2.set_offsets(p[li:li + 1, :2])
+        self.leader3._offsets3d = ([p[li, 0]], [p[li, 1]], [p[li, 2]])
+        ages = self.ages[:, k] if self.ages.size else np.empty(0)
+        self.fol2.set_offsets(p[self.fi, :2])
+        self.fol2.set_array(ages)
+        self.fol3._offsets3d = (p[self.fi, 0], p[self.fi, 1], p[self.fi, 2])
+        self.fol3.set_array(ages)
+        for text, i, age in zip(self.labels, self.fi, ages, strict=False):
+            text.set_position((p[i, 0], p[i, 1]))
+            text.set_text(f" {age:.2f} s")
+        self.clock.set_text(f"t = {self.record.time[k]:.2f} s")
+
+
+def animate(record: FlightRecord, links: Sequence[LinkSchedule], folder: Path, *,
+            frames: int = 100, fps: int = 10, mp4: bool | None = None) -> Written:
+    """Write ``animation.gif`` (and ``animation.mp4``) of a flight into ``folder``.
+
+    Parameters
+    ----------
+    record : FlightRecord
+        The run.
+    links : sequence of LinkSchedule
+        The scenario's links (:func:`schedules`).
+    folder : Path
+        Existing output folder.
+    frames : int
+        Frames at most, evenly spaced over the run.
+    fps : int
+        Frames per second of the files.
+    mp4 : bool, optional
+        Also write an MP4; by default when matplotlib finds ffmpeg.
+
+    Returns
+    -------
+    Written
+        The files, the number of frames and the seconds it took.
+
+    """
+    start = time.perf_counter()
+    folder = Path(folder)
+    steps = frame_steps(record, frames)
+    scene = _Scene(record, links)
+    scene.draw(int(steps[0]))
+    scene.fig.draw_without_rendering()
+    scene.fig.set_layout_engine("none")  # laid out once: every frame keeps the same axes
+    writers = [(folder / GIF, animation.PillowWriter(fps=fps))]
+    if mp4 if mp4 is not None else animation.writers.is_available("ffmpeg"):
+        writers.append((folder / MP4, animation.FFMpegWriter(fps=fps)))
+    with contextlib.ExitStack() as stack:
+        for path, writer in writers:
+            stack.enter_context(writer.saving(scene.fig, path, dpi=DPI))
+        for k in steps:  # one draw per frame and file (FuncAnimation draws more often)
+            scene.draw(int(k))
+            for _, writer in writers:
+                writer.grab_frame()
+    return Written(files=[path for path, _ in writers], frames=len(steps),
+                   seconds=time.perf_counter() - start)
