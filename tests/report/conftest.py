@@ -11,8 +11,6 @@ from cosim_formation.report.events import flight_events
 from cosim_formation.scenario.loader import scenario_from_data
 from cosim_formation.scenario.run import fly
 
-SIZES = (3, 10, 100)
-
 
 @pytest.fixture(scope="session")
 def flights(plant_fmus, tmp_path_factory):

@@ -6,6 +6,9 @@ from typing import Any
 
 from cosim_formation.scenario.formations import formation_scenario
 
+#: formation sizes the figures are checked for
+SIZES = (3, 10, 100)
+
 
 def eventful_formation(followers: int, *, stop_time: float = 6.0, step: float = 0.02,
                        delay: float = 0.1

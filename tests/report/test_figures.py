@@ -7,10 +7,10 @@ import warnings
 
 import numpy as np
 import pytest
+from eventful import SIZES
 from matplotlib.colors import to_hex
 from matplotlib.legend import Legend
 
-from conftest import SIZES
 from cosim_formation.report import style
 from cosim_formation.report.events import KINDS
 from cosim_formation.report.figures import DPI, FIGURES, MAKERS, write_figures

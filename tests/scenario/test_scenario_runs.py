@@ -88,7 +88,7 @@ def test_run_writes_timeseries_summary_and_figures(linear_fmu, write, tmp_path, 
     assert cli.main(["run", str(write(data)), "--out", str(out), "--no-progress"]) == 0
     assert "results in" in capsys.readouterr().out
     names = sorted(p.name for p in out.iterdir())
-    assert names == sorted(["timeseries.csv", "summary.json", *FIGURES])
+    assert names == sorted(["timeseries.csv", "summary.json", "report.html", *FIGURES])
     header = (out / "timeseries.csv").read_text().splitlines()[0]
     assert header == "time,leader.x,follower1.y,follower1.age_states"
     table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from campaign_files import child_processes, small_campaign
 
+from browser_page import assert_renders, assert_self_contained, find_browser
 from cosim_formation.cli import main
 from cosim_formation.sweep import load_campaign, run_campaign
 from cosim_formation.sweep.report import FIGURES
@@ -144,8 +145,12 @@ def test_cli_writes_table_report_and_figures(write_campaign, tmp_path, capsys):
     assert main(["sweep", str(path), "--out", str(out), "--workers", "0",
                  "--no-progress"]) == 0
     assert "8 runs flown, 0 already recorded, 8 of 8" in capsys.readouterr().out
-    for name in (*FIGURES, "report.md", "report.json", "runs.csv"):
+    for name in (*FIGURES, "report.md", "report.json", "report.html", "runs.csv"):
         assert (out / name).stat().st_size > 0, name
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert_self_contained(page)
+    assert page.count("data:image/png;base64,") == len(FIGURES)
+    assert "<td class=\"l\">max_error</td><td class=\"l\">m</td>" in page
     _names, rows = read_table(out / "runs.csv")
     report = json.loads((out / "report.json").read_text())
     # percentiles and rates against numpy over the table
@@ -164,3 +169,11 @@ def test_cli_writes_table_report_and_figures(write_campaign, tmp_path, capsys):
     assert main(["sweep", str(path), "--out", str(out), "--workers", "0",
                  "--no-progress"]) == 0
     assert "0 runs flown, 8 already recorded" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(find_browser() is None,
+                    reason="no Chromium (Debian: apt-get install chromium; .ci/run installs it)")
+def test_campaign_page_renders_in_chromium(write_campaign, tmp_path):
+    loaded = load_campaign(write_campaign(small_campaign()))
+    run_campaign(loaded, out_dir=tmp_path / "out", workers=0, max_runs=4)
+    assert_renders(tmp_path / "out" / "report.html")

@@ -7,7 +7,9 @@ failure, marked incomplete. :func:`run_scenario` also writes, into the output fo
 - ``timeseries.csv``: ``time`` then ``vehicle.signal`` columns (17 significant digits);
 - ``summary.json``: see :mod:`cosim_formation.report.summary`;
 - the figures of :mod:`cosim_formation.report.figures`;
-- on request, ``animation.gif`` (and ``.mp4``) of :mod:`cosim_formation.report.animation`.
+- on request, ``animation.gif`` (and ``.mp4``) of :mod:`cosim_formation.report.animation`;
+- ``report.html``: the page of :mod:`cosim_formation.report.html` (the scenario, the
+  summary, the figures and the animation, in one self-contained file).
 
 All files are first written into a staging folder beside the output folder and then
 moved into it, ``summary.json`` last: a crash while writing leaves the output folder as
@@ -32,6 +34,7 @@ from cosim_formation.master import Block, Master, Recorder, Result
 from cosim_formation.report.animation import LinkSchedule, animate, schedules
 from cosim_formation.report.events import Event, flight_events
 from cosim_formation.report.figures import write_figures
+from cosim_formation.report.html import write_run_page
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import summarize
 from cosim_formation.scenario import schema
@@ -202,7 +205,7 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         stop_time=sc.simulation.stop_time)
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     extra = _Extras(note=note if figures else None, events=flight_events(sc, record),
-                    links=schedules(sc) if animate else None)
+                    links=schedules(sc) if animate else None, loaded=loaded)
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary, extra)
     return Outcome(record=record, summary=summary, complete=error is None, error=error,
                    files=files, animation_seconds=extra.animation_seconds)
@@ -215,7 +218,18 @@ class _Extras:
     note: str | None
     events: list[Event]
     links: list[LinkSchedule] | None
+    loaded: LoadedScenario
     animation_seconds: float | None = None
+
+    def page(self, folder: Path, summary: dict[str, Any], staged: list[Path]) -> Path:
+        """Write report.html from the staged figures and animation."""
+        sc, path = self.loaded.scenario, self.loaded.path
+        text = path.read_text(encoding="utf-8") if path.is_file() else ""
+        return write_run_page(
+            folder, summary, scenario_text=text, title=sc.title or path.stem,
+            description=sc.description, figures=[p for p in staged if p.suffix == ".png"],
+            animation=next((p for p in staged if p.suffix == ".gif"), None),
+            note=self.note or "")
 
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
@@ -232,6 +246,7 @@ def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[
             written = animate(record, extra.links, stage)
             staged += written.files
             extra.animation_seconds = written.seconds
+        staged.append(extra.page(stage, summary, staged))
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)

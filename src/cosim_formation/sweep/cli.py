@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
              f"recorded, {len(result.records)} of {result.total} in {result.table}"]
     if result.failed:
         lines.append(f"  {result.failed} runs failed (status and error in the table)")
-    report = out / "report.md"
+    report = out / "report.html"
     if report.is_file():
         lines.append(f"  report: {report}")
     sys.stdout.write("\n".join(lines) + "\n")

@@ -12,7 +12,8 @@ Written into the output folder:
   run, coloured by the other parameter; failed runs as crosses on the top edge);
 - ``error_hist.png``: the histogram of the metric, with the limit;
 - ``beyond_limit.png``: the share of runs beyond the limit (or failed) over ``x`` and
-  ``y`` (a map with one cell per pair; a curve when there is only ``x``).
+  ``y`` (a map with one cell per pair; a curve when there is only ``x``);
+- ``report.html``: the same tables (with units) and the figures in one self-contained page.
 
 A numeric parameter with at most 12 distinct values is shown by value; one with more is
 cut into 8 bins of equal width.
@@ -339,6 +340,57 @@ def _markdown(summary: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: unit of each campaign metric (by the last part of its name for the follower metrics)
+METRIC_UNITS = {"max_error": "m", "rms_error": "m", "final_error": "m", "min_distance": "m",
+                "lost_fraction": "-", "time_reached": "s", "wall_time": "s",
+                "max_after_settle": "m", "rms_after_settle": "m", "final_error_norm": "m",
+                "age_states_max": "s", "age_outputs_max": "s"}
+
+
+def metric_unit(name: str) -> str:
+    """The unit of a metric (``"-"`` when it has none)."""
+    return METRIC_UNITS.get(name, METRIC_UNITS.get(name.rpartition(".")[2], "-"))
+
+
+def _html(summary: dict[str, Any], figures: list[Path]) -> str:
+    """The campaign's report.html: what report.md says, as tables, and the figures."""
+    from cosim_formation.report import html  # matplotlib-free, but only needed here
+
+    status = html.table(("status", "runs"), sorted(summary["status"].items()))
+    intro = (f"<p>Campaign file: <code>{html.esc(summary['campaign'])}</code>; "
+             f"{summary['recorded_runs']} of {summary['total_runs']} runs recorded; failure "
+             f"rate {html.number(summary['failure_rate'])} (runs whose status is not ok).</p>")
+    rows = [(name, metric_unit(name), int(st["n"]),
+             *(st[k] for k in ("p5", "p25", "p50", "p75", "p95", "max", "mean")))
+            for name, st in summary["percentiles"].items()]
+    sections = [("Runs", status),
+                ("Metrics over the runs that finished",
+                 html.table(("metric", "unit", "n", "p5", "p25", "p50", "p75", "p95", "max",
+                             "mean"), rows, left=2))]
+    table = summary.get("beyond_limit")
+    if table:
+        cells = [(label, *(f"{b}/{n}" if n else "" for b, n in
+                           zip(table["beyond"][row], table["runs"][row], strict=True)))
+                 for row, label in enumerate(table["y"])]
+        text = (f"<p>Runs with {html.esc(summary['metric'])} &gt; {summary['limit']:g} "
+                f"{metric_unit(summary['metric'])} or failed: "
+                f"{html.number(summary['beyond_limit_rate'])} of all; by "
+                f"{html.esc(table['y_name'] or '-')} (rows) and {html.esc(table['x_name'])} "
+                "(columns), beyond / runs:</p>")
+        tolerated = [(y, x if x is not None else "none") for y, x in table["tolerated"].items()]
+        sections.append(("Beyond the limit", text + html.table(
+            (table["y_name"] or "", *table["x"]), cells, left=len(table["x"]) + 1)
+            + f"<p>Largest {html.esc(table['x_name'])} with every run within the limit:</p>"
+            + html.table((table["y_name"] or "", table["x_name"]), tolerated, left=2)))
+    if summary["errors"]:
+        sections.append(("Errors (first line of each kind)",
+                         "<ul>" + "".join(f"<li>{html.esc(e)}</li>" for e in summary["errors"])
+                         + "</ul>"))
+    if figures:
+        sections.append(("Figures", "".join(html.figure(p) for p in figures)))
+    return html.page(summary["title"] or summary["campaign"], sections, intro=intro)
+
+
 def write_report(out_dir: Path, records: list[dict[str, Any]], loaded: LoadedCampaign
                  ) -> list[Path]:
     """Write report.json, report.md and the figures; returns their paths."""
@@ -348,7 +400,7 @@ def write_report(out_dir: Path, records: list[dict[str, Any]], loaded: LoadedCam
     files = [write_atomic(out / "report.json", json.dumps(summary, indent=2) + "\n"),
              write_atomic(out / "report.md", _markdown(summary))]
     if not records:
-        return files
+        return [*files, write_atomic(out / "report.html", _html(summary, []))]
     title = campaign.title or loaded.path.stem
     metric, limit = campaign.report.metric, campaign.report.limit
     axes = _axes(records, loaded)
@@ -360,4 +412,6 @@ def write_report(out_dir: Path, records: list[dict[str, Any]], loaded: LoadedCam
     if "beyond_limit" in summary and limit is not None:
         files.append(figure_beyond(summary["beyond_limit"], out / FIGURES[2], metric=metric,
                                    limit=limit, title=title))
+    files.append(write_atomic(out / "report.html",
+                              _html(summary, [p for p in files if p.suffix == ".png"])))
     return files
