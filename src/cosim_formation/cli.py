@@ -35,6 +35,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "inspect, validate or simulate any FMI 2.0 / 3.0 Co-Simulation FMU",
     ),
     "run": ("cosim_formation.scenario.cli", "fly a formation scenario, write results and figures"),
+    "scenarios": ("cosim_formation.scenario.catalog_cli",
+                  "list the shipped scenarios (paper-table1, ...) or copy one out to edit"),
     "make-formation": ("cosim_formation.scenario.formation_cli",
                        "write the scenario of a V, line or grid of N followers"),
     "fidelity": ("cosim_formation.scenario.fidelity_cli", "fly one scenario on several plants"),

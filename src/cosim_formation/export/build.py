@@ -111,11 +111,10 @@ FMI_VERSIONS = {
 
 
 def default_modelica_dir() -> Path:
-    """``./modelica`` when it exists, else the ``modelica/`` folder of this source tree."""
-    here = Path.cwd() / "modelica"
-    if here.is_dir():
-        return here
-    return Path(__file__).resolve().parents[3] / "modelica"
+    """``./modelica``, else the source tree's, else the copy an installed wheel carries."""
+    from cosim_formation.resources import modelica_dir
+
+    return modelica_dir()
 
 
 def plant_models(library: ParsedLibrary, package: str = PLANTS_PACKAGE) -> list[str]:

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from cosim_formation.errors import SimulationError
+from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
 from cosim_formation.scenario.run import run_scenario
@@ -15,12 +16,14 @@ from cosim_formation.scenario.swap import (
     parse_plant_options,
     with_design,
     with_plants,
+    with_stop_time,
 )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``run``."""
-    parser.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    parser.add_argument("scenario", help="scenario file (TOML), or the name of a shipped "
+                        "one, e.g. paper-table1 ('cosim-formation scenarios' lists them)")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: results/<scenario name>)")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
@@ -33,6 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="design the controllers on eq. (2) ('paper') or on each plant "
                              "FMU linearised about hover ('from-plant'); default: the "
                              "scenario's [design] method")
+    parser.add_argument("--stop-time", type=float, default=None, metavar="S",
+                        help="fly only up to this time, s (default: the scenario's "
+                             "[simulation] stop_time)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
     parser.add_argument("--animate", action="store_true",
@@ -43,8 +49,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
+    args.scenario = resolve_scenario(args.scenario)
     loaded = with_plants(load_scenario(args.scenario, fmu_dirs=args.fmu_dir),
                          parse_plant_options(args.plant), fmu_dirs=args.fmu_dir)
+    if args.stop_time is not None:
+        loaded = with_stop_time(loaded, args.stop_time)
     if args.design is not None:
         loaded = with_design(loaded, args.design)
     check_plants(loaded)  # every plant's interface, before anything runs or is written

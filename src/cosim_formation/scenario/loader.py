@@ -60,8 +60,10 @@ class LoadedScenario:
 
 
 def default_fmu_dirs() -> list[Path]:
-    """``./fmus`` and the ``fmus/`` folder of this source tree."""
-    return [Path.cwd() / "fmus", Path(__file__).resolve().parents[3] / "fmus"]
+    """``./fmus``, and the ``fmus/`` folder of the source tree when run from a clone."""
+    from cosim_formation.resources import source_fmu_dir
+
+    return [Path.cwd() / "fmus", *source_fmu_dir()]
 
 
 def read_toml(path: Path) -> dict[str, Any]:

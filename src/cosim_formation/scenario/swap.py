@@ -110,6 +110,23 @@ def with_design(loaded: LoadedScenario, method: str) -> LoadedScenario:
     return dataclasses.replace(loaded, scenario=sc.model_copy(update={"design": design}))
 
 
+def with_stop_time(loaded: LoadedScenario, stop_time: float) -> LoadedScenario:
+    """The scenario flown only up to ``stop_time`` (s), validated again as a whole.
+
+    Raises
+    ------
+    ScenarioError
+        The shortened scenario is invalid (e.g. not a whole number of steps).
+
+    """
+    from cosim_formation.scenario.loader import validate
+
+    data = loaded.scenario.model_dump(mode="python", exclude_none=True)
+    data["simulation"]["stop_time"] = float(stop_time)
+    scenario = validate(data, source=f"{loaded.path} with --stop-time {stop_time:g}")
+    return dataclasses.replace(loaded, scenario=scenario)
+
+
 def check_plants(loaded: LoadedScenario) -> None:
     """Check that every vehicle's plant FMU offers the plant interface; load no binary.
 

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from cosim_formation.errors import CosimError
+from cosim_formation.resources import resolve_scenario
 from cosim_formation.sweep.campaign import load_campaign
 from cosim_formation.sweep.execute import run_campaign
 
@@ -20,7 +21,8 @@ def _count(text: str) -> int:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``sweep``."""
-    parser.add_argument("campaign", type=Path, help="campaign file (TOML)")
+    parser.add_argument("campaign", help="campaign file (TOML), or the name of a shipped "
+                        "one, e.g. campaigns/delay-loss-limit")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: results/sweeps/<campaign name>); "
                              "run the same command again to finish an interrupted campaign")
@@ -40,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the campaign, fly its missing runs, write the table and the report."""
+    args.campaign = resolve_scenario(args.campaign)
     loaded = load_campaign(args.campaign, fmu_dirs=args.fmu_dir)
     out = args.out if args.out is not None else Path("results") / "sweeps" / \
         args.campaign.stem
