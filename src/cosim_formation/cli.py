@@ -46,10 +46,67 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+#: command (or "command action") -> examples shown at the end of its help
+EXAMPLES: dict[str, tuple[str, ...]] = {
+    "build-fmus": ("cosim-formation build-fmus",
+                   "cosim-formation build-fmus --fmi-version 3 --model Nonlinear",
+                   "cosim-formation build-fmus --package Controllers"),
+    "analyze": ("cosim-formation analyze",
+                "cosim-formation analyze scenarios/paper-table1.toml --out results/analysis"),
+    "fmu": ("cosim-formation fmu info fmus/LinearHover.fmu",
+            "cosim-formation fmu validate fmus/Nonlinear.fmu",
+            "cosim-formation fmu simulate fmus/Nonlinear.fmu --stop-time 5 --out nl.csv"),
+    "fmu info": ("cosim-formation fmu info fmus/LinearHover.fmu",),
+    "fmu validate": ("cosim-formation fmu validate fmus/Nonlinear.fmu",),
+    "fmu simulate": ("cosim-formation fmu simulate fmus/Nonlinear.fmu --stop-time 5 "
+                     "--start u1=0.5 --out nl.csv",),
+    "run": ("cosim-formation run paper-table1",
+            "cosim-formation run scenarios/paper-fig8-sine.toml --out results/sine --animate",
+            "cosim-formation run paper-table1 --plant follower1=fmus/Nonlinear.fmu "
+            "--stop-time 40"),
+    "scenarios": ("cosim-formation scenarios",
+                  "cosim-formation scenarios --copy paper-table1 --to my-scenarios"),
+    "make-formation": ("cosim-formation make-formation --followers 10 --out v10.toml",
+                       "cosim-formation make-formation --shape grid --followers 24 "
+                       "--topology mesh --out grid.toml"),
+    "fidelity": ("cosim-formation fidelity paper-table1",),
+    "sweep": ("cosim-formation sweep campaigns/delay-loss-limit --workers 2",
+              "cosim-formation sweep my-campaign.toml --scheduler tcp://host:8786"),
+    "compare-results": ("cosim-formation compare-results ours.csv theirs.csv --rtol 1e-6",),
+    "export-ssp": ("cosim-formation export-ssp scenarios/ssp-formation.toml --out f.ssp "
+                   "--check",),
+}
+
+
+def _document(parser: argparse.ArgumentParser, name: str) -> None:
+    """Give a parser and its sub-commands' parsers their examples (and descriptions)."""
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    if name in EXAMPLES:
+        parser.epilog = "examples:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name])
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            helps = {a.dest: a.help for a in action._choices_actions}
+            for sub, child in action.choices.items():
+                child.description = child.description or helps.get(sub)
+                _document(child, f"{name} {sub}")
+
+
+def command_parser(name: str) -> argparse.ArgumentParser:
+    """The whole parser of one command: its module's arguments, examples, descriptions."""
+    _, subparsers = _parser()
+    module = importlib.import_module(COMMANDS[name][0])
+    module.add_arguments(subparsers[name])
+    _document(subparsers[name], name)
+    return subparsers[name]
+
+
 def _parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
     parser = argparse.ArgumentParser(
         prog="cosim-formation",
         description="FMI co-simulation of leader-follower quadcopter formation flight.",
+        epilog="examples:\n  cosim-formation build-fmus\n  cosim-formation run paper-table1\n"
+               "  cosim-formation COMMAND --help",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -80,6 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     known, _ = parser.parse_known_args(args_list[:1] if args_list else args_list)
     module = importlib.import_module(known._module)
     module.add_arguments(subparsers[known.command])
+    _document(subparsers[known.command], known.command)
     args = parser.parse_args(args_list)
     try:
         return int(module.run(args))

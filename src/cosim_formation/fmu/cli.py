@@ -31,17 +31,29 @@ VALIDATE_MAX_STEPS = 1000
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``info``, ``validate`` and ``simulate`` sub-commands."""
     sub = parser.add_subparsers(dest="fmu_command", metavar="ACTION", required=True)
-    info = sub.add_parser("info", help="list the FMU's variables")
-    info.add_argument("path", type=Path, metavar="PATH")
-    val = sub.add_parser("validate", help="fmpy validation and a short simulation")
-    val.add_argument("path", type=Path, metavar="PATH")
-    sim = sub.add_parser("simulate", help="simulate the FMU alone and write a CSV")
-    sim.add_argument("path", type=Path, metavar="PATH")
+    path_help = "the FMU file (.fmu), FMI 2.0 or 3.0, Co-Simulation"
+    info = sub.add_parser("info", help="list the FMU's variables",
+                          description="List the FMU's variables: name, causality, "
+                          "variability, type, unit, start value, description.")
+    info.add_argument("path", type=Path, metavar="PATH", help=path_help)
+    val = sub.add_parser("validate", help="fmpy validation and a short simulation",
+                         description="Check the model description with fmpy's validation, "
+                         "then simulate the FMU alone in our master for its default "
+                         f"experiment (at most {VALIDATE_MAX_STEPS} steps).")
+    val.add_argument("path", type=Path, metavar="PATH", help=path_help)
+    sim = sub.add_parser("simulate", help="simulate the FMU alone and write a CSV",
+                         description="Simulate the FMU alone in our master and write a CSV: "
+                         "time, then one column per real output. Inputs are held between "
+                         "the rows of --input.")
+    sim.add_argument("path", type=Path, metavar="PATH", help=path_help)
     sim.add_argument("--stop-time", type=float, required=True, help="stop time, s")
-    sim.add_argument("--step", type=float, default=0.01, help="communication step, s")
+    sim.add_argument("--step", type=float, default=0.01,
+                     help="communication step, s (default 0.01)")
     sim.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
-                     help="a start value (repeat for more)")
-    sim.add_argument("--input", type=Path, metavar="CSV", help="input signals")
+                     help="a start value (repeat for more; default: the FMU's own)")
+    sim.add_argument("--input", type=Path, metavar="CSV",
+                     help="input signals: a time column and columns named after FMU "
+                     "inputs, held from row to row (default: no input, the start values)")
     sim.add_argument("--out", type=Path, metavar="FILE", help="CSV to write (default stdout)")
 
 

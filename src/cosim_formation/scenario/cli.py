@@ -28,10 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default: results/<scenario name>)")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
                         help="folder to search for plant FMUs (repeatable; default: ./fmus "
-                             "and the source tree's fmus/)")
+                             "and, in a clone, its fmus/)")
     parser.add_argument("--plant", action="append", default=[], metavar="VEHICLE=PATH",
                         help="fly VEHICLE on the plant FMU at PATH (repeatable; any FMU "
-                             "that offers the plant interface)")
+                             "that offers the plant interface; default: the scenario's "
+                             "plants)")
     parser.add_argument("--design", choices=METHODS, default=None,
                         help="design the controllers on eq. (2) ('paper') or on each plant "
                              "FMU linearised about hover ('from-plant'); default: the "

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from cosim_formation.errors import SimulationError
+from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.fidelity import PLANTS, run_study, swapped
 from cosim_formation.scenario.loader import load_scenario
@@ -15,7 +16,8 @@ from cosim_formation.scenario.swap import parse_plant_options, with_design
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``fidelity``."""
-    parser.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    parser.add_argument("scenario", help="scenario file (TOML), or the name of a shipped "
+                        "one, e.g. paper-table1")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: results/<scenario name>-fidelity)")
     parser.add_argument("--plant", action="append", default=[], metavar="LABEL=PATH",
@@ -24,7 +26,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--design", choices=METHODS, default=None,
                         help="design method (default: the scenario's [design] method)")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable)")
+                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
+                             "and, in a clone, its fmus/)")
     parser.add_argument("--figures", action="store_true",
                         help="also write each run's own figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -32,6 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Check every plant, fly the scenario on each, write the comparison."""
+    args.scenario = resolve_scenario(args.scenario)
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
     if args.design is not None:
         loaded = with_design(loaded, args.design)

@@ -18,7 +18,7 @@ from cosim_formation.scenario.loader import validate
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``make-formation``."""
     parser.add_argument("--shape", choices=SHAPES, default="v", help="geometry (default v)")
-    parser.add_argument("--followers", type=int, default=3, help="number of followers")
+    parser.add_argument("--followers", type=int, default=3, help="number of followers (default 3)")
     parser.add_argument("--topology", choices=TOPOLOGIES, default="star",
                         help="links: star from the leader, chain, mesh (default star)")
     parser.add_argument("--relay", choices=("shortest", "newest", "none"), default="shortest",
@@ -26,10 +26,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--spacing", type=float, default=0.5, help="spacing, m (default 0.5)")
     parser.add_argument("--delay", type=float, default=0.1,
                         help="link delay per spacing of link length, s (default 0.1)")
-    parser.add_argument("--plant", default="LinearHover.fmu", help="plant FMU of every vehicle")
+    parser.add_argument("--plant", default="LinearHover.fmu",
+                        help="plant FMU of every vehicle (default LinearHover.fmu)")
     parser.add_argument("--stop-time", type=float, default=100.0, help="s (default 100)")
     parser.add_argument("--step", type=float, default=0.01, help="s (default 0.01)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the random generators ([simulation] seed; default 0)")
     parser.add_argument("--out", type=Path, required=True, help="scenario file to write")
 
 

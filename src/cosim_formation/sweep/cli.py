@@ -32,11 +32,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                             "cores; 0: one run after another in this process)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="address of a running Dask scheduler, e.g. tcp://host:8786 "
-                            "(its workers must see the FMUs at the same paths)")
+                            "(its workers must see the FMUs at the same paths; default: a local "
+                            "cluster)")
     parser.add_argument("--max-runs", type=_count, default=None,
-                        help="fly at most this many of the missing runs, then stop")
+                        help="fly at most this many of the missing runs, then stop (default: "
+                             "all of them)")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable)")
+                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
+                             "and, in a clone, its fmus/)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
