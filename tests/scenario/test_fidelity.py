@@ -32,6 +32,10 @@ def test_fidelity_study_writes_runs_summary_and_figure(plant_fmus, write, tmp_pa
     assert list(summary["plants"]) == list(PLANTS)
     assert summary["reference"] == "Nonlinear" and summary["design"] == "paper"
     assert (out / "fidelity.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert page.count("data:image/png;base64,") == 1
+    for p in PLANTS:  # each run's own page, linked
+        assert f'href="{p}/report.html"' in page and (out / p / "report.html").is_file()
     tables = {p: read_csv(out / p / "timeseries.csv") for p in PLANTS}
     for p in PLANTS:
         run = json.loads((out / p / "summary.json").read_text())

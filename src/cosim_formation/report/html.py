@@ -206,3 +206,46 @@ def write_run_page(folder: Path, summary: dict[str, Any], *, scenario_text: str,
                              description=description, figures=figures, animation=animation,
                              note=note), encoding="utf-8")
     return path
+
+
+# --- a fidelity study ----------------------------------------------------------------
+def fidelity_page(summary: dict[str, Any], *, figure_path: Path | None,
+                  runs: Sequence[str]) -> str:
+    """The page of a fidelity study (its summary.json, its figure, links to the runs).
+
+    Parameters
+    ----------
+    summary : dict
+        The study's summary.json.
+    figure_path : Path, optional
+        fidelity.png.
+    runs : sequence of str
+        The plant labels; each run's own page is ``<label>/report.html``.
+
+    """
+    rows = []
+    for label, p in summary["plants"].items():
+        for f, m in p["followers"].items():
+            rows.append((label, f, m["rms_after_settle"], m["max_after_settle"],
+                         m["final_error_norm"], p["complete"], p["wall_time"]))
+    plants = table(("plant", "follower", "RMS |e| after settle [m]",
+                    "max |e| after settle [m]", "final |e| [m]", "complete", "wall time [s]"),
+                   rows, left=2)
+    diffs = []
+    for pair, d in summary["differences"].items():
+        for v, peak in d["position"].items():
+            diffs.append((pair, v, "true position", peak["max"], peak["time"]))
+        for f, peak in d["formation_error"].items():
+            diffs.append((pair, f, "formation error", peak["max"], peak["time"]))
+    differences = table(("runs", "vehicle", "of", "largest difference [m]", "at [s]"),
+                        diffs, left=3)
+    links = "".join(f'<li><a href="{esc(r)}/{REPORT}">{esc(r)}</a></li>' for r in runs)
+    sections = [("Formation error by plant", plants),
+                ("Differences between the runs", differences)]
+    if figure_path is not None:
+        sections.append(("Figure", figure(figure_path)))
+    sections.append(("Each run's page", f"<ul>{links}</ul>"))
+    intro = (f"<p>Scenario <code>{esc(summary['scenario'])}</code>, design "
+             f"{esc(summary['design'])}, statistics from {summary['settle_time']:g} s; "
+             f"differences against {esc(summary['reference'])}.</p>")
+    return page("Fidelity study", sections, intro=intro)

@@ -83,5 +83,6 @@ def run(args: argparse.Namespace) -> int:
                      f"t = {md['time']:g} s)")
     if outcome.animation_seconds is not None:
         lines.append(f"  animation written in {outcome.animation_seconds:.3g} s")
+    lines.append(f"  report: {Path(out) / 'report.html'}")
     sys.stdout.write("\n".join(lines) + "\n")
     return 0

@@ -10,7 +10,8 @@ plant and the controllers designed as the scenario says (or ``--design``), and w
   of plants and vehicle the largest distance between the two runs' positions (m) and
   when it occurs, and per follower the largest difference of the formation errors;
 - ``DIR/fidelity.png``: the formation error of each follower on each plant, and the
-  position difference of each vehicle from the reference plant (Nonlinear).
+  position difference of each vehicle from the reference plant (Nonlinear);
+- ``DIR/report.html``: the study's tables and figure, linking each run's own page.
 
 Every plant is checked against the plant interface before the first run.
 """
@@ -120,6 +121,10 @@ def run_study(cases: Mapping[str, LoadedScenario], *, out_dir: str | os.PathLike
     files = [f for o in outcomes.values() for f in o.files]
     files.append(fidelity_figure({k: o.record for k, o in outcomes.items()},
                                  out / FIGURE, reference=summary["reference"]))
+    from cosim_formation.report.html import REPORT, fidelity_page
+
+    files.append(write_text_atomically(out / REPORT, fidelity_page(
+        summary, figure_path=files[-1], runs=list(outcomes))))
     files.append(write_text_atomically(out / SUMMARY, _json(summary)))
     return Study(outcomes=outcomes, summary=summary, files=files)
 
