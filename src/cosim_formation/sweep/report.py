@@ -233,11 +233,12 @@ def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path,
             ax.scatter(x[failed] + jitter[failed], np.full(failed.sum(), top), marker="x",
                        color="tab:red", s=30, label="failed run")
         if limit is not None:
-            ax.axhline(limit, color="tab:red", ls="--", lw=1, label=f"limit {limit:g}")
+            ax.axhline(limit, color="tab:red", ls="--", lw=1,
+                       label=f"limit {limit:g} {metric_unit(metric)}")
         if axis.centers is None or not np.array_equal(x, axis.values):
             ax.set_xticks(range(len(axis.labels)), axis.labels, rotation=30)
         ax.set_xlabel(axis.name)
-        ax.set_ylabel(metric)
+        ax.set_ylabel(f"{metric} [{metric_unit(metric)}]")
         ax.set_ylim(bottom=0.0, top=top * 1.04)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper left", fontsize=8)
@@ -260,9 +261,10 @@ def figure_hist(records: list[dict[str, Any]], path: Path, *, metric: str,
     if values.size:
         ax.hist(values, bins=min(40, max(5, values.size // 4)), color="tab:blue", alpha=0.8)
     if limit is not None:
-        ax.axvline(limit, color="tab:red", ls="--", lw=1, label=f"limit {limit:g}")
+        ax.axvline(limit, color="tab:red", ls="--", lw=1,
+                   label=f"limit {limit:g} {metric_unit(metric)}")
         ax.legend()
-    ax.set_xlabel(metric)
+    ax.set_xlabel(f"{metric} [{metric_unit(metric)}]")
     ax.set_ylabel("runs")
     ax.grid(alpha=0.3)
     ax.set_title(f"{values.size} finished runs, {n_failed} failed "
