@@ -209,7 +209,7 @@ def _distances(record: FlightRecord, ax: Axes, look: _Look) -> list[Any]:
         d = np.linalg.norm(p - p[:, i:i + 1], axis=2)
         d[:, i] = np.inf
         nearest[i] = d.min(axis=1)
-    handles = style.bands(ax, t, nearest, color="tab:blue", label="nearest neighbour")
+    handles = style.bands(ax, t, nearest, color="#8c564b", label="nearest neighbour")
     (closest,) = ax.plot(t, nearest.min(axis=0), color="tab:red", lw=1.0,
                          label="closest pair")
     ax.set_ylabel("distance [m]")
