@@ -63,11 +63,14 @@ def test_written_file_loads_and_flies(tmp_path, linear_fmu, capsys, shape, topol
     loaded = load_scenario(path)
     record, _, _, error = fly(loaded)
     assert error is None and len(record) == 101
-    # starting in formation with the leader's data on time, each follower stays near its place
+    # starting in formation, each follower stays near its place on the axes the leader
+    # holds and takes up a good part of its climb to 1 m (0.29 m in this 1 s), which it
+    # sees 0.1-0.3 s late: its gap stays below 70 % of the leader's move
     for k in range(1, 5):
         f, sep = f"follower{k}", loaded.scenario.formation.separation[f"follower{k}"]
         for axis, offset in zip("xyz", sep, strict=True):
-            gap = record.signals[f"{f}.{axis}"] - record.signals[f"leader.{axis}"] - offset
-            assert np.abs(gap).max() < 0.1  # the climb to 1 m, seen late
+            lead = record.signals[f"leader.{axis}"]
+            gap = record.signals[f"{f}.{axis}"] - lead - offset
+            assert np.abs(gap).max() < 0.02 + 0.7 * np.abs(lead - lead[0]).max()
     ages = record.signals["follower3.age_states"][-1]
     assert ages > 0.0

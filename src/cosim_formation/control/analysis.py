@@ -19,7 +19,12 @@ import numpy as np
 
 from cosim_formation.control import paper
 from cosim_formation.control.follower import FollowerDesign, design_follower, riccati_residual
-from cosim_formation.control.leader import LeaderDesign, design_leader, leader_from_gain
+from cosim_formation.control.leader import (
+    DEFAULT_LEADER_METHOD,
+    LeaderDesign,
+    design_leader,
+    leader_from_gain,
+)
 from cosim_formation.control.models import linear_model
 from cosim_formation.control.norms import HinfNorm, hinf_norm, matrix_inf_norm
 from cosim_formation.control.properties import controllability_rank, is_hurwitz, pole_errors
@@ -127,6 +132,7 @@ class Analysis:
         closed = np.sort_complex(np.linalg.eigvals(follower.A_cl))
         return {
             "leader": {
+                "method": leader.method,
                 "mass": _mass(leader.model),
                 "desired_poles": _pairs(desired),
                 "poles": _pairs(leader.poles),
@@ -182,7 +188,8 @@ def analyze(
     leader_mass: float = paper.PAPER_LEADER_MASS,
     follower_mass: float = paper.PAPER_FOLLOWER_MASS,
     g: float = paper.PAPER_G,
-    leader_poles: object = paper.PAPER_LEADER_POLES,
+    leader_method: str = DEFAULT_LEADER_METHOD,
+    leader_poles: object = None,
     Q: object = paper.PAPER_Q,
     R: object = paper.PAPER_R,
 ) -> Analysis:
@@ -194,8 +201,10 @@ def analyze(
         Masses, kg.
     g : float, optional
         Gravitational acceleration, m/s^2.
+    leader_method : str, optional
+        How the leader's gain is made, see :func:`design_leader`.
     leader_poles : array_like, optional
-        Desired leader poles, shape (12,) complex.
+        Desired leader poles, shape (12,) complex; the paper's for the method when None.
     Q, R : array_like, optional
         LQR-PI weights, shapes (27,) or (27, 27) and (4,) or (4, 4).
 
@@ -210,7 +219,7 @@ def analyze(
 
     """
     leader_model = linear_model(mass=leader_mass, g=g)
-    leader = design_leader(leader_model, poles=leader_poles)
+    leader = design_leader(leader_model, poles=leader_poles, method=leader_method)
     appendix = leader_from_gain(leader_model, paper.PAPER_LEADER_GAIN)
     follower = design_follower(linear_model(mass=follower_mass, g=g), leader, Q=Q, R=R)
     norms = {name: t.hinf() for name, t in closed_loop_transfers(follower).items()}

@@ -2,6 +2,8 @@
 
 Allowed keys, all optional (the paper's values otherwise):
 
+- ``leader_method``: ``"per-axis"`` (default), ``"appendix"`` or ``"tits-yang"``
+  (:func:`~cosim_formation.control.leader.design_leader`);
 - ``leader_poles``: 12 poles, each a number or a ``[re, im]`` pair, rad/s;
 - ``Q``: 27 diagonal entries or a 27x27 matrix; ``R``: 4 entries or a 4x4 matrix;
 - ``leader_mass``, ``follower_mass``: kg; ``g``: m/s^2.
@@ -15,10 +17,12 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from cosim_formation.control.leader import LEADER_METHODS
 from cosim_formation.errors import ScenarioError
 
 #: Keys accepted in [design], with what each must be.
 DESIGN_KEYS: dict[str, str] = {
+    "leader_method": "one of 'per-axis', 'appendix', 'tits-yang'",
     "leader_poles": "a list of 12 poles, each a number or a [re, im] pair",
     "Q": "a list of 27 numbers or a 27x27 list of lists",
     "R": "a list of 4 numbers or a 4x4 list of lists",
@@ -73,6 +77,10 @@ def _convert(path: Path, key: str, value: Any) -> Any:
         return ScenarioError(f"{path}: design.{key}: expected {DESIGN_KEYS[key]}, "
                              f"found {value!r}")
 
+    if key == "leader_method":
+        if value not in LEADER_METHODS:
+            raise fail()
+        return value
     if key in ("leader_mass", "follower_mass", "g"):
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise fail()

@@ -1,4 +1,4 @@
-"""The leader: pole placement and tracking of the command r(t) (paper eq. 3).
+"""The leader: its gain (pole placement) and tracking of the command r(t) (paper eq. 3).
 
 The leader feeds back its state error to a reference state ``E r`` that holds the
 command r (x, y, z in m) in the position entries and zero elsewhere:
@@ -17,20 +17,31 @@ is an equilibrium for any constant r, so a Hurwitz A_L tracks a step without err
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import control as ct
 import numpy as np
 
 from cosim_formation.control import _checks
+from cosim_formation.control.axis_placement import place_per_axis
 from cosim_formation.control.models import LinearModel
-from cosim_formation.control.paper import PAPER_LEADER_POLES
+from cosim_formation.control.paper import (
+    PAPER_LEADER_AXIS_POLES,
+    PAPER_LEADER_GAIN,
+    PAPER_LEADER_POLES,
+)
 from cosim_formation.control.properties import controllability_rank, is_hurwitz, pole_errors
 from cosim_formation.errors import ControlDesignError
 
 #: Largest accepted distance of a placed pole from the desired one, relative to the
 #: largest |pole| (repeated poles are sensitive: the error grows like sqrt(eps)).
 PLACEMENT_TOLERANCE = 1e-6
+
+#: The leader design methods (see :func:`design_leader`).
+LEADER_METHODS = ("per-axis", "appendix", "tits-yang")
+#: The default: the only one of the three that places the Appendix's poles with a unique
+#: gain, so that every stack flies the same leader.
+DEFAULT_LEADER_METHOD = "per-axis"
 
 
 @dataclass(frozen=True)
@@ -51,6 +62,9 @@ class LeaderDesign:
         Embedding of r into the state, shape (n, p).
     desired_poles : numpy.ndarray or None
         The poles asked for, shape (n,) complex; None for a given gain.
+    method : str
+        How K was obtained: one of :data:`LEADER_METHODS`, or ``"gain"`` for a gain given
+        to :func:`leader_from_gain`.
 
     """
 
@@ -60,6 +74,7 @@ class LeaderDesign:
     B_r: np.ndarray
     E: np.ndarray
     desired_poles: np.ndarray | None
+    method: str = "gain"
 
     @property
     def C(self) -> np.ndarray:
@@ -97,16 +112,29 @@ def leader_from_gain(model: LinearModel, gain: object) -> LeaderDesign:
     return _closed_loop(model, K, desired=None)
 
 
-def design_leader(model: LinearModel, *, poles: object = PAPER_LEADER_POLES) -> LeaderDesign:
-    """Place the leader's closed-loop poles (python-control ``place``, Tits-Yang).
+def design_leader(model: LinearModel, *, poles: object = None,
+                  method: str = DEFAULT_LEADER_METHOD) -> LeaderDesign:
+    """Design the leader's gain by one of :data:`LEADER_METHODS`.
+
+    - ``"per-axis"`` (default): the unique gain that places the poles chain by chain
+      (:func:`~cosim_formation.control.axis_placement.place_per_axis`), the same on
+      every numpy/scipy version;
+    - ``"appendix"``: the paper's printed gain :data:`PAPER_LEADER_GAIN` (it places the
+      Appendix's poles only to within 0.05);
+    - ``"tits-yang"``: python-control ``place`` (scipy ``place_poles``, Tits-Yang). With
+      repeated poles its answer is one of many gains and changes with the scipy version.
 
     Parameters
     ----------
     model : LinearModel
         The leader's plant, n states, m inputs.
     poles : array_like, optional
-        Desired poles, shape (n,) complex, in conjugate pairs; no pole may repeat more
-        than rank(B) times. The paper's Appendix by default.
+        Desired poles, shape (n,) complex, in conjugate pairs. For ``"per-axis"`` chain by
+        chain (:data:`PAPER_LEADER_AXIS_POLES` by default); for ``"tits-yang"`` in any
+        order, none repeated more than rank(B) times (:data:`PAPER_LEADER_POLES` by
+        default); not allowed with ``"appendix"``.
+    method : str, optional
+        One of :data:`LEADER_METHODS`.
 
     Returns
     -------
@@ -115,40 +143,62 @@ def design_leader(model: LinearModel, *, poles: object = PAPER_LEADER_POLES) -> 
     Raises
     ------
     ControlDesignError
-        On a wrong number of poles, a pole repeated more than rank(B) times, an
-        uncontrollable pair, or poles not in the open left half plane (the leader must
-        be Hurwitz to serve as the followers' reference model).
+        On an unknown method, a wrong number of poles, poles given to ``"appendix"``, an
+        uncontrollable pair, poles not in the open left half plane (the leader must be
+        Hurwitz to serve as the followers' reference model), or a model that the method
+        cannot handle (see :func:`~cosim_formation.control.axis_placement.place_per_axis`;
+        for ``"tits-yang"`` a pole repeated more than rank(B) times).
 
     """
-    desired = _checks.poles("leader poles", poles, model.n_states)
+    if method not in LEADER_METHODS:
+        raise ControlDesignError(
+            f"leader method: expected one of {', '.join(LEADER_METHODS)}, found {method!r}")
+    if method == "appendix":
+        if poles is not None:
+            raise ControlDesignError(
+                "leader method 'appendix' flies the paper's printed gain: leader poles "
+                "cannot be set with it")
+        # the poles it was printed for: the analysis measures how far it lands from them
+        return replace(leader_from_gain(model, PAPER_LEADER_GAIN), method=method,
+                       desired_poles=PAPER_LEADER_POLES)
+    default = PAPER_LEADER_AXIS_POLES if method == "per-axis" else PAPER_LEADER_POLES
+    desired = _checks.poles("leader poles", default if poles is None else poles,
+                            model.n_states)
     if not np.all(desired.real < 0.0):
         raise ControlDesignError(
             "leader poles: expected all in the open left half plane (Re < 0), found "
             f"{desired[desired.real >= 0.0]}")
+    rank = controllability_rank(model.A, model.B)
+    if rank < model.n_states:
+        raise ControlDesignError(
+            f"leader (A, B): expected a controllable pair (controllability rank "
+            f"{model.n_states}), found rank {rank}")
+    if method == "per-axis":
+        K = place_per_axis(model.A, model.B, desired)
+    else:
+        K = _tits_yang(model, desired)
+    error = pole_errors(np.linalg.eigvals(model.A - model.B @ K), desired).max()
+    if error > PLACEMENT_TOLERANCE * max(np.abs(desired).max(), 1.0):
+        raise ControlDesignError(
+            f"leader pole placement: poles placed only within {error:.3g} of the desired "
+            f"ones (ill-conditioned pole set)")
+    return replace(_closed_loop(model, K, desired=desired), method=method)
+
+
+def _tits_yang(model: LinearModel, desired: np.ndarray) -> np.ndarray:
     rank_b = int(np.linalg.matrix_rank(model.B))
     values, counts = np.unique(np.round(desired, 12), return_counts=True)
     if counts.max() > rank_b:
         raise ControlDesignError(
             f"leader poles: a pole may repeat at most rank(B) = {rank_b} times, found "
             f"{values[counts.argmax()]} {counts.max()} times")
-    rank = controllability_rank(model.A, model.B)
-    if rank < model.n_states:
-        raise ControlDesignError(
-            f"leader (A, B): expected a controllable pair (controllability rank "
-            f"{model.n_states}), found rank {rank}")
     try:
         with warnings.catch_warnings():
-            # Tits-Yang may stop its robustness iterations early; accuracy is checked below.
+            # Tits-Yang may stop its robustness iterations early; accuracy is checked after.
             warnings.filterwarnings("ignore", message="Convergence was not reached")
-            K = np.asarray(ct.place(model.A, model.B, desired))
+            return np.asarray(ct.place(model.A, model.B, desired))
     except ValueError as exc:
         raise ControlDesignError(f"leader pole placement failed: {exc}") from exc
-    error = pole_errors(np.linalg.eigvals(model.A - model.B @ K), desired).max()
-    if error > PLACEMENT_TOLERANCE * max(np.abs(desired).max(), 1.0):
-        raise ControlDesignError(
-            f"leader pole placement: poles placed only within {error:.3g} of the desired "
-            f"ones (ill-conditioned pole set)")
-    return _closed_loop(model, K, desired=desired)
 
 
 def leader_control(design: LeaderDesign, *, x: np.ndarray, r: np.ndarray) -> np.ndarray:

@@ -38,6 +38,24 @@ PAPER_LEADER_POLES = _frozen(
     dtype=complex,
 )
 
+#: The same twelve poles chain by chain for the per-axis placement
+#: (:mod:`cosim_formation.control.axis_placement`), shape (12,) complex: x-theta and
+#: y-phi each get one copy of the two repeated pairs (the vehicle is symmetric in x and y,
+#: and the Appendix repeats exactly those two pairs), z the two real poles and psi the
+#: remaining pair. Of the two ways to give z and psi the rest, this one agrees with the
+#: Appendix gain's own closed loop, whose mode near -0.5 lies 75 % in z and whose pair
+#: near -0.17 +- 0.07j lies more in psi (52 %) than in z (35 %) (``bench/leader_design.py``
+#: prints these shares).
+PAPER_LEADER_AXIS_POLES = _frozen(
+    [
+        -1.9054 + 1.6368j, -1.9054 - 1.6368j, -0.2350 + 0.0835j, -0.2350 - 0.0835j,
+        -1.9054 + 1.6368j, -1.9054 - 1.6368j, -0.2350 + 0.0835j, -0.2350 - 0.0835j,
+        -3.1214 + 0.0000j, -0.5065 + 0.0000j,
+        -0.1737 + 0.0720j, -0.1737 - 0.0720j,
+    ],
+    dtype=complex,
+)
+
 #: The leader's pole-placement gain matrix as printed in the Appendix (4 decimals),
 #: shape (4, 12).
 PAPER_LEADER_GAIN = _frozen(

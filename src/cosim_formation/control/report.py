@@ -26,7 +26,7 @@ def format_report(data: dict[str, Any]) -> str:
     leader, follower, closed = data["leader"], data["follower"], data["closed_loop"]
     appendix = leader["appendix_gain"]
     lines = [
-        "Leader (pole placement, m = {:g} kg)".format(leader["mass"]),
+        "Leader ({} gain, m = {:g} kg)".format(leader["method"], leader["mass"]),
         "  desired poles        " + _poles(leader["desired_poles"]),
         "  placed poles: largest distance to the desired ones {:.2e}".format(
             leader["pole_error_max"]),

@@ -47,7 +47,7 @@ from cosim_formation.control import (
     design_follower,
     design_leader,
 )
-from cosim_formation.control.paper import PAPER_LEADER_POLES, PAPER_Q, PAPER_R
+from cosim_formation.control.paper import PAPER_Q, PAPER_R
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
 from cosim_formation.scenario import schema
@@ -149,12 +149,12 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
     """
     sc = loaded.scenario
     d = sc.design
-    poles = PAPER_LEADER_POLES if d.leader_poles is None else np.array(
+    poles = None if d.leader_poles is None else np.array(
         [complex(*p) if isinstance(p, list) else complex(p) for p in d.leader_poles])
     models = DesignModels(design=d, plants=loaded.plants)  # eq. (2) or from the plant FMUs
     try:
         leader = design_leader(models.model(sc.leader, mass=d.leader_mass or sc.leader.mass),
-                               poles=poles)
+                               poles=poles, method=d.leader_method)
         followers: dict[str, FollowerDesign] = {}
         by_model: dict[tuple[object, ...], FollowerDesign] = {}
         for f in sc.followers:

@@ -21,7 +21,8 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   ``rate`` (Hz; every step when omitted); ``[channel]``: ``relay``
   (``"newest"``/``"shortest"``/``"none"``);
 - ``[design]``: ``method`` (``"paper"``: eq. (2); ``"from-plant"``: each plant FMU
-  linearised about hover), ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``,
+  linearised about hover), ``leader_method`` (``"per-axis"``, ``"appendix"``,
+  ``"tits-yang"``), ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``,
   ``follower_mass`` (the keys of ``cosim-formation analyze``; the paper's design when
   omitted; the design masses default to each vehicle's mass);
 - ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
@@ -235,9 +236,13 @@ class Design(_Table):
 
     ``method``: ``"paper"`` designs on the model of eq. (2); ``"from-plant"`` on each
     vehicle's plant FMU linearised about hover (its Model Exchange interface).
+    ``leader_method``: how the leader's gain is made (``design_leader``): ``"per-axis"``
+    the unique per-chain placement, ``"appendix"`` the paper's printed gain (no
+    ``leader_poles`` then), ``"tits-yang"`` python-control's ``place``.
     """
 
     method: Literal["paper", "from-plant"] = "paper"
+    leader_method: Literal["per-axis", "appendix", "tits-yang"] = "per-axis"
     leader_poles: Annotated[list[Pole], Field(min_length=12, max_length=12)] | None = None
     Q: list[Number] | list[list[Number]] | None = None
     R: list[Number] | list[list[Number]] | None = None
