@@ -25,10 +25,19 @@ def preload_tbb() -> None:
 
 
 def import_ecospy() -> ModuleType:
-    """Return the ecospy module, with TBB preloaded."""
-    preload_tbb()
-    import ecospy
+    """Return the ecospy module, with TBB preloaded; skip the test where it is missing.
 
+    ecospy and tbb publish wheels for some Python versions only (pyproject.toml installs
+    them where they exist): without them the ECOS tests are skipped with the reason.
+    """
+    import pytest
+
+    version = f"{sys.version_info[0]}.{sys.version_info[1]}"
+    try:
+        preload_tbb()
+        import ecospy
+    except (ImportError, OSError) as exc:
+        pytest.skip(f"ECOS (ecospy + tbb) is not available for Python {version}: {exc}")
     return ecospy
 
 
