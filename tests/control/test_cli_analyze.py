@@ -57,6 +57,10 @@ def test_scenario_changes_the_design(tmp_path):
     ("[design]\nleader_poles = [-1, -2]\n", "expected 12 poles (one per state), found 2"),
     ("[design]\nleader_mass = -2\n", "design.leader_mass: expected a positive number"),
     ("[design\n", "not valid TOML"),
+    ('[design]\nleader_method = "lqr"\n',
+     "design.leader_method: expected one of 'per-axis', 'appendix', 'tits-yang'"),
+    ('[design]\nleader_method = "appendix"\nleader_poles = ' + str([-1.0 - k for k in range(12)])
+     + "\n", "leader poles cannot be set with it"),
 ])
 def test_bad_scenario_is_a_clean_error(tmp_path, capsys, body, message):
     path = _scenario(tmp_path, body)
@@ -65,6 +69,17 @@ def test_bad_scenario_is_a_clean_error(tmp_path, capsys, body, message):
     assert message in err
     assert "Traceback" not in err
     assert not (tmp_path / "out" / "analysis.json").exists()
+
+
+@pytest.mark.parametrize("method", ["per-axis", "appendix", "tits-yang"])
+def test_leader_method_is_the_one_analysed(tmp_path, method):
+    path = _scenario(tmp_path, f'[design]\nleader_method = "{method}"\n')
+    out = tmp_path / "out"
+    assert cli.main(["analyze", str(path), "--out", str(out)]) == 0
+    leader = json.loads((out / "analysis.json").read_text())["leader"]
+    assert leader["method"] == method
+    # the printed gain misses the Appendix's poles by 0.052; the placements hit them
+    assert (leader["pole_error_max"] > 0.05) == (method == "appendix")
 
 
 def test_unknown_key_names_the_file(tmp_path, capsys):

@@ -3,12 +3,15 @@
 import copy
 from pathlib import Path
 
+import numpy as np
 import pytest
 from scenario_files import base_scenario
 
 from cosim_formation import cli
+from cosim_formation.control import design_leader, linear_model
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import load_scenario
+from cosim_formation.scenario.builder import design
 from cosim_formation.scenario.loader import key_name
 from cosim_formation.scenario.schema import FOLLOWER_SIGNALS, LEADER_SIGNALS
 
@@ -209,3 +212,21 @@ def test_an_fmu_without_the_plant_interface_is_refused(write, linear_fmu, tmp_pa
     message = str(exc.value)
     assert f"{file}: vehicles[2].plant" in message
     assert "does not offer the plant interface" in message and "'vx'" in message
+
+
+@pytest.mark.parametrize("method", ["per-axis", "appendix", "tits-yang"])
+def test_design_leader_method_reaches_the_leader(write, linear_fmu, method):
+    data = base_scenario(linear_fmu)
+    data["design"] = {"leader_method": method}
+    leader, _ = design(load_scenario(write(data)))
+    assert leader.method == method
+    expected = design_leader(linear_model(mass=2.0), method=method).K
+    np.testing.assert_array_equal(leader.K, expected)
+
+
+def test_design_appendix_refuses_leader_poles(write, linear_fmu):
+    data = base_scenario(linear_fmu)
+    data["design"] = {"leader_method": "appendix",
+                      "leader_poles": [-1.0 - k for k in range(12)]}
+    with pytest.raises(ScenarioError, match=r"design: leader method 'appendix'.*cannot be set"):
+        design(load_scenario(write(data)))
