@@ -104,25 +104,31 @@ lock() {
     done
 }
 
+# list the files of the given folders written since the marker file was made
 list_outputs() {
-    local dir
+    local marker=$1 dir files
+    shift
     echo
-    echo "./run.sh paper wrote:"
+    echo "./run.sh paper wrote (in $PWD):"
     for dir in "$@"; do
-        echo "  $dir/: $(cd "$dir" && ls | tr '\n' ' ')"
+        files=$(find "$dir" -maxdepth 1 -type f -newer "$marker" -printf '%f\n' | sort \
+            | tr '\n' ' ')
+        echo "  $dir/: ${files:-nothing new}"
     done
 }
 
 case "$job" in
     paper)
         setup
+        marker=$(mktemp)
+        trap 'rm -f "$marker"' EXIT
         say "building the FMUs (a few seconds)"
         "$venv/bin/cosim-formation" build-fmus --out fmus
         say "flying Table 1: 100 s of flight, a few seconds"
         "$venv/bin/cosim-formation" run scenarios/paper-table1.toml --out results/paper-table1
         say "analysing the controllers"
         "$venv/bin/cosim-formation" analyze scenarios/paper-table1.toml --out results/analysis
-        list_outputs fmus results/paper-table1 results/analysis
+        list_outputs "$marker" fmus results/paper-table1 results/analysis
         ;;
     test)
         setup
