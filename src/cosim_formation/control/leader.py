@@ -12,6 +12,11 @@ so its closed loop, the reference model of eq. (3), is
 Because the positions are pure integrators (``A E = 0``), ``X_L = E r`` with ``U = 0``
 is an equilibrium for any constant r, so a Hurwitz A_L tracks a step without error
 (DC gain ``C (-A_L)^-1 B_L = I``).
+
+K_L comes from one of :data:`LEADER_METHODS` (:func:`design_leader`): the per-axis
+placement (default; unique, so the same on every library version), the Appendix's printed
+gain, or python-control's Tits-Yang placement (one of many gains for repeated poles,
+chosen by the scipy version).
 """
 
 from __future__ import annotations
