@@ -31,11 +31,16 @@ def _build_wheel(tmp: Path) -> Path:
                             ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
         else:
             shutil.copy2(REPO / name, src / name)
-    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
-                           str(tmp / "dist"), str(src)], capture_output=True, text=True)
-    if done.returncode != 0:
+    # first with this environment's setuptools (offline), else in pip's isolated build
+    for isolation in (["--no-build-isolation"], []):
+        done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
+                               *isolation, "-w", str(tmp / "dist"), str(src)],
+                              capture_output=True, text=True)
+        if done.returncode == 0:
+            break
+    else:
         if any(s in done.stdout + done.stderr for s in NO_INDEX):
-            pytest.skip("the wheel's build requirements (setuptools, wheel) cannot be had "
+            pytest.skip("the wheel's build requirement (setuptools) cannot be had "
                         "without a package index")
         raise AssertionError(done.stdout + done.stderr)
     (wheel,) = (tmp / "dist").glob("cosim_formation-*.whl")
