@@ -39,7 +39,8 @@ def spy(monkeypatch):
 def test_ports_units_and_feedthrough_come_from_the_model_description(mock_fmus):
     b = FMUBlock("m", mock_fmus[2])
     assert list(b.inputs) == ["u"] and b.inputs["u"].unit == "m/s"
-    assert list(b.outputs) == ["x", "y"] and b.outputs["x"].unit == "m"
+    assert list(b.outputs) == ["x", "y", "steps"] and b.outputs["x"].unit == "m"
+    assert b.outputs["steps"].dtype == "int32"          # every type is a port
     assert b.feedthrough == {"u"}        # y = k*u depends on u
     g = FMUBlock("g", mock_fmus[2], outputs={"xy": ["x", "y"]})
     assert g.outputs["xy"].shape == (2,) and g.outputs["xy"].unit == ("m", "m/s")
@@ -144,7 +145,7 @@ def test_state_snapshot_restores_the_fmu(mock_fmus):
     ("kwargs", "match"),
     [
         ({"inputs": ["nope"]}, r"no input 'nope' \(input variables: \['u'\]\)"),
-        ({"outputs": ["steps"]}, "is Integer; only real"),
+        ({"outputs": {"mixed": ["x", "steps"]}}, "groups variables of types"),
         ({"start": {"zzz": 1}}, "no variable 'zzz' to set"),
         ({"start": {"x": 1.0}}, "cannot be given a start value"),
         ({"start": {"on": "maybe"}}, "not a valid Boolean"),

@@ -25,7 +25,7 @@ def test_simulate_with_inputs_and_starts_writes_the_fmus_names(mock_fmus, tmp_pa
     rc = cli.main(["fmu", "simulate", str(mock_fmus[2]), "--stop-time", "1", "--step", "0.1",
                    "--start", "k=2", "--start", "x0=1", "--input", str(inp), "--out", str(out)])
     assert rc == 0
-    assert out.read_text().splitlines()[0] == "time,x,y"
+    assert out.read_text().splitlines()[0] == "time,x,y,steps"      # every type
     table = np.loadtxt(out, delimiter=",", skiprows=1)
     t = np.arange(11) * 0.1
     u = np.where(t < 0.5 - 1e-12, 1.0, 3.0)
@@ -33,6 +33,7 @@ def test_simulate_with_inputs_and_starts_writes_the_fmus_names(mock_fmus, tmp_pa
     np.testing.assert_allclose(table[:, 0], t, atol=1e-15)
     np.testing.assert_allclose(table[:, 1], x, rtol=1e-12)
     np.testing.assert_allclose(table[:, 2], 2 * u, rtol=1e-15)
+    np.testing.assert_array_equal(table[:, 3], np.arange(11))       # Integer steps
 
 
 def test_user_errors_exit_2_with_a_message(mock_fmus, tmp_path, capsys):

@@ -1,10 +1,13 @@
 """An FMI 2.0 / 3.0 Co-Simulation FMU as a block of the master.
 
-:class:`FMUBlock` exposes chosen real (Float64) variables of an FMU as ports: by default
-every input and every output as a scalar port named after the variable (non-identifier
-characters become ``_``); or named groups, e.g. ``outputs={"X": ["x", "vx", ...]}``, as
-vector ports whose unit is the tuple of the variables' units. Inputs that are not exposed
-keep their start values (set them with ``start``).
+:class:`FMUBlock` exposes chosen variables of an FMU as ports, of every FMI type (the port's
+dtype follows the variable's type: see :data:`~cosim_formation.fmu.description.DTYPES`):
+by default every input and every output as a port named after the variable (non-identifier
+characters become ``_``), an FMI 3.0 array as a port of its shape (fixed dimensions, or set
+by structural parameters, whose start values may be given in ``start``); or named groups,
+e.g. ``outputs={"X": ["x", "vx", ...]}``, as vector ports of scalars of one type, whose unit
+is the tuple of the variables' units. Inputs that are not exposed keep their start values
+(set them with ``start``).
 
 Semantics in the master's phases (see :mod:`cosim_formation.master.block`):
 
@@ -15,19 +18,22 @@ Semantics in the master's phases (see :mod:`cosim_formation.master.block`):
 - ``update(t_k, h)``: set the inputs, ``doStep(t_k, h)``;
 - ``terminate()``: terminate (when allowed) and always free the instance.
 
-Value references are resolved once; inputs and outputs are moved with one raw
-``SetReal``/``GetReal`` call per run of adjacent memory (usually one), with prebuilt
-ctypes arguments and no allocation per step. A status worse than ``warning`` raises
-:class:`~cosim_formation.errors.FMUError` with the block, the function, the status and the
-time. A ``discard`` from ``doStep`` (the FMU could not complete the step) is an error too:
-the master has a fixed step and does not retry; the message gives the FMU's last
-successful time when it reports one. An FMI 3.0 FMU that asks to terminate the simulation
-in ``doStep`` stops the run the same way.
+Every FMI call goes through the instance's :class:`~cosim_formation.fmu.slave.Slave`, which
+hides the FMI version: this module has no FMI 2.0 / 3.0 branch. Value references are
+resolved once; float64 inputs and outputs are moved with one raw set/get call per run of
+adjacent memory (usually one), with prebuilt ctypes arguments and no allocation per step;
+ports of other types go through the slave's typed getters and setters. A status worse than
+``warning`` raises :class:`~cosim_formation.errors.FMUError` with the block, the function,
+the status, the time and the FMU's last log messages. A ``discard`` from ``doStep`` (the FMU
+could not complete the step) is an error too: the master has a fixed step and does not
+retry; the message gives the FMU's last successful time when it reports one. An FMU that
+asks to end the simulation (FMI 2.0: ``discard`` and ``fmi2Terminated``; FMI 3.0:
+``terminateSimulation``) ends the run at that communication point, as a complete run
+(:class:`~cosim_formation.master.block.EndRun`).
 """
 
 from __future__ import annotations
 
-import ctypes
 import os
 import shutil
 import weakref
@@ -41,18 +47,24 @@ from fmpy.model_description import ModelVariable
 
 from cosim_formation.errors import FMUError
 from cosim_formation.fmu.description import (
-    REAL_TYPES,
+    check_binary,
+    choose_interface,
     load_description,
     port_name,
     settable,
     unknown_name_error,
+    variable_dtype,
+    variable_shape,
     variable_unit,
     variables_by_name,
 )
-from cosim_formation.fmu.slave import DISCARD, Slave
+from cosim_formation.fmu.log import FMULog
+from cosim_formation.fmu.slave import Slave, make_slave
 from cosim_formation.master.block import Block, Port
 
 PortSpec = Sequence[str] | Mapping[str, str | Sequence[str]] | None
+#: (port name, variables, shape, dtype)
+Group = tuple[str, list[ModelVariable], tuple[int, ...], str]
 
 
 class FMUBlock(Block):
@@ -65,16 +77,19 @@ class FMUBlock(Block):
     path : path-like
         The ``.fmu`` file (FMI 2.0 or 3.0, Co-Simulation).
     inputs, outputs : sequence of str or mapping, optional
-        Variables to expose: a list of variable names (one scalar port each), or a mapping
-        port name -> variable name (a scalar port) or list of variable names (a vector
-        port, also for a list of one). Default: all
-        real inputs / all real outputs, as scalar ports.
+        Variables to expose: a list of variable names (one port each, of the variable's
+        type and shape), or a mapping port name -> variable name (one port) or list of
+        scalar variable names of one type (a vector port, also for a list of one).
+        Default: every input / every output, of every type.
     start : mapping of str to value, optional
-        Start values (parameters, inputs, initial values) set before initialisation.
+        Start values (parameters, structural parameters, inputs, initial values) set
+        before initialisation; a list for an array variable.
     tolerance : float, optional
         Relative tolerance passed to the FMU's setup (its own default if omitted).
     period : int
         The block steps every ``period`` base steps.
+    log : FMULog, optional
+        Where the FMU's log messages go (default: :func:`~cosim_formation.fmu.log.default_log`).
 
     """
 
@@ -88,37 +103,44 @@ class FMUBlock(Block):
         start: Mapping[str, Any] | None = None,
         tolerance: float | None = None,
         period: int = 1,
+        log: FMULog | None = None,
     ) -> None:
         self.path = Path(path)
         md = load_description(self.path)
+        if md.coSimulation is None:
+            choose_interface(md, "cs", path=self.path)
+        check_binary(self.path, md, "cs")
         self.description = md
         self._vars = variables_by_name(md)
+        self._given = dict(start or {})
         in_groups = self._groups(name, inputs, ("input",), "input")
         out_groups = self._groups(name, outputs, ("output", "local"), "output")
         feed = self._feedthrough(in_groups, out_groups)
         super().__init__(
             name,
-            inputs=[self._port(p, vs, vec) for p, vs, vec in in_groups],
-            outputs=[self._port(p, vs, vec) for p, vs, vec in out_groups],
+            inputs=[self._port(g) for g in in_groups],
+            outputs=[self._port(g) for g in out_groups],
             feedthrough=feed,
             period=period,
         )
-        self._in_vars = [v for _, vs, _ in in_groups for v in vs]
-        self._out_vars = [v for _, vs, _ in out_groups for v in vs]
-        self._start = self._start_values(start or {})
+        self._in_groups, self._out_groups = in_groups, out_groups
+        self._in_vars = [v for _, vs, _, _ in in_groups for v in vs]
+        self._out_vars = [v for _, vs, _, _ in out_groups for v in vs]
+        self._start = self._start_values(self._given)
         self.tolerance = tolerance
+        self.log = log
         self._unzip = fmpy.extract(str(self.path))
         self._cleanup = weakref.finalize(self, shutil.rmtree, self._unzip, True)
         self._slave: Slave | None = None
 
     # --- construction helpers ---------------------------------------------------------
     def _groups(self, block: str, spec: PortSpec, causalities: tuple[str, ...],
-                what: str) -> list[tuple[str, list[ModelVariable], bool]]:
+                what: str) -> list[Group]:
         md = self.description
         if spec is None:
             chosen = [v for v in md.modelVariables
-                      if v.causality == causalities[0] and v.type in REAL_TYPES]
-            return [(port_name(v.name), [v], False) for v in chosen]
+                      if v.causality == causalities[0] and v.type != "Clock"]
+            return [self._group(block, port_name(v.name), [v], False) for v in chosen]
         items = spec.items() if isinstance(spec, Mapping) else [(port_name(n), n) for n in spec]
         groups = []
         for port, names in items:
@@ -130,28 +152,41 @@ class FMUBlock(Block):
                 if var is None or var.causality not in causalities:
                     raise unknown_name_error(block, var_name, md, what=what,
                                              causalities=causalities)
-                if var.type not in REAL_TYPES:
-                    raise FMUError(f"block {block!r}: {what} {var_name!r} is {var.type}; "
-                                   "only real (Float64) variables can be ports")
                 found.append(var)
-            groups.append((port, found, vector))
+            groups.append(self._group(block, port, found, vector))
         return groups
 
+    def _group(self, block: str, port: str, variables: list[ModelVariable],
+               vector: bool) -> Group:
+        dtypes = {variable_dtype(v, self.description) for v in variables}
+        shapes = [variable_shape(v, self._vars, self._given) for v in variables]
+        if len(dtypes) > 1:
+            raise FMUError(f"block {block!r}: port {port!r} groups variables of types "
+                           f"{sorted({v.type for v in variables})}; a port has one type")
+        if vector and any(shapes):
+            raise FMUError(f"block {block!r}: port {port!r}: an array variable is a port of "
+                           "its own shape and cannot be grouped")
+        shape = (len(variables),) if vector else shapes[0]
+        return port, variables, shape, dtypes.pop()
+
     @staticmethod
-    def _port(port: str, variables: list[ModelVariable], vector: bool) -> Port:
+    def _port(group: Group) -> Port:
+        port, variables, shape, dtype = group
+        if dtype != "float64":
+            return Port(port, shape, None, dtype)
         units = [variable_unit(v) for v in variables]
         unit: Any = None if any(u is None for u in units) else tuple(units)
-        if vector:
-            return Port(port, (len(variables),), unit)
-        return Port(port, (), None if unit is None else unit[0])
+        if len(shape) == 1 and len(variables) == shape[0]:
+            return Port(port, shape, unit)
+        return Port(port, shape, None if unit is None else unit[0])
 
-    def _feedthrough(self, in_groups: list, out_groups: list) -> list[str]:
+    def _feedthrough(self, in_groups: list[Group], out_groups: list[Group]) -> list[str]:
         """Input ports that some exposed output depends on (all, if undeclared)."""
         deps: dict[str, list[ModelVariable] | None] = {
             o.variable.name: o.dependencies for o in self.description.outputs}
-        out_names = {v.name for _, vs, _ in out_groups for v in vs}
+        out_names = {v.name for _, vs, _, _ in out_groups for v in vs}
         feed = []
-        for port, variables, _ in in_groups:
+        for port, variables, _, _ in in_groups:
             names = {v.name for v in variables}
             for out in out_names:
                 listed = deps.get(out, [])
@@ -178,8 +213,8 @@ class FMUBlock(Block):
     def initialize(self, t0: float) -> None:
         """Instantiate, set the start values and initialise the FMU at ``t0`` (s)."""
         self.terminate()
-        self._slave = Slave(block=self.name, description=self.description,
-                            unzip_dir=self._unzip)
+        self._slave = make_slave(block=self.name, description=self.description,
+                                 unzip_dir=self._unzip, log=self.log)
         self._slave.instantiate()
         self._slave.initialize(t0=t0, tolerance=self.tolerance, values=self._start)
         self._install_fast_path()
@@ -217,24 +252,12 @@ class FMUBlock(Block):
 
     # --- state ------------------------------------------------------------------------
     def get_state(self) -> bytes:
-        """Return a serialised FMU state (needs canSerializeFMUstate)."""
-        fmu = self._require_state_support()
-        v3 = self._slave.version == 3
-        state = fmu.getFMUState() if v3 else fmu.getFMUstate()
-        try:
-            return bytes(fmu.serializeFMUState(state) if v3 else fmu.serializeFMUstate(state))
-        finally:
-            (fmu.freeFMUState if v3 else fmu.freeFMUstate)(state)
+        """Return a serialised FMU state (needs canGetAndSetFMUstate, canSerializeFMUstate)."""
+        return self._require_state_support().get_state()
 
     def set_state(self, state: bytes) -> None:
         """Restore a state from :meth:`get_state`."""
-        fmu = self._require_state_support()
-        v3 = self._slave.version == 3
-        fmu_state = fmu.deserializeFMUState(state) if v3 else fmu.deSerializeFMUstate(state)
-        try:
-            (fmu.setFMUState if v3 else fmu.setFMUstate)(fmu_state)
-        finally:
-            (fmu.freeFMUState if v3 else fmu.freeFMUstate)(fmu_state)
+        self._require_state_support().set_state(state)
 
     def reset(self) -> None:
         """Reset the instance and initialise it again at the run's start time."""
@@ -243,116 +266,108 @@ class FMUBlock(Block):
         self._slave.reset(self.t0)
         self._slave.initialize(t0=self.t0, tolerance=self.tolerance, values=self._start)
 
-    def _require_state_support(self) -> Any:
-        cs = self.description.coSimulation
-        ok = (getattr(cs, "canGetAndSetFMUstate", False)
-              and getattr(cs, "canSerializeFMUstate", False))
-        if not ok:
-            raise FMUError(f"block {self.name!r}: {self.description.modelName} cannot get, "
-                           "set and serialise its state")
+    def _require_state_support(self) -> Slave:
         if self._slave is None:
             raise FMUError(f"block {self.name!r}: state needs an initialised instance")
-        return self._slave.fmu
+        if not self._slave.can_save_state():
+            raise FMUError(f"block {self.name!r}: {self.description.modelName} cannot get, "
+                           "set and serialise its state")
+        return self._slave
 
     # --- fast path --------------------------------------------------------------------
-    def _runs(self, variables: list[ModelVariable], views: list[np.ndarray],
-              v3: bool, comp: ctypes.c_void_p) -> list[tuple]:
-        """Prebuilt argument tuples, one per run of adjacent memory."""
-        elements = []
-        it = iter(variables)
-        for view in views:
-            base = view.__array_interface__["data"][0]
-            elements += [(base + 8 * i, next(it).valueReference) for i in range(view.size)]
-        runs: list[list[tuple[int, int]]] = []
-        for addr, vr in elements:
-            if runs and runs[-1][-1][0] + 8 == addr:
-                runs[-1].append((addr, vr))
-            else:
-                runs.append([(addr, vr)])
-        args = []
-        for run in runs:
-            vrs = (ctypes.c_uint * len(run))(*[vr for _, vr in run])
-            n = ctypes.c_size_t(len(run))
-            ptr = ctypes.c_void_p(run[0][0])
-            args.append((comp, vrs, n, ptr, n) if v3 else (comp, vrs, n, ptr))
-        return args
+    def _split(self, groups: list[Group], views: Mapping[str, np.ndarray], *,
+               setting: bool) -> tuple[list[tuple[int, int, int]], list[tuple]]:
+        """Float64 variables as (address, vr, count); typed ports as (accessor, view)."""
+        slave = self._slave
+        floats: list[tuple[int, int, int]] = []
+        typed: list[tuple] = []
+        for port, variables, shape, dtype in groups:
+            view = views[port]
+            if dtype == "float64":
+                base = view.__array_interface__["data"][0]
+                per = int(np.prod(shape, dtype=int)) // len(variables)
+                floats += [(base + 8 * per * i, v.valueReference, per)
+                           for i, v in enumerate(variables)]
+                continue
+            vrs = [v.valueReference for v in variables]
+            n = view.size
+            access = (slave.setter if setting else slave.getter)(variables[0].type, vrs, n)
+            typed.append((access, view))
+        return floats, typed
 
     def _install_fast_path(self) -> None:
         slave = self._slave
-        v3 = slave.version == 3
-        p = slave.prefix
-        comp = slave.component()
-        ins = self._runs(self._in_vars, [self.u[n] for n in self.inputs], v3, comp)
-        outs = self._runs(self._out_vars, [self.y[n] for n in self.outputs], v3, comp)
-        set_name, get_name, step_name = (f"{p}SetFloat64", f"{p}GetFloat64", f"{p}DoStep") \
-            if v3 else (f"{p}SetReal", f"{p}GetReal", f"{p}DoStep")
-        set_fn, get_fn, step_fn = (slave.raw(n) for n in (set_name, get_name, step_name))
-        self._keep = (ins, outs, self.u, self.y)  # the pointers refer to these buffers
+        float_ins, typed_ins = self._split(self._in_groups, self.u, setting=True)
+        float_outs, typed_outs = self._split(self._out_groups, self.y, setting=False)
+        ins, outs = slave.float_runs(float_ins), slave.float_runs(float_outs)
+        (set_name, set_fn), (get_name, get_fn) = slave.float_functions()
+        call = slave.step_call()
+        step_fn, step_args, tc, hc = call.function, call.args, call.time, call.step
+        terminate_flag = call.terminate
+        self._keep = (ins, outs, self.u, self.y, call)  # the pointers refer to these
         fail = self._fail
-        tc, hc = ctypes.c_double(), ctypes.c_double()
+        failed = slave.step_failed
         feed = bool(self.feedthrough)
+
+        def set_inputs(t: float) -> None:
+            for a in ins:
+                s = set_fn(*a)
+                if s > 1:
+                    fail(set_name, s, t)
+            for put, view in typed_ins:
+                put(view.reshape(-1).tolist())
 
         def output(t: float) -> None:
             if feed:
-                for a in ins:
-                    s = set_fn(*a)
-                    if s > 1:
-                        fail(set_name, s, t)
+                set_inputs(t)
             for a in outs:
                 s = get_fn(*a)
                 if s > 1:
                     fail(get_name, s, t)
+            for get, view in typed_outs:
+                _store(view, get())
 
-        if v3:
-            flags = [ctypes.c_bool() for _ in range(3)] + [ctypes.c_double()]
-            terminate_flag = flags[1]
-            self._last_successful = flags[3]
-            step_args = (comp, tc, hc, ctypes.c_bool(True), *map(ctypes.byref, flags))
-
-            def update(t: float, h: float) -> None:
-                for a in ins:
-                    s = set_fn(*a)
-                    if s > 1:
-                        fail(set_name, s, t)
-                tc.value = t
-                hc.value = h
-                s = step_fn(*step_args)
-                if s > 1 or terminate_flag.value:
-                    fail(step_name, s, t)
-        else:
-            step_args = (comp, tc, hc, ctypes.c_int(1))
-
-            def update(t: float, h: float) -> None:
-                for a in ins:
-                    s = set_fn(*a)
-                    if s > 1:
-                        fail(set_name, s, t)
-                tc.value = t
-                hc.value = h
-                s = step_fn(*step_args)
+        def update(t: float, h: float) -> None:
+            for a in ins:
+                s = set_fn(*a)
                 if s > 1:
-                    fail(step_name, s, t)
+                    fail(set_name, s, t)
+            for put, view in typed_ins:
+                put(view.reshape(-1).tolist())
+            tc.value = t
+            hc.value = h
+            s = step_fn(*step_args)
+            if s > 1 or terminate_flag.value:
+                failed(call, s, t)
 
         self.output = output
         self.update = update
 
     def _fail(self, function: str, status: int, t: float) -> None:
-        slave = self._slave
-        detail = ""
-        if function.endswith("DoStep") and status == DISCARD:
-            last = (self._last_successful.value if slave.version == 3
-                    else slave.last_successful_time(t))
-            when = f" (last successful time {last:.10g} s)" if last is not None else ""
-            detail = (f"the FMU could not complete the step{when}; the master's step is "
-                      "fixed, so the run stops")
-        elif function.endswith("DoStep") and status <= 1:
-            detail = "the FMU asked to terminate the simulation"
-        raise slave.error(function, status, t, detail)
+        raise self._slave.error(function, status, t)
+
+
+def _store(view: np.ndarray, values: list) -> None:
+    """Write ``values`` (C order) into a typed port's array."""
+    if view.ndim == 0:
+        view[...] = values[0]
+    elif view.dtype == object:
+        flat = view.reshape(-1)
+        for i, value in enumerate(values):
+            flat[i] = value
+    else:
+        view[...] = np.asarray(values, dtype=view.dtype).reshape(view.shape)
 
 
 def _convert(block: str, var: ModelVariable, value: Any) -> Any:
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_convert_one(block, var, v) for v in np.asarray(value, dtype=object).ravel()]
+    return _convert_one(block, var, value)
+
+
+def _convert_one(block: str, var: ModelVariable, value: Any) -> Any:
     try:
-        if var.type in REAL_TYPES or var.type == "Float32":
+        if var.type in ("Real", "Float64", "Float32"):
             return float(value)
         if var.type == "Boolean":
             if isinstance(value, str):
@@ -360,6 +375,8 @@ def _convert(block: str, var: ModelVariable, value: Any) -> Any:
             return bool(value)
         if var.type == "String":
             return str(value)
+        if var.type == "Binary":
+            return bytes.fromhex(value) if isinstance(value, str) else bytes(value)
         return int(value)
     except (KeyError, TypeError, ValueError) as exc:
         raise FMUError(f"block {block!r}: {value!r} is not a valid {var.type} for "

@@ -1,13 +1,27 @@
-"""``cosim-formation fmu info|validate|simulate PATH``: any FMI 2.0 / 3.0 CS FMU.
+"""``cosim-formation fmu info|validate|simulate PATH``: any FMI 2.0 / 3.0 FMU.
 
-- ``info`` lists the variables (name, causality, variability, type, unit, start,
-  description).
-- ``validate`` runs fmpy's validation of the model description, then a short simulation
-  in the master (the FMU's default experiment, at most 1000 steps).
+- ``info`` lists the variables (name, causality, variability, type, dimensions, unit,
+  start, description) and the FMU's interfaces and binaries.
+- ``validate`` runs fmpy's validation of the model description, then a bounded simulation
+  in the master: from the default experiment's start, at most ``--max-steps`` steps
+  (default 1000) of the default experiment's step size (else 0.01 s, or less when the
+  experiment is shorter), and at most ``--wall-time`` seconds (default 10) of computing;
+  it says what it checked.
 - ``simulate`` runs the FMU alone in the master and writes a CSV with a ``time`` column and
-  one column per real output, named as in the FMU. ``--input CSV`` gives a ``time`` column
-  and columns named after FMU inputs; the value at a communication point t_k is the row
-  with the largest time <= t_k (sample and hold; the first row before it starts).
+  one column per output, of every type, named as in the FMU (stdout by default). Start and
+  stop times and the step default to the FMU's default experiment. ``--input CSV`` gives a
+  ``time`` column and columns named after FMU inputs (numbers; 0/1 for booleans); at a
+  communication point t_k an input is the row with the largest time <= t_k
+  (``--input-mode hold``, the default: sample and hold, the first row before it starts) or
+  linearly interpolated between the rows around t_k (``--input-mode linear``; held
+  beyond the ends; integer and boolean inputs are always held).
+
+Errors: an FMU that cannot be read, loaded, instantiated or initialised, or is of no
+supported kind, exits 2 with one line; a run that fails part way exits 1. Messages name the
+FMU file, the FMI function and the time and quote the FMU's last log messages. The FMU's
+log goes to stderr (``--log-file`` for a file), never to stdout; ``--log-level`` chooses
+what is written (``off``, ``error``, ``warning`` by default, ``info`` with the FMU's debug
+logging on).
 """
 
 from __future__ import annotations
@@ -15,62 +29,133 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
+import time
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
-from fmpy.validation import validate_fmu
 
-from cosim_formation.errors import FMUError
+from cosim_formation.errors import FMUError, SimulationError
 from cosim_formation.fmu.block import FMUBlock
-from cosim_formation.fmu.description import load_description, variable_unit
+from cosim_formation.fmu.description import (
+    load_description,
+    port_name,
+    variable_shape,
+    variable_unit,
+    variables_by_name,
+)
+from cosim_formation.fmu.log import LEVELS, configure
 from cosim_formation.master import Block, Diagram, Master, Port, Recorder, Result
+from cosim_formation.master.block import EndRun
+from cosim_formation.master.simulation import BlockFailedError
 
+#: ``validate``: default largest number of steps
 VALIDATE_MAX_STEPS = 1000
+#: ``validate``: default wall-time budget, s
+VALIDATE_WALL_TIME = 10.0
+#: ``validate``: step when the FMU's default experiment gives none, s
+VALIDATE_STEP = 0.01
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``info``, ``validate`` and ``simulate`` sub-commands."""
     sub = parser.add_subparsers(dest="fmu_command", metavar="ACTION", required=True)
-    info = sub.add_parser("info", help="list the FMU's variables")
+    info = sub.add_parser("info", help="list the FMU's variables, types and dimensions")
     info.add_argument("path", type=Path, metavar="PATH")
-    val = sub.add_parser("validate", help="fmpy validation and a short simulation")
+    val = sub.add_parser("validate", help="fmpy validation and a short, bounded simulation")
     val.add_argument("path", type=Path, metavar="PATH")
+    val.add_argument("--max-steps", type=int, default=VALIDATE_MAX_STEPS,
+                     help=f"most steps simulated (default {VALIDATE_MAX_STEPS})")
+    val.add_argument("--wall-time", type=float, default=VALIDATE_WALL_TIME,
+                     help=f"most seconds of computing (default {VALIDATE_WALL_TIME:g})")
     sim = sub.add_parser("simulate", help="simulate the FMU alone and write a CSV")
     sim.add_argument("path", type=Path, metavar="PATH")
-    sim.add_argument("--stop-time", type=float, required=True, help="stop time, s")
-    sim.add_argument("--step", type=float, default=0.01, help="communication step, s")
+    sim.add_argument("--start-time", type=float, help="start time, s (default: the FMU's)")
+    sim.add_argument("--stop-time", type=float, help="stop time, s (default: the FMU's)")
+    sim.add_argument("--step", type=float,
+                     help="communication step, s (default: the FMU's, else span/500)")
     sim.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
                      help="a start value (repeat for more)")
     sim.add_argument("--input", type=Path, metavar="CSV", help="input signals")
+    sim.add_argument("--input-mode", choices=("hold", "linear"), default="hold",
+                     help="between input rows: hold the last (default) or interpolate")
     sim.add_argument("--out", type=Path, metavar="FILE", help="CSV to write (default stdout)")
+    for p in (info, val, sim):
+        p.add_argument("--log-level", choices=list(LEVELS), default="warning",
+                       help="FMU log messages written (default warning)")
+        p.add_argument("--log-file", type=Path, metavar="FILE",
+                       help="write the FMU's log here instead of stderr")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the chosen action; FMUError on a user error."""
+    """Run the chosen action; FMUError on a user error, SimulationError on a failed run."""
+    with ExitStack() as stack:
+        stream = None
+        if args.log_file is not None:
+            stream = stack.enter_context(args.log_file.open("w"))
+        configure(level=args.log_level, stream=stream)
+        try:
+            return _dispatch(args)
+        finally:
+            configure()
+
+
+def _dispatch(args: argparse.Namespace) -> int:
     if args.fmu_command == "info":
         return _info(args.path)
     if args.fmu_command == "validate":
-        return _validate(args.path)
-    start = _parse_starts(args.start)
-    result = simulate_alone(args.path, stop_time=args.stop_time, step=args.step, start=start,
-                            input_csv=args.input)
+        return _validate(args.path, max_steps=args.max_steps, wall_time=args.wall_time)
+    start_time, stop_time, step = _experiment(args.path, args.start_time, args.stop_time,
+                                              args.step)
+    result = simulate_alone(args.path, start_time=start_time, stop_time=stop_time, step=step,
+                            start=_parse_starts(args.start), input_csv=args.input,
+                            input_mode=args.input_mode)
     if args.out is None:
-        print(",".join(("time", *result.columns)))
-        np.savetxt(sys.stdout, np.column_stack([result.time, result.values]),
-                   delimiter=",", fmt="%.17g")
+        result.write_csv_to(sys.stdout)
     else:
         result.write_csv(args.out)
+    if result.ended:
+        print(f"{args.path.name}: {result.ended}", file=sys.stderr)
     return 0
+
+
+def _experiment(path: Path, start: float | None, stop: float | None,
+                step: float | None) -> tuple[float, float, float]:
+    """Start, stop and step from the options, else the FMU's default experiment."""
+    experiment = load_description(path).defaultExperiment
+
+    def default(name: str) -> float | None:
+        value = getattr(experiment, name, None) if experiment is not None else None
+        return None if value in (None, "") else float(value)
+
+    start = default("startTime") if start is None else start
+    start = 0.0 if start is None else start
+    stop = default("stopTime") if stop is None else stop
+    if stop is None:
+        raise FMUError(f"{path.name}: no default experiment stop time; give --stop-time")
+    if stop <= start:
+        raise FMUError(f"{path.name}: stop time {stop:g} s is not after start time {start:g} s")
+    step = default("stepSize") if step is None else step
+    step = (stop - start) / 500 if step is None else step
+    if not step > 0:
+        raise FMUError(f"--step {step!r}: must be positive")
+    n = max(1, round((stop - start) / step))
+    return start, start + n * step, step
 
 
 def _info(path: Path) -> int:
     md = load_description(path)
-    kinds = [k for k, v in (("CS", md.coSimulation), ("ME", md.modelExchange)) if v]
+    kinds = [name for name, attr in (("CS", "coSimulation"), ("ME", "modelExchange"),
+                                     ("SE", "scheduledExecution"))
+             if getattr(md, attr, None) is not None]
     print(f"{md.modelName}: FMI {md.fmiVersion} ({', '.join(kinds)}), "
           f"{len(md.modelVariables)} variables")
-    rows = [("name", "causality", "variability", "type", "unit", "start", "description")]
+    variables = variables_by_name(md)
+    rows = [("name", "causality", "variability", "type", "dims", "unit", "start",
+             "description")]
     for v in md.modelVariables:
-        rows.append((v.name, v.causality or "", v.variability or "", v.type,
+        dims = _dims(v, variables)
+        rows.append((v.name, v.causality or "", v.variability or "", v.type, dims,
                      variable_unit(v) or "", "" if v.start is None else str(v.start),
                      v.description or ""))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
@@ -80,22 +165,46 @@ def _info(path: Path) -> int:
     return 0
 
 
-def _validate(path: Path) -> int:
+def _dims(var: object, variables: dict) -> str:
+    """``""`` for a scalar, ``[2,3]`` for an array, ``[n=3]`` for a structural one."""
+    if not var.dimensions:
+        return ""
+    shape = variable_shape(var, variables)
+    by_vr = {v.valueReference: v.name for v in variables.values()}
+    parts = [str(n) if d.start is not None else f"{by_vr.get(d.valueReference, '?')}={n}"
+             for d, n in zip(var.dimensions, shape, strict=True)]
+    return f"[{','.join(parts)}]"
+
+
+def _validate(path: Path, *, max_steps: int, wall_time: float) -> int:
+    from cosim_formation.fmu.validation import validation_problems
+
+    if max_steps < 1 or not wall_time > 0:
+        raise FMUError("--max-steps must be >= 1 and --wall-time > 0")
     md = load_description(path)
-    problems = validate_fmu(str(path))
+    problems = validation_problems(path)
     if problems:
         raise FMUError(f"{path.name}: fmpy's validation found {len(problems)} problem(s): "
                        + "; ".join(str(p) for p in problems))
     experiment = md.defaultExperiment
-    stop = float(getattr(experiment, "stopTime", None) or 1.0)
-    step = float(getattr(experiment, "stepSize", None) or stop / 100)
-    steps = min(VALIDATE_MAX_STEPS, max(1, round(stop / step)))
-    result = simulate_alone(path, stop_time=steps * step, step=step, start={}, input_csv=None)
+    start = float(getattr(experiment, "startTime", None) or 0.0)
+    stop = getattr(experiment, "stopTime", None)
+    span = float(stop) - start if stop not in (None, "") else None
+    step = getattr(experiment, "stepSize", None)
+    step = float(step) if step not in (None, "") else (
+        VALIDATE_STEP if span is None else min(VALIDATE_STEP, span / 100))
+    steps = max_steps if span is None else min(max_steps, max(1, round(span / step)))
+    result = simulate_alone(path, start_time=start, stop_time=start + steps * step, step=step,
+                            start={}, input_csv=None, wall_time=wall_time)
     finite = bool(np.isfinite(result.values).all())
     if not finite:
         raise FMUError(f"{path.name}: the short simulation gave non-finite outputs")
-    print(f"{path.name}: valid (fmpy validation passed; {steps} steps of {step:g} s "
-          f"simulated, {len(result.columns)} outputs finite)")
+    done = len(result) - 1
+    ended = f"; {result.ended}" if result.ended else ""
+    print(f"{path.name}: valid: fmpy's validation of the model description passed; "
+          f"{done} of {steps} steps of {step:g} s simulated from t = {start:g} s (budget "
+          f"{max_steps} steps, {wall_time:g} s of computing){ended}; "
+          f"{len(result.order)} outputs recorded, the real ones finite")
     return 0
 
 
@@ -109,20 +218,24 @@ def _parse_starts(items: list[str]) -> dict[str, str]:
     return start
 
 
-class _HeldInputs(Block):
-    """Sample-and-hold of a table of input rows, one vector output."""
+class _TableInputs(Block):
+    """Input rows as one output per column, held or linearly interpolated."""
 
-    def __init__(self, times: np.ndarray, values: np.ndarray) -> None:
-        super().__init__("inputs", outputs=[Port("u", (values.shape[1],), None)])
+    def __init__(self, times: np.ndarray, values: np.ndarray, ports: list[Port], *,
+                 mode: str) -> None:
+        super().__init__("inputs", outputs=ports)
         self.times, self.values = times, values
+        self.linear = [mode == "linear" and p.dtype in ("float64", "float32") for p in ports]
 
     def output(self, t: float) -> None:
         i = max(0, int(np.searchsorted(self.times, t + 1e-12 * max(1.0, abs(t)),
                                        side="right")) - 1)
-        self.y["u"][...] = self.values[i]
+        for j, (name, linear) in enumerate(zip(self.outputs, self.linear, strict=True)):
+            value = np.interp(t, self.times, self.values[:, j]) if linear else self.values[i, j]
+            self.y[name][...] = value
 
 
-def _read_inputs(path: Path, fmu: Path) -> tuple[list[str], np.ndarray, np.ndarray]:
+def _read_inputs(path: Path) -> tuple[list[str], np.ndarray, np.ndarray]:
     if not path.is_file():
         raise FMUError(f"--input: no file {str(path)!r}")
     with path.open(newline="") as handle:
@@ -139,30 +252,105 @@ def _read_inputs(path: Path, fmu: Path) -> tuple[list[str], np.ndarray, np.ndarr
     return [h.strip() for h in header[1:]], table[:, 0], table[:, 1:]
 
 
+class _WallClock(Block):
+    """Ends the run (as complete) once ``budget`` seconds of computing have passed."""
+
+    def __init__(self, budget: float) -> None:
+        super().__init__("wall_clock")
+        self.budget = budget
+        self.began = 0.0
+
+    def initialize(self, t0: float) -> None:
+        self.began = time.perf_counter()
+
+    def update(self, t: float, h: float) -> None:
+        if time.perf_counter() - self.began > self.budget:
+            raise EndRun(f"the wall-time budget of {self.budget:g} s ran out at t = {t:g} s",
+                         time=t)
+
+
 def simulate_alone(path: Path, *, stop_time: float, step: float, start: dict[str, object],
-                   input_csv: Path | None) -> Result:
+                   input_csv: Path | None, start_time: float = 0.0, input_mode: str = "hold",
+                   wall_time: float | None = None) -> Result:
     """Run one FMU in the master; columns are named after the FMU's outputs.
+
+    Parameters
+    ----------
+    path : Path
+        The FMU.
+    stop_time, step, start_time : float
+        Stop time, communication step and start time, s.
+    start : dict
+        Start values by variable name.
+    input_csv : Path or None
+        Input table (see the module docstring).
+    input_mode : {"hold", "linear"}
+        How inputs are applied between rows.
+    wall_time : float, optional
+        End the run early, as complete, after this many seconds of computing.
 
     Returns
     -------
     Result
-        ``time`` (s) and one column per real output variable of the FMU.
+        ``time`` (s) and one column per output variable of the FMU (every type).
+
+    Raises
+    ------
+    FMUError
+        The FMU cannot be read, loaded, instantiated or initialised (exit 2).
+    SimulationError
+        The run failed part way (exit 1).
 
     """
-    inputs: dict[str, list[str]] | list[str] = []
     diagram = Diagram()
+    names: list[str] = []
     if input_csv is not None:
-        names, times, values = _read_inputs(input_csv, path)
-        inputs = {"u": names}
-        diagram.add(_HeldInputs(times, values))
-    block = FMUBlock("fmu", path, inputs=inputs, start=start)
+        names, times, values = _read_inputs(input_csv)
+    block = FMUBlock(port_name(path.stem), path, inputs=names if input_csv else [],
+                     start=start)
     try:
         diagram.add(block)
         if input_csv is not None:
-            diagram.connect("inputs.u", "fmu.u")
-        names = [f"fmu.{p}" for p in block.outputs]
-        result = Master(diagram, step=step, recorder=Recorder(names)).run(stop_time)
+            ports = [Port(f"c{j}", (), None, block.inputs[port_name(n)].dtype)
+                     for j, n in enumerate(names)]
+            diagram.add(_TableInputs(times, values, ports, mode=input_mode))
+            for j, n in enumerate(names):
+                diagram.connect(f"inputs.c{j}", f"{block.name}.{port_name(n)}")
+        if wall_time is not None:
+            diagram.add(_WallClock(wall_time))
+        recorded = [f"{block.name}.{p}" for p in block.outputs]
+        master = Master(diagram, step=step, recorder=Recorder(recorded))
+        result = _run(master, path, start_time, stop_time)
     finally:
         block.close()
-    columns = tuple(v.name for v in block._out_vars)
-    return Result(time=result.time, columns=columns, values=result.values, ports={})
+    rename = {f"{block.name}.{port_name(v.name)}": v.name
+              for _, vs, _, _ in block._out_groups for v in vs}
+    return _renamed(result, rename)
+
+
+def _run(master: Master, path: Path, start_time: float, stop_time: float) -> Result:
+    try:
+        return master.run(stop_time, start_time=start_time)
+    except BlockFailedError as exc:
+        cause = exc.__cause__
+        if exc.phase == "initialize" and isinstance(cause, FMUError):
+            raise FMUError(f"{path.name}: {cause}") from exc
+        message = str(cause) if cause is not None else str(exc)
+        raise SimulationError(f"{path.name}: the run failed at t = {exc.time:.10g} s: "
+                              f"{message}") from exc
+
+
+def _renamed(result: Result, rename: dict[str, str]) -> Result:
+    """The result with each port named after its FMU variable (``time`` first)."""
+    def name(column: str) -> str:
+        port, bracket, rest = column.partition("[")
+        return rename.get(port, port) + bracket + rest
+
+    return Result(time=result.time, columns=tuple(name(c) for c in result.columns),
+                  values=result.values,
+                  ports={rename.get(k, k): v for k, v in result.ports.items()},
+                  complete=result.complete,
+                  typed={rename.get(k, k): v for k, v in result.typed.items()},
+                  order=tuple(rename.get(k, k) for k in result.order),
+                  ended=result.ended, end_time=result.end_time)
+

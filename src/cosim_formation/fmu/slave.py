@@ -1,39 +1,82 @@
-"""One FMU instance: checked life-cycle calls and the raw per-step function pointers.
+"""One FMU instance behind one interface, whatever its FMI version: the FMI seam.
 
-:class:`Slave` hides the difference between FMI 2.0 and FMI 3.0 Co-Simulation for the
-calls a block needs: instantiate, set start values, set up and initialise, terminate, free.
-Every call's status is checked; anything worse than a warning raises
-:class:`~cosim_formation.errors.FMUError` naming the block, the FMI function, the status and
-the time. After ``error`` the instance is only freed (no terminate); after ``fatal`` nothing
-more is called, as the FMI standard asks.
+Everything that differs between FMI 2.0 and FMI 3.0 lives here, in :class:`Slave2` and
+:class:`Slave3`; the blocks (:class:`~cosim_formation.fmu.block.FMUBlock`) only talk to the
+:class:`Slave` interface, as libcosim keeps its v2 and v3 slaves behind one interface.
+:func:`make_slave` picks the class from the model description.
 
-The per-step calls (set reals, do step, get reals) go through :meth:`Slave.raw`: the C
-function of the loaded library with no ctypes argument conversion, called with prebuilt
-ctypes arguments (about a fifth of the cost of fmpy's Python wrappers).
+The interface
+-------------
+Life cycle (every call checked): :meth:`Slave.instantiate`, :meth:`Slave.initialize`
+(set up the experiment, start values, enter and exit initialisation mode),
+:meth:`Slave.reset`, :meth:`Slave.terminate`, :meth:`Slave.free`. A status worse than
+``warning`` raises :class:`~cosim_formation.errors.FMUError` naming the block, the FMI
+function, the status, the time and the FMU's last log messages. After ``error`` the
+instance is only freed (no terminate); after ``fatal`` nothing more is called, as the FMI
+standard asks.
+
+Typed values: :meth:`Slave.getter` / :meth:`Slave.setter` give a callable that reads or
+writes a list of variables of one FMI type (FMI 2.0 Real, Integer, Boolean, String,
+Enumeration; FMI 3.0 Float32/64, Int8..UInt64, Boolean, String, Binary, Enumeration),
+``n`` values in all (an FMI 3.0 array contributes all its elements, in C order).
+
+State: :meth:`Slave.get_state` / :meth:`Slave.set_state` move a serialised FMU state
+(``bytes``); :meth:`Slave.can_save_state` says whether the FMU can.
+
+Termination: :meth:`Slave.step_failed` turns the status of a do-step into the error, or
+into :class:`~cosim_formation.master.block.EndRun` when the FMU asked to end the simulation
+(FMI 2.0: ``discard`` with ``fmi2GetBooleanStatus(fmi2Terminated)`` true; FMI 3.0: the
+``terminateSimulation`` flag of ``fmi3DoStep``).
+
+What a fast path needs (Python or C)
+------------------------------------
+A stepping helper calls the FMU's C functions directly, with no ctypes conversion:
+
+- :meth:`Slave.float_functions` gives the raw ``SetReal``/``GetReal`` (FMI 2.0) or
+  ``SetFloat64``/``GetFloat64`` (FMI 3.0) function pointers and their FMI names;
+- :meth:`Slave.float_runs` turns ``(address, value reference, count)`` triples (where the
+  master's buffer holds each variable's values) into one prebuilt argument tuple per run
+  of adjacent memory: ``fn(*args)`` moves the whole run; FMI 2.0 takes
+  ``(instance, vrs, nvr, values)``, FMI 3.0 ``(instance, vrs, nvr, values, nvalues)``;
+- :meth:`Slave.step_call` gives the raw do-step pointer with its prebuilt arguments, the
+  ``ctypes.c_double`` objects that hold the communication point and the step (write their
+  ``.value`` before the call) and a ``ctypes.c_bool`` that is true when the FMU asked to
+  terminate (always false for FMI 2.0, whose request comes as a ``discard`` status). The
+  call returns the FMI status as an int: 0 ok, 1 warning, anything above is handed to
+  :meth:`Slave.step_failed`.
+
+The raw pointers refer to the instance: they are valid from :meth:`Slave.instantiate` to
+:meth:`Slave.free`, and the addresses in the runs must outlive their use.
 """
 
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import ClassVar
 
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import FMUError
+from cosim_formation.fmu.log import FMULog, default_log
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 DISCARD, ERROR, FATAL = 2, 3, 4
+#: fmi2StatusKind values
+_FMI2_LAST_SUCCESSFUL_TIME, _FMI2_TERMINATED = 2, 3
 
-_SETTERS_2 = {"Real": "setReal", "Integer": "setInteger", "Enumeration": "setInteger",
-              "Boolean": "setBoolean", "String": "setString"}
-_SETTERS_3 = {"Float64": "setFloat64", "Float32": "setFloat32", "Int8": "setInt8",
-              "UInt8": "setUInt8", "Int16": "setInt16", "UInt16": "setUInt16",
-              "Int32": "setInt32", "UInt32": "setUInt32", "Int64": "setInt64",
-              "UInt64": "setUInt64", "Enumeration": "setInt64", "Boolean": "setBoolean",
-              "String": "setString"}
+#: FMI 2.0 type -> fmpy method suffix
+_METHODS_2 = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer",
+              "Boolean": "Boolean", "String": "String"}
+#: FMI 3.0 type -> fmpy method suffix
+_METHODS_3 = {"Float64": "Float64", "Float32": "Float32", "Int8": "Int8", "UInt8": "UInt8",
+              "Int16": "Int16", "UInt16": "UInt16", "Int32": "Int32", "UInt32": "UInt32",
+              "Int64": "Int64", "UInt64": "UInt64", "Enumeration": "Int64",
+              "Boolean": "Boolean", "String": "String", "Binary": "Binary"}
 
 
 def status_label(status: int) -> str:
@@ -42,8 +85,35 @@ def status_label(status: int) -> str:
     return f"{status} ({label})"
 
 
+@dataclass(frozen=True)
+class StepCall:
+    """The raw do-step of an instance with its prebuilt arguments.
+
+    Attributes
+    ----------
+    function : ctypes function pointer
+        ``fmi2DoStep`` / ``fmi3DoStep``, returning the status as an int.
+    name : str
+        Its FMI name.
+    args : tuple
+        The arguments to pass as ``function(*args)``.
+    time, step : ctypes.c_double
+        Hold the communication point and the step size (s) read by the call.
+    terminate : ctypes.c_bool
+        True after a call in which the FMU asked to end the simulation.
+
+    """
+
+    function: ctypes._CFuncPtr
+    name: str
+    args: tuple
+    time: ctypes.c_double
+    step: ctypes.c_double
+    terminate: ctypes.c_bool
+
+
 class Slave:
-    """A checked FMI 2.0 / 3.0 Co-Simulation instance owned by one block.
+    """A checked FMU instance owned by one block; see the module docstring.
 
     Parameters
     ----------
@@ -53,15 +123,21 @@ class Slave:
         The FMU's model description.
     unzip_dir : str
         Folder the FMU was extracted into.
+    log : FMULog, optional
+        Where the FMU's messages go (the default log if omitted).
 
     """
 
-    def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str) -> None:
+    version = 0
+    prefix = ""
+    _methods: ClassVar[dict[str, str]] = {}
+
+    def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str,
+                 log: FMULog | None = None) -> None:
         self.block = block
         self.md = description
-        self.version = 3 if description.fmiVersion.startswith("3") else 2
-        self.prefix = f"fmi{self.version}"
         self.unzip_dir = unzip_dir
+        self.log = default_log() if log is None else log
         self.fmu: FMU2Slave | FMU3Slave | None = None
         self.instantiated = False
         self.initialized = False
@@ -74,19 +150,25 @@ class Slave:
         extra = f"; {detail}" if detail else ""
         return FMUError(
             f"block {self.block!r}: {function} returned status {status_label(status)} "
-            f"at t = {t:.10g} s{extra}"
+            f"at t = {t:.10g} s{extra}{self.log.tail()}"
         )
 
-    def _call(self, function: str, t: float, method: str, *args: object) -> object:
+    def _call(self, t: float, method: str, *args: object) -> object:
         try:
             return getattr(self.fmu, method)(*args)
         except FMICallException as exc:
             raise self.error(exc.function, exc.status, t) from exc
 
+    def _on_message(self, status: int, category: bytes | None, message: bytes | None) -> None:
+        def text(b: bytes | None) -> str:
+            return "" if not b else b.decode("utf-8", "replace")
+
+        self.log.message(self.block, int(status), text(category), text(message))
+
     # --- life cycle -------------------------------------------------------------------
     def instantiate(self) -> None:
         """Load the library and instantiate (FMUError on failure)."""
-        cls = FMU3Slave if self.version == 3 else FMU2Slave
+        cls = self._fmu_class()
         try:
             self.fmu = cls(guid=self.md.guid, unzipDirectory=self.unzip_dir,
                            modelIdentifier=self.md.coSimulation.modelIdentifier,
@@ -94,40 +176,29 @@ class Slave:
         except Exception as exc:  # fmpy raises bare exceptions for a missing library
             raise FMUError(f"block {self.block!r}: cannot load the FMU's library: {exc}") from exc
         try:
-            self.fmu.instantiate()
+            self._instantiate()
         except Exception as exc:
             raise FMUError(
-                f"block {self.block!r}: {self.prefix}Instantiate failed (returned NULL)"
+                f"block {self.block!r}: {self.prefix}Instantiate failed (returned NULL; "
+                f"a wrong GUID or missing resources?){self.log.tail()}"
             ) from exc
         self.instantiated = True
-
-    def set_values(self, values: Sequence[tuple[ModelVariable, object]], t: float) -> None:
-        """Set start values or inputs of any type, one call per variable."""
-        setters = _SETTERS_3 if self.version == 3 else _SETTERS_2
-        for var, value in values:
-            method = setters.get(var.type)
-            if method is None:
-                raise FMUError(f"block {self.block!r}: cannot set {var.name!r} of type {var.type}")
-            function = self.prefix + method[0].upper() + method[1:]
-            self._call(function, t, method, [var.valueReference], [value])
 
     def initialize(self, *, t0: float, tolerance: float | None,
                    values: Sequence[tuple[ModelVariable, object]]) -> None:
         """Set up the experiment, set the start values and initialise at ``t0`` (s)."""
-        if self.version == 2:
-            self._call("fmi2SetupExperiment", t0, "setupExperiment", tolerance, t0)
-            self.set_values(values, t0)
-            self._call("fmi2EnterInitializationMode", t0, "enterInitializationMode")
-        else:
-            self.set_values(values, t0)
-            self._call("fmi3EnterInitializationMode", t0, "enterInitializationMode",
-                       tolerance, t0)
-        self._call(f"{self.prefix}ExitInitializationMode", t0, "exitInitializationMode")
-        self.initialized = True
+        raise NotImplementedError
+
+    def set_values(self, values: Sequence[tuple[ModelVariable, object]], t: float) -> None:
+        """Set start values or inputs of any type, one call per variable."""
+        for var, value in values:
+            n = len(value) if isinstance(value, list) else 1
+            items = value if isinstance(value, list) else [value]
+            self.setter(var.type, [var.valueReference], n, t)(items)
 
     def reset(self, t: float) -> None:
         """Return the instance to the instantiated state (fmi2Reset / fmi3Reset)."""
-        self._call(f"{self.prefix}Reset", t, "reset")
+        self._call(t, "reset")
         self.initialized = False
         self.worst = 0
 
@@ -135,7 +206,7 @@ class Slave:
         """Terminate an initialised instance that has not failed with error or fatal."""
         if self.initialized and self.worst < ERROR:
             self.initialized = False
-            self._call(f"{self.prefix}Terminate", t, "terminate")
+            self._call(t, "terminate")
         self.initialized = False
 
     def free(self) -> None:
@@ -149,6 +220,39 @@ class Slave:
         else:
             fmu.freeLibrary()
 
+    # --- typed values -----------------------------------------------------------------
+    def _method(self, fmi_type: str) -> str:
+        suffix = self._methods.get(fmi_type)
+        if suffix is None:
+            raise FMUError(f"block {self.block!r}: FMI {self.md.fmiVersion} values of type "
+                           f"{fmi_type} cannot be read or written")
+        return suffix
+
+    def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
+               t: float = 0.0) -> Callable[[], list]:
+        """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
+        raise NotImplementedError
+
+    def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
+               t: float = 0.0) -> Callable[[Sequence[object]], None]:
+        """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
+        raise NotImplementedError
+
+    # --- state ------------------------------------------------------------------------
+    def can_save_state(self) -> bool:
+        """True when the FMU can get, set and serialise its state."""
+        cs = self.md.coSimulation
+        return bool(getattr(cs, "canGetAndSetFMUstate", False)
+                    and getattr(cs, "canSerializeFMUstate", False))
+
+    def get_state(self) -> bytes:
+        """Return the FMU's state, serialised."""
+        raise NotImplementedError
+
+    def set_state(self, state: bytes) -> None:
+        """Restore a state from :meth:`get_state`."""
+        raise NotImplementedError
+
     # --- fast path --------------------------------------------------------------------
     def raw(self, function: str) -> ctypes._CFuncPtr:
         """Return the C function ``function`` of the library, without argument conversion."""
@@ -161,11 +265,294 @@ class Slave:
         """Return the instance pointer as a ctypes object (cheap to pass)."""
         return ctypes.c_void_p(self.fmu.component)
 
-    def last_successful_time(self, t: float) -> float | None:
-        """Return fmi2LastSuccessfulTime after a discarded step, or None if unavailable."""
-        if self.version != 2:
-            return None
+    def float_functions(self) -> tuple[tuple[str, ctypes._CFuncPtr], tuple[str, ctypes._CFuncPtr]]:
+        """``((set name, set function), (get name, get function))`` of 64-bit reals."""
+        raise NotImplementedError
+
+    def float_runs(self, elements: Sequence[tuple[int, int, int]]) -> list[tuple]:
+        """Prebuilt arguments of the float functions, one tuple per run of adjacent memory.
+
+        Parameters
+        ----------
+        elements : sequence of (int, int, int)
+            (address of the first value, value reference, number of values) per variable.
+
+        """
+        runs: list[list[tuple[int, int, int]]] = []
+        for addr, vr, count in elements:
+            if runs and runs[-1][-1][0] + 8 * runs[-1][-1][2] == addr:
+                runs[-1].append((addr, vr, count))
+            else:
+                runs.append([(addr, vr, count)])
+        comp = self.component()
+        return [self._float_args(comp, run) for run in runs]
+
+    def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
+        raise NotImplementedError
+
+    def step_call(self) -> StepCall:
+        """The raw do-step with its prebuilt arguments (see the module docstring)."""
+        raise NotImplementedError
+
+    def step_failed(self, call: StepCall, status: int, t: float) -> None:
+        """Raise what a do-step from ``t`` with ``status`` (> 1, or terminate set) means.
+
+        Raises
+        ------
+        EndRun
+            When the FMU asked to end the simulation.
+        FMUError
+            Otherwise, with the last successful time when the FMU reports one.
+
+        """
+        from cosim_formation.master.block import EndRun
+
+        if self._terminated(call, status, t):
+            self.worst = max(self.worst, min(status, DISCARD))
+            last = self._last_successful_time(call)
+            when = f" (FMU time {last:.10g} s)" if last is not None else ""
+            raise EndRun(f"block {self.block!r}: the FMU asked to end the simulation at "
+                         f"t = {t:.10g} s{when}", time=t)
+        detail = ""
+        if status == DISCARD:
+            last = self._last_successful_time(call)
+            when = f" (last successful time {last:.10g} s)" if last is not None else ""
+            detail = (f"the FMU could not complete the step{when}; the master's step is "
+                      "fixed, so the run stops")
+        raise self.error(call.name, status, t, detail)
+
+    def _terminated(self, call: StepCall, status: int, t: float) -> bool:
+        raise NotImplementedError
+
+    def _last_successful_time(self, call: StepCall) -> float | None:
+        raise NotImplementedError
+
+    def _fmu_class(self) -> type:
+        raise NotImplementedError
+
+    def _instantiate(self) -> None:
+        raise NotImplementedError
+
+
+class Slave2(Slave):
+    """An FMI 2.0 Co-Simulation instance."""
+
+    version = 2
+    prefix = "fmi2"
+    _methods: ClassVar[dict[str, str]] = _METHODS_2
+
+    def _fmu_class(self) -> type:
+        return FMU2Slave
+
+    def _instantiate(self) -> None:
+        # The FMI 2.0 logger is variadic; ctypes receives its fixed arguments only, so a
+        # message is its printf format as the FMU wrote it. fmpy's formatting proxy keeps
+        # one global logger for every FMU of the process and is not used here.
+        def logger(env: object, name: bytes, status: int, category: bytes,
+                   message: bytes) -> None:
+            self._on_message(status, category, message)
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmpy_calloc()
+        callbacks.freeMemory = fmpy_free()
+        self._callbacks = callbacks  # the FMU keeps a pointer to it
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=self.log.debug)
+
+    def initialize(self, *, t0: float, tolerance: float | None,
+                   values: Sequence[tuple[ModelVariable, object]]) -> None:
+        """Set up the experiment, set the start values and initialise at ``t0`` (s)."""
+        self._call(t0, "setupExperiment", tolerance, t0)
+        self.set_values(values, t0)
+        self._call(t0, "enterInitializationMode")
+        self._call(t0, "exitInitializationMode")
+        self.initialized = True
+
+    def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
+               t: float = 0.0) -> Callable[[], list]:
+        """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
+        method = getattr(self.fmu, "get" + self._method(fmi_type))
+        vrs = list(vrs)
+
+        def get() -> list:
+            try:
+                return list(method(vrs))
+            except FMICallException as exc:
+                raise self.error(exc.function, exc.status, t) from exc
+        return get
+
+    def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
+               t: float = 0.0) -> Callable[[Sequence[object]], None]:
+        """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
+        method = getattr(self.fmu, "set" + self._method(fmi_type))
+        vrs = list(vrs)
+        boolean = fmi_type == "Boolean"
+
+        def put(values: Sequence[object]) -> None:
+            items = [int(bool(v)) for v in values] if boolean else list(values)
+            try:
+                method(vrs, items)
+            except FMICallException as exc:
+                raise self.error(exc.function, exc.status, t) from exc
+        return put
+
+    def get_state(self) -> bytes:
+        """Return the FMU's state, serialised (fmi2GetFMUstate, fmi2SerializeFMUstate)."""
+        fmu = self.fmu
+        state = self._call(0.0, "getFMUstate")
         try:
-            return float(self.fmu.getRealStatus(2))
+            return bytes(self._call(0.0, "serializeFMUstate", state))
+        finally:
+            fmu.freeFMUstate(state)
+
+    def set_state(self, state: bytes) -> None:
+        """Restore a state from :meth:`get_state`."""
+        fmu_state = self._call(0.0, "deSerializeFMUstate", state)
+        try:
+            self._call(0.0, "setFMUstate", fmu_state)
+        finally:
+            self.fmu.freeFMUstate(fmu_state)
+
+    def float_functions(self) -> tuple[tuple[str, ctypes._CFuncPtr], tuple[str, ctypes._CFuncPtr]]:
+        """``((set name, set function), (get name, get function))``: fmi2SetReal/GetReal."""
+        return (("fmi2SetReal", self.raw("fmi2SetReal")),
+                ("fmi2GetReal", self.raw("fmi2GetReal")))
+
+    def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
+        vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
+        return (comp, vrs, ctypes.c_size_t(len(run)), ctypes.c_void_p(run[0][0]))
+
+    def step_call(self) -> StepCall:
+        """fmi2DoStep(instance, t, h, noSetFMUStatePriorToCurrentPoint = true)."""
+        tc, hc = ctypes.c_double(), ctypes.c_double()
+        args = (self.component(), tc, hc, ctypes.c_int(1))
+        return StepCall(self.raw("fmi2DoStep"), "fmi2DoStep", args, tc, hc, ctypes.c_bool())
+
+    def _terminated(self, call: StepCall, status: int, t: float) -> bool:
+        if status != DISCARD:
+            return False
+        try:
+            return bool(self.fmu.getBooleanStatus(_FMI2_TERMINATED))
+        except Exception:  # optional in the standard
+            return False
+
+    def _last_successful_time(self, call: StepCall) -> float | None:
+        try:
+            return float(self.fmu.getRealStatus(_FMI2_LAST_SUCCESSFUL_TIME))
         except Exception:  # optional in the standard
             return None
+
+
+class Slave3(Slave):
+    """An FMI 3.0 Co-Simulation instance."""
+
+    version = 3
+    prefix = "fmi3"
+    _methods: ClassVar[dict[str, str]] = _METHODS_3
+
+    def _fmu_class(self) -> type:
+        return FMU3Slave
+
+    def _instantiate(self) -> None:
+        def log_message(env: object, status: int, category: bytes, message: bytes) -> None:
+            self._on_message(status, category, message)
+
+        self.fmu.instantiate(loggingOn=self.log.debug, logMessage=log_message)
+
+    def initialize(self, *, t0: float, tolerance: float | None,
+                   values: Sequence[tuple[ModelVariable, object]]) -> None:
+        """Set the start values, enter initialisation at ``t0`` (s) and exit it."""
+        self.set_values(values, t0)
+        self._call(t0, "enterInitializationMode", tolerance, t0)
+        self._call(t0, "exitInitializationMode")
+        self.initialized = True
+
+    def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
+               t: float = 0.0) -> Callable[[], list]:
+        """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
+        method = getattr(self.fmu, "get" + self._method(fmi_type))
+        vrs = list(vrs)
+
+        def get() -> list:
+            try:
+                return list(method(vrs, n))
+            except FMICallException as exc:
+                raise self.error(exc.function, exc.status, t) from exc
+        return get
+
+    def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
+               t: float = 0.0) -> Callable[[Sequence[object]], None]:
+        """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
+        method = getattr(self.fmu, "set" + self._method(fmi_type))
+        vrs = list(vrs)
+
+        def put(values: Sequence[object]) -> None:
+            try:
+                method(vrs, list(values))
+            except FMICallException as exc:
+                raise self.error(exc.function, exc.status, t) from exc
+        return put
+
+    def get_state(self) -> bytes:
+        """Return the FMU's state, serialised (fmi3GetFMUState, fmi3SerializeFMUState)."""
+        state = self._call(0.0, "getFMUState")
+        try:
+            return bytes(self._call(0.0, "serializeFMUState", state))
+        finally:
+            self.fmu.freeFMUState(state)
+
+    def set_state(self, state: bytes) -> None:
+        """Restore a state from :meth:`get_state`."""
+        fmu_state = self._call(0.0, "deserializeFMUState", state)
+        try:
+            self._call(0.0, "setFMUState", fmu_state)
+        finally:
+            self.fmu.freeFMUState(fmu_state)
+
+    def float_functions(self) -> tuple[tuple[str, ctypes._CFuncPtr], tuple[str, ctypes._CFuncPtr]]:
+        """``((set name, set function), (get name, get function))``: fmi3Set/GetFloat64."""
+        return (("fmi3SetFloat64", self.raw("fmi3SetFloat64")),
+                ("fmi3GetFloat64", self.raw("fmi3GetFloat64")))
+
+    def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
+        vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
+        count = ctypes.c_size_t(sum(c for _, _, c in run))
+        return (comp, vrs, ctypes.c_size_t(len(run)), ctypes.c_void_p(run[0][0]), count)
+
+    def step_call(self) -> StepCall:
+        """fmi3DoStep(instance, t, h, true, &event, &terminate, &early, &lastTime)."""
+        tc, hc = ctypes.c_double(), ctypes.c_double()
+        event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+        self._last_time = ctypes.c_double()
+        args = (self.component(), tc, hc, ctypes.c_bool(True), ctypes.byref(event),
+                ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(self._last_time))
+        return StepCall(self.raw("fmi3DoStep"), "fmi3DoStep", args, tc, hc, terminate)
+
+    def _terminated(self, call: StepCall, status: int, t: float) -> bool:
+        return status <= DISCARD and bool(call.terminate.value)
+
+    def _last_successful_time(self, call: StepCall) -> float | None:
+        return float(self._last_time.value)
+
+
+def fmpy_calloc() -> object:
+    """The C ``calloc`` that fmpy loads, as an FMI 2.0 allocate-memory callback."""
+    from fmpy import calloc
+    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE
+
+    return fmi2CallbackAllocateMemoryTYPE(calloc)
+
+
+def fmpy_free() -> object:
+    """The C ``free`` that fmpy loads, as an FMI 2.0 free-memory callback."""
+    from fmpy import free
+    from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE
+
+    return fmi2CallbackFreeMemoryTYPE(free)
+
+
+def make_slave(*, block: str, description: ModelDescription, unzip_dir: str,
+               log: FMULog | None = None) -> Slave:
+    """The :class:`Slave2` or :class:`Slave3` for ``description``."""
+    cls = Slave3 if description.fmiVersion.startswith("3") else Slave2
+    return cls(block=block, description=description, unzip_dir=unzip_dir, log=log)

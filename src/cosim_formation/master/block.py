@@ -1,8 +1,9 @@
 """The block protocol: what every block of a diagram offers, FMU or Python.
 
-A block has a unique ``name``, ordered input and output :class:`Port` s (name, shape, unit),
-the set of its inputs with *direct feedthrough*, a ``period`` (a whole multiple of the
-master's base step h) and explicit state. Signals are ``float64`` numpy arrays.
+A block has a unique ``name``, ordered input and output :class:`Port` s (name, shape, unit,
+dtype), the set of its inputs with *direct feedthrough*, a ``period`` (a whole multiple of
+the master's base step h) and explicit state. Signals are numpy arrays: ``float64`` unless a
+port declares another :data:`DTYPES` entry (an FMU's integers, booleans, strings, binaries).
 
 Signal storage
 --------------
@@ -17,7 +18,9 @@ outputs of one block lie side by side in declaration order. Before a run it call
   source's value as last written.
 
 The views stay valid for the whole run; cache them in :meth:`Block.on_bind` rather than
-looking them up in the dicts on every step.
+looking them up in the dicts on every step. A port of another dtype than ``float64`` has
+its own array of that dtype (``object`` holding ``str`` or ``bytes`` for strings and
+binaries) instead of a slot of the flat buffer; the views work the same way.
 
 Order of calls
 --------------
@@ -47,6 +50,9 @@ Contract of each phase:
   their t_k values (zero-order hold). It must **not** write outputs: the new outputs appear
   at the next :meth:`Block.output`. Because no update writes a signal, all stateful blocks
   (FMUs and Python alike) see the same inputs at t_k: they are stepped together (Jacobi).
+- A block may end the run early, as complete, by raising :class:`EndRun` from
+  :meth:`Block.update` at t_k (an FMU that asks to terminate the simulation): the rows end
+  at t_k, every block is terminated normally and the result says who ended it, when, why.
 - A block is *stateful* when its class overrides :meth:`Block.update`; the master calls
   update only on those. A block with no feedthrough input that is stateful (an FMU plant, a
   unit delay, an integrator) breaks an algebraic loop.
@@ -90,6 +96,35 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 #: the unit string of a dimensionless signal
 DIMENSIONLESS = "1"
 
+#: the dtypes a port may have; "str" and "bytes" are held in numpy ``object`` arrays
+DTYPES = ("float64", "float32", "int8", "uint8", "int16", "uint16", "int32", "uint32",
+          "int64", "uint64", "bool", "str", "bytes")
+
+
+class EndRun(Exception):  # noqa: N818 - a request, not an error
+    """Raised by a block in :meth:`Block.update` at t_k to end the run there, as complete.
+
+    Parameters
+    ----------
+    reason : str
+        Who ended the run and why (goes into the result and the run's summary).
+    time : float
+        The communication point t_k, s.
+
+    """
+
+    def __init__(self, reason: str, *, time: float) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.time = time
+
+
+def empty_signal(shape: tuple[int, ...], dtype: str) -> np.ndarray:
+    """A zeroed array for a port of another dtype than float64 (``""`` / ``b""`` for text)."""
+    if dtype in ("str", "bytes"):
+        return np.full(shape, "" if dtype == "str" else b"", dtype=object)
+    return np.zeros(shape, dtype=dtype)
+
 
 @dataclass(frozen=True)
 class Port:
@@ -107,12 +142,16 @@ class Port:
         dimensionless); for a 1-D port a tuple with one unit per element; ``None`` for a
         port that accepts or gives any unit (a generic delay, a channel), which the unit check
         skips.
+    dtype : str
+        One of :data:`DTYPES`; ``"float64"`` (the default) lives in the master's flat
+        buffer and takes the fast paths.
 
     """
 
     name: str
     shape: tuple[int, ...] = ()
     unit: str | tuple[str, ...] | None = DIMENSIONLESS
+    dtype: str = "float64"
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -121,6 +160,9 @@ class Port:
         if any(n < 1 for n in shape):
             raise DiagramError(f"port {self.name!r}: shape {shape} has an empty dimension")
         object.__setattr__(self, "shape", shape)
+        if self.dtype not in DTYPES:
+            raise DiagramError(f"port {self.name!r}: dtype {self.dtype!r}; expected one of "
+                               f"{list(DTYPES)}")
         unit = self.unit
         if isinstance(unit, str):
             object.__setattr__(self, "unit", unit or DIMENSIONLESS)
@@ -135,8 +177,13 @@ class Port:
 
     @property
     def size(self) -> int:
-        """Number of float64 elements of the port."""
+        """Number of elements of the port."""
         return math.prod(self.shape)
+
+    @property
+    def float64(self) -> bool:
+        """True for a float64 port (a slot of the master's flat buffer)."""
+        return self.dtype == "float64"
 
     def element_units(self) -> tuple[str, ...] | None:
         """Return the unit of each element in C order, or None for a port of any unit."""

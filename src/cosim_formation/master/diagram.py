@@ -2,8 +2,8 @@
 
 :class:`Diagram` collects blocks and connections ``"block.output" -> "block.input"``.
 :meth:`Diagram.check` finds every problem at once (duplicate block names, unknown blocks or
-ports, an output used as a destination, inputs wired twice or not at all, shape and unit
-mismatches, loops of direct feedthrough with no delay) and raises one
+ports, an output used as a destination, inputs wired twice or not at all, type, shape and
+unit mismatches, loops of direct feedthrough with no delay) and raises one
 :class:`~cosim_formation.errors.DiagramError` listing them, one per line. A diagram that
 passes gives a :class:`Wiring`: the blocks in feedthrough order and the source of each input.
 """
@@ -185,7 +185,12 @@ def _resolve_connections(
             )
             continue
         sources[d_end] = s_end
-        if s_port.shape != d_port.shape:
+        if s_port.dtype != d_port.dtype:
+            problems.append(
+                f"type mismatch {s_end} -> {d_end}: output type {s_port.dtype}, "
+                f"input type {d_port.dtype}"
+            )
+        elif s_port.shape != d_port.shape:
             problems.append(
                 f"shape mismatch {s_end} -> {d_end}: output shape {s_port.shape}, "
                 f"input shape {d_port.shape}"

@@ -8,17 +8,21 @@ keeps every row taken before the failure.
 CSV convention (:meth:`Result.write_csv`): the first column is ``time`` (s), then one column
 per element, named ``block.port`` for a scalar port, ``block.port[i]`` for the elements of a
 1-D port and ``block.port[i,j]`` (C order) for higher dimensions. Numbers are written with
-17 significant digits, so a file read back gives the same float64 values. A file is written
-whole or not at all (a temporary file in the same folder, then :func:`os.replace`).
+17 significant digits, so a file read back gives the same float64 values. Ports of other
+dtypes are recorded too, each in its own array, and written in the order the signals were
+asked for: float32 with 9 significant digits, integers exactly, booleans as 0/1, strings
+double-quoted (a ``"`` doubled, as CSV does), binaries as hexadecimal digits. A file is
+written whole or not at all (a temporary file in the same folder, then :func:`os.replace`).
 """
 
 from __future__ import annotations
 
 import ctypes
+import io
 import itertools
 import os
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -60,6 +64,15 @@ class Result:
         For each recorded ``block.port``: (first column, port shape).
     complete : bool
         False when the run stopped early (the rows end at the last step before the failure).
+    typed : dict of str to ndarray
+        Each recorded port of another dtype than float64: its samples, shape
+        ``(n_rows,) + port.shape``, in that dtype (``object`` for str and bytes).
+    order : tuple of str
+        Every recorded port in the order asked for (float64 and typed), for the CSV.
+    ended : str or None
+        Who ended the run early, when and why, when a block did (the run is complete).
+    end_time : float or None
+        The communication point at which a block ended the run, s.
 
     """
 
@@ -68,6 +81,10 @@ class Result:
     values: np.ndarray
     ports: dict[str, tuple[int, tuple[int, ...]]]
     complete: bool = True
+    typed: dict[str, np.ndarray] = field(default_factory=dict)
+    order: tuple[str, ...] = ()
+    ended: str | None = None
+    end_time: float | None = None
 
     def __len__(self) -> int:
         return self.time.shape[0]
@@ -76,6 +93,8 @@ class Result:
         """One port's samples, shape ``(n_rows,) + port.shape``, or one column by name."""
         if name == "time":
             return self.time
+        if name in self.typed:
+            return self.typed[name]
         if name in self.ports:
             first, shape = self.ports[name]
             size = int(np.prod(shape, dtype=int))
@@ -94,12 +113,48 @@ class Result:
 
         """
         path = Path(path)
-        header = ",".join(("time", *self.columns))
-        table = np.column_stack([self.time, self.values]) if len(self) else np.empty(
-            (0, 1 + len(self.columns)))
         with atomic_open(path, "w", newline="") as handle:
-            np.savetxt(handle, table, delimiter=",", header=header, comments="", fmt="%.17g")
+            self.write_csv_to(handle)
         return path
+
+    def write_csv_to(self, handle: io.TextIOBase) -> None:
+        """Write the CSV (see the module docstring) to an open text file."""
+        if not self.typed:
+            header = ",".join(("time", *self.columns))
+            table = np.column_stack([self.time, self.values]) if len(self) else np.empty(
+                (0, 1 + len(self.columns)))
+            np.savetxt(handle, table, delimiter=",", header=header, comments="", fmt="%.17g")
+            return
+        names, cells = ["time"], [[f"{t:.17g}" for t in self.time.tolist()]]
+        for port in self.order:
+            if port in self.typed:
+                samples = self.typed[port]
+                shape = samples.shape[1:]
+                names += column_names(port, shape)
+                flat = samples.reshape(len(self), -1)
+                cells += [[format_cell(v) for v in flat[:, j]] for j in range(flat.shape[1])]
+            else:
+                first, shape = self.ports[port]
+                size = int(np.prod(shape, dtype=int))
+                names += list(self.columns[first:first + size])
+                cells += [[f"{v:.17g}" for v in self.values[:, j].tolist()]
+                          for j in range(first, first + size)]
+        handle.write(",".join(names) + "\n")
+        for row in zip(*cells, strict=True):
+            handle.write(",".join(row) + "\n")
+
+
+def format_cell(value: object) -> str:
+    """One CSV cell of a typed signal (see the module docstring)."""
+    if isinstance(value, bytes):
+        return value.hex()
+    if isinstance(value, str):
+        return '"' + value.replace('"', '""') + '"'
+    if isinstance(value, np.bool_ | bool):
+        return "1" if value else "0"
+    if isinstance(value, np.floating):
+        return f"{float(value):.9g}"
+    return str(value)
 
 
 class Recorder:
@@ -130,6 +185,9 @@ class Recorder:
         self._t0 = 0.0
         self._h = 0.0
         self._rows_in_chunk = 0
+        self._order: tuple[str, ...] = ()
+        self._typed: list[tuple[str, np.ndarray]] = []
+        self._typed_rows: list[list[np.ndarray]] = []
 
     def attach(
         self,
@@ -140,6 +198,7 @@ class Recorder:
         h: float,
         expected_rows: int | None = None,
         default: Sequence[str] | None = None,
+        typed: Mapping[str, np.ndarray] | None = None,
     ) -> None:
         """Bind to the master's signal buffer before a run.
 
@@ -155,17 +214,24 @@ class Recorder:
             Rows the run will produce; the first chunk is allocated to that size.
         default : sequence of str, optional
             What to record when no signals were chosen (all of ``slots`` if omitted).
+        typed : mapping of str to ndarray, optional
+            The ports of other dtypes than float64 that can be recorded, by ``block.port``.
 
         """
+        typed = dict(typed or {})
         if self.signals is not None:
             names = list(self.signals)
         else:
             names = list(slots) if default is None else list(default)
-        unknown = [n for n in names if n not in slots]
+        unknown = [n for n in names if n not in slots and n not in typed]
         if unknown:
             raise DiagramError(
-                f"recorder: unknown signals {unknown} (known: {sorted(slots)})"
+                f"recorder: unknown signals {unknown} (known: {sorted([*slots, *typed])})"
             )
+        self._order = tuple(names)
+        self._typed = [(n, typed[n]) for n in names if n in typed]
+        self._typed_rows = [[] for _ in self._typed]
+        names = [n for n in names if n not in typed]
         index: list[int] = []
         columns: list[str] = []
         ports: dict[str, tuple[int, tuple[int, ...]]] = {}
@@ -186,6 +252,15 @@ class Recorder:
         # a few runs of adjacent signals: one memmove each; many: one gather (np.take)
         self._gather = len(self._runs) > GATHER_RUNS
         self._new_chunk(self._chunk_rows)
+        self.__dict__.pop("sample", None)
+        if self._typed:
+            self.sample = self._sample_typed  # type: ignore[method-assign]
+
+    def _sample_typed(self) -> None:
+        """:meth:`sample` when typed ports are recorded: also copy each of them."""
+        Recorder.sample(self)
+        for rows, (_, array) in zip(self._typed_rows, self._typed, strict=True):
+            rows.append(array.copy())
 
     def _new_chunk(self, rows: int) -> None:
         chunk = np.empty((rows, self._index.size))
@@ -215,7 +290,8 @@ class Recorder:
         self._rows_in_chunk += 1
         self._rows += 1
 
-    def result(self, *, complete: bool = True) -> Result:
+    def result(self, *, complete: bool = True, ended: str | None = None,
+               end_time: float | None = None) -> Result:
         """Return the rows recorded so far as a :class:`Result`."""
         if self._chunks:
             last = self._chunks[-1][: self._rows_in_chunk]
@@ -224,8 +300,14 @@ class Recorder:
             values = np.empty((0, len(self._columns)))
         steps = np.arange(self._rows, dtype=float) * self.every
         time = self._t0 + steps * self._h
+        typed = {}
+        for rows, (name, array) in zip(self._typed_rows, self._typed, strict=True):
+            typed[name] = (np.array(rows, dtype=array.dtype).reshape((len(rows), *array.shape))
+                           if rows else np.empty((0, *array.shape), dtype=array.dtype))
         return Result(time=time, columns=self._columns, values=values,
-                      ports=dict(self._ports), complete=complete)
+                      ports=dict(self._ports), complete=complete, typed=typed,
+                      order=self._order or tuple(self._ports), ended=ended,
+                      end_time=end_time)
 
 
 _memmove = ctypes.memmove

@@ -11,6 +11,8 @@ looked up or copied per step). A run then follows the block protocol of
   samples, then every stateful block due at k advances to t_k + p*h with its inputs held at
   t_k (Jacobi: no update writes a signal, so FMUs and Python blocks all see t_k values);
 - a block of period p is due at the steps k with k % p == 0 and holds its outputs between;
+- a block that raises :class:`~cosim_formation.master.block.EndRun` in its update at t_k
+  ends the run there as complete (rows up to t_k; ``Result.ended`` says who, when, why);
 - every block that was started is terminated, also after an error; a failure raises
   :class:`~cosim_formation.errors.SimulationError` naming the block, the phase and the time,
   with the rows recorded until then in its ``result``.
@@ -28,7 +30,7 @@ import numpy as np
 from scipy.linalg.blas import ddot
 
 from cosim_formation.errors import DiagramError, SimulationError
-from cosim_formation.master.block import Block
+from cosim_formation.master.block import Block, EndRun, empty_signal
 from cosim_formation.master.diagram import Diagram, Endpoint
 from cosim_formation.master.recorder import Recorder, Result
 
@@ -79,14 +81,19 @@ class Master:
 
     # --- set-up -----------------------------------------------------------------------
     def _bind(self) -> tuple[np.ndarray, dict[str, tuple[int, tuple[int, ...]]]]:
-        size = sum(p.size for b in self.blocks for p in b.outputs.values())
+        """Lay the float64 outputs into one buffer, give every other output its own array."""
+        size = sum(p.size for b in self.blocks for p in b.outputs.values() if p.float64)
         buffer = np.full(size, np.nan)
         slots: dict[str, tuple[int, tuple[int, ...]]] = {}
+        self.typed: dict[str, np.ndarray] = {}
         views: dict[Endpoint, np.ndarray] = {}
         offset = 0
         for block in self.blocks:
             for port in block.outputs.values():
                 end = Endpoint(block.name, port.name)
+                if not port.float64:
+                    views[end] = self.typed[str(end)] = empty_signal(port.shape, port.dtype)
+                    continue
                 views[end] = buffer[offset:offset + port.size].reshape(port.shape)
                 slots[str(end)] = (offset, port.shape)
                 offset += port.size
@@ -98,7 +105,10 @@ class Master:
                 view = views[src].view()
                 view.flags.writeable = False
                 inputs[name] = view
-                slots[f"{block.name}.{name}"] = slots[str(src)]
+                if str(src) in self.typed:
+                    self.typed[f"{block.name}.{name}"] = self.typed[str(src)]
+                else:
+                    slots[f"{block.name}.{name}"] = slots[str(src)]
             outputs = {name: views[Endpoint(block.name, name)] for name in block.outputs}
             block.bind(inputs, outputs)
         return buffer, slots
@@ -164,8 +174,10 @@ class Master:
         recorder = self.recorder
         every = recorder.every
         recorder.attach(self.buffer, self.slots, t0=t0, h=self.step,
-                        expected_rows=n // every + 1, default=self.output_names)
+                        expected_rows=n // every + 1, default=self.output_names,
+                        typed=self.typed)
         self.buffer.fill(np.nan)
+        self.ended: EndRun | None = None
         started: list[Block] = []
         try:
             for block in self.blocks:
@@ -180,6 +192,8 @@ class Master:
             _terminate(started, exc)
             raise
         _terminate(started, None)
+        if self.ended is not None:
+            return recorder.result(ended=self.ended.reason, end_time=self.ended.time)
         return recorder.result()
 
     def _loop(self, t0: float, n: int, recorder: Recorder) -> None:
@@ -210,6 +224,8 @@ class Master:
                 phase = "update"
                 for f, hh in upds[r]:
                     f(t, hh)
+        except EndRun as end:
+            self.ended = end
         except Exception as exc:
             block = self._culprit(k % period, phase, f)
             raise _failure(block, phase, t, k, exc, recorder) from exc
