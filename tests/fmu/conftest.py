@@ -1,4 +1,4 @@
-"""Build the mock FMU of tests/fmu/mock with gcc, once per test session."""
+"""Build the test FMUs (tests/fmu/mock, tests/fmu/models) with gcc, once per test session."""
 
 import shutil
 import subprocess
@@ -30,3 +30,28 @@ def mock_fmus(tmp_path_factory):
     out = tmp_path_factory.mktemp("mock_fmus")
     return {version: build_mock(out, version) for version in (2, 3)
             if (MOCK / f"mock{version}.c").exists()}
+
+
+@pytest.fixture(scope="session")
+def c_fmus(tmp_path_factory):
+    """The hand-written C test FMUs by name, each C file compiled once per session."""
+    from c_fmus import build
+
+    if shutil.which("gcc") is None or shutil.which("nm") is None:
+        pytest.fail("gcc and nm are needed to build the test FMUs")
+    out = tmp_path_factory.mktemp("c_fmus")
+    libs: dict = {}
+    short = {"EXPERIMENT": 'startTime="0" stopTime="1" stepSize="0.1"', "DT": "1e-3"}
+    return {
+        "Types2": build(out, "Types2", source="types2", version=2, replace=short, libs=libs),
+        "Types3": build(out, "Types3", source="types3", version=3, libs=libs),
+        # a default experiment of 1e8 s, no step size, a fine internal step
+        "Long2": build(out, "Long2", source="types2", version=2, libs=libs,
+                       replace={"EXPERIMENT": 'startTime="0" stopTime="1e8"', "DT": "1e-5"}),
+        # every step of 0.01 s costs about 10 ms of computing
+        "Slow2": build(out, "Slow2", source="types2", version=2, libs=libs,
+                       replace={"EXPERIMENT": 'startTime="0" stopTime="100" stepSize="0.01"',
+                                "DT": "1e-9"}),
+        "Win2": build(out, "Win2", source="types2", version=2, replace=short, libs=libs,
+                      folder="win64"),
+    }

@@ -373,10 +373,14 @@ class Slave2(Slave):
         """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
         method = getattr(self.fmu, "get" + self._method(fmi_type))
         vrs = list(vrs)
+        text = fmi_type == "String"
 
         def get() -> list:
             try:
-                return list(method(vrs))
+                values = method(vrs)
+                if text:  # fmpy gives FMI 2.0 strings as bytes
+                    return [b.decode("utf-8", "replace") if b is not None else "" for b in values]
+                return list(values)
             except FMICallException as exc:
                 raise self.error(exc.function, exc.status, t) from exc
         return get

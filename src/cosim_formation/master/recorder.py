@@ -302,8 +302,8 @@ class Recorder:
         time = self._t0 + steps * self._h
         typed = {}
         for rows, (name, array) in zip(self._typed_rows, self._typed, strict=True):
-            typed[name] = (np.array(rows, dtype=array.dtype).reshape((len(rows), *array.shape))
-                           if rows else np.empty((0, *array.shape), dtype=array.dtype))
+            typed[name] = (np.stack(rows) if rows
+                           else np.empty((0, *array.shape), dtype=array.dtype))
         return Result(time=time, columns=self._columns, values=values,
                       ports=dict(self._ports), complete=complete, typed=typed,
                       order=self._order or tuple(self._ports), ended=ended,
