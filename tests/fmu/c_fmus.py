@@ -23,18 +23,22 @@ def _interface_functions(version: int) -> list[str]:
     return sorted(set(re.findall(rf"#define\s+(fmi{version}\w+)\s+fmi{version}FullName", header)))
 
 
-def compile_model(source: str, out_dir: Path, version: int) -> Path:
-    """Compile ``models/<source>.c`` and the stubs into ``<out_dir>/<source>.so``."""
+def compile_model(source: str, out_dir: Path, version: int,
+                  defines: dict[str, str] | None = None) -> Path:
+    """Compile ``models/<source>.c`` and the stubs into a library in ``out_dir``."""
     c_file = MODELS / f"{source}.c"
-    obj = out_dir / f"{source}.o"
-    subprocess.run(["gcc", "-c", "-fPIC", "-O1", "-Wall", "-I", str(fmi_header_dir()),
+    tag = "_".join(f"{k}{v}" for k, v in sorted((defines or {}).items()))
+    stem = re.sub(r"\W", "_", f"{source}_{tag}" if tag else source)
+    obj = out_dir / f"{stem}.o"
+    flags = [f"-D{k}={v}" for k, v in (defines or {}).items()]
+    subprocess.run(["gcc", "-c", "-fPIC", "-O1", "-Wall", *flags, "-I", str(fmi_header_dir()),
                     "-o", str(obj), str(c_file)], check=True, capture_output=True)
     symbols = subprocess.run(["nm", "-g", "--defined-only", str(obj)], check=True,
                              capture_output=True, text=True).stdout.split()
     missing = [f for f in _interface_functions(version) if f not in symbols]
-    stubs = out_dir / f"{source}_stubs.c"
+    stubs = out_dir / f"{stem}_stubs.c"
     stubs.write_text("".join(f"int {name}(void) {{ return 3; }}\n" for name in missing))
-    lib = out_dir / f"{source}.so"
+    lib = out_dir / f"{stem}.so"
     subprocess.run(["gcc", "-shared", "-fPIC", "-o", str(lib), str(obj), str(stubs)],
                    check=True, capture_output=True)
     return lib
@@ -52,17 +56,19 @@ def package(lib: Path, xml: str, out: Path, *, version: int, identifier: str,
 
 def build(out_dir: Path, name: str, *, source: str, version: int,
           replace: dict[str, str] | None = None, folder: str | None = None,
-          libs: dict[str, Path] | None = None) -> Path:
+          libs: dict | None = None, defines: dict[str, str] | None = None) -> Path:
     """Build ``<out_dir>/<name>.fmu`` from ``models/<source>.c`` and ``models/<source>.xml``.
 
-    ``replace`` substitutes ``@KEY@`` markers in the model description; ``libs`` caches
-    compiled libraries by source so that each C file is compiled once.
+    ``replace`` substitutes ``@KEY@`` markers in the model description, ``defines`` are C
+    preprocessor definitions; ``libs`` caches compiled libraries so that each C file is
+    compiled once per set of definitions.
     """
     libs = {} if libs is None else libs
-    if source not in libs:
-        libs[source] = compile_model(source, out_dir, version)
+    key = (source, tuple(sorted((defines or {}).items())))
+    if key not in libs:
+        libs[key] = compile_model(source, out_dir, version, defines)
     xml = (MODELS / f"{source}.xml").read_text()
-    for key, value in (replace or {}).items():
-        xml = xml.replace(f"@{key}@", value)
-    return package(libs[source], xml, out_dir / f"{name}.fmu", version=version,
+    for marker, value in (replace or {}).items():
+        xml = xml.replace(f"@{marker}@", value)
+    return package(libs[key], xml, out_dir / f"{name}.fmu", version=version,
                    identifier=source, folder=folder)

@@ -41,17 +41,23 @@ def c_fmus(tmp_path_factory):
         pytest.fail("gcc and nm are needed to build the test FMUs")
     out = tmp_path_factory.mktemp("c_fmus")
     libs: dict = {}
-    short = {"EXPERIMENT": 'startTime="0" stopTime="1" stepSize="0.1"', "DT": "1e-3"}
+    short = {"EXPERIMENT": 'startTime="0" stopTime="1" stepSize="0.1"', "DT": "1e-3",
+             "STOP": "1e300"}
     return {
         "Types2": build(out, "Types2", source="types2", version=2, replace=short, libs=libs),
         "Types3": build(out, "Types3", source="types3", version=3, libs=libs),
         # a default experiment of 1e8 s, no step size, a fine internal step
         "Long2": build(out, "Long2", source="types2", version=2, libs=libs,
-                       replace={"EXPERIMENT": 'startTime="0" stopTime="1e8"', "DT": "1e-5"}),
+                       replace={"EXPERIMENT": 'startTime="0" stopTime="1e8"', "DT": "1e-5",
+                                "STOP": "1e300"},
+                       defines={"DT": "1e-5"}),
         # every step of 0.01 s costs about 10 ms of computing
         "Slow2": build(out, "Slow2", source="types2", version=2, libs=libs,
                        replace={"EXPERIMENT": 'startTime="0" stopTime="100" stepSize="0.01"',
-                                "DT": "1e-9"}),
+                                "DT": "1e-9", "STOP": "1e300"}, defines={"DT": "1e-9"}),
+        # ends the simulation by itself at t = 0.45 s
+        "Ending2": build(out, "Ending2", source="types2", version=2, libs=libs,
+                         replace={**short, "STOP": "0.45"}, defines={"STOP_AT": "0.45"}),
         "Win2": build(out, "Win2", source="types2", version=2, replace=short, libs=libs,
                       folder="win64"),
     }

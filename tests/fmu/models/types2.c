@@ -11,6 +11,13 @@
 #include <string.h>
 #include "fmi2Functions.h"
 
+#ifndef DT
+#define DT 1e-3  /* the internal step's start value (the variants set their own) */
+#endif
+#ifndef STOP_AT
+#define STOP_AT 1e300  /* stop_at's start value */
+#endif
+
 typedef struct {
     double u, x, dt, stop_at, time, last_ok;
     int count, ki, bi, terminated;
@@ -24,7 +31,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) { return fmi2OK; }
 
 static void reset(Instance *s) {
-    s->u = 0; s->x = 0; s->dt = 1e-3; s->stop_at = 1e300; s->time = 0; s->last_ok = 0;
+    s->u = 0; s->x = 0; s->dt = DT; s->stop_at = STOP_AT; s->time = 0; s->last_ok = 0;
     s->count = 0; s->ki = 0; s->bi = 0; s->terminated = 0; strcpy(s->label, "step 0");
 }
 

@@ -10,7 +10,7 @@
     <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="x" valueReference="1" causality="output" variability="continuous" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="dt" valueReference="2" causality="parameter" variability="fixed" initial="exact"><Real start="@DT@"/></ScalarVariable>
-    <ScalarVariable name="stop_at" valueReference="3" causality="parameter" variability="fixed" initial="exact"><Real start="1e300"/></ScalarVariable>
+    <ScalarVariable name="stop_at" valueReference="3" causality="parameter" variability="fixed" initial="exact"><Real start="@STOP@"/></ScalarVariable>
     <ScalarVariable name="count" valueReference="0" causality="output" variability="discrete" initial="exact"><Integer start="0"/></ScalarVariable>
     <ScalarVariable name="mode" valueReference="1" causality="output" variability="discrete" initial="exact"><Enumeration declaredType="Mode" start="1"/></ScalarVariable>
     <ScalarVariable name="ki" valueReference="2" causality="input" variability="discrete"><Integer start="0"/></ScalarVariable>
