@@ -317,9 +317,7 @@ class FMUBlock(Block):
             for put, view in typed_ins:
                 put(view.reshape(-1).tolist())
 
-        def output(t: float) -> None:
-            if feed:
-                set_inputs(t)
+        def get_outputs(t: float) -> None:
             for a in outs:
                 s = get_fn(*a)
                 if s > 1:
@@ -327,21 +325,45 @@ class FMUBlock(Block):
             for get, view in typed_outs:
                 _store(view, get())
 
-        def update(t: float, h: float) -> None:
-            for a in ins:
-                s = set_fn(*a)
-                if s > 1:
-                    fail(set_name, s, t)
-            for put, view in typed_ins:
-                put(view.reshape(-1).tolist())
+        def output_typed(t: float) -> None:
+            if feed:
+                set_inputs(t)
+            get_outputs(t)
+
+        def update_typed(t: float, h: float) -> None:
+            set_inputs(t)
             tc.value = t
             hc.value = h
             s = step_fn(*step_args)
             if s > 1 or terminate_flag.value:
                 failed(call, s, t)
 
-        self.output = output
-        self.update = update
+        # float64 ports only (the plants): the same calls, inline
+        def output(t: float) -> None:
+            if feed:
+                for a in ins:
+                    s = set_fn(*a)
+                    if s > 1:
+                        fail(set_name, s, t)
+            for a in outs:
+                s = get_fn(*a)
+                if s > 1:
+                    fail(get_name, s, t)
+
+        def update(t: float, h: float) -> None:
+            for a in ins:
+                s = set_fn(*a)
+                if s > 1:
+                    fail(set_name, s, t)
+            tc.value = t
+            hc.value = h
+            s = step_fn(*step_args)
+            if s > 1 or terminate_flag.value:
+                failed(call, s, t)
+
+        typed = bool(typed_ins or typed_outs)
+        self.output = output_typed if typed else output
+        self.update = update_typed if typed else update
 
     def _fail(self, function: str, status: int, t: float) -> None:
         raise self._slave.error(function, status, t)
