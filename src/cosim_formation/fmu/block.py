@@ -1,4 +1,4 @@
-"""An FMI 2.0 / 3.0 Co-Simulation FMU as a block of the master.
+"""An FMI 2.0 / 3.0 FMU as a block of the master: Co-Simulation, or Model Exchange.
 
 :class:`FMUBlock` exposes chosen variables of an FMU as ports, of every FMI type (the port's
 dtype follows the variable's type: see :data:`~cosim_formation.fmu.description.DTYPES`):
@@ -75,7 +75,7 @@ class FMUBlock(Block):
     name : str
         Block name (also the FMU instance name).
     path : path-like
-        The ``.fmu`` file (FMI 2.0 or 3.0, Co-Simulation).
+        The ``.fmu`` file (FMI 2.0 or 3.0 Co-Simulation, FMI 2.0 Model Exchange).
     inputs, outputs : sequence of str or mapping, optional
         Variables to expose: a list of variable names (one port each, of the variable's
         type and shape), or a mapping port name -> variable name (one port) or list of
@@ -90,6 +90,13 @@ class FMUBlock(Block):
         The block steps every ``period`` base steps.
     log : FMULog, optional
         Where the FMU's log messages go (default: :func:`~cosim_formation.fmu.log.default_log`).
+    interface : {"cs", "me"}, optional
+        Co-Simulation, or Model Exchange integrated inside the block between
+        communication points (:mod:`~cosim_formation.fmu.model_exchange`); by default the
+        FMU's only interface, or Co-Simulation when it has both.
+    solver : str
+        The integrator of a Model Exchange FMU (see
+        :data:`~cosim_formation.fmu.model_exchange.SOLVERS`).
 
     """
 
@@ -104,12 +111,17 @@ class FMUBlock(Block):
         tolerance: float | None = None,
         period: int = 1,
         log: FMULog | None = None,
+        interface: str | None = None,
+        solver: str = "LSODA",
     ) -> None:
         self.path = Path(path)
         md = load_description(self.path)
-        if md.coSimulation is None:
-            choose_interface(md, "cs", path=self.path)
-        check_binary(self.path, md, "cs")
+        self.interface = choose_interface(md, interface, path=self.path)
+        self.solver = solver
+        if self.interface == "me" and md.fmiVersion.startswith("3"):
+            raise FMUError(f"{self.path.name}: FMI 3.0 Model Exchange is not supported; use "
+                           "the FMU's Co-Simulation interface if it has one")
+        check_binary(self.path, md, self.interface)
         self.description = md
         self._vars = variables_by_name(md)
         self._given = dict(start or {})
@@ -214,7 +226,8 @@ class FMUBlock(Block):
         """Instantiate, set the start values and initialise the FMU at ``t0`` (s)."""
         self.terminate()
         self._slave = make_slave(block=self.name, description=self.description,
-                                 unzip_dir=self._unzip, log=self.log)
+                                 unzip_dir=self._unzip, log=self.log,
+                                 interface=self.interface, solver=self.solver)
         self._slave.instantiate()
         self._slave.initialize(t0=t0, tolerance=self.tolerance, values=self._start)
         self._install_fast_path()

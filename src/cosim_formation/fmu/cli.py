@@ -1,5 +1,8 @@
 """``cosim-formation fmu info|validate|simulate PATH``: any FMI 2.0 / 3.0 FMU.
 
+Co-Simulation FMUs are stepped by the FMU; an FMI 2.0 Model Exchange FMU is integrated
+inside its block (``--interface me``, chosen by itself when the FMU has only that one).
+
 - ``info`` lists the variables (name, causality, variability, type, dimensions, unit,
   start, description) and the FMU's interfaces and binaries.
 - ``validate`` runs fmpy's validation of the model description, then a bounded simulation
@@ -45,6 +48,7 @@ from cosim_formation.fmu.description import (
     variables_by_name,
 )
 from cosim_formation.fmu.log import LEVELS, configure
+from cosim_formation.fmu.model_exchange import SOLVERS
 from cosim_formation.master import Block, Diagram, Master, Port, Recorder, Result
 from cosim_formation.master.block import EndRun
 from cosim_formation.master.simulation import BlockFailedError
@@ -80,6 +84,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sim.add_argument("--input-mode", choices=("hold", "linear"), default="hold",
                      help="between input rows: hold the last (default) or interpolate")
     sim.add_argument("--out", type=Path, metavar="FILE", help="CSV to write (default stdout)")
+    sim.add_argument("--interface", choices=("cs", "me"),
+                     help="Co-Simulation or Model Exchange (default: the FMU's only one, "
+                          "else cs)")
+    sim.add_argument("--solver", choices=SOLVERS, default="LSODA",
+                     help="integrator of a Model Exchange FMU (default LSODA)")
     for p in (info, val, sim):
         p.add_argument("--log-level", choices=list(LEVELS), default="warning",
                        help="FMU log messages written (default warning)")
@@ -109,7 +118,8 @@ def _dispatch(args: argparse.Namespace) -> int:
                                               args.step)
     result = simulate_alone(args.path, start_time=start_time, stop_time=stop_time, step=step,
                             start=_parse_starts(args.start), input_csv=args.input,
-                            input_mode=args.input_mode)
+                            input_mode=args.input_mode, interface=args.interface,
+                            solver=args.solver)
     if args.out is None:
         result.write_csv_to(sys.stdout)
     else:
@@ -271,7 +281,8 @@ class _WallClock(Block):
 
 def simulate_alone(path: Path, *, stop_time: float, step: float, start: dict[str, object],
                    input_csv: Path | None, start_time: float = 0.0, input_mode: str = "hold",
-                   wall_time: float | None = None) -> Result:
+                   wall_time: float | None = None, interface: str | None = None,
+                   solver: str = "LSODA") -> Result:
     """Run one FMU in the master; columns are named after the FMU's outputs.
 
     Parameters
@@ -288,6 +299,10 @@ def simulate_alone(path: Path, *, stop_time: float, step: float, start: dict[str
         How inputs are applied between rows.
     wall_time : float, optional
         End the run early, as complete, after this many seconds of computing.
+    interface : {"cs", "me"}, optional
+        The FMU's interface (default: its only one, else Co-Simulation).
+    solver : str
+        The integrator of a Model Exchange FMU.
 
     Returns
     -------
@@ -307,7 +322,7 @@ def simulate_alone(path: Path, *, stop_time: float, step: float, start: dict[str
     if input_csv is not None:
         names, times, values = _read_inputs(input_csv)
     block = FMUBlock(port_name(path.stem), path, inputs=names if input_csv else [],
-                     start=start)
+                     start=start, interface=interface, solver=solver)
     try:
         diagram.add(block)
         if input_csv is not None:

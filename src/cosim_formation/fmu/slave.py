@@ -62,6 +62,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import FMUError
+from cosim_formation.fmu.description import model_identifier
 from cosim_formation.fmu.log import FMULog, default_log
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -130,6 +131,8 @@ class Slave:
 
     version = 0
     prefix = ""
+    #: "cs" (Co-Simulation) or "me" (Model Exchange, integrated by the slave)
+    interface = "cs"
     _methods: ClassVar[dict[str, str]] = {}
 
     def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str,
@@ -171,7 +174,7 @@ class Slave:
         cls = self._fmu_class()
         try:
             self.fmu = cls(guid=self.md.guid, unzipDirectory=self.unzip_dir,
-                           modelIdentifier=self.md.coSimulation.modelIdentifier,
+                           modelIdentifier=model_identifier(self.md, self.interface),
                            instanceName=self.block)
         except Exception as exc:  # fmpy raises bare exceptions for a missing library
             raise FMUError(f"block {self.block!r}: cannot load the FMU's library: {exc}") from exc
@@ -556,7 +559,27 @@ def fmpy_free() -> object:
 
 
 def make_slave(*, block: str, description: ModelDescription, unzip_dir: str,
-               log: FMULog | None = None) -> Slave:
-    """The :class:`Slave2` or :class:`Slave3` for ``description``."""
-    cls = Slave3 if description.fmiVersion.startswith("3") else Slave2
+               log: FMULog | None = None, interface: str = "cs",
+               solver: str = "LSODA") -> Slave:
+    """The slave for ``description`` and ``interface`` (``"cs"`` or ``"me"``).
+
+    Co-Simulation: :class:`Slave2` or :class:`Slave3`; Model Exchange (FMI 2.0):
+    :class:`~cosim_formation.fmu.model_exchange.MESlave2`, integrated with ``solver``.
+
+    Raises
+    ------
+    FMUError
+        For FMI 3.0 Model Exchange, which is not supported.
+
+    """
+    v3 = description.fmiVersion.startswith("3")
+    if interface == "me":
+        if v3:
+            raise FMUError(f"block {block!r}: FMI 3.0 Model Exchange is not supported; use "
+                           "the FMU's Co-Simulation interface if it has one")
+        from cosim_formation.fmu.model_exchange import MESlave2
+
+        return MESlave2(block=block, description=description, unzip_dir=unzip_dir, log=log,
+                        solver=solver)
+    cls = Slave3 if v3 else Slave2
     return cls(block=block, description=description, unzip_dir=unzip_dir, log=log)

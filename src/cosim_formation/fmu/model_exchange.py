@@ -1,0 +1,230 @@
+"""An FMI 2.0 Model Exchange FMU behind the slave interface: integrated inside the block.
+
+:class:`MESlave2` is a :class:`~cosim_formation.fmu.slave.Slave2` whose do-step is an
+integration from t_k to t_k + h with the inputs held (as the master holds every input
+over a step): the states are advanced by scipy's ``LSODA`` (it switches between a stiff and
+a non-stiff method by itself; ``RK45``, ``DOP853``, ``BDF``, ``Radau`` may be chosen) at a
+relative tolerance of the block's ``tolerance`` (default :data:`RTOL`) and an absolute
+tolerance of :data:`ATOL_FACTOR` times it.
+
+Events, as the FMI 2.0 standard describes them for an importer:
+
+- *time events*: the integration stops at the FMU's next event time;
+- *state events*: after each accepted integrator step the event indicators are compared
+  with their values at the step's start; a sign change (from > 0 to <= 0 or from < 0 to
+  >= 0) is located on the integrator's dense output by bisection to :data:`EVENT_TOL`
+  (relative to max(1, |t|)), and the event is handled at the end of the bracket where the
+  indicator has changed sign;
+- *step events*: ``fmi2CompletedIntegratorStep`` asking for event mode;
+
+at each event: ``fmi2EnterEventMode``, ``fmi2NewDiscreteStates`` until no new discrete
+states are needed (at most :data:`MAX_EVENT_ITERATIONS`; event iteration), then
+``fmi2EnterContinuousTimeMode``, and the states are read again. An FMU that asks to
+terminate in an event ends the run there (:class:`~cosim_formation.master.block.EndRun`).
+
+The block sees the same fast-path interface as for Co-Simulation: :meth:`MESlave2.step_call`
+gives a callable with the do-step's calling convention (its ``time`` and ``step`` hold the
+communication point and the step; it returns an FMI status).
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from fmpy.fmi2 import FMU2Model, fmi2Real
+from fmpy.model_description import ModelVariable
+from scipy import integrate
+
+from cosim_formation.errors import FMUError
+from cosim_formation.fmu.slave import Slave2, StepCall
+
+#: default relative tolerance of the integration
+RTOL = 1e-8
+#: absolute tolerance = this times the relative one
+ATOL_FACTOR = 1e-2
+#: width of the bracket of a located state event, relative to max(1, |t|)
+EVENT_TOL = 1e-12
+#: most fmi2NewDiscreteStates calls in one event
+MAX_EVENT_ITERATIONS = 100
+#: the scipy integrators that may be chosen
+SOLVERS = ("LSODA", "RK45", "DOP853", "BDF", "Radau")
+
+_P = ctypes.POINTER(fmi2Real)
+
+
+class MESlave2(Slave2):
+    """An FMI 2.0 Model Exchange instance integrated between communication points.
+
+    Parameters
+    ----------
+    solver : str
+        One of :data:`SOLVERS`.
+    **kwargs
+        As :class:`~cosim_formation.fmu.slave.Slave`.
+
+    """
+
+    interface = "me"
+
+    def __init__(self, *, solver: str = "LSODA", **kwargs: object) -> None:
+        super().__init__(**kwargs)
+        if solver not in SOLVERS:
+            raise FMUError(f"block {self.block!r}: solver {solver!r}; expected one of "
+                           f"{list(SOLVERS)}")
+        self.solver = solver
+        self.nx = len(self.md.derivatives)
+        self.nz = int(self.md.numberOfEventIndicators or 0)
+        self.rtol = RTOL
+        self.time = 0.0
+        self.next_event: float | None = None
+
+    def _fmu_class(self) -> type:
+        return FMU2Model
+
+    def can_save_state(self) -> bool:
+        """True when the FMU can get, set and serialise its state."""
+        me = self.md.modelExchange
+        return bool(getattr(me, "canGetAndSetFMUstate", False)
+                    and getattr(me, "canSerializeFMUstate", False))
+
+    # --- life cycle -------------------------------------------------------------------
+    def initialize(self, *, t0: float, tolerance: float | None,
+                   values: Sequence[tuple[ModelVariable, object]]) -> None:
+        """Initialise at ``t0`` (s), settle the initial events, enter continuous time."""
+        self.rtol = RTOL if tolerance is None else float(tolerance)
+        super().initialize(t0=t0, tolerance=tolerance, values=values)
+        self.time = t0
+        self._event_iteration(t0)
+        self._call(t0, "enterContinuousTimeMode")
+
+    def _event_iteration(self, t: float) -> None:
+        for _ in range(MAX_EVENT_ITERATIONS):
+            needed, terminate, _, _, defined, when = self._call(t, "newDiscreteStates")
+            if terminate:
+                self._terminate_requested = True
+            if not needed:
+                self.next_event = float(when) if defined else None
+                return
+        raise FMUError(f"block {self.block!r}: fmi2NewDiscreteStates still needs new "
+                       f"discrete states after {MAX_EVENT_ITERATIONS} iterations at "
+                       f"t = {t:.10g} s")
+
+    # --- evaluation -------------------------------------------------------------------
+    def _set(self, t: float, x: np.ndarray) -> None:
+        self._call(t, "setTime", t)
+        if self.nx:
+            x = np.ascontiguousarray(x, dtype=float)
+            self._call(t, "setContinuousStates", x.ctypes.data_as(_P), self.nx)
+
+    def states(self, t: float) -> np.ndarray:
+        """The continuous states, shape (nx,)."""
+        x = np.zeros(self.nx)
+        if self.nx:
+            self._call(t, "getContinuousStates", x.ctypes.data_as(_P), self.nx)
+        return x
+
+    def _rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+        self._set(t, x)
+        dx = np.zeros(self.nx)
+        self._call(t, "getDerivatives", dx.ctypes.data_as(_P), self.nx)
+        return dx
+
+    def _indicators(self, t: float, x: np.ndarray) -> np.ndarray:
+        self._set(t, x)
+        z = np.zeros(self.nz)
+        if self.nz:
+            self._call(t, "getEventIndicators", z.ctypes.data_as(_P), self.nz)
+        return z
+
+    # --- integration ------------------------------------------------------------------
+    def step_call(self) -> StepCall:
+        """A do-step that integrates; the same calling convention as the raw one."""
+        tc, hc, flag = ctypes.c_double(), ctypes.c_double(), ctypes.c_bool()
+        self._terminate_requested = False
+
+        def do_step() -> int:
+            self.advance(tc.value, tc.value + hc.value)
+            flag.value = self._terminate_requested
+            return 0
+
+        return StepCall(do_step, "integration (fmi2GetDerivatives)", (), tc, hc, flag)
+
+    def advance(self, t0: float, t1: float) -> None:
+        """Integrate from ``t0`` to ``t1`` (s), handling every event on the way."""
+        t, x = t0, self.states(t0)
+        while t < t1 - 1e-13 * max(1.0, abs(t1)) and not self._terminate_requested:
+            stop = t1
+            if self.next_event is not None and t < self.next_event < t1:
+                stop = self.next_event
+            t, x, event = self._integrate(t, x, stop)
+            timed = self.next_event is not None and abs(t - self.next_event) <= 1e-12 * max(
+                1.0, abs(t))
+            if event or timed:
+                x = self._handle_event(t, x)
+        self._set(t1 if not self._terminate_requested else t, x)
+        self.time = t1
+
+    def _integrate(self, t: float, x: np.ndarray,
+                   stop: float) -> tuple[float, np.ndarray, bool]:
+        """Integrate towards ``stop``; return where it ended and whether at an event."""
+        if not self.nx:
+            return stop, x, self._step_event(stop, x)
+        solver_cls = getattr(integrate, self.solver)
+        solver = solver_cls(self._rhs, t, x, stop, rtol=self.rtol,
+                            atol=self.rtol * ATOL_FACTOR)
+        z0 = self._indicators(t, x)
+        while solver.status == "running":
+            message = solver.step()
+            if solver.status == "failed":
+                raise FMUError(f"block {self.block!r}: the {self.solver} integration failed "
+                               f"at t = {solver.t:.10g} s: {message}")
+            tn, xn = solver.t, solver.y.copy()
+            z = self._indicators(tn, xn)
+            crossed = ((z0 > 0) & (z <= 0)) | ((z0 < 0) & (z >= 0))
+            if crossed.any():
+                te = self._locate(solver.dense_output(), solver.t_old, tn, z0, crossed)
+                xe = solver.dense_output()(te)
+                self._set(te, xe)
+                return te, xe, True
+            if self._step_event(tn, xn):
+                return tn, xn, True
+            z0 = z
+        return solver.t, solver.y.copy(), False
+
+    def _step_event(self, t: float, x: np.ndarray) -> bool:
+        self._set(t, x)
+        enter, terminate = self._call(t, "completedIntegratorStep")
+        if terminate:
+            self._terminate_requested = True
+        return bool(enter or terminate)
+
+    def _locate(self, dense: Callable[[float], np.ndarray], a: float, b: float,
+                z0: np.ndarray, crossed: np.ndarray) -> float:
+        """The earliest crossing: the right end of a bisection bracket of width EVENT_TOL."""
+        def changed(t: float) -> bool:
+            z = self._indicators(t, dense(t))
+            return bool((((z0 > 0) & (z <= 0)) | ((z0 < 0) & (z >= 0)))[crossed].any())
+
+        tol = EVENT_TOL * max(1.0, abs(b))
+        while b - a > tol:
+            mid = 0.5 * (a + b)
+            if changed(mid):
+                b = mid
+            else:
+                a = mid
+        return b
+
+    def _handle_event(self, t: float, x: np.ndarray) -> np.ndarray:
+        self._set(t, x)
+        self._call(t, "enterEventMode")
+        self._event_iteration(t)
+        self._call(t, "enterContinuousTimeMode")
+        return self.states(t)
+
+    def _terminated(self, call: StepCall, status: int, t: float) -> bool:
+        return bool(call.terminate.value)
+
+    def _last_successful_time(self, call: StepCall) -> float | None:
+        return self.time
