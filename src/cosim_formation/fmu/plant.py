@@ -5,7 +5,8 @@ A plant FMU offers the inputs ``u1`` (N), ``u2``, ``u3``, ``u4`` and optionally 
 phi, dphi`` (positions m, velocities m/s, angles rad, rates rad/s); the parameters ``m``,
 ``g``, ``x0``, ``y0``, ``z0``. :func:`check_plant_interface` refuses an FMU that lacks a
 name, has it with another causality, or declares another unit, listing every problem and
-what the FMU offers.
+what the FMU offers. A :class:`~cosim_formation.fmu.plant_map.PlantMap` lets an FMU with
+its own names, units and sign conventions offer the interface (:func:`plant_block`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
 from fmpy.model_description import ModelDescription
 
 from cosim_formation.errors import PlantInterfaceError
@@ -24,22 +26,14 @@ from cosim_formation.fmu.description import (
     variable_unit,
     variables_by_name,
 )
+from cosim_formation.fmu.plant_map import INPUTS, OUTPUTS, PARAMETERS, WIND, PlantMap
+from cosim_formation.master.block import Block, Port
 
-#: required inputs and their units (None: any unit)
-INPUTS: dict[str, str | None] = {"u1": "N", "u2": None, "u3": None, "u4": None}
-#: optional inputs and their units
-WIND: dict[str, str] = {"wind_x": "m/s", "wind_y": "m/s", "wind_z": "m/s"}
-#: required outputs in the paper's state order, and their units
-OUTPUTS: dict[str, str] = {
-    "x": "m", "vx": "m/s", "y": "m", "vy": "m/s", "z": "m", "vz": "m/s",
-    "psi": "rad", "dpsi": "rad/s", "theta": "rad", "dtheta": "rad/s",
-    "phi": "rad", "dphi": "rad/s",
-}
-#: required parameters
-PARAMETERS: tuple[str, ...] = ("m", "g", "x0", "y0", "z0")
+__all__ = ["INPUTS", "OUTPUTS", "PARAMETERS", "WIND", "MappedPlantBlock", "PlantBlock",
+           "check_plant_interface", "plant_block"]
 
-
-def check_plant_interface(md: ModelDescription, *, where: str) -> bool:
+def check_plant_interface(md: ModelDescription, *, where: str,
+                          mapping: PlantMap | None = None) -> bool:
     """Check the plant interface; return whether the FMU has all three wind inputs.
 
     Parameters
@@ -48,6 +42,9 @@ def check_plant_interface(md: ModelDescription, *, where: str) -> bool:
         The FMU's model description.
     where : str
         Name used in the message (block or file).
+    mapping : PlantMap, optional
+        The FMU's own names, units and conventions (checked as strictly: each mapped
+        variable must exist with the causality, a real type and the unit expected).
 
     Raises
     ------
@@ -55,20 +52,25 @@ def check_plant_interface(md: ModelDescription, *, where: str) -> bool:
         Listing every missing or wrong name, and what the FMU offers.
 
     """
+    mapping = mapping or PlantMap()
     variables = variables_by_name(md)
     problems: list[str] = []
 
     def need(name: str, causality: str, unit: str | None) -> bool:
-        var = variables.get(name)
+        entry = mapping.entry(name)
+        fmu_name = entry.name
+        label = repr(name) if fmu_name == name else f"{fmu_name!r} (mapped to {name!r})"
+        want = entry.unit if entry.unit is not None else unit
+        var = variables.get(fmu_name)
         if var is None:
-            problems.append(f"missing {causality} {name!r}")
+            problems.append(f"missing {causality} {label}")
             return False
         if var.causality != causality:
-            problems.append(f"{name!r} is a {var.causality}, expected {causality}")
+            problems.append(f"{label} is a {var.causality}, expected {causality}")
         elif var.type not in REAL_TYPES:
-            problems.append(f"{name!r} is {var.type}, expected a real")
-        elif unit is not None and variable_unit(var) != unit:
-            problems.append(f"{name!r} has unit {variable_unit(var)!r}, expected {unit!r}")
+            problems.append(f"{label} is {var.type}, expected a real")
+        elif want is not None and variable_unit(var) != want:
+            problems.append(f"{label} has unit {variable_unit(var)!r}, expected {want!r}")
         return True
 
     for name, unit in INPUTS.items():
@@ -77,7 +79,8 @@ def check_plant_interface(md: ModelDescription, *, where: str) -> bool:
         need(name, "output", unit)
     for name in PARAMETERS:
         need(name, "parameter", None)
-    winds = [name for name in WIND if name in variables]
+    winds = [name for name in WIND
+             if name not in mapping.absent and mapping.fmu_name(name) in variables]
     for name in winds:
         need(name, "input", WIND[name])
     if problems:
@@ -90,6 +93,27 @@ def check_plant_interface(md: ModelDescription, *, where: str) -> bool:
             f"{offered('output')}, parameters {offered('parameter')}"
         )
     return len(winds) == len(WIND)
+
+
+def _start_on_fmu(start: Mapping[str, Any] | None, mapping: PlantMap) -> dict[str, Any]:
+    """Start values by interface name -> by FMU name, converted (other names kept)."""
+    out = {}
+    for name, value in (start or {}).items():
+        entry = mapping.entry(name)
+        out[entry.name] = entry.to_fmu(float(value)) if not entry.identity else value
+    return out
+
+
+def plant_block(name: str, path: str | os.PathLike[str], *, mapping: PlantMap | None = None,
+                **kwargs: Any) -> Block:
+    """A plant block: :class:`PlantBlock`, or :class:`MappedPlantBlock` when needed.
+
+    A mapping that only renames keeps the direct :class:`PlantBlock` (and its fast path);
+    one with gains or offsets gives a :class:`MappedPlantBlock`.
+    """
+    if mapping is None or mapping.identity:
+        return PlantBlock(name, path, mapping=mapping, **kwargs)
+    return MappedPlantBlock(name, path, mapping=mapping, **kwargs)
 
 
 class PlantBlock(FMUBlock):
@@ -112,6 +136,11 @@ class PlantBlock(FMUBlock):
         Integration tolerance of the FMU.
     period : int
         Steps between runs (1: every base step).
+    mapping : PlantMap, optional
+        FMU names for the interface variables (names only: see :func:`plant_block` for
+        gains and offsets).
+    interface : {"cs", "me"}, optional
+        The FMU's interface (default: its only one, else Co-Simulation).
 
     """
 
@@ -125,17 +154,114 @@ class PlantBlock(FMUBlock):
         start: Mapping[str, Any] | None = None,
         tolerance: float | None = None,
         period: int = 1,
+        mapping: PlantMap | None = None,
+        interface: str | None = None,
     ) -> None:
-        has_wind = check_plant_interface(load_description(path), where=f"block {name!r}")
+        mapping = mapping or PlantMap()
+        if not mapping.identity:
+            raise PlantInterfaceError(f"block {name!r}: a mapping with gains or offsets needs "
+                                      "MappedPlantBlock (use plant_block)")
+        has_wind = check_plant_interface(load_description(path), where=f"block {name!r}",
+                                         mapping=mapping)
         if wind and not has_wind:
             raise PlantInterfaceError(
                 f"block {name!r}: wind inputs requested but the FMU lacks some of {list(WIND)}"
             )
-        in_names = list(INPUTS) + (list(WIND) if wind else [])
+        on = mapping.fmu_name
+        in_names = [on(n) for n in INPUTS] + ([on(n) for n in WIND] if wind else [])
         if vector:
-            inputs: Any = {"U": list(INPUTS)} | ({"wind": list(WIND)} if wind else {})
-            outputs: Any = {"X": list(OUTPUTS)}
+            inputs: Any = {"U": [on(n) for n in INPUTS]} | (
+                {"wind": [on(n) for n in WIND]} if wind else {})
+            outputs: Any = {"X": [on(n) for n in OUTPUTS]}
         else:
-            inputs, outputs = in_names, list(OUTPUTS)
-        super().__init__(name, path, inputs=inputs, outputs=outputs, start=start,
-                         tolerance=tolerance, period=period)
+            inputs, outputs = in_names, [on(n) for n in OUTPUTS]
+        super().__init__(name, path, inputs=inputs, outputs=outputs,
+                         start=_start_on_fmu(start, mapping), tolerance=tolerance,
+                         period=period, interface=interface)
+
+
+class MappedPlantBlock(Block):
+    """A plant FMU with its own units and signs: ports ``U`` (4,), ``X`` (12,) on the interface.
+
+    The FMU runs in an inner :class:`FMUBlock` bound to private arrays in its own names;
+    at each output the interface states are ``gain * FMU value + offset``, at each update
+    the FMU's inputs are ``(interface value - offset) / gain``.
+
+    Parameters
+    ----------
+    name, path, start, tolerance, period, interface
+        As :class:`PlantBlock` (``start`` by interface name).
+    mapping : PlantMap
+        The mapping.
+    vector : bool
+        Must be True (the scenario's vector ports).
+    wind : bool
+        Must be False: wind inputs of a mapped plant keep their start values.
+
+    """
+
+    def __init__(self, name: str, path: str | os.PathLike[str], *, mapping: PlantMap,
+                 vector: bool = True, wind: bool = False,
+                 start: Mapping[str, Any] | None = None, tolerance: float | None = None,
+                 period: int = 1, interface: str | None = None) -> None:
+        if not vector or wind:
+            raise PlantInterfaceError(f"block {name!r}: a mapped plant has vector ports U, X "
+                                      "and no wind ports")
+        check_plant_interface(load_description(path), where=f"block {name!r}", mapping=mapping)
+        on = mapping.fmu_name
+        self.inner = FMUBlock(name, path, inputs={"U": [on(n) for n in INPUTS]},
+                              outputs={"X": [on(n) for n in OUTPUTS]},
+                              start=_start_on_fmu(start, mapping), tolerance=tolerance,
+                              period=period, interface=interface)
+        # U carries the interface's units, which leave u2..u4 open: any unit
+        super().__init__(name, inputs=[Port("U", (4,), None)],
+                         outputs=[Port("X", (12,), tuple(OUTPUTS.values()))], period=period)
+        entries = [mapping.entry(n) for n in INPUTS]
+        self._u_gain = np.array([e.gain for e in entries])
+        self._u_offset = np.array([e.offset for e in entries])
+        entries = [mapping.entry(n) for n in OUTPUTS]
+        self._x_gain = np.array([e.gain for e in entries])
+        self._x_offset = np.array([e.offset for e in entries])
+        self._raw_u, self._raw_x = np.zeros(4), np.zeros(12)
+        self.inner.bind({"U": self._raw_u}, {"X": self._raw_x})
+        self.interface = self.inner.interface
+
+    def on_bind(self) -> None:
+        """Cache the views of the master's buffer."""
+        self._u, self._x = self.u["U"], self.y["X"]
+
+    def initialize(self, t0: float) -> None:
+        """Initialise the FMU at ``t0`` (s)."""
+        self.inner.start(t0)
+
+    def output(self, t: float) -> None:
+        """The interface states from the FMU's outputs."""
+        self.inner.output(t)
+        np.multiply(self._raw_x, self._x_gain, out=self._x)
+        self._x += self._x_offset
+
+    def update(self, t: float, h: float) -> None:
+        """Convert the inputs, step the FMU from ``t`` to ``t + h``."""
+        np.subtract(self._u, self._u_offset, out=self._raw_u)
+        self._raw_u /= self._u_gain
+        self.inner.update(t, h)
+
+    def terminate(self) -> None:
+        """Terminate and free the FMU."""
+        self.inner.terminate()
+
+    def close(self) -> None:
+        """Free the FMU and delete its extracted folder."""
+        self.inner.close()
+
+    def get_state(self) -> bytes:
+        """The FMU's serialised state."""
+        return self.inner.get_state()
+
+    def set_state(self, state: bytes) -> None:
+        """Restore a state from :meth:`get_state`."""
+        self.inner.set_state(state)
+
+    def reset(self) -> None:
+        """Reset the FMU to its state after initialisation."""
+        self.inner.reset()

@@ -250,15 +250,16 @@ def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:
 
 
 def _plant(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle) -> Block:
-    from cosim_formation.fmu import PlantBlock  # fmpy is imported only when a plant is built
+    from cosim_formation.fmu.plant import plant_block  # fmpy is imported only when built
 
     x0, y0, z0 = vehicle.position
     start = {"m": vehicle.mass, "g": loaded.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
              **vehicle.parameters}
     try:
         # ports U (u1..u4) and X (the paper's state order); the plant interface is checked
-        return PlantBlock(f"{vehicle.name}__plant", loaded.plants[vehicle.name], vector=True,
-                          start=start, tolerance=vehicle.tolerance)
+        return plant_block(f"{vehicle.name}__plant", loaded.plants[vehicle.name], vector=True,
+                           start=start, tolerance=vehicle.tolerance,
+                           mapping=vehicle.mapping())
     except CosimError as exc:
         raise ScenarioError(f"{loaded.path}: vehicles[{i}].plant: {exc}") from exc
 

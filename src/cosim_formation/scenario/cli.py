@@ -12,6 +12,7 @@ from cosim_formation.scenario.loader import load_scenario
 from cosim_formation.scenario.run import run_scenario
 from cosim_formation.scenario.swap import (
     check_plants,
+    parse_plant_maps,
     parse_plant_options,
     with_design,
     with_plants,
@@ -29,6 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plant", action="append", default=[], metavar="VEHICLE=PATH",
                         help="fly VEHICLE on the plant FMU at PATH (repeatable; any FMU "
                              "that offers the plant interface)")
+    parser.add_argument("--plant-map", action="append", default=[], metavar="VEHICLE=TOML",
+                        help="the plant mapping of VEHICLE's --plant: its own names, gains "
+                             "and offsets (see docs/fmus.md)")
     parser.add_argument("--design", choices=METHODS, default=None,
                         help="design the controllers on eq. (2) ('paper') or on each plant "
                              "FMU linearised about hover ('from-plant'); default: the "
@@ -40,7 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
     loaded = with_plants(load_scenario(args.scenario, fmu_dirs=args.fmu_dir),
-                         parse_plant_options(args.plant), fmu_dirs=args.fmu_dir)
+                         parse_plant_options(args.plant), fmu_dirs=args.fmu_dir,
+                         maps=parse_plant_maps(args.plant_map))
     if args.design is not None:
         loaded = with_design(loaded, args.design)
     check_plants(loaded)  # every plant's interface, before anything runs or is written

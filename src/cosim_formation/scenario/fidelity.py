@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from cosim_formation.atomic import write_text_atomically
+from cosim_formation.errors import ScenarioError
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import formation_error
 from cosim_formation.scenario.loader import LoadedScenario
@@ -62,7 +63,8 @@ class Study:
 
 
 def swapped(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]], *,
-            fmu_dirs: list[Path] | None = None) -> dict[str, LoadedScenario]:
+            fmu_dirs: list[Path] | None = None,
+            maps: Mapping[str, dict] | None = None) -> dict[str, LoadedScenario]:
     """The scenario once per plant, every vehicle on it; every plant checked first.
 
     Parameters
@@ -73,6 +75,8 @@ def swapped(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]]
         Label -> plant FMU (a file name is also looked up in ``fmu_dirs``).
     fmu_dirs : list of Path, optional
         See :func:`~cosim_formation.scenario.swap.with_plants`.
+    maps : mapping of str to dict, optional
+        Label -> the plant mapping of that plant (for every vehicle flying it).
 
     Raises
     ------
@@ -81,7 +85,14 @@ def swapped(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]]
 
     """
     names = [v.name for v in loaded.scenario.vehicles]
-    out = {label: with_plants(loaded, dict.fromkeys(names, path), fmu_dirs=fmu_dirs)
+    maps = dict(maps or {})
+    unknown = sorted(set(maps) - set(plants))
+    if unknown:
+        raise ScenarioError(f"--plant-map {unknown}: no --plant with that label "
+                            f"(plants: {list(plants)})")
+    out = {label: with_plants(loaded, dict.fromkeys(names, path), fmu_dirs=fmu_dirs,
+                              maps=dict.fromkeys(names, maps[label]) if label in maps
+                              else None)
            for label, path in plants.items()}
     for case in out.values():
         check_plants(case)

@@ -10,7 +10,7 @@ from cosim_formation.errors import SimulationError
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.fidelity import PLANTS, run_study, swapped
 from cosim_formation.scenario.loader import load_scenario
-from cosim_formation.scenario.swap import parse_plant_options, with_design
+from cosim_formation.scenario.swap import parse_plant_maps, parse_plant_options, with_design
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,6 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plant", action="append", default=[], metavar="LABEL=PATH",
                         help="a plant of the study (repeatable; default: "
                              f"{', '.join(f'{p}={p}.fmu' for p in PLANTS)})")
+    parser.add_argument("--plant-map", action="append", default=[], metavar="LABEL=TOML",
+                        help="the plant mapping of plant LABEL: its own names, gains and "
+                             "offsets (see docs/fmus.md)")
     parser.add_argument("--design", choices=METHODS, default=None,
                         help="design method (default: the scenario's [design] method)")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
@@ -36,7 +39,8 @@ def run(args: argparse.Namespace) -> int:
     if args.design is not None:
         loaded = with_design(loaded, args.design)
     plants = parse_plant_options(args.plant) or {p: f"{p}.fmu" for p in PLANTS}
-    cases = swapped(loaded, plants, fmu_dirs=args.fmu_dir)
+    cases = swapped(loaded, plants, fmu_dirs=args.fmu_dir,
+                    maps=parse_plant_maps(args.plant_map))
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-fidelity"
     study = run_study(cases, out_dir=out, figures=args.figures, progress=not args.no_progress)
     s = study.summary

@@ -6,7 +6,9 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
 
 - ``[[vehicles]]``: ``name``, ``role`` (``"leader"`` / ``"follower"``), ``plant`` (an FMU
   file), ``mass`` (kg), ``position`` (initial x, y, z, m), optional ``parameters`` (start
-  values of other FMU variables) and ``tolerance`` (the FMU's integrator tolerance);
+  values of other FMU variables), ``tolerance`` (the FMU's integrator tolerance) and
+  ``plant_map`` (the plant's own names, gains and offsets:
+  :mod:`cosim_formation.fmu.plant_map`);
 - ``[command]``: ``x``, ``y``, ``z``: lists of terms added together, each a table with
   ``kind`` = ``"step"`` (value, start, duration), ``"ramp"`` (slope, start, stop),
   ``"sine"`` (amplitude, omega, phase, bias, start) or ``"waypoints"`` (times, points);
@@ -36,7 +38,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -78,6 +80,23 @@ class Vehicle(_Table):
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     parameters: dict[Name, Number] = Field(default_factory=dict)
     tolerance: Positive | None = None
+    plant_map: dict[str, Any] | None = None
+
+    @model_validator(mode="after")
+    def _plant_map(self) -> Vehicle:
+        if self.plant_map is not None:
+            from cosim_formation.fmu.plant_map import PlantMap  # no fmpy import
+
+            PlantMap.from_table(self.plant_map, where="plant_map")
+        return self
+
+    def mapping(self) -> Any:
+        """The vehicle's :class:`~cosim_formation.fmu.plant_map.PlantMap`, or None."""
+        if self.plant_map is None:
+            return None
+        from cosim_formation.fmu.plant_map import PlantMap
+
+        return PlantMap.from_table(self.plant_map, where="plant_map")
 
 
 # --- command terms --------------------------------------------------------------------

@@ -44,8 +44,42 @@ def parse_plant_options(options: Sequence[str]) -> dict[str, str]:
     return plants
 
 
+def parse_plant_maps(options: Sequence[str]) -> dict[str, dict]:
+    """``["follower1=aero.toml"]`` -> ``{"follower1": {...the TOML table...}}``.
+
+    The file holds a plant mapping (:mod:`cosim_formation.fmu.plant_map`): a
+    ``[variables]`` table and an optional ``absent`` list.
+
+    Raises
+    ------
+    ScenarioError
+        An option is not ``NAME=FILE``, the file is missing or not a valid mapping.
+
+    """
+    import tomllib
+
+    from cosim_formation.fmu.plant_map import PlantMap
+
+    maps: dict[str, dict] = {}
+    for option in options:
+        name, sep, path = (part.strip() for part in option.partition("="))
+        if not sep or not name or not path:
+            raise ScenarioError(f"--plant-map {option!r}: expected NAME=FILE.toml")
+        try:
+            table = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ScenarioError(f"--plant-map {option!r}: {exc}") from exc
+        try:
+            PlantMap.from_table(table, where=f"--plant-map {path}")
+        except CosimError as exc:
+            raise ScenarioError(str(exc)) from exc
+        maps[name] = table
+    return maps
+
+
 def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]], *,
-                fmu_dirs: Sequence[str | os.PathLike[str]] | None = None) -> LoadedScenario:
+                fmu_dirs: Sequence[str | os.PathLike[str]] | None = None,
+                maps: Mapping[str, dict] | None = None) -> LoadedScenario:
     """The scenario with other plant FMUs for the named vehicles.
 
     Parameters
@@ -57,6 +91,9 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
         then by its file name in ``fmu_dirs``.
     fmu_dirs : sequence of path-like, optional
         :func:`~cosim_formation.scenario.loader.default_fmu_dirs` when omitted.
+    maps : mapping of str to dict, optional
+        Vehicle name -> the plant mapping of its new plant (:func:`parse_plant_maps`);
+        a swapped plant without one has none.
 
     Returns
     -------
@@ -84,10 +121,14 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
                             f"(looked in {[str(Path.cwd()), *map(str, dirs)]})")
             continue
         found[name] = resolved
+    maps = dict(maps or {})
+    problems += [f"--plant-map {name}=...: no --plant for vehicle {name!r}"
+                 for name in maps if name not in plants]
     if problems:
         raise ScenarioError("\n".join(problems))
-    vehicles = [v.model_copy(update={"plant": str(found[v.name])}) if v.name in found else v
-                for v in sc.vehicles]
+    vehicles = [v.model_copy(update={"plant": str(found[v.name]),
+                                     "plant_map": maps.get(v.name)})
+                if v.name in found else v for v in sc.vehicles]
     return dataclasses.replace(loaded, scenario=sc.model_copy(update={"vehicles": vehicles}),
                                plants={**loaded.plants, **found})
 
@@ -131,11 +172,11 @@ def check_plants(loaded: LoadedScenario) -> None:
         where = f"vehicles[{i}].plant: vehicle {vehicle.name!r}: plant {str(path)!r}"
         try:
             md = load_description(path)
-            check_plant_interface(md, where=where)
+            check_plant_interface(md, where=where, mapping=vehicle.mapping())
         except CosimError as exc:
             problems.append(str(exc) if str(exc).startswith(where) else f"{where}: {exc}")
             continue
-        feedthrough = direct_feedthrough(md)
+        feedthrough = direct_feedthrough(md, vehicle.mapping())
         if feedthrough:
             problems.append(
                 f"{where}: {md.modelName}: the outputs are the plant's states and must not "
@@ -148,20 +189,24 @@ def check_plants(loaded: LoadedScenario) -> None:
         raise ScenarioError(f"{loaded.path}: {len(problems)} plants refused:\n{lines}")
 
 
-def direct_feedthrough(md: ModelDescription) -> list[str]:
+def direct_feedthrough(md: ModelDescription, mapping: object = None) -> list[str]:
     """The interface outputs that may depend directly on an input, each with why.
 
     FMI 2.0 and 3.0: an output without a ``dependencies`` attribute depends on every
-    input. Such a plant would close an algebraic loop with its controller.
+    input. Such a plant would close an algebraic loop with its controller. ``mapping``
+    (a :class:`~cosim_formation.fmu.plant_map.PlantMap`) gives the FMU's own names.
     """
     from cosim_formation.fmu.plant import OUTPUTS
+    from cosim_formation.fmu.plant_map import PlantMap
 
+    mapping = mapping or PlantMap()
+    outputs = {mapping.fmu_name(n) for n in OUTPUTS}
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     found = []
     undeclared = []
     for unknown in md.outputs:
         name = unknown.variable.name
-        if name not in OUTPUTS:
+        if name not in outputs:
             continue
         if unknown.dependencies is None:
             undeclared.append(name)

@@ -1,0 +1,122 @@
+"""A plant with its own names, units and the aerospace sign convention, flown through a
+plant mapping, against our Nonlinear plant.
+
+AeroQuad (tests/fmu/models/aero2.c) is written independently of our exporter: Model
+Exchange only, positions partly in cm, altitude offset by 10 m, pitch and roll of opposite
+sign to the paper's. Tolerance: both plants integrate to rtol 1e-10 (ours inside its FMU,
+AeroQuad in the block), so the states agree to 1e-6 in their SI units.
+"""
+
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scenario"))
+from scenario_files import base_scenario, to_toml
+
+from cosim_formation import cli
+from cosim_formation.errors import PlantInterfaceError, ScenarioError
+from cosim_formation.fmu.description import load_description
+from cosim_formation.fmu.plant import check_plant_interface
+from cosim_formation.fmu.plant_map import PlantMap
+from cosim_formation.scenario import fly, load_scenario
+from cosim_formation.scenario.swap import check_plants, with_plants
+
+MAP_FILE = Path(__file__).parent / "models" / "aero2-map.toml"
+STATES = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi", "dphi")
+
+
+def _mapping():
+    return tomllib.loads(MAP_FILE.read_text())
+
+
+def _scenario(tmp_path, plant, *, plant_map=None, stop_time=1.5):
+    data = base_scenario(plant, stop_time=stop_time)
+    if plant_map is not None:
+        for vehicle in data["vehicles"]:
+            vehicle["plant_map"] = plant_map
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(data))
+    return load_scenario(path, fmu_dirs=[Path(plant).parent])
+
+
+def test_a_mapped_aerospace_plant_flies_as_our_plant(c_fmus, plant_fmus, tmp_path):
+    ours = _scenario(tmp_path, plant_fmus["Nonlinear"])
+    aero = _scenario(tmp_path, c_fmus["Aero2"], plant_map=_mapping())
+    check_plants(aero)
+    ref, _, _, err_ref = fly(ours)
+    rec, _, _, err = fly(aero)
+    assert err is None and err_ref is None
+    assert len(rec) == len(ref) == 151
+    for v in ("leader", "follower1", "follower2"):
+        for s in STATES:
+            np.testing.assert_allclose(rec.get(v, s), ref.get(v, s), atol=1e-6,
+                                       err_msg=f"{v}.{s}")
+    assert np.abs(ref.get("leader", "theta")).max() > 1e-3     # the signs were exercised
+
+
+def test_run_plant_takes_a_plant_map(c_fmus, plant_fmus, tmp_path):
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(to_toml(base_scenario(plant_fmus["Nonlinear"], stop_time=0.5)))
+    out = tmp_path / "out"
+    rc = cli.main(["run", str(scenario), "--plant", f"follower1={c_fmus['Aero2']}",
+                   "--plant-map", f"follower1={MAP_FILE}", "--out", str(out),
+                   "--no-figures", "--no-progress"])
+    assert rc == 0
+    ref = tmp_path / "ref"
+    assert cli.main(["run", str(scenario), "--out", str(ref), "--no-figures",
+                     "--no-progress"]) == 0
+    a, b = _column(out, "follower1.x"), _column(ref, "follower1.x")
+    assert len(a) == 51
+    np.testing.assert_allclose(a, b, atol=1e-6)
+    # without the mapping the plant is refused, naming what it lacks
+    assert cli.main(["run", str(scenario), "--plant", f"follower1={c_fmus['Aero2']}",
+                     "--out", str(tmp_path / "no"), "--no-figures"]) == 2
+    assert not (tmp_path / "no").exists()
+
+
+def _column(folder, name):
+    path = folder / "timeseries.csv"
+    header = path.read_text().splitlines()[0].split(",")
+    return np.loadtxt(path, delimiter=",", skiprows=1)[:, header.index(name)]
+
+
+def test_an_unmapped_or_wrongly_mapped_plant_is_refused_naming_the_variable(c_fmus):
+    md = load_description(c_fmus["Aero2"])
+    with pytest.raises(PlantInterfaceError, match=r"missing input 'u1'"):
+        check_plant_interface(md, where="plant")
+    table = _mapping()
+    table["variables"]["theta"] = {"name": "pitch_angle", "gain": -1.0}
+    with pytest.raises(PlantInterfaceError,
+                       match=r"missing output 'pitch_angle' \(mapped to 'theta'\)"):
+        check_plant_interface(md, where="plant", mapping=PlantMap.from_table(table, where="m"))
+    table = _mapping()
+    table["variables"]["x"] = {"name": "north_cm", "gain": 0.01}      # unit not declared
+    with pytest.raises(PlantInterfaceError,
+                       match=r"'north_cm' \(mapped to 'x'\) has unit 'cm', expected 'm'"):
+        check_plant_interface(md, where="plant", mapping=PlantMap.from_table(table, where="m"))
+    table = _mapping()
+    table["variables"]["u1"] = {"name": "der(alt)"}
+    with pytest.raises(PlantInterfaceError,
+                       match=r"'der\(alt\)' \(mapped to 'u1'\) is a local, expected input"):
+        check_plant_interface(md, where="plant", mapping=PlantMap.from_table(table, where="m"))
+
+
+@pytest.mark.parametrize(("variables", "match"), [
+    ({"nope": {"name": "a"}}, "variables.nope: not a plant interface variable"),
+    ({"x": {"name": "a", "gain": 0.0}}, "gain must not be 0"),
+    ({"x": {"name": "a"}, "y": {"name": "a"}}, r"FMU variables \['a'\] are mapped twice"),
+    ({"x": {"gain": 2.0}}, "needs a 'name'"),
+])
+def test_a_bad_mapping_in_a_scenario_is_refused(c_fmus, tmp_path, variables, match):
+    with pytest.raises(ScenarioError, match=match):
+        _scenario(tmp_path, c_fmus["Aero2"], plant_map={"variables": variables})
+
+
+def test_with_plants_needs_a_plant_for_each_map(c_fmus, plant_fmus, tmp_path):
+    loaded = _scenario(tmp_path, plant_fmus["Nonlinear"])
+    with pytest.raises(ScenarioError, match="no --plant for vehicle 'leader'"):
+        with_plants(loaded, {}, maps={"leader": _mapping()})
