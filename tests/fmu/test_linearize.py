@@ -65,7 +65,11 @@ def test_high_fidelity_rotor_rows_follow_the_allocation(plant_fmus):
 
 
 def test_a_co_simulation_only_fmu_is_refused(mock_fmus):
+    # the generic linearisation needs Model Exchange; a CS-only plant takes the route of
+    # tests/fmu/test_linearize_cs.py, which first checks the plant interface
     with pytest.raises(FMUError, match="no Model Exchange interface"):
+        linearize_fmu(mock_fmus[2], inputs=["u"], outputs=["x"])
+    with pytest.raises(FMUError, match="does not offer the plant interface"):
         linearize_plant(mock_fmus[2])
 
 

@@ -202,12 +202,14 @@ def test_from_plant_design_sees_the_high_fidelity_drag(plant_fmus):
     assert followers["follower1"] is followers["follower2"]  # same plant: designed once
 
 
-def test_from_plant_needs_model_exchange(foreign_fmu, linear_fmu, write, tmp_path, capsys):
+def test_from_plant_needs_model_exchange_or_a_savable_state(foreign_fmu, linear_fmu, write,
+                                                            tmp_path, capsys):
+    """pythonfmu's FMU is Co-Simulation only and cannot save its state."""
     scenario = write(base_scenario(linear_fmu))
     err = run_refused(capsys, scenario, tmp_path / "out", "--plant",
                       f"follower1={foreign_fmu}", "--design", "from-plant")
     assert "vehicle 'follower1'" in err and "from-plant" in err
-    assert "no Model Exchange interface" in err
+    assert "cannot save its state (canGetAndSetFMUstate is false)" in err
 
 
 def test_design_method_in_the_scenario_file(plant_fmus, write):

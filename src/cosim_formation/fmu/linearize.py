@@ -134,7 +134,10 @@ def linearize_plant(
     """Linearise a plant FMU about hover: inputs u1..u4, the twelve interface outputs.
 
     The operating point is the plant's initial state with u1 = u2 = u3 = u4 = 0 and no
-    wind (the inputs' start values are overridden), at rest and level.
+    wind (the inputs' start values are overridden), at rest and level. A plant with no
+    Model Exchange interface is linearised through its Co-Simulation interface by
+    :func:`~cosim_formation.fmu.linearize_cs.linearize_plant_cs` (``method`` is then not
+    used).
 
     Parameters
     ----------
@@ -152,11 +155,21 @@ def linearize_plant(
         x, vx, y, vy, z, vz, psi, dpsi, theta, dtheta, phi, dphi.
 
     """
-    md = _model_exchange_description(Path(path))
+    md = _plant_description(Path(path))
+    if md.modelExchange is None:
+        from cosim_formation.fmu.linearize_cs import linearize_plant_cs
+
+        return linearize_plant_cs(path, start=start)
     names = {v.name for v in md.modelVariables}
     hover = {name: 0.0 for name in (*INPUTS, *WIND) if name in names}
     return linearize_fmu(path, inputs=list(INPUTS), outputs=list(OUTPUTS),
                          start={**hover, **(start or {})}, method=method)
+
+
+def _plant_description(path: Path) -> ModelDescription:
+    from cosim_formation.fmu.description import load_description
+
+    return load_description(path)
 
 
 def _model_exchange_description(path: Path) -> ModelDescription:

@@ -297,6 +297,16 @@ class Slave:
         """The raw do-step with its prebuilt arguments (see the module docstring)."""
         raise NotImplementedError
 
+    def do_step(self, t: float, h: float) -> None:
+        """One checked step from ``t`` to ``t + h`` (s): the plain path beside the raw one."""
+        call = self.__dict__.get("_plain_step") or self.step_call()
+        self._plain_step = call
+        call.time.value = t
+        call.step.value = h
+        status = call.function(*call.args)
+        if status > 1 or call.terminate.value:
+            self.step_failed(call, status, t)
+
     def step_failed(self, call: StepCall, status: int, t: float) -> None:
         """Raise what a do-step from ``t`` with ``status`` (> 1, or terminate set) means.
 
