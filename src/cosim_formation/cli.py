@@ -32,7 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "fmu": (
         "cosim_formation.fmu.cli",
-        "inspect, validate or simulate any FMI 2.0 / 3.0 Co-Simulation FMU",
+        "inspect, validate or simulate any FMI 2.0 / 3.0 FMU (Co-Simulation, Model Exchange)",
     ),
     "run": ("cosim_formation.scenario.cli", "fly a formation scenario, write results and figures"),
     "make-formation": ("cosim_formation.scenario.formation_cli",

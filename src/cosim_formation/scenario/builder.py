@@ -80,6 +80,9 @@ class Flight:
     follower_designs : dict of str to FollowerDesign
     blocks : dict of str to Block
         The blocks by name.
+    ended : str or None
+        After a run: who ended it early (complete) and why, when a block did (an FMU
+        that asked to end the simulation).
 
     """
 
@@ -89,6 +92,7 @@ class Flight:
     leader_design: LeaderDesign
     follower_designs: dict[str, FollowerDesign]
     blocks: dict[str, Block] = field(default_factory=dict)
+    ended: str | None = None
 
     @property
     def recorded_ports(self) -> list[str]:

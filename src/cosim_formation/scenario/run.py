@@ -143,6 +143,7 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
     start = time.perf_counter()
     try:
         result = master.run(stop)
+        flight.ended = result.ended
     except SimulationError as exc:
         result = getattr(exc, "result", None) or master.recorder.result(complete=False)
         error = str(exc)
@@ -191,6 +192,8 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
         stop_time=sc.simulation.stop_time)
+    if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
+        summary["ended_early"] = flight.ended
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)
