@@ -83,3 +83,25 @@ def test_fmu_simulate_runs_a_model_exchange_fmu(c_fmus, tmp_path):
 def test_asking_for_an_interface_the_fmu_lacks_is_refused(c_fmus):
     with pytest.raises(FMUError, match=r"Ball2\.fmu: has no coSimulation interface"):
         FMUBlock("ball", c_fmus["Ball2"], interface="cs")
+
+
+def test_an_fmi3_model_exchange_ball_bounces_and_ends_the_run_itself(c_fmus):
+    res = _fly(c_fmus["Ball3"])
+    ref, impacts = ball_height(res.time)
+    np.testing.assert_allclose(res["ball.h"], ref, atol=1e-6)
+    assert res.ended is None and res["ball.bounces"][-1] == 4
+    ended = _fly(c_fmus["Ball3"], start={"max_bounces": 2})
+    # the second impact is at 1.0837 s: the step from 1.08 s ends the run, as complete
+    assert ended.complete and ended.end_time == pytest.approx(1.08)
+    assert "asked to end the simulation at t = 1.08 s" in ended.ended
+    np.testing.assert_allclose(ended["ball.h"], ref[:len(ended)], atol=1e-6)
+    assert impacts[1] == pytest.approx(1.0837, abs=1e-4)
+
+
+def test_the_fmi3_ball_equals_fmpy(c_fmus):
+    res = _fly(c_fmus["Ball3"])
+    ref = fmpy.simulate_fmu(str(c_fmus["Ball3"]), stop_time=2.0, output_interval=0.01,
+                            relative_tolerance=1e-8)
+    common = np.searchsorted(ref["time"], res.time)
+    assert np.allclose(ref["time"][common], res.time)
+    np.testing.assert_allclose(res["ball.h"], ref["h"][common], atol=1e-4)

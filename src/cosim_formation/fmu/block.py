@@ -75,7 +75,7 @@ class FMUBlock(Block):
     name : str
         Block name (also the FMU instance name).
     path : path-like
-        The ``.fmu`` file (FMI 2.0 or 3.0 Co-Simulation, FMI 2.0 Model Exchange).
+        The ``.fmu`` file (FMI 2.0 or 3.0, Co-Simulation or Model Exchange).
     inputs, outputs : sequence of str or mapping, optional
         Variables to expose: a list of variable names (one port each, of the variable's
         type and shape), or a mapping port name -> variable name (one port) or list of
@@ -118,9 +118,6 @@ class FMUBlock(Block):
         md = load_description(self.path)
         self.interface = choose_interface(md, interface, path=self.path)
         self.solver = solver
-        if self.interface == "me" and md.fmiVersion.startswith("3"):
-            raise FMUError(f"{self.path.name}: FMI 3.0 Model Exchange is not supported; use "
-                           "the FMU's Co-Simulation interface if it has one")
         check_binary(self.path, md, self.interface)
         self.description = md
         self._vars = variables_by_name(md)

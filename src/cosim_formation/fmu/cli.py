@@ -1,6 +1,6 @@
 """``cosim-formation fmu info|validate|simulate PATH``: any FMI 2.0 / 3.0 FMU.
 
-Co-Simulation FMUs are stepped by the FMU; an FMI 2.0 Model Exchange FMU is integrated
+Co-Simulation FMUs are stepped by the FMU; a Model Exchange FMU (FMI 2.0 or 3.0) is integrated
 inside its block (``--interface me``, chosen by itself when the FMU has only that one).
 
 - ``info`` lists the variables (name, causality, variability, type, dimensions, unit,

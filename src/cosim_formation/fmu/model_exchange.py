@@ -1,6 +1,7 @@
-"""An FMI 2.0 Model Exchange FMU behind the slave interface: integrated inside the block.
+"""A Model Exchange FMU behind the slave interface: integrated inside the block.
 
-:class:`MESlave2` is a :class:`~cosim_formation.fmu.slave.Slave2` whose do-step is an
+:class:`MESlave2` (FMI 2.0) and :class:`MESlave3` (FMI 3.0) keep the Co-Simulation
+slaves' typed values and state, with a do-step that is an
 integration from t_k to t_k + h with the inputs held (as the master holds every input
 over a step): the states are advanced by scipy's ``LSODA`` (it switches between a stiff and
 a non-stiff method by itself; ``RK45``, ``DOP853``, ``BDF``, ``Radau`` may be chosen) at a
@@ -17,12 +18,12 @@ Events, as the FMI 2.0 standard describes them for an importer:
   indicator has changed sign;
 - *step events*: ``fmi2CompletedIntegratorStep`` asking for event mode;
 
-at each event: ``fmi2EnterEventMode``, ``fmi2NewDiscreteStates`` until no new discrete
-states are needed (at most :data:`MAX_EVENT_ITERATIONS`; event iteration), then
-``fmi2EnterContinuousTimeMode``, and the states are read again. An FMU that asks to
+at each event: enter event mode, ``fmi2NewDiscreteStates`` (``fmi3UpdateDiscreteStates``)
+until no new discrete states are needed (at most :data:`MAX_EVENT_ITERATIONS`; event
+iteration), then enter continuous-time mode, and the states are read again. An FMU that asks to
 terminate in an event ends the run there (:class:`~cosim_formation.master.block.EndRun`).
 
-The block sees the same fast-path interface as for Co-Simulation: :meth:`MESlave2.step_call`
+The block sees the same fast-path interface as for Co-Simulation: ``step_call``
 gives a callable with the do-step's calling convention (its ``time`` and ``step`` hold the
 communication point and the step; it returns an FMI status).
 """
@@ -34,11 +35,12 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Real
+from fmpy.fmi3 import FMU3Model
 from fmpy.model_description import ModelVariable
 from scipy import integrate
 
 from cosim_formation.errors import FMUError
-from cosim_formation.fmu.slave import Slave2, StepCall
+from cosim_formation.fmu.slave import Slave2, Slave3, StepCall
 
 #: default relative tolerance of the integration
 RTOL = 1e-8
@@ -54,8 +56,8 @@ SOLVERS = ("LSODA", "RK45", "DOP853", "BDF", "Radau")
 _P = ctypes.POINTER(fmi2Real)
 
 
-class MESlave2(Slave2):
-    """An FMI 2.0 Model Exchange instance integrated between communication points.
+class _Integrated:
+    """The integration and event handling shared by the FMI 2.0 and 3.0 slaves.
 
     Parameters
     ----------
@@ -67,6 +69,8 @@ class MESlave2(Slave2):
     """
 
     interface = "me"
+    #: the fmpy method that returns the state derivatives
+    _derivatives = "getDerivatives"
 
     def __init__(self, *, solver: str = "LSODA", **kwargs: object) -> None:
         super().__init__(**kwargs)
@@ -74,14 +78,11 @@ class MESlave2(Slave2):
             raise FMUError(f"block {self.block!r}: solver {solver!r}; expected one of "
                            f"{list(SOLVERS)}")
         self.solver = solver
-        self.nx = len(self.md.derivatives)
+        self.nx = int(self.md.numberOfContinuousStates or len(self.md.derivatives))
         self.nz = int(self.md.numberOfEventIndicators or 0)
         self.rtol = RTOL
         self.time = 0.0
         self.next_event: float | None = None
-
-    def _fmu_class(self) -> type:
-        return FMU2Model
 
     def can_save_state(self) -> bool:
         """True when the FMU can get, set and serialise its state."""
@@ -101,14 +102,14 @@ class MESlave2(Slave2):
 
     def _event_iteration(self, t: float) -> None:
         for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, _, _, defined, when = self._call(t, "newDiscreteStates")
+            needed, terminate, _, _, defined, when = self._update_discrete_states(t)
             if terminate:
                 self._terminate_requested = True
             if not needed:
                 self.next_event = float(when) if defined else None
                 return
-        raise FMUError(f"block {self.block!r}: fmi2NewDiscreteStates still needs new "
-                       f"discrete states after {MAX_EVENT_ITERATIONS} iterations at "
+        raise FMUError(f"block {self.block!r}: {self.prefix} discrete states still need an "
+                       f"update after {MAX_EVENT_ITERATIONS} iterations at "
                        f"t = {t:.10g} s")
 
     # --- evaluation -------------------------------------------------------------------
@@ -128,7 +129,7 @@ class MESlave2(Slave2):
     def _rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         self._set(t, x)
         dx = np.zeros(self.nx)
-        self._call(t, "getDerivatives", dx.ctypes.data_as(_P), self.nx)
+        self._call(t, self._derivatives, dx.ctypes.data_as(_P), self.nx)
         return dx
 
     def _indicators(self, t: float, x: np.ndarray) -> np.ndarray:
@@ -149,7 +150,7 @@ class MESlave2(Slave2):
             flag.value = self._terminate_requested
             return 0
 
-        return StepCall(do_step, "integration (fmi2GetDerivatives)", (), tc, hc, flag)
+        return StepCall(do_step, "integration", (), tc, hc, flag)
 
     def advance(self, t0: float, t1: float) -> None:
         """Integrate from ``t0`` to ``t1`` (s), handling every event on the way."""
@@ -228,3 +229,25 @@ class MESlave2(Slave2):
 
     def _last_successful_time(self, call: StepCall) -> float | None:
         return self.time
+
+
+class MESlave2(_Integrated, Slave2):
+    """An FMI 2.0 Model Exchange instance integrated between communication points."""
+
+    def _fmu_class(self) -> type:
+        return FMU2Model
+
+    def _update_discrete_states(self, t: float) -> tuple:
+        return self._call(t, "newDiscreteStates")
+
+
+class MESlave3(_Integrated, Slave3):
+    """An FMI 3.0 Model Exchange instance integrated between communication points."""
+
+    _derivatives = "getContinuousStateDerivatives"
+
+    def _fmu_class(self) -> type:
+        return FMU3Model
+
+    def _update_discrete_states(self, t: float) -> tuple:
+        return self._call(t, "updateDiscreteStates")

@@ -573,23 +573,16 @@ def make_slave(*, block: str, description: ModelDescription, unzip_dir: str,
                solver: str = "LSODA") -> Slave:
     """The slave for ``description`` and ``interface`` (``"cs"`` or ``"me"``).
 
-    Co-Simulation: :class:`Slave2` or :class:`Slave3`; Model Exchange (FMI 2.0):
-    :class:`~cosim_formation.fmu.model_exchange.MESlave2`, integrated with ``solver``.
-
-    Raises
-    ------
-    FMUError
-        For FMI 3.0 Model Exchange, which is not supported.
-
+    Co-Simulation: :class:`Slave2` or :class:`Slave3`; Model Exchange:
+    :class:`~cosim_formation.fmu.model_exchange.MESlave2` or ``MESlave3``, integrated with
+    ``solver``.
     """
     v3 = description.fmiVersion.startswith("3")
     if interface == "me":
-        if v3:
-            raise FMUError(f"block {block!r}: FMI 3.0 Model Exchange is not supported; use "
-                           "the FMU's Co-Simulation interface if it has one")
-        from cosim_formation.fmu.model_exchange import MESlave2
+        from cosim_formation.fmu.model_exchange import MESlave2, MESlave3
 
-        return MESlave2(block=block, description=description, unzip_dir=unzip_dir, log=log,
-                        solver=solver)
+        me = MESlave3 if v3 else MESlave2
+        return me(block=block, description=description, unzip_dir=unzip_dir, log=log,
+                  solver=solver)
     cls = Slave3 if v3 else Slave2
     return cls(block=block, description=description, unzip_dir=unzip_dir, log=log)
