@@ -138,3 +138,22 @@ def test_simulate_uses_the_default_experiment_and_start_time_like_fmpy(c_fmus, t
     assert rc == 0
     linear = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
     np.testing.assert_allclose(linear["x"], ref["x"], rtol=1e-12, atol=1e-15)
+
+
+def test_info_shows_types_and_dimensions(c_fmus, capsys):
+    assert cli.main(["fmu", "info", str(c_fmus["Types3"])]) == 0
+    rows = {line.split()[0]: line.split() for line in capsys.readouterr().out.splitlines()[2:]}
+    assert rows["a"][3:5] == ["Float64", "[2,3]"] and rows["v"][3:5] == ["Float64", "[n=3]"]
+    assert rows["u64"][3] == "UInt64" and rows["bin"][3] == "Binary"
+
+
+def test_integer_and_boolean_inputs_from_a_csv(c_fmus, tmp_path):
+    inp = tmp_path / "in.csv"
+    inp.write_text("time,ki,bi\n0,2,0\n0.5,-4,1\n")
+    out = tmp_path / "o.csv"
+    assert cli.main(["fmu", "simulate", str(c_fmus["Types2"]), "--input", str(inp),
+                     "--out", str(out)]) == 0
+    table = np.genfromtxt(out, delimiter=",", names=True)
+    early = table["time"] < 0.5 - 1e-9
+    np.testing.assert_array_equal(table["ko"], np.where(early, 6, -12))
+    np.testing.assert_array_equal(table["bo"], np.where(early, 1, 0))

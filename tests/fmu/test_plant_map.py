@@ -120,3 +120,17 @@ def test_with_plants_needs_a_plant_for_each_map(c_fmus, plant_fmus, tmp_path):
     loaded = _scenario(tmp_path, plant_fmus["Nonlinear"])
     with pytest.raises(ScenarioError, match="no --plant for vehicle 'leader'"):
         with_plants(loaded, {}, maps={"leader": _mapping()})
+
+
+def test_fidelity_takes_a_plant_map_per_plant(c_fmus, plant_fmus, tmp_path):
+    from cosim_formation.scenario.fidelity import swapped
+
+    loaded = _scenario(tmp_path, plant_fmus["Nonlinear"])
+    cases = swapped(loaded, {"aero": c_fmus["Aero2"], "ours": plant_fmus["Nonlinear"]},
+                    maps={"aero": _mapping()})
+    assert cases["aero"].scenario.vehicle("leader").plant_map == _mapping()
+    assert cases["ours"].scenario.vehicle("leader").plant_map is None
+    with pytest.raises(ScenarioError, match="does not offer the plant interface"):
+        swapped(loaded, {"aero": c_fmus["Aero2"]})
+    with pytest.raises(ScenarioError, match=r"--plant-map \['nope'\]"):
+        swapped(loaded, {"aero": c_fmus["Aero2"]}, maps={"nope": _mapping()})
