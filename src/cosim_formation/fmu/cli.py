@@ -37,6 +37,7 @@ from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
+from fmpy.model_description import ModelVariable
 
 from cosim_formation.errors import FMUError, SimulationError
 from cosim_formation.fmu.block import FMUBlock
@@ -175,7 +176,7 @@ def _info(path: Path) -> int:
     return 0
 
 
-def _dims(var: object, variables: dict) -> str:
+def _dims(var: ModelVariable, variables: dict[str, ModelVariable]) -> str:
     """``""`` for a scalar, ``[2,3]`` for an array, ``[n=3]`` for a structural one."""
     if not var.dimensions:
         return ""
