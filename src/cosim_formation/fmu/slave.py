@@ -358,18 +358,9 @@ class Slave2(Slave):
         return FMU2Slave
 
     def _instantiate(self) -> None:
-        # The FMI 2.0 logger is variadic; ctypes receives its fixed arguments only, so a
-        # message is its printf format as the FMU wrote it. fmpy's formatting proxy keeps
-        # one global logger for every FMU of the process and is not used here.
-        def logger(env: object, name: bytes, status: int, category: bytes,
-                   message: bytes) -> None:
-            self._on_message(status, category, message)
-
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-        callbacks.allocateMemory = fmpy_calloc()
-        callbacks.freeMemory = fmpy_free()
-        self._callbacks = callbacks  # the FMU keeps a pointer to it
+        _FMI2_LOGS[self.block] = self.log
+        self._callbacks = _fmi2_callbacks()  # the FMU keeps a pointer to it
+        callbacks = self._callbacks
         self.fmu.instantiate(callbacks=callbacks, loggingOn=self.log.debug)
 
     def initialize(self, *, t0: float, tolerance: float | None,
@@ -550,6 +541,42 @@ class Slave3(Slave):
 
     def _last_successful_time(self, call: StepCall) -> float | None:
         return float(self._last_time.value)
+
+
+#: FMI 2.0 instance name -> the log its messages go to
+_FMI2_LOGS: dict[str, FMULog] = {}
+
+
+def _fmi2_message(env: object, name: bytes | None, status: int, category: bytes | None,
+                  message: bytes | None) -> None:
+    """The one FMI 2.0 logger of the process (fmpy's proxy has formatted the message)."""
+    instance = name.decode("utf-8", "replace") if name else ""
+    log = _FMI2_LOGS.get(instance) or default_log()
+    log.message(instance, int(status), category.decode("utf-8", "replace") if category else "",
+                message.decode("utf-8", "replace") if message else "")
+
+
+# Kept for the life of the process: fmpy's proxy (which formats the variadic message)
+# holds one logger for every FMI 2.0 FMU of the process.
+_FMI2_LOGGER = fmi2CallbackLoggerTYPE(_fmi2_message)
+
+
+def _fmi2_callbacks() -> fmi2CallbackFunctions:
+    """FMI 2.0 callbacks whose logger is :func:`_fmi2_message`, behind fmpy's proxy.
+
+    The proxy keeps a single logger for the whole process; it is pointed at the immortal
+    :data:`_FMI2_LOGGER` at every instantiation, so that no FMU ever calls a logger that
+    was freed (another caller of the proxy, e.g. ``fmpy.simulate_fmu``, may have pointed it
+    at one of its own).
+    """
+    from fmpy.logging import addLoggerProxy
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _FMI2_LOGGER
+    callbacks.allocateMemory = fmpy_calloc()
+    callbacks.freeMemory = fmpy_free()
+    addLoggerProxy(ctypes.byref(callbacks))
+    return callbacks
 
 
 def fmpy_calloc() -> object:
