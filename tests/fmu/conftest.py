@@ -61,6 +61,8 @@ def c_fmus(tmp_path_factory):
         "Ball2": build(out, "Ball2", source="ball2", version=2, libs=libs),
         "Ball3": build(out, "Ball3", source="ball3", version=3, libs=libs),
         "Aero2": build(out, "Aero2", source="aero2", version=2, libs=libs),
+        "AeroEnding2": build(out, "AeroEnding2", source="aero2", version=2, libs=libs,
+                             defines={"STOP_AT": "0.25"}),
         "Win2": build(out, "Win2", source="types2", version=2, replace=short, libs=libs,
                       folder="win64"),
     }

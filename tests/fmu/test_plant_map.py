@@ -134,3 +134,19 @@ def test_fidelity_takes_a_plant_map_per_plant(c_fmus, plant_fmus, tmp_path):
         swapped(loaded, {"aero": c_fmus["Aero2"]})
     with pytest.raises(ScenarioError, match=r"--plant-map \['nope'\]"):
         swapped(loaded, {"aero": c_fmus["Aero2"]}, maps={"nope": _mapping()})
+
+
+def test_a_plant_that_ends_the_simulation_ends_a_complete_scenario_run(c_fmus, tmp_path):
+    import json
+
+    from cosim_formation.scenario.run import run_scenario
+
+    loaded = _scenario(tmp_path, c_fmus["AeroEnding2"], plant_map=_mapping(), stop_time=1.0)
+    outcome = run_scenario(loaded, out_dir=tmp_path / "out", figures=False)
+    assert outcome.complete
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["complete"] is True
+    # in the step from 0.24 s the FMU reaches 0.25 s and asks to end: the rows end at 0.24 s
+    assert "asked to end the simulation at t = 0.24 s (FMU time 0.25 s)" in summary[
+        "ended_early"]
+    assert outcome.record.time[-1] == pytest.approx(0.24)

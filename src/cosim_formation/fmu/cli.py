@@ -8,8 +8,8 @@ inside its block (``--interface me``, chosen by itself when the FMU has only tha
 - ``validate`` runs fmpy's validation of the model description, then a bounded simulation
   in the master: from the default experiment's start, at most ``--max-steps`` steps
   (default 1000) of the default experiment's step size (else 0.01 s, or less when the
-  experiment is shorter), and at most ``--wall-time`` seconds (default 10) of computing;
-  it says what it checked.
+  experiment is shorter), and at most ``--wall-time`` seconds (default 10) of computing,
+  checked after each step; it says what it checked.
 - ``simulate`` runs the FMU alone in the master and writes a CSV with a ``time`` column and
   one column per output, of every type, named as in the FMU (stdout by default). Start and
   stop times and the step default to the FMU's default experiment. ``--input CSV`` gives a

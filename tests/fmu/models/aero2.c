@@ -6,13 +6,17 @@
  * (N, the deviation from hover thrust), 25 yaw_acc, 26 pitch_acc, 27 roll_acc (rad/s^2);
  * parameters 28 mass, 29 grav, 30 north0_cm, 31 east0, 32 alt0. With a = thrust/mass + grav:
  * v_north' = a sin(pitch), v_east' = -a cos(pitch) sin(roll), v_up' = a cos(pitch) cos(roll)
- * - grav, north_cm' = 100 v_north. */
+ * - grav, north_cm' = 100 v_north. Compiled with -DSTOP_AT=T it asks to end the simulation
+ * at its first integrator step at or after T. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
 
 #define NX 12
+#ifndef STOP_AT
+#define STOP_AT 1e300  /* from this time on the FMU asks to end the simulation */
+#endif
 typedef struct { double time, x[NX], u[4], p[5]; } Aero;
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -79,7 +83,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
 }
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noset, fmi2Boolean *enter, fmi2Boolean *term) {
-    *enter = fmi2False; *term = fmi2False; return fmi2OK;
+    *enter = fmi2False; *term = ((Aero *)c)->time >= STOP_AT; return fmi2OK;
 }
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { ((Aero *)c)->time = t; return fmi2OK; }
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
