@@ -214,6 +214,8 @@ class Slave:
 
     def free(self) -> None:
         """Free the instance and unload the library (skipped after a fatal status)."""
+        if _FMI2_LOGS.get(self.block) is self.log:
+            del _FMI2_LOGS[self.block]
         fmu, self.fmu = self.fmu, None
         if fmu is None or self.worst >= FATAL:
             return
