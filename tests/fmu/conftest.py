@@ -34,7 +34,7 @@ def mock_fmus(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def c_fmus(tmp_path_factory):
-    """The hand-written C test FMUs by name, each C file compiled once per session."""
+    """The hand-written C test FMUs by name, each C file compiled once per test session."""
     from c_fmus import build
 
     if shutil.which("gcc") is None or shutil.which("nm") is None:

@@ -30,7 +30,7 @@ into :class:`~cosim_formation.master.block.EndRun` when the FMU asked to end the
 
 What a fast path needs (Python or C)
 ------------------------------------
-A stepping helper calls the FMU's C functions directly, with no ctypes conversion:
+A stepping loop written in C calls the FMU's C functions directly, with no ctypes conversion:
 
 - :meth:`Slave.float_functions` gives the raw ``SetReal``/``GetReal`` (FMI 2.0) or
   ``SetFloat64``/``GetFloat64`` (FMI 3.0) function pointers and their FMI names;
