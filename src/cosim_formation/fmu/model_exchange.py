@@ -150,7 +150,7 @@ class _Integrated:
             flag.value = self._terminate_requested
             return 0
 
-        return StepCall(do_step, "integration", (), tc, hc, flag)
+        return StepCall(do_step, "integration", (), tc, hc, flag, native=False)
 
     def advance(self, t0: float, t1: float) -> None:
         """Integrate from ``t0`` to ``t1`` (s), handling every event on the way."""

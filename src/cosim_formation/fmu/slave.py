@@ -43,7 +43,10 @@ A stepping loop written in C calls the FMU's C functions directly, with no ctype
   ``.value`` before the call) and a ``ctypes.c_bool`` that is true when the FMU asked to
   terminate (always false for FMI 2.0, whose request comes as a ``discard`` status). The
   call returns the FMI status as an int: 0 ok, 1 warning, anything above is handed to
-  :meth:`Slave.step_failed`.
+  :meth:`Slave.step_failed`. ``StepCall.native`` tells whether ``function`` is the FMU's
+  C function (Co-Simulation: its address is ``ctypes.cast(function, c_void_p).value``) or
+  a Python callable (Model Exchange, integrated by the slave), which a loop in C cannot
+  call.
 
 The raw pointers refer to the instance: they are valid from :meth:`Slave.instantiate` to
 :meth:`Slave.free`, and the addresses in the runs must outlive their use.
@@ -102,6 +105,8 @@ class StepCall:
         Hold the communication point and the step size (s) read by the call.
     terminate : ctypes.c_bool
         True after a call in which the FMU asked to end the simulation.
+    native : bool
+        True when ``function`` is the FMU's C function, False for a Python callable.
 
     """
 
@@ -111,6 +116,7 @@ class StepCall:
     time: ctypes.c_double
     step: ctypes.c_double
     terminate: ctypes.c_bool
+    native: bool = True
 
 
 class Slave:
