@@ -7,6 +7,7 @@ sign to the paper's. Tolerance: both plants integrate to rtol 1e-10 (ours inside
 AeroQuad in the block), so the states agree to 1e-6 in their SI units.
 """
 
+import dataclasses
 import sys
 import tomllib
 from pathlib import Path
@@ -150,3 +151,23 @@ def test_a_plant_that_ends_the_simulation_ends_a_complete_scenario_run(c_fmus, t
     assert "asked to end the simulation at t = 0.24 s (FMU time 0.25 s)" in summary[
         "ended_early"]
     assert outcome.record.time[-1] == pytest.approx(0.24)
+
+
+def test_from_plant_on_a_mapped_plant_gives_our_plants_model(c_fmus, plant_fmus, tmp_path):
+    """Aero2 has no directional derivatives: central differences (tolerance 1e-6)."""
+    from cosim_formation.control import linear_model_from_plant
+    from cosim_formation.scenario.builder import design
+
+    mapping = PlantMap.from_table(_mapping(), where="m")
+    for mass in (0.64, 2.0):
+        ours = linear_model_from_plant(plant_fmus["Nonlinear"], start={"m": mass})
+        aero = linear_model_from_plant(c_fmus["Aero2"], start={"m": mass}, mapping=mapping)
+        np.testing.assert_allclose(aero.A, ours.A, atol=1e-6)
+        np.testing.assert_allclose(aero.B, ours.B, atol=1e-6)
+    loaded = _scenario(tmp_path, c_fmus["Aero2"], plant_map=_mapping())
+    data = loaded.scenario.design.model_copy(update={"method": "from-plant"})
+    _, followers = design(dataclasses.replace(
+        loaded, scenario=loaded.scenario.model_copy(update={"design": data})))
+    np.testing.assert_allclose(followers["follower1"].model.B,
+                               linear_model_from_plant(plant_fmus["Nonlinear"],
+                                                       start={"m": 0.64}).B, atol=1e-6)

@@ -120,6 +120,7 @@ def linear_model_from_plant(
     *,
     start: Mapping[str, float] | None = None,
     method: str = "auto",
+    mapping: object = None,
 ) -> LinearModel:
     """Linearise a plant FMU about hover into the 12-state model the designs take.
 
@@ -135,6 +136,9 @@ def linear_model_from_plant(
     method : {"auto", "directional", "finite-differences"}
         How the FMU is differentiated; see
         :func:`cosim_formation.fmu.linearize.linearize_fmu`.
+    mapping : PlantMap, optional
+        The plant's own names, gains and offsets
+        (:class:`cosim_formation.fmu.plant_map.PlantMap`).
 
     Returns
     -------
@@ -152,7 +156,8 @@ def linear_model_from_plant(
     """
     from cosim_formation.fmu.linearize import linearize_plant  # fmu/ imports fmpy
 
-    lin = linearize_plant(path, start=start, method=method)  # type: ignore[arg-type]
+    lin = linearize_plant(path, start=start, method=method,  # type: ignore[arg-type]
+                          mapping=mapping)  # type: ignore[arg-type]
     where = f"plant {os.fspath(path)!r}"
     scale = max(1.0, np.abs(lin.A).max(initial=0.0) * max(1.0, np.abs(lin.x0).max()))
     worst = int(np.argmax(np.abs(lin.dx0))) if lin.dx0.size else 0

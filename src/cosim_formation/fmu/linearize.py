@@ -14,6 +14,7 @@ paper's twelve states is done by :mod:`cosim_formation.control.from_plant`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 from collections.abc import Mapping, Sequence
@@ -31,6 +32,7 @@ from fmpy.model_description import ModelDescription, ModelVariable
 from cosim_formation.errors import FMUError
 from cosim_formation.fmu.description import REAL_TYPES, variables_by_name
 from cosim_formation.fmu.plant import INPUTS, OUTPUTS, WIND
+from cosim_formation.fmu.plant_map import PlantMap
 
 Method = Literal["auto", "directional", "finite-differences"]
 
@@ -130,6 +132,7 @@ def linearize_plant(
     *,
     start: Mapping[str, float] | None = None,
     method: Method = "auto",
+    mapping: PlantMap | None = None,
 ) -> Linearization:
     """Linearise a plant FMU about hover: inputs u1..u4, the twelve interface outputs.
 
@@ -147,6 +150,10 @@ def linearize_plant(
         Further start values, e.g. ``{"m": 2.0}``.
     method : {"auto", "directional", "finite-differences"}
         See :func:`linearize_fmu`.
+    mapping : PlantMap, optional
+        The plant's own names, gains and offsets
+        (:mod:`~cosim_formation.fmu.plant_map`); the result is on the interface
+        (``start`` by interface name).
 
     Returns
     -------
@@ -155,15 +162,40 @@ def linearize_plant(
         x, vx, y, vy, z, vz, psi, dpsi, theta, dtheta, phi, dphi.
 
     """
+    from cosim_formation.fmu.plant import fmu_start_values
+
+    mapping = mapping or PlantMap()
     md = _plant_description(Path(path))
     if md.modelExchange is None:
         from cosim_formation.fmu.linearize_cs import linearize_plant_cs
 
-        return linearize_plant_cs(path, start=start)
+        return on_interface(linearize_plant_cs(path, start=start, mapping=mapping), mapping)
     names = {v.name for v in md.modelVariables}
-    hover = {name: 0.0 for name in (*INPUTS, *WIND) if name in names}
-    return linearize_fmu(path, inputs=list(INPUTS), outputs=list(OUTPUTS),
-                         start={**hover, **(start or {})}, method=method)
+    hover = {mapping.fmu_name(n): mapping.entry(n).to_fmu(0.0) for n in (*INPUTS, *WIND)
+             if n not in mapping.absent and mapping.fmu_name(n) in names}
+    lin = linearize_fmu(path, inputs=[mapping.fmu_name(n) for n in INPUTS],
+                        outputs=[mapping.fmu_name(n) for n in OUTPUTS],
+                        start={**hover, **fmu_start_values(start, mapping)}, method=method)
+    return on_interface(lin, mapping)
+
+
+def on_interface(lin: Linearization, mapping: PlantMap) -> Linearization:
+    """A linearisation in the FMU's names and units moved onto the plant interface.
+
+    With interface = gain * FMU + offset for the inputs (u) and outputs (y):
+    B' = B diag(1/g_u), C' = diag(g_y) C, D' = diag(g_y) D diag(1/g_u); the states are
+    the FMU's own.
+    """
+    if not mapping.entries:
+        return lin
+    gu = np.array([mapping.entry(n).gain for n in INPUTS])
+    ou = np.array([mapping.entry(n).offset for n in INPUTS])
+    gy = np.array([mapping.entry(n).gain for n in OUTPUTS])
+    oy = np.array([mapping.entry(n).offset for n in OUTPUTS])
+    return dataclasses.replace(
+        lin, B=lin.B / gu, C=gy[:, None] * lin.C, D=gy[:, None] * lin.D / gu,
+        input_names=tuple(INPUTS), output_names=tuple(OUTPUTS),
+        u0=gu * lin.u0 + ou, y0=gy * lin.y0 + oy)
 
 
 def _plant_description(path: Path) -> ModelDescription:

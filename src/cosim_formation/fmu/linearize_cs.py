@@ -38,8 +38,8 @@ from cosim_formation.fmu.description import (
     variables_by_name,
 )
 from cosim_formation.fmu.linearize import Linearization
-from cosim_formation.fmu.plant import check_plant_interface
-from cosim_formation.fmu.plant_map import INPUTS, OUTPUTS, WIND
+from cosim_formation.fmu.plant import check_plant_interface, fmu_start_values
+from cosim_formation.fmu.plant_map import INPUTS, OUTPUTS, WIND, PlantMap
 from cosim_formation.fmu.slave import Slave, make_slave
 
 #: the short step over which derivatives are measured, s
@@ -55,7 +55,8 @@ POSITION_PARAMETERS = {"x": "x0", "y": "y0", "z": "z0"}
 
 
 def linearize_plant_cs(path: str | os.PathLike[str], *,
-                       start: Mapping[str, float] | None = None) -> Linearization:
+                       start: Mapping[str, float] | None = None,
+                       mapping: PlantMap | None = None) -> Linearization:
     """Linearise a Co-Simulation plant FMU about hover (u = 0, at rest, no wind).
 
     Parameters
@@ -63,7 +64,11 @@ def linearize_plant_cs(path: str | os.PathLike[str], *,
     path : path-like
         A plant FMU with a Co-Simulation interface that can get and set its state.
     start : mapping of str to float, optional
-        Further start values, e.g. ``{"m": 2.0}``.
+        Further start values, e.g. ``{"m": 2.0}`` (by interface name).
+    mapping : PlantMap, optional
+        The plant's own names: the result is then in the FMU's names and units (states,
+        inputs and outputs); :func:`~cosim_formation.fmu.linearize.on_interface` moves it
+        onto the interface.
 
     Returns
     -------
@@ -86,17 +91,22 @@ def linearize_plant_cs(path: str | os.PathLike[str], *,
         raise FMUError(f"{path.name}: a Co-Simulation-only plant is linearised through saved "
                        "and restored FMU states, but this FMU cannot save its state "
                        "(canGetAndSetFMUstate is false)")
-    check_plant_interface(md, where=path.name)
+    mapping = mapping or PlantMap()
+    check_plant_interface(md, where=path.name, mapping=mapping)
     check_binary(path, md, "cs")
     variables = variables_by_name(md)
-    hover = {name: 0.0 for name in (*INPUTS, *WIND) if name in variables}
-    base = {**hover, **(start or {})}
-    routes = {name: _route(name, variables, path) for name in OUTPUTS}
+    on = mapping.fmu_name
+    hover = {on(n): mapping.entry(n).to_fmu(0.0) for n in (*INPUTS, *WIND)
+             if n not in mapping.absent and on(n) in variables}
+    base = {**hover, **fmu_start_values(start, mapping)}
+    states = [on(n) for n in OUTPUTS]
+    inputs = [on(n) for n in INPUTS]
+    routes = {on(n): _route(n, variables, path, mapping) for n in OUTPUTS}
     unzip = fmpy.extract(str(path))
     slave = make_slave(block=path.stem.replace(".", "_"), description=md, unzip_dir=unzip)
     try:
         slave.instantiate()
-        return _measure(slave, variables, base, routes)
+        return _measure(slave, variables, base, routes, states, inputs)
     finally:
         try:
             slave.terminate(0.0)
@@ -105,22 +115,24 @@ def linearize_plant_cs(path: str | os.PathLike[str], *,
             shutil.rmtree(unzip, ignore_errors=True)
 
 
-def _route(state: str, variables: Mapping, path: Path) -> str:
-    """The variable whose start value sets ``state`` at initialisation."""
-    var = variables[state]
-    if settable(var):
-        return state
+def _route(state: str, variables: Mapping, path: Path, mapping: PlantMap) -> str:
+    """The FMU variable whose start value sets interface ``state`` at initialisation."""
+    name = mapping.fmu_name(state)
+    if settable(variables[name]):
+        return name
     param = POSITION_PARAMETERS.get(state)
+    param = mapping.fmu_name(param) if param is not None else None
     if param is not None and param in variables and settable(variables[param]):
         return param
-    raise FMUError(f"{path.name}: the initial value of state {state!r} cannot be set (it has "
+    raise FMUError(f"{path.name}: the initial value of state {name!r} cannot be set (it has "
                    "no start value to set), so the plant cannot be linearised through its "
                    "Co-Simulation interface")
 
 
 def _measure(slave: Slave, variables: Mapping, base: Mapping[str, float],
-             routes: Mapping[str, str]) -> Linearization:
-    real = variables[next(iter(OUTPUTS))].type
+             routes: Mapping[str, str], states: list[str],
+             inputs: list[str]) -> Linearization:
+    real = variables[states[0]].type
     get_y = None
 
     def init(values: Mapping[str, float]) -> None:
@@ -129,8 +141,8 @@ def _measure(slave: Slave, variables: Mapping, base: Mapping[str, float],
             slave.reset(0.0)
         slave.initialize(t0=0.0, tolerance=TOLERANCE,
                          values=[(variables[n], float(v)) for n, v in values.items()])
-        get_y = slave.getter(real, [variables[n].valueReference for n in OUTPUTS],
-                             len(OUTPUTS))
+        get_y = slave.getter(real, [variables[n].valueReference for n in states],
+                             len(states))
 
     def outputs() -> np.ndarray:
         return np.array(get_y(), dtype=float)
@@ -151,9 +163,9 @@ def _measure(slave: Slave, variables: Mapping, base: Mapping[str, float],
     init(base)
     dx0, x0 = derivative()
     B = np.column_stack([_input_column(slave, variables, real, name, float(base[name]),
-                                       derivative) for name in INPUTS])
+                                       derivative) for name in inputs])
     columns = []
-    for j, state in enumerate(OUTPUTS):
+    for j, state in enumerate(states):
         route = routes[state]
         nominal = float(base.get(route, variables[route].start or 0.0))
         h = FD_STEP * max(1.0, abs(nominal))
@@ -164,16 +176,16 @@ def _measure(slave: Slave, variables: Mapping, base: Mapping[str, float],
         (f_plus, x_plus), (f_minus, x_minus) = sides
         moved = x_plus - x_minus
         others = np.delete(moved, j)
-        if abs(moved[j]) < 0.5 * h or np.abs(others).max() > CROSS_TALK * abs(moved[j]):
+        if moved[j] == 0 or np.abs(others).max() > CROSS_TALK * abs(moved[j]):
             raise FMUError(f"setting {route!r} does not move state {state!r} alone "
-                           f"(moved {dict(zip(OUTPUTS, moved.round(12), strict=True))})")
+                           f"(moved {dict(zip(states, moved.round(12), strict=True))})")
         columns.append((f_plus - f_minus) / moved[j])
     init(base)
-    n = len(OUTPUTS)
+    n = len(states)
     return Linearization(
-        A=np.column_stack(columns), B=B, C=np.eye(n), D=np.zeros((n, len(INPUTS))),
-        state_names=tuple(OUTPUTS), input_names=tuple(INPUTS), output_names=tuple(OUTPUTS),
-        x0=x0, u0=np.array([float(base[n]) for n in INPUTS]), y0=x0, dx0=dx0,
+        A=np.column_stack(columns), B=B, C=np.eye(n), D=np.zeros((n, len(inputs))),
+        state_names=tuple(states), input_names=tuple(inputs), output_names=tuple(states),
+        x0=x0, u0=np.array([float(base[n]) for n in inputs]), y0=x0, dx0=dx0,
         method="cs-finite-differences",
     )
 

@@ -30,7 +30,7 @@ from cosim_formation.fmu.plant_map import INPUTS, OUTPUTS, PARAMETERS, WIND, Pla
 from cosim_formation.master.block import Block, Port
 
 __all__ = ["INPUTS", "OUTPUTS", "PARAMETERS", "WIND", "MappedPlantBlock", "PlantBlock",
-           "check_plant_interface", "plant_block"]
+           "check_plant_interface", "fmu_start_values", "plant_block"]
 
 def check_plant_interface(md: ModelDescription, *, where: str,
                           mapping: PlantMap | None = None) -> bool:
@@ -95,7 +95,7 @@ def check_plant_interface(md: ModelDescription, *, where: str,
     return len(winds) == len(WIND)
 
 
-def _start_on_fmu(start: Mapping[str, Any] | None, mapping: PlantMap) -> dict[str, Any]:
+def fmu_start_values(start: Mapping[str, Any] | None, mapping: PlantMap) -> dict[str, Any]:
     """Start values by interface name -> by FMU name, converted (other names kept)."""
     out = {}
     for name, value in (start or {}).items():
@@ -176,7 +176,7 @@ class PlantBlock(FMUBlock):
         else:
             inputs, outputs = in_names, [on(n) for n in OUTPUTS]
         super().__init__(name, path, inputs=inputs, outputs=outputs,
-                         start=_start_on_fmu(start, mapping), tolerance=tolerance,
+                         start=fmu_start_values(start, mapping), tolerance=tolerance,
                          period=period, interface=interface)
 
 
@@ -211,7 +211,7 @@ class MappedPlantBlock(Block):
         on = mapping.fmu_name
         self.inner = FMUBlock(name, path, inputs={"U": [on(n) for n in INPUTS]},
                               outputs={"X": [on(n) for n in OUTPUTS]},
-                              start=_start_on_fmu(start, mapping), tolerance=tolerance,
+                              start=fmu_start_values(start, mapping), tolerance=tolerance,
                               period=period, interface=interface)
         # U carries the interface's units, which leave u2..u4 open: any unit
         super().__init__(name, inputs=[Port("U", (4,), None)],

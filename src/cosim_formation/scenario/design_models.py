@@ -45,7 +45,8 @@ class DesignModels:
         if self.design.method == "paper":
             return ("paper", mass, self.design.g)
         start = self._start(vehicle, mass=mass)
-        return ("from-plant", str(self.plants[vehicle.name]), tuple(sorted(start.items())))
+        return ("from-plant", str(self.plants[vehicle.name]), tuple(sorted(start.items())),
+                repr(vehicle.mapping()))
 
     def model(self, vehicle: schema.Vehicle, *, mass: float) -> LinearModel:
         """The 12-state model of ``vehicle`` with design mass ``mass`` (kg).
@@ -75,7 +76,8 @@ class DesignModels:
             return linear_model(mass=mass, g=self.design.g)
         path = self.plants[vehicle.name]
         try:
-            return linear_model_from_plant(path, start=self._start(vehicle, mass=mass))
+            return linear_model_from_plant(path, start=self._start(vehicle, mass=mass),
+                                           mapping=vehicle.mapping())
         except CosimError as exc:
             raise ControlDesignError(
                 f"vehicle {vehicle.name!r}: method 'from-plant' cannot linearise its plant "
