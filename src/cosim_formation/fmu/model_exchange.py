@@ -134,6 +134,10 @@ class _Integrated:
 
     def _indicators(self, t: float, x: np.ndarray) -> np.ndarray:
         self._set(t, x)
+        return self._indicators_here(t)
+
+    def _indicators_here(self, t: float) -> np.ndarray:
+        """The event indicators at the time and states last set, shape (nz,)."""
         z = np.zeros(self.nz)
         if self.nz:
             self._call(t, "getEventIndicators", z.ctypes.data_as(_P), self.nz)
@@ -182,20 +186,25 @@ class _Integrated:
                 raise FMUError(f"block {self.block!r}: the {self.solver} integration failed "
                                f"at t = {solver.t:.10g} s: {message}")
             tn, xn = solver.t, solver.y.copy()
-            z = self._indicators(tn, xn)
+            self._set(tn, xn)  # once per accepted step: indicators, completed step
+            z = self._indicators_here(tn)
             crossed = ((z0 > 0) & (z <= 0)) | ((z0 < 0) & (z >= 0))
             if crossed.any():
                 te = self._locate(solver.dense_output(), solver.t_old, tn, z0, crossed)
                 xe = solver.dense_output()(te)
                 self._set(te, xe)
                 return te, xe, True
-            if self._step_event(tn, xn):
+            if self._completed(tn):
                 return tn, xn, True
             z0 = z
         return solver.t, solver.y.copy(), False
 
     def _step_event(self, t: float, x: np.ndarray) -> bool:
         self._set(t, x)
+        return self._completed(t)
+
+    def _completed(self, t: float) -> bool:
+        """fmi2CompletedIntegratorStep at the time and states last set."""
         enter, terminate = self._call(t, "completedIntegratorStep")
         if terminate:
             self._terminate_requested = True
