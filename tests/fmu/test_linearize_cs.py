@@ -2,7 +2,7 @@
 
 Tolerances: the matrices equal the Model Exchange route's (directional derivatives) to
 1e-6 absolute (the measurement runs the FMU at rtol 1e-12 over steps of 1 ms, with
-Richardson extrapolation); the LQR gains designed on them agree to 1e-5 relative.
+Richardson extrapolation); the gains designed on them agree to 1e-5 relative.
 """
 
 import re
@@ -50,17 +50,17 @@ def test_cs_only_plant_linearises_as_the_model_exchange_route(plant_fmus, nonlin
 
 
 def test_gains_from_a_cs_only_plant_equal_the_model_exchange_gains(plant_fmus, nonlinear_cs):
-    """The follower's LQR gains agree to 1e-5 relative; the leader's pole placement
-    (Tits-Yang: a gain among many that place the poles) gives the same closed-loop poles
-    to 1e-6."""
+    """The leader's gain (the unique per-axis placement) and the follower's LQR gain agree
+    to 1e-5 relative; the closed-loop poles to 1e-6."""
     me = {k: linear_model_from_plant(plant_fmus["Nonlinear"], start={"m": m})
           for k, m in (("leader", 2.0), ("follower", 0.64))}
     cs = {k: linear_model_from_plant(nonlinear_cs, start={"m": m})
           for k, m in (("leader", 2.0), ("follower", 0.64))}
     lead_me, lead_cs = design_leader(me["leader"]), design_leader(cs["leader"])
-    poles = np.sort_complex(np.linalg.eigvals(lead_me.A_cl))
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(lead_cs.A_cl)), poles,
-                               rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(lead_cs.K, lead_me.K, rtol=1e-5,
+                               atol=1e-8 * np.abs(lead_me.K).max())
+    for pole in np.linalg.eigvals(lead_me.A_cl):
+        assert np.abs(np.linalg.eigvals(lead_cs.A_cl) - pole).min() < 1e-6, pole
     f_me = design_follower(me["follower"], lead_me)
     f_cs = design_follower(cs["follower"], lead_me)
     np.testing.assert_allclose(f_cs.K, f_me.K, rtol=1e-5, atol=1e-8 * np.abs(f_me.K).max())
