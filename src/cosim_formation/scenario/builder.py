@@ -80,6 +80,9 @@ class Flight:
     follower_designs : dict of str to FollowerDesign
     blocks : dict of str to Block
         The blocks by name.
+    ended : str or None
+        After a run: who ended it early (complete) and why, when a block did (an FMU
+        that asked to end the simulation).
 
     """
 
@@ -89,6 +92,7 @@ class Flight:
     leader_design: LeaderDesign
     follower_designs: dict[str, FollowerDesign]
     blocks: dict[str, Block] = field(default_factory=dict)
+    ended: str | None = None
 
     @property
     def recorded_ports(self) -> list[str]:
@@ -250,15 +254,16 @@ def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:
 
 
 def _plant(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle) -> Block:
-    from cosim_formation.fmu import PlantBlock  # fmpy is imported only when a plant is built
+    from cosim_formation.fmu.plant import plant_block  # fmpy is imported only when built
 
     x0, y0, z0 = vehicle.position
     start = {"m": vehicle.mass, "g": loaded.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
              **vehicle.parameters}
     try:
         # ports U (u1..u4) and X (the paper's state order); the plant interface is checked
-        return PlantBlock(f"{vehicle.name}__plant", loaded.plants[vehicle.name], vector=True,
-                          start=start, tolerance=vehicle.tolerance)
+        return plant_block(f"{vehicle.name}__plant", loaded.plants[vehicle.name], vector=True,
+                           start=start, tolerance=vehicle.tolerance,
+                           mapping=vehicle.mapping())
     except CosimError as exc:
         raise ScenarioError(f"{loaded.path}: vehicles[{i}].plant: {exc}") from exc
 
