@@ -150,7 +150,7 @@ def test_check_finite_names_the_signal():
 def test_check_finite_names_nan_and_minus_inf_without_warnings(bad):
     d = Diagram().add(Constant("ok", 1.0), Constant("bad", [2.0, bad]))
     master = Master(d, step=0.1, check_finite=True)
-    with pytest.raises(BlockFailedError, match=r"signal bad\.y is not finite"):
+    with pytest.raises(BlockFailedError, match=r"signal bad\.y\[1\] is not finite"):
         master.run(1.0)
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from cosim_formation.atomic import atomic_open
 from cosim_formation.errors import DiagramError
+from cosim_formation.master.observers import Observer
 
 #: rows per chunk when the number of rows is not known in advance
 CHUNK_ROWS = 4096
@@ -102,8 +103,11 @@ class Result:
         return path
 
 
-class Recorder:
-    """Keeps chosen output signals of a run in memory.
+class Recorder(Observer):
+    """Keeps chosen output signals of a run in memory; an observer of the master.
+
+    The master attaches it to its buffer (:meth:`attach`) and calls :meth:`step` every
+    ``every``-th step (never when it records nothing).
 
     Parameters
     ----------
@@ -187,6 +191,11 @@ class Recorder:
         self._gather = len(self._runs) > GATHER_RUNS
         self._new_chunk(self._chunk_rows)
 
+    @property
+    def period(self) -> int:  # type: ignore[override]
+        """Steps between two rows; 0 when nothing is recorded."""
+        return self.every if self.signals is None or self.signals else 0
+
     def _new_chunk(self, rows: int) -> None:
         chunk = np.empty((rows, self._index.size))
         if not self._rows:
@@ -198,8 +207,12 @@ class Recorder:
         self._row_bytes = 8 * self._index.size
         self._next_row = chunk.__array_interface__["data"][0]
 
-    def sample(self) -> None:
-        """Append one row: the recorded signals as they are now in the buffer."""
+    def sample(self, k: int = 0, t: float = 0.0) -> None:
+        """Append one row: the recorded signals as they are now in the buffer.
+
+        The observer hook :meth:`step` is this method; ``k`` and ``t`` are not used (a
+        row's time follows from its index).
+        """
         if self._rows_in_chunk == self._capacity:
             self._new_chunk(CHUNK_ROWS)
         if self._gather:
@@ -214,6 +227,8 @@ class Recorder:
         self._next_row = row + self._row_bytes
         self._rows_in_chunk += 1
         self._rows += 1
+
+    step = sample
 
     def result(self, *, complete: bool = True) -> Result:
         """Return the rows recorded so far as a :class:`Result`."""

@@ -7,9 +7,10 @@ looked up or copied per step). A run then follows the block protocol of
 :mod:`cosim_formation.master.block`:
 
 - time is t_k = t0 + k*h with a whole step count k, never a running sum;
-- at each t_k the blocks due at k write their outputs in feedthrough order, the recorder
-  samples, then every stateful block due at k advances to t_k + p*h with its inputs held at
-  t_k (Jacobi: no update writes a signal, so FMUs and Python blocks all see t_k values);
+- at each t_k the blocks due at k write their outputs in feedthrough order, the observers
+  due at k look at them (:mod:`cosim_formation.master.observers`; the recorder last), then
+  every stateful block due at k advances to t_k + p*h with its inputs held at t_k (Jacobi:
+  no update writes a signal, so FMUs and Python blocks all see t_k values);
 - a block of period p is due at the steps k with k % p == 0 and holds its outputs between;
 - every block that was started is terminated, also after an error; a failure raises
   :class:`~cosim_formation.errors.SimulationError` naming the block, the phase and the time,
@@ -22,14 +23,14 @@ L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Sequence
 
 import numpy as np
-from scipy.linalg.blas import ddot
 
 from cosim_formation.errors import DiagramError, SimulationError
 from cosim_formation.master.block import Block
 from cosim_formation.master.diagram import Diagram, Endpoint
+from cosim_formation.master.observers import FiniteCheck, Observer
 from cosim_formation.master.recorder import Recorder, Result
 
 #: largest hyper-period (lcm of the block periods, in base steps) the schedule accepts
@@ -48,9 +49,14 @@ class Master:
     step : float
         Base (macro) step h, s; a block of period p runs every p*h.
     recorder : Recorder, optional
-        What to record; by default every output at every step.
+        What to record; by default every output at every step. It is an observer, called
+        after the others (a row an observer refuses is not recorded); the run's result is
+        its rows.
+    observers : sequence of Observer
+        Watch the run (:mod:`cosim_formation.master.observers`), called in this order.
     check_finite : bool
-        After each output phase, stop the run when a signal is NaN or infinite.
+        Shorthand for one :class:`~cosim_formation.master.observers.FiniteCheck` before
+        the given observers: stop the run when a signal is NaN or infinite.
 
     """
 
@@ -60,6 +66,7 @@ class Master:
         *,
         step: float,
         recorder: Recorder | None = None,
+        observers: Sequence[Observer] = (),
         check_finite: bool = False,
     ) -> None:
         h = float(step)
@@ -71,9 +78,9 @@ class Master:
         self.wiring = diagram.check()
         self.blocks: tuple[Block, ...] = self.wiring.blocks
         self.recorder = Recorder() if recorder is None else recorder
-        self.check_finite = check_finite
+        self.observers: tuple[Observer, ...] = (
+            *((FiniteCheck(),) if check_finite else ()), *observers, self.recorder)
         self.buffer, self.slots = self._bind()
-        self._finite = np.empty(self.buffer.shape, dtype=bool)
         self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
         self._hyperperiod()
 
@@ -167,6 +174,8 @@ class Master:
                         expected_rows=n // every + 1, default=self.output_names)
         self.buffer.fill(np.nan)
         started: list[Block] = []
+        watching: list[Observer] = []
+        self._reached = (0, t0)
         try:
             for block in self.blocks:
                 started.append(block)
@@ -175,20 +184,29 @@ class Master:
                 except Exception as exc:
                     raise _failure(block, "initialize", t0, 0, exc, recorder) from exc
             self._outs, self._upds, self._out_owner, self._upd_owner = self._schedule()
+            for observer in self.observers:
+                watching.append(observer)
+                try:
+                    observer.start(self, t0, n)
+                except Exception as exc:
+                    raise _failure(None, "observe", t0, 0, exc, recorder) from exc
             self._loop(t0, n, recorder)
         except BaseException as exc:
+            _stop_observers(watching, self._reached, exc)
             _terminate(started, exc)
             raise
+        problems = _stop_observers(watching, self._reached, None)
         _terminate(started, None)
+        if problems:
+            raise SimulationError("; ".join(problems))
         return recorder.result()
 
     def _loop(self, t0: float, n: int, recorder: Recorder) -> None:
         h = self.step
-        every = recorder.every if recorder.signals is None or recorder.signals else 0
-        sample: Callable[[], None] = recorder.sample
+        each = [o.step for o in self.observers if o.period == 1]
+        some = [(o.step, o.period) for o in self.observers if o.period > 1]
         outs, upds = self._outs, self._upds
         period = len(outs)
-        check = self._check_finite if self.check_finite else None
         k = 0
         t = t0
         phase = "output"
@@ -200,19 +218,22 @@ class Master:
                 phase = "output"
                 for f in outs[r]:
                     f(t)
-                if check is not None:
-                    phase = "check"
-                    check()
-                if every and k % every == 0:
-                    sample()
+                phase = "observe"
+                for f in each:
+                    f(k, t)
+                for f, every in some:
+                    if k % every == 0:
+                        f(k, t)
                 if k == n:
                     break
                 phase = "update"
                 for f, hh in upds[r]:
                     f(t, hh)
         except Exception as exc:
+            self._reached = (k, t)
             block = self._culprit(k % period, phase, f)
             raise _failure(block, phase, t, k, exc, recorder) from exc
+        self._reached = (k, t)
 
     def _culprit(self, r: int, phase: str, fn: object) -> Block | None:
         """Find the block that owns the call ``fn`` that raised."""
@@ -226,24 +247,6 @@ class Master:
             if call is fn:
                 return owner
         return None
-
-    def _check_finite(self) -> None:
-        # The sum of squares is finite exactly when every signal is finite, unless a finite
-        # signal above ~1e154 overflows it: only then is the element-wise test needed. BLAS
-        # ddot sets no numpy error state, so NaN, inf and overflow raise no RuntimeWarning.
-        buffer = self.buffer
-        if math.isfinite(ddot(buffer, buffer)):
-            return
-        finite = self._finite
-        np.isfinite(buffer, out=finite)
-        if finite.all():
-            return
-        bad = np.flatnonzero(~finite)
-        names = [name for name, (off, shape) in self.slots.items()
-                 if off <= bad[0] < off + int(np.prod(shape, dtype=int))]
-        raise SimulationError(
-            f"signal {names[0]} is not finite ({self.buffer[bad[0]]!r})"
-        )
 
 
 class BlockFailedError(SimulationError):
@@ -285,6 +288,21 @@ def _failure(
         f"the result recorded so far ({len(result)} rows, {last}) is in this error's .result",
         result=result, block=None if block is None else block.name, phase=phase, time=t, step=k,
     )
+
+
+def _stop_observers(watching: list[Observer], reached: tuple[int, float],
+                    running: BaseException | None) -> list[str]:
+    """Call every started observer's ``stop``; return (and note on ``running``) failures."""
+    k, t = reached
+    problems = []
+    for observer in watching:
+        try:
+            observer.stop(k, t, running)
+        except Exception as exc:  # keep stopping the others
+            problems.append(f"observer {type(observer).__name__} failed in stop(): {exc}")
+            if running is not None:
+                running.add_note(problems[-1])
+    return problems
 
 
 def _terminate(started: list[Block], running: BaseException | None) -> None:

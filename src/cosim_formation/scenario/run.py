@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 
 from cosim_formation.errors import SimulationError
-from cosim_formation.master import Block, Master, Recorder, Result
+from cosim_formation.master import Master, Recorder, Result
+from cosim_formation.master.observers import FiniteCheck, Observer, ProgressBar
 from cosim_formation.report.figures import write_figures
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import summarize
@@ -37,26 +38,6 @@ from cosim_formation.scenario.loader import LoadedScenario
 
 TIMESERIES = "timeseries.csv"
 SUMMARY = "summary.json"
-
-
-class ProgressBlock(Block):
-    """An observer with no ports: moves a progress bar every ``period`` steps."""
-
-    def __init__(self, name: str, *, bar: Any, step: float, period: int) -> None:
-        super().__init__(name, period=period)
-        self.bar = bar
-        self.h = step
-        self.done = 0
-
-    def initialize(self, t0: float) -> None:
-        """Start at zero."""
-        self.done = 0
-
-    def output(self, t: float) -> None:
-        """Move the bar to the current step."""
-        k = round((t - self.t0) / self.h)
-        self.bar.update(k - self.done)
-        self.done = k
 
 
 @dataclass(frozen=True)
@@ -130,15 +111,14 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
     sc = loaded.scenario
     flight = build(loaded)
     h, stop = sc.simulation.step, sc.simulation.stop_time
-    bar = None
+    observers: list[Observer] = [FiniteCheck()]
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=sc.steps, unit="step", desc=loaded.path.stem, leave=False)
-        period = max(1, sc.steps // 200)
-        flight.diagram.add(ProgressBlock("progress", bar=bar, step=h, period=period))
+        observers.append(ProgressBar(bar, period=max(1, sc.steps // 200)))
     recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
-    master = Master(flight.diagram, step=h, recorder=recorder, check_finite=True)
+    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers)
     error = None
     start = time.perf_counter()
     try:
@@ -148,8 +128,6 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
         error = str(exc)
     finally:
         wall = time.perf_counter() - start
-        if bar is not None:
-            bar.close()
     roles = {v.name: v.role for v in sc.vehicles}
     return _record(result, flight, roles), flight, wall, error
 
