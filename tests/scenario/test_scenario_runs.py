@@ -119,9 +119,10 @@ def test_a_run_that_fails_part_way_keeps_its_results_marked_incomplete(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] is False
     assert summary["error"]
-    assert 0.5 <= summary["time_reached"] < 2.0
+    assert 0.45 <= summary["time_reached"] < 2.0
+    assert "follower2.u1 = 1e+308" in summary["error"]  # the flight envelope stopped it
     rows = (out / "timeseries.csv").read_text().splitlines()
-    assert 50 < len(rows) - 1 < 200
+    assert 45 <= len(rows) - 1 < 200
     assert (out / "positions.png").exists()
 
 

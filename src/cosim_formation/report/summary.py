@@ -88,7 +88,8 @@ def min_distance(record: FlightRecord) -> dict[str, Any] | None:
 
 def summarize(record: FlightRecord, *, settle_time: float, channel: dict[str, Any] | None,
               wall_time: float, complete: bool, error: str | None = None,
-              scenario: str = "", stop_time: float | None = None) -> dict[str, Any]:
+              scenario: str = "", stop_time: float | None = None,
+              steps: int | None = None) -> dict[str, Any]:
     """Build the summary of a run (JSON-ready).
 
     Parameters
@@ -109,6 +110,9 @@ def summarize(record: FlightRecord, *, settle_time: float, channel: dict[str, An
         Path of the scenario file.
     stop_time : float, optional
         The scenario's stop time, s.
+    steps : int, optional
+        Steps flown (``steps``); the recorded rows less one when omitted. The number of
+        recorded rows is ``recorded_rows``.
 
     Returns
     -------
@@ -122,7 +126,8 @@ def summarize(record: FlightRecord, *, settle_time: float, channel: dict[str, An
         "error": error,
         "stop_time": stop_time,
         "time_reached": _round(float(record.time[-1])) if len(record) else None,
-        "steps": max(len(record) - 1, 0),
+        "steps": max(len(record) - 1, 0) if steps is None else int(steps),
+        "recorded_rows": len(record),
         "wall_time": _round(wall_time),
         "real_time_factor": _round(simulated / wall_time) if wall_time > 0 else None,
         "settle_time": settle_time,
@@ -131,3 +136,15 @@ def summarize(record: FlightRecord, *, settle_time: float, channel: dict[str, An
         "min_distance": min_distance(record),
         "links": channel,
     }
+
+
+def missing_metrics(summary: dict[str, Any]) -> list[str]:
+    """The follower metrics of ``summary`` that are None (not finite), as ``follower.key``."""
+    missing = []
+    for follower, metrics in summary["followers"].items():
+        for key in ("rms_after_settle", "max_after_settle", "final_error_norm"):
+            if metrics[key] is None:
+                missing.append(f"{follower}.{key}")
+        missing += [f"{follower}.final_error[{i}]"
+                    for i, v in enumerate(metrics["final_error"]) if v is None]
+    return missing

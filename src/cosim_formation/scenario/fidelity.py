@@ -144,7 +144,7 @@ def compare(outcomes: Mapping[str, Outcome], cases: Mapping[str, LoadedScenario]
     for a, b in itertools.combinations(outcomes, 2):
         pairs[f"{b} - {a}"] = difference(outcomes[a].record, outcomes[b].record)
     return {"scenario": str(first.path), "design": first.scenario.design.method,
-            "settle_time": first.scenario.report.settle_time,
+            "settle_time": first.scenario.settle_time,
             "reference": REFERENCE if REFERENCE in outcomes else next(iter(outcomes)),
             "plants": plants, "differences": pairs}
 

@@ -28,12 +28,13 @@ import numpy as np
 
 from cosim_formation.errors import SimulationError
 from cosim_formation.master import Master, Recorder, Result
-from cosim_formation.master.observers import FiniteCheck, Observer, ProgressBar
+from cosim_formation.master.observers import Observer, ProgressBar, WallTimeBudget
 from cosim_formation.report.figures import write_figures
 from cosim_formation.report.record import FlightRecord
-from cosim_formation.report.summary import summarize
+from cosim_formation.report.summary import missing_metrics, summarize
 from cosim_formation.scenario import schema
 from cosim_formation.scenario.builder import Flight, build
+from cosim_formation.scenario.envelope import FlightEnvelope
 from cosim_formation.scenario.loader import LoadedScenario
 
 TIMESERIES = "timeseries.csv"
@@ -86,9 +87,44 @@ def _record(result: Result, flight: Flight, roles: dict[str, str]) -> FlightReco
     return FlightRecord(time=result.time, roles=roles, signals=signals)
 
 
-def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord, Flight,
-                                                                     float, str | None]:
-    """Build and run a scenario.
+@dataclass(frozen=True)
+class Flown:
+    """One flight of a scenario (see :func:`fly_run`).
+
+    Attributes
+    ----------
+    record : FlightRecord
+        The recorded signals (up to the failure for an incomplete run).
+    flight : Flight
+        The built diagram (its channel holds the link counters).
+    wall_time : float
+        Seconds the stepping took.
+    error : str or None
+        None for a complete run, else why it stopped.
+    steps : int
+        Steps flown (the step of the failure for an incomplete run).
+
+    """
+
+    record: FlightRecord
+    flight: Flight
+    wall_time: float
+    error: str | None
+    steps: int
+
+
+def observers_for(loaded: LoadedScenario, flight: Flight) -> list[Observer]:
+    """The flight envelope, and the wall-time budget when ``[simulation] wall_time`` is set."""
+    sim = loaded.scenario.simulation
+    observers: list[Observer] = [FlightEnvelope(
+        sim.envelope, flight.signals, [v.name for v in loaded.scenario.vehicles])]
+    if sim.wall_time is not None:
+        observers.append(WallTimeBudget(sim.wall_time))
+    return observers
+
+
+def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
+    """Build and run a scenario inside its flight envelope.
 
     Parameters
     ----------
@@ -99,19 +135,13 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
 
     Returns
     -------
-    record : FlightRecord
-    flight : Flight
-        The built diagram (its channel holds the link counters).
-    wall_time : float
-        Seconds the run took.
-    error : str or None
-        None for a complete run, else why it stopped.
+    Flown
 
     """
     sc = loaded.scenario
     flight = build(loaded)
     h, stop = sc.simulation.step, sc.simulation.stop_time
-    observers: list[Observer] = [FiniteCheck()]
+    observers = observers_for(loaded, flight)
     if progress:
         from tqdm import tqdm
 
@@ -120,16 +150,41 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
     recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
     master = Master(flight.diagram, step=h, recorder=recorder, observers=observers)
     error = None
+    steps = sc.steps
     start = time.perf_counter()
     try:
         result = master.run(stop)
     except SimulationError as exc:
         result = getattr(exc, "result", None) or master.recorder.result(complete=False)
         error = str(exc)
+        steps = int(getattr(exc, "step", 0))
     finally:
         wall = time.perf_counter() - start
     roles = {v.name: v.role for v in sc.vehicles}
-    return _record(result, flight, roles), flight, wall, error
+    return Flown(record=_record(result, flight, roles), flight=flight, wall_time=wall,
+                 error=error, steps=steps)
+
+
+def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord, Flight,
+                                                                     float, str | None]:
+    """:func:`fly_run` as a tuple ``(record, flight, wall_time, error)``."""
+    flown = fly_run(loaded, progress=progress)
+    return flown.record, flown.flight, flown.wall_time, flown.error
+
+
+def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
+    """The summary of a flight; a run with a metric that is not finite is not complete."""
+    sc = loaded.scenario
+    flight = flown.flight
+    summary = summarize(
+        flown.record, settle_time=sc.settle_time,
+        channel=None if flight.channel is None else flight.channel.statistics(),
+        wall_time=flown.wall_time, complete=flown.error is None, error=flown.error,
+        scenario=str(loaded.path), stop_time=sc.simulation.stop_time, steps=flown.steps)
+    missing = missing_metrics(summary) if summary["complete"] else []
+    if missing:
+        summary.update(complete=False, error=f"metrics that are not finite: {missing}")
+    return summary
 
 
 def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path:
@@ -162,13 +217,10 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         are written all the same.
 
     """
-    record, flight, wall, error = fly(loaded, progress=progress)
-    sc = loaded.scenario
-    summary = summarize(
-        record, settle_time=sc.report.settle_time,
-        channel=None if flight.channel is None else flight.channel.statistics(),
-        wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
-        stop_time=sc.simulation.stop_time)
+    flown = fly_run(loaded, progress=progress)
+    record = flown.record
+    summary = summary_of(loaded, flown)
+    error = summary["error"] if not summary["complete"] else None
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)

@@ -29,6 +29,8 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
   are computed from the recorded rows, so a decimated run's RMS, maximum and final error
   are those of its samples, and its last row is the last recorded step);
+  ``envelope`` (``[simulation.envelope]``: ``position`` m, ``speed`` m/s, ``attitude`` rad,
+  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -44,6 +46,13 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 MAX_STEPS = 10_000_000
 #: relative tolerance of "a whole number of steps"
 WHOLE_STEPS = 1e-9
+#: smallest base step, s, and largest time (stop time, delays, windows, starts), s
+MIN_STEP = 1e-6
+MAX_TIME = 1e7
+#: the flight envelope's bounds when [simulation.envelope] leaves them out
+DEFAULT_ENVELOPE = {"position": 1e4, "speed": 1e3, "attitude": 2 * math.pi, "inputs": 1e4}
+#: the formation-error statistics start here when [report] settle_time is left out, s
+DEFAULT_SETTLE_TIME = 20.0
 
 Name = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*$", max_length=40)]
 Number = float
@@ -246,20 +255,40 @@ class Design(_Table):
     follower_mass: Positive | None = None
 
 
-class Simulation(_Table):
-    """Fixed step, stop time, seed of the random generators, signals to write."""
+class Envelope(_Table):
+    """Bounds on every vehicle (see :mod:`cosim_formation.scenario.envelope`).
 
-    step: Positive = 0.01
-    stop_time: Positive
+    ``position``: |x|, |y|, |z| in m; ``speed``: |vx|, |vy|, |vz| in m/s; ``attitude``:
+    |psi|, |theta|, |phi| in rad; ``inputs``: |u1| in N and |u2|, |u3|, |u4| in rad/s^2.
+    """
+
+    position: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["position"]
+    speed: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["speed"]
+    attitude: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["attitude"]
+    inputs: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["inputs"]
+
+
+class Simulation(_Table):
+    """Fixed step, stop time, seed of the random generators, signals to write, limits."""
+
+    step: Annotated[float, Field(ge=MIN_STEP, le=MAX_TIME)] = 0.01
+    stop_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)]
     seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
     record: list[str] | None = None
-    record_every: Annotated[int, Field(ge=1)] = 1
+    record_every: Annotated[int, Field(ge=1, le=MAX_STEPS)] = 1
+    envelope: Envelope = Field(default_factory=Envelope)
+    wall_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)] | None = None
 
 
 class Report(_Table):
-    """Options of the summary."""
+    """Options of the summary.
 
-    settle_time: NonNegative = 20.0
+    ``settle_time`` (s): the formation-error statistics start there; when left out, at
+    20 s or at the last recorded step of a shorter run; given, it must not be later than
+    the last recorded step (so that a complete run has every statistic).
+    """
+
+    settle_time: Annotated[float, Field(ge=0.0, le=MAX_TIME)] | None = None
 
 
 class Scenario(_Table):
@@ -291,6 +320,19 @@ class Scenario(_Table):
     def steps(self) -> int:
         """Number of steps of the run."""
         return round(self.simulation.stop_time / self.simulation.step)
+
+    @property
+    def last_recorded_time(self) -> float:
+        """Time of the last recorded step, s."""
+        every = self.simulation.record_every
+        return (self.steps // every) * every * self.simulation.step
+
+    @property
+    def settle_time(self) -> float:
+        """Start of the formation-error statistics, s (see :class:`Report`)."""
+        if self.report.settle_time is not None:
+            return self.report.settle_time
+        return min(DEFAULT_SETTLE_TIME, self.last_recorded_time)
 
     def vehicle(self, name: str) -> Vehicle:
         """The vehicle called ``name``."""
@@ -392,8 +434,19 @@ class Scenario(_Table):
                 f"simulation.stop_time: {sim.stop_time} s is not a whole number of steps "
                 f"of {sim.step} s (allowed: a multiple of simulation.step, e.g. "
                 f"{max(1, round(span)) * sim.step:.10g} s)")
+        elif round(span) < 1:
+            problems.append(f"simulation.stop_time: {sim.stop_time} s is shorter than one "
+                            f"step of {sim.step} s (allowed: at least {sim.step} s)")
         elif span > MAX_STEPS:
             problems.append(f"simulation.stop_time: {round(span)} steps; at most {MAX_STEPS}")
+        elif sim.record_every > round(span):
+            problems.append(f"simulation.record_every: {sim.record_every} is more than the "
+                            f"{round(span)} steps of the run (allowed: 1 to {round(span)})")
+        elif self.report.settle_time is not None and \
+                self.report.settle_time > self.last_recorded_time + WHOLE_STEPS:
+            problems.append(f"report.settle_time: {self.report.settle_time} s is after the "
+                            f"last recorded step (allowed: 0 to {self.last_recorded_time:.10g}"
+                            " s)")
         for i, link in enumerate(self.links):
             for key in ("delay_states", "delay_outputs"):
                 if getattr(link, key) > sim.stop_time:

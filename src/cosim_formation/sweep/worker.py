@@ -26,9 +26,8 @@ from typing import Any
 import numpy as np
 
 from cosim_formation.errors import CosimError, ScenarioError
-from cosim_formation.report.summary import summarize
 from cosim_formation.scenario.loader import scenario_from_data
-from cosim_formation.scenario.run import fly
+from cosim_formation.scenario.run import fly_run, summary_of
 from cosim_formation.sweep.sampling import RunSpec
 
 
@@ -96,17 +95,13 @@ def execute_run(run: RunSpec, *, base: Path, fmu_dirs: list[Path] | None = None
     try:
         loaded = scenario_from_data(run.scenario, path=base, source=f"run {run.index}",
                                     fmu_dirs=fmu_dirs)
-        flight_record, flight, wall, error = fly(loaded)
-        sc = loaded.scenario
+        flown = fly_run(loaded)
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged run overflows
-            summary = summarize(
-                flight_record, settle_time=sc.report.settle_time,
-                channel=None if flight.channel is None else flight.channel.statistics(),
-                wall_time=wall, complete=error is None, error=error, scenario=str(base),
-                stop_time=sc.simulation.stop_time)
+            summary = summary_of(loaded, flown)
+        summary["scenario"] = str(base)
         record["metrics"] = metrics(summary)
-        if error is not None:
-            record.update(status="failed", error=error)
+        if not summary["complete"]:
+            record.update(status="failed", error=summary["error"])
     except ScenarioError as exc:
         record.update(status="invalid", error=str(exc))
     except CosimError as exc:
