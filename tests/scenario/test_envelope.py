@@ -28,7 +28,7 @@ def test_a_light_follower_on_a_heavy_design_leaves_the_envelope(linear_fmu, writ
     data = base_scenario(linear_fmu, stop_time=60.0)
     data["vehicles"][1]["mass"] = 0.001  # 1 g flown with the 0.64 kg design
     data["design"] = {"follower_mass": 0.64}
-    code, err, summary = _run(write, data, tmp_path, capsys)
+    code, _, summary = _run(write, data, tmp_path, capsys)
     assert code == 1 and summary["complete"] is False
     assert "follower1." in summary["error"] and "outside the flight envelope" in summary["error"]
     assert "simulation.envelope." in summary["error"] and "at t = " in summary["error"]
@@ -40,7 +40,7 @@ def test_a_huge_step_command_fails_instead_of_null_metrics(linear_fmu, write, tm
                                                            capsys):
     data = base_scenario(linear_fmu, stop_time=2.0)
     data["command"]["x"] = [{"kind": "step", "value": 1e300, "start": 0.5}]
-    code, err, summary = _run(write, data, tmp_path, capsys)
+    code, _, summary = _run(write, data, tmp_path, capsys)
     assert code == 1 and summary["complete"] is False
     assert "outside the flight envelope" in summary["error"] or "not finite" in \
         summary["error"]
@@ -71,19 +71,19 @@ def test_the_run_stops_at_the_first_step_outside_a_stated_bound(linear_fmu, writ
 def test_a_wall_time_budget_stops_the_run(linear_fmu, write, tmp_path, capsys):
     data = base_scenario(linear_fmu, stop_time=2.0)
     data["simulation"]["wall_time"] = 1e-6
-    code, err, summary = _run(write, data, tmp_path, capsys)
+    code, _, summary = _run(write, data, tmp_path, capsys)
     assert code == 1 and "wall-time budget of 1e-06 s is spent" in summary["error"]
 
 
 def test_the_defaults_are_the_stated_ones():
-    assert DEFAULT_ENVELOPE == {"position": 1e4, "speed": 1e3, "attitude": 2 * math.pi,
-                                "inputs": 1e4}
+    assert {"position": 1e4, "speed": 1e3, "attitude": 2 * math.pi,
+                                "inputs": 1e4} == DEFAULT_ENVELOPE
 
 
 def test_a_short_complete_run_has_every_metric(linear_fmu, write, tmp_path, capsys):
     data = base_scenario(linear_fmu, stop_time=1.0)  # shorter than the default 20 s settle
     data["simulation"]["record_every"] = 3
-    code, err, summary = _run(write, data, tmp_path, capsys)
+    code, _, summary = _run(write, data, tmp_path, capsys)
     assert code == 0 and summary["complete"]
     assert summary["settle_time"] == pytest.approx(0.99)
     for metrics in summary["followers"].values():
