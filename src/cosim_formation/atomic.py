@@ -1,20 +1,50 @@
-"""Files written whole or not at all.
+"""Files and folders written whole or not at all.
 
 A file is written to a temporary name in its target's folder and moved into place with
 :func:`os.replace` only once it is complete, so a reader never sees half of it and a
 failure leaves the previous file (if any) as it was. The file gets the permissions a
 plain ``open(path, "w")`` would give (0666 less the umask), not the 0600 of a temporary
 file.
+
+A results folder is written whole (:func:`staged_folder`): every file goes into a staging
+folder ``.NAME.stage-PID-XXXX`` beside it, which is then exchanged with the old folder in
+one ``renameat2(RENAME_EXCHANGE)`` call (Linux 3.15+, on file systems that support it), so
+a reader sees the old folder or the new one, never a mix. Where the kernel or the file
+system refuses the exchange, the old folder is first renamed aside and the new one renamed
+into place: between these two renames the folder is missing (never mixed). While a folder
+is written, ``.NAME.lock`` beside it is locked (``flock``; the kernel releases it when the
+process dies, also on SIGKILL): a second writer is refused, and the next writer removes the
+staging folders a killed run left behind.
+
+:func:`check_output` checks an output location before any work starts.
 """
 
 from __future__ import annotations
 
+import ctypes
+import errno
+import fcntl
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
+
+from cosim_formation.errors import OutputError
+
+#: the file that marks a folder as written by this package (a folder without it that is
+#: not empty is never replaced)
+MARKER = ".cosim-formation"
+#: a non-empty folder holding one of these is a results folder of this package (the files
+#: of the versions before the marker)
+OURS = (MARKER, "summary.json", "analysis.json")
+#: renameat2 flag: exchange the two paths atomically
+RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+#: the lock files this process holds (a nested writer of the same output does not lock again)
+_HELD: set[Path] = set()
 
 
 def _default_mode() -> int:
@@ -76,3 +106,205 @@ def write_text_atomically(path: str | os.PathLike[str], text: str) -> Path:
     with atomic_open(path, "w", encoding="utf-8") as stream:
         stream.write(text)
     return Path(path)
+
+
+# --- output locations -----------------------------------------------------------------------
+def check_output(path: str | os.PathLike[str], *, folder: bool) -> Path:
+    """Check that ``path`` can be written, before any work starts.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The output folder (``folder`` True) or file.
+    folder : bool
+        Whether ``path`` is a folder that :func:`staged_folder` will replace.
+
+    Returns
+    -------
+    Path
+        ``path``, absolute.
+
+    Raises
+    ------
+    OutputError
+        ``path`` is of the wrong kind, a parent is a file, the nearest existing folder is
+        not writable or on a read-only file system, or a folder to replace holds files
+        this package did not write.
+
+    """
+    target = Path(os.path.abspath(path))
+    if target.exists() or target.is_symlink():
+        if folder and not target.is_dir():
+            raise OutputError(f"{path}: is a file, not a folder (give a folder to write)")
+        if not folder and target.is_dir():
+            raise OutputError(f"{path}: is a folder (give a file name to write)")
+        if folder and any(target.iterdir()) and not any(
+                (target / name).exists() for name in OURS):
+            raise OutputError(
+                f"{path}: the folder holds files this command did not write (no {MARKER}); "
+                "it is replaced whole, so give a new or empty folder")
+    parent = target.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputError(f"{path}: {parent} is a file, not a folder")
+    _writable(parent, path)
+    return target
+
+
+def _writable(folder: Path, path: object) -> None:
+    try:
+        readonly = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
+    except OSError:
+        readonly = False
+    if readonly:
+        raise OutputError(f"{path}: {folder} is on a read-only file system")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"{path}: no permission to write in {folder}")
+
+
+# --- locks ----------------------------------------------------------------------------------
+def lock_path(path: str | os.PathLike[str]) -> Path:
+    """The lock file of an output ``path``: ``.NAME.lock`` beside it."""
+    target = Path(os.path.abspath(path))
+    return target.parent / f".{target.name}.lock"
+
+
+@contextmanager
+def output_lock(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Hold the lock of ``path`` (see :func:`lock_path`) for the block.
+
+    Taken again inside the block by the same process, it is not locked twice.
+
+    Raises
+    ------
+    OutputError
+        Another process holds it (its pid, when it wrote one, is named).
+
+    """
+    lock = lock_path(path)
+    if lock in _HELD:
+        yield lock
+        return
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+            raise OutputError(
+                f"{path}: another run is writing it (lock {lock} held"
+                f"{f' by pid {holder}' if holder else ''}); wait for it or choose another "
+                "output") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        _HELD.add(lock)
+        try:
+            yield lock
+        finally:
+            _HELD.discard(lock)
+            os.ftruncate(fd, 0)
+            lock.unlink(missing_ok=True)  # only while holding it: no one else can be in
+    finally:
+        os.close(fd)
+
+
+def remove_stale_stages(out: Path) -> list[Path]:
+    """Remove the staging folders of ``out`` left by killed runs (call with the lock held)."""
+    removed = []
+    for pattern in (f".{out.name}.stage-*", f".{out.name}.*.tmp", f".{out.name}.old-*"):
+        for stale in out.parent.glob(pattern):
+            if stale.is_dir() and not stale.is_symlink():
+                shutil.rmtree(stale, ignore_errors=True)
+                removed.append(stale)
+    return removed
+
+
+# --- folders --------------------------------------------------------------------------------
+def _renameat2() -> object | None:
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        function = libc.renameat2
+    except (OSError, AttributeError):
+        return None
+    function.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                         ctypes.c_uint]
+    function.restype = ctypes.c_int
+    return function
+
+
+def exchange(new: Path, old: Path, *, atomic: bool = True) -> bool:
+    """Put folder ``new`` at ``old``; afterwards ``new`` holds the old folder, if any.
+
+    Parameters
+    ----------
+    new, old : Path
+        Two paths in the same folder; ``new`` exists.
+    atomic : bool
+        Try ``renameat2(RENAME_EXCHANGE)`` first (False: the two renames only, for tests).
+
+    Returns
+    -------
+    bool
+        True when the exchange was one atomic call; False when the fallback (rename the
+        old folder aside, then the new one into place) or a plain rename was used.
+
+    """
+    if not os.path.lexists(old):
+        os.rename(new, old)
+        return True
+    function = _renameat2() if atomic else None
+    if function is not None:
+        result = function(_AT_FDCWD, os.fsencode(new), _AT_FDCWD, os.fsencode(old),
+                          RENAME_EXCHANGE)
+        if result == 0:
+            return True
+        code = ctypes.get_errno()
+        if code not in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP):
+            raise OSError(code, os.strerror(code), str(old))
+    aside = old.parent / f".{old.name}.old-{os.getpid()}"
+    os.rename(old, aside)  # from here until the next rename, `old` is missing
+    os.rename(new, old)
+    os.rename(aside, new)
+    return False
+
+
+@contextmanager
+def staged_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield an empty staging folder; when the block succeeds it replaces ``path`` whole.
+
+    The lock of ``path`` is held throughout; stale staging folders of killed runs are
+    removed first. When the block raises, the staging folder is removed and ``path`` is
+    left as it was.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The output folder (checked with :func:`check_output`).
+
+    Yields
+    ------
+    Path
+        The staging folder, to fill.
+
+    """
+    out = check_output(path, folder=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with output_lock(out):
+        remove_stale_stages(out)
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.stage-{os.getpid()}-",
+                                      dir=out.parent))
+        try:
+            os.chmod(stage, 0o777 & ~_umask())
+            yield stage
+            (stage / MARKER).write_text("written by cosim-formation\n", encoding="utf-8")
+            exchange(stage, out)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
+
+
+def _umask() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return umask

@@ -5,20 +5,71 @@ A sub-command module offers ``add_arguments(parser)`` and ``run(args) -> int``. 
 imported only when its command runs, so a slow import (casadi, fmpy) costs nothing to
 the other commands.
 
-User errors (:class:`~cosim_formation.errors.CosimError`) print one clear message on
-stderr and exit with status 2; a run that fails part way
-(:class:`~cosim_formation.errors.SimulationError`) exits with status 1. No traceback.
+Exit status, the same for every command, and never a traceback:
+
+- 0: done;
+- 1: a run failed part way (:class:`~cosim_formation.errors.SimulationError`): what it
+  recorded up to the failure is written, marked incomplete;
+- 2: an input or environment problem (:class:`~cosim_formation.errors.CosimError`, a file
+  system error, a file that cannot be decoded, a wrong option): one message on stderr,
+  nothing written;
+- 130: interrupted (SIGINT, SIGTERM, SIGHUP, or SIGPIPE / a closed pipe on the output, as
+  in ``... | head``): the previous results are left as they were.
+
+The signal handlers are installed when this module is imported, before any other module of
+the package (numpy, fmpy, matplotlib load later, inside :func:`main`).
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
+import os
+import signal
 import sys
-from collections.abc import Sequence
 
-from cosim_formation import __version__
-from cosim_formation.errors import CosimError, SimulationError
+
+class Interrupted(BaseException):
+    """SIGTERM, SIGHUP or SIGPIPE arrived (SIGINT raises KeyboardInterrupt)."""
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def install_signal_handlers() -> None:
+    """SIGINT raises KeyboardInterrupt; SIGTERM, SIGHUP and SIGPIPE raise Interrupted."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    for name in ("SIGTERM", "SIGHUP", "SIGPIPE"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _interrupt)
+
+
+def _entry_point() -> bool:
+    return __name__ == "__main__" or sys.argv[0].endswith(("/cosim-formation",
+                                                           "cosim-formation"))
+
+
+if _entry_point():  # as a command, not when imported by a program or a test
+    install_signal_handlers()
+
+try:  # a signal while these load: leave quietly as well
+    import argparse
+    import contextlib
+    import errno
+    import importlib
+    from collections.abc import Sequence
+
+    from cosim_formation import __version__
+    from cosim_formation.errors import CosimError, SimulationError
+except (KeyboardInterrupt, Interrupted):
+    if not _entry_point():
+        raise
+    os.write(2, b"cosim-formation: interrupted while starting\n")
+    os._exit(130)
+
+#: exit statuses
+EXIT_DONE, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: the marker of an error the package did not expect (a bug; still no traceback)
+UNEXPECTED = "unexpected error"
 
 #: command name -> (module that implements it, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -69,28 +120,88 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 on success, 2 on a user error, 1 on a failed run.
+        Exit status: 0 done, 1 a run failed part way, 2 an input or environment problem,
+        130 interrupted (see the module docstring). Wrong options, ``--help`` and
+        ``--version`` raise argparse's SystemExit (status 2 or 0).
 
     """
-    parser, subparsers = _parser()
-    args_list = list(sys.argv[1:] if argv is None else argv)
-    # Parse the command name first, then let its module add its own arguments.
-    known, _ = parser.parse_known_args(args_list[:1] if args_list else args_list)
-    module = importlib.import_module(known._module)
-    module.add_arguments(subparsers[known.command])
-    args = parser.parse_args(args_list)
+    name = "cosim-formation"
     try:
+        parser, subparsers = _parser()
+        args_list = list(sys.argv[1:] if argv is None else argv)
+        # Parse the command name first, then let its module add its own arguments.
+        known, _ = parser.parse_known_args(args_list[:1] if args_list else args_list)
+        name = f"cosim-formation {known.command}"
+        module = importlib.import_module(known._module)
+        module.add_arguments(subparsers[known.command])
+        args = parser.parse_args(args_list)
         return int(module.run(args))
+    except SystemExit:  # argparse: --help, --version (0) or a wrong option (2)
+        raise
     except SimulationError as exc:  # the input was fine, the run failed part way
-        print(f"cosim-formation {known.command}: run failed: {exc}", file=sys.stderr)
-        return 1
+        return _say(f"{name}: run failed: {exc}", EXIT_FAILED)
     except CosimError as exc:
-        print(f"cosim-formation {known.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"cosim-formation {known.command}: interrupted", file=sys.stderr)
-        return 130
+        return _say(f"{name}: error: {exc}", EXIT_INPUT)
+    except (KeyboardInterrupt, Interrupted) as exc:
+        why = "SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc)
+        if why == "SIGPIPE":
+            return _quiet_pipe()
+        return _say(f"{name}: interrupted ({why}); earlier results are left as they were",
+                    EXIT_INTERRUPTED)
+    except BrokenPipeError:
+        return _quiet_pipe()
+    except OSError as exc:
+        if exc.errno == errno.EPIPE:
+            return _quiet_pipe()
+        where = f" {exc.filename}" if exc.filename else ""
+        return _say(f"{name}: error:{where}: {exc.strerror or exc}", EXIT_INPUT)
+    except UnicodeError as exc:
+        return _say(f"{name}: error: a file is not text (UTF-8): {exc}", EXIT_INPUT)
+    except MemoryError:
+        return _say(f"{name}: error: out of memory (reduce the run or its recording)",
+                    EXIT_INPUT)
+    except Exception as exc:  # a bug: still one line, no traceback
+        return _say(f"{name}: error: {UNEXPECTED}: {type(exc).__name__}: {exc}", EXIT_INPUT)
+
+
+def _say(message: str, code: int) -> int:
+    with contextlib.suppress(OSError, ValueError):
+        print(message, file=sys.stderr)
+    return code
+
+
+def _quiet_pipe() -> int:
+    """The reader of our output went away: stop quietly (no flush error at exit)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+    return EXIT_INTERRUPTED
+
+
+def console() -> None:
+    """The console entry point: :func:`main`, then exit with its status.
+
+    The output is flushed here, so that a closed pipe is seen while the handlers still
+    run; an interrupted command leaves through :func:`os._exit` (no interpreter shut-down
+    that a second signal could interrupt).
+    """
+    install_signal_handlers()
+    try:
+        code = main()
+        sys.stdout.flush()
+    except (KeyboardInterrupt, Interrupted):
+        code = EXIT_INTERRUPTED
+    except OSError:
+        code = _quiet_pipe()
+    if code == EXIT_INTERRUPTED:
+        with contextlib.suppress(OSError, ValueError):
+            sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

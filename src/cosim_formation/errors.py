@@ -36,3 +36,7 @@ class ControlDesignError(CosimError, ValueError):
 
 class ScenarioError(CosimError, ValueError):
     """A scenario or campaign file is invalid: unknown key, wrong type, value out of range."""
+
+
+class OutputError(CosimError, OSError):
+    """An output location cannot be written: wrong kind, read-only, locked by another run."""

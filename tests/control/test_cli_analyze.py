@@ -23,7 +23,8 @@ def test_writes_json_and_png(run_default, capsys):
     assert all(len(pair) == 2 for pair in data["leader"]["poles"])
     assert len(data["closed_loop"]["poles"]) == 27
     assert (out / "sigma.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert sorted(p.name for p in out.iterdir()) == ["analysis.json", "sigma.png"]
+    assert sorted(p.name for p in out.iterdir()) == [".cosim-formation", "analysis.json",
+                                                     "sigma.png"]
 
 
 def test_report_names_the_system(tmp_path, capsys):

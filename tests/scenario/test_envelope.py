@@ -40,10 +40,13 @@ def test_a_huge_step_command_fails_instead_of_null_metrics(linear_fmu, write, tm
                                                            capsys):
     data = base_scenario(linear_fmu, stop_time=2.0)
     data["command"]["x"] = [{"kind": "step", "value": 1e300, "start": 0.5}]
+    code, err, _ = _run(write, data, tmp_path, capsys)
+    assert code == 2 and "command.x[0].value" in err  # beyond any number the schema allows
+    data["command"]["x"] = [{"kind": "step", "value": 1e12, "start": 0.5}]  # the largest
     code, _, summary = _run(write, data, tmp_path, capsys)
     assert code == 1 and summary["complete"] is False
-    assert "outside the flight envelope" in summary["error"] or "not finite" in \
-        summary["error"]
+    assert "outside the flight envelope" in summary["error"]
+    assert "at t = 0.5" in summary["error"] or "at t = 0.51" in summary["error"]
 
 
 def test_the_run_stops_at_the_first_step_outside_a_stated_bound(linear_fmu, write, tmp_path,

@@ -9,6 +9,7 @@ import pytest
 from scenario_files import base_scenario
 
 from cosim_formation import cli
+from cosim_formation.atomic import MARKER
 from cosim_formation.report import FIGURES, formation_error
 from cosim_formation.scenario import fly, load_scenario, run_scenario
 
@@ -88,7 +89,7 @@ def test_run_writes_timeseries_summary_and_figures(linear_fmu, write, tmp_path, 
     assert cli.main(["run", str(write(data)), "--out", str(out), "--no-progress"]) == 0
     assert "results in" in capsys.readouterr().out
     names = sorted(p.name for p in out.iterdir())
-    assert names == sorted(["timeseries.csv", "summary.json", *FIGURES])
+    assert names == sorted(["timeseries.csv", "summary.json", MARKER, *FIGURES])
     header = (out / "timeseries.csv").read_text().splitlines()[0]
     assert header == "time,leader.x,follower1.y,follower1.age_states"
     table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
@@ -108,7 +109,7 @@ def test_run_writes_timeseries_summary_and_figures(linear_fmu, write, tmp_path, 
 def test_a_run_that_fails_part_way_keeps_its_results_marked_incomplete(
         plant_fmus, write, tmp_path, capsys):
     data = base_scenario(plant_fmus["Nonlinear"], stop_time=2.0)
-    data["disturbances"] = {"input": [{"vehicle": "follower2", "value": [1e308, 0, 0, 0],
+    data["disturbances"] = {"input": [{"vehicle": "follower2", "value": [1e12, 0, 0, 0],
                                        "start": 0.5}]}
     out = tmp_path / "out"
     code = cli.main(["run", str(write(data)), "--out", str(out), "--no-progress"])
@@ -120,7 +121,7 @@ def test_a_run_that_fails_part_way_keeps_its_results_marked_incomplete(
     assert summary["complete"] is False
     assert summary["error"]
     assert 0.45 <= summary["time_reached"] < 2.0
-    assert "follower2.u1 = 1e+308" in summary["error"]  # the flight envelope stopped it
+    assert "follower2.u1 = 1e+12" in summary["error"]  # the flight envelope stopped it
     rows = (out / "timeseries.csv").read_text().splitlines()
     assert 45 <= len(rows) - 1 < 200
     assert (out / "positions.png").exists()

@@ -126,7 +126,8 @@ def test_failing_runs_are_recorded_and_the_others_complete(write_campaign, tmp_p
     result = run_campaign(loaded, out_dir=tmp_path / "out", **options)
     by_run = {r["run"]: r for r in result.records}
     assert [by_run[i]["status"] for i in range(4)] == ["ok", "invalid", "failed", "ok"]
-    assert "vehicles[1].mass" in by_run[1]["error"] and "greater than 0" in by_run[1]["error"]
+    assert "vehicles[1].mass" in by_run[1]["error"]
+    assert "greater than or equal to" in by_run[1]["error"]
     assert "follower1" in by_run[2]["error"]
     assert by_run[2]["metrics"]["time_reached"] < 3.0  # stopped part way
     assert by_run[3]["metrics"]["time_reached"] == 3.0

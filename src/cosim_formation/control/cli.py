@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from cosim_formation.atomic import check_output, staged_folder
 from cosim_formation.control.analysis import (
     PAPER_TRANSFER,
     analyze,
@@ -54,15 +55,16 @@ def run(args: argparse.Namespace) -> int:
         On an ill-posed design.
 
     """
+    check_output(args.out, folder=True)
     kwargs = load_design(args.scenario) if args.scenario is not None else {}
     result = analyze(**kwargs)
     data = result.to_dict()
     data["source"] = str(args.scenario) if args.scenario is not None else "paper"
-    json_path = write_json(args.out / "analysis.json", data)
-    png_path = plot_sigma(args.out / "sigma.png",
-                          open_loop=open_loop_transfer(result.follower),
-                          closed_loop=closed_loop_transfers(result.follower)[PAPER_TRANSFER],
-                          peak=result.paper_norm)
+    with staged_folder(args.out) as stage:
+        write_json(stage / "analysis.json", data)
+        plot_sigma(stage / "sigma.png", open_loop=open_loop_transfer(result.follower),
+                   closed_loop=closed_loop_transfers(result.follower)[PAPER_TRANSFER],
+                   peak=result.paper_norm)
     print(format_report(data), end="")
-    print(f"\nwrote {json_path} and {png_path}")
+    print(f"\nwrote {args.out / 'analysis.json'} and {args.out / 'sigma.png'}")
     return 0

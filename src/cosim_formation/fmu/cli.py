@@ -20,10 +20,12 @@ from pathlib import Path
 import numpy as np
 from fmpy.validation import validate_fmu
 
-from cosim_formation.errors import FMUError
+from cosim_formation.errors import CosimError, FMUError
 from cosim_formation.fmu.block import FMUBlock
 from cosim_formation.fmu.description import load_description, variable_unit
+from cosim_formation.limits import MAX_STEPS, MAX_TIME, MIN_STEP
 from cosim_formation.master import Block, Diagram, Master, Port, Recorder, Result
+from cosim_formation.options import number
 
 VALIDATE_MAX_STEPS = 1000
 
@@ -37,8 +39,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     val.add_argument("path", type=Path, metavar="PATH")
     sim = sub.add_parser("simulate", help="simulate the FMU alone and write a CSV")
     sim.add_argument("path", type=Path, metavar="PATH")
-    sim.add_argument("--stop-time", type=float, required=True, help="stop time, s")
-    sim.add_argument("--step", type=float, default=0.01, help="communication step, s")
+    sim.add_argument("--stop-time", type=number(0.0, MAX_TIME, low_open=True), required=True,
+                     help="stop time, s")
+    sim.add_argument("--step", type=number(MIN_STEP, MAX_TIME), default=0.01,
+                     help="communication step, s")
     sim.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
                      help="a start value (repeat for more)")
     sim.add_argument("--input", type=Path, metavar="CSV", help="input signals")
@@ -52,6 +56,9 @@ def run(args: argparse.Namespace) -> int:
     if args.fmu_command == "validate":
         return _validate(args.path)
     start = _parse_starts(args.start)
+    if args.stop_time / args.step > MAX_STEPS:
+        raise CosimError(f"--stop-time {args.stop_time:g} s is {args.stop_time / args.step:.3g} "
+                         f"steps of {args.step:g} s (allowed: at most {MAX_STEPS} steps)")
     result = simulate_alone(args.path, stop_time=args.stop_time, step=args.step, start=start,
                             input_csv=args.input)
     if args.out is None:

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.errors import SimulationError
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
@@ -43,10 +44,12 @@ def run(args: argparse.Namespace) -> int:
                          parse_plant_options(args.plant), fmu_dirs=args.fmu_dir)
     if args.design is not None:
         loaded = with_design(loaded, args.design)
-    check_plants(loaded)  # every plant's interface, before anything runs or is written
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
-    outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
-                           figures=not args.no_figures)
+    check_output(out, folder=True)
+    check_plants(loaded)  # every plant's interface, before anything runs or is written
+    with output_lock(out):
+        outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
+                               figures=not args.no_figures)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(

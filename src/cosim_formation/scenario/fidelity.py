@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.atomic import write_text_atomically
+from cosim_formation.atomic import staged_folder, write_text_atomically
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import formation_error
 from cosim_formation.scenario.loader import LoadedScenario
@@ -110,17 +110,19 @@ def run_study(cases: Mapping[str, LoadedScenario], *, out_dir: str | os.PathLike
         Runs that stop part way are kept (``complete`` false in their summaries).
 
     """
-    out = Path(out_dir)
-    outcomes = {label: run_scenario(case, out_dir=out / label, figures=figures,
-                                    progress=progress)
-                for label, case in cases.items()}
-    summary = compare(outcomes, cases)
-    from cosim_formation.report.fidelity import fidelity_figure  # matplotlib
+    out = Path(os.path.abspath(out_dir))
+    with staged_folder(out) as stage:  # the whole study folder, exchanged at the end
+        outcomes = {label: run_scenario(case, out_dir=stage / label, figures=figures,
+                                        progress=progress)
+                    for label, case in cases.items()}
+        summary = compare(outcomes, cases)
+        from cosim_formation.report.fidelity import fidelity_figure  # matplotlib
 
-    files = [f for o in outcomes.values() for f in o.files]
-    files.append(fidelity_figure({k: o.record for k, o in outcomes.items()},
-                                 out / FIGURE, reference=summary["reference"]))
-    files.append(write_text_atomically(out / SUMMARY, _json(summary)))
+        staged = [f for o in outcomes.values() for f in o.files]
+        staged.append(fidelity_figure({k: o.record for k, o in outcomes.items()},
+                                      stage / FIGURE, reference=summary["reference"]))
+        staged.append(write_text_atomically(stage / SUMMARY, _json(summary)))
+    files = [out / Path(f).relative_to(stage) for f in staged]
     return Study(outcomes=outcomes, summary=summary, files=files)
 
 

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.errors import SimulationError
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.fidelity import PLANTS, run_study, swapped
@@ -32,13 +33,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Check every plant, fly the scenario on each, write the comparison."""
+    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-fidelity"
+    check_output(out, folder=True)
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
     if args.design is not None:
         loaded = with_design(loaded, args.design)
     plants = parse_plant_options(args.plant) or {p: f"{p}.fmu" for p in PLANTS}
     cases = swapped(loaded, plants, fmu_dirs=args.fmu_dir)
-    out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-fidelity"
-    study = run_study(cases, out_dir=out, figures=args.figures, progress=not args.no_progress)
+    with output_lock(out):
+        study = run_study(cases, out_dir=out, figures=args.figures,
+                          progress=not args.no_progress)
     s = study.summary
     lines = [f"{args.scenario}: {len(cases)} plants, design {s['design']!r}; results in {out}"]
     for label, plant in s["plants"].items():

@@ -186,11 +186,24 @@ def validate(data: Any, *, source: str) -> Scenario:
         raise _error(source, _messages(exc)) from None
 
 
+#: problems listed in full in one message; beyond, a count per kind of key
+SHOWN_PROBLEMS = 10
+
+
 def _error(source: str, problems: list[str]) -> ScenarioError:
     if len(problems) == 1:
         return ScenarioError(f"{source}: {problems[0]}")
-    lines = "\n".join(f"  {source}: {p}" for p in problems)
-    return ScenarioError(f"{source}: {len(problems)} problems:\n{lines}")
+    lines = [f"  {source}: {p}" for p in problems[:SHOWN_PROBLEMS]]
+    rest = problems[SHOWN_PROBLEMS:]
+    if rest:
+        kinds: dict[str, int] = {}
+        for problem in rest:
+            kind = re.sub(r"\[\d+\]", "[*]", problem.split(":", 1)[0])
+            kinds[kind] = kinds.get(kind, 0) + 1
+        lines.append(f"  ... and {len(rest)} more: " + ", ".join(
+            f"{count} on {kind}" for kind, count in sorted(kinds.items(),
+                                                             key=lambda kv: -kv[1])))
+    return ScenarioError(f"{source}: {len(problems)} problems:\n" + "\n".join(lines))
 
 
 # --- turning pydantic's errors into the file's keys -----------------------------------

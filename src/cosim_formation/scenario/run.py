@@ -8,17 +8,15 @@ failure, marked incomplete. :func:`run_scenario` also writes, into the output fo
 - ``summary.json``: see :mod:`cosim_formation.report.summary`;
 - the figures of :mod:`cosim_formation.report.figures`.
 
-All files are first written into a staging folder beside the output folder and then
-moved into it, ``summary.json`` last: a crash while writing leaves the output folder as
-it was, and a present ``summary.json`` describes the files beside it.
+The output folder is written whole (:func:`cosim_formation.atomic.staged_folder`): a
+reader sees the previous run's folder or this one, never a mix, and a crash while writing
+leaves the previous folder as it was.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim_formation.atomic import staged_folder
 from cosim_formation.errors import SimulationError
 from cosim_formation.master import Master, Recorder, Result
 from cosim_formation.master.observers import Observer, ProgressBar, WallTimeBudget
@@ -204,7 +203,7 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
     loaded : LoadedScenario
         The scenario.
     out_dir : path-like
-        Output folder (created when missing; files of the same names are replaced).
+        Output folder (created when missing; replaced whole).
     progress : bool
         Show a progress bar.
     figures : bool
@@ -230,22 +229,16 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
                note: str | None) -> list[Path]:
-    """Stage every file, then move them into ``out``; no figures when ``note`` is None."""
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    try:
+    """Stage every file, then exchange the staging folder with ``out``.
+
+    No figures when ``note`` is None.
+    """
+    with staged_folder(out) as stage:
         staged = [write_timeseries(record, names, stage / TIMESERIES)]
         if note is not None:
             staged += write_figures(record, stage, note=note)
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)
-        out.mkdir(exist_ok=True)
-        files = []
-        for path in staged:
-            os.replace(path, out / path.name)
-            files.append(out / path.name)
-        return files
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+    out = Path(os.path.abspath(out))
+    return [out / path.name for path in staged]

@@ -42,24 +42,26 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-#: largest number of steps a run may have
-MAX_STEPS = 10_000_000
+from cosim_formation.limits import MAX_STEPS, MAX_TIME, MAX_VALUE, MIN_STEP
+
 #: relative tolerance of "a whole number of steps"
 WHOLE_STEPS = 1e-9
-#: smallest base step, s, and largest time (stop time, delays, windows, starts), s
-MIN_STEP = 1e-6
-MAX_TIME = 1e7
 #: the flight envelope's bounds when [simulation.envelope] leaves them out
 DEFAULT_ENVELOPE = {"position": 1e4, "speed": 1e3, "attitude": 2 * math.pi, "inputs": 1e4}
 #: the formation-error statistics start here when [report] settle_time is left out, s
 DEFAULT_SETTLE_TIME = 20.0
 
 Name = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*$", max_length=40)]
-Number = float
-NonNegative = Annotated[float, Field(ge=0.0)]
-Positive = Annotated[float, Field(gt=0.0)]
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-Vec4 = Annotated[list[float], Field(min_length=4, max_length=4)]
+#: any value (a level, a gain, a slope): finite, |x| <= MAX_VALUE
+Number = Annotated[float, Field(ge=-MAX_VALUE, le=MAX_VALUE)]
+#: a time or a rate of change: 0 to MAX_TIME
+NonNegative = Annotated[float, Field(ge=0.0, le=MAX_TIME)]
+#: a duration or a time after the start: above 0, at most MAX_TIME
+Positive = Annotated[float, Field(gt=0.0, le=MAX_TIME)]
+#: a mass, kg
+Mass = Annotated[float, Field(ge=1e-6, le=1e6)]
+Vec3 = Annotated[list[Number], Field(min_length=3, max_length=3)]
+Vec4 = Annotated[list[Number], Field(min_length=4, max_length=4)]
 
 #: signals of every vehicle in timeseries.csv (``vehicle.signal``)
 STATE_SIGNALS = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi",
@@ -83,10 +85,10 @@ class Vehicle(_Table):
     name: Name
     role: Literal["leader", "follower"]
     plant: Annotated[str, Field(min_length=1)]
-    mass: Positive
+    mass: Mass
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     parameters: dict[Name, Number] = Field(default_factory=dict)
-    tolerance: Positive | None = None
+    tolerance: Annotated[float, Field(gt=0.0, le=1.0)] | None = None
 
 
 # --- command terms --------------------------------------------------------------------
@@ -226,7 +228,7 @@ class LinkSpec(_Table):
     delay_outputs: NonNegative = 0.0
     down: list[Window] = Field(default_factory=list)
     loss: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
-    rate: Positive | None = None
+    rate: Annotated[float, Field(ge=1e-6, le=1e9)] | None = None
 
 
 class ChannelOptions(_Table):
@@ -250,9 +252,42 @@ class Design(_Table):
     leader_poles: Annotated[list[Pole], Field(min_length=12, max_length=12)] | None = None
     Q: list[Number] | list[list[Number]] | None = None
     R: list[Number] | list[list[Number]] | None = None
-    g: Positive = 9.81
-    leader_mass: Positive | None = None
-    follower_mass: Positive | None = None
+    g: Annotated[float, Field(gt=0.0, le=1e3)] = 9.81
+    leader_mass: Mass | None = None
+    follower_mass: Mass | None = None
+
+    @model_validator(mode="after")
+    def _weights(self) -> Design:
+        problems = [p for key, strict in (("Q", False), ("R", True))
+                    if (p := _weight_problem(key, getattr(self, key), strict=strict))]
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+def _weight_problem(key: str, value: list | None, *, strict: bool) -> str | None:
+    """Why a Q or R weight is not a diagonal or a square symmetric (semi-)definite matrix."""
+    if value is None or not value or not isinstance(value[0], list):
+        if value is not None and any(v < 0 or (strict and v == 0) for v in value):
+            return (f"{key}: a diagonal needs entries {'> 0' if strict else '>= 0'} (found "
+                    f"{min(value)})")
+        return None
+    n = len(value)
+    lengths = sorted({len(row) for row in value})
+    if lengths != [n]:
+        return (f"{key}: rows of lengths {lengths} in a {n}-row matrix (allowed: a list of "
+                f"numbers, its diagonal, or {n} rows of {n} numbers)")
+    import numpy as np
+
+    matrix = np.array(value, dtype=float)
+    if not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-12):
+        return f"{key}: the matrix is not symmetric"
+    low = float(np.linalg.eigvalsh(matrix).min())
+    tol = 1e-12 * max(1.0, float(np.abs(matrix).max()))
+    if low < -tol or (strict and low <= tol):
+        return (f"{key}: the matrix must be positive {'definite' if strict else 'semi-definite'}"
+                f" (smallest eigenvalue {low:.3g})")
+    return None
 
 
 class Envelope(_Table):

@@ -29,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write the SSP file and say what it holds; with ``--check``, compare the flights."""
+    from cosim_formation.atomic import check_output, output_lock
     from cosim_formation.errors import ExportError
     from cosim_formation.scenario import load_scenario
     from cosim_formation.ssp.controllers import (
@@ -40,10 +41,11 @@ def run(args: argparse.Namespace) -> int:
     from cosim_formation.ssp.package import write_ssp
     from cosim_formation.ssp.system import CONTROLLER_MODELS, formation_system
 
+    out = args.out or Path(f"{args.scenario.stem}.ssp")
+    check_output(out, folder=False)
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
     check_expressible(loaded)  # before any FMU is built
-    out = args.out or Path(f"{args.scenario.stem}.ssp")
-    with tempfile.TemporaryDirectory(prefix="ssp-controllers-") as scratch:
+    with output_lock(out), tempfile.TemporaryDirectory(prefix="ssp-controllers-") as scratch:
         if args.controllers is not None:
             controllers = find_controllers([args.controllers])
             if controllers is None:
