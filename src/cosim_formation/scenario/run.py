@@ -188,8 +188,8 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
 
 def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path:
     """Write ``time`` and the named signals as CSV (whole or not at all)."""
-    values = np.column_stack([record.signals[n] for n in names]) if len(record) else \
-        np.empty((0, len(names)))
+    values = np.column_stack([record.signals[n] for n in names]) if len(record) and names \
+        else np.empty((len(record), len(names)))
     table = Result(time=record.time, columns=tuple(names), values=values, ports={})
     return table.write_csv(path)
 

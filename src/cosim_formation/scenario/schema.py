@@ -46,6 +46,8 @@ from cosim_formation.limits import MAX_STEPS, MAX_TIME, MAX_VALUE, MIN_STEP
 
 #: relative tolerance of "a whole number of steps"
 WHOLE_STEPS = 1e-9
+#: vehicle names taken by the diagram's own blocks (``followers__ctrl``, ``channel``, ...)
+RESERVED_NAMES = ("channel", "command", "formation", "followers", "progress", "inputs")
 #: the flight envelope's bounds when [simulation.envelope] leaves them out
 DEFAULT_ENVELOPE = {"position": 1e4, "speed": 1e3, "attitude": 2 * math.pi, "inputs": 1e4}
 #: the formation-error statistics start here when [report] settle_time is left out, s
@@ -386,6 +388,9 @@ class Scenario(_Table):
         names = [v.name for v in self.vehicles]
         problems = [f"vehicles: name {n!r} is used twice" for n in sorted(set(names))
                     if names.count(n) > 1]
+        problems += [f"vehicles[{i}].name: {v.name!r} is the name of an internal block "
+                     f"(not allowed: {', '.join(RESERVED_NAMES)})"
+                     for i, v in enumerate(self.vehicles) if v.name.lower() in RESERVED_NAMES]
         leaders = [v.name for v in self.vehicles if v.role == "leader"]
         if len(leaders) != 1:
             problems.append(f"vehicles: exactly one must have role 'leader', found {leaders}")
