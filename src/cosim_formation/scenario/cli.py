@@ -10,6 +10,7 @@ from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.errors import SimulationError
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
+from cosim_formation.scenario.resources import check_resources
 from cosim_formation.scenario.run import run_scenario
 from cosim_formation.scenario.swap import (
     check_plants,
@@ -46,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
         loaded = with_design(loaded, args.design)
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
     check_output(out, folder=True)
+    check_resources(loaded, out)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
     with output_lock(out):
         outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,

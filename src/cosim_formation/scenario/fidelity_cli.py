@@ -11,6 +11,7 @@ from cosim_formation.errors import SimulationError
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.fidelity import PLANTS, run_study, swapped
 from cosim_formation.scenario.loader import load_scenario
+from cosim_formation.scenario.resources import check_resources
 from cosim_formation.scenario.swap import parse_plant_options, with_design
 
 
@@ -40,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
         loaded = with_design(loaded, args.design)
     plants = parse_plant_options(args.plant) or {p: f"{p}.fmu" for p in PLANTS}
     cases = swapped(loaded, plants, fmu_dirs=args.fmu_dir)
+    for case in cases.values():
+        check_resources(case, out)
     with output_lock(out):
         study = run_study(cases, out_dir=out, figures=args.figures,
                           progress=not args.no_progress)
