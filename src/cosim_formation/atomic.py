@@ -109,7 +109,7 @@ def write_text_atomically(path: str | os.PathLike[str], text: str) -> Path:
 
 
 # --- output locations -----------------------------------------------------------------------
-def check_output(path: str | os.PathLike[str], *, folder: bool) -> Path:
+def check_output(path: str | os.PathLike[str], *, folder: bool, replace: bool = True) -> Path:
     """Check that ``path`` can be written, before any work starts.
 
     Parameters
@@ -117,7 +117,10 @@ def check_output(path: str | os.PathLike[str], *, folder: bool) -> Path:
     path : str or PathLike
         The output folder (``folder`` True) or file.
     folder : bool
-        Whether ``path`` is a folder that :func:`staged_folder` will replace.
+        Whether ``path`` is a folder.
+    replace : bool
+        The folder is replaced whole (:func:`staged_folder`): a folder holding files this
+        package did not write is refused. False for a folder written into (a campaign's).
 
     Returns
     -------
@@ -138,7 +141,7 @@ def check_output(path: str | os.PathLike[str], *, folder: bool) -> Path:
             raise OutputError(f"{path}: is a file, not a folder (give a folder to write)")
         if not folder and target.is_dir():
             raise OutputError(f"{path}: is a folder (give a file name to write)")
-        if folder and any(target.iterdir()) and not any(
+        if folder and replace and any(target.iterdir()) and not any(
                 (target / name).exists() for name in OURS):
             raise OutputError(
                 f"{path}: the folder holds files this command did not write (no {MARKER}); "

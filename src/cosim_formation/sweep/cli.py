@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
+from cosim_formation.atomic import check_output
 from cosim_formation.errors import CosimError
 from cosim_formation.sweep.campaign import load_campaign
-from cosim_formation.sweep.execute import run_campaign
+from cosim_formation.sweep.execute import check_security, run_campaign
 
 
 def _count(text: str) -> int:
@@ -16,6 +18,23 @@ def _count(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 0, found {text}")
     return value
+
+
+def tls_security(*, ca: Path | None, cert: Path | None, key: Path | None) -> Any:
+    """A Dask Security requiring TLS from the three PEM files, or None when none is given."""
+    given = {"--tls-ca": ca, "--tls-cert": cert, "--tls-key": key}
+    if all(v is None for v in given.values()):
+        return None
+    missing = [k for k, v in given.items() if v is None]
+    if missing:
+        raise CosimError(f"TLS needs --tls-ca, --tls-cert and --tls-key; missing {missing}")
+    for option, path in given.items():
+        if not Path(path).is_file():
+            raise CosimError(f"{option} {path}: no such file")
+    from distributed.security import Security
+
+    return Security(tls_ca_file=str(ca), tls_client_cert=str(cert), tls_client_key=str(key),
+                    require_encryption=True)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,6 +50,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="address of a running Dask scheduler, e.g. tcp://host:8786 "
                             "(its workers must see the FMUs at the same paths)")
+    tls = parser.add_argument_group(
+        "TLS", "for --scheduler tls://HOST:PORT: an unsecured (tcp://) Dask scheduler runs "
+               "any code that anyone who can reach it sends")
+    tls.add_argument("--tls-ca", type=Path, default=None, metavar="PEM",
+                     help="certificate of the authority that signed the cluster's certificates")
+    tls.add_argument("--tls-cert", type=Path, default=None, metavar="PEM",
+                     help="this client's certificate")
+    tls.add_argument("--tls-key", type=Path, default=None, metavar="PEM",
+                     help="this client's private key")
     parser.add_argument("--max-runs", type=_count, default=None,
                         help="fly at most this many of the missing runs, then stop")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
@@ -40,12 +68,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the campaign, fly its missing runs, write the table and the report."""
-    loaded = load_campaign(args.campaign, fmu_dirs=args.fmu_dir)
     out = args.out if args.out is not None else Path("results") / "sweeps" / \
         args.campaign.stem
+    check_output(out, folder=True, replace=False)
+    security = tls_security(ca=args.tls_ca, cert=args.tls_cert, key=args.tls_key)
+    check_security(args.scheduler, security)
+    loaded = load_campaign(args.campaign, fmu_dirs=args.fmu_dir)
     result = run_campaign(loaded, out_dir=out, workers=args.workers,
                           scheduler=args.scheduler, progress=not args.no_progress,
-                          max_runs=args.max_runs)
+                          max_runs=args.max_runs, security=security)
     lines = [f"{args.campaign}: {result.executed} runs flown, {result.skipped} already "
              f"recorded, {len(result.records)} of {result.total} in {result.table}"]
     if result.failed:

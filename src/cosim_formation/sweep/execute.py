@@ -85,18 +85,57 @@ def worker_failure(loaded: LoadedCampaign, index: int, exc: BaseException) -> di
 
 
 @contextlib.contextmanager
-def dask_client(*, workers: int | None, scheduler: str | None) -> Iterator[Any]:
+def _children_ignore_sigint() -> Iterator[None]:
+    """Worker processes started in the block ignore SIGINT (the terminal's Ctrl-C).
+
+    An ignored signal stays ignored across ``exec``, so the workers do not each print a
+    traceback; this process stops them when it is interrupted.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def check_security(scheduler: str | None, security: Any) -> None:
+    """Refuse a ``tls://`` address without certificates, and certificates without one."""
+    if scheduler is None:
+        if security is not None:
+            raise CosimError("--tls-ca, --tls-cert and --tls-key are for --scheduler "
+                             "tls://HOST:PORT (a local cluster stays on this machine)")
+        return
+    tls = scheduler.startswith("tls://")
+    if tls and security is None:
+        raise CosimError(f"--scheduler {scheduler}: a tls:// scheduler needs --tls-ca, "
+                         "--tls-cert and --tls-key")
+    if security is not None and not tls:
+        raise CosimError(f"--scheduler {scheduler}: with TLS certificates the address must "
+                         "start with tls://")
+
+
+@contextlib.contextmanager
+def dask_client(*, workers: int | None, scheduler: str | None,
+                security: Any = None) -> Iterator[Any]:
     """A Dask client on a new local cluster, or on the scheduler at ``scheduler``.
 
-    The local cluster (``workers`` processes, one thread each, no dashboard) is closed on
-    exit, whatever happens; a remote scheduler is left running.
+    The local cluster (``workers`` processes, one thread each, no dashboard, ignoring
+    SIGINT) is closed on exit, whatever happens; a remote scheduler is left running.
+    ``security`` (a :class:`distributed.security.Security`) is for a ``tls://`` scheduler.
     """
     from dask.distributed import Client, LocalCluster
 
+    check_security(scheduler, security)
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
-        except (OSError, TimeoutError, ValueError) as exc:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT, security=security)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
             raise CosimError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") \
                 from exc
         try:
@@ -104,11 +143,12 @@ def dask_client(*, workers: int | None, scheduler: str | None) -> Iterator[Any]:
         finally:
             client.close()
         return
-    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                           processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR,
-                           # its HTTP server on a free port, not on 8787 (maybe taken)
-                           scheduler_kwargs={"dashboard_address": ":0"})
+    with _children_ignore_sigint():
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                               threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR, host="127.0.0.1",
+                               # its HTTP server on a free port, not on 8787 (maybe taken)
+                               scheduler_kwargs={"dashboard_address": ":0"})
     try:
         with Client(cluster) as client:
             yield client
@@ -128,8 +168,8 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
                  workers: int | None = None, scheduler: str | None = None,
                  progress: bool = False, max_runs: int | None = None,
                  report: bool = True, client: Any = None,
-                 on_record: Callable[[dict[str, Any]], None] | None = None
-                 ) -> CampaignResult:
+                 on_record: Callable[[dict[str, Any]], None] | None = None,
+                 security: Any = None) -> CampaignResult:
     """Fly the campaign's missing runs, then write the table and the report.
 
     Parameters
@@ -154,6 +194,8 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
         A Dask client to use (left open); ``workers`` and ``scheduler`` are then ignored.
     on_record : callable, optional
         Called with each run's record once it is written.
+    security : distributed.security.Security, optional
+        TLS certificates and keys for a ``tls://`` scheduler.
 
     Returns
     -------
@@ -189,7 +231,8 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
             for run in sampling.specs(loaded, missing):
                 record(execute_run(run, base=loaded.base_path, fmu_dirs=loaded.fmu_dirs))
         elif missing:
-            with dask_client(workers=workers, scheduler=scheduler) as client:
+            with dask_client(workers=workers, scheduler=scheduler,
+                             security=security) as client:
                 _on_dask(client, loaded, missing, record)
     finally:
         if bar is not None:

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from cosim_formation.atomic import atomic_path
 from cosim_formation.sweep.campaign import LoadedCampaign
 from cosim_formation.sweep.schema import FOLLOWER_METRICS, METRICS
 from cosim_formation.sweep.store import write_atomic
@@ -198,7 +199,8 @@ def summarize_campaign(records: list[dict[str, Any]], loaded: LoadedCampaign
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI)
+    with atomic_path(path) as staging:  # a figure appears whole or not at all
+        fig.savefig(staging, dpi=DPI, format=path.suffix.lstrip(".") or "png")
     return path
 
 

@@ -34,6 +34,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from cosim_formation.limits import MAX_VALUE
+
 #: largest number of runs of a campaign
 MAX_RUNS = 1_000_000
 #: columns every run has besides its parameters
@@ -46,7 +48,8 @@ FOLLOWER_METRICS = ("max_after_settle", "rms_after_settle", "final_error_norm",
                     "age_states_max", "age_outputs_max")
 
 Text = Annotated[str, Field(min_length=1)]
-Finite = float
+#: a parameter bound or moment: finite, |x| <= MAX_VALUE (the scenario checks each value)
+Finite = Annotated[float, Field(ge=-MAX_VALUE, le=MAX_VALUE)]
 
 
 class _Table(BaseModel):
@@ -80,7 +83,7 @@ class ChoiceParameter(_Parameter):
 
     kind: Literal["choice"]
     values: Annotated[list[Any], Field(min_length=1)]
-    weights: list[Annotated[float, Field(ge=0.0)]] | None = None
+    weights: list[Annotated[float, Field(ge=0.0, le=MAX_VALUE)]] | None = None
 
     @model_validator(mode="after")
     def _weights(self) -> ChoiceParameter:
@@ -112,7 +115,7 @@ class NormalParameter(_Parameter):
 
     kind: Literal["normal"]
     mean: Finite
-    std: Annotated[float, Field(gt=0.0)]
+    std: Annotated[float, Field(gt=0.0, le=MAX_VALUE)]
     low: Finite | None = None
     high: Finite | None = None
 
@@ -131,7 +134,7 @@ class CampaignReport(_Table):
     """What the report measures and draws."""
 
     metric: Text = "max_error"
-    limit: Annotated[float, Field(gt=0.0)] | None = None
+    limit: Annotated[float, Field(gt=0.0, le=MAX_VALUE)] | None = None
     x: Text | None = None
     y: Text | None = None
 
