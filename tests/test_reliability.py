@@ -187,6 +187,29 @@ def test_a_mesh_with_too_many_links_is_refused(tmp_path, capsys):
 def test_a_binary_file_is_an_input_error(tmp_path, capsys):
     path = tmp_path / "binary.toml"
     path.write_bytes(b"\xff\xfe\x00\x81" * 20)
-    code = cli.main(["analyze", str(path), "--out", str(tmp_path / "out")])
+    for args in (["analyze", str(path), "--out", str(tmp_path / "out")],
+                 ["compare-results", str(path), str(path)]):
+        code = cli.main(args)
+        err = capsys.readouterr().err
+        assert code == 2 and "Traceback" not in err and cli.UNEXPECTED not in err
+        assert f"{path}: not a UTF-8 text file" in err
+
+
+def test_a_plant_with_a_broken_binary_is_an_input_error(plant_fmus, tmp_path, capsys):
+    import zipfile
+
+    broken = tmp_path / "Broken.fmu"
+    with zipfile.ZipFile(plant_fmus["Nonlinear"]) as src, \
+            zipfile.ZipFile(broken, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            dst.writestr(item, b"not a library" if item.filename.endswith(".so") else data)
+    text = (SCENARIOS / "paper-table1.toml").read_text().replace(
+        'plant = "LinearHover.fmu"', f'plant = "{broken}"')
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    code = cli.main(["run", str(path), "--design", "from-plant", "--out", str(tmp_path / "o"),
+                     "--no-progress"])
     err = capsys.readouterr().err
-    assert code == 2 and "Traceback" not in err and cli.UNEXPECTED not in err
+    assert code == 2 and str(broken) in err and cli.UNEXPECTED not in err, err
+    assert not (tmp_path / "o").exists()

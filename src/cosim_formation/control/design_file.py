@@ -53,7 +53,10 @@ def load_design(path: str | Path) -> dict[str, Any]:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read the file ({exc.strerror})") from exc
-    except tomllib.TOMLDecodeError as exc:
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file ({exc.reason} at byte "
+                            f"{exc.start})") from exc
+    except (tomllib.TOMLDecodeError, RecursionError, ValueError) as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
     design = data.get("design", {})
     if not isinstance(design, dict):

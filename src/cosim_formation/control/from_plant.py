@@ -38,7 +38,7 @@ import scipy.linalg
 
 from cosim_formation.control.models import OUTPUT_NAMES, STATE_NAMES, LinearModel
 from cosim_formation.control.properties import is_hurwitz
-from cosim_formation.errors import ControlDesignError
+from cosim_formation.errors import ControlDesignError, CosimError, FMUError
 
 #: Largest accepted |D| and |dx0| relative to the scale of the model's matrices.
 RELATIVE_TOLERANCE = 1e-9
@@ -152,7 +152,13 @@ def linear_model_from_plant(
     """
     from cosim_formation.fmu.linearize import linearize_plant  # fmu/ imports fmpy
 
-    lin = linearize_plant(path, start=start, method=method)  # type: ignore[arg-type]
+    try:
+        lin = linearize_plant(path, start=start, method=method)  # type: ignore[arg-type]
+    except CosimError:
+        raise
+    except Exception as exc:  # fmpy raises plain exceptions for a broken binary
+        raise FMUError(f"plant {os.fspath(path)!r}: cannot be loaded to design from it: "
+                       f"{exc}") from exc
     where = f"plant {os.fspath(path)!r}"
     scale = max(1.0, np.abs(lin.A).max(initial=0.0) * max(1.0, np.abs(lin.x0).max()))
     worst = int(np.argmax(np.abs(lin.dx0))) if lin.dx0.size else 0

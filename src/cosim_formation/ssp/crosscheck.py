@@ -69,8 +69,14 @@ def read_result_csv(path: str | os.PathLike[str]) -> ResultTable:
     path = Path(path)
     if not path.is_file():
         raise ResultFileError(f"no result file {str(path)!r}")
-    with path.open(newline="", encoding="utf-8") as handle:
-        rows = list(csv.reader(handle, skipinitialspace=True))
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = list(csv.reader(handle, skipinitialspace=True))
+    except UnicodeDecodeError as exc:
+        raise ResultFileError(f"{path}: not a UTF-8 text file ({exc.reason} at byte "
+                              f"{exc.start})") from exc
+    except csv.Error as exc:
+        raise ResultFileError(f"{path}: not a CSV file: {exc}") from exc
     if not rows:
         raise ResultFileError(f"{path}: empty file; expected a header starting with 'time'")
     header = [name.strip() for name in rows[0]]
