@@ -108,5 +108,6 @@ def test_mutated_scenarios_end_cleanly(mutations, linear_fmu, tmp_path_factory, 
 def outcomes():
     codes: list[int] = []
     yield codes
+    print("scenario fuzz exit codes:", {c: codes.count(c) for c in set(codes)})
     if len(codes) >= 20:  # a validator that refuses everything fails here
         assert codes.count(0) >= len(codes) // 10, codes
