@@ -41,12 +41,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
+    out = args.out if args.out is not None else Path("results") / args.scenario.stem
+    check_output(out, folder=True)
     loaded = with_plants(load_scenario(args.scenario, fmu_dirs=args.fmu_dir),
                          parse_plant_options(args.plant), fmu_dirs=args.fmu_dir)
     if args.design is not None:
         loaded = with_design(loaded, args.design)
-    out = args.out if args.out is not None else Path("results") / args.scenario.stem
-    check_output(out, folder=True)
     check_resources(loaded, out)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
     with output_lock(out):
