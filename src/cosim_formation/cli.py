@@ -125,6 +125,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         ``--version`` raise argparse's SystemExit (status 2 or 0).
 
     """
+    cwd = os.getcwd()
+    try:
+        return _main(argv)
+    finally:
+        _restore_cwd(cwd)
+
+
+def _restore_cwd(cwd: str) -> None:
+    """Go back to ``cwd``: fmpy leaves an FMU's binary folder as cwd when loading fails."""
+    try:
+        if os.getcwd() == cwd:
+            return
+    except OSError:  # the folder it left us in is gone
+        pass
+    with contextlib.suppress(OSError):
+        os.chdir(cwd)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     name = "cosim-formation"
     try:
         parser, subparsers = _parser()

@@ -152,11 +152,13 @@ def linear_model_from_plant(
     """
     from cosim_formation.fmu.linearize import linearize_plant  # fmu/ imports fmpy
 
+    cwd = os.getcwd()
     try:
         lin = linearize_plant(path, start=start, method=method)  # type: ignore[arg-type]
     except CosimError:
         raise
     except Exception as exc:  # fmpy raises plain exceptions for a broken binary
+        os.chdir(cwd)  # fmpy changes into the binary's folder to load it, not back on error
         raise FMUError(f"plant {os.fspath(path)!r}: cannot be loaded to design from it: "
                        f"{exc}") from exc
     where = f"plant {os.fspath(path)!r}"
