@@ -120,6 +120,7 @@ def linear_model_from_plant(
     *,
     start: Mapping[str, float] | None = None,
     method: str = "auto",
+    mapping: object = None,
 ) -> LinearModel:
     """Linearise a plant FMU about hover into the 12-state model the designs take.
 
@@ -135,6 +136,9 @@ def linear_model_from_plant(
     method : {"auto", "directional", "finite-differences"}
         How the FMU is differentiated; see
         :func:`cosim_formation.fmu.linearize.linearize_fmu`.
+    mapping : PlantMap, optional
+        The plant's own names, gains and offsets
+        (:class:`cosim_formation.fmu.plant_map.PlantMap`).
 
     Returns
     -------
@@ -154,7 +158,8 @@ def linear_model_from_plant(
 
     cwd = os.getcwd()
     try:
-        lin = linearize_plant(path, start=start, method=method)  # type: ignore[arg-type]
+        lin = linearize_plant(path, start=start, method=method,  # type: ignore[arg-type]
+                              mapping=mapping)  # type: ignore[arg-type]
     except CosimError:
         raise
     except Exception as exc:  # fmpy raises plain exceptions for a broken binary

@@ -153,6 +153,9 @@ def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
     start = time.perf_counter()
     try:
         result = master.run(stop)
+        flight.ended = result.ended
+        if result.end_time is not None:
+            steps = round((result.end_time - 0.0) / h)
     except SimulationError as exc:
         result = getattr(exc, "result", None) or master.recorder.result(complete=False)
         error = str(exc)
@@ -175,11 +178,16 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
     """The summary of a flight; a run with a metric that is not finite is not complete."""
     sc = loaded.scenario
     flight = flown.flight
+    settle = sc.settle_time
+    if flight.ended is not None and len(flown.record):  # ended early by a block: complete
+        settle = min(settle, float(flown.record.time[-1]))
     summary = summarize(
-        flown.record, settle_time=sc.settle_time,
+        flown.record, settle_time=settle,
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=flown.wall_time, complete=flown.error is None, error=flown.error,
         scenario=str(loaded.path), stop_time=sc.simulation.stop_time, steps=flown.steps)
+    if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
+        summary["ended_early"] = flight.ended
     missing = missing_metrics(summary) if summary["complete"] else []
     if missing:
         summary.update(complete=False, error=f"metrics that are not finite: {missing}")
