@@ -46,7 +46,7 @@ def fly_table1(method: str, fmu_dir: Path, tmp: Path) -> tuple[object, dict]:
     record, _, wall, error = fly(loaded)
     if error is not None:
         raise SystemExit(f"Table 1 with {method}: {error}")
-    return record, summarize(record, settle_time=loaded.scenario.report.settle_time,
+    return record, summarize(record, settle_time=loaded.scenario.settle_time,
                              channel=None, wall_time=wall, complete=True)
 
 
