@@ -40,8 +40,12 @@ def test_every_key_is_documented_and_every_documented_key_exists(flights, tmp_pa
     loaded, _, _ = flights(3)
     summary = run_scenario(loaded, out_dir=tmp_path, figures=False).summary
     keys = _keys(summary, "", _placeholders(summary))
-    documented = set(re.findall(r"^\| `([^`]+)` \|", DOC.read_text(encoding="utf-8"), re.M))
-    assert keys == documented
+    rows = re.findall(r"^\| `([^`]+)` \| [^|]* \| (.*) \|$", DOC.read_text(encoding="utf-8"),
+                      re.M)
+    documented = {key for key, _ in rows}
+    optional = {key for key, meaning in rows if meaning.startswith("only when")}
+    assert keys <= documented  # every key documented
+    assert documented - optional <= keys  # every key documented as always there is there
 
 
 def test_packets_in_flight_at_the_end_are_the_delay_less_one(flights, tmp_path):
