@@ -6,7 +6,7 @@ Each follows the block protocol of :mod:`cosim_formation.master.block`.
 """
 
 from cosim_formation.blocks.channel import Channel, Link, Stream, delay_steps
-from cosim_formation.blocks.command import CommandGenerator
+from cosim_formation.blocks.command import CommandGenerator, CommandStream, Constant
 from cosim_formation.blocks.controllers import (
     FollowerController,
     FollowerControllers,
@@ -20,6 +20,8 @@ from cosim_formation.blocks.timefunctions import Ramp, Sine, Step, TimeFunction,
 __all__ = [
     "Channel",
     "CommandGenerator",
+    "CommandStream",
+    "Constant",
     "FollowerController",
     "FollowerControllers",
     "FormationGeometry",

@@ -1,4 +1,9 @@
-"""The leader's command generator: r(t) = (x, y, z) in m, one time function per axis."""
+"""The leader's command generator: r(t) = (x, y, z) in m, one time function per axis.
+
+:class:`CommandStream` is what the leader sends about its command for delay compensation:
+the command and its rate of change, ``[r, dr/dt]``; :class:`Constant` a source of fixed
+values (the command input of a sender whose own command nobody receives).
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,9 @@ import numpy as np
 from cosim_formation.blocks.timefunctions import HeldFunction, TimeFunction
 from cosim_formation.blocks.units import OUTPUT_UNITS
 from cosim_formation.master.block import Block, Port
+
+#: units of the command stream [r (m), dr/dt (m/s)]
+COMMAND_STREAM_UNITS = ("m", "m", "m", "m/s", "m/s", "m/s")
 
 
 class CommandGenerator(Block):
@@ -56,3 +64,64 @@ class CommandGenerator(Block):
     def values(self, t: np.ndarray) -> np.ndarray:
         """The command at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
         return np.stack([axis.values(t) for axis in self.axes], axis=-1)
+
+
+class CommandStream(Block):
+    """Writes ``c = [r, dr/dt]`` (shape (6,), m and m/s) at every communication point.
+
+    ``r`` is the value of each axis function (the same numbers as
+    :class:`CommandGenerator`), ``dr/dt`` its rate just after ``t``
+    (:meth:`~cosim_formation.blocks.timefunctions.TimeFunction.rate_at`): a receiver that
+    gets this sample ``a`` seconds late knows the command over the last ``a`` seconds
+    exactly when it was linear in time there (steps and ramps between their switches).
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    axes : sequence of TimeFunction
+        The command along x, y and z (m).
+
+    """
+
+    def __init__(self, name: str, *, axes: Sequence[TimeFunction]) -> None:
+        super().__init__(name, outputs=[Port("c", (6,), COMMAND_STREAM_UNITS)])
+        self.axes = tuple(axes)
+        if len(self.axes) != 3:
+            raise ValueError(f"block {name!r}: expected 3 axis functions, got {len(self.axes)}")
+
+    def on_bind(self) -> None:
+        """Cache the output view."""
+        self._c = self.y["c"]
+
+    def output(self, t: float) -> None:
+        """Write [r(t), dr/dt(t)]."""
+        self._c[...] = self.value(t)
+
+    def value(self, t: float) -> np.ndarray:
+        """``[r(t), dr/dt(t)]`` at ``t`` (s), shape (6,)."""
+        return np.array([a.value_at(t) for a in self.axes] + [a.rate_at(t) for a in self.axes])
+
+
+class Constant(Block):
+    """A source that writes the same value at every point: output ``y``.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    value : array_like
+        The value, shape (n,).
+    unit : str or tuple of str or None
+        Unit of ``y``.
+
+    """
+
+    def __init__(self, name: str, *, value: Sequence[float] | np.ndarray,
+                 unit: str | tuple[str, ...] | None) -> None:
+        self.value = np.array(value, dtype=float).reshape(-1)
+        super().__init__(name, outputs=[Port("y", self.value.shape, unit)])
+
+    def output(self, t: float) -> None:
+        """Write the value."""
+        self.y["y"][...] = self.value

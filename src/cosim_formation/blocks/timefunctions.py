@@ -6,7 +6,9 @@ that switches at a time ``start`` is active at every communication point t with
 effect at that point even when k*h rounds slightly below it.
 
 Every term offers ``value(t)`` for one time (s) and ``values(t)`` for an array of times;
-both give the same numbers.
+both give the same numbers. ``rate_at(t)`` is the term's rate of change just after ``t``
+(its right derivative, unit of the signal per second): what a receiver of the command
+needs to integrate it forward (delay compensation).
 """
 
 from __future__ import annotations
@@ -66,6 +68,10 @@ class Step:
             on &= ~_active(t, self.start + self.duration)
         return np.where(on, self.value, 0.0)
 
+    def rate_at(self, t: float) -> float:
+        """Rate just after ``t`` (s): zero (a step is constant between its switches)."""
+        return 0.0
+
 
 @dataclass(frozen=True)
 class Ramp:
@@ -97,6 +103,12 @@ class Ramp:
         """Values at the times ``t`` (s), shape of ``t``."""
         end = t if self.stop is None else np.minimum(t, self.stop)
         return np.where(_active(t, self.start), self.slope * (end - self.start), 0.0)
+
+    def rate_at(self, t: float) -> float:
+        """Rate just after ``t`` (s): ``slope`` while ramping, else zero."""
+        if not active(t, self.start) or (self.stop is not None and active(t, self.stop)):
+            return 0.0
+        return self.slope
 
 
 @dataclass(frozen=True)
@@ -135,6 +147,13 @@ class Sine:
         wave = self.bias + self.amplitude * np.sin(self.omega * (t - self.start) + self.phase)
         return np.where(_active(t, self.start), wave, 0.0)
 
+    def rate_at(self, t: float) -> float:
+        """Rate at ``t`` (s): ``amplitude * omega * cos(omega (t - start) + phase)``."""
+        if not active(t, self.start):
+            return 0.0
+        return self.amplitude * self.omega * math.cos(self.omega * (t - self.start)
+                                                      + self.phase)
+
 
 @dataclass(frozen=True)
 class Waypoints:
@@ -168,6 +187,13 @@ class Waypoints:
         """Values at the times ``t`` (s), shape of ``t``."""
         return np.interp(t, self.times, self.points)
 
+    def rate_at(self, t: float) -> float:
+        """Rate just after ``t`` (s): the slope of the segment that starts at or before it."""
+        i = bisect.bisect_right(self.times, t + TIME_EPS) - 1
+        if i < 0 or i >= len(self.times) - 1:
+            return 0.0
+        return (self.points[i + 1] - self.points[i]) / (self.times[i + 1] - self.times[i])
+
 
 Term = Step | Ramp | Sine | Waypoints
 
@@ -193,6 +219,13 @@ class TimeFunction:
         total = 0.0
         for term in self.terms:
             total += term.value_at(t)
+        return total
+
+    def rate_at(self, t: float) -> float:
+        """Rate just after ``t`` (s): the sum of the terms' rates."""
+        total = 0.0
+        for term in self.terms:
+            total += term.rate_at(t)
         return total
 
     def values(self, t: Sequence[float] | np.ndarray) -> np.ndarray:

@@ -11,6 +11,14 @@ For each vehicle ``v`` (block names ``v__plant``, ``v__out``, ``v__ctrl``, ``v__
     command -> leader's controller              channel (links between the vehicles)
     formation + channel (leader's X_L, Y_L as received) -> follower's controller
 
+A follower that compensates the delay (``[design] compensation`` or its own key) gets the
+leader's data through a :class:`~cosim_formation.blocks.prediction.LeaderPrediction`
+block (``prediction_velocity``, ``prediction_model``) between the channel and its
+controller; for ``"model"`` the leader also sends a third stream, ``command``
+(``[r, dr/dt]`` from the ``command_stream`` block), with the delays of its states, so the
+command's sample is always the one of the state's sample. A follower that sends on a link
+has a ``command`` input too; nobody tracks it, so it is wired to zeros (``no_command``).
+
 The controllers see the disturbed outputs (a wind gust on the outputs, as in the paper),
 and the channel carries the disturbed states and positions. The gains are designed from
 the scenario's ``[design]`` (the paper's by default) with :mod:`cosim_formation.control`.
@@ -26,6 +34,8 @@ import numpy as np
 from cosim_formation.blocks import (
     Channel,
     CommandGenerator,
+    CommandStream,
+    Constant,
     FollowerControllers,
     FormationGeometry,
     InputDisturbance,
@@ -40,6 +50,8 @@ from cosim_formation.blocks import (
     TimeFunction,
     Waypoints,
 )
+from cosim_formation.blocks.command import COMMAND_STREAM_UNITS
+from cosim_formation.blocks.prediction import PREDICTING_MODES, LeaderPrediction
 from cosim_formation.blocks.units import INPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS
 from cosim_formation.control import (
     FollowerDesign,
@@ -47,6 +59,7 @@ from cosim_formation.control import (
     design_follower,
     design_leader,
 )
+from cosim_formation.control.compensation import LeaderPredictor
 from cosim_formation.control.paper import PAPER_LEADER_POLES, PAPER_Q, PAPER_R
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
@@ -62,6 +75,12 @@ _KINDS = ("plant", "out", "ctrl", "in", "mixer")
 COMMAND = "command"
 FORMATION = "formation"
 STREAMS = (Stream("states", 12, STATE_UNITS), Stream("outputs", 3, OUTPUT_UNITS))
+#: the leader's command and its rate, sent for model-based delay compensation
+COMMAND_STREAM = Stream("command", 6, COMMAND_STREAM_UNITS)
+COMMAND_SOURCE = "command_stream"
+NO_COMMAND = "no_command"
+#: the prediction block of each compensating mode
+PREDICTION = "prediction_{mode}"
 
 
 @dataclass
@@ -203,13 +222,26 @@ def build(loaded: LoadedScenario) -> Flight:
         schedule = [(0.0, dict(sc.formation.separation))]
         schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
         add(FormationGeometry(FORMATION, schedule=schedule))
-    channel = _channel(loaded) if followers else None
+    modes = {f: sc.compensation(f) for f in followers}
+    sends_command = "model" in modes.values()
+    channel = _channel(loaded, sends_command=sends_command) if followers else None
     if channel is not None:
         add(channel)
     if followers:
         add(FollowerControllers(FOLLOWERS, designs=follower_designs))
+    if sends_command:
+        _command_stream(loaded, add, diagram)
+    for mode in PREDICTING_MODES:
+        users = [f for f in followers if modes[f] == mode]
+        if users:
+            predictor = LeaderPredictor(leader_design, step=sc.simulation.step) \
+                if mode == "model" else None
+            add(LeaderPrediction(PREDICTION.format(mode=mode), mode=mode, followers=users,
+                                 predictor=predictor))
     for i, vehicle in enumerate(sc.vehicles):
         _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_designs)
+        if vehicle.role == "follower" and modes[vehicle.name] != "none":
+            _prediction(vehicle.name, modes[vehicle.name], sc.leader.name, diagram, signals)
     diagram.add(*sorted(blocks.values(), key=_kind_rank))
     return Flight(diagram=diagram, signals=signals, channel=channel,
                   leader_design=leader_design, follower_designs=follower_designs,
@@ -226,21 +258,57 @@ def _ctrl(v: str, role: str, port: str) -> str:
     return f"{v}__ctrl.{port}" if role == "leader" else f"{FOLLOWERS}.{v}__{port}"
 
 
-def _channel(loaded: LoadedScenario) -> Channel:
+def _channel(loaded: LoadedScenario, *, sends_command: bool = False) -> Channel:
     sc = loaded.scenario
     h = sc.simulation.step
     links = [Link(sender=k.sender, receiver=k.receiver,
-                  delays={"states": k.delay_states, "outputs": k.delay_outputs},
+                  delays={"states": k.delay_states, "outputs": k.delay_outputs,
+                          **({"command": k.delay_states} if sends_command else {})},
                   down=tuple((w.start, np.inf if w.end is None else w.end) for w in k.down),
                   loss=k.loss,
                   period=1 if k.rate is None else round(1.0 / (k.rate * h)))
              for k in sc.links]
     initial = {v.name: {"states": _initial_state(v), "outputs": np.array(v.position)}
                for v in sc.vehicles}
-    return Channel(CHANNEL, vehicles=[v.name for v in sc.vehicles], streams=STREAMS,
+    streams = STREAMS
+    if sends_command:
+        streams = (*STREAMS, COMMAND_STREAM)
+        axes = [time_function(getattr(sc.command, a)) for a in "xyz"]
+        initial[sc.leader.name]["command"] = CommandStream("initial", axes=axes).value(0.0)
+    return Channel(CHANNEL, vehicles=[v.name for v in sc.vehicles], streams=streams,
                    links=links, taps=[(f.name, sc.leader.name) for f in sc.followers],
                    initial=initial, step=h, seed=sc.simulation.seed,
                    relay=sc.channel.relay)
+
+
+def _command_stream(loaded: LoadedScenario, add, diagram: Diagram) -> None:
+    """The leader's command stream into the channel; zeros for every other sender."""
+    sc = loaded.scenario
+    add(CommandStream(COMMAND_SOURCE, axes=[time_function(getattr(sc.command, a))
+                                            for a in "xyz"]))
+    diagram.connect(f"{COMMAND_SOURCE}.c", f"{CHANNEL}.{sc.leader.name}__command")
+    others = sorted({k.sender for k in sc.links} - {sc.leader.name})
+    if others:
+        add(Constant(NO_COMMAND, value=np.zeros(6), unit=COMMAND_STREAM_UNITS))
+        for v in others:
+            diagram.connect(f"{NO_COMMAND}.y", f"{CHANNEL}.{v}__command")
+
+
+def _prediction(v: str, mode: str, leader: str, diagram: Diagram,
+                signals: dict[str, tuple[str, int | None]]) -> None:
+    """Route follower ``v``'s leader data through its prediction block."""
+    block = PREDICTION.format(mode=mode)
+    tap = f"{CHANNEL}.{v}__{leader}"
+    diagram.connect(f"{tap}__states", f"{block}.{v}__xl")
+    diagram.connect(f"{tap}__outputs", f"{block}.{v}__yl")
+    diagram.connect(f"{tap}__states_age", f"{block}.{v}__xl_age")
+    diagram.connect(f"{tap}__outputs_age", f"{block}.{v}__yl_age")
+    if mode == "model":
+        diagram.connect(f"{tap}__command", f"{block}.{v}__c")
+    diagram.connect(f"{block}.{v}__xl", _ctrl(v, "follower", "xl"))
+    diagram.connect(f"{block}.{v}__yl", _ctrl(v, "follower", "yl"))
+    for j, axis in enumerate("xyz"):
+        signals[f"{v}.leader_pred_{axis}"] = (f"{block}.{v}__yl", j)
 
 
 def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:
@@ -279,8 +347,9 @@ def _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_
         add(LeaderController(f"{v}__ctrl", design=leader_design))
         diagram.connect(f"{COMMAND}.r", f"{v}__ctrl.r")
     else:
-        diagram.connect(f"{CHANNEL}.{v}__{leader}__states", _ctrl(v, "follower", "xl"))
-        diagram.connect(f"{CHANNEL}.{v}__{leader}__outputs", _ctrl(v, "follower", "yl"))
+        if sc.compensation(v) == "none":
+            diagram.connect(f"{CHANNEL}.{v}__{leader}__states", _ctrl(v, "follower", "xl"))
+            diagram.connect(f"{CHANNEL}.{v}__{leader}__outputs", _ctrl(v, "follower", "yl"))
         diagram.connect(f"{FORMATION}.{v}", _ctrl(v, "follower", "d"))
     diagram.connect(f"{v}__plant.X", f"{v}__out.x_in")
     diagram.connect(f"{v}__out.x_out", _ctrl(v, vehicle.role, "x"))

@@ -93,6 +93,8 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
     names = []
     for v in sc.vehicles:
         signals = schema.LEADER_SIGNALS if v.role == "leader" else schema.FOLLOWER_SIGNALS
+        if v.role == "follower" and sc.compensation(v.name) != "none":
+            signals = (*signals, *schema.PREDICTION_SIGNALS)
         names += [f"{v.name}.{s}" for s in signals]
     return names
 

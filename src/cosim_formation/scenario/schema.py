@@ -23,7 +23,9 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
 - ``[design]``: ``method`` (``"paper"``: eq. (2); ``"from-plant"``: each plant FMU
   linearised about hover), ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``,
   ``follower_mass`` (the keys of ``cosim-formation analyze``; the paper's design when
-  omitted; the design masses default to each vehicle's mass);
+  omitted; the design masses default to each vehicle's mass), ``compensation``
+  (``"none"``/``"velocity"``/``"model"``: how the followers use the leader's delayed data;
+  a follower vehicle's own ``compensation`` key overrides it);
 - ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
   (``vehicle.signal`` names for timeseries.csv; all when omitted), ``record_every``
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
@@ -67,6 +69,12 @@ class _Table(BaseModel):
                               frozen=True)
 
 
+#: delay compensation modes (see cosim_formation.control.compensation)
+Compensation = Literal["none", "velocity", "model"]
+#: signals of a follower that compensates the delay: the leader's position it predicts
+PREDICTION_SIGNALS = ("leader_pred_x", "leader_pred_y", "leader_pred_z")
+
+
 # --- vehicles -------------------------------------------------------------------------
 class Vehicle(_Table):
     """One quadcopter: its plant FMU, mass and initial position."""
@@ -78,6 +86,7 @@ class Vehicle(_Table):
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     parameters: dict[Name, Number] = Field(default_factory=dict)
     tolerance: Positive | None = None
+    compensation: Compensation | None = None
 
 
 # --- command terms --------------------------------------------------------------------
@@ -235,9 +244,14 @@ class Design(_Table):
 
     ``method``: ``"paper"`` designs on the model of eq. (2); ``"from-plant"`` on each
     vehicle's plant FMU linearised about hover (its Model Exchange interface).
+    ``compensation``: how the followers use the leader's delayed data (``"none"``: as
+    received; ``"velocity"``: extrapolated at constant velocity over its age; ``"model"``:
+    predicted with the leader's closed loop and command); a follower's own
+    ``compensation`` key overrides it.
     """
 
     method: Literal["paper", "from-plant"] = "paper"
+    compensation: Compensation = "none"
     leader_poles: Annotated[list[Pole], Field(min_length=12, max_length=12)] | None = None
     Q: list[Number] | list[list[Number]] | None = None
     R: list[Number] | list[list[Number]] | None = None
@@ -296,6 +310,11 @@ class Scenario(_Table):
         """The vehicle called ``name``."""
         return next(v for v in self.vehicles if v.name == name)
 
+    def compensation(self, name: str) -> str:
+        """The delay compensation of follower ``name`` (its own key, else ``[design]``)."""
+        own = self.vehicle(name).compensation
+        return self.design.compensation if own is None else own
+
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
         problems = [*self._vehicle_problems(), *self._formation_problems(),
@@ -312,6 +331,10 @@ class Scenario(_Table):
         leaders = [v.name for v in self.vehicles if v.role == "leader"]
         if len(leaders) != 1:
             problems.append(f"vehicles: exactly one must have role 'leader', found {leaders}")
+        problems += [f"vehicles[{i}].compensation: {v.name!r} is the leader; only a follower "
+                     "compensates the delay of the leader's data"
+                     for i, v in enumerate(self.vehicles)
+                     if v.role == "leader" and v.compensation is not None]
         return problems
 
     def _known(self, name: str) -> bool:
@@ -422,6 +445,8 @@ class Scenario(_Table):
                                 f"(allowed: vehicle.signal with vehicles {list(roles)})")
                 continue
             allowed = LEADER_SIGNALS if roles[vehicle] == "leader" else FOLLOWER_SIGNALS
+            if roles[vehicle] == "follower" and self.compensation(vehicle) != "none":
+                allowed = (*allowed, *PREDICTION_SIGNALS)
             if signal not in allowed:
                 problems.append(f"simulation.record[{i}]: {vehicle!r} has no signal "
                                 f"{signal!r} (allowed: {', '.join(allowed)})")

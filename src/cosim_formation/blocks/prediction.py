@@ -1,0 +1,111 @@
+"""Delay compensation between the channel and the followers' controllers.
+
+:class:`LeaderPrediction` turns the leader's data as each follower holds it (a sample and
+its age, from the channel) into an estimate of the leader's present state and position,
+with the modes of :mod:`cosim_formation.control.compensation`. It sits on the path from
+the channel to the controllers and sees nothing of the followers: the prediction is a
+feed-forward of received signals and leaves the followers' closed loops as designed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from cosim_formation.blocks.command import COMMAND_STREAM_UNITS
+from cosim_formation.blocks.units import OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
+from cosim_formation.control.compensation import LeaderPredictor
+from cosim_formation.master.block import Block, Gather, Port, stack_views
+
+#: the modes this block computes (``"none"`` needs no block)
+PREDICTING_MODES = ("velocity", "model")
+
+
+class LeaderPrediction(Block):
+    """The leader's present state and position for followers of one compensation mode.
+
+    Inputs per follower ``f``: ``{f}__xl`` (12,) and ``{f}__yl`` (3,) the leader's state
+    and position as received, ``{f}__xl_age`` and ``{f}__yl_age`` their ages (s) and, for
+    ``"model"``, ``{f}__c`` (6,) the leader's command stream ``[r, dr/dt]`` received with
+    the state. Outputs: ``{f}__xl`` (12,) and ``{f}__yl`` (3,), the estimates at ``t``.
+
+    - ``"velocity"``: ``p + a v`` for the positions of each sample, ``v`` the velocity of
+      the state sample; the other states as received (in place, the numbers of
+      :func:`~cosim_formation.control.compensation.extrapolate`).
+    - ``"model"``: the leader's sampled closed loop from the state sample and the command
+      over the state's age (:class:`~cosim_formation.control.compensation.LeaderPredictor`);
+      the position is that of the predicted state.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    mode : {"velocity", "model"}
+        The compensation.
+    followers : sequence of str
+        The followers, in the order of the ports.
+    predictor : LeaderPredictor, optional
+        The leader's model (required for ``"model"``).
+
+    """
+
+    def __init__(self, name: str, *, mode: str, followers: Sequence[str],
+                 predictor: LeaderPredictor | None = None) -> None:
+        if mode not in PREDICTING_MODES:
+            raise ValueError(f"block {name!r}: mode {mode!r}; allowed {PREDICTING_MODES}")
+        if mode == "model" and predictor is None:
+            raise ValueError(f"block {name!r}: mode 'model' needs the leader's predictor")
+        self.mode = mode
+        self.followers = tuple(followers)
+        self.predictor = predictor
+        inputs = []
+        for f in self.followers:
+            inputs += [Port(f"{f}__xl", (12,), STATE_UNITS), Port(f"{f}__yl", (3,), OUTPUT_UNITS),
+                       Port(f"{f}__xl_age", (), "s"), Port(f"{f}__yl_age", (), "s")]
+            if mode == "model":
+                inputs.append(Port(f"{f}__c", (6,), COMMAND_STREAM_UNITS))
+        outputs = [Port(f"{f}__xl", (12,), STATE_UNITS) for f in self.followers]
+        outputs += [Port(f"{f}__yl", (3,), OUTPUT_UNITS) for f in self.followers]
+        super().__init__(name, inputs=inputs, outputs=outputs,
+                         feedthrough=[p.name for p in inputs])
+        self._positions = np.asarray(POSITION_INDEX, dtype=np.intp)
+
+    def on_bind(self) -> None:
+        """Gather the inputs into (n, ...) arrays; view the outputs as (n, 12), (n, 3)."""
+        fs = self.followers
+        ports = ("xl", "yl", "xl_age", "yl_age") + (("c",) if self.mode == "model" else ())
+        self._in = {p: Gather([self.u[f"{f}__{p}"].reshape(-1) for f in fs]) for p in ports}
+        n = len(fs)
+        self._xl = stack_views([self.y[f"{f}__xl"] for f in fs])
+        self._yl = stack_views([self.y[f"{f}__yl"] for f in fs])
+        self._views = None
+        if self._xl is None or self._yl is None:  # not laid out as one array: write rows
+            self._views = ([self.y[f"{f}__xl"] for f in fs], [self.y[f"{f}__yl"] for f in fs])
+            self._xl, self._yl = np.empty((n, 12)), np.empty((n, 3))
+        self._shift = np.empty((n, 3))
+
+    def output(self, t: float) -> None:
+        """Write every follower's estimate of the leader at ``t``."""
+        xl, yl = self._in["xl"](), self._in["yl"]()
+        xl_age = self._in["xl_age"]()
+        out_x, out_y = self._xl, self._yl
+        if self.mode == "velocity":
+            # extrapolate() in place: positions (0, 2, 4) + age * velocities (1, 3, 5)
+            velocity, shift = xl[:, 1:6:2], self._shift
+            out_x[...] = xl
+            np.multiply(velocity, xl_age, out=shift)
+            out_x[:, 0:5:2] += shift
+            np.multiply(velocity, self._in["yl_age"](), out=shift)
+            np.add(yl, shift, out=out_y)
+        else:
+            assert self.predictor is not None
+            c = self._in["c"]()
+            for i in range(len(self.followers)):
+                out_x[i] = self.predictor.predict(xl[i], c[i], float(xl_age[i, 0]))
+            np.take(out_x, self._positions, axis=1, out=out_y)
+        if self._views is not None:
+            for view, row in zip(self._views[0], out_x, strict=True):
+                view[...] = row
+            for view, row in zip(self._views[1], out_y, strict=True):
+                view[...] = row
