@@ -28,7 +28,8 @@ class LeaderPrediction(Block):
     Inputs per follower ``f``: ``{f}__xl`` (12,) and ``{f}__yl`` (3,) the leader's state
     and position as received, ``{f}__xl_age`` and ``{f}__yl_age`` their ages (s) and, for
     ``"model"``, ``{f}__c`` (6,) the leader's command stream ``[r, dr/dt]`` received with
-    the state. Outputs: ``{f}__xl`` (12,) and ``{f}__yl`` (3,), the estimates at ``t``.
+    the state. Outputs: ``{f}__xl_hat`` (12,) and ``{f}__yl_hat`` (3,), the estimates at
+    ``t``.
 
     - ``"velocity"``: ``p + a v`` for the positions of each sample, ``v`` the velocity of
       the state sample; the other states as received (in place, the numbers of
@@ -65,8 +66,8 @@ class LeaderPrediction(Block):
                        Port(f"{f}__xl_age", (), "s"), Port(f"{f}__yl_age", (), "s")]
             if mode == "model":
                 inputs.append(Port(f"{f}__c", (6,), COMMAND_STREAM_UNITS))
-        outputs = [Port(f"{f}__xl", (12,), STATE_UNITS) for f in self.followers]
-        outputs += [Port(f"{f}__yl", (3,), OUTPUT_UNITS) for f in self.followers]
+        outputs = [Port(f"{f}__xl_hat", (12,), STATE_UNITS) for f in self.followers]
+        outputs += [Port(f"{f}__yl_hat", (3,), OUTPUT_UNITS) for f in self.followers]
         super().__init__(name, inputs=inputs, outputs=outputs,
                          feedthrough=[p.name for p in inputs])
         self._positions = np.asarray(POSITION_INDEX, dtype=np.intp)
@@ -77,11 +78,12 @@ class LeaderPrediction(Block):
         ports = ("xl", "yl", "xl_age", "yl_age") + (("c",) if self.mode == "model" else ())
         self._in = {p: Gather([self.u[f"{f}__{p}"].reshape(-1) for f in fs]) for p in ports}
         n = len(fs)
-        self._xl = stack_views([self.y[f"{f}__xl"] for f in fs])
-        self._yl = stack_views([self.y[f"{f}__yl"] for f in fs])
+        self._xl = stack_views([self.y[f"{f}__xl_hat"] for f in fs])
+        self._yl = stack_views([self.y[f"{f}__yl_hat"] for f in fs])
         self._views = None
         if self._xl is None or self._yl is None:  # not laid out as one array: write rows
-            self._views = ([self.y[f"{f}__xl"] for f in fs], [self.y[f"{f}__yl"] for f in fs])
+            self._views = ([self.y[f"{f}__xl_hat"] for f in fs],
+                           [self.y[f"{f}__yl_hat"] for f in fs])
             self._xl, self._yl = np.empty((n, 12)), np.empty((n, 3))
         self._shift = np.empty((n, 3))
 

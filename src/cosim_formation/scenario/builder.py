@@ -305,10 +305,10 @@ def _prediction(v: str, mode: str, leader: str, diagram: Diagram,
     diagram.connect(f"{tap}__outputs_age", f"{block}.{v}__yl_age")
     if mode == "model":
         diagram.connect(f"{tap}__command", f"{block}.{v}__c")
-    diagram.connect(f"{block}.{v}__xl", _ctrl(v, "follower", "xl"))
-    diagram.connect(f"{block}.{v}__yl", _ctrl(v, "follower", "yl"))
+    diagram.connect(f"{block}.{v}__xl_hat", _ctrl(v, "follower", "xl"))
+    diagram.connect(f"{block}.{v}__yl_hat", _ctrl(v, "follower", "yl"))
     for j, axis in enumerate("xyz"):
-        signals[f"{v}.leader_pred_{axis}"] = (f"{block}.{v}__yl", j)
+        signals[f"{v}.leader_pred_{axis}"] = (f"{block}.{v}__yl_hat", j)
 
 
 def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:

@@ -193,6 +193,8 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
         stop_time=sc.simulation.stop_time)
+    for f, metrics in summary["followers"].items():
+        metrics["compensation"] = sc.compensation(f)
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)
