@@ -13,7 +13,11 @@ key:
 - a follower without a direct link from the leader (relayed data);
 - on a link from the leader: a delay of more than one step, ``down`` windows, ``loss``
   or a ``rate`` below one sample per step;
-- ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup).
+- ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup);
+- delay compensation (``design.compensation``, ``vehicles[i].compensation`` other than
+  ``"none"``): the package's followers take the leader's data as the link FMU holds it;
+  it has no block that predicts the leader over the data's age (and no time stamps to
+  take the age from), and its links carry one step of delay only.
 
 Links that do not start at the leader are accepted and left out: a follower's controller
 uses only the leader's data, and a relayed sample of it (at least two steps old) is never
@@ -41,7 +45,7 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
     """
     return [*_command_problems(scenario), *_formation_problems(scenario),
             *_disturbance_problems(scenario), *_link_problems(scenario),
-            *_vehicle_problems(scenario)]
+            *_vehicle_problems(scenario), *_compensation_problems(scenario)]
 
 
 def check_expressible(loaded: LoadedScenario) -> None:
@@ -124,3 +128,17 @@ def _vehicle_problems(sc: schema.Scenario) -> list[str]:
     return [f"vehicles[{i}].tolerance: {v.tolerance}; SSP cannot pass an integrator "
             "tolerance to the FMU's setup (leave it out)"
             for i, v in enumerate(sc.vehicles) if v.tolerance is not None]
+
+
+def _compensation_problems(sc: schema.Scenario) -> list[str]:
+    why = ("the SSP's followers take the leader's data as the link FMU holds it: the package "
+           "has no block that predicts the leader over the data's age (a connection's "
+           "linear transformation scales one signal, it cannot add a velocity to a "
+           "position); use \"none\"")
+    problems = []
+    if sc.design.compensation != "none":
+        problems.append(f"design.compensation: {sc.design.compensation!r}; {why}")
+    problems += [f"vehicles[{i}].compensation: {v.compensation!r}; {why}"
+                 for i, v in enumerate(sc.vehicles)
+                 if v.compensation is not None and v.compensation != "none"]
+    return problems
