@@ -138,3 +138,18 @@ def test_a_follower_may_override_the_design_mode(linear_fmu, write):
     assert flight.blocks["prediction_velocity"].followers == ("follower1",)
     assert flight.blocks["prediction_model"].followers == ("follower2",)
     assert [s.name for s in flight.channel.streams] == ["states", "outputs", "command"]
+
+
+def test_the_compensated_table1_is_table1_with_a_compensation():
+    import tomllib
+
+    table1 = tomllib.loads((SCENARIOS / "paper-table1.toml").read_text())
+    compensated = tomllib.loads((SCENARIOS / "paper-table1-compensated.toml").read_text())
+    mode = compensated["design"].pop("compensation")
+    assert mode in ("velocity", "model")
+    if not compensated["design"]:
+        compensated.pop("design")
+    for data in (table1, compensated):
+        data.pop("title")
+        data.pop("description")
+    assert compensated == table1
