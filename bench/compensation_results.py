@@ -191,17 +191,24 @@ def frequency(path: Path) -> None:
     print("| delay | mode | " + " | ".join(f"w = {p} rad/s" for p in picks) + " |")
     print("|---|---|" + "---|" * len(picks))
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    crossings: list[str] = []
     for ax, delay in zip(axes, (1.0, 3.0), strict=True):
         for mode, colour in zip(MODES, ("0.4", "tab:orange", "tab:blue"), strict=True):
             gain = error_gain(follower, mode=mode, delay=delay, omega=w)
             ax.loglog(w, gain, color=colour, label=mode)
             at = error_gain(follower, mode=mode, delay=delay, omega=np.array(picks))
             print(f"| {delay:.0f} s | {mode} | " + " | ".join(f"{g:.2e}" for g in at) + " |")
+        none = error_gain(follower, mode="none", delay=delay, omega=w)
+        for mode in MODES[1:]:
+            worse = np.nonzero(error_gain(follower, mode=mode, delay=delay, omega=w) > none)[0]
+            where = f"{w[worse[0]]:.2f} rad/s" if len(worse) else "never (up to 10 rad/s)"
+            crossings.append(f"data {delay:.0f} s old: {mode} is worse than none from {where}")
         ax.loglog(w, error_gain(follower, mode="none", delay=0.0, omega=w), ":", color="k",
                   label="no delay")
         ax.set_title(f"data {delay:.0f} s old")
         ax.set_xlabel("leader motion frequency (rad/s)")
         ax.grid(alpha=0.3, which="both")
+    print("\n" + "\n".join(crossings))
     axes[0].set_ylabel("|formation error| / |leader motion|")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
