@@ -113,3 +113,28 @@ def test_frequency_response_of_the_formation_error(paper):
                                              omega=np.array([1e-6]))
     np.testing.assert_allclose(motion[0], [0, 1, 0], atol=1e-4)  # DC: the leader follows r
     assert np.abs(error).max() < 1e-5                              # and so does the follower
+
+
+def test_analyze_reports_the_compensation(tmp_path, capsys):
+    import json
+
+    from cosim_formation import cli
+
+    design = tmp_path / "d.toml"
+    design.write_text('[design]\ncompensation = "model"\n', encoding="utf-8")
+    assert cli.main(["analyze", str(design), "--out", str(tmp_path / "a")]) == 0
+    data = json.loads((tmp_path / "a" / "analysis.json").read_text())["compensation"]
+    assert data["mode"] == "model"
+    for mode in ("none", "velocity", "model"):
+        assert data["modes"][mode]["largest_pole_shift"] < 1e-9
+        np.testing.assert_allclose(data["modes"][mode]["hinf_norm"], data["design_hinf_norm"],
+                                   rtol=1e-9)
+    slow = data["omega"].index(0.01)
+    assert data["modes"]["none"]["error_per_motion"]["1"][slow] > \
+        10 * data["modes"]["model"]["error_per_motion"]["1"][slow]
+    assert "Delay compensation (the scenario's: model)" in capsys.readouterr().out
+    design.write_text('[design]\ncompensation = "smith"\n', encoding="utf-8")
+    assert cli.main(["analyze", str(design), "--out", str(tmp_path / "b")]) == 2
+    assert "design.compensation: expected one of 'none', 'velocity', 'model'" in \
+        capsys.readouterr().err
+    assert not (tmp_path / "b").exists()

@@ -11,6 +11,7 @@ from cosim_formation.control.analysis import (
     closed_loop_transfers,
     open_loop_transfer,
 )
+from cosim_formation.control.compensation_analysis import compensation_summary
 from cosim_formation.control.design_file import load_design
 from cosim_formation.control.plot import plot_sigma
 from cosim_formation.control.report import format_report, write_json
@@ -27,7 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """
     parser.add_argument("scenario", nargs="?", type=Path, default=None,
                         help="TOML file whose [design] table changes the paper's design "
-                             "(leader_poles, Q, R, leader_mass, follower_mass, g)")
+                             "(leader_poles, Q, R, leader_mass, follower_mass, g, "
+                             "compensation)")
     parser.add_argument("--out", type=Path, default=Path("results/analysis"),
                         help="folder for analysis.json and sigma.png "
                              "(default: %(default)s)")
@@ -55,9 +57,11 @@ def run(args: argparse.Namespace) -> int:
 
     """
     kwargs = load_design(args.scenario) if args.scenario is not None else {}
+    mode = kwargs.pop("compensation", "none")
     result = analyze(**kwargs)
     data = result.to_dict()
     data["source"] = str(args.scenario) if args.scenario is not None else "paper"
+    data["compensation"] = {"mode": mode, **compensation_summary(result.follower)}
     json_path = write_json(args.out / "analysis.json", data)
     png_path = plot_sigma(args.out / "sigma.png",
                           open_loop=open_loop_transfer(result.follower),

@@ -167,3 +167,47 @@ def error_gain(design: FollowerDesign, *, mode: str, delay: float, omega: np.nda
     motion, error = formation_error_response(design, mode=mode, delay=delay, omega=omega,
                                              axis=axis)
     return np.linalg.norm(error, axis=1) / np.linalg.norm(motion, axis=1)
+
+
+def compensation_summary(design: FollowerDesign, *, ages: tuple[float, ...] = (1.0, 3.0),
+                         omega: tuple[float, ...] = (0.01, 0.1, 0.3, 1.0)) -> dict:
+    """Both results for every mode, JSON-ready (the ``compensation`` part of analysis.json).
+
+    Parameters
+    ----------
+    design : FollowerDesign
+        The follower's design.
+    ages : tuple of float
+        Ages of the leader's data, s.
+    omega : tuple of float
+        Frequencies of the leader's motion, rad/s.
+
+    Returns
+    -------
+    dict
+        ``ages``, ``omega``, ``design_hinf_norm`` and per mode ``largest_pole_shift`` (the
+        largest distance of the compensated loop's poles from the design's, over the
+        ages), ``hinf_norm`` (U -> dY, per age) and ``error_per_motion`` (age ->
+        |formation error| / |leader motion| along y, per frequency).
+
+    """
+    from cosim_formation.control.norms import hinf_norm
+    from cosim_formation.control.properties import pole_errors
+
+    aug = design.augmented
+    zero = np.zeros((aug.n_outputs, aug.B.shape[1]))
+    poles = np.linalg.eigvals(design.A_cl)
+    w = np.asarray(omega, dtype=float)
+    modes = {}
+    for mode in MODES:
+        loops = [compensated_closed_loop(design, mode, a) for a in ages]
+        modes[mode] = {
+            "largest_pole_shift": max(float(pole_errors(np.linalg.eigvals(A), poles).max())
+                                      for A in loops),
+            "hinf_norm": [hinf_norm(A, aug.B, aug.C, zero).norm for A in loops],
+            "error_per_motion": {f"{a:g}": error_gain(design, mode=mode, delay=a,
+                                                      omega=w).tolist() for a in ages},
+        }
+    return {"ages": list(ages), "omega": list(omega),
+            "design_hinf_norm": hinf_norm(design.A_cl, aug.B, aug.C, zero).norm,
+            "modes": modes}

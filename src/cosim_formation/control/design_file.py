@@ -25,6 +25,7 @@ DESIGN_KEYS: dict[str, str] = {
     "leader_mass": "a positive number (kg)",
     "follower_mass": "a positive number (kg)",
     "g": "a number (m/s^2)",
+    "compensation": "one of 'none', 'velocity', 'model'",
 }
 
 
@@ -73,6 +74,10 @@ def _convert(path: Path, key: str, value: Any) -> Any:
         return ScenarioError(f"{path}: design.{key}: expected {DESIGN_KEYS[key]}, "
                              f"found {value!r}")
 
+    if key == "compensation":
+        if value not in ("none", "velocity", "model"):
+            raise fail()
+        return value
     if key in ("leader_mass", "follower_mass", "g"):
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise fail()

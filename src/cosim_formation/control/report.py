@@ -60,7 +60,32 @@ def format_report(data: dict[str, Any]) -> str:
     for name, norm in closed["candidates"].items():
         lines.append("    {:14s} {:8.4f}  {:7.2f} dB  at {:.3g} rad/s".format(
             name, norm["hinf_norm"], norm["hinf_norm_db"], norm["peak_frequency"]))
+    if "compensation" in data:
+        lines += _compensation_lines(data["compensation"])
     return "\n".join(lines) + "\n"
+
+
+def _compensation_lines(comp: dict[str, Any]) -> list[str]:
+    """The delay compensation part: feed-forward check and the frequency response."""
+    modes = comp["modes"]
+    shift = max(m["largest_pole_shift"] for m in modes.values())
+    norms = [n for m in modes.values() for n in m["hinf_norm"]]
+    ages = ", ".join(f"{a:g}" for a in comp["ages"])
+    lines = [
+        "",
+        "Delay compensation (the scenario's: {}), a feed-forward of received data".format(
+            comp["mode"]),
+        "  every mode at ages {} s: poles move by at most {:.1e}; H-inf U -> dY {:.4f} to "
+        "{:.4f} (design {:.4f})".format(ages, shift, min(norms), max(norms),
+                                       comp["design_hinf_norm"]),
+        "  |formation error| / |leader motion| along y at w = {} rad/s:".format(
+            ", ".join(f"{w:g}" for w in comp["omega"])),
+    ]
+    for name, m in modes.items():
+        for age, gains in m["error_per_motion"].items():
+            lines.append(f"    {name:9s} data {age:>3s} s old  "
+                         + "  ".join(f"{g:.2e}" for g in gains))
+    return lines
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
