@@ -101,11 +101,25 @@ class LeaderPrediction(Block):
             np.multiply(velocity, self._in["yl_age"](), out=shift)
             np.add(yl, shift, out=out_y)
         else:
-            assert self.predictor is not None
-            c = self._in["c"]()
-            for i in range(len(self.followers)):
-                out_x[i] = self.predictor.predict(xl[i], c[i], float(xl_age[i, 0]))
+            self._predict(xl, self._in["c"](), xl_age[:, 0], out_x)
             np.take(out_x, self._positions, axis=1, out=out_y)
+        self._scatter(out_x, out_y)
+
+    def _predict(self, xl: np.ndarray, c: np.ndarray, ages: np.ndarray, out: np.ndarray
+                 ) -> None:
+        """``out[i] = predictor.predict(xl[i], c[i], ages[i])``, one product per distinct age."""
+        predictor = self.predictor
+        assert predictor is not None
+        steps = [predictor.steps(a) for a in ages.tolist()]
+        z = np.concatenate([xl, c], axis=1)
+        if len(set(steps)) == 1:
+            np.matmul(z, predictor.rows(steps[0]).T, out=out)
+            return
+        for n in set(steps):
+            rows = [i for i, m in enumerate(steps) if m == n]
+            out[rows] = z[rows] @ predictor.rows(n).T
+
+    def _scatter(self, out_x: np.ndarray, out_y: np.ndarray) -> None:
         if self._views is not None:
             for view, row in zip(self._views[0], out_x, strict=True):
                 view[...] = row
