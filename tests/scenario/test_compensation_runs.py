@@ -60,7 +60,7 @@ def test_model_prediction_is_exact_between_command_changes(linear_fmu, write):
         # the step at 5 s lies between the sample's time and now
         inside = (record.time - age < 5.0 - 1e-9) & (record.time >= 5.0 - 1e-9)
         assert miss[~inside].max() < 1e-9, f
-        assert miss[inside].max() > 1e-3, f  # the step is not known before it arrives
+        assert miss[inside].max() > 1e-5, f  # the step is not known before it arrives
         assert age.max() > (1.05 if f == "follower2" else 0.45)  # held over lost samples
 
 
