@@ -145,6 +145,7 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
     start = time.perf_counter()
     try:
         result = master.run(stop)
+        flight.ended = result.ended
     except SimulationError as exc:
         result = getattr(exc, "result", None) or master.recorder.result(complete=False)
         error = str(exc)
@@ -195,6 +196,8 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         stop_time=sc.simulation.stop_time)
     for f, metrics in summary["followers"].items():
         metrics["compensation"] = sc.compensation(f)
+    if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
+        summary["ended_early"] = flight.ended
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)
