@@ -6,9 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
+from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.errors import SimulationError
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
+from cosim_formation.scenario.resources import check_resources
 from cosim_formation.scenario.run import run_scenario
 from cosim_formation.scenario.swap import (
     check_plants,
@@ -43,15 +45,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
+    out = args.out if args.out is not None else Path("results") / args.scenario.stem
+    check_output(out, folder=True)
     loaded = with_plants(load_scenario(args.scenario, fmu_dirs=args.fmu_dir),
                          parse_plant_options(args.plant), fmu_dirs=args.fmu_dir,
                          maps=parse_plant_maps(args.plant_map))
     if args.design is not None:
         loaded = with_design(loaded, args.design)
+    check_resources(loaded, out)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
-    out = args.out if args.out is not None else Path("results") / args.scenario.stem
-    outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
-                           figures=not args.no_figures)
+    with output_lock(out):
+        outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
+                               figures=not args.no_figures)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(

@@ -8,17 +8,15 @@ failure, marked incomplete. :func:`run_scenario` also writes, into the output fo
 - ``summary.json``: see :mod:`cosim_formation.report.summary`;
 - the figures of :mod:`cosim_formation.report.figures`.
 
-All files are first written into a staging folder beside the output folder and then
-moved into it, ``summary.json`` last: a crash while writing leaves the output folder as
-it was, and a present ``summary.json`` describes the files beside it.
+The output folder is written whole (:func:`cosim_formation.atomic.staged_folder`): a
+reader sees the previous run's folder or this one, never a mix, and a crash while writing
+leaves the previous folder as it was.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,37 +24,20 @@ from typing import Any
 
 import numpy as np
 
+from cosim_formation.atomic import staged_folder
 from cosim_formation.errors import SimulationError
-from cosim_formation.master import Block, Master, Recorder, Result
+from cosim_formation.master import Master, Recorder, Result
+from cosim_formation.master.observers import Observer, ProgressBar, WallTimeBudget
 from cosim_formation.report.figures import write_figures
 from cosim_formation.report.record import FlightRecord
-from cosim_formation.report.summary import summarize
+from cosim_formation.report.summary import missing_metrics, summarize
 from cosim_formation.scenario import schema
 from cosim_formation.scenario.builder import Flight, build
+from cosim_formation.scenario.envelope import FlightEnvelope
 from cosim_formation.scenario.loader import LoadedScenario
 
 TIMESERIES = "timeseries.csv"
 SUMMARY = "summary.json"
-
-
-class ProgressBlock(Block):
-    """An observer with no ports: moves a progress bar every ``period`` steps."""
-
-    def __init__(self, name: str, *, bar: Any, step: float, period: int) -> None:
-        super().__init__(name, period=period)
-        self.bar = bar
-        self.h = step
-        self.done = 0
-
-    def initialize(self, t0: float) -> None:
-        """Start at zero."""
-        self.done = 0
-
-    def output(self, t: float) -> None:
-        """Move the bar to the current step."""
-        k = round((t - self.t0) / self.h)
-        self.bar.update(k - self.done)
-        self.done = k
 
 
 @dataclass(frozen=True)
@@ -107,9 +88,44 @@ def _record(result: Result, flight: Flight, roles: dict[str, str]) -> FlightReco
     return FlightRecord(time=result.time, roles=roles, signals=signals)
 
 
-def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord, Flight,
-                                                                     float, str | None]:
-    """Build and run a scenario.
+@dataclass(frozen=True)
+class Flown:
+    """One flight of a scenario (see :func:`fly_run`).
+
+    Attributes
+    ----------
+    record : FlightRecord
+        The recorded signals (up to the failure for an incomplete run).
+    flight : Flight
+        The built diagram (its channel holds the link counters).
+    wall_time : float
+        Seconds the stepping took.
+    error : str or None
+        None for a complete run, else why it stopped.
+    steps : int
+        Steps flown (the step of the failure for an incomplete run).
+
+    """
+
+    record: FlightRecord
+    flight: Flight
+    wall_time: float
+    error: str | None
+    steps: int
+
+
+def observers_for(loaded: LoadedScenario, flight: Flight) -> list[Observer]:
+    """The flight envelope, and the wall-time budget when ``[simulation] wall_time`` is set."""
+    sim = loaded.scenario.simulation
+    observers: list[Observer] = [FlightEnvelope(
+        sim.envelope, flight.signals, [v.name for v in loaded.scenario.vehicles])]
+    if sim.wall_time is not None:
+        observers.append(WallTimeBudget(sim.wall_time))
+    return observers
+
+
+def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
+    """Build and run a scenario inside its flight envelope.
 
     Parameters
     ----------
@@ -120,47 +136,72 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
 
     Returns
     -------
-    record : FlightRecord
-    flight : Flight
-        The built diagram (its channel holds the link counters).
-    wall_time : float
-        Seconds the run took.
-    error : str or None
-        None for a complete run, else why it stopped.
+    Flown
 
     """
     sc = loaded.scenario
     flight = build(loaded)
     h, stop = sc.simulation.step, sc.simulation.stop_time
-    bar = None
+    observers = observers_for(loaded, flight)
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=sc.steps, unit="step", desc=loaded.path.stem, leave=False)
-        period = max(1, sc.steps // 200)
-        flight.diagram.add(ProgressBlock("progress", bar=bar, step=h, period=period))
+        observers.append(ProgressBar(bar, period=max(1, sc.steps // 200)))
     recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
-    master = Master(flight.diagram, step=h, recorder=recorder, check_finite=True)
+    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers)
     error = None
+    steps = sc.steps
     start = time.perf_counter()
     try:
         result = master.run(stop)
         flight.ended = result.ended
+        if result.end_time is not None:
+            steps = round((result.end_time - 0.0) / h)
     except SimulationError as exc:
         result = getattr(exc, "result", None) or master.recorder.result(complete=False)
         error = str(exc)
+        steps = int(getattr(exc, "step", 0))
     finally:
         wall = time.perf_counter() - start
-        if bar is not None:
-            bar.close()
     roles = {v.name: v.role for v in sc.vehicles}
-    return _record(result, flight, roles), flight, wall, error
+    return Flown(record=_record(result, flight, roles), flight=flight, wall_time=wall,
+                 error=error, steps=steps)
+
+
+def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord, Flight,
+                                                                     float, str | None]:
+    """:func:`fly_run` as a tuple ``(record, flight, wall_time, error)``."""
+    flown = fly_run(loaded, progress=progress)
+    return flown.record, flown.flight, flown.wall_time, flown.error
+
+
+def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
+    """The summary of a flight; a run with a metric that is not finite is not complete."""
+    sc = loaded.scenario
+    flight = flown.flight
+    settle = sc.settle_time
+    if flight.ended is not None and len(flown.record):  # ended early by a block: complete
+        settle = min(settle, float(flown.record.time[-1]))
+    summary = summarize(
+        flown.record, settle_time=settle,
+        channel=None if flight.channel is None else flight.channel.statistics(),
+        wall_time=flown.wall_time, complete=flown.error is None, error=flown.error,
+        scenario=str(loaded.path), stop_time=sc.simulation.stop_time, steps=flown.steps)
+    for f, metrics in summary["followers"].items():
+        metrics["compensation"] = sc.compensation(f)
+    if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
+        summary["ended_early"] = flight.ended
+    missing = missing_metrics(summary) if summary["complete"] else []
+    if missing:
+        summary.update(complete=False, error=f"metrics that are not finite: {missing}")
+    return summary
 
 
 def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path:
     """Write ``time`` and the named signals as CSV (whole or not at all)."""
-    values = np.column_stack([record.signals[n] for n in names]) if len(record) else \
-        np.empty((0, len(names)))
+    values = np.column_stack([record.signals[n] for n in names]) if len(record) and names \
+        else np.empty((len(record), len(names)))
     table = Result(time=record.time, columns=tuple(names), values=values, ports={})
     return table.write_csv(path)
 
@@ -174,7 +215,7 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
     loaded : LoadedScenario
         The scenario.
     out_dir : path-like
-        Output folder (created when missing; files of the same names are replaced).
+        Output folder (created when missing; replaced whole).
     progress : bool
         Show a progress bar.
     figures : bool
@@ -187,17 +228,10 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         are written all the same.
 
     """
-    record, flight, wall, error = fly(loaded, progress=progress)
-    sc = loaded.scenario
-    summary = summarize(
-        record, settle_time=sc.report.settle_time,
-        channel=None if flight.channel is None else flight.channel.statistics(),
-        wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
-        stop_time=sc.simulation.stop_time)
-    for f, metrics in summary["followers"].items():
-        metrics["compensation"] = sc.compensation(f)
-    if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
-        summary["ended_early"] = flight.ended
+    flown = fly_run(loaded, progress=progress)
+    record = flown.record
+    summary = summary_of(loaded, flown)
+    error = summary["error"] if not summary["complete"] else None
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)
@@ -207,22 +241,16 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
                note: str | None) -> list[Path]:
-    """Stage every file, then move them into ``out``; no figures when ``note`` is None."""
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    try:
+    """Stage every file, then exchange the staging folder with ``out``.
+
+    No figures when ``note`` is None.
+    """
+    with staged_folder(out) as stage:
         staged = [write_timeseries(record, names, stage / TIMESERIES)]
         if note is not None:
             staged += write_figures(record, stage, note=note)
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)
-        out.mkdir(exist_ok=True)
-        files = []
-        for path in staged:
-            os.replace(path, out / path.name)
-            files.append(out / path.name)
-        return files
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+    out = Path(os.path.abspath(out))
+    return [out / path.name for path in staged]

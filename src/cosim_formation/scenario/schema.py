@@ -34,6 +34,8 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
   are computed from the recorded rows, so a decimated run's RMS, maximum and final error
   are those of its samples, and its last row is the last recorded step);
+  ``envelope`` (``[simulation.envelope]``: ``position`` m, ``speed`` m/s, ``attitude`` rad,
+  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -45,17 +47,28 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-#: largest number of steps a run may have
-MAX_STEPS = 10_000_000
+from cosim_formation.limits import MAX_STEPS, MAX_TIME, MAX_VALUE, MIN_STEP
+
 #: relative tolerance of "a whole number of steps"
 WHOLE_STEPS = 1e-9
+#: vehicle names taken by the diagram's own blocks (``followers__ctrl``, ``channel``, ...)
+RESERVED_NAMES = ("channel", "command", "formation", "followers", "progress", "inputs")
+#: the flight envelope's bounds when [simulation.envelope] leaves them out
+DEFAULT_ENVELOPE = {"position": 1e4, "speed": 1e3, "attitude": 2 * math.pi, "inputs": 1e4}
+#: the formation-error statistics start here when [report] settle_time is left out, s
+DEFAULT_SETTLE_TIME = 20.0
 
 Name = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*$", max_length=40)]
-Number = float
-NonNegative = Annotated[float, Field(ge=0.0)]
-Positive = Annotated[float, Field(gt=0.0)]
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-Vec4 = Annotated[list[float], Field(min_length=4, max_length=4)]
+#: any value (a level, a gain, a slope): finite, |x| <= MAX_VALUE
+Number = Annotated[float, Field(ge=-MAX_VALUE, le=MAX_VALUE)]
+#: a time or a rate of change: 0 to MAX_TIME
+NonNegative = Annotated[float, Field(ge=0.0, le=MAX_TIME)]
+#: a duration or a time after the start: above 0, at most MAX_TIME
+Positive = Annotated[float, Field(gt=0.0, le=MAX_TIME)]
+#: a mass, kg
+Mass = Annotated[float, Field(ge=1e-6, le=1e6)]
+Vec3 = Annotated[list[Number], Field(min_length=3, max_length=3)]
+Vec4 = Annotated[list[Number], Field(min_length=4, max_length=4)]
 
 #: signals of every vehicle in timeseries.csv (``vehicle.signal``)
 STATE_SIGNALS = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi",
@@ -85,10 +98,10 @@ class Vehicle(_Table):
     name: Name
     role: Literal["leader", "follower"]
     plant: Annotated[str, Field(min_length=1)]
-    mass: Positive
+    mass: Mass
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     parameters: dict[Name, Number] = Field(default_factory=dict)
-    tolerance: Positive | None = None
+    tolerance: Annotated[float, Field(gt=0.0, le=1.0)] | None = None
     compensation: Compensation | None = None
     plant_map: dict[str, Any] | None = None
 
@@ -246,7 +259,7 @@ class LinkSpec(_Table):
     delay_outputs: NonNegative = 0.0
     down: list[Window] = Field(default_factory=list)
     loss: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
-    rate: Positive | None = None
+    rate: Annotated[float, Field(ge=1e-6, le=1e9)] | None = None
 
 
 class ChannelOptions(_Table):
@@ -279,25 +292,78 @@ class Design(_Table):
     leader_poles: Annotated[list[Pole], Field(min_length=12, max_length=12)] | None = None
     Q: list[Number] | list[list[Number]] | None = None
     R: list[Number] | list[list[Number]] | None = None
-    g: Positive = 9.81
-    leader_mass: Positive | None = None
-    follower_mass: Positive | None = None
+    g: Annotated[float, Field(gt=0.0, le=1e3)] = 9.81
+    leader_mass: Mass | None = None
+    follower_mass: Mass | None = None
+
+    @model_validator(mode="after")
+    def _weights(self) -> Design:
+        problems = [p for key, strict in (("Q", False), ("R", True))
+                    if (p := _weight_problem(key, getattr(self, key), strict=strict))]
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+def _weight_problem(key: str, value: list | None, *, strict: bool) -> str | None:
+    """Why a Q or R weight is not a diagonal or a square symmetric (semi-)definite matrix."""
+    if value is None or not value or not isinstance(value[0], list):
+        if value is not None and any(v < 0 or (strict and v == 0) for v in value):
+            return (f"{key}: a diagonal needs entries {'> 0' if strict else '>= 0'} (found "
+                    f"{min(value)})")
+        return None
+    n = len(value)
+    lengths = sorted({len(row) for row in value})
+    if lengths != [n]:
+        return (f"{key}: rows of lengths {lengths} in a {n}-row matrix (allowed: a list of "
+                f"numbers, its diagonal, or {n} rows of {n} numbers)")
+    import numpy as np
+
+    matrix = np.array(value, dtype=float)
+    if not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-12):
+        return f"{key}: the matrix is not symmetric"
+    low = float(np.linalg.eigvalsh(matrix).min())
+    tol = 1e-12 * max(1.0, float(np.abs(matrix).max()))
+    if low < -tol or (strict and low <= tol):
+        return (f"{key}: the matrix must be positive {'definite' if strict else 'semi-definite'}"
+                f" (smallest eigenvalue {low:.3g})")
+    return None
+
+
+class Envelope(_Table):
+    """Bounds on every vehicle (see :mod:`cosim_formation.scenario.envelope`).
+
+    ``position``: |x|, |y|, |z| in m; ``speed``: |vx|, |vy|, |vz| in m/s; ``attitude``:
+    |psi|, |theta|, |phi| in rad; ``inputs``: |u1| in N and |u2|, |u3|, |u4| in rad/s^2.
+    """
+
+    position: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["position"]
+    speed: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["speed"]
+    attitude: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["attitude"]
+    inputs: Annotated[float, Field(gt=0.0, le=1e12)] = DEFAULT_ENVELOPE["inputs"]
 
 
 class Simulation(_Table):
-    """Fixed step, stop time, seed of the random generators, signals to write."""
+    """Fixed step, stop time, seed of the random generators, signals to write, limits."""
 
-    step: Positive = 0.01
-    stop_time: Positive
+    step: Annotated[float, Field(ge=MIN_STEP, le=MAX_TIME)] = 0.01
+    stop_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)]
     seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
     record: list[str] | None = None
-    record_every: Annotated[int, Field(ge=1)] = 1
+    record_every: Annotated[int, Field(ge=1, le=MAX_STEPS)] = 1
+    envelope: Envelope = Field(default_factory=Envelope)
+    wall_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)] | None = None
 
 
 class Report(_Table):
-    """Options of the summary."""
+    """Options of the summary.
 
-    settle_time: NonNegative = 20.0
+    ``settle_time`` (s): the formation-error statistics start there; when left out, at
+    20 s or at the last recorded step of a shorter run; given, it must not be later than
+    the last recorded step (so that a complete run has every statistic).
+    """
+
+    settle_time: Annotated[float, Field(ge=0.0, le=MAX_TIME)] | None = None
 
 
 class Scenario(_Table):
@@ -330,6 +396,19 @@ class Scenario(_Table):
         """Number of steps of the run."""
         return round(self.simulation.stop_time / self.simulation.step)
 
+    @property
+    def last_recorded_time(self) -> float:
+        """Time of the last recorded step, s."""
+        every = self.simulation.record_every
+        return (self.steps // every) * every * self.simulation.step
+
+    @property
+    def settle_time(self) -> float:
+        """Start of the formation-error statistics, s (see :class:`Report`)."""
+        if self.report.settle_time is not None:
+            return self.report.settle_time
+        return min(DEFAULT_SETTLE_TIME, self.last_recorded_time)
+
     def vehicle(self, name: str) -> Vehicle:
         """The vehicle called ``name``."""
         return next(v for v in self.vehicles if v.name == name)
@@ -352,6 +431,9 @@ class Scenario(_Table):
         names = [v.name for v in self.vehicles]
         problems = [f"vehicles: name {n!r} is used twice" for n in sorted(set(names))
                     if names.count(n) > 1]
+        problems += [f"vehicles[{i}].name: {v.name!r} is the name of an internal block "
+                     f"(not allowed: {', '.join(RESERVED_NAMES)})"
+                     for i, v in enumerate(self.vehicles) if v.name.lower() in RESERVED_NAMES]
         leaders = [v.name for v in self.vehicles if v.role == "leader"]
         if len(leaders) != 1:
             problems.append(f"vehicles: exactly one must have role 'leader', found {leaders}")
@@ -439,8 +521,19 @@ class Scenario(_Table):
                 f"simulation.stop_time: {sim.stop_time} s is not a whole number of steps "
                 f"of {sim.step} s (allowed: a multiple of simulation.step, e.g. "
                 f"{max(1, round(span)) * sim.step:.10g} s)")
+        elif round(span) < 1:
+            problems.append(f"simulation.stop_time: {sim.stop_time} s is shorter than one "
+                            f"step of {sim.step} s (allowed: at least {sim.step} s)")
         elif span > MAX_STEPS:
             problems.append(f"simulation.stop_time: {round(span)} steps; at most {MAX_STEPS}")
+        elif sim.record_every > round(span):
+            problems.append(f"simulation.record_every: {sim.record_every} is more than the "
+                            f"{round(span)} steps of the run (allowed: 1 to {round(span)})")
+        elif self.report.settle_time is not None and \
+                self.report.settle_time > self.last_recorded_time + WHOLE_STEPS:
+            problems.append(f"report.settle_time: {self.report.settle_time} s is after the "
+                            f"last recorded step (allowed: 0 to {self.last_recorded_time:.10g}"
+                            " s)")
         for i, link in enumerate(self.links):
             for key in ("delay_states", "delay_outputs"):
                 if getattr(link, key) > sim.stop_time:
