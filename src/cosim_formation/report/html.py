@@ -128,17 +128,19 @@ def _run_table(summary: dict[str, Any]) -> str:
 
 
 def _follower_table(summary: dict[str, Any]) -> str:
-    headers = ("follower", "RMS |e| after settle [m]", "max |e| after settle [m]",
-               "final |e| [m]", "final e_x [m]", "final e_y [m]", "final e_z [m]",
+    headers = ("follower", "delay compensation", "RMS |e| after settle [m]",
+               "max |e| after settle [m]", "final |e| [m]", "final e_x [m]", "final e_y [m]",
+               "final e_z [m]",
                "age of leader outputs: mean [s]", "max [s]",
                "age of leader states: mean [s]", "max [s]")
     rows = []
     for name, m in summary["followers"].items():
-        rows.append((name, m["rms_after_settle"], m["max_after_settle"],
+        rows.append((name, m.get("compensation", "none"), m["rms_after_settle"],
+                     m["max_after_settle"],
                      m["final_error_norm"], *m["final_error"], m["age_outputs"]["mean"],
                      m["age_outputs"]["max"], m["age_states"]["mean"], m["age_states"]["max"]))
     return ("<p>Formation error e = p_F - p_L - d of the measured positions, with the "
-            "desired separation d in force.</p>" + table(headers, rows))
+            "desired separation d in force.</p>" + table(headers, rows, left=2))
 
 
 def _link_tables(links: dict[str, Any] | None) -> str:
