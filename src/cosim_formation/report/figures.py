@@ -84,7 +84,7 @@ class _Look:
             if bar:
                 self.colorbar(fig, axes)
         else:
-            handles = style.vehicle_handles(self.colors, rec.leader)
+            handles = style.vehicle_handles(self.colors, rec.leader)[0 if leader else 1:]
         handles += list(extra) + style.event_handles(self.kinds, self.events)
         style.outside_legend(fig, handles)
 
@@ -246,7 +246,7 @@ def separations(record: FlightRecord, events: Sequence[Event] = (), *, note: str
         extra = [Line2D([], [], color="0.4", ls="--", lw=0.8, label="desired separation")]
     look.mark(axes[3])
     extra = extra + _distances(record, axes[3], look)
-    look.legend(fig, axes, extra, bar=not look.many, leader=not look.many)
+    look.legend(fig, axes, extra, bar=not look.many, leader=False)
     what = ("relative position to the leader" if few else
             "formation error e = p_F - p_L - d per axis")
     style.title(fig, f"Separations: {what}; distances between vehicles",

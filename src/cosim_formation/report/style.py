@@ -34,11 +34,12 @@ MANY = 12
 LEADER_COLOR = "#000000"
 #: colour and style of each event kind
 EVENT_STYLE: dict[str, dict[str, Any]] = {
-    "geometry switch": {"color": "#7f7f7f", "ls": "--"},
-    "link down": {"color": "#d62728"},
-    "relay takes over": {"color": "#2ca02c", "ls": ":"},
-    "input disturbance": {"color": "#ff7f0e"},
-    "output disturbance": {"color": "#9467bd"},
+    # colours outside tab10 and broken line styles, so that no event looks like a vehicle
+    "geometry switch": {"color": "#636363", "ls": "--"},
+    "link down": {"color": "#d62728", "ls": (0, (1, 1))},
+    "relay takes over": {"color": "#006d2c", "ls": ":"},
+    "input disturbance": {"color": "#a6611a", "ls": "-."},
+    "output disturbance": {"color": "#5e3c99", "ls": (0, (3, 1, 1, 1, 1, 1))},
 }
 SPAN_ALPHA = 0.12
 #: colours of the pair distances (not vehicle colours: a pair is not a vehicle)
@@ -90,7 +91,7 @@ def mark_events(ax: Axes, events: Iterable[Event]) -> set[str]:
     for e in events:
         style = EVENT_STYLE[e.kind]
         if e.end is None:
-            artist = ax.axvline(e.start, lw=1.0, color=style["color"], ls=style.get("ls", "-"),
+            artist = ax.axvline(e.start, lw=1.2, color=style["color"], ls=style.get("ls", "-"),
                                 zorder=0.5)
         else:
             artist = ax.axvspan(e.start, e.end, color=style["color"], alpha=SPAN_ALPHA, lw=0,
