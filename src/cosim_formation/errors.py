@@ -36,3 +36,7 @@ class ControlDesignError(CosimError, ValueError):
 
 class ScenarioError(CosimError, ValueError):
     """A scenario or campaign file is invalid: unknown key, wrong type, value out of range."""
+
+
+class BlockParameterError(CosimError, ValueError):
+    """A block was given parameters it cannot work with (an unknown name, a bad value)."""

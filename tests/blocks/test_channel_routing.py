@@ -3,7 +3,7 @@
 import numpy as np
 
 from cosim_formation.blocks import Channel, Link, Stream
-from cosim_formation.blocks.channel import _least_delay_predecessors
+from cosim_formation.blocks.channel import least_delay_predecessors
 from cosim_formation.master import Block, Diagram, Master, Port
 
 H = 0.1
@@ -77,7 +77,7 @@ def test_dijkstra_prefers_the_least_total_delay_then_the_direct_link():
     receivers = np.array([1, 3, 3, 2, 1])
     steps = np.array([5, 3, 1, 1, 1])
     # 0->1 direct 5, 0->2->1 = 2; 0->3 direct 3, 0->1->3 = 2 + 1 = 3: a tie, direct wins
-    pred = _least_delay_predecessors(4, 0, senders, receivers, steps)
+    pred = least_delay_predecessors(4, 0, senders, receivers, steps)
     assert pred.tolist() == [-1, 2, 0, 0]
-    unreachable = _least_delay_predecessors(4, 3, senders, receivers, steps)
+    unreachable = least_delay_predecessors(4, 3, senders, receivers, steps)
     assert unreachable.tolist() == [-1, -1, -1, -1]

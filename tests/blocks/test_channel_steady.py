@@ -60,20 +60,7 @@ def fly(links, vehicles, taps, relay, *, steady, stop, snapshot_at=None):
 
 
 def same_state(a, b):
-    assert a.keys() == b.keys()
-    for key in a:
-        left, right = a[key], b[key]
-        if isinstance(left, np.ndarray):
-            np.testing.assert_array_equal(left, right)
-        elif isinstance(left, list):
-            for x, y in zip(left, right, strict=True):
-                if isinstance(x, tuple):
-                    for xa, ya in zip(x, y, strict=True):
-                        np.testing.assert_array_equal(xa, ya)
-                else:
-                    np.testing.assert_array_equal(x, y)
-        else:
-            assert left == right, key
+    assert a.same_as(b)
 
 
 @pytest.mark.parametrize("relay", ["newest", "shortest", "none"])
@@ -91,7 +78,7 @@ def test_random_channels_give_the_same_numbers_with_and_without_the_fast_path(re
     slow, ch_slow, snap_slow = fly(links, vehicles, taps, relay, steady=False, stop=stop,
                                    snapshot_at=30.0)
     if relay != "none":  # without relay some taps never hear the leader: no steady state
-        assert ch_fast._steady.entries > 0
+        assert ch_fast.steady_path.entries > 0
     np.testing.assert_array_equal(fast.values, slow.values)
     assert ch_fast.statistics() == ch_slow.statistics()
     same_state(snap_fast, snap_slow)
@@ -104,7 +91,7 @@ def test_a_steady_channel_takes_the_fast_path_and_leaves_it_at_a_link_switch():
              Link("B", "A", delays={"s": 0.4, "o": 0.4})]
     result, channel, _ = fly(links, ("L", "A", "B"), [("A", "L"), ("B", "L")], "newest",
                              steady=True, stop=40.0)
-    steady = channel._steady
+    steady = channel.steady_path
     assert steady.entries == 2  # before the switch and after the relay took over
     t = result.time
     age = result["ch.A__L__s_age"]
@@ -117,7 +104,7 @@ def test_loss_or_a_slow_link_keeps_the_exact_stepping():
                     links=[Link("L", "A", loss=0.1)], taps=[("A", "L")], initial={}, step=H)
     slow = Channel("ch", vehicles=("L", "A"), streams=STREAMS,
                    links=[Link("L", "A", period=2)], taps=[("A", "L")], initial={}, step=H)
-    assert lossy._steady is None and slow._steady is None
+    assert lossy.steady_path is None and slow.steady_path is None
 
 
 def relay_ring(down_at):
@@ -150,4 +137,17 @@ def test_the_fast_path_starts_before_the_relayed_packets_of_the_start_arrive():
     _, channel, _ = fly(relay_ring(np.inf), vehicles, taps, "newest", steady=True, stop=4.0)
     # the first relayed packets carrying the leader's data are sent at step 10 and arrive
     # at step 40: the fast path does not wait for them to leave the ring
-    assert channel._steady.entries == 1
+    assert channel.steady_path.entries == 1
+
+
+def test_a_state_differs_from_its_copy_once_a_counter_or_the_generator_moves():
+    _, channel, snap = fly(relay_ring(np.inf), ("L", "A", "B"), [("A", "L"), ("B", "L")],
+                           "newest", steady=True, stop=2.0, snapshot_at=1.0)
+    state = channel.get_state()
+    assert state.same_as(state.copy()) and not state.same_as(snap)
+    moved = state.copy()
+    moved.rng.random()
+    assert not state.same_as(moved)
+    moved = state.copy()
+    moved.rings[0].stamp[0, 0, 0] += 1
+    assert not state.same_as(moved)
