@@ -27,7 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "export the Modelica models (the plants by default) to FMI 2.0 or 3.0 FMUs",
     ),
     "analyze": (
-        "cosim_formation.control.cli",
+        "cosim_formation.scenario.analyze_cli",
         "design the paper's controllers and print their stability analysis",
     ),
     "fmu": (

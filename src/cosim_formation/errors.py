@@ -5,6 +5,10 @@ its message without a traceback. Each class also derives from the built-in type 
 would expect, so ``except ValueError`` keeps working.
 """
 
+from __future__ import annotations
+
+from typing import Any
+
 
 class CosimError(Exception):
     """Base class of every error this package raises on purpose."""
@@ -30,6 +34,34 @@ class SimulationError(CosimError, RuntimeError):
     """A co-simulation stopped part way (a block failed, a state diverged)."""
 
 
+class BlockFailedError(SimulationError):
+    """A block raised during a run.
+
+    Attributes
+    ----------
+    result : cosim_formation.master.Result
+        The rows recorded before the failure (``complete`` False).
+    block : str or None
+        Name of the block that failed.
+    phase : str
+        ``"initialize"``, ``"output"`` or ``"update"``.
+    time : float
+        Communication point t_k of the failing call, s.
+    step : int
+        Its step count k.
+
+    """
+
+    def __init__(self, message: str, *, result: Any, block: str | None, phase: str,
+                 time: float, step: int) -> None:
+        super().__init__(message)
+        self.result = result
+        self.block = block
+        self.phase = phase
+        self.time = time
+        self.step = step
+
+
 class ControlDesignError(CosimError, ValueError):
     """A control design problem is ill-posed: wrong sizes, not stabilisable, R not definite."""
 
@@ -40,3 +72,11 @@ class ScenarioError(CosimError, ValueError):
 
 class BlockParameterError(CosimError, ValueError):
     """A block was given parameters it cannot work with (an unknown name, a bad value)."""
+
+
+class SspError(CosimError, ValueError):
+    """An SSP package that cannot be read or flown: names the file and the element."""
+
+
+class ResultFileError(CosimError, ValueError):
+    """A result file that is not in the cross-check form, or results that cannot be compared."""

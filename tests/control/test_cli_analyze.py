@@ -50,12 +50,16 @@ def test_scenario_changes_the_design(tmp_path):
 
 
 @pytest.mark.parametrize(("body", "message"), [
-    ("[design]\nleader_gain = 1\n", "unknown key design.leader_gain"),
+    ("[design]\nleader_gain = 1\n", "design.leader_gain: unknown key (allowed: method, "),
     ("[design]\nQ = [1, 2, 3]\n", "Q: expected 27 diagonal entries or a 27x27 matrix, found 3"),
     ("[design]\nR = [1, 0, 1, 1]\n", "R: expected a positive definite matrix"),
     ("[design]\nR = [[1, 0], [0, 1]]\n", "R: expected size 4x4, found 2x2"),
-    ("[design]\nleader_poles = [-1, -2]\n", "expected 12 poles (one per state), found 2"),
-    ("[design]\nleader_mass = -2\n", "design.leader_mass: expected a positive number"),
+    ("[design]\nleader_poles = [-1, -2]\n", "design.leader_poles: expected a list with at least"),
+    ("[design]\nleader_mass = -2\n", "design.leader_mass: expected a value greater than 0"),
+    ("[design]\ng = -9.81\n", "design.g: expected a value greater than 0"),
+    ("[design]\nmethod = 'exact'\n", "design.method: expected 'paper' or 'from-plant'"),
+    ("[design]\nmethod = 'from-plant'\n", "the file has no [[vehicles]]"),
+    ("design = 3\n", "design: expected a table"),
     ("[design\n", "not valid TOML"),
 ])
 def test_bad_scenario_is_a_clean_error(tmp_path, capsys, body, message):

@@ -9,6 +9,7 @@ import numpy as np
 
 from cosim_formation.blocks.timefunctions import HeldFunction, TimeFunction
 from cosim_formation.blocks.units import OUTPUT_UNITS
+from cosim_formation.errors import BlockParameterError
 from cosim_formation.master.block import Block, Port
 
 
@@ -28,7 +29,8 @@ class CommandGenerator(Block):
         super().__init__(name, outputs=[Port("r", (3,), OUTPUT_UNITS)])
         self.axes = tuple(axes)
         if len(self.axes) != 3:
-            raise ValueError(f"block {name!r}: expected 3 axis functions, got {len(self.axes)}")
+            raise BlockParameterError(
+                f"block {name!r}: expected 3 axis functions, got {len(self.axes)}")
         self._held = [HeldFunction(a) for a in self.axes]
         self._varying = [(i, f) for i, f in enumerate(self._held) if not f.constant]
         self._constant = [(i, f) for i, f in enumerate(self._held) if f.constant]

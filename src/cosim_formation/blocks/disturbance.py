@@ -17,6 +17,7 @@ import numpy as np
 
 from cosim_formation.blocks.timefunctions import HeldVector, TimeFunction
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
+from cosim_formation.errors import BlockParameterError
 from cosim_formation.master.block import Block, Port
 
 #: x, y, z in the state vector as a slice (a strided view, no copy)
@@ -31,7 +32,8 @@ def _functions(name: str, functions: Sequence[TimeFunction] | None, size: int
         return tuple(TimeFunction() for _ in range(size))
     functions = tuple(functions)
     if len(functions) != size:
-        raise ValueError(f"block {name!r}: expected {size} time functions, got {len(functions)}")
+        raise BlockParameterError(
+            f"block {name!r}: expected {size} time functions, got {len(functions)}")
     return functions
 
 

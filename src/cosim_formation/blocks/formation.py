@@ -13,6 +13,7 @@ import numpy as np
 
 from cosim_formation.blocks.timefunctions import TIME_EPS, active
 from cosim_formation.blocks.units import OUTPUT_UNITS
+from cosim_formation.errors import BlockParameterError
 from cosim_formation.master.block import Block, Port
 
 
@@ -36,18 +37,18 @@ class FormationGeometry(Block):
     def __init__(self, name: str, *,
                  schedule: Sequence[tuple[float, Mapping[str, Sequence[float]]]]) -> None:
         if not schedule:
-            raise ValueError(f"block {name!r}: the schedule is empty")
+            raise BlockParameterError(f"block {name!r}: the schedule is empty")
         followers = list(schedule[0][1])
         super().__init__(name, outputs=[Port(f, (3,), OUTPUT_UNITS) for f in followers])
         times = [float(t) for t, _ in schedule]
         if any(b <= a for a, b in itertools.pairwise(times)):
-            raise ValueError(f"block {name!r}: switching times must increase strictly")
+            raise BlockParameterError(f"block {name!r}: switching times must increase strictly")
         table = np.empty((len(schedule), len(followers), 3))
         current = {f: np.asarray(schedule[0][1][f], dtype=float) for f in followers}
         for row, (_, separations) in enumerate(schedule):
             unknown = set(separations) - set(followers)
             if unknown:
-                raise ValueError(f"block {name!r}: unknown followers {sorted(unknown)}")
+                raise BlockParameterError(f"block {name!r}: unknown followers {sorted(unknown)}")
             for f, value in separations.items():
                 current[f] = np.asarray(value, dtype=float).reshape(3)
             table[row] = [current[f] for f in followers]

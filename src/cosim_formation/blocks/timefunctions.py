@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim_formation.errors import BlockParameterError
+
 #: Tolerance (s) of the comparison of a communication point with a switching time.
 TIME_EPS = 1e-9
 
@@ -156,9 +158,9 @@ class Waypoints:
         object.__setattr__(self, "times", tuple(float(v) for v in self.times))
         object.__setattr__(self, "points", tuple(float(v) for v in self.points))
         if not self.times or len(self.times) != len(self.points):
-            raise ValueError("waypoints: times and points need the same length >= 1")
+            raise BlockParameterError("waypoints: times and points need the same length >= 1")
         if any(b <= a for a, b in itertools.pairwise(self.times)):
-            raise ValueError("waypoints: times must increase strictly")
+            raise BlockParameterError("waypoints: times must increase strictly")
 
     def value_at(self, t: float) -> float:
         """Value at time ``t`` (s)."""

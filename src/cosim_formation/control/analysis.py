@@ -20,7 +20,7 @@ import numpy as np
 from cosim_formation.control import paper
 from cosim_formation.control.follower import FollowerDesign, design_follower, riccati_residual
 from cosim_formation.control.leader import LeaderDesign, design_leader, leader_from_gain
-from cosim_formation.control.models import linear_model
+from cosim_formation.control.models import LinearModel, linear_model
 from cosim_formation.control.norms import HinfNorm, hinf_norm, matrix_inf_norm
 from cosim_formation.control.properties import controllability_rank, is_hurwitz, pole_errors
 
@@ -185,6 +185,8 @@ def analyze(
     leader_poles: object = paper.PAPER_LEADER_POLES,
     Q: object = paper.PAPER_Q,
     R: object = paper.PAPER_R,
+    leader_model: LinearModel | None = None,
+    follower_model: LinearModel | None = None,
 ) -> Analysis:
     """Design the leader and a follower and analyse the result.
 
@@ -198,6 +200,9 @@ def analyze(
         Desired leader poles, shape (12,) complex.
     Q, R : array_like, optional
         LQR-PI weights, shapes (27,) or (27, 27) and (4,) or (4, 4).
+    leader_model, follower_model : LinearModel, optional
+        The models to design on (e.g. linearised plant FMUs); eq. (2) with the masses and
+        ``g`` above when omitted.
 
     Returns
     -------
@@ -209,10 +214,13 @@ def analyze(
         On an ill-posed design (see :func:`design_leader`, :func:`design_follower`).
 
     """
-    leader_model = linear_model(mass=leader_mass, g=g)
+    if leader_model is None:
+        leader_model = linear_model(mass=leader_mass, g=g)
+    if follower_model is None:
+        follower_model = linear_model(mass=follower_mass, g=g)
     leader = design_leader(leader_model, poles=leader_poles)
     appendix = leader_from_gain(leader_model, paper.PAPER_LEADER_GAIN)
-    follower = design_follower(linear_model(mass=follower_mass, g=g), leader, Q=Q, R=R)
+    follower = design_follower(follower_model, leader, Q=Q, R=R)
     norms = {name: t.hinf() for name, t in closed_loop_transfers(follower).items()}
     return Analysis(leader=leader, appendix_leader=appendix, follower=follower,
                     leader_norm=leader_transfer(leader).hinf(), closed_loop_norms=norms)

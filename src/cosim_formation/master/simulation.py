@@ -27,7 +27,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.linalg.blas import ddot
 
-from cosim_formation.errors import DiagramError, SimulationError
+from cosim_formation.errors import BlockFailedError, DiagramError, SimulationError
 from cosim_formation.master.block import Block
 from cosim_formation.master.diagram import Diagram, Endpoint
 from cosim_formation.master.recorder import Recorder, Result
@@ -244,34 +244,6 @@ class Master:
         raise SimulationError(
             f"signal {names[0]} is not finite ({self.buffer[bad[0]]!r})"
         )
-
-
-class BlockFailedError(SimulationError):
-    """A block raised during a run.
-
-    Attributes
-    ----------
-    result : Result
-        The rows recorded before the failure (``complete`` False).
-    block : str or None
-        Name of the block that failed.
-    phase : str
-        ``"initialize"``, ``"output"`` or ``"update"``.
-    time : float
-        Communication point t_k of the failing call, s.
-    step : int
-        Its step count k.
-
-    """
-
-    def __init__(self, message: str, *, result: Result, block: str | None, phase: str,
-                 time: float, step: int) -> None:
-        super().__init__(message)
-        self.result = result
-        self.block = block
-        self.phase = phase
-        self.time = time
-        self.step = step
 
 
 def _failure(

@@ -47,11 +47,10 @@ from cosim_formation.control import (
     design_follower,
     design_leader,
 )
-from cosim_formation.control.paper import PAPER_LEADER_POLES, PAPER_Q, PAPER_R
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
 from cosim_formation.scenario import schema
-from cosim_formation.scenario.design_models import DesignModels
+from cosim_formation.scenario.design_models import DesignModels, leader_poles, weights
 from cosim_formation.scenario.loader import LoadedScenario
 
 CHANNEL = "channel"
@@ -149,8 +148,8 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
     """
     sc = loaded.scenario
     d = sc.design
-    poles = PAPER_LEADER_POLES if d.leader_poles is None else np.array(
-        [complex(*p) if isinstance(p, list) else complex(p) for p in d.leader_poles])
+    poles = leader_poles(d)
+    Q, R = weights(d)
     models = DesignModels(design=d, plants=loaded.plants)  # eq. (2) or from the plant FMUs
     try:
         leader = design_leader(models.model(sc.leader, mass=d.leader_mass or sc.leader.mass),
@@ -163,8 +162,7 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
             if key not in by_model:
                 by_model[key] = design_follower(
                     models.model(f, mass=mass), leader,
-                    Q=PAPER_Q if d.Q is None else np.array(d.Q, dtype=float),
-                    R=PAPER_R if d.R is None else np.array(d.R, dtype=float))
+                    Q=Q, R=R)
             followers[f.name] = by_model[key]
     except (CosimError, ValueError) as exc:
         raise ScenarioError(f"{loaded.path}: design: {exc}") from exc

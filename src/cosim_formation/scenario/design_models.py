@@ -7,7 +7,9 @@
   run gives the plant (mass -- the design mass when ``[design]`` sets one --, g and the
   vehicle's ``parameters``).
 
-:class:`DesignModels` linearises each distinct (FMU, start values) once per build.
+:class:`DesignModels` linearises each distinct (FMU, start values) once per build;
+:func:`leader_poles` and :func:`weights` turn the rest of ``[design]`` into the design's
+arrays. ``run`` and ``analyze`` both go through them.
 """
 
 from __future__ import annotations
@@ -15,12 +17,37 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from cosim_formation.control import LinearModel, linear_model, linear_model_from_plant
+from cosim_formation.control.paper import PAPER_LEADER_POLES, PAPER_Q, PAPER_R
 from cosim_formation.errors import ControlDesignError, CosimError
 from cosim_formation.scenario import schema
 
 #: ``[design] method`` values
 METHODS = ("paper", "from-plant")
+
+
+def leader_poles(design: schema.Design) -> np.ndarray:
+    """The leader's desired poles, shape (12,) complex, rad/s (the paper's when unset)."""
+    if design.leader_poles is None:
+        return PAPER_LEADER_POLES
+    return np.array([complex(*p) if isinstance(p, list) else complex(p)
+                     for p in design.leader_poles])
+
+
+def weights(design: schema.Design) -> tuple[np.ndarray, np.ndarray]:
+    """The follower's LQR-PI weights Q, R as given (diagonal or matrix; the paper's when unset).
+
+    Returns
+    -------
+    Q : ndarray, shape (27,) or (27, 27)
+    R : ndarray, shape (4,) or (4, 4)
+
+    """
+    Q = PAPER_Q if design.Q is None else np.array(design.Q, dtype=float)
+    R = PAPER_R if design.R is None else np.array(design.R, dtype=float)
+    return Q, R
 
 
 @dataclass

@@ -16,12 +16,14 @@ import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario.schema import Scenario
+
+TableT = TypeVar("TableT", bound=BaseModel)
 
 #: the discriminator values of the command terms (they appear in pydantic's error paths)
 _TAGS = frozenset({"step", "ramp", "sine", "waypoints"})
@@ -180,10 +182,35 @@ def validate(data: Any, *, source: str) -> Scenario:
         Listing every problem found.
 
     """
+    return validate_table(Scenario, data, source=source)
+
+
+def validate_table(model: type[TableT], data: Any, *, source: str,
+                   at: tuple[str, ...] = ()) -> TableT:
+    """Validate one table of a scenario file against its part of the schema.
+
+    Parameters
+    ----------
+    model : type
+        The schema class of the table (:class:`Scenario` for the whole file).
+    data : Any
+        The parsed table.
+    source : str
+        What error messages call the file.
+    at : tuple of str
+        The table's keys from the top of the file (``("design",)``); the messages name
+        the keys from there, as for the whole file.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem found.
+
+    """
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
-        raise _error(source, _messages(exc)) from None
+        raise _error(source, _messages(exc, at=at)) from None
 
 
 def _error(source: str, problems: list[str]) -> ScenarioError:
@@ -218,10 +245,10 @@ def key_name(loc: tuple[Any, ...]) -> str:
     return text or "(top level)"
 
 
-def _messages(exc: ValidationError) -> list[str]:
+def _messages(exc: ValidationError, *, at: tuple[str, ...] = ()) -> list[str]:
     merged: dict[tuple[Any, ...], list[str]] = {}
     for err in exc.errors(include_url=False):
-        loc = _clean(tuple(err["loc"]))
+        loc = at + _clean(tuple(err["loc"]))
         merged.setdefault(loc, [])
         text = _message(err, loc)
         for line in text.split("\n"):

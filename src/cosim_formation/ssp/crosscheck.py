@@ -22,11 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim_formation.errors import CosimError
-
-
-class ResultFileError(CosimError, ValueError):
-    """A result file that is not in the cross-check form, or results that cannot be compared."""
+from cosim_formation.errors import ResultFileError
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cosim_formation.errors import CosimError
+from cosim_formation.errors import SspError
 from cosim_formation.fmu.ssd import SsdElement, read_system_structure
 from cosim_formation.master import Diagram, Master, Recorder, Result
 from cosim_formation.ssp.package import SSD_NAME
@@ -35,10 +35,6 @@ from cosim_formation.ssp.ssd import NAMESPACES, OSP_TYPE
 
 #: relative tolerance of "a whole number of base steps"
 WHOLE_STEPS = 1e-9
-
-
-class SspError(CosimError, ValueError):
-    """An SSP package that cannot be read or flown: names the file and the element."""
 
 
 @dataclass(frozen=True)
