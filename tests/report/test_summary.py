@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from cosim_formation.report import FIGURES, FlightRecord, formation_error, summarize, write_figures
-from cosim_formation.scenario.schema import FOLLOWER_SIGNALS, LEADER_SIGNALS
+from cosim_formation.scenario.kinds import signal_names
+
+LEADER_SIGNALS, FOLLOWER_SIGNALS = signal_names("leader"), signal_names("follower")
 
 
 def record(n=201, stop=20.0):

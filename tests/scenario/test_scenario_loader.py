@@ -9,8 +9,10 @@ from scenario_files import base_scenario
 from cosim_formation import cli
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import load_scenario
+from cosim_formation.scenario.kinds import signal_names
 from cosim_formation.scenario.loader import key_name
-from cosim_formation.scenario.schema import FOLLOWER_SIGNALS, LEADER_SIGNALS
+
+LEADER_SIGNALS, FOLLOWER_SIGNALS = signal_names("leader"), signal_names("follower")
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

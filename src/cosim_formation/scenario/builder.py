@@ -18,7 +18,7 @@ the scenario's ``[design]`` (the paper's by default) with :mod:`cosim_formation.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,11 +28,7 @@ from cosim_formation.blocks import (
     CommandGenerator,
     FollowerControllers,
     FormationGeometry,
-    InputDisturbance,
-    LeaderController,
     Link,
-    MotorMixer,
-    OutputDisturbance,
     Ramp,
     Sine,
     Step,
@@ -40,7 +36,7 @@ from cosim_formation.blocks import (
     TimeFunction,
     Waypoints,
 )
-from cosim_formation.blocks.units import INPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS
+from cosim_formation.blocks.units import OUTPUT_UNITS, STATE_UNITS
 from cosim_formation.control import (
     FollowerDesign,
     LeaderDesign,
@@ -51,15 +47,17 @@ from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
 from cosim_formation.scenario import schema
 from cosim_formation.scenario.design_models import DesignModels, leader_poles, weights
+from cosim_formation.scenario.kinds import (
+    CHANNEL,
+    COMMAND,
+    FOLLOWERS,
+    FORMATION,
+    KINDS,
+    BuildContext,
+    kind,
+)
 from cosim_formation.scenario.loader import LoadedScenario
 
-CHANNEL = "channel"
-#: the block of every follower's controller (one bank, evaluated as arrays)
-FOLLOWERS = "followers__ctrl"
-#: the order of the blocks of each kind in the diagram (block name suffixes)
-_KINDS = ("plant", "out", "ctrl", "in", "mixer")
-COMMAND = "command"
-FORMATION = "formation"
 STREAMS = (Stream("states", 12, STATE_UNITS), Stream("outputs", 3, OUTPUT_UNITS))
 
 
@@ -116,27 +114,6 @@ def time_function(terms: Sequence[object]) -> TimeFunction:
     return TimeFunction(tuple(built))
 
 
-def _per_channel(value: float | list[float] | None, n: int) -> list[float | None]:
-    if isinstance(value, list):
-        return list(value)
-    return [value] * n
-
-
-def disturbance_functions(items: Sequence[schema.InputDisturbance | schema.OutputDisturbance],
-                          vehicle: str, n: int) -> list[TimeFunction]:
-    """The disturbance on each of ``n`` channels of ``vehicle`` (sum of its entries)."""
-    terms: list[list[Step]] = [[] for _ in range(n)]
-    for item in items:
-        if item.vehicle != vehicle:
-            continue
-        starts = _per_channel(item.start, n)
-        durations = _per_channel(item.duration, n)
-        for i in range(n):
-            if item.value[i] != 0.0:
-                terms[i].append(Step(item.value[i], starts[i], durations[i]))
-    return [TimeFunction(tuple(t)) for t in terms]
-
-
 def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesign]]:
     """Design the leader's and each follower's controller.
 
@@ -187,14 +164,17 @@ def build(loaded: LoadedScenario) -> Flight:
     diagram = Diagram()
     blocks: dict[str, Block] = {}
 
-    def add(block: Block) -> Block:
-        # added to the diagram at the end, by kind (all plants, then all output
-        # disturbances, ...), so that the ports of one kind lie at equal distances in the
-        # master's buffer and a bank block reads them as one array
+    layout: dict[str, int] = {}
+
+    def add(block: Block, group: int = -1) -> Block:
+        # added to the diagram at the end, by layout group (the formation-level blocks,
+        # then all plants, all output disturbances, ...), so that the ports of one kind lie
+        # at equal distances in the master's buffer and a bank block reads them as one
+        # array (see cosim_formation.scenario.kinds)
         blocks[block.name] = block
+        layout[block.name] = group
         return block
 
-    signals: dict[str, tuple[str, int | None]] = {}
     add(CommandGenerator(COMMAND, axes=[time_function(getattr(sc.command, a)) for a in "xyz"]))
     followers = [f.name for f in sc.followers]
     if followers:
@@ -205,23 +185,36 @@ def build(loaded: LoadedScenario) -> Flight:
     if channel is not None:
         add(channel)
     if followers:
-        add(FollowerControllers(FOLLOWERS, designs=follower_designs))
+        add(FollowerControllers(FOLLOWERS, designs=follower_designs), kind("ctrl").layout)
+    ctx = BuildContext(scenario=sc, path=loaded.path, plants=loaded.plants,
+                       leader_design=leader_design, follower_designs=follower_designs)
+    signals: dict[str, tuple[str, int | None]] = {}
     for i, vehicle in enumerate(sc.vehicles):
-        _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_designs)
-    diagram.add(*sorted(blocks.values(), key=_kind_rank))
+        _vehicle(ctx, i, vehicle, add, diagram, signals)
+    diagram.add(*sorted(blocks.values(), key=lambda b: layout[b.name]))
     return Flight(diagram=diagram, signals=signals, channel=channel,
                   leader_design=leader_design, follower_designs=follower_designs,
                   blocks=blocks)
 
 
-def _kind_rank(block: Block) -> int:
-    kind = block.name.rpartition("__")[2]
-    return _KINDS.index(kind) if kind in _KINDS else -1
-
-
-def _ctrl(v: str, role: str, port: str) -> str:
-    """The controller port of vehicle ``v``: its own block, or its slot in the bank."""
-    return f"{v}__ctrl.{port}" if role == "leader" else f"{FOLLOWERS}.{v}__{port}"
+def _vehicle(ctx: BuildContext, i: int, vehicle: schema.Vehicle,
+             add: Callable[[Block, int], Block], diagram: Diagram,
+             signals: dict[str, tuple[str, int | None]]) -> None:
+    """Add the blocks of every registered kind for one vehicle, wire them, name signals."""
+    ports = ctx.ports(vehicle)
+    for k in KINDS:
+        block = k.build(ctx, i, vehicle)
+        if block is not None:
+            add(block, k.layout)
+        for source, destination in k.inputs(ctx, vehicle):
+            diagram.connect(source, destination)
+        for s in k.signals:
+            if vehicle.role in s.roles:
+                signals[f"{vehicle.name}.{s.name}"] = (s.port.format(**ports), s.index)
+    v = vehicle.name
+    if any(link.sender == v for link in ctx.scenario.links):
+        diagram.connect(f"{v}__out.x_out", f"{CHANNEL}.{v}__states")
+        diagram.connect(f"{v}__out.y_out", f"{CHANNEL}.{v}__outputs")
 
 
 def _channel(loaded: LoadedScenario) -> Channel:
@@ -247,69 +240,3 @@ def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:
     return state
 
 
-def _plant(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle) -> Block:
-    from cosim_formation.fmu import PlantBlock  # fmpy is imported only when a plant is built
-
-    x0, y0, z0 = vehicle.position
-    start = {"m": vehicle.mass, "g": loaded.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
-             **vehicle.parameters}
-    try:
-        # ports U (u1..u4) and X (the paper's state order); the plant interface is checked
-        return PlantBlock(f"{vehicle.name}__plant", loaded.plants[vehicle.name], vector=True,
-                          start=start, tolerance=vehicle.tolerance)
-    except CosimError as exc:
-        raise ScenarioError(f"{loaded.path}: vehicles[{i}].plant: {exc}") from exc
-
-
-def _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_designs
-             ) -> None:
-    sc = loaded.scenario
-    v = vehicle.name
-    plant = _plant(loaded, i, vehicle)
-    add(plant)
-    add(OutputDisturbance(f"{v}__out", axes=disturbance_functions(
-        sc.disturbances.output, v, 3)))
-    add(InputDisturbance(f"{v}__in", channels=disturbance_functions(
-        sc.disturbances.input, v, 4)))
-    add(MotorMixer(f"{v}__mixer", mass=vehicle.mass, g=sc.design.g))
-    leader = sc.leader.name
-    if vehicle.role == "leader":
-        add(LeaderController(f"{v}__ctrl", design=leader_design))
-        diagram.connect(f"{COMMAND}.r", f"{v}__ctrl.r")
-    else:
-        diagram.connect(f"{CHANNEL}.{v}__{leader}__states", _ctrl(v, "follower", "xl"))
-        diagram.connect(f"{CHANNEL}.{v}__{leader}__outputs", _ctrl(v, "follower", "yl"))
-        diagram.connect(f"{FORMATION}.{v}", _ctrl(v, "follower", "d"))
-    diagram.connect(f"{v}__plant.X", f"{v}__out.x_in")
-    diagram.connect(f"{v}__out.x_out", _ctrl(v, vehicle.role, "x"))
-    diagram.connect(_ctrl(v, vehicle.role, "U"), f"{v}__in.u_in")
-    diagram.connect(f"{v}__in.u_out", f"{v}__plant.U")
-    diagram.connect(f"{v}__in.u_out", f"{v}__mixer.U")
-    if any(k.sender == v for k in sc.links):
-        diagram.connect(f"{v}__out.x_out", f"{CHANNEL}.{v}__states")
-        diagram.connect(f"{v}__out.y_out", f"{CHANNEL}.{v}__outputs")
-    _signals(signals, v, vehicle.role, leader)
-
-
-def _signals(signals: dict[str, tuple[str, int | None]], v: str, role: str, leader: str
-             ) -> None:
-    for j, name in enumerate(STATE_NAMES):
-        signals[f"{v}.{name}"] = (f"{v}__out.x_out", j)
-    for j, name in enumerate(("plant_x", "plant_y", "plant_z")):
-        signals[f"{v}.{name}"] = (f"{v}__plant.X", 2 * j)
-    for j, name in enumerate(INPUT_NAMES):
-        signals[f"{v}.{name}"] = (f"{v}__in.u_out", j)
-    for j in range(4):
-        signals[f"{v}.pwm{j + 1}"] = (f"{v}__mixer.pwm", j)
-    if role == "leader":
-        for j, axis in enumerate("xyz"):
-            signals[f"{v}.r_{axis}"] = (f"{COMMAND}.r", j)
-        return
-    for j, axis in enumerate("xyz"):
-        signals[f"{v}.d_{axis}"] = (f"{FORMATION}.{v}", j)
-    for j, axis in enumerate("xyz"):
-        signals[f"{v}.e_{axis}"] = (_ctrl(v, role, "e_y"), j)
-    for j, axis in enumerate("xyz"):
-        signals[f"{v}.leader_{axis}"] = (f"{CHANNEL}.{v}__{leader}__outputs", j)
-    signals[f"{v}.age_states"] = (f"{CHANNEL}.{v}__{leader}__states_age", None)
-    signals[f"{v}.age_outputs"] = (f"{CHANNEL}.{v}__{leader}__outputs_age", None)

@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
+from cosim_formation.scenario.kinds import record_problems
 from cosim_formation.scenario.schema import Scenario
 
 TableT = TypeVar("TableT", bound=BaseModel)
@@ -182,7 +183,11 @@ def validate(data: Any, *, source: str) -> Scenario:
         Listing every problem found.
 
     """
-    return validate_table(Scenario, data, source=source)
+    scenario = validate_table(Scenario, data, source=source)
+    problems = record_problems(scenario)
+    if problems:
+        raise _error(source, problems)
+    return scenario
 
 
 def validate_table(model: type[TableT], data: Any, *, source: str,

@@ -31,7 +31,7 @@ from cosim_formation.master import Block, Master, Recorder, Result
 from cosim_formation.report.figures import write_figures
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import summarize
-from cosim_formation.scenario import schema
+from cosim_formation.scenario import kinds
 from cosim_formation.scenario.builder import Flight, build
 from cosim_formation.scenario.loader import LoadedScenario
 
@@ -92,8 +92,7 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
         return list(dict.fromkeys(sc.simulation.record))
     names = []
     for v in sc.vehicles:
-        signals = schema.LEADER_SIGNALS if v.role == "leader" else schema.FOLLOWER_SIGNALS
-        names += [f"{v.name}.{s}" for s in signals]
+        names += [f"{v.name}.{s}" for s in kinds.signal_names(v.role)]
     return names
 
 

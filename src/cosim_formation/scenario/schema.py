@@ -25,7 +25,8 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   ``follower_mass`` (the keys of ``cosim-formation analyze``; the paper's design when
   omitted; the design masses default to each vehicle's mass);
 - ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
-  (``vehicle.signal`` names for timeseries.csv; all when omitted), ``record_every``
+  (``vehicle.signal`` names for timeseries.csv, those of the registered block kinds of
+  :mod:`cosim_formation.scenario.kinds`, checked by the loader; all when omitted), ``record_every``
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
   are computed from the recorded rows, so a decimated run's RMS, maximum and final error
   are those of its samples, and its last row is the last recorded step);
@@ -51,16 +52,6 @@ NonNegative = Annotated[float, Field(ge=0.0)]
 Positive = Annotated[float, Field(gt=0.0)]
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Vec4 = Annotated[list[float], Field(min_length=4, max_length=4)]
-
-#: signals of every vehicle in timeseries.csv (``vehicle.signal``)
-STATE_SIGNALS = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi",
-                 "dphi")
-COMMON_SIGNALS = (*STATE_SIGNALS, "plant_x", "plant_y", "plant_z", "u1", "u2", "u3", "u4",
-                  "pwm1", "pwm2", "pwm3", "pwm4")
-LEADER_SIGNALS = (*COMMON_SIGNALS, "r_x", "r_y", "r_z")
-FOLLOWER_SIGNALS = (*COMMON_SIGNALS, "d_x", "d_y", "d_z", "e_x", "e_y", "e_z",
-                    "leader_x", "leader_y", "leader_z", "age_states", "age_outputs")
-
 
 class _Table(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False,
@@ -407,22 +398,4 @@ class Scenario(_Table):
                         f"links[{i}].rate: {link.rate} Hz is not 1 / (a whole number of steps "
                         f"of {sim.step} s) (allowed: {1.0 / sim.step:.10g} Hz divided by a "
                         "whole number)")
-        problems += self._record_problems()
-        return problems
-
-    def _record_problems(self) -> list[str]:
-        if self.simulation.record is None:
-            return []
-        roles = {v.name: v.role for v in self.vehicles}
-        problems = []
-        for i, name in enumerate(self.simulation.record):
-            vehicle, _, signal = name.partition(".")
-            if vehicle not in roles:
-                problems.append(f"simulation.record[{i}]: {name!r} names no vehicle "
-                                f"(allowed: vehicle.signal with vehicles {list(roles)})")
-                continue
-            allowed = LEADER_SIGNALS if roles[vehicle] == "leader" else FOLLOWER_SIGNALS
-            if signal not in allowed:
-                problems.append(f"simulation.record[{i}]: {vehicle!r} has no signal "
-                                f"{signal!r} (allowed: {', '.join(allowed)})")
         return problems

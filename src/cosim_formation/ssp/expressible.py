@@ -13,7 +13,9 @@ key:
 - a follower without a direct link from the leader (relayed data);
 - on a link from the leader: a delay of more than one step, ``down`` windows, ``loss``
   or a ``rate`` below one sample per step;
-- ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup).
+- ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup);
+- a block kind registered in :mod:`cosim_formation.scenario.kinds` that the package does
+  not carry (each kind says what of it the SSP cannot reproduce).
 
 Links that do not start at the leader are accepted and left out: a follower's controller
 uses only the leader's data, and a relayed sample of it (at least two steps old) is never
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import schema
+from cosim_formation.scenario.kinds import KINDS
 from cosim_formation.scenario.loader import LoadedScenario
 
 #: relative tolerance of "at most one step"
@@ -40,8 +43,19 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
 
     """
     return [*_command_problems(scenario), *_formation_problems(scenario),
-            *_disturbance_problems(scenario), *_link_problems(scenario),
-            *_vehicle_problems(scenario)]
+            *_kind_problems(scenario), *_link_problems(scenario)]
+
+
+def _kind_problems(sc: schema.Scenario) -> list[str]:
+    """What each registered block kind says the SSP cannot carry of it."""
+    problems = []
+    for kind in KINDS:
+        if kind.ssp_problems is None:
+            problems.append(f"every vehicle has a {kind.name!r} block; the SSP package "
+                            "carries none")
+        else:
+            problems += kind.ssp_problems(sc)
+    return problems
 
 
 def check_expressible(loaded: LoadedScenario) -> None:
@@ -89,12 +103,6 @@ def _formation_problems(sc: schema.Scenario) -> list[str]:
             "carries constant separations only"]
 
 
-def _disturbance_problems(sc: schema.Scenario) -> list[str]:
-    return [f"disturbances.{kind}[{i}]: a disturbance on {item.vehicle!r}; the SSP carries "
-            "none" for kind in ("input", "output")
-            for i, item in enumerate(getattr(sc.disturbances, kind))]
-
-
 def _link_problems(sc: schema.Scenario) -> list[str]:
     h = sc.simulation.step
     leader = sc.leader.name
@@ -118,9 +126,3 @@ def _link_problems(sc: schema.Scenario) -> list[str]:
             problems.append(f"{key}.rate: {link.rate} Hz is below one sample per step; the "
                             f"SSP carries links that send every step ({1.0 / h:.10g} Hz)")
     return problems
-
-
-def _vehicle_problems(sc: schema.Scenario) -> list[str]:
-    return [f"vehicles[{i}].tolerance: {v.tolerance}; SSP cannot pass an integrator "
-            "tolerance to the FMU's setup (leave it out)"
-            for i, v in enumerate(sc.vehicles) if v.tolerance is not None]
