@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import uuid
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -108,16 +109,8 @@ def model_description_xml(
         },
     )
     _interfaces(root, model, sources)
-    _unit_definitions(root, model)
-    categories = ET.SubElement(root, "LogCategories")
-    ET.SubElement(categories, "Category", {"name": "logStatusError",
-                                           "description": "Errors, with function and time"})
-    ET.SubElement(root, "DefaultExperiment", {
-        "startTime": "0",
-        "stopTime": repr(DEFAULT_STOP_TIME),
-        "tolerance": repr(DEFAULT_TOLERANCE),
-        "stepSize": repr(DEFAULT_STEP_SIZE),
-    })
+    unit_definitions(root, units_used(model))
+    log_categories_and_experiment(root)
     _model_variables(root, model)
     _model_structure(root, model)
     ET.indent(root, space="  ")
@@ -175,15 +168,35 @@ def derivative_unit(unit: str) -> str:
     return f"{numerator}/{denominator}.s"
 
 
-def _unit_definitions(root: ET.Element, model: FlatModel) -> None:
+def unit_definitions(root: ET.Element, units: Iterable[str]) -> None:
+    """Add ``UnitDefinitions``: each unit (in the order given) with its SI base-unit exponents.
+
+    The element is the same in FMI 2.0 and 3.0.
+    """
     definitions = ET.SubElement(root, "UnitDefinitions")
-    for unit in units_used(model):
+    for unit in units:
         exponents, factor = base_unit_exponents(unit)
         element = ET.SubElement(definitions, "Unit", {"name": unit})
         attrs = {base: str(exponents[base]) for base in BASE_UNITS if base in exponents}
         if factor != 1.0:
             attrs["factor"] = repr(factor)
         ET.SubElement(element, "BaseUnit", attrs)
+
+
+def log_categories_and_experiment(root: ET.Element) -> None:
+    """Add ``LogCategories`` (one: ``logStatusError``) and ``DefaultExperiment``.
+
+    The elements are the same in FMI 2.0 and 3.0.
+    """
+    categories = ET.SubElement(root, "LogCategories")
+    ET.SubElement(categories, "Category", {"name": "logStatusError",
+                                           "description": "Errors, with function and time"})
+    ET.SubElement(root, "DefaultExperiment", {
+        "startTime": "0",
+        "stopTime": repr(DEFAULT_STOP_TIME),
+        "tolerance": repr(DEFAULT_TOLERANCE),
+        "stepSize": repr(DEFAULT_STEP_SIZE),
+    })
 
 
 def _real(parent: ET.Element, attrs: dict[str, str], real_attrs: dict[str, str]) -> None:

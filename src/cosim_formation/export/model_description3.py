@@ -20,15 +20,14 @@ import casadi as ca
 from cosim_formation.export.codegen import DEFAULT_TOLERANCE, Layout, start_values
 from cosim_formation.export.frontend import FlatModel
 from cosim_formation.export.model_description import (
-    DEFAULT_STEP_SIZE,
-    DEFAULT_STOP_TIME,
     ToolVersions,
     derivative_unit,
+    log_categories_and_experiment,
     model_guid,
+    unit_definitions,
     units_used,
 )
 from cosim_formation.export.model_description import dependencies_of as dependencies
-from cosim_formation.export.units import BASE_UNITS, base_unit_exponents
 
 _XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
 
@@ -113,31 +112,11 @@ def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions)
     ET.SubElement(root, "ModelExchange", common)
     ET.SubElement(root, "CoSimulation", {**common,
                                          "canHandleVariableCommunicationStepSize": "true"})
-    _unit_definitions(root, model)
-    categories = ET.SubElement(root, "LogCategories")
-    ET.SubElement(categories, "Category", {"name": "logStatusError",
-                                           "description": "Errors, with function and time"})
-    ET.SubElement(root, "DefaultExperiment", {
-        "startTime": "0",
-        "stopTime": repr(DEFAULT_STOP_TIME),
-        "tolerance": repr(DEFAULT_TOLERANCE),
-        "stepSize": repr(DEFAULT_STEP_SIZE),
-    })
+    unit_definitions(root, sorted({*units_used(model), "s"}))  # and s for time
+    log_categories_and_experiment(root)
     _model_variables(root, model)
     _model_structure(root, model)
     return _serialize(root)
-
-
-def _unit_definitions(root: ET.Element, model: FlatModel) -> None:
-    """The units of the FMI 2.0 description, and ``s`` for ``time``."""
-    definitions = ET.SubElement(root, "UnitDefinitions")
-    for unit in sorted({*units_used(model), "s"}):
-        exponents, factor = base_unit_exponents(unit)
-        element = ET.SubElement(definitions, "Unit", {"name": unit})
-        attrs = {base: str(exponents[base]) for base in BASE_UNITS if base in exponents}
-        if factor != 1.0:
-            attrs["factor"] = repr(factor)
-        ET.SubElement(element, "BaseUnit", attrs)
 
 
 def _float64(parent: ET.Element, attrs: dict[str, str]) -> None:

@@ -9,62 +9,35 @@
  * fmi3EnterInitializationMode when one is defined there.
  *
  * Value references are those of model_defs.h, plus VR_TIME = NV for the independent
- * variable "time". What does not depend on the FMI version (variables, evaluation, the
- * step, FMU states) is in model_core.c, shared with the FMI 2.0 shell.
+ * variable "time". A thin shell: what does not depend on the FMI version is in
+ * model_core.c (variables, evaluation, the step, FMU states) and shell_common.c (logging,
+ * checks, the functions both APIs have), shared with the FMI 2.0 shell. Here: the FMI 3.0
+ * types and signatures, and the functions FMI 2.0 does not have.
  */
-#include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 
 #include "fmi3Functions.h"
-#include "model_core.h"
+#include "shell_common.h"
 
 #define VR_TIME NV
 
 typedef enum { KIND_ME = 0, KIND_CS = 1 } Kind;
 
 typedef struct {
-    ModelCore core;
+    Shell shell; /* first: an Instance * is a Shell * */
     fmi3InstanceEnvironment environment;
     fmi3LogMessageCallback logger;
-    char *name;
     Kind kind;
-    fmi3Boolean logging_on;
 } Instance;
 
-/* ---------------------------------------------------------------- logging and checks */
+#define SHELL(c) ((Shell *)(c))
+#define FAIL(c, ...) ((fmi3Status)shell_fail(SHELL(c), __VA_ARGS__))
+#define ALLOWED(c, function, phases) shell_allowed(SHELL(c), function, phases)
+#define STATUS(call) ((fmi3Status)(call))
 
-static void log_message(Instance *inst, fmi3Status status, const char *category,
-                        const char *format, ...) {
-    char message[512];
-    va_list args;
-    if (!inst->logger) return;
-    if (status == fmi3OK && !inst->logging_on) return;
-    va_start(args, format);
-    vsnprintf(message, sizeof message, format, args);
-    va_end(args);
-    inst->logger(inst->environment, status, category, message);
-}
-
-static fmi3Status fail(Instance *inst, const char *function, const char *format, ...) {
-    char message[400];
-    va_list args;
-    if (!inst) return fmi3Error;
-    va_start(args, format);
-    vsnprintf(message, sizeof message, format, args);
-    va_end(args);
-    log_message(inst, fmi3Error, "logStatusError", "%s: %s", function, message);
-    return fmi3Error;
-}
-
-/* Is a call of this function allowed in the instance's phase? */
-static int allowed(Instance *inst, const char *function, int phases) {
-    if (!inst) return 0;
-    if (inst->core.s.phase & phases) return 1;
-    fail(inst, function, "not allowed in the current phase (%d)", inst->core.s.phase);
-    return 0;
+static void emit(Shell *s, int status, const char *category, const char *message) {
+    Instance *inst = (Instance *)s;
+    if (inst->logger) inst->logger(inst->environment, (fmi3Status)status, category, message);
 }
 
 /* ---------------------------------------------------------------- life cycle */
@@ -76,27 +49,15 @@ static Instance *instantiate(fmi3String instanceName, fmi3String token, Kind kin
                              fmi3LogMessageCallback logger) {
     Instance *inst;
     if (!instanceName || !token) return NULL;
-    inst = (Instance *)calloc(1, sizeof(Instance));
+    inst = (Instance *)shell_alloc(sizeof(Instance), instanceName);
     if (!inst) return NULL;
     inst->environment = environment;
     inst->logger = logger;
-    inst->name = (char *)malloc(strlen(instanceName) + 1);
-    if (!inst->name) {
-        free(inst);
-        return NULL;
-    }
-    strcpy(inst->name, instanceName);
     inst->kind = kind;
-    inst->logging_on = loggingOn;
-    if (strcmp(token, MODEL_GUID) != 0) {
-        fail(inst, "fmi3Instantiate", "instantiation token %s does not match this FMU's %s",
-             token, MODEL_GUID);
-        free(inst->name);
-        free(inst);
-        return NULL;
-    }
-    core_reset(&inst->core);
-    return inst;
+    inst->shell.logging_on = loggingOn;
+    inst->shell.emit = emit;
+    return (Instance *)shell_check_token(SHELL(inst), "fmi3Instantiate", "instantiation token",
+                                         token);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
@@ -147,139 +108,77 @@ fmi3Instance fmi3InstantiateScheduledExecution(
     return NULL;
 }
 
-void fmi3FreeInstance(fmi3Instance instance) {
-    Instance *inst = (Instance *)instance;
-    if (!inst) return;
-    free(inst->name);
-    free(inst);
-}
+void fmi3FreeInstance(fmi3Instance instance) { shell_free(SHELL(instance)); }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
                                size_t nCategories, const fmi3String categories[]) {
-    Instance *inst = (Instance *)instance;
     (void)nCategories;
     (void)categories;
-    if (!allowed(inst, "fmi3SetDebugLogging", ALL_PHASES)) return fmi3Error;
-    inst->logging_on = loggingOn;
+    if (!ALLOWED(instance, "fmi3SetDebugLogging", ALL_PHASES)) return fmi3Error;
+    SHELL(instance)->logging_on = loggingOn;
     return fmi3OK;
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
                                        fmi3Float64 tolerance_, fmi3Float64 startTime,
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
-    Instance *inst = (Instance *)instance;
     (void)stopTimeDefined;
     (void)stopTime;
-    if (!allowed(inst, "fmi3EnterInitializationMode", PHASE_INSTANTIATED)) return fmi3Error;
-    if (toleranceDefined && !(tolerance_ > 0.0))
-        return fail(inst, "fmi3EnterInitializationMode", "tolerance must be > 0, got %g",
-                    tolerance_);
-    inst->core.s.tolerance_from_experiment = toleranceDefined ? 1 : 0;
-    inst->core.s.experiment_tolerance = tolerance_;
-    inst->core.s.time = startTime;
-    if (core_apply_calculated_starts(&inst->core))
-        return fail(inst, "fmi3EnterInitializationMode", "start values failed");
-    inst->core.s.phase = PHASE_INITIALIZATION;
-    return fmi3OK;
+    if (shell_setup_experiment(SHELL(instance), "fmi3EnterInitializationMode",
+                               toleranceDefined, tolerance_, startTime))
+        return fmi3Error;
+    return STATUS(shell_enter_initialization(SHELL(instance), "fmi3EnterInitializationMode"));
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    Instance *inst = (Instance *)instance;
-    const char *bad;
-    if (!allowed(inst, "fmi3ExitInitializationMode", PHASE_INITIALIZATION)) return fmi3Error;
-    if (!(core_tolerance(&inst->core) > 0.0))
-        return fail(inst, "fmi3ExitInitializationMode", "tolerance must be > 0, got %g",
-                    core_tolerance(&inst->core));
-    if (core_update(&inst->core))
-        return fail(inst, "fmi3ExitInitializationMode", "model evaluation failed");
-    if ((bad = core_first_not_finite(&inst->core, 0, NV)))
-        return fail(inst, "fmi3ExitInitializationMode", "%s is not finite", bad);
-    inst->core.s.phase = PHASE_RUNNING;
-    return fmi3OK;
+    return STATUS(shell_exit_initialization(SHELL(instance), "fmi3ExitInitializationMode"));
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    return allowed((Instance *)instance, "fmi3EnterEventMode", PHASE_RUNNING) ? fmi3OK
-                                                                              : fmi3Error;
+    return ALLOWED(instance, "fmi3EnterEventMode", PHASE_RUNNING) ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3Terminate", PHASE_RUNNING | PHASE_ERROR)) return fmi3Error;
-    inst->core.s.phase = PHASE_TERMINATED;
-    return fmi3OK;
+    return STATUS(shell_terminate(SHELL(instance), "fmi3Terminate"));
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3Reset", ALL_PHASES)) return fmi3Error;
-    core_reset(&inst->core);
-    return fmi3OK;
+    return STATUS(shell_reset(SHELL(instance), "fmi3Reset"));
 }
 
 /* ---------------------------------------------------------------- get and set */
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
-    Instance *inst = (Instance *)instance;
-    size_t i;
-    if (!allowed(inst, "fmi3GetFloat64", ALL_PHASES)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3GetFloat64", ALL_PHASES)) return fmi3Error;
     if (nValues != nValueReferences)
-        return fail(inst, "fmi3GetFloat64", "%zu values for %zu scalar variables", nValues,
+        return FAIL(instance, "fmi3GetFloat64", "%zu values for %zu scalar variables", nValues,
                     nValueReferences);
-    if (inst->core.s.phase & SETUP_PHASES) {
-        if (core_apply_calculated_starts(&inst->core))
-            return fail(inst, "fmi3GetFloat64", "start failed");
-    }
-    if (core_update(&inst->core))
-        return fail(inst, "fmi3GetFloat64", "model evaluation failed");
-    for (i = 0; i < nValueReferences; i++) {
-        fmi3ValueReference vr = valueReferences[i];
-        if (vr == VR_TIME) {
-            values[i] = inst->core.s.time;
-            continue;
-        }
-        if (vr >= NV) return fail(inst, "fmi3GetFloat64", "unknown value reference %u", vr);
-        values[i] = inst->core.s.v[vr];
-    }
-    return fmi3OK;
+    return STATUS(shell_get_reals(SHELL(instance), "fmi3GetFloat64", valueReferences,
+                                  nValueReferences, values, VR_TIME));
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, const fmi3Float64 values[],
                           size_t nValues) {
-    Instance *inst = (Instance *)instance;
-    size_t i;
-    long bad;
-    int unknown;
-    if (!allowed(inst, "fmi3SetFloat64", SETUP_PHASES | PHASE_RUNNING)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3SetFloat64", SETUP_PHASES | PHASE_RUNNING)) return fmi3Error;
     if (nValues != nValueReferences)
-        return fail(inst, "fmi3SetFloat64", "%zu values for %zu scalar variables", nValues,
+        return FAIL(instance, "fmi3SetFloat64", "%zu values for %zu scalar variables", nValues,
                     nValueReferences);
-    for (i = 0; i < nValueReferences; i++) {
-        if (valueReferences[i] == VR_TIME)
-            return fail(inst, "fmi3SetFloat64", "the independent variable time cannot be set");
-    }
-    bad = core_set_reals(&inst->core, valueReferences, nValueReferences, values, &unknown);
-    if (bad >= 0 && unknown)
-        return fail(inst, "fmi3SetFloat64", "unknown value reference %u", valueReferences[bad]);
-    if (bad >= 0)
-        return fail(inst, "fmi3SetFloat64", "variable %s cannot be set in this phase",
-                    MODEL_VARIABLE_NAMES[valueReferences[bad]]);
-    return fmi3OK;
+    return STATUS(shell_set_reals(SHELL(instance), "fmi3SetFloat64", valueReferences,
+                                  nValueReferences, values, VR_TIME));
 }
 
 /* Accessors of the types this FMU has no variables of: only empty calls succeed. */
 #define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \
     fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[],     \
                     size_t nValueReferences, CONST TYPE values[], size_t nValues) {        \
-        Instance *inst = (Instance *)instance;                                             \
         (void)valueReferences;                                                             \
         (void)values;                                                                      \
         (void)nValues;                                                                     \
-        if (!allowed(inst, #NAME, ALL_PHASES)) return fmi3Error;                           \
+        if (!ALLOWED(instance, #NAME, ALL_PHASES)) return fmi3Error;                       \
         if (nValueReferences > 0)                                                          \
-            return fail(inst, #NAME, "this FMU has no variables of this type");            \
+            return FAIL(instance, #NAME, "this FMU has no variables of this type");        \
         return fmi3OK;                                                                     \
     }
 
@@ -313,9 +212,9 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)valueSizes;
     (void)values;
     (void)nValues;
-    if (!allowed((Instance *)instance, "fmi3GetBinary", ALL_PHASES)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3GetBinary", ALL_PHASES)) return fmi3Error;
     if (nValueReferences > 0)
-        return fail((Instance *)instance, "fmi3GetBinary", "this FMU has no Binary variables");
+        return FAIL(instance, "fmi3GetBinary", "this FMU has no Binary variables");
     return fmi3OK;
 }
 
@@ -326,9 +225,9 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)valueSizes;
     (void)values;
     (void)nValues;
-    if (!allowed((Instance *)instance, "fmi3SetBinary", ALL_PHASES)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3SetBinary", ALL_PHASES)) return fmi3Error;
     if (nValueReferences > 0)
-        return fail((Instance *)instance, "fmi3SetBinary", "this FMU has no Binary variables");
+        return FAIL(instance, "fmi3SetBinary", "this FMU has no Binary variables");
     return fmi3OK;
 }
 
@@ -336,9 +235,9 @@ fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueRef
                         size_t nValueReferences, fmi3Clock values[]) {
     (void)valueReferences;
     (void)values;
-    if (!allowed((Instance *)instance, "fmi3GetClock", ALL_PHASES)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3GetClock", ALL_PHASES)) return fmi3Error;
     if (nValueReferences > 0)
-        return fail((Instance *)instance, "fmi3GetClock", "this FMU has no clocks");
+        return FAIL(instance, "fmi3GetClock", "this FMU has no clocks");
     return fmi3OK;
 }
 
@@ -346,9 +245,9 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueRef
                         size_t nValueReferences, const fmi3Clock values[]) {
     (void)valueReferences;
     (void)values;
-    if (!allowed((Instance *)instance, "fmi3SetClock", ALL_PHASES)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3SetClock", ALL_PHASES)) return fmi3Error;
     if (nValueReferences > 0)
-        return fail((Instance *)instance, "fmi3SetClock", "this FMU has no clocks");
+        return FAIL(instance, "fmi3SetClock", "this FMU has no clocks");
     return fmi3OK;
 }
 
@@ -359,7 +258,7 @@ fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
                                                size_t *nDependencies) {
     (void)valueReference;
     (void)nDependencies;
-    return fail((Instance *)instance, "fmi3GetNumberOfVariableDependencies",
+    return FAIL(instance, "fmi3GetNumberOfVariableDependencies",
                 "not provided (providesPerElementDependencies=false); see ModelStructure");
 }
 
@@ -375,36 +274,23 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     (void)elementIndicesOfIndependents;
     (void)dependencyKinds;
     (void)nDependencies;
-    return fail((Instance *)instance, "fmi3GetVariableDependencies",
+    return FAIL(instance, "fmi3GetVariableDependencies",
                 "not provided (providesPerElementDependencies=false); see ModelStructure");
 }
 
 /* ---------------------------------------------------------------- FMU state */
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    Instance *inst = (Instance *)instance;
-    CoreState *copy;
-    if (!allowed(inst, "fmi3GetFMUState", ALL_PHASES)) return fmi3Error;
-    if (!(copy = core_save(&inst->core, *FMUState)))
-        return fail(inst, "fmi3GetFMUState", "out of memory");
-    *FMUState = copy;
-    return fmi3OK;
+    return STATUS(shell_get_state(SHELL(instance), "fmi3GetFMUState", FMUState));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3SetFMUState", ALL_PHASES)) return fmi3Error;
-    if (!FMUState) return fail(inst, "fmi3SetFMUState", "the FMU state is NULL");
-    core_restore(&inst->core, FMUState);
-    return fmi3OK;
+    return STATUS(shell_set_state(SHELL(instance), "fmi3SetFMUState", FMUState));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     (void)instance;
-    if (FMUState && *FMUState) {
-        free(*FMUState);
-        *FMUState = NULL;
-    }
+    shell_free_state(FMUState);
     return fmi3OK;
 }
 
@@ -418,114 +304,57 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
                                  fmi3Byte serializedState[], size_t size) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3SerializeFMUState", ALL_PHASES)) return fmi3Error;
-    if (!FMUState) return fail(inst, "fmi3SerializeFMUState", "the FMU state is NULL");
-    if (size < core_serialized_size())
-        return fail(inst, "fmi3SerializeFMUState", "buffer of %zu bytes is too small", size);
-    core_serialize(FMUState, serializedState);
-    return fmi3OK;
+    return STATUS(shell_serialize_state(SHELL(instance), "fmi3SerializeFMUState", FMUState,
+                                        serializedState, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
                                    size_t size, fmi3FMUState *FMUState) {
-    Instance *inst = (Instance *)instance;
-    CoreState *copy;
-    int status;
-    if (!allowed(inst, "fmi3DeserializeFMUState", ALL_PHASES)) return fmi3Error;
-    status = core_deserialize(serializedState, size, *FMUState, &copy);
-    if (status == -2) return fail(inst, "fmi3DeserializeFMUState", "out of memory");
-    if (status != 0)
-        return fail(inst, "fmi3DeserializeFMUState",
-                    "the %zu bytes are not a state of this FMU (expected %zu)", size,
-                    core_serialized_size());
-    *FMUState = copy;
-    return fmi3OK;
+    return STATUS(shell_deserialize_state(SHELL(instance), "fmi3DeserializeFMUState",
+                                          serializedState, size, FMUState));
 }
 
 /* ---------------------------------------------------------------- partial derivatives */
-
-/* Check the references and evaluate the Jacobian; 0 when all is well. */
-static int prepare_jacobian(Instance *inst, const char *function,
-                            const fmi3ValueReference unknowns[], size_t nUnknowns,
-                            const fmi3ValueReference knowns[], size_t nKnowns) {
-    size_t i;
-    for (i = 0; i < nKnowns; i++) {
-        if (core_jacobian_column(knowns[i]) < 0) {
-            fail(inst, function, "value reference %u is not a state or an input", knowns[i]);
-            return -1;
-        }
-    }
-    for (i = 0; i < nUnknowns; i++) {
-        if (core_jacobian_row(unknowns[i]) == -2) {
-            fail(inst, function, "value reference %u is not a derivative or an output",
-                 unknowns[i]);
-            return -1;
-        }
-    }
-    if (core_evaluate_jacobian(&inst->core)) {
-        fail(inst, function, "Jacobian evaluation failed");
-        return -1;
-    }
-    return 0;
-}
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance,
                                         const fmi3ValueReference unknowns[], size_t nUnknowns,
                                         const fmi3ValueReference knowns[], size_t nKnowns,
                                         const fmi3Float64 seed[], size_t nSeed,
                                         fmi3Float64 sensitivity[], size_t nSensitivity) {
-    Instance *inst = (Instance *)instance;
-    size_t i, j;
-    if (!allowed(inst, "fmi3GetDirectionalDerivative", LIVE_PHASES)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3GetDirectionalDerivative", LIVE_PHASES)) return fmi3Error;
     if (nSeed != nKnowns || nSensitivity != nUnknowns)
-        return fail(inst, "fmi3GetDirectionalDerivative", "sizes of seed or sensitivity");
-    if (prepare_jacobian(inst, "fmi3GetDirectionalDerivative", unknowns, nUnknowns, knowns,
-                         nKnowns))
-        return fmi3Error;
-    for (i = 0; i < nUnknowns; i++) {
-        double sum = 0.0;
-        for (j = 0; j < nKnowns; j++) sum += core_partial(&inst->core, unknowns[i], knowns[j]) * seed[j];
-        sensitivity[i] = sum;
-    }
-    return fmi3OK;
+        return FAIL(instance, "fmi3GetDirectionalDerivative", "sizes of seed or sensitivity");
+    return STATUS(shell_directional_derivative(SHELL(instance), "fmi3GetDirectionalDerivative",
+                                               unknowns, nUnknowns, knowns, nKnowns, seed,
+                                               sensitivity));
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[],
                                     size_t nUnknowns, const fmi3ValueReference knowns[],
                                     size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
                                     fmi3Float64 sensitivity[], size_t nSensitivity) {
-    Instance *inst = (Instance *)instance;
-    size_t i, j;
-    if (!allowed(inst, "fmi3GetAdjointDerivative", LIVE_PHASES)) return fmi3Error;
+    if (!ALLOWED(instance, "fmi3GetAdjointDerivative", LIVE_PHASES)) return fmi3Error;
     if (nSeed != nUnknowns || nSensitivity != nKnowns)
-        return fail(inst, "fmi3GetAdjointDerivative", "sizes of seed or sensitivity");
-    if (prepare_jacobian(inst, "fmi3GetAdjointDerivative", unknowns, nUnknowns, knowns,
-                         nKnowns))
-        return fmi3Error;
-    for (j = 0; j < nKnowns; j++) {
-        double sum = 0.0;
-        for (i = 0; i < nUnknowns; i++) sum += seed[i] * core_partial(&inst->core, unknowns[i], knowns[j]);
-        sensitivity[j] = sum;
-    }
-    return fmi3OK;
+        return FAIL(instance, "fmi3GetAdjointDerivative", "sizes of seed or sensitivity");
+    return STATUS(shell_adjoint_derivative(SHELL(instance), "fmi3GetAdjointDerivative",
+                                           unknowns, nUnknowns, knowns, nKnowns, seed,
+                                           sensitivity));
 }
 
 /* ---------------------------------------------------------------- configuration and clocks */
 
 #define NOT_PROVIDED(NAME, ...)                                                            \
     fmi3Status NAME(fmi3Instance instance, __VA_ARGS__) {                                  \
-        return fail((Instance *)instance, #NAME, "this FMU has no clocks or "               \
-                    "structural parameters");                                              \
+        return FAIL(instance, #NAME, "this FMU has no clocks or structural parameters");   \
     }
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-    return fail((Instance *)instance, "fmi3EnterConfigurationMode",
+    return FAIL(instance, "fmi3EnterConfigurationMode",
                 "this FMU has no structural parameters");
 }
 
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
-    return fail((Instance *)instance, "fmi3ExitConfigurationMode",
+    return FAIL(instance, "fmi3ExitConfigurationMode",
                 "this FMU has no structural parameters");
 }
 
@@ -550,7 +379,7 @@ NOT_PROVIDED(fmi3ActivateModelPartition, fmi3ValueReference clockReference,
              fmi3Float64 activationTime)
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
-    return allowed((Instance *)instance, "fmi3EvaluateDiscreteStates", LIVE_PHASES)
+    return ALLOWED(instance, "fmi3EvaluateDiscreteStates", LIVE_PHASES)
                ? fmi3OK
                : fmi3Error;
 }
@@ -562,7 +391,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    if (!allowed((Instance *)instance, "fmi3UpdateDiscreteStates", PHASE_RUNNING))
+    if (!ALLOWED(instance, "fmi3UpdateDiscreteStates", PHASE_RUNNING))
         return fmi3Error;
     *discreteStatesNeedUpdate = fmi3False;
     *terminateSimulation = fmi3False;
@@ -576,8 +405,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
 /* ---------------------------------------------------------------- Co-Simulation */
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
-    return allowed((Instance *)instance, "fmi3EnterStepMode", PHASE_RUNNING) ? fmi3OK
-                                                                             : fmi3Error;
+    return ALLOWED(instance, "fmi3EnterStepMode", PHASE_RUNNING) ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance,
@@ -589,7 +417,7 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance,
     (void)values;
     (void)nValues;
     if (nValueReferences == 0) return fmi3OK;
-    return fail((Instance *)instance, "fmi3GetOutputDerivatives",
+    return FAIL(instance, "fmi3GetOutputDerivatives",
                 "output derivatives are not supported (maxOutputDerivativeOrder=0)");
 }
 
@@ -599,27 +427,25 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
                       fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
     Instance *inst = (Instance *)instance;
-    char message[320];
     int status;
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!allowed(inst, "fmi3DoStep", PHASE_RUNNING)) return fmi3Error;
+    if (!ALLOWED(inst, "fmi3DoStep", PHASE_RUNNING)) return fmi3Error;
     *eventHandlingNeeded = fmi3False;
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
-    *lastSuccessfulTime = inst->core.s.time;
+    *lastSuccessfulTime = inst->shell.core.s.time;
     if (inst->kind != KIND_CS)
-        return fail(inst, "fmi3DoStep", "the instance is not a Co-Simulation instance");
-    status = core_do_step(&inst->core, currentCommunicationPoint, communicationStepSize,
-                          message, sizeof message);
-    *lastSuccessfulTime = inst->core.s.time;
-    if (status) return fail(inst, "fmi3DoStep", "%s", message);
-    return fmi3OK;
+        return FAIL(inst, "fmi3DoStep", "the instance is not a Co-Simulation instance");
+    status = shell_do_step(SHELL(inst), "fmi3DoStep", currentCommunicationPoint,
+                           communicationStepSize);
+    *lastSuccessfulTime = inst->shell.core.s.time;
+    return STATUS(status);
 }
 
 /* ---------------------------------------------------------------- Model Exchange */
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    return allowed((Instance *)instance, "fmi3EnterContinuousTimeMode", PHASE_RUNNING)
+    return ALLOWED(instance, "fmi3EnterContinuousTimeMode", PHASE_RUNNING)
                ? fmi3OK
                : fmi3Error;
 }
@@ -629,7 +455,7 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
                                        fmi3Boolean *enterEventMode,
                                        fmi3Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!allowed((Instance *)instance, "fmi3CompletedIntegratorStep", PHASE_RUNNING))
+    if (!ALLOWED(instance, "fmi3CompletedIntegratorStep", PHASE_RUNNING))
         return fmi3Error;
     *enterEventMode = fmi3False;
     *terminateSimulation = fmi3False;
@@ -637,78 +463,49 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3SetTime", SETUP_PHASES | PHASE_RUNNING)) return fmi3Error;
-    inst->core.s.time = time;
-    return fmi3OK;
+    return STATUS(shell_set_time(SHELL(instance), "fmi3SetTime", time));
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3SetContinuousStates", PHASE_RUNNING)) return fmi3Error;
-    if (nContinuousStates != NX)
-        return fail(inst, "fmi3SetContinuousStates", "expected %d states, got %zu", NX,
-                    nContinuousStates);
-    memcpy(inst->core.s.v + VR_X, continuousStates, NX * sizeof(double));
-    inst->core.s.dirty = 1;
-    return fmi3OK;
+    return STATUS(shell_set_states(SHELL(instance), "fmi3SetContinuousStates",
+                                   continuousStates, nContinuousStates));
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
                                              size_t nContinuousStates) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3GetContinuousStateDerivatives", LIVE_PHASES)) return fmi3Error;
-    if (nContinuousStates != NX)
-        return fail(inst, "fmi3GetContinuousStateDerivatives", "expected %d states, got %zu",
-                    NX, nContinuousStates);
-    if (core_update(&inst->core))
-        return fail(inst, "fmi3GetContinuousStateDerivatives", "model evaluation failed");
-    memcpy(derivatives, inst->core.s.v + VR_DX, NX * sizeof(double));
-    return fmi3OK;
+    return STATUS(shell_get_derivatives(SHELL(instance), "fmi3GetContinuousStateDerivatives",
+                                        derivatives, nContinuousStates));
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[],
                                   size_t nEventIndicators) {
-    Instance *inst = (Instance *)instance;
     (void)eventIndicators;
-    if (!allowed(inst, "fmi3GetEventIndicators", LIVE_PHASES)) return fmi3Error;
-    if (nEventIndicators != 0)
-        return fail(inst, "fmi3GetEventIndicators", "this FMU has no event indicators");
-    return fmi3OK;
+    return STATUS(shell_no_event_indicators(SHELL(instance), "fmi3GetEventIndicators",
+                                            nEventIndicators));
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3GetContinuousStates", LIVE_PHASES)) return fmi3Error;
-    if (nContinuousStates != NX)
-        return fail(inst, "fmi3GetContinuousStates", "expected %d states, got %zu", NX,
-                    nContinuousStates);
-    memcpy(continuousStates, inst->core.s.v + VR_X, NX * sizeof(double));
-    return fmi3OK;
+    return STATUS(shell_get_states(SHELL(instance), "fmi3GetContinuousStates",
+                                   continuousStates, nContinuousStates));
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
                                              size_t nContinuousStates) {
-    Instance *inst = (Instance *)instance;
-    if (!allowed(inst, "fmi3GetNominalsOfContinuousStates", ALL_PHASES)) return fmi3Error;
-    if (nContinuousStates != NX)
-        return fail(inst, "fmi3GetNominalsOfContinuousStates", "expected %d states, got %zu",
-                    NX, nContinuousStates);
-    memcpy(nominals, MODEL_STATE_NOMINALS, NX * sizeof(double));
-    return fmi3OK;
+    return STATUS(shell_get_nominals(SHELL(instance), "fmi3GetNominalsOfContinuousStates",
+                                     nominals, nContinuousStates));
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
-    if (!allowed((Instance *)instance, "fmi3GetNumberOfEventIndicators", ALL_PHASES))
+    if (!ALLOWED(instance, "fmi3GetNumberOfEventIndicators", ALL_PHASES))
         return fmi3Error;
     *nEventIndicators = 0;
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
-    if (!allowed((Instance *)instance, "fmi3GetNumberOfContinuousStates", ALL_PHASES))
+    if (!ALLOWED(instance, "fmi3GetNumberOfContinuousStates", ALL_PHASES))
         return fmi3Error;
     *nContinuousStates = NX;
     return fmi3OK;
