@@ -1,7 +1,7 @@
 """The sampled controllers: the leader's pole placement and the followers' LQR-PI.
 
 Both are evaluated at every communication point and held over the step (zero-order hold,
-DESIGN.md "Co-simulation rules"):
+docs/master.md, "One step"):
 
 - :class:`LeaderController`: ``U = -K_L (X - E r)`` (no state);
 - :class:`FollowerController`: paper eq. (21),

@@ -1,4 +1,4 @@
-"""The plant interface of the project's quadcopter plants (DESIGN.md) and its check.
+"""The plant interface of the project's quadcopter plants (docs/export.md) and its check.
 
 A plant FMU offers the inputs ``u1`` (N), ``u2``, ``u3``, ``u4`` and optionally ``wind_x``,
 ``wind_y``, ``wind_z`` (m/s); the outputs ``x, vx, y, vy, z, vz, psi, dpsi, theta, dtheta,

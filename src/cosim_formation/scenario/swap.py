@@ -2,7 +2,7 @@
 
 ``cosim-formation run SCENARIO --plant follower1=PATH --design from-plant`` goes through
 :func:`parse_plant_options`, :func:`with_plants`, :func:`with_design` and
-:func:`check_plants`: any FMU that offers the plant interface (DESIGN.md) may replace a
+:func:`check_plants`: any FMU that offers the plant interface (docs/export.md) may replace a
 vehicle's plant, whatever tool made it; one that does not is refused before the run, the
 message naming the vehicle, the file, what is missing and what the FMU offers.
 """
