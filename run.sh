@@ -42,6 +42,7 @@ case "$job" in
     test)
         setup
         .venv/bin/ruff check src tests bench
+        .venv/bin/mypy
         # pytest exits 5 when it collects no test: that must fail, and it does here.
         .venv/bin/python -m pytest "$@"
         ;;

@@ -14,7 +14,7 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 
 def _default_mode() -> int:
@@ -53,7 +53,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
 
 @contextmanager
-def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: object
+def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any
                 ) -> Iterator[IO]:
     """Open a file for writing that appears at ``path`` only when closed without error.
 

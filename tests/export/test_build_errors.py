@@ -9,6 +9,9 @@ import pytest
 
 from cosim_formation import cli
 
+#: these tests build FMUs of their own (several seconds each)
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[2]
 
 UNSUPPORTED = """within QuadcopterFormation.Plants;

@@ -36,9 +36,9 @@ START = {"x0": 1.0, "y0": -2.0, "z0": 3.0, "m": 0.64, "c_drag": 0.05}
 
 
 @pytest.fixture(scope="module")
-def fmi3_fmus(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmi3")
-    return build_fmus(out_dir=out, models=MODELS, modelica_dir=REPO / "modelica", fmi_version=3)
+def fmi3_fmus(fmi3_plant_fmus):
+    assert sorted(fmi3_plant_fmus) == sorted(MODELS)
+    return fmi3_plant_fmus
 
 
 def sine_inputs(t):
@@ -140,6 +140,7 @@ def test_directional_and_adjoint_derivatives(fmi3_fmus, tmp_path):
         fmu.freeInstance()
 
 
+@pytest.mark.slow
 def test_two_fmi3_builds_are_byte_identical(fmi3_fmus, tmp_path):
     again = build_fmus(out_dir=tmp_path, models=MODELS, modelica_dir=REPO / "modelica",
                        fmi_version=3)
@@ -162,6 +163,7 @@ def test_fmi3_and_fmi2_tokens_differ(plant_fmus, fmi3_fmus):
         assert fmi2 != fmi3 and re.fullmatch(r"\{[0-9a-f-]{36}\}", fmi3)
 
 
+@pytest.mark.slow
 def test_cli_writes_fmi3_fmus_beside_the_fmi2_ones(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     shutil.copytree(REPO / "modelica", tmp_path / "modelica")

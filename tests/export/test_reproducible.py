@@ -5,6 +5,8 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
+import pytest
+
 from cosim_formation.export import build_fmus
 from cosim_formation.export.manifest import read_manifest_checksums, summarize
 
@@ -17,6 +19,7 @@ def contents(path):
                 if n == "modelDescription.xml" or n.startswith("sources/")}
 
 
+@pytest.mark.slow
 def test_two_builds_are_byte_identical(plant_fmus, tmp_path):
     again = build_fmus(out_dir=tmp_path, modelica_dir=REPO / "modelica")
     assert sorted(again) == sorted(plant_fmus)

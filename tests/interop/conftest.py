@@ -10,16 +10,6 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="session")
-def fmi3_plant_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """FMI 3.0 FMUs of the two paper plants."""
-    from cosim_formation.export import build_fmus
-
-    out = tmp_path_factory.mktemp("fmi3_plants")
-    return build_fmus(out_dir=out, models=["LinearHover", "Nonlinear"],
-                      modelica_dir=REPO / "modelica", fmi_version=3)
-
-
-@pytest.fixture(scope="session")
 def controller_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, dict[str, Path]]:
     """The controller FMUs, FMI 2.0 and FMI 3.0: ``{2: {"LeaderStateFeedback": ...}, 3: ...}``."""
     from cosim_formation.export import build_fmus

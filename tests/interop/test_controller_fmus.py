@@ -26,6 +26,9 @@ from cosim_formation.export.controller_parameters import (
 )
 from cosim_formation.fmu.plant import OUTPUTS
 
+#: these tests build FMUs of their own (several seconds each)
+pytestmark = pytest.mark.slow
+
 STATES = list(OUTPUTS)
 AXES = ("x", "y", "z")
 RNG_SEED = 20240607

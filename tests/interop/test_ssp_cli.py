@@ -6,12 +6,15 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 from cosim_formation.cli import main
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios" / "ssp-formation.toml"
 
 
+@pytest.mark.slow
 def test_export_builds_the_controllers_and_checks_the_package(tmp_path, monkeypatch, capsys,
                                                                 plant_fmus):
     monkeypatch.setattr("cosim_formation.ssp.controllers.default_controller_dirs",

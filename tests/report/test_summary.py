@@ -57,6 +57,7 @@ def test_run_ending_before_the_settle_time_has_no_statistics():
     assert s["complete"] is False and s["error"] == "stopped"
 
 
+@pytest.mark.slow
 def test_figures_are_pngs(tmp_path):
     paths = write_figures(record(), tmp_path, note="a note")
     assert [p.name for p in paths] == list(FIGURES)

@@ -36,6 +36,7 @@ def test_step_commands_formation_error_goes_to_zero(linear_fmu, write):
         assert np.abs(record.stack(f, ("e_x", "e_y", "e_z"))[-1]).max() > 1e-4
 
 
+@pytest.mark.slow
 def test_table1_perturbations_followers_return_to_their_separations(linear_fmu, tmp_path):
     loaded = load_scenario(SCENARIOS / "paper-table1.toml", fmu_dirs=[linear_fmu.parent])
     outcome = run_scenario(loaded, out_dir=tmp_path / "out")
@@ -81,6 +82,7 @@ def test_same_scenario_and_seed_give_byte_identical_timeseries(linear_fmu, write
     assert (tmp_path / "other" / "timeseries.csv").read_bytes() != outs[0]
 
 
+@pytest.mark.slow
 def test_run_writes_timeseries_summary_and_figures(linear_fmu, write, tmp_path, capsys):
     data = base_scenario(linear_fmu, stop_time=1.0)
     data["simulation"]["record"] = ["leader.x", "follower1.y", "follower1.age_states"]
@@ -104,6 +106,7 @@ def test_run_writes_timeseries_summary_and_figures(linear_fmu, write, tmp_path, 
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_a_run_that_fails_part_way_keeps_its_results_marked_incomplete(
         plant_fmus, write, tmp_path, capsys):

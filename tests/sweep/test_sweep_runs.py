@@ -21,6 +21,7 @@ def comparable(path):
     return keep, [[row[n] for n in keep] for row in rows]
 
 
+@pytest.mark.slow
 def test_cluster_of_two_gives_the_table_of_runs_one_after_another(write_campaign, tmp_path,
                                                                   dask_client):
     loaded = load_campaign(write_campaign(small_campaign()))
@@ -42,6 +43,7 @@ def test_cluster_of_two_gives_the_table_of_runs_one_after_another(write_campaign
     assert lost["0.0"] == 0.0 and lost["0.6"] == pytest.approx(0.6, abs=0.1)
 
 
+@pytest.mark.slow
 def test_local_cluster_is_closed_after_the_campaign(write_campaign, tmp_path):
     loaded = load_campaign(write_campaign(small_campaign(runs=1)))
     before = child_processes()  # e.g. the workers of another test's cluster
@@ -53,6 +55,7 @@ def test_local_cluster_is_closed_after_the_campaign(write_campaign, tmp_path):
     assert child_processes() == before  # ... and are gone
 
 
+@pytest.mark.slow
 def test_resume_flies_only_the_missing_runs(write_campaign, tmp_path):
     loaded = load_campaign(write_campaign(small_campaign()))
     out = tmp_path / "out"
@@ -73,6 +76,7 @@ def test_resume_flies_only_the_missing_runs(write_campaign, tmp_path):
     assert comparable(second.table) == comparable(reference.table)
 
 
+@pytest.mark.slow
 def test_interrupted_dask_campaign_resumes(write_campaign, tmp_path, dask_client):
     loaded = load_campaign(write_campaign(small_campaign()))
     out = tmp_path / "out"
@@ -138,6 +142,7 @@ def test_failing_runs_are_recorded_and_the_others_complete(write_campaign, tmp_p
     assert report["status"] == {"ok": 2, "invalid": 1, "failed": 1}
 
 
+@pytest.mark.slow
 def test_cli_writes_table_report_and_figures(write_campaign, tmp_path, capsys):
     path = write_campaign(small_campaign())
     out = tmp_path / "out"

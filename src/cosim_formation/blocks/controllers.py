@@ -22,6 +22,7 @@ import numpy as np
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
 from cosim_formation.control.follower import FollowerDesign
 from cosim_formation.control.leader import LeaderDesign
+from cosim_formation.errors import DiagramError
 from cosim_formation.master.block import Block, Gather, Port, stack_views
 
 #: unit of the integrated tracking error e_y
@@ -186,8 +187,11 @@ class FollowerControllers(Block):
         fs = self.followers
         self._x, self._xl, self._yl, self._d = (
             Gather([self.u[f"{f}__{p}"] for f in fs]) for p in ("x", "xl", "yl", "d"))
-        self._U = stack_views([self.y[f"{f}__U"] for f in fs])
-        self._e = stack_views([self.y[f"{f}__e_y"] for f in fs])
+        U = stack_views([self.y[f"{f}__U"] for f in fs])
+        e = stack_views([self.y[f"{f}__e_y"] for f in fs])
+        if U is None or e is None:  # pragma: no cover - one block's outputs are side by side
+            raise DiagramError(f"block {self.name!r}: the outputs are not laid out in order")
+        self._U, self._e = U, e
         # inputs already laid out as one array are read in place, without a call
         self._into = [(dst, g.array if not g.copies else g) for dst, g in
                       ((self._Zd, self._d), (self._Zx, self._x), (self._Zxl, self._xl))]

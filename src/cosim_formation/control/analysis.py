@@ -23,6 +23,7 @@ from cosim_formation.control.leader import LeaderDesign, design_leader, leader_f
 from cosim_formation.control.models import LinearModel, linear_model
 from cosim_formation.control.norms import HinfNorm, hinf_norm, matrix_inf_norm
 from cosim_formation.control.properties import controllability_rank, is_hurwitz, pole_errors
+from cosim_formation.errors import ControlDesignError
 
 
 @dataclass(frozen=True)
@@ -122,6 +123,8 @@ class Analysis:
         """Plain JSON-ready data; poles as [re, im] pairs, frequencies in rad/s."""
         leader, follower, aug = self.leader, self.follower, self.follower.augmented
         desired = leader.desired_poles
+        if desired is None:  # analyze() designs the leader by pole placement: never
+            raise ControlDesignError("the leader design has no desired poles to compare with")
         errors = pole_errors(leader.poles, desired)
         appendix_errors = pole_errors(self.appendix_leader.poles, desired)
         closed = np.sort_complex(np.linalg.eigvals(follower.A_cl))
@@ -235,7 +238,7 @@ def _pairs(poles: np.ndarray) -> list[list[float]]:
     return [[float(p.real), float(p.imag)] for p in np.asarray(poles, dtype=complex)]
 
 
-def _mass(model: object) -> float:
+def _mass(model: LinearModel) -> float:
     # u1 enters dvz with gain 1/m.
     B = model.B
     return float(1.0 / B[model.state_names.index("vz"), 0])

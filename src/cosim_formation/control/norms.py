@@ -11,6 +11,7 @@ eigenvalues of H((1 + 2 tol) gamma); it stops when H has none, so the true norm 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -200,7 +201,7 @@ def _imaginary_crossings(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndar
     return np.unique(np.round(np.abs(on_axis.imag), 12))
 
 
-def _polish(sigma_max: object, peak: float, gamma: float) -> tuple[float, float]:
+def _polish(sigma_max: Callable[[float], float], peak: float, gamma: float) -> tuple[float, float]:
     """Refine a peak by bounded maximisation in log-frequency around it."""
     if not np.isfinite(peak) or peak <= 0.0:
         return peak, gamma

@@ -12,7 +12,7 @@ import numpy as np
 
 
 def _frozen(values: object, *, dtype: type = float) -> np.ndarray:
-    array = np.array(values, dtype=dtype)
+    array: np.ndarray = np.array(values, dtype=dtype)
     array.setflags(write=False)
     return array
 

@@ -69,7 +69,7 @@ def uncontrollable_unstable_modes(
 
     """
     n = A.shape[0]
-    scale = max(np.linalg.norm(np.hstack([A, B]), 2), 1.0)
+    scale = max(float(np.linalg.norm(np.hstack([A, B]), 2)), 1.0)
     bad = []
     for lam in np.unique(np.round(np.linalg.eigvals(A), 9)):
         if lam.real < -tol * scale:

@@ -16,6 +16,7 @@ import logging
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 
@@ -278,7 +279,7 @@ def _describe(flat_class: object, name: str) -> tuple[str, str]:
 
 
 def _explicit_model(
-    model: object, flat_class: object, model_name: str, source: Path, where: str
+    model: Any, flat_class: Any, model_name: str, source: Path, where: str
 ) -> FlatModel:
     m = model  # pymoca's casadi Model
     if getattr(m, "initial_equations", None):
@@ -359,7 +360,7 @@ def _vec(symbols: list) -> ca.MX:
     return ca.vertcat(*symbols) if symbols else ca.MX(0, 1)
 
 
-def _unknown_names(m: object) -> list[str]:
+def _unknown_names(m: Any) -> list[str]:
     return [v.symbol.name() for v in m.der_states] + [v.symbol.name() for v in m.alg_states]
 
 
@@ -432,12 +433,12 @@ def _substitute_known(expr: ca.SX, unknowns: ca.SX, values: dict[int, ca.SX]) ->
     )
 
 
-def _attr(v: object, name: str) -> object:
+def _attr(v: Any, name: str) -> Any:
     value = getattr(v, name, None)
     return value
 
 
-def _number(value: object) -> float | None:
+def _number(value: Any) -> float | None:
     if isinstance(value, ca.MX | ca.SX | ca.DM):
         if value.is_constant():
             return float(ca.DM(value)) if isinstance(value, ca.DM) else float(ca.evalf(value))
@@ -451,13 +452,13 @@ def _number(value: object) -> float | None:
     return number
 
 
-def _variable(v: object, flat_class: object) -> Variable:
+def _variable(v: Any, flat_class: Any) -> Variable:
     name = v.symbol.name()
     description, _ = _describe(flat_class, name)
     return Variable(name=name, unit=str(_attr(v, "unit") or ""), description=description)
 
 
-def _input(v: object, flat_class: object, where: str) -> Input:
+def _input(v: Any, flat_class: Any, where: str) -> Input:
     base = _variable(v, flat_class)
     start = _number(_attr(v, "start"))
     if start is None or start != start:
@@ -465,7 +466,7 @@ def _input(v: object, flat_class: object, where: str) -> Input:
     return Input(name=base.name, unit=base.unit, description=base.description, start=start)
 
 
-def _parameter(v: object, flat_class: object, where: str) -> Parameter:
+def _parameter(v: Any, flat_class: Any, where: str) -> Parameter:
     base = _variable(v, flat_class)
     value = _number(_attr(v, "value"))
     if value is None or value != value:
@@ -484,7 +485,7 @@ def _parameter(v: object, flat_class: object, where: str) -> Parameter:
     )
 
 
-def _start_values(m: object, mx_p: list, p: ca.SX, where: str) -> ca.SX:
+def _start_values(m: Any, mx_p: list, p: ca.SX, where: str) -> ca.SX:
     starts = []
     for v in m.states:
         start = _attr(v, "start")

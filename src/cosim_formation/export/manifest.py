@@ -72,7 +72,7 @@ def summarize(path: Path) -> FMUSummary:
         model_name=root.get("modelName", ""),
         description=root.get("description", ""),
         generation_tool=root.get("generationTool", ""),
-        guid=root.get("guid") or root.get("instantiationToken", ""),
+        guid=root.get("guid") or root.get("instantiationToken") or "",
         platforms=tuple(platforms),
         n_variables=len(root.findall("ModelVariables/*")),
         model_description_sha256=hashlib.sha256(xml).hexdigest(),

@@ -249,11 +249,11 @@ def _model_variables(root: ET.Element, model: FlatModel) -> None:
                       "fmi2SetupExperiment takes its place",
                       "causality": "parameter", "variability": "fixed", "initial": "exact"},
           {"unit": "1", "min": "0.0", "start": repr(DEFAULT_TOLERANCE)})
-    for i, var in enumerate(model.algebraic_outputs):
-        _real(variables, {"name": var.name, "valueReference": str(layout.vr_ya + i),
-                          "description": var.description, "causality": "output",
+    for i, output in enumerate(model.algebraic_outputs):
+        _real(variables, {"name": output.name, "valueReference": str(layout.vr_ya + i),
+                          "description": output.description, "causality": "output",
                           "variability": "continuous", "initial": "calculated"},
-              {"unit": var.unit} if var.unit else {})
+              {"unit": output.unit} if output.unit else {})
 
 
 def dependencies_of(expr: ca.SX, knowns: ca.SX, indices: list[int]) -> list[list[int]]:

@@ -173,11 +173,11 @@ def _model_variables(root: ET.Element, model: FlatModel) -> None:
                          "to fmi3EnterInitializationMode takes its place",
                          "causality": "parameter", "variability": "fixed", "initial": "exact",
                          "start": repr(DEFAULT_TOLERANCE), "unit": "1", "min": "0.0"})
-    for i, var in enumerate(model.algebraic_outputs):
-        _float64(variables, {"name": var.name, "valueReference": str(layout.vr_ya + i),
-                             "description": var.description, "causality": "output",
+    for i, output in enumerate(model.algebraic_outputs):
+        _float64(variables, {"name": output.name, "valueReference": str(layout.vr_ya + i),
+                             "description": output.description, "causality": "output",
                              "variability": "continuous", "initial": "calculated",
-                             **({"unit": var.unit} if var.unit else {})})
+                             **({"unit": output.unit} if output.unit else {})})
 
 
 def _unknown(parent: ET.Element, tag: str, vr: int, deps: list[int]) -> None:

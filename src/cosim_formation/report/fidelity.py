@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -47,7 +48,8 @@ def fidelity_figure(records: Mapping[str, FlightRecord], path: str | Path, *,
     colors = {label: _PLANT_COLORS[i % len(_PLANT_COLORS)] for i, label in enumerate(records)}
     top = [f"f{i}" for i in range(max(1, len(followers)))]
     fig = Figure(figsize=(4.2 * len(top), 6.6), layout="constrained")
-    axes = fig.subplot_mosaic([top, ["diff"] * len(top)])
+    mosaic: list[list[Any]] = [list(top), ["diff"] * len(top)]
+    axes = fig.subplot_mosaic(mosaic)
     for key, follower in zip(top, followers, strict=False):
         ax = axes[key]
         for label, record in records.items():

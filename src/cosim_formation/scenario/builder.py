@@ -36,6 +36,7 @@ from cosim_formation.blocks import (
     TimeFunction,
     Waypoints,
 )
+from cosim_formation.blocks.timefunctions import Term
 from cosim_formation.blocks.units import OUTPUT_UNITS, STATE_UNITS
 from cosim_formation.control import (
     FollowerDesign,
@@ -99,7 +100,7 @@ class Flight:
 
 def time_function(terms: Sequence[object]) -> TimeFunction:
     """Turn schema command terms into a :class:`TimeFunction`."""
-    built = []
+    built: list[Term] = []
     for term in terms:
         if isinstance(term, schema.StepTerm):
             built.append(Step(term.value, term.start, term.duration))

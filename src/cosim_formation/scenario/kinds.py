@@ -34,7 +34,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, TypeVar
 
 from cosim_formation.blocks import (
     InputDisturbance,
@@ -57,6 +57,7 @@ CHANNEL = "channel"
 #: the block of every follower's controller (one bank, evaluated as arrays)
 FOLLOWERS = "followers__ctrl"
 
+T = TypeVar("T")
 Role = Literal["leader", "follower"]
 ROLES: tuple[Role, ...] = ("leader", "follower")
 
@@ -230,15 +231,16 @@ def disturbance_functions(items: Sequence[schema.InputDisturbance | schema.Outpu
     for item in items:
         if item.vehicle != vehicle:
             continue
-        starts = _per_channel(item.start, n)
-        durations = _per_channel(item.duration, n)
+        starts: list[float] = _per_channel(item.start, n)
+        durations: list[float | None] = (list(item.duration) if isinstance(item.duration, list)
+                                         else [item.duration] * n)
         for i in range(n):
             if item.value[i] != 0.0:
                 terms[i].append(Step(item.value[i], starts[i], durations[i]))
     return [TimeFunction(tuple(t)) for t in terms]
 
 
-def _per_channel(value: float | list[float] | None, n: int) -> list[float | None]:
+def _per_channel(value: T | list[T], n: int) -> list[T]:
     if isinstance(value, list):
         return list(value)
     return [value] * n

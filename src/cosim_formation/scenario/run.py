@@ -149,7 +149,7 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
         wall = time.perf_counter() - start
         if bar is not None:
             bar.close()
-    roles = {v.name: v.role for v in sc.vehicles}
+    roles: dict[str, str] = {v.name: v.role for v in sc.vehicles}
     return _record(result, flight, roles), flight, wall, error
 
 

@@ -75,8 +75,8 @@ def check_expressible(loaded: LoadedScenario) -> None:
 
 def constant_command(scenario: schema.Scenario) -> tuple[float, float, float]:
     """The leader's command (m), for a scenario whose command terms are steps from t = 0."""
-    return tuple(sum(term.value for term in getattr(scenario.command, axis))
-                 for axis in "xyz")  # type: ignore[return-value]
+    x, y, z = (sum(term.value for term in getattr(scenario.command, axis)) for axis in "xyz")
+    return x, y, z
 
 
 def _command_problems(sc: schema.Scenario) -> list[str]:

@@ -174,12 +174,12 @@ def read_ssp(path: str | os.PathLike[str]) -> SspSystem:
                            f"{element.kind}; only FMU components are supported")
         components.append(_component(path, element, hints.get(element.name), root))
     connections = []
-    for start, start_connector, end, end_connector in ssd.connections:
-        if start is None or end is None:
-            raise SspError(f"{path}: connection {start}.{start_connector} -> "
+    for source, source_connector, end, end_connector in ssd.connections:
+        if source is None or end is None:
+            raise SspError(f"{path}: connection {source}.{source_connector} -> "
                            f"{end}.{end_connector} uses the system's connectors; "
                            "only connections between components are supported")
-        connections.append(((start, start_connector), (end, end_connector)))
+        connections.append(((source, source_connector), (end, end_connector)))
     start, stop, base = _experiment(root)
     if base is None:
         given = [h for h in hints.values() if h is not None]
@@ -223,6 +223,8 @@ def fly_ssp(path: str | os.PathLike[str], *, stop_time: float | None = None,
     if stop is None:
         raise SspError(f"{system.path}: no stop time (give one; the default experiment "
                        "has none)")
+    from cosim_formation.fmu import FMUBlock  # fmpy's FMU layer, only when flying
+
     folder = tempfile.mkdtemp(prefix="ssp-")
     try:
         diagram = system.diagram(folder)
@@ -231,8 +233,9 @@ def fly_ssp(path: str | os.PathLike[str], *, stop_time: float | None = None,
                             recorder=Recorder(signals, every=every))
             return master.run(stop, start_time=system.start_time or 0.0)
         finally:
-            for block in diagram.blocks.values():
-                block.close()
+            for block in diagram.blocks.values():  # every component is an FMU block
+                if isinstance(block, FMUBlock):
+                    block.close()
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -256,8 +259,9 @@ def _experiment(root: ET.Element) -> tuple[float | None, float | None, float | N
     ex = root.find(_q("ssd", "DefaultExperiment"))
     if ex is None:
         return None, None, None
-    start = float(ex.get("startTime")) if ex.get("startTime") is not None else None
-    stop = float(ex.get("stopTime")) if ex.get("stopTime") is not None else None
+    start_text, stop_text = ex.get("startTime"), ex.get("stopTime")
+    start = float(start_text) if start_text is not None else None
+    stop = float(stop_text) if stop_text is not None else None
     base = None
     for annotation in ex.iter(_q("ssc", "Annotation")):
         algorithm = annotation.find(f"{_q('osp', 'Algorithm')}/{_q('osp', 'FixedStepAlgorithm')}")

@@ -14,12 +14,12 @@ import copy
 import hashlib
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import schema as scenario_schema
@@ -214,13 +214,14 @@ def _allowed(raw: tuple[Any, ...]) -> list[str]:
     if raw[0] == "report" and len(raw) == 2:
         return list(CampaignReport.model_fields)
     if raw[0] == "parameters" and len(raw) == 4 and raw[2] in _TAGS:
-        model = {"grid": GridParameter, "choice": ChoiceParameter,
-                 "uniform": UniformParameter, "normal": NormalParameter}[raw[2]]
-        return list(model.model_fields)
+        models: dict[str, type[BaseModel]] = {
+            "grid": GridParameter, "choice": ChoiceParameter, "uniform": UniformParameter,
+            "normal": NormalParameter}
+        return list(models[raw[2]].model_fields)
     return list(Campaign.model_fields)
 
 
-def _message(err: dict[str, Any]) -> str:
+def _message(err: Mapping[str, Any]) -> str:
     kind = err["type"]
     found = repr(err.get("input"))
     found = found if len(found) <= 60 else found[:57] + "..."

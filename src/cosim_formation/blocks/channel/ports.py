@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,8 +33,8 @@ class PortViews:
     ages: list[np.ndarray | None]
 
 
-def port_views(name: str, layout: ChannelLayout, u: dict[str, np.ndarray],
-               y: dict[str, np.ndarray]) -> PortViews:
+def port_views(name: str, layout: ChannelLayout, u: Mapping[str, np.ndarray],
+               y: Mapping[str, np.ndarray]) -> PortViews:
     """Collect the views of a bound channel (``u``, ``y``: the block's port views)."""
     streams = layout.streams
     own = [(node, o, [u[f"{layout.vehicles[node]}__{s.name}"] for s in streams])
