@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from cosim_formation.errors import ScenarioError
-from cosim_formation.scenario import kinds, load_scenario
+from cosim_formation.master import Block, Master, Port
+from cosim_formation.master.block import stack_views
+from cosim_formation.scenario import build, kinds, load_scenario
 from cosim_formation.scenario.run import fly, signal_names
 from cosim_formation.ssp.expressible import ssp_problems
 
@@ -101,3 +103,35 @@ def test_a_kind_the_ssp_package_does_not_carry_is_refused_by_export(short_table1
         with pytest.raises(ScenarioError, match="registered already"):
             kinds.register(kind)
     assert not any("'toy'" in p for p in ssp_problems(scenario))
+
+
+class Constant(Block):
+    """One output ``c`` (2,), no input, no state."""
+
+    def __init__(self, name):
+        super().__init__(name, outputs=[Port("c", (2,), None)])
+
+    def output(self, t):
+        self.y["c"][...] = 1.0
+
+
+@pytest.mark.parametrize(("group", "in_place"), [(9, True), (kinds.kind("out").layout, False)])
+def test_a_kind_in_a_group_of_its_own_keeps_the_follower_bank_reading_in_place(
+        write, short_table1, group, in_place):
+    # a kind with a block for follower1 only: in the group of the output disturbances it
+    # breaks the equal spacing of their ports, in a group of its own it does not
+    third = {**short_table1["vehicles"][2], "name": "follower3", "position": [0.3, 0.0, 0.0]}
+    short_table1["vehicles"].append(third)
+    short_table1["formation"]["separation"]["follower3"] = [0.2, -0.4, 0.0]
+    short_table1["links"].append({"sender": "leader", "receiver": "follower3"})
+    odd = kinds.BlockKind(
+        name="odd", layout=group,
+        build=lambda ctx, i, v: Constant(f"{v.name}__odd") if v.name == "follower1" else None,
+        ssp_problems=lambda scenario: [])
+    with kinds.registered(odd):
+        flight = build(load_scenario(write(short_table1)))
+        Master(flight.diagram, step=short_table1["simulation"]["step"])
+    bank = flight.blocks["followers__ctrl"]
+    followers = [v["name"] for v in short_table1["vehicles"] if v["role"] == "follower"]
+    views = [bank.u[f"{f}__x"] for f in followers]
+    assert (stack_views(views) is not None) is in_place

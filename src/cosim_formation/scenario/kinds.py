@@ -18,9 +18,11 @@ then the vehicles' blocks sorted by :attr:`BlockKind.layout` (a stable sort: wit
 group in vehicle order). So the ports of one kind lie at equal distances in the buffer
 and a bank block (the followers' controllers) reads, say, every follower's ``x_out`` as
 one ``(n, 12)`` view (:func:`cosim_formation.master.block.stack_views`). The follower
-bank itself belongs to the group of the ``ctrl`` kind. A kind whose blocks are not all
-of the same layout (ports of other sizes from one vehicle to the next) must not share a
-group with one a bank reads.
+bank itself belongs to the group of the ``ctrl`` kind. The leader's blocks share the
+groups: with the leader listed first the followers' rows are equally spaced, otherwise
+the bank copies runs of rows (same numbers, a little slower). A kind whose blocks are not
+all of the same layout (a block for some vehicles only, ports of other sizes from one
+vehicle to the next) must not share a group with one a bank reads.
 
 The built-in kinds, in the order of the columns: ``out`` (output disturbance: the
 disturbed states and positions), ``plant`` (the FMU), ``in`` (input disturbance),
