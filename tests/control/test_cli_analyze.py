@@ -61,6 +61,10 @@ def test_scenario_changes_the_design(tmp_path):
     ("[design]\nmethod = 'from-plant'\n", "the file has no [[vehicles]]"),
     ("design = 3\n", "design: expected a table"),
     ("[design\n", "not valid TOML"),
+    ('[design]\nleader_method = "lqr"\n',
+     "design.leader_method: expected 'per-axis', 'appendix' or 'tits-yang'"),
+    ('[design]\nleader_method = "appendix"\nleader_poles = ' + str([-1.0 - k for k in range(12)])
+     + "\n", "leader poles cannot be set with it"),
 ])
 def test_bad_scenario_is_a_clean_error(tmp_path, capsys, body, message):
     path = _scenario(tmp_path, body)
@@ -69,6 +73,17 @@ def test_bad_scenario_is_a_clean_error(tmp_path, capsys, body, message):
     assert message in err
     assert "Traceback" not in err
     assert not (tmp_path / "out" / "analysis.json").exists()
+
+
+@pytest.mark.parametrize("method", ["per-axis", "appendix", "tits-yang"])
+def test_leader_method_is_the_one_analysed(tmp_path, method):
+    path = _scenario(tmp_path, f'[design]\nleader_method = "{method}"\n')
+    out = tmp_path / "out"
+    assert cli.main(["analyze", str(path), "--out", str(out)]) == 0
+    leader = json.loads((out / "analysis.json").read_text())["leader"]
+    assert leader["method"] == method
+    # the printed gain misses the Appendix's poles by 0.052; the placements hit them
+    assert (leader["pole_error_max"] > 0.05) == (method == "appendix")
 
 
 def test_unknown_key_names_the_file(tmp_path, capsys):

@@ -44,7 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """
     parser.add_argument("scenario", nargs="?", type=Path, default=None,
                         help="scenario file whose [design] table changes the paper's design "
-                             "(method, leader_poles, Q, R, leader_mass, follower_mass, g)")
+                             "(method, leader_method, leader_poles, Q, R, leader_mass, "
+                             "follower_mass, g)")
     parser.add_argument("--out", type=Path, default=Path("results/analysis"),
                         help="folder for analysis.json and sigma.png "
                              "(default: %(default)s)")
@@ -62,7 +63,8 @@ def design_arguments(path: Path) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``leader_poles``, ``Q``, ``R``, ``leader_model``, ``follower_model``.
+        ``leader_method``, ``leader_poles``, ``Q``, ``R``, ``leader_model``,
+        ``follower_model``.
 
     Raises
     ------
@@ -84,8 +86,8 @@ def design_arguments(path: Path) -> dict[str, Any]:
         leader = linear_model(mass=design.leader_mass or PAPER_LEADER_MASS, g=design.g)
         follower = linear_model(mass=design.follower_mass or PAPER_FOLLOWER_MASS, g=design.g)
     Q, R = weights(design)
-    return {"leader_poles": leader_poles(design), "Q": Q, "R": R,
-            "leader_model": leader, "follower_model": follower}
+    return {"leader_method": design.leader_method, "leader_poles": leader_poles(design),
+            "Q": Q, "R": R, "leader_model": leader, "follower_model": follower}
 
 
 def _scenario_models(data: dict[str, Any], *, path: Path

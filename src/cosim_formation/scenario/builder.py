@@ -131,7 +131,7 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
     models = DesignModels(design=d, plants=loaded.plants)  # eq. (2) or from the plant FMUs
     try:
         leader = design_leader(models.model(sc.leader, mass=d.leader_mass or sc.leader.mass),
-                               poles=poles)
+                               poles=poles, method=d.leader_method)
         followers: dict[str, FollowerDesign] = {}
         by_model: dict[tuple[object, ...], FollowerDesign] = {}
         for f in sc.followers:

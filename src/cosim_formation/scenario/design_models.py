@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim_formation.control import LinearModel, linear_model, linear_model_from_plant
-from cosim_formation.control.paper import PAPER_LEADER_POLES, PAPER_Q, PAPER_R
+from cosim_formation.control.paper import PAPER_Q, PAPER_R
 from cosim_formation.errors import ControlDesignError, CosimError
 from cosim_formation.scenario import schema
 
@@ -28,10 +28,14 @@ from cosim_formation.scenario import schema
 METHODS = ("paper", "from-plant")
 
 
-def leader_poles(design: schema.Design) -> np.ndarray:
-    """The leader's desired poles, shape (12,) complex, rad/s (the paper's when unset)."""
+def leader_poles(design: schema.Design) -> np.ndarray | None:
+    """The leader's desired poles, shape (12,) complex, rad/s.
+
+    None when ``[design]`` sets none: ``design_leader`` then takes the paper's poles for
+    the ``leader_method``.
+    """
     if design.leader_poles is None:
-        return PAPER_LEADER_POLES
+        return None
     return np.array([complex(*p) if isinstance(p, list) else complex(p)
                      for p in design.leader_poles])
 
