@@ -249,15 +249,16 @@ def _per_channel(value: T | list[T], n: int) -> list[T]:
 
 
 def _plant(ctx: BuildContext, i: int, vehicle: schema.Vehicle) -> Block:
-    from cosim_formation.fmu import PlantBlock  # fmpy is imported only when a plant is built
+    from cosim_formation.fmu.plant import plant_block  # fmpy is imported only when built
 
     x0, y0, z0 = vehicle.position
     start = {"m": vehicle.mass, "g": ctx.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
              **vehicle.parameters}
     try:
         # ports U (u1..u4) and X (the paper's state order); the plant interface is checked
-        return PlantBlock(f"{vehicle.name}__plant", ctx.plants[vehicle.name], vector=True,
-                          start=start, tolerance=vehicle.tolerance)
+        return plant_block(f"{vehicle.name}__plant", ctx.plants[vehicle.name], vector=True,
+                           start=start, tolerance=vehicle.tolerance,
+                           mapping=vehicle.mapping())
     except CosimError as exc:
         raise ScenarioError(f"{ctx.path}: vehicles[{i}].plant: {exc}") from exc
 
