@@ -80,3 +80,7 @@ class SspError(CosimError, ValueError):
 
 class ResultFileError(CosimError, ValueError):
     """A result file that is not in the cross-check form, or results that cannot be compared."""
+
+
+class OutputError(CosimError, OSError):
+    """An output location cannot be written: wrong kind, read-only, locked by another run."""

@@ -23,7 +23,8 @@ def test_writes_json_and_png(run_default, capsys):
     assert all(len(pair) == 2 for pair in data["leader"]["poles"])
     assert len(data["closed_loop"]["poles"]) == 27
     assert (out / "sigma.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert sorted(p.name for p in out.iterdir()) == ["analysis.json", "sigma.png"]
+    assert sorted(p.name for p in out.iterdir()) == [".cosim-formation", "analysis.json",
+                                                     "sigma.png"]
 
 
 def test_report_names_the_system(tmp_path, capsys):
@@ -52,11 +53,11 @@ def test_scenario_changes_the_design(tmp_path):
 @pytest.mark.parametrize(("body", "message"), [
     ("[design]\nleader_gain = 1\n", "design.leader_gain: unknown key (allowed: method, "),
     ("[design]\nQ = [1, 2, 3]\n", "Q: expected 27 diagonal entries or a 27x27 matrix, found 3"),
-    ("[design]\nR = [1, 0, 1, 1]\n", "R: expected a positive definite matrix"),
+    ("[design]\nR = [1, 0, 1, 1]\n", "R: a diagonal needs entries > 0 (found 0.0)"),
     ("[design]\nR = [[1, 0], [0, 1]]\n", "R: expected size 4x4, found 2x2"),
     ("[design]\nleader_poles = [-1, -2]\n", "design.leader_poles: expected a list with at least"),
-    ("[design]\nleader_mass = -2\n", "design.leader_mass: expected a value greater than 0"),
-    ("[design]\ng = -9.81\n", "design.g: expected a value greater than 0"),
+    ("[design]\nleader_mass = -2\n", "design.leader_mass: expected a value greater than or equal to"),
+    ("[design]\ng = -9.81\n", "design.g: expected a value greater than"),
     ("[design]\nmethod = 'exact'\n", "design.method: expected 'paper' or 'from-plant'"),
     ("[design]\nmethod = 'from-plant'\n", "the file has no [[vehicles]]"),
     ("design = 3\n", "design: expected a table"),

@@ -45,6 +45,7 @@ def short_table1(write, linear_fmu):
     for vehicle in data["vehicles"]:
         vehicle["plant"] = str(linear_fmu)
     data["simulation"]["stop_time"] = 2.0
+    data.setdefault("report", {})["settle_time"] = 1.0
     return data
 
 

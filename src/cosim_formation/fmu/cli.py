@@ -50,9 +50,11 @@ from cosim_formation.fmu.description import (
 )
 from cosim_formation.fmu.log import LEVELS, configure
 from cosim_formation.fmu.model_exchange import SOLVERS
+from cosim_formation.limits import MAX_STEPS, MAX_TIME, MIN_STEP
 from cosim_formation.master import Block, Diagram, Master, Port, Recorder, Result
 from cosim_formation.master.block import EndRun
 from cosim_formation.master.simulation import BlockFailedError
+from cosim_formation.options import number
 
 #: ``validate``: default largest number of steps
 VALIDATE_MAX_STEPS = 1000
@@ -75,9 +77,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help=f"most seconds of computing (default {VALIDATE_WALL_TIME:g})")
     sim = sub.add_parser("simulate", help="simulate the FMU alone and write a CSV")
     sim.add_argument("path", type=Path, metavar="PATH")
-    sim.add_argument("--start-time", type=float, help="start time, s (default: the FMU's)")
-    sim.add_argument("--stop-time", type=float, help="stop time, s (default: the FMU's)")
-    sim.add_argument("--step", type=float,
+    sim.add_argument("--start-time", type=number(-MAX_TIME, MAX_TIME),
+                     help="start time, s (default: the FMU's)")
+    sim.add_argument("--stop-time", type=number(-MAX_TIME, MAX_TIME),
+                     help="stop time, s (default: the FMU's)")
+    sim.add_argument("--step", type=number(MIN_STEP, MAX_TIME),
                      help="communication step, s (default: the FMU's, else span/500)")
     sim.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
                      help="a start value (repeat for more)")
@@ -117,6 +121,9 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _validate(args.path, max_steps=args.max_steps, wall_time=args.wall_time)
     start_time, stop_time, step = _experiment(args.path, args.start_time, args.stop_time,
                                               args.step)
+    if (stop_time - start_time) / step > MAX_STEPS:
+        raise FMUError(f"{args.path.name}: {stop_time - start_time:g} s in steps of {step:g} s "
+                       f"is more than {MAX_STEPS} steps (allowed: at most {MAX_STEPS})")
     result = simulate_alone(args.path, start_time=start_time, stop_time=stop_time, step=step,
                             start=_parse_starts(args.start), input_csv=args.input,
                             input_mode=args.input_mode, interface=args.interface,
