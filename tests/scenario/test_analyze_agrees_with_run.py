@@ -33,7 +33,9 @@ def scenario(write, linear_fmu):
 def test_the_analysed_gains_are_those_of_the_run(scenario, method):
     path = scenario(method)
     leader, followers = design(load_scenario(path))
-    analysis = analyze(**design_arguments(path))
+    kwargs = design_arguments(path)
+    assert kwargs.pop("compensation") == "none"
+    analysis = analyze(**kwargs)
     np.testing.assert_array_equal(analysis.leader.K, leader.K)
     np.testing.assert_array_equal(analysis.follower.K, followers["follower1"].K)
     assert analysis.follower.model.A.shape == (12, 12)

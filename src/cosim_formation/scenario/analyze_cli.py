@@ -25,6 +25,7 @@ from cosim_formation.control.analysis import (
     closed_loop_transfers,
     open_loop_transfer,
 )
+from cosim_formation.control.compensation_analysis import compensation_summary
 from cosim_formation.control.paper import PAPER_FOLLOWER_MASS, PAPER_LEADER_MASS
 from cosim_formation.control.plot import plot_sigma
 from cosim_formation.control.report import format_report, write_json
@@ -46,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", nargs="?", type=Path, default=None,
                         help="scenario file whose [design] table changes the paper's design "
                              "(method, leader_method, leader_poles, Q, R, leader_mass, "
-                             "follower_mass, g)")
+                             "follower_mass, g, compensation)")
     parser.add_argument("--out", type=Path, default=Path("results/analysis"),
                         help="folder for analysis.json and sigma.png "
                              "(default: %(default)s)")
@@ -65,7 +66,8 @@ def design_arguments(path: Path) -> dict[str, Any]:
     -------
     dict
         ``leader_method``, ``leader_poles``, ``Q``, ``R``, ``leader_model``,
-        ``follower_model``.
+        ``follower_model``, and ``compensation`` (the ``[design]`` delay compensation
+        mode, which the analysis reports but does not design with).
 
     Raises
     ------
@@ -88,7 +90,8 @@ def design_arguments(path: Path) -> dict[str, Any]:
         follower = linear_model(mass=design.follower_mass or PAPER_FOLLOWER_MASS, g=design.g)
     Q, R = weights(design)
     return {"leader_method": design.leader_method, "leader_poles": leader_poles(design),
-            "Q": Q, "R": R, "leader_model": leader, "follower_model": follower}
+            "Q": Q, "R": R, "leader_model": leader, "follower_model": follower,
+            "compensation": design.compensation}
 
 
 def _scenario_models(data: dict[str, Any], *, path: Path
@@ -131,9 +134,11 @@ def run(args: argparse.Namespace) -> int:
     """
     check_output(args.out, folder=True)
     kwargs = design_arguments(args.scenario) if args.scenario is not None else {}
+    mode = kwargs.pop("compensation", "none")
     result = analyze(**kwargs)
     data = result.to_dict()
     data["source"] = str(args.scenario) if args.scenario is not None else "paper"
+    data["compensation"] = {"mode": mode, **compensation_summary(result.follower)}
     with staged_folder(args.out) as stage:
         write_json(stage / "analysis.json", data)
         plot_sigma(stage / "sigma.png", open_loop=open_loop_transfer(result.follower),

@@ -201,9 +201,15 @@ def kind(name: str) -> BlockKind:
     raise KeyError(name)
 
 
-def signal_names(role: str) -> tuple[str, ...]:
-    """The signal names of a vehicle of ``role``, in column order."""
-    return tuple(s.name for k in KINDS for s in k.signals if role in s.roles)
+def signal_names(role: str, *, predicted: bool = False) -> tuple[str, ...]:
+    """The signal names of a vehicle of ``role``, in column order.
+
+    ``predicted``: the vehicle is a follower with delay compensation, whose leader
+    prediction (``leader_pred_x/y/z``, :data:`~cosim_formation.scenario.schema.
+    PREDICTION_SIGNALS`) follows its kinds' signals.
+    """
+    names = tuple(s.name for k in KINDS for s in k.signals if role in s.roles)
+    return (*names, *schema.PREDICTION_SIGNALS) if predicted else names
 
 
 def record_problems(scenario: schema.Scenario) -> list[str]:
@@ -218,7 +224,8 @@ def record_problems(scenario: schema.Scenario) -> list[str]:
             problems.append(f"simulation.record[{i}]: {name!r} names no vehicle "
                             f"(allowed: vehicle.signal with vehicles {list(roles)})")
             continue
-        allowed = signal_names(roles[vehicle])
+        allowed = signal_names(roles[vehicle], predicted=roles[vehicle] == "follower"
+                               and scenario.compensation(vehicle) != "none")
         if signal not in allowed:
             problems.append(f"simulation.record[{i}]: {vehicle!r} has no signal "
                             f"{signal!r} (allowed: {', '.join(allowed)})")
@@ -289,9 +296,11 @@ def _ctrl_inputs(ctx: BuildContext, vehicle: schema.Vehicle) -> list[tuple[str, 
         wires = [(f"{COMMAND}.r", f"{ctrl}r")]
     else:
         leader = p["leader"]
-        wires = [(f"{CHANNEL}.{v}__{leader}__states", f"{ctrl}xl"),
-                 (f"{CHANNEL}.{v}__{leader}__outputs", f"{ctrl}yl"),
-                 (f"{FORMATION}.{v}", f"{ctrl}d")]
+        wires = [(f"{FORMATION}.{v}", f"{ctrl}d")]
+        if ctx.scenario.compensation(v) == "none":
+            # otherwise the builder routes the leader's data through the prediction block
+            wires += [(f"{CHANNEL}.{v}__{leader}__states", f"{ctrl}xl"),
+                      (f"{CHANNEL}.{v}__{leader}__outputs", f"{ctrl}yl")]
     return [*wires, (f"{v}__out.x_out", f"{ctrl}x")]
 
 

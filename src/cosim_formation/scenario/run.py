@@ -73,7 +73,8 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
         return list(dict.fromkeys(sc.simulation.record))
     names = []
     for v in sc.vehicles:
-        names += [f"{v.name}.{s}" for s in kinds.signal_names(v.role)]
+        names += [f"{v.name}.{s}" for s in kinds.signal_names(
+            v.role, predicted=v.role == "follower" and sc.compensation(v.name) != "none")]
     return names
 
 
@@ -185,6 +186,8 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=flown.wall_time, complete=flown.error is None, error=flown.error,
         scenario=str(loaded.path), stop_time=sc.simulation.stop_time, steps=flown.steps)
+    for f, metrics in summary["followers"].items():
+        metrics["compensation"] = sc.compensation(f)
     if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
         summary["ended_early"] = flight.ended
     missing = missing_metrics(summary) if summary["complete"] else []

@@ -15,7 +15,11 @@ key:
   or a ``rate`` below one sample per step;
 - ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup);
 - a block kind registered in :mod:`cosim_formation.scenario.kinds` that the package does
-  not carry (each kind says what of it the SSP cannot reproduce).
+  not carry (each kind says what of it the SSP cannot reproduce);
+- delay compensation (``design.compensation``, ``vehicles[i].compensation`` other than
+  ``"none"``): the package's followers take the leader's data as the link FMU holds it;
+  it has no block that predicts the leader over the data's age (and no time stamps to
+  take the age from), and its links carry one step of delay only.
 
 Links that do not start at the leader are accepted and left out: a follower's controller
 uses only the leader's data, and a relayed sample of it (at least two steps old) is never
@@ -43,7 +47,8 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
 
     """
     return [*_command_problems(scenario), *_formation_problems(scenario),
-            *_kind_problems(scenario), *_link_problems(scenario)]
+            *_kind_problems(scenario), *_link_problems(scenario),
+            *_compensation_problems(scenario)]
 
 
 def _kind_problems(sc: schema.Scenario) -> list[str]:
@@ -125,4 +130,18 @@ def _link_problems(sc: schema.Scenario) -> list[str]:
         if link.rate is not None and round(1.0 / (link.rate * h)) != 1:
             problems.append(f"{key}.rate: {link.rate} Hz is below one sample per step; the "
                             f"SSP carries links that send every step ({1.0 / h:.10g} Hz)")
+    return problems
+
+
+def _compensation_problems(sc: schema.Scenario) -> list[str]:
+    why = ("the SSP's followers take the leader's data as the link FMU holds it: the package "
+           "has no block that predicts the leader over the data's age (a connection's "
+           "linear transformation scales one signal, it cannot add a velocity to a "
+           "position); use \"none\"")
+    problems = []
+    if sc.design.compensation != "none":
+        problems.append(f"design.compensation: {sc.design.compensation!r}; {why}")
+    problems += [f"vehicles[{i}].compensation: {v.compensation!r}; {why}"
+                 for i, v in enumerate(sc.vehicles)
+                 if v.compensation is not None and v.compensation != "none"]
     return problems
