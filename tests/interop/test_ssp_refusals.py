@@ -52,6 +52,8 @@ def test_the_ssp_scenario_fits_and_its_command_is_the_steps():
     (lambda d: d["links"][0].__setitem__("rate", 50.0), "links[0].rate"),
     (lambda d: d["links"].pop(1), "links: no link leader -> follower2"),
     (lambda d: d["vehicles"][0].__setitem__("tolerance", 1e-9), "vehicles[0].tolerance"),
+    (lambda d: d["simulation"].__setitem__("algorithm", "gauss-seidel"),
+     "simulation.algorithm"),
 ])
 def test_each_feature_ssp_cannot_carry_is_refused_by_key(change, key):
     data = _base()

@@ -4,7 +4,11 @@ The reference is written here independently of the blocks and the FMUs: the plan
 paper eq. (2) (exact zero-order-hold discretisation with scipy's expm) and eq. (1)
 (scipy's DOP853, tight tolerances), all vehicles in one state vector; the same sampled
 controllers (gains from the control design), the same transport delays in whole steps,
-the same disturbances and the same geometry switch.
+the same disturbances and the same geometry switch. Under Gauss-Seidel the blocks are
+stepped in the builder's order (command, formation, channel, plants, output disturbances,
+controllers, input disturbances, mixers): the only block that reads a block stepped before
+it is the followers' controller, whose integrator then sees the outputs at t_{k+1}
+(backward Euler), which the reference does the same way.
 """
 
 import numpy as np
@@ -21,7 +25,7 @@ G = 9.81
 POS = [0, 2, 4]
 
 
-def scenario(plant):
+def scenario(plant, algorithm="jacobi"):
     return {
         "vehicles": [
             {"name": "leader", "role": "leader", "plant": str(plant), "mass": 2.0,
@@ -52,7 +56,7 @@ def scenario(plant):
             {"sender": "leader", "receiver": "follower2", "delay_states": 0.1,
              "delay_outputs": 0.4},
         ],
-        "simulation": {"step": H, "stop_time": STOP, "seed": 0},
+        "simulation": {"step": H, "stop_time": STOP, "seed": 0, "algorithm": algorithm},
     }
 
 
@@ -108,7 +112,7 @@ def nonlinear_rhs(mass):
     return rhs
 
 
-def reference(kind):
+def reference(kind, algorithm="jacobi"):
     names = ["leader", "follower1", "follower2"]
     masses = {"leader": 2.0, "follower1": 0.64, "follower2": 0.64}
     start = {"leader": [0.1, 0.1, 0.1], "follower1": [0.0, 0.02, 0.03],
@@ -147,16 +151,19 @@ def reference(kind):
             xl = history[k - ds] if k >= ds else x_init[0]
             yl = (history[k - do] if k >= do else x_init[0])[POS]
             d = separation(f, t)
+            rates[f] = measured[i, POS] - yl - d
+            if algorithm == "gauss-seidel" and k > 0:  # e_k = e_{k-1} + h rate_k
+                e[f] = e[f] + H * rates[f]
             u[i] = (-follower.K_I @ e[f] - follower.K_XF @ (measured[i] - follower.E @ d)
                     - follower.K_XL @ xl)
-            rates[f] = measured[i, POS] - yl - d
         for i, n in enumerate(names):
             u[i] += input_disturbance(n, t)
         out["U"][k], out["X"][k] = u, measured
         if k == n_steps:
             break
         for f in names[1:]:
-            e[f] = e[f] + H * rates[f]
+            if algorithm == "jacobi":  # e_{k+1} = e_k + h rate_k
+                e[f] = e[f] + H * rates[f]
         if kind == "LinearHover":
             x = np.stack([zoh[n][0] @ x[i] + zoh[n][1] @ u[i] for i, n in enumerate(names)])
         else:
@@ -169,12 +176,13 @@ def reference(kind):
     return out
 
 
-@pytest.mark.parametrize("kind", ["LinearHover", "Nonlinear"])
-def test_cosimulation_matches_monolithic_scipy_reference(kind, plant_fmus, write):
-    loaded = load_scenario(write(scenario(plant_fmus[kind])))
+@pytest.mark.parametrize(("kind", "algorithm"), [
+    ("LinearHover", "jacobi"), ("Nonlinear", "jacobi"), ("LinearHover", "gauss-seidel")])
+def test_cosimulation_matches_monolithic_scipy_reference(kind, algorithm, plant_fmus, write):
+    loaded = load_scenario(write(scenario(plant_fmus[kind], algorithm)))
     record, _, _, error = fly(loaded)
     assert error is None
-    ref = reference(kind)
+    ref = reference(kind, algorithm)
     names = ["leader", "follower1", "follower2"]
     states = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi", "dphi")
     for i, n in enumerate(names):
@@ -184,3 +192,6 @@ def test_cosimulation_matches_monolithic_scipy_reference(kind, plant_fmus, write
         np.testing.assert_allclose(got_u, ref["U"][:, i], rtol=0, atol=1e-6, err_msg=n)
     # the comparison is not trivially small: the disturbances move things
     assert np.ptp(ref["X"][:, 2, 0]) > 0.05
+    if algorithm == "gauss-seidel":  # and the algorithms differ by more than the tolerance
+        jacobi = reference(kind)
+        assert np.max(np.abs(jacobi["U"] - ref["U"])) > 1e-4

@@ -212,7 +212,7 @@ class FollowerControllers(Block):
     def update(self, t: float, h: float) -> None:
         """Advance every e_y over ``h`` (s) by forward Euler with the inputs at ``t``."""
         rate = self._rate
-        if t == self._z_time:  # the inputs at t are in Z since output(t)
+        if t == self._z_time and self.held_inputs:  # the inputs at t are in Z since output(t)
             positions, d = self._Zpos, self._Zd
         else:
             positions, d = self._x()[:, 0:5:2], self._d()

@@ -55,6 +55,13 @@ So a sampled controller around a plant is the standard zero-order-hold co-simula
 t_k the plant's outputs (its state at t_k) are available, the controller evaluates its
 command from them, then the plant integrates to t_{k+1} with that command held.
 
+Under the Gauss-Seidel master (:mod:`cosim_formation.master.gauss_seidel`) the blocks are
+instead stepped one after another in the diagram's order, ``update(t_k)`` then
+``output(t_{k+1})`` for each, so an update may read inputs that changed since the block's
+own ``output(t_k)``. The master says which promise holds in :attr:`Block.held_inputs`
+(True under Jacobi): a block that reuses in ``update(t_k)`` what it read in
+``output(t_k)`` must do so only when it is True.
+
 State
 -----
 All state that :meth:`Block.update` changes lives in the block and is reachable through
@@ -201,6 +208,8 @@ class Block:
                 f"block {name!r}: period must be a whole number >= 1, got {period!r}"
             )
         self.period = int(period)
+        #: True when no input changes between output(t_k) and update(t_k) (set by the master)
+        self.held_inputs = True
         self.u: Mapping[str, np.ndarray] = MappingProxyType({})
         self.y: Mapping[str, np.ndarray] = MappingProxyType({})
         self.t0 = 0.0

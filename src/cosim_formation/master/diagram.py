@@ -6,6 +6,10 @@ ports, an output used as a destination, inputs wired twice or not at all, shape 
 mismatches, loops of direct feedthrough with no delay) and raises one
 :class:`~cosim_formation.errors.DiagramError` listing them, one per line. A diagram that
 passes gives a :class:`Wiring`: the blocks in feedthrough order and the source of each input.
+
+For the Gauss-Seidel master, ``check(sequential=True)`` keeps the blocks in the order they
+were added (the order in which they are stepped) and also reports every connection into a
+feedthrough input whose source block is not added before the block that reads it.
 """
 
 from __future__ import annotations
@@ -52,6 +56,7 @@ class Wiring:
     blocks : tuple of Block
         Every block, in an order that respects direct feedthrough (a source before the
         blocks that read it through a feedthrough input); ties keep the order of addition.
+        For a sequential check: the order of addition itself (checked to respect it).
     sources : mapping of Endpoint to Endpoint
         The output wired to each input.
 
@@ -98,8 +103,14 @@ class Diagram:
         self._connections.append((source, destination))
         return self
 
-    def check(self) -> Wiring:
+    def check(self, *, sequential: bool = False) -> Wiring:
         """Check the whole diagram.
+
+        Parameters
+        ----------
+        sequential : bool
+            Keep the order of addition (Gauss-Seidel stepping) and report every block that
+            comes before a block it reads through a feedthrough input.
 
         Returns
         -------
@@ -117,6 +128,9 @@ class Diagram:
         sources = _resolve_connections(self._connections, blocks, problems)
         _check_inputs_wired(blocks, sources, problems)
         order = _feedthrough_order(blocks, sources, problems)
+        if sequential and not problems:
+            _sequential_problems(blocks, sources, problems)
+            order = list(blocks.values())
         if problems:
             head = f"the diagram has {len(problems)} problem(s):"
             raise DiagramError("\n  ".join([head, *problems]))
@@ -242,6 +256,21 @@ def _feedthrough_order(
             if indegree[dst.block] == 0:
                 ready.append(dst.block)
     return order
+
+
+def _sequential_problems(
+    blocks: Mapping[str, Block], sources: Mapping[Endpoint, Endpoint], problems: list[str]
+) -> None:
+    """Every feedthrough connection whose source is stepped after its reader."""
+    rank = {name: i for i, name in enumerate(blocks)}
+    order = list(blocks)
+    for dst, src in sources.items():
+        if dst.port in blocks[dst.block].feedthrough and rank[src.block] > rank[dst.block]:
+            problems.append(
+                f"gauss-seidel order: block {dst.block!r} reads {src} through its feedthrough "
+                f"input {dst} but is stepped before {src.block!r} (add {src.block!r} to the "
+                f"diagram before {dst.block!r}; order: {order})"
+            )
 
 
 def _cycles(

@@ -17,6 +17,10 @@ looked up or copied per step). A run then follows the block protocol of
 
 The schedule (which calls are due at k) is precomputed for one hyper-period
 L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods.
+
+That is the default algorithm, ``"jacobi"``. With ``algorithm="gauss-seidel"`` the blocks
+advance one after another in the diagram's order instead, each seeing the outputs already
+advanced by those before it (:mod:`cosim_formation.master.gauss_seidel`).
 """
 
 from __future__ import annotations
@@ -30,12 +34,15 @@ from scipy.linalg.blas import ddot
 from cosim_formation.errors import DiagramError, SimulationError
 from cosim_formation.master.block import Block
 from cosim_formation.master.diagram import Diagram, Endpoint
+from cosim_formation.master.gauss_seidel import SweepPosition, run_sweeps, sweeps
 from cosim_formation.master.recorder import Recorder, Result
 
 #: largest hyper-period (lcm of the block periods, in base steps) the schedule accepts
 MAX_HYPERPERIOD = 100_000
 #: relative tolerance for the stop time to be a whole number of steps
 STEP_TOLERANCE = 1e-9
+#: the master algorithms: inputs held at t_k for all blocks, or one block after another
+ALGORITHMS = ("jacobi", "gauss-seidel")
 
 
 class Master:
@@ -51,6 +58,11 @@ class Master:
         What to record; by default every output at every step.
     check_finite : bool
         After each output phase, stop the run when a signal is NaN or infinite.
+    algorithm : {"jacobi", "gauss-seidel"}
+        ``"jacobi"``: every stateful block advances with its inputs at t_k.
+        ``"gauss-seidel"``: the blocks advance in the diagram's order (the order they were
+        added), each with the outputs of those before it already at t_{k+1}; the diagram
+        check refuses an order in which a block comes before one of its feedthrough sources.
 
     """
 
@@ -61,15 +73,21 @@ class Master:
         step: float,
         recorder: Recorder | None = None,
         check_finite: bool = False,
+        algorithm: str = "jacobi",
     ) -> None:
+        if algorithm not in ALGORITHMS:
+            raise DiagramError(f"master: algorithm {algorithm!r} is not one of {ALGORITHMS}")
+        self.algorithm = algorithm
         h = float(step)
         if not (math.isfinite(h) and h > 0.0):
             raise DiagramError(
                 f"master: the step must be a positive number of seconds, got {step!r}"
             )
         self.step = h
-        self.wiring = diagram.check()
+        self.wiring = diagram.check(sequential=algorithm == "gauss-seidel")
         self.blocks: tuple[Block, ...] = self.wiring.blocks
+        for block in self.blocks:
+            block.held_inputs = algorithm == "jacobi"
         self.recorder = Recorder() if recorder is None else recorder
         self.check_finite = check_finite
         self.buffer, self.slots = self._bind()
@@ -175,7 +193,10 @@ class Master:
                 except Exception as exc:
                     raise _failure(block, "initialize", t0, 0, exc, recorder) from exc
             self._outs, self._upds, self._out_owner, self._upd_owner = self._schedule()
-            self._loop(t0, n, recorder)
+            if self.algorithm == "jacobi":
+                self._loop(t0, n, recorder)
+            else:
+                self._sweep_loop(t0, n, recorder)
         except BaseException as exc:
             _terminate(started, exc)
             raise
@@ -212,6 +233,34 @@ class Master:
                     f(t, hh)
         except Exception as exc:
             block = self._culprit(k % period, phase, f)
+            raise _failure(block, phase, t, k, exc, recorder) from exc
+
+    def _sweep_loop(self, t0: float, n: int, recorder: Recorder) -> None:
+        """Gauss-Seidel: outputs at t_0 as in Jacobi, then one sweep per step."""
+        every = recorder.every if recorder.signals is None or recorder.signals else 0
+        sample = recorder.sample
+        check = self._check_finite if self.check_finite else None
+        plan = sweeps(self.blocks, step=self.step, period=len(self._outs))
+        where = SweepPosition()
+
+        def after_sweep(k: int) -> None:
+            if check is not None:
+                check()
+            if every and k % every == 0:
+                sample()
+
+        f = None
+        try:
+            for f in self._outs[0]:
+                f(t0)
+            f = None
+            after_sweep(0)
+            run_sweeps(plan, t0=t0, h=self.step, n=n, after_sweep=after_sweep, where=where)
+        except Exception as exc:
+            if f is not None:
+                block, phase, t, k = self._culprit(0, "output", f), "output", t0, 0
+            else:
+                block, phase, t, k = where.block, where.phase, where.time, where.k
             raise _failure(block, phase, t, k, exc, recorder) from exc
 
     def _culprit(self, r: int, phase: str, fn: object) -> Block | None:
@@ -311,7 +360,9 @@ def simulate(
     stop_time: float,
     start_time: float = 0.0,
     recorder: Recorder | None = None,
+    algorithm: str = "jacobi",
 ) -> Result:
     """Check ``diagram``, run it from ``start_time`` to ``stop_time`` (s) and return the result."""
-    return Master(diagram, step=step, recorder=recorder).run(stop_time, start_time=start_time)
+    return Master(diagram, step=step, recorder=recorder, algorithm=algorithm).run(
+        stop_time, start_time=start_time)
 

@@ -138,7 +138,8 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
         period = max(1, sc.steps // 200)
         flight.diagram.add(ProgressBlock("progress", bar=bar, step=h, period=period))
     recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
-    master = Master(flight.diagram, step=h, recorder=recorder, check_finite=True)
+    master = Master(flight.diagram, step=h, recorder=recorder, check_finite=True,
+                    algorithm=sc.simulation.algorithm)
     error = None
     start = time.perf_counter()
     try:
@@ -152,6 +153,15 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
             bar.close()
     roles = {v.name: v.role for v in sc.vehicles}
     return _record(result, flight, roles), flight, wall, error
+
+
+def master_description(loaded: LoadedScenario, flight: Flight) -> dict[str, Any]:
+    """The algorithm of the run and, for Gauss-Seidel, the order the blocks were stepped in."""
+    algorithm = loaded.scenario.simulation.algorithm
+    described: dict[str, Any] = {"algorithm": algorithm, "step": loaded.scenario.simulation.step}
+    if algorithm == "gauss-seidel":
+        described["order"] = list(flight.diagram.blocks)
+    return described
 
 
 def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path:
@@ -191,6 +201,7 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
         stop_time=sc.simulation.stop_time)
+    summary["master"] = master_description(loaded, flight)
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)

@@ -28,7 +28,10 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   (``vehicle.signal`` names for timeseries.csv; all when omitted), ``record_every``
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
   are computed from the recorded rows, so a decimated run's RMS, maximum and final error
-  are those of its samples, and its last row is the last recorded step);
+  are those of its samples, and its last row is the last recorded step), ``algorithm``
+  (``"jacobi"``, the default: every block advances with its inputs at t_k;
+  ``"gauss-seidel"``: the blocks advance one after another in the diagram's order, see
+  docs/accuracy.md);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -247,13 +250,14 @@ class Design(_Table):
 
 
 class Simulation(_Table):
-    """Fixed step, stop time, seed of the random generators, signals to write."""
+    """Fixed step, stop time, seed, signals to write, master algorithm."""
 
     step: Positive = 0.01
     stop_time: Positive
     seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
     record: list[str] | None = None
     record_every: Annotated[int, Field(ge=1)] = 1
+    algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
 
 
 class Report(_Table):

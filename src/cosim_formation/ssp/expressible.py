@@ -13,7 +13,9 @@ key:
 - a follower without a direct link from the leader (relayed data);
 - on a link from the leader: a delay of more than one step, ``down`` windows, ``loss``
   or a ``rate`` below one sample per step;
-- ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup).
+- ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup);
+- ``simulation.algorithm = "gauss-seidel"`` (an SSP master such as ECOS exchanges values
+  only between steps, as our Jacobi master does).
 
 Links that do not start at the leader are accepted and left out: a follower's controller
 uses only the leader's data, and a relayed sample of it (at least two steps old) is never
@@ -41,7 +43,7 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
     """
     return [*_command_problems(scenario), *_formation_problems(scenario),
             *_disturbance_problems(scenario), *_link_problems(scenario),
-            *_vehicle_problems(scenario)]
+            *_vehicle_problems(scenario), *_algorithm_problems(scenario)]
 
 
 def check_expressible(loaded: LoadedScenario) -> None:
@@ -124,3 +126,10 @@ def _vehicle_problems(sc: schema.Scenario) -> list[str]:
     return [f"vehicles[{i}].tolerance: {v.tolerance}; SSP cannot pass an integrator "
             "tolerance to the FMU's setup (leave it out)"
             for i, v in enumerate(sc.vehicles) if v.tolerance is not None]
+
+
+def _algorithm_problems(sc: schema.Scenario) -> list[str]:
+    if sc.simulation.algorithm == "jacobi":
+        return []
+    return [f"simulation.algorithm: {sc.simulation.algorithm!r}; an SSP master exchanges "
+            "values only between steps (allowed: 'jacobi')"]
