@@ -42,6 +42,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "compare-results": ("cosim_formation.ssp.compare_cli", "compare two result CSVs in a band"),
     "export-ssp": ("cosim_formation.ssp.export_cli", "write a formation as an SSP 1.0 package"),
 }
+COMMANDS["convergence"] = ("cosim_formation.accuracy.cli",
+                           "error against the continuous loop for several macro steps")
 
 
 def _parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:

@@ -35,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "scenario's [design] method")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
+    parser.add_argument("--estimate-error", action="store_true",
+                        help="also fly at half the step and write each vehicle's estimated "
+                             "position error in summary.json (the link delays must be whole "
+                             "numbers of steps)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,9 +48,13 @@ def run(args: argparse.Namespace) -> int:
     if args.design is not None:
         loaded = with_design(loaded, args.design)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
+    if args.estimate_error:
+        from cosim_formation.accuracy.estimate import check_estimable
+
+        check_estimable(loaded)
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
     outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
-                           figures=not args.no_figures)
+                           figures=not args.no_figures, estimate_error=args.estimate_error)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(
@@ -63,6 +71,9 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"  {name}: formation error after {summary['settle_time']:g} s: "
                      f"RMS {rms:.4g} m, max {peak:.4g} m, final "
                      f"{metrics['final_error_norm']:.4g} m")
+    for name, est in (summary.get("error_estimate") or {}).get("vehicles", {}).items():
+        lines.append(f"  {name}: estimated position error {est['position_error']:.3g} m "
+                     f"(t = {est['time']:g} s; flight at h/2)")
     if summary["min_distance"] is not None:
         md = summary["min_distance"]
         lines.append(f"  closest approach: {md['distance']:.4g} m ({' - '.join(md['pair'])}, "

@@ -173,7 +173,8 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path
 
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
-                 progress: bool = False, figures: bool = True) -> Outcome:
+                 progress: bool = False, figures: bool = True,
+                 estimate_error: bool = False) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -186,6 +187,10 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         Show a progress bar.
     figures : bool
         Also draw the figures.
+    estimate_error : bool
+        Also fly the scenario at h/2 and put the estimated position error of every
+        vehicle in summary.json (``error_estimate``, see
+        :mod:`cosim_formation.accuracy.estimate`; None for an incomplete run).
 
     Returns
     -------
@@ -202,6 +207,10 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
         stop_time=sc.simulation.stop_time)
     summary["master"] = master_description(loaded, flight)
+    if estimate_error:
+        from cosim_formation.accuracy.estimate import estimate_error as estimate
+
+        summary["error_estimate"] = estimate(loaded, record) if error is None else None
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)
