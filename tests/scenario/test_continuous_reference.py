@@ -167,6 +167,7 @@ def test_source_times_of_table1_relay_after_the_link_loss():
 @pytest.mark.parametrize(("change", "key"), [
     (lambda d: d["links"][0].__setitem__("loss", 0.1), "links[0].loss"),
     (lambda d: d["links"][0].__setitem__("rate", 50.0), "links[0].rate"),
+    (lambda d: d["vehicles"][1].__setitem__("parameters", {"Ix": 0.1}), "vehicles[1].parameters"),
 ])
 def test_what_has_no_continuous_counterpart_is_refused_by_key(change, key, linear_fmu,
                                                               write):

@@ -108,3 +108,12 @@ def test_estimate_error_refuses_delays_that_are_not_whole_steps(linear_fmu, writ
                  "--no-figures", "--estimate-error"])
     assert code == 2 and not out.exists()
     assert "links[0].delay_states: 0.305 s is not a whole number" in capsys.readouterr().err
+
+
+def test_summary_states_the_algorithm_and_the_gauss_seidel_order(linear_fmu, write, tmp_path):
+    loaded = load_scenario(write(short(linear_fmu, stop=0.5, algorithm="gauss-seidel")))
+    master = run_scenario(loaded, out_dir=tmp_path / "gs", figures=False).summary["master"]
+    assert master["algorithm"] == "gauss-seidel" and master["step"] == 0.01
+    order = master["order"]
+    assert order.index("channel") < order.index("leader__plant") < order.index("leader__out") \
+        < order.index("followers__ctrl") < order.index("follower1__in")

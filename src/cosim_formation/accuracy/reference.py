@@ -23,7 +23,8 @@ read from its dense output (DOP853). A zero delay makes the link instantaneous.
 
 What has no continuous counterpart is refused naming its key: random ``loss`` and a link
 ``rate`` (a sampled link); ``channel.relay = "shortest"`` with down windows (its routing
-is defined on the sampled channel; without down windows it equals ``"newest"``).
+is defined on the sampled channel; without down windows it equals ``"newest"``); plant
+``parameters`` of a vehicle (the reference knows the equations with mass and g only).
 """
 
 from __future__ import annotations
@@ -130,7 +131,7 @@ def plant_rhs(kind: str, mass: float, g: float) -> Callable[[np.ndarray, np.ndar
 
 
 def link_problems(loaded: LoadedScenario) -> list[str]:
-    """What of the scenario's links the continuous reference cannot carry, by key."""
+    """What of the scenario the continuous reference cannot carry, by key."""
     sc = loaded.scenario
     problems = []
     for i, k in enumerate(sc.links):
@@ -140,6 +141,11 @@ def link_problems(loaded: LoadedScenario) -> list[str]:
         if k.rate is not None:
             problems.append(f"links[{i}].rate: {k.rate} Hz; a sampled link has no continuous "
                             "reference (leave it out: every instant)")
+    for i, v in enumerate(sc.vehicles):
+        if v.parameters:
+            problems.append(f"vehicles[{i}].parameters: {sorted(v.parameters)}; the "
+                            "continuous reference knows eq. (1) / (2) with the vehicle's mass "
+                            "and g only (leave them out)")
     if sc.channel.relay == "shortest" and any(k.down for k in sc.links):
         problems.append("channel.relay: 'shortest' with down windows has no continuous "
                         "reference (allowed: 'newest' or 'none', or no down windows)")
