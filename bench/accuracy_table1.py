@@ -74,11 +74,15 @@ def main() -> None:
               f"{'none studied' if studied is None else f'{studied:g} s'} "
               f"(smallest studied {target['smallest_studied']:g} s: "
               f"{1e3 * target['error_at_smallest']:.4f} mm); the observed order predicts "
-              f"h = {1e3 * target['extrapolated']:.2f} ms")
+              f"h = {_ms(target['extrapolated'])}")
     if args.figure is not None:
         args.figure.parent.mkdir(parents=True, exist_ok=True)
         figure(study, args.figure)
         print(f"\nfigure: {args.figure}")
+
+
+def _ms(step: float | None) -> str:
+    return "nothing (no convergence)" if step is None else f"{1e3 * step:.2f} ms"
 
 
 if __name__ == "__main__":

@@ -75,11 +75,12 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"  {r.algorithm:12s} h = {r.step:<8g} error {r.error_reference:.4g} m "
                      f"({r.vehicle_reference}, t = {r.time_reference:g} s){order}")
     for a, target in data["target"].items():
-        studied = target["studied"]
+        studied, guess = target["studied"], target["extrapolated"]
         lines.append(f"  {a}: observed order {target['observed_order']:.3f}; error < "
                      f"{args.target:g} m from h = "
                      f"{'(none studied)' if studied is None else f'{studied:g} s'}, "
-                     f"extrapolated h = {target['extrapolated']:.4g} s")
+                     f"extrapolated h = "
+                     f"{'(no convergence)' if guess is None else f'{guess:.4g} s'}")
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
 
