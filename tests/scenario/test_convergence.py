@@ -117,3 +117,14 @@ def test_summary_states_the_algorithm_and_the_gauss_seidel_order(linear_fmu, wri
     order = master["order"]
     assert order.index("channel") < order.index("leader__plant") < order.index("leader__out") \
         < order.index("followers__ctrl") < order.index("follower1__in")
+
+
+def test_convergence_needs_the_reference_plant_for_an_unknown_fmu(plant_fmus, write, tmp_path,
+                                                                  capsys):
+    data = short(plant_fmus["LinearHover"], stop=1.0)
+    data["vehicles"][1]["plant"] = str(plant_fmus["HighFidelity"])
+    out = tmp_path / "conv"
+    code = main(["convergence", str(write(data)), "--steps", "0.02", "0.01", "--out",
+                 str(out)])
+    assert code == 2 and not out.exists()
+    assert "give the reference plant (allowed: linear, nonlinear)" in capsys.readouterr().err
