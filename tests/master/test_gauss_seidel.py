@@ -9,7 +9,7 @@ from mock_blocks import Constant, Failing, Gain, Integrator
 
 from cosim_formation.errors import DiagramError
 from cosim_formation.master import BlockFailedError, Diagram, Master, simulate
-from cosim_formation.master.block import Block, Port
+from cosim_formation.master.block import Block, EndRun, Port
 
 H, N = 0.05, 60
 ALPHA, BETA = -0.8, 1.5      # block A: x' = ALPHA x + BETA u, exact for u held over a step
@@ -155,3 +155,21 @@ def test_gauss_seidel_failure_names_the_block_phase_and_time():
     err = exc.value
     assert err.block == "bad" and err.phase == "update" and err.step == 5
     assert len(err.result) == 6 and good.terminated == bad.terminated == 1
+
+
+class Stopper(Integrator):
+    """An integrator that asks to end the run in its update at step 3."""
+
+    def update(self, t, h):
+        if t >= 3 * h - 1e-12:
+            raise EndRun(f"stopper at t = {t:g} s", time=t)
+        super().update(t, h)
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_a_block_ends_the_run_alike_under_both_algorithms(algorithm):
+    d = Diagram().add(Constant("one", 1.0), Integrator("before"), Stopper("stop"))
+    d.connect("one.y", "before.u").connect("before.y", "stop.u")
+    res = simulate(d, step=0.5, stop_time=10.0, algorithm=algorithm)
+    assert res.complete and res.end_time == 1.5 and res.ended == "stopper at t = 1.5 s"
+    np.testing.assert_allclose(res["before.y"], [0.0, 0.5, 1.0, 1.5])

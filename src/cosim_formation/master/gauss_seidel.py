@@ -18,7 +18,10 @@ blocks after it still those of t_k. Its output at t_{k+1} is written right after
 update, and its feedthrough inputs are by then all at t_{k+1} (the order is checked), so
 every recorded row holds the outputs of one time. A block of period p > 1 updates at its
 place in the sweep of the steps k with k % p == 0 (over p*h) and writes its outputs in the
-sweep that ends at its next due step.
+sweep that ends at its next due step. A block that raises
+:class:`~cosim_formation.master.block.EndRun` in its update at t_k ends the run there, as
+under Jacobi: the rows up to t_k are the result (the blocks stepped before it in that
+sweep have advanced, but t_{k+1} is not recorded).
 
 Jacobi (:mod:`cosim_formation.master.simulation`) reads every input at t_k; the two
 algorithms give the same result for a diagram in which no stateful block reads, directly or

@@ -144,6 +144,7 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
     start = time.perf_counter()
     try:
         result = master.run(stop)
+        flight.ended = result.ended
     except SimulationError as exc:
         result = getattr(exc, "result", None) or master.recorder.result(complete=False)
         error = str(exc)
@@ -206,6 +207,8 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=wall, complete=error is None, error=error, scenario=str(loaded.path),
         stop_time=sc.simulation.stop_time)
+    if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
+        summary["ended_early"] = flight.ended
     summary["master"] = master_description(loaded, flight)
     if estimate_error:
         from cosim_formation.accuracy.estimate import estimate_error as estimate
