@@ -88,9 +88,9 @@ class SweepPosition:
 
     @property
     def phase(self) -> str:
-        """``"update"`` or ``"output"`` (``"check"`` when between calls)."""
+        """``"update"`` or ``"output"`` (``"observe"`` between the calls: the observers)."""
         if self.call is None:
-            return "check"
+            return "observe"
         return "output" if self.call.span is None else "update"
 
     @property
@@ -113,7 +113,7 @@ def run_sweeps(plan: list[list[Call]], *, t0: float, h: float, n: int,
         Number of steps.
     after_sweep : callable
         Called with the step count k+1 once every block of the sweep is at t_{k+1}
-        (the finite check and the recorder).
+        (the observers: finite check, recorder, ...).
     where : SweepPosition
         Updated before each call, so that a failure can be attributed.
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from cosim_formation.atomic import atomic_open
 from cosim_formation.errors import DiagramError
+from cosim_formation.master.observers import Observer
 
 #: rows per chunk when the number of rows is not known in advance
 CHUNK_ROWS = 4096
@@ -157,8 +158,11 @@ def format_cell(value: object) -> str:
     return str(value)
 
 
-class Recorder:
-    """Keeps chosen output signals of a run in memory.
+class Recorder(Observer):
+    """Keeps chosen output signals of a run in memory; an observer of the master.
+
+    The master attaches it to its buffer (:meth:`attach`) and calls :meth:`step` every
+    ``every``-th step (never when it records nothing).
 
     Parameters
     ----------
@@ -255,12 +259,18 @@ class Recorder:
         self.__dict__.pop("sample", None)
         if self._typed:
             self.sample = self._sample_typed  # type: ignore[method-assign]
+        self.step = self.sample  # type: ignore[method-assign]  # the observer hook, direct
 
-    def _sample_typed(self) -> None:
+    def _sample_typed(self, k: int = 0, t: float = 0.0) -> None:
         """:meth:`sample` when typed ports are recorded: also copy each of them."""
         Recorder.sample(self)
         for rows, (_, array) in zip(self._typed_rows, self._typed, strict=True):
             rows.append(array.copy())
+
+    @property
+    def period(self) -> int:  # type: ignore[override]
+        """Steps between two rows; 0 when nothing is recorded."""
+        return self.every if self.signals is None or self.signals else 0
 
     def _new_chunk(self, rows: int) -> None:
         chunk = np.empty((rows, self._index.size))
@@ -273,8 +283,12 @@ class Recorder:
         self._row_bytes = 8 * self._index.size
         self._next_row = chunk.__array_interface__["data"][0]
 
-    def sample(self) -> None:
-        """Append one row: the recorded signals as they are now in the buffer."""
+    def sample(self, k: int = 0, t: float = 0.0) -> None:
+        """Append one row: the recorded signals as they are now in the buffer.
+
+        The observer hook :meth:`step` is this method; ``k`` and ``t`` are not used (a
+        row's time follows from its index).
+        """
         if self._rows_in_chunk == self._capacity:
             self._new_chunk(CHUNK_ROWS)
         if self._gather:
@@ -289,6 +303,10 @@ class Recorder:
         self._next_row = row + self._row_bytes
         self._rows_in_chunk += 1
         self._rows += 1
+
+    def step(self, k: int, t: float) -> None:
+        """Observer hook: :meth:`sample` (:meth:`attach` binds it to the right one)."""
+        self.sample()
 
     def result(self, *, complete: bool = True, ended: str | None = None,
                end_time: float | None = None) -> Result:
