@@ -24,7 +24,8 @@ read from its dense output (DOP853). A zero delay makes the link instantaneous.
 What has no continuous counterpart is refused naming its key: random ``loss`` and a link
 ``rate`` (a sampled link); ``channel.relay = "shortest"`` with down windows (its routing
 is defined on the sampled channel; without down windows it equals ``"newest"``); plant
-``parameters`` of a vehicle (the reference knows the equations with mass and g only).
+``parameters`` of a vehicle (the reference knows the equations with mass and g only);
+delay compensation (the reference's followers use the delayed data as received).
 """
 
 from __future__ import annotations
@@ -146,6 +147,14 @@ def link_problems(loaded: LoadedScenario) -> list[str]:
             problems.append(f"vehicles[{i}].parameters: {sorted(v.parameters)}; the "
                             "continuous reference knows eq. (1) / (2) with the vehicle's mass "
                             "and g only (leave them out)")
+    if sc.design.compensation != "none":
+        problems.append(f"design.compensation: {sc.design.compensation!r}; the continuous "
+                        "reference has the controllers without compensation (allowed: "
+                        "'none')")
+    problems += [f"vehicles[{i}].compensation: {v.compensation!r}; the continuous reference "
+                 "has the controllers without compensation (allowed: 'none')"
+                 for i, v in enumerate(sc.vehicles)
+                 if v.compensation is not None and v.compensation != "none"]
     if sc.channel.relay == "shortest" and any(k.down for k in sc.links):
         problems.append("channel.relay: 'shortest' with down windows has no continuous "
                         "reference (allowed: 'newest' or 'none', or no down windows)")

@@ -14,6 +14,10 @@ key:
 - on a link from the leader: a delay of more than one step, ``down`` windows, ``loss``
   or a ``rate`` below one sample per step;
 - ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup);
+- delay compensation (``design.compensation``, ``vehicles[i].compensation`` other than
+  ``"none"``): the package's followers take the leader's data as the link FMU holds it;
+  it has no block that predicts the leader over the data's age (and no time stamps to
+  take the age from), and its links carry one step of delay only;
 - ``simulation.algorithm = "gauss-seidel"`` (an SSP master such as ECOS exchanges values
   only between steps, as our Jacobi master does).
 
@@ -43,7 +47,8 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
     """
     return [*_command_problems(scenario), *_formation_problems(scenario),
             *_disturbance_problems(scenario), *_link_problems(scenario),
-            *_vehicle_problems(scenario), *_algorithm_problems(scenario)]
+            *_vehicle_problems(scenario), *_compensation_problems(scenario),
+            *_algorithm_problems(scenario)]
 
 
 def check_expressible(loaded: LoadedScenario) -> None:
@@ -126,6 +131,20 @@ def _vehicle_problems(sc: schema.Scenario) -> list[str]:
     return [f"vehicles[{i}].tolerance: {v.tolerance}; SSP cannot pass an integrator "
             "tolerance to the FMU's setup (leave it out)"
             for i, v in enumerate(sc.vehicles) if v.tolerance is not None]
+
+
+def _compensation_problems(sc: schema.Scenario) -> list[str]:
+    why = ("the SSP's followers take the leader's data as the link FMU holds it: the package "
+           "has no block that predicts the leader over the data's age (a connection's "
+           "linear transformation scales one signal, it cannot add a velocity to a "
+           "position); use \"none\"")
+    problems = []
+    if sc.design.compensation != "none":
+        problems.append(f"design.compensation: {sc.design.compensation!r}; {why}")
+    problems += [f"vehicles[{i}].compensation: {v.compensation!r}; {why}"
+                 for i, v in enumerate(sc.vehicles)
+                 if v.compensation is not None and v.compensation != "none"]
+    return problems
 
 
 def _algorithm_problems(sc: schema.Scenario) -> list[str]:
