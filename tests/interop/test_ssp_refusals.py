@@ -56,6 +56,8 @@ def test_the_ssp_scenario_fits_and_its_command_is_the_steps():
      "design.compensation: 'model'"),
     (lambda d: d["vehicles"][1].__setitem__("compensation", "velocity"),
      "vehicles[1].compensation: 'velocity'"),
+    (lambda d: d["simulation"].__setitem__("algorithm", "gauss-seidel"),
+     "simulation.algorithm"),
 ])
 def test_each_feature_ssp_cannot_carry_is_refused_by_key(change, key):
     data = _base()

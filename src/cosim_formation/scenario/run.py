@@ -147,7 +147,8 @@ def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
         bar = tqdm(total=sc.steps, unit="step", desc=loaded.path.stem, leave=False)
         observers.append(ProgressBar(bar, period=max(1, sc.steps // 200)))
     recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
-    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers)
+    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers,
+                    algorithm=sc.simulation.algorithm)
     error = None
     steps = sc.steps
     start = time.perf_counter()
@@ -196,6 +197,15 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
     return summary
 
 
+def master_description(loaded: LoadedScenario, flight: Flight) -> dict[str, Any]:
+    """The algorithm of the run and, for Gauss-Seidel, the order the blocks were stepped in."""
+    algorithm = loaded.scenario.simulation.algorithm
+    described: dict[str, Any] = {"algorithm": algorithm, "step": loaded.scenario.simulation.step}
+    if algorithm == "gauss-seidel":
+        described["order"] = list(flight.diagram.blocks)
+    return described
+
+
 def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path:
     """Write ``time`` and the named signals as CSV (whole or not at all)."""
     values = np.column_stack([record.signals[n] for n in names]) if len(record) and names \
@@ -205,7 +215,8 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path
 
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
-                 progress: bool = False, figures: bool = True) -> Outcome:
+                 progress: bool = False, figures: bool = True,
+                 estimate_error: bool = False) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -218,6 +229,10 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         Show a progress bar.
     figures : bool
         Also draw the figures.
+    estimate_error : bool
+        Also fly the scenario at h/2 and put the estimated position error of every
+        vehicle in summary.json (``error_estimate``, see
+        :mod:`cosim_formation.scenario.estimate`; None for an incomplete run).
 
     Returns
     -------
@@ -230,6 +245,11 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
     record = flown.record
     summary = summary_of(loaded, flown)
     error = summary["error"] if not summary["complete"] else None
+    summary["master"] = master_description(loaded, flown.flight)
+    if estimate_error:
+        from cosim_formation.scenario.estimate import estimate_error as estimate
+
+        summary["error_estimate"] = estimate(loaded, record) if error is None else None
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None)

@@ -36,7 +36,10 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   are computed from the recorded rows, so a decimated run's RMS, maximum and final error
   are those of its samples, and its last row is the last recorded step);
   ``envelope`` (``[simulation.envelope]``: ``position`` m, ``speed`` m/s, ``attitude`` rad,
-  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted);
+  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted),
+  ``algorithm`` (``"jacobi"``, the default: every block advances with its inputs at t_k;
+  ``"gauss-seidel"``: the blocks advance one after another in the diagram's order, see
+  docs/accuracy.md);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -335,7 +338,7 @@ class Envelope(_Table):
 
 
 class Simulation(_Table):
-    """Fixed step, stop time, seed of the random generators, signals to write, limits."""
+    """Fixed step, stop time, seed, signals to write, limits, master algorithm."""
 
     step: Annotated[float, Field(ge=MIN_STEP, le=MAX_TIME)] = 0.01
     stop_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)]
@@ -344,6 +347,7 @@ class Simulation(_Table):
     record_every: Annotated[int, Field(ge=1, le=MAX_STEPS)] = 1
     envelope: Envelope = Field(default_factory=Envelope)
     wall_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)] | None = None
+    algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
 
 
 class Report(_Table):

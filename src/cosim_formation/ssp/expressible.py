@@ -19,7 +19,9 @@ key:
 - delay compensation (``design.compensation``, ``vehicles[i].compensation`` other than
   ``"none"``): the package's followers take the leader's data as the link FMU holds it;
   it has no block that predicts the leader over the data's age (and no time stamps to
-  take the age from), and its links carry one step of delay only.
+  take the age from), and its links carry one step of delay only;
+- ``simulation.algorithm = "gauss-seidel"`` (an SSP master such as ECOS exchanges values
+  only between steps, as our Jacobi master does).
 
 Links that do not start at the leader are accepted and left out: a follower's controller
 uses only the leader's data, and a relayed sample of it (at least two steps old) is never
@@ -48,7 +50,7 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
     """
     return [*_command_problems(scenario), *_formation_problems(scenario),
             *_kind_problems(scenario), *_link_problems(scenario),
-            *_compensation_problems(scenario)]
+            *_compensation_problems(scenario), *_algorithm_problems(scenario)]
 
 
 def _kind_problems(sc: schema.Scenario) -> list[str]:
@@ -145,3 +147,10 @@ def _compensation_problems(sc: schema.Scenario) -> list[str]:
                  for i, v in enumerate(sc.vehicles)
                  if v.compensation is not None and v.compensation != "none"]
     return problems
+
+
+def _algorithm_problems(sc: schema.Scenario) -> list[str]:
+    if sc.simulation.algorithm == "jacobi":
+        return []
+    return [f"simulation.algorithm: {sc.simulation.algorithm!r}; an SSP master exchanges "
+            "values only between steps (allowed: 'jacobi')"]
