@@ -10,13 +10,16 @@ CAMPAIGNS = Path(__file__).resolve().parents[2] / "scenarios" / "campaigns"
 
 
 @pytest.mark.parametrize("mode", ["none", "velocity", "model"])
-def test_the_campaign_files_differ_only_in_the_mode(mode):
-    loaded = load_campaign(CAMPAIGNS / f"delay-loss-compensation-{mode}.toml")
+def test_the_campaign_files_differ_only_in_the_mode(mode, plant_fmus):
+    fmu_dirs = [plant_fmus["LinearHover"].parent]  # a fresh clone has no fmus/*.fmu
+    loaded = load_campaign(CAMPAIGNS / f"delay-loss-compensation-{mode}.toml",
+                           fmu_dirs=fmu_dirs)
     campaign = loaded.campaign
     assert campaign.set["design.compensation"] == mode
     delay = next(p for p in campaign.parameters if p.name == "delay")
     assert max(delay.values) == 8.0
-    reference = load_campaign(CAMPAIGNS / "delay-loss-compensation-none.toml").campaign
+    reference = load_campaign(CAMPAIGNS / "delay-loss-compensation-none.toml",
+                              fmu_dirs=fmu_dirs).campaign
     assert [p.model_dump() for p in campaign.parameters] == \
         [p.model_dump() for p in reference.parameters]
     assert {k: v for k, v in campaign.set.items() if k != "design.compensation"} == \
