@@ -1,0 +1,331 @@
+/* The communication channel's model core; see channel_core.h.
+ *
+ * Per stream (a stream's delays, rings and held samples are independent of the others):
+ *   held[node][origin][size], stamp[node][origin] (base step of the sample), via[node][origin]
+ *   (the node it came from, -1 before any), accept[node][origin] (shortest: the previous hop
+ *   on the least-delay path), and a ring of in-flight packets indexed by arrival step with
+ *   length max delay + 1: ok[slot][link], rstamp[slot][link][origin], rvalue[...][size].
+ * One base step k (cosim_formation.blocks.channel.Channel.update):
+ *   1. link i sends when k % period_i == 0; when any link sends, one uniform number is drawn
+ *      per link, in link order (the same draws as numpy's Generator.random(out=...));
+ *   2. a sending link is blocked when down at t0 + k h, lost when its number < loss;
+ *   3. shortest: the routes are recomputed when the set of up links changed;
+ *   4. each stream: the senders' own inputs become their held samples (stamp k), every
+ *      link puts the sender's held samples into slot (k + D_i) % L;
+ *   5. each stream: the packets of slot (k + 1) % L arrive unless their link is down at
+ *      t0 + (k + 1) h; taken link by link, a sample replaces the receiver's when newer (a
+ *      tie goes to the direct link from the origin).
+ * The outputs at step k are the taps' held samples and their ages (k - stamp) h. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "channel_config.h"
+#include "channel_core.h"
+#include "channel_pcg64.h"
+
+#define TIME_EPS 1e-9
+#define RELAY_NEWEST 0
+#define RELAY_SHORTEST 1
+#define RELAY_NONE 2
+
+typedef struct {
+    int size, offset, length;
+    int steps[CH_N_LINKS];
+    double *held;
+    int64_t *stamp, *via, *accept;
+    unsigned char *ok;
+    int64_t *rstamp;
+    double *rvalue;
+} ChStream;
+
+struct ChannelCore {
+    double real[CH_N_REAL];
+    int integer[CH_N_INTEGER];
+    int started;
+    double t0, h;
+    int relay;
+    int period[CH_N_LINKS];
+    double loss[CH_N_LINKS], uniform[CH_N_LINKS];
+    unsigned char down[CH_N_LINKS], down_next[CH_N_LINKS], routed_down[CH_N_LINKS];
+    unsigned char ok[CH_N_LINKS];
+    int routed;
+    ch_pcg64 rng;
+    ChStream stream[CH_N_STREAMS];
+    char message[256];
+};
+
+double *ch_real(ChannelCore *core) { return core->real; }
+int *ch_integer(ChannelCore *core) { return core->integer; }
+int ch_n_real(void) { return CH_N_REAL; }
+int ch_n_integer(void) { return CH_N_INTEGER; }
+int ch_started(const ChannelCore *core) { return core->started; }
+
+static void release(ChannelCore *core) {
+    int j;
+    for (j = 0; j < CH_N_STREAMS; j++) {
+        ChStream *s = &core->stream[j];
+        free(s->held); free(s->stamp); free(s->via); free(s->accept);
+        free(s->ok); free(s->rstamp); free(s->rvalue);
+        s->held = NULL; s->stamp = s->via = s->accept = s->rstamp = NULL;
+        s->ok = NULL; s->rvalue = NULL;
+    }
+    core->started = 0;
+}
+
+ChannelCore *ch_new(void) {
+    ChannelCore *core = (ChannelCore *)calloc(1, sizeof(ChannelCore));
+    if (core == NULL) return NULL;
+    memcpy(core->real, ch_real_start, sizeof(core->real));
+    memcpy(core->integer, ch_integer_start, sizeof(core->integer));
+    return core;
+}
+
+void ch_free(ChannelCore *core) {
+    if (core == NULL) return;
+    release(core);
+    free(core);
+}
+
+/* cosim_formation.blocks.channel.delay_steps: whole steps, exact within 1e-9, else up. */
+static int delay_steps(double delay, double h) {
+    double n = delay / h, whole = nearbyint(n);
+    double steps = fabs(n - whole) <= 1e-9 * (n > 1.0 ? n : 1.0) ? whole : ceil(n);
+    return steps < 1.0 ? 1 : (int)steps;
+}
+
+static const char *fail(ChannelCore *core, const char *what, const char *name) {
+    snprintf(core->message, sizeof(core->message), "%s%s", what, name);
+    return core->message;
+}
+
+static const char *read_parameters(ChannelCore *core) {
+    int i, j, w;
+    double h = core->real[CH_VR_H];
+    if (!(h > 0.0) || !isfinite(h)) return fail(core, "h must be > 0 and finite", "");
+    core->h = h;
+    core->relay = core->integer[CH_VI_RELAY];
+    if (core->relay < 0 || core->relay > 2)
+        return fail(core, "relay must be 0 (newest), 1 (shortest) or 2 (none)", "");
+    if (core->integer[CH_VI_SEED] < 0 || core->integer[CH_VI_SEED_HIGH] < 0)
+        return fail(core, "seed and seed_high must be >= 0", "");
+    for (i = 0; i < CH_N_LINKS; i++) {
+        const double *p = core->real + CH_VR_LINK + i * CH_LINK_STRIDE;
+        core->period[i] = core->integer[CH_VI_PERIOD + i];
+        if (core->period[i] < 1) return fail(core, "period must be >= 1 on link ", ch_link_name[i]);
+        core->loss[i] = p[CH_N_STREAMS];
+        if (!(core->loss[i] >= 0.0 && core->loss[i] <= 1.0))
+            return fail(core, "loss must be in [0, 1] on link ", ch_link_name[i]);
+        for (j = 0; j < CH_N_STREAMS; j++) {
+            if (!(p[j] >= 0.0) || !isfinite(p[j]))
+                return fail(core, "delays must be >= 0 and finite on link ", ch_link_name[i]);
+            core->stream[j].steps[i] = delay_steps(p[j], h);
+        }
+        for (w = 0; w < CH_N_WINDOWS; w++)
+            if (isnan(p[CH_N_STREAMS + 1 + w]) || isnan(p[CH_N_STREAMS + 1 + CH_N_WINDOWS + w]))
+                return fail(core, "down windows must not be NaN on link ", ch_link_name[i]);
+    }
+    return NULL;
+}
+
+static int allocate(ChStream *s) {
+    size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
+    s->held = (double *)calloc(nt * (size_t)s->size + 1, sizeof(double));
+    s->stamp = (int64_t *)calloc(nt + 1, sizeof(int64_t));
+    s->via = (int64_t *)calloc(nt + 1, sizeof(int64_t));
+    s->accept = (int64_t *)calloc(nt + 1, sizeof(int64_t));
+    s->ok = (unsigned char *)calloc(L * CH_N_LINKS + 1, 1);
+    s->rstamp = (int64_t *)calloc(L * CH_N_LINKS * CH_N_TRACKED + 1, sizeof(int64_t));
+    s->rvalue = (double *)calloc(L * CH_N_LINKS * CH_N_TRACKED * (size_t)s->size + 1,
+                                 sizeof(double));
+    return s->held && s->stamp && s->via && s->accept && s->ok && s->rstamp && s->rvalue;
+}
+
+static void output(ChannelCore *core, int64_t k) {
+    int t, j, e;
+    for (t = 0; t < CH_N_TAPS; t++) {
+        int r = ch_tap_receiver[t], o = ch_tap_tracked[t];
+        for (j = 0; j < CH_N_STREAMS; j++) {
+            ChStream *s = &core->stream[j];
+            const double *held = s->held + ((size_t)r * CH_N_TRACKED + o) * s->size;
+            double *out = core->real + CH_VR_OUTPUT + t * CH_TOTAL_SIZE + s->offset;
+            for (e = 0; e < s->size; e++) out[e] = held[e];
+            core->real[CH_VR_AGE + t * CH_N_STREAMS + j] =
+                (double)(k - s->stamp[r * CH_N_TRACKED + o]) * core->h;
+        }
+    }
+}
+
+const char *ch_start(ChannelCore *core, double t0) {
+    const char *problem;
+    int i, j, n, o;
+    uint64_t seed;
+    release(core);
+    if ((problem = read_parameters(core)) != NULL) return problem;
+    core->t0 = t0;
+    for (j = 0; j < CH_N_STREAMS; j++) {
+        ChStream *s = &core->stream[j];
+        s->size = ch_stream_size[j];
+        s->offset = ch_stream_offset[j];
+        s->length = 1;
+        for (i = 0; i < CH_N_LINKS; i++)
+            if (s->steps[i] + 1 > s->length) s->length = s->steps[i] + 1;
+        if (!allocate(s)) { release(core); return fail(core, "out of memory", ""); }
+        for (n = 0; n < CH_N_NODES; n++)
+            for (o = 0; o < CH_N_TRACKED; o++) {
+                memcpy(s->held + ((size_t)n * CH_N_TRACKED + o) * s->size,
+                       core->real + CH_VR_INITIAL + o * CH_TOTAL_SIZE + s->offset,
+                       (size_t)s->size * sizeof(double));
+                s->stamp[n * CH_N_TRACKED + o] = 0;
+                s->via[n * CH_N_TRACKED + o] = -1;
+                s->accept[n * CH_N_TRACKED + o] = -1;
+            }
+        for (i = 0; i < s->length * CH_N_LINKS * CH_N_TRACKED; i++) s->rstamp[i] = -1;
+    }
+    seed = ((uint64_t)(unsigned)core->integer[CH_VI_SEED_HIGH] << 31)
+           + (uint64_t)(unsigned)core->integer[CH_VI_SEED];
+    ch_pcg64_seed(&core->rng, seed);
+    memset(core->uniform, 0, sizeof(core->uniform));
+    core->routed = 0;
+    core->started = 1;
+    output(core, 0);
+    return NULL;
+}
+
+/* Which links are down at t (s): a window [start, end) is on when
+ * t >= start - eps and not t >= end - eps. */
+static void links_down(const ChannelCore *core, double t, unsigned char *down) {
+    int i, w;
+    for (i = 0; i < CH_N_LINKS; i++) {
+        const double *p = core->real + CH_VR_LINK + i * CH_LINK_STRIDE + CH_N_STREAMS + 1;
+        down[i] = 0;
+        for (w = 0; w < CH_N_WINDOWS; w++)
+            if (t >= p[w] - TIME_EPS && !(t >= p[CH_N_WINDOWS + w] - TIME_EPS)) down[i] = 1;
+    }
+}
+
+/* Dijkstra from origin over the up links: each node's previous hop (-1: origin or
+ * unreachable); nodes are settled in order of (distance, index), ties go to the direct
+ * link from the origin (_least_delay_predecessors). */
+static void least_delay(const ChannelCore *core, const ChStream *s, int origin, int o) {
+    int64_t dist[CH_N_NODES];
+    int pred[CH_N_NODES], seen[CH_N_NODES], done[CH_N_NODES], n, i;
+    for (n = 0; n < CH_N_NODES; n++) { dist[n] = 0; pred[n] = -1; seen[n] = 0; done[n] = 0; }
+    seen[origin] = 1;
+    for (;;) {
+        int u = -1;
+        for (n = 0; n < CH_N_NODES; n++)
+            if (seen[n] && !done[n] && (u < 0 || dist[n] < dist[u])) u = n;
+        if (u < 0) break;
+        done[u] = 1;
+        for (i = 0; i < CH_N_LINKS; i++) {
+            int v = ch_receiver[i];
+            int64_t nd;
+            if (core->down[i] || ch_sender[i] != u || v == origin) continue;
+            nd = dist[u] + s->steps[i];
+            /* weights >= 1: a settled node is never improved, and the tie rule needs
+             * u == origin, which is settled first */
+            if (!seen[v] || nd < dist[v] || (nd == dist[v] && u == origin && pred[v] != origin)) {
+                seen[v] = 1;
+                dist[v] = nd;
+                pred[v] = u;
+            }
+        }
+    }
+    for (n = 0; n < CH_N_NODES; n++) s->accept[n * CH_N_TRACKED + o] = pred[n];
+}
+
+static void route(ChannelCore *core) {
+    int j, o;
+    if (core->routed && memcmp(core->routed_down, core->down, sizeof(core->down)) == 0) return;
+    memcpy(core->routed_down, core->down, sizeof(core->down));
+    core->routed = 1;
+    for (j = 0; j < CH_N_STREAMS; j++)
+        for (o = 0; o < CH_N_TRACKED; o++) least_delay(core, &core->stream[j], ch_tracked[o], o);
+}
+
+static void send(ChannelCore *core, ChStream *s, int64_t k) {
+    int p, i, o, e, shortest = core->relay == RELAY_SHORTEST;
+    for (p = 0; p < CH_N_OWN; p++) {
+        int node = ch_own_node[p], ot = ch_own_tracked[p];
+        const double *in = core->real + CH_VR_INPUT + ch_own_input[p] * CH_TOTAL_SIZE + s->offset;
+        memcpy(s->held + ((size_t)node * CH_N_TRACKED + ot) * s->size, in,
+               (size_t)s->size * sizeof(double));
+        s->stamp[node * CH_N_TRACKED + ot] = k;
+        s->via[node * CH_N_TRACKED + ot] = node;
+    }
+    for (i = 0; i < CH_N_LINKS; i++) {
+        int S = ch_sender[i], R = ch_receiver[i];
+        int slot = (int)((k % s->length + s->steps[i]) % s->length);
+        s->ok[slot * CH_N_LINKS + i] = core->ok[i];
+        for (o = 0; o < CH_N_TRACKED; o++) {
+            int origin = ch_tracked[o];
+            size_t at = ((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o;
+            int carry = origin != R && (core->relay != RELAY_NONE || origin == S)
+                        && s->via[S * CH_N_TRACKED + o] >= 0 && core->ok[i];
+            if (shortest) carry = carry && s->accept[R * CH_N_TRACKED + o] == S;
+            s->rstamp[at] = carry ? s->stamp[S * CH_N_TRACKED + o] : -1;
+            for (e = 0; e < s->size; e++)
+                s->rvalue[at * s->size + e] = s->held[((size_t)S * CH_N_TRACKED + o) * s->size + e];
+        }
+    }
+}
+
+static void deliver(ChannelCore *core, ChStream *s, int64_t k) {
+    int i, o, any = 0, shortest = core->relay == RELAY_SHORTEST;
+    int m = (int)(k % s->length);
+    unsigned char *arrived = s->ok + (size_t)m * CH_N_LINKS;
+    for (i = 0; i < CH_N_LINKS; i++) any |= arrived[i];
+    if (!any) return;
+    for (i = 0; i < CH_N_LINKS; i++) {
+        int S = ch_sender[i], R = ch_receiver[i], delivered = arrived[i] && !core->down_next[i];
+        arrived[i] = 0;
+        if (!delivered) continue;
+        for (o = 0; o < CH_N_TRACKED; o++) {
+            size_t at = ((size_t)m * CH_N_LINKS + i) * CH_N_TRACKED + o;
+            int64_t fresh = s->rstamp[at], cur = s->stamp[R * CH_N_TRACKED + o];
+            int64_t came = s->via[R * CH_N_TRACKED + o];
+            int direct = ch_tracked[o] == S, take;
+            if (fresh < 0) continue;
+            take = fresh > cur || (fresh == cur && direct && came != S);
+            if (shortest) take = take && s->accept[R * CH_N_TRACKED + o] == S;
+            if (!take) continue;
+            s->stamp[R * CH_N_TRACKED + o] = fresh;
+            s->via[R * CH_N_TRACKED + o] = S;
+            memcpy(s->held + ((size_t)R * CH_N_TRACKED + o) * s->size, s->rvalue + at * s->size,
+                   (size_t)s->size * sizeof(double));
+        }
+    }
+}
+
+static void update(ChannelCore *core, int64_t k) {
+    int i, j, sending_any = 0;
+    unsigned char sending[CH_N_LINKS];
+    for (i = 0; i < CH_N_LINKS; i++) {
+        sending[i] = (k % core->period[i]) == 0;
+        sending_any |= sending[i];
+    }
+    if (sending_any)
+        for (i = 0; i < CH_N_LINKS; i++) core->uniform[i] = ch_pcg64_next_double(&core->rng);
+    links_down(core, core->t0 + (double)k * core->h, core->down);
+    for (i = 0; i < CH_N_LINKS; i++)
+        core->ok[i] = sending[i] && !core->down[i] && !(core->uniform[i] < core->loss[i]);
+    if (core->relay == RELAY_SHORTEST) route(core);
+    for (j = 0; j < CH_N_STREAMS; j++) send(core, &core->stream[j], k);
+    links_down(core, core->t0 + (double)(k + 1) * core->h, core->down_next);
+    for (j = 0; j < CH_N_STREAMS; j++) deliver(core, &core->stream[j], k + 1);
+}
+
+const char *ch_advance(ChannelCore *core, double t, double step) {
+    double h = core->h, n = step / h, whole = nearbyint(n);
+    int64_t k, m, q;
+    if (!core->started) return fail(core, "the run has not started", "");
+    if (!(whole >= 1.0) || fabs(n - whole) > 1e-9 * whole)
+        return fail(core, "the communication step must be a whole number (>= 1) of h", "");
+    k = (int64_t)nearbyint((t - core->t0) / h);
+    m = (int64_t)whole;
+    for (q = 0; q < m; q++) update(core, k + q);
+    output(core, k + m);
+    return NULL;
+}

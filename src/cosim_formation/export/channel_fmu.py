@@ -1,0 +1,447 @@
+"""The communication channel as an FMI 2.0 Co-Simulation FMU (hand-written C model core).
+
+The FMU reproduces :class:`cosim_formation.blocks.channel.Channel` bit for bit. Its
+*topology* is fixed when it is built: the vehicles, the streams (name, size, units), the
+directed links, the taps (receiver, origin) and how many down windows each link can have.
+Everything else is a parameter, so that one FMU serves every scenario with that topology:
+the base step ``h``, each link's delays (s, per stream), loss probability, send period
+(base steps) and down windows, the seed, the relay policy and the values held before any
+sample arrives. The C sources (``c/channel_*.c``) and a generated ``channel_config.h``
+(topology and value references) are compiled by the C compiler, checked by fmpy's
+validation and zipped whole or not at all.
+
+Variables (``[e]`` is the 1-based element of a stream):
+
+- parameters: ``h``; per link ``{sender}__to__{receiver}__delay_{stream}``, ``..__loss``,
+  ``..__down_start[w]``, ``..__down_end[w]`` (Real) and ``..__period`` (Integer);
+  ``{origin}__{stream}_initial[e]``; Integer ``seed``, ``seed_high`` (the seed is
+  ``seed_high * 2**31 + seed``) and ``relay`` (0 newest, 1 shortest, 2 none);
+- inputs: ``{sender}__{stream}[e]`` for every vehicle that sends on a link;
+- outputs: ``{receiver}__{origin}__{stream}[e]`` and ``{receiver}__{origin}__{stream}_age``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import shutil
+import tempfile
+import uuid
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim_formation.blocks.channel import RELAY_POLICIES, Link, Stream
+from cosim_formation.errors import ExportError
+from cosim_formation.export.package import compile_binary, write_fmu_atomically
+from cosim_formation.fmu.platform import (
+    FMI2_HEADERS,
+    fmi2_platform,
+    fmi_header_dir,
+    shared_library_suffix,
+)
+from cosim_formation.fmu.validation import validation_problems
+
+#: The channel's C files, beside the generic shells.
+C_DIR = Path(__file__).parent / "c"
+#: The hand-written sources of the FMU (``channel_config.h`` is generated).
+C_FILES = ("channel_fmi2.c", "channel_core.c", "channel_core.h", "channel_pcg64.c",
+           "channel_pcg64.h")
+#: Largest seed the two Integer parameters carry (``seed_high * 2**31 + seed``).
+SEED_LIMIT = 2**62
+
+
+@dataclass(frozen=True)
+class ChannelTopology:
+    """What a channel FMU fixes when it is built.
+
+    Parameters
+    ----------
+    vehicles : tuple of str
+        Every node, in order.
+    streams : tuple of Stream
+        What each sender sends.
+    links : tuple of (str, str)
+        (sender, receiver) of each directed link, in order.
+    taps : tuple of (str, str)
+        (receiver, origin) pairs whose held samples are outputs.
+    windows : int
+        Down windows each link can have (unused ones stay empty, ``[0, 0)``).
+
+    """
+
+    vehicles: tuple[str, ...]
+    streams: tuple[Stream, ...]
+    links: tuple[tuple[str, str], ...]
+    taps: tuple[tuple[str, str], ...]
+    windows: int = 1
+
+    def __post_init__(self) -> None:
+        index = set(self.vehicles)
+        if len(index) != len(self.vehicles) or not self.vehicles:
+            raise ExportError(f"channel FMU: vehicles must be distinct and not empty, got "
+                              f"{list(self.vehicles)}")
+        if not self.streams or not self.links or not self.taps:
+            raise ExportError("channel FMU: needs at least one stream, one link and one tap")
+        for s, r in (*self.links, *self.taps):
+            if s not in index or r not in index or s == r:
+                raise ExportError(f"channel FMU: ({s!r}, {r!r}) must name two different "
+                                  f"vehicles of {list(self.vehicles)}")
+        if len(set(self.links)) != len(self.links):
+            raise ExportError("channel FMU: a link (sender, receiver) appears twice in "
+                              f"{list(self.links)}")
+        if self.windows < 1:
+            raise ExportError(f"channel FMU: windows must be >= 1, got {self.windows}")
+
+    @property
+    def senders(self) -> list[str]:
+        """The vehicles that send on a link, in vehicle order."""
+        return [v for v in self.vehicles if any(s == v for s, _ in self.links)]
+
+    @property
+    def tracked(self) -> list[str]:
+        """The origins some tap reads, in vehicle order."""
+        origins = {o for _, o in self.taps}
+        return [v for v in self.vehicles if v in origins]
+
+    @property
+    def total_size(self) -> int:
+        """Elements of all streams together."""
+        return sum(s.size for s in self.streams)
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One scalar variable of the FMU."""
+
+    name: str
+    kind: str                 # "Real" or "Integer"
+    reference: int
+    causality: str            # "parameter", "input" or "output"
+    start: float | int | None
+    unit: str | None = None
+    description: str = ""
+
+
+def link_prefix(sender: str, receiver: str) -> str:
+    """The prefix of a link's parameters: ``{sender}__to__{receiver}``."""
+    return f"{sender}__to__{receiver}"
+
+
+def _unit(stream: Stream, e: int) -> str | None:
+    if isinstance(stream.unit, tuple):
+        return stream.unit[e]
+    return stream.unit
+
+
+def variables(topology: ChannelTopology) -> list[Variable]:
+    """Every variable, in value-reference order (Reals first, then Integers).
+
+    Real references: ``h`` 0; then per link ``n_streams + 1 + 2 * windows`` parameters;
+    then the initial values, the inputs, the outputs and the ages, each laid out per
+    vehicle (or tap) and stream, ``total_size`` Reals per vehicle. Integer references:
+    ``seed`` 0, ``seed_high`` 1, ``relay`` 2, the periods from 3.
+    """
+    t = topology
+    out = [Variable("h", "Real", 0, "parameter", 0.01, "s", "base step")]
+    for s, r in t.links:
+        p = link_prefix(s, r)
+        for st in t.streams:
+            out.append(Variable(f"{p}__delay_{st.name}", "Real", len(out), "parameter", 0.0,
+                                "s", f"delay of {st.name} on {s}->{r} (whole steps, "
+                                "rounded up, >= 1)"))
+        out.append(Variable(f"{p}__loss", "Real", len(out), "parameter", 0.0, None,
+                            f"probability that a transmission on {s}->{r} is lost"))
+        for label in ("start", "end"):
+            for w in range(t.windows):
+                out.append(Variable(f"{p}__down_{label}[{w + 1}]", "Real", len(out),
+                                    "parameter", 0.0, "s",
+                                    f"down window {w + 1} of {s}->{r}: {label}"))
+    for o in t.tracked:
+        out += _per_stream(t, out, lambda st, e, o=o: f"{o}__{st.name}_initial[{e + 1}]",
+                           "parameter", f"held before any sample of {o} arrives")
+    for v in t.senders:
+        out += _per_stream(t, out, lambda st, e, v=v: f"{v}__{st.name}[{e + 1}]", "input",
+                           f"what {v} sends")
+    for r, o in t.taps:
+        out += _per_stream(t, out, lambda st, e, r=r, o=o: f"{r}__{o}__{st.name}[{e + 1}]",
+                           "output", f"the newest sample of {o} held by {r}")
+    for r, o in t.taps:
+        for st in t.streams:
+            out.append(Variable(f"{r}__{o}__{st.name}_age", "Real", len(out), "output", None,
+                                "s", f"age of the sample of {o}'s {st.name} held by {r}"))
+    integers = [Variable("seed", "Integer", 0, "parameter", 0, None,
+                         "seed of the loss generator, low 31 bits"),
+                Variable("seed_high", "Integer", 1, "parameter", 0, None,
+                         "seed of the loss generator: bits 31 and up"),
+                Variable("relay", "Integer", 2, "parameter", 0, None,
+                         "relay policy: 0 newest, 1 shortest, 2 none")]
+    integers += [Variable(f"{link_prefix(s, r)}__period", "Integer", 3 + i, "parameter", 1,
+                          None, f"{s}->{r} sends every period base steps")
+                 for i, (s, r) in enumerate(t.links)]
+    return out + integers
+
+
+def _per_stream(t: ChannelTopology, before: list[Variable], name: Any, causality: str,
+                description: str) -> list[Variable]:
+    start = 0.0 if causality != "output" else None
+    return [Variable(name(st, e), "Real", len(before) + i, causality, start, _unit(st, e),
+                     description)
+            for i, (st, e) in enumerate((st, e) for st in t.streams for e in range(st.size))]
+
+
+def start_values(topology: ChannelTopology, *, links: Sequence[Link],
+                 initial: Mapping[str, Mapping[str, Any]], step: float, seed: int = 0,
+                 relay: str = "newest") -> dict[str, float | int]:
+    """The parameter values that make the FMU the Python channel of these arguments.
+
+    Parameters
+    ----------
+    topology : ChannelTopology
+        The FMU's topology; ``links`` must be its links, in order.
+    links : sequence of Link
+        Delays (s), down windows, loss, period of each link.
+    initial : mapping of str to mapping of str to array_like
+        origin -> stream -> value held before any sample arrives (missing: zeros).
+    step : float
+        Base step h, s.
+    seed : int
+        Seed of the loss generator, 0 <= seed < 2**62.
+    relay : {"newest", "shortest", "none"}
+        Relay policy.
+
+    Returns
+    -------
+    dict of str to float or int
+        Variable name -> value.
+
+    Raises
+    ------
+    ExportError
+        Links that do not match the topology, too many down windows, a seed out of range.
+
+    """
+    t = topology
+    if [(k.sender, k.receiver) for k in links] != list(t.links):
+        raise ExportError(f"channel FMU: the links {[k.label for k in links]} are not the "
+                          f"FMU's {[f'{s}->{r}' for s, r in t.links]}")
+    if relay not in RELAY_POLICIES:
+        raise ExportError(f"channel FMU: relay {relay!r}; allowed {RELAY_POLICIES}")
+    if not 0 <= int(seed) < SEED_LIMIT:
+        raise ExportError(f"channel FMU: seed {seed} must be in [0, 2**62)")
+    values: dict[str, float | int] = {"h": float(step), "seed": int(seed) % 2**31,
+                                      "seed_high": int(seed) >> 31,
+                                      "relay": RELAY_POLICIES.index(relay)}
+    for k in links:
+        p = link_prefix(k.sender, k.receiver)
+        if len(k.down) > t.windows:
+            raise ExportError(f"channel FMU: link {k.label} has {len(k.down)} down windows; "
+                              f"the FMU carries {t.windows}")
+        for st in t.streams:
+            values[f"{p}__delay_{st.name}"] = float(k.delays.get(st.name, 0.0))
+        values[f"{p}__loss"] = float(k.loss)
+        values[f"{p}__period"] = int(k.period)
+        for w, (a, b) in enumerate(k.down):
+            values[f"{p}__down_start[{w + 1}]"] = float(a)
+            values[f"{p}__down_end[{w + 1}]"] = float(b)
+    for o in t.tracked:
+        for st in t.streams:
+            value = np.zeros(st.size)
+            if st.name in initial.get(o, {}):
+                value = np.asarray(initial[o][st.name], dtype=float).reshape(st.size)
+            for e in range(st.size):
+                values[f"{o}__{st.name}_initial[{e + 1}]"] = float(value[e])
+    return values
+
+
+def _c_array(ctype: str, name: str, items: Sequence[Any]) -> str:
+    body = ", ".join(str(x) for x in items) if items else "0"
+    return f"static const {ctype} {name}[{max(1, len(items))}] = {{{body}}};\n"
+
+
+def _c_double(x: float) -> str:
+    if math.isinf(x):
+        return "HUGE_VAL" if x > 0 else "-HUGE_VAL"
+    return repr(float(x))
+
+
+def config_header(topology: ChannelTopology, guid: str, names: list[Variable]) -> str:
+    """The generated ``channel_config.h``: sizes, value references, topology, starts."""
+    t = topology
+    index = {v: i for i, v in enumerate(t.vehicles)}
+    tracked = t.tracked
+    tpos = {v: i for i, v in enumerate(tracked)}
+    reals = [v for v in names if v.kind == "Real"]
+    n_link = len(t.streams) + 1 + 2 * t.windows
+    vr_initial = 1 + len(t.links) * n_link
+    vr_input = vr_initial + len(tracked) * t.total_size
+    vr_output = vr_input + len(t.senders) * t.total_size
+    vr_age = vr_output + len(t.taps) * t.total_size
+    if vr_age + len(t.taps) * len(t.streams) != len(reals):  # pragma: no cover - layout
+        raise ExportError("channel FMU: the value references do not follow the layout")
+    own = [(index[v], tpos[v], p) for p, v in enumerate(t.senders) if v in tpos]
+    offsets = np.cumsum([0, *[s.size for s in t.streams]])[:-1].tolist()
+    integers = [v for v in names if v.kind == "Integer"]
+    lines = [
+        "/* Generated by cosim_formation.export.channel_fmu: the channel FMU's topology. */",
+        "#ifndef CHANNEL_CONFIG_H", "#define CHANNEL_CONFIG_H", "#include <math.h>",
+        f'#define CH_GUID "{guid}"',
+        f"#define CH_N_NODES {len(t.vehicles)}", f"#define CH_N_STREAMS {len(t.streams)}",
+        f"#define CH_N_LINKS {len(t.links)}", f"#define CH_N_TRACKED {len(tracked)}",
+        f"#define CH_N_TAPS {len(t.taps)}", f"#define CH_N_WINDOWS {t.windows}",
+        f"#define CH_N_OWN {len(own)}", f"#define CH_TOTAL_SIZE {t.total_size}",
+        f"#define CH_N_REAL {len(reals)}", f"#define CH_N_INTEGER {len(integers)}",
+        "#define CH_VR_H 0", "#define CH_VR_LINK 1", f"#define CH_LINK_STRIDE {n_link}",
+        f"#define CH_VR_INITIAL {vr_initial}", f"#define CH_VR_INPUT {vr_input}",
+        f"#define CH_VR_OUTPUT {vr_output}", f"#define CH_VR_AGE {vr_age}",
+        "#define CH_VI_SEED 0", "#define CH_VI_SEED_HIGH 1", "#define CH_VI_RELAY 2",
+        "#define CH_VI_PERIOD 3", "",
+    ]
+    text = "\n".join(lines)
+    text += _c_array("int", "ch_stream_size", [s.size for s in t.streams])
+    text += _c_array("int", "ch_stream_offset", offsets)
+    text += _c_array("int", "ch_sender", [index[s] for s, _ in t.links])
+    text += _c_array("int", "ch_receiver", [index[r] for _, r in t.links])
+    text += _c_array("char *const", "ch_link_name", [f'"{s}->{r}"' for s, r in t.links])
+    text += _c_array("int", "ch_tracked", [index[o] for o in tracked])
+    text += _c_array("int", "ch_tap_receiver", [index[r] for r, _ in t.taps])
+    text += _c_array("int", "ch_tap_tracked", [tpos[o] for _, o in t.taps])
+    text += _c_array("int", "ch_own_node", [n for n, _, _ in own])
+    text += _c_array("int", "ch_own_tracked", [o for _, o, _ in own])
+    text += _c_array("int", "ch_own_input", [p for _, _, p in own])
+    text += _c_array("double", "ch_real_start",
+                     [_c_double(v.start if v.start is not None else 0.0) for v in reals])
+    text += _c_array("int", "ch_integer_start", [int(v.start or 0) for v in integers])
+    return text + "#endif\n"
+
+
+def _with_starts(names: list[Variable], start: Mapping[str, float | int]) -> list[Variable]:
+    unknown = sorted(set(start) - {v.name for v in names if v.causality != "output"})
+    if unknown:
+        raise ExportError(f"channel FMU: no parameter or input named {unknown[:5]}")
+    out = []
+    for v in names:
+        if v.name in start:
+            value = start[v.name]
+            v = replace(v, start=int(value) if v.kind == "Integer" else float(value))
+        out.append(v)
+    return out
+
+
+def model_description(topology: ChannelTopology, names: list[Variable], *, guid: str,
+                      identifier: str, sources: list[str]) -> bytes:
+    """The FMI 2.0 ``modelDescription.xml`` of a channel FMU."""
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": identifier, "guid": guid,
+        "description": "Communication channel: delays in whole steps, down windows, "
+                       "seeded loss, send rates, relay (newest, shortest, none)",
+        "generationTool": "cosim-formation channel FMU",
+        "variableNamingConvention": "structured",
+        "numberOfEventIndicators": "0"})
+    cs = ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": identifier, "canHandleVariableCommunicationStepSize": "true",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "true", "canGetAndSetFMUstate": "false",
+        "canSerializeFMUstate": "false", "providesDirectionalDerivative": "false"})
+    files = ET.SubElement(cs, "SourceFiles")
+    for name in sources:
+        ET.SubElement(files, "File", {"name": name})
+    units = sorted({v.unit for v in names if v.unit})
+    definitions = ET.SubElement(root, "UnitDefinitions")
+    for unit in units:
+        ET.SubElement(definitions, "Unit", {"name": unit})
+    h = next(v.start for v in names if v.name == "h")
+    ET.SubElement(root, "DefaultExperiment", {"startTime": "0", "stepSize": repr(h)})
+    variables_xml = ET.SubElement(root, "ModelVariables")
+    for v in names:
+        attrs = {"name": v.name, "valueReference": str(v.reference),
+                 "description": v.description, "causality": v.causality}
+        if v.causality == "parameter":
+            attrs.update(variability="fixed", initial="exact")
+        elif v.causality == "input":
+            attrs["variability"] = "discrete"
+        else:
+            attrs.update(variability="discrete", initial="calculated")
+        element = ET.SubElement(variables_xml, "ScalarVariable", attrs)
+        typed: dict[str, str] = {}
+        if v.start is not None:
+            typed["start"] = repr(v.start)
+        if v.unit:
+            typed["unit"] = v.unit
+        ET.SubElement(element, v.kind, typed)
+    structure = ET.SubElement(root, "ModelStructure")
+    outputs = ET.SubElement(structure, "Outputs")
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for position, v in enumerate(names, start=1):
+        if v.causality == "output":
+            # no direct feedthrough: every delay is at least one base step
+            ET.SubElement(outputs, "Unknown", {"index": str(position), "dependencies": ""})
+            ET.SubElement(initial, "Unknown", {"index": str(position)})
+    ET.indent(root)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True)
+
+
+def channel_guid(topology: ChannelTopology, names: list[Variable]) -> str:
+    """A GUID that changes with the topology, the start values and the C sources."""
+    digest = hashlib.sha256(repr((topology, names)).encode())
+    for name in C_FILES:
+        digest.update((C_DIR / name).read_bytes())
+    return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
+
+
+def build_channel_fmu(topology: ChannelTopology, target: Path, *,
+                      start: Mapping[str, float | int] | None = None,
+                      identifier: str = "Channel") -> Path:
+    """Build the channel FMU of ``topology`` into ``target`` (a ``.fmu`` file).
+
+    Parameters
+    ----------
+    topology : ChannelTopology
+        Vehicles, streams, links, taps and down windows per link.
+    target : Path
+        The FMU to write; replaced only once the new one is whole and valid.
+    start : mapping of str to float or int, optional
+        Start values of parameters (e.g. from :func:`start_values`); the others keep
+        their defaults (h = 0.01 s, delays one step, no loss, every step, no windows,
+        seed 0, relay newest, zeros).
+    identifier : str
+        The model identifier (the name of the binary).
+
+    Returns
+    -------
+    Path
+        ``target``.
+
+    Raises
+    ------
+    ExportError
+        An unknown variable in ``start``, a compiler failure or an invalid FMU.
+
+    """
+    names = _with_starts(variables(topology), start or {})
+    guid = channel_guid(topology, names)
+    target = Path(target)
+    with tempfile.TemporaryDirectory(prefix="cosim-channel-") as tmp:
+        content = Path(tmp) / identifier
+        sources = content / "sources"
+        sources.mkdir(parents=True)
+        for name in C_FILES:
+            shutil.copyfile(C_DIR / name, sources / name)
+        for name in FMI2_HEADERS:
+            shutil.copyfile(fmi_header_dir() / name, sources / name)
+        (sources / "channel_config.h").write_text(config_header(topology, guid, names))
+        c_files = sorted(n for n in C_FILES if n.endswith(".c"))
+        (content / "modelDescription.xml").write_bytes(model_description(
+            topology, names, guid=guid, identifier=identifier, sources=c_files))
+        binary = content / "binaries" / fmi2_platform() / (identifier + shared_library_suffix())
+        compile_binary(sources, c_files, binary, model=f"channel FMU {identifier}")
+        problems = validation_problems(content)
+        if problems:
+            raise ExportError(f"channel FMU {identifier} fails fmpy's validation:\n  "
+                              + "\n  ".join(problems))
+        write_fmu_atomically(content, target)
+    return target

@@ -1,0 +1,229 @@
+"""The channel FMU driven alone by fmpy gives the Python channel's outputs bit for bit.
+
+Each topology is built once; seeded random link configurations (delays whole and not,
+loss, send periods, down windows, seeds up to 2**62, the three relay policies, start
+times) are then set as parameters of that one FMU and flown against
+:class:`cosim_formation.blocks.channel.Channel` in our master with the same random inputs.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy.fmi2 import FMU2Slave
+
+from cosim_formation.blocks.channel import RELAY_POLICIES, Channel, Link, Stream
+from cosim_formation.errors import ExportError
+from cosim_formation.export.channel_fmu import (
+    ChannelTopology,
+    build_channel_fmu,
+    start_values,
+)
+from cosim_formation.master import Block, Diagram, Master, Port
+
+TOPOLOGIES = {
+    # a leader, two followers that relay to each other
+    "triangle": ChannelTopology(
+        vehicles=("L", "F1", "F2"), streams=(Stream("a", 3, "m"), Stream("b", 2, None)),
+        links=(("L", "F1"), ("L", "F2"), ("F1", "F2"), ("F2", "F1")),
+        taps=(("F1", "L"), ("F2", "L")), windows=2),
+    # the scenario's streams, a leader and a chain of four followers
+    "chain": ChannelTopology(
+        vehicles=("L", "F1", "F2", "F3", "F4"),
+        streams=(Stream("states", 12, None), Stream("outputs", 3, "m")),
+        links=(("L", "F1"), ("L", "F2"), ("L", "F3"), ("L", "F4"), ("F1", "F2"),
+               ("F2", "F1"), ("F2", "F3"), ("F3", "F2"), ("F3", "F4"), ("F4", "F3")),
+        taps=(("F1", "L"), ("F2", "L"), ("F3", "L"), ("F4", "L")), windows=2),
+    # two origins tapped, a node that only relays, a node that never sends
+    "mesh": ChannelTopology(
+        vehicles=("A", "B", "C", "D"), streams=(Stream("s", 2, None),),
+        links=(("A", "B"), ("B", "A"), ("A", "C"), ("C", "B"), ("B", "D"), ("C", "D"),
+               ("A", "D")),
+        taps=(("B", "A"), ("A", "B"), ("D", "A"), ("D", "B"), ("C", "A")), windows=3),
+}
+CONFIGS = 12
+STEPS = 60
+
+
+@pytest.fixture(scope="module")
+def channel_fmus(tmp_path_factory: pytest.TempPathFactory):
+    out = tmp_path_factory.mktemp("channel_fmu")
+    return {key: build_channel_fmu(t, out / f"{key}.fmu", identifier=f"Channel_{key}")
+            for key, t in TOPOLOGIES.items()}
+
+
+class Table(Block):
+    """Writes row k of a table at t_k = t0 + k h."""
+
+    def __init__(self, name: str, table: np.ndarray, h: float) -> None:
+        super().__init__(name, outputs=[Port("y", (table.shape[1],), None)])
+        self.table, self.h = table, h
+
+    def output(self, t: float) -> None:
+        self.y["y"][...] = self.table[round((t - self.t0) / self.h)]
+
+
+def random_config(topology: ChannelTopology, rng: np.random.Generator) -> dict:
+    h = float(rng.choice([0.01, 0.02, 0.05, 0.1]))
+    links = []
+    for s, r in topology.links:
+        delays = {st.name: float(rng.choice([0.0, h * rng.integers(1, 6),
+                                             h * rng.uniform(0.1, 5.5)]))
+                  for st in topology.streams}
+        windows = []
+        for _ in range(rng.integers(0, topology.windows + 1)):
+            a = h * rng.integers(0, STEPS)
+            b = np.inf if rng.random() < 0.2 else a + h * rng.uniform(0.5, 20)
+            windows.append((float(a), float(b)))
+        loss = float(rng.choice([0.0, rng.uniform(0, 1), 1.0], p=[0.4, 0.5, 0.1]))
+        links.append(Link(s, r, delays=delays, down=tuple(windows), loss=loss,
+                          period=int(rng.choice([1, 1, 2, 3]))))
+    initial = {v: {st.name: rng.normal(size=st.size) for st in topology.streams}
+               for v in topology.vehicles}
+    seed = int(rng.integers(0, 2**62)) if rng.random() < 0.5 else int(rng.integers(0, 100))
+    return {"links": links, "initial": initial, "step": h, "seed": seed,
+            "relay": str(rng.choice(RELAY_POLICIES)),
+            "t0": float(rng.choice([0.0, 0.3, 12.0]))}
+
+
+def inputs_table(topology: ChannelTopology, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    return {v: rng.normal(size=(STEPS + 1, topology.total_size)) for v in topology.senders}
+
+
+def fly_python(topology, config, table, *, steady):
+    channel = Channel("ch", vehicles=topology.vehicles, streams=topology.streams,
+                      links=config["links"], taps=topology.taps, initial=config["initial"],
+                      step=config["step"], seed=config["seed"], relay=config["relay"],
+                      steady=steady)
+    diagram = Diagram().add(channel)
+    for v, rows in table.items():
+        diagram.add(Table(v, rows, config["step"]))
+        offset = 0
+        for st in topology.streams:
+            diagram.add(_Slice(f"{v}_{st.name}", offset, st.size, rows.shape[1]))
+            diagram.connect(f"{v}.y", f"{v}_{st.name}.x")
+            diagram.connect(f"{v}_{st.name}.y", f"ch.{v}__{st.name}")
+            offset += st.size
+    t0 = config["t0"]
+    result = Master(diagram, step=config["step"]).run(t0 + STEPS * config["step"],
+                                                      start_time=t0)
+    return {name: np.asarray(result[f"ch.{name}"]).reshape(STEPS + 1, -1)
+            for name in channel.outputs}
+
+
+class _Slice(Block):
+    def __init__(self, name: str, start: int, size: int, width: int) -> None:
+        super().__init__(name, inputs=[Port("x", (width,), None)],
+                         outputs=[Port("y", (size,), None)], feedthrough=["x"])
+        self.cols = slice(start, start + size)
+
+    def output(self, t: float) -> None:
+        self.y["y"][...] = self.u["x"][self.cols]
+
+
+def fly_fmu(path, topology, config, table):
+    md = fmpy.read_model_description(str(path))
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    unzipdir = tempfile.mkdtemp(prefix="channel-")
+    fmpy.extract(str(path), unzipdir)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ch")
+    values = start_values(topology, links=config["links"], initial=config["initial"],
+                          step=config["step"], seed=config["seed"], relay=config["relay"])
+    outputs = {}
+    for r, o in topology.taps:
+        for st in topology.streams:
+            outputs[f"{r}__{o}__{st.name}"] = [refs[f"{r}__{o}__{st.name}[{e + 1}]"]
+                                               for e in range(st.size)]
+            outputs[f"{r}__{o}__{st.name}_age"] = [refs[f"{r}__{o}__{st.name}_age"]]
+    inputs = {v: [refs[f"{v}__{st.name}[{e + 1}]"] for st in topology.streams
+                  for e in range(st.size)] for v in topology.senders}
+    got = {name: np.empty((STEPS + 1, len(vrs))) for name, vrs in outputs.items()}
+    fmu.instantiate()
+    try:
+        t0, h = config["t0"], config["step"]
+        fmu.setupExperiment(startTime=t0)
+        for name, value in values.items():
+            if isinstance(value, int):
+                fmu.setInteger([refs[name]], [value])
+            else:
+                fmu.setReal([refs[name]], [value])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        for k in range(STEPS + 1):
+            for name, vrs in outputs.items():
+                got[name][k] = fmu.getReal(vrs)
+            if k == STEPS:
+                break
+            for v, vrs in inputs.items():
+                fmu.setReal(vrs, table[v][k].tolist())
+            fmu.doStep(currentCommunicationPoint=t0 + k * h, communicationStepSize=h)
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    return got
+
+
+@pytest.mark.parametrize("key", sorted(TOPOLOGIES))
+def test_channel_fmu_gives_the_python_channel_bit_for_bit(channel_fmus, key):
+    topology = TOPOLOGIES[key]
+    rng = np.random.default_rng(["triangle", "chain", "mesh"].index(key) + 1900)
+    lossy = 0
+    for _ in range(CONFIGS):
+        config = random_config(topology, rng)
+        table = inputs_table(topology, rng)
+        expected = fly_python(topology, config, table, steady=False)
+        steady = fly_python(topology, config, table, steady=True)
+        got = fly_fmu(channel_fmus[key], topology, config, table)
+        lossy += any(0 < k.loss < 1 for k in config["links"])
+        for name, values in expected.items():
+            np.testing.assert_array_equal(steady[name], values, err_msg=name)
+            # bit for bit
+            assert np.array_equal(got[name].view(np.int64), values.view(np.int64)), (
+                f"{key} {name} differs from the Python channel; config {config}")
+    assert lossy >= CONFIGS // 3
+
+
+@pytest.mark.parametrize("key", sorted(TOPOLOGIES))
+def test_every_variable_has_its_own_value_reference(channel_fmus, key):
+    md = fmpy.read_model_description(str(channel_fmus[key]))
+    for kind in ("Real", "Integer"):
+        refs = [v.valueReference for v in md.modelVariables if v.type == kind]
+        assert sorted(refs) == list(range(len(refs)))
+
+
+def test_the_fmu_refuses_a_step_that_is_not_whole_base_steps(channel_fmus):
+    path = channel_fmus["triangle"]
+    md = fmpy.read_model_description(str(path))
+    unzipdir = tempfile.mkdtemp(prefix="channel-")
+    fmpy.extract(str(path), unzipdir)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ch")
+    fmu.instantiate()
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        with pytest.raises(Exception, match="fmi2DoStep"):
+            fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.015)
+        fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.02)
+    finally:
+        fmu.freeInstance()
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def test_start_values_refuse_what_the_fmu_cannot_carry():
+    topology = TOPOLOGIES["triangle"]
+    links = [Link(s, r) for s, r in topology.links]
+    with pytest.raises(ExportError, match="seed"):
+        start_values(topology, links=links, initial={}, step=0.1, seed=2**62)
+    too_many = [Link("L", "F1", down=((0, 1), (2, 3), (4, 5))), *links[1:]]
+    with pytest.raises(ExportError, match="3 down windows"):
+        start_values(topology, links=too_many, initial={}, step=0.1)
+    with pytest.raises(ExportError, match="not the FMU's"):
+        start_values(topology, links=links[::-1], initial={}, step=0.1)
