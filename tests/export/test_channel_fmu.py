@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+from pathlib import Path
 
 import fmpy
 import numpy as np
@@ -21,9 +22,12 @@ from cosim_formation.errors import ExportError
 from cosim_formation.export.channel_fmu import (
     ChannelTopology,
     build_channel_fmu,
+    from_channel,
     start_values,
 )
 from cosim_formation.master import Block, Diagram, Master, Port
+
+REPO = Path(__file__).resolve().parents[2]
 
 TOPOLOGIES = {
     # a leader, two followers that relay to each other
@@ -90,8 +94,9 @@ def random_config(topology: ChannelTopology, rng: np.random.Generator) -> dict:
             "t0": float(rng.choice([0.0, 0.3, 12.0]))}
 
 
-def inputs_table(topology: ChannelTopology, rng: np.random.Generator) -> dict[str, np.ndarray]:
-    return {v: rng.normal(size=(STEPS + 1, topology.total_size)) for v in topology.senders}
+def inputs_table(topology: ChannelTopology, rng: np.random.Generator, steps: int = STEPS
+                 ) -> dict[str, np.ndarray]:
+    return {v: rng.normal(size=(steps + 1, topology.total_size)) for v in topology.senders}
 
 
 def fly_python(topology, config, table, *, steady):
@@ -99,19 +104,22 @@ def fly_python(topology, config, table, *, steady):
                       links=config["links"], taps=topology.taps, initial=config["initial"],
                       step=config["step"], seed=config["seed"], relay=config["relay"],
                       steady=steady)
+    return fly_block(channel, topology, table, t0=config["t0"])
+
+
+def fly_block(channel, topology, table, *, t0):
+    steps = len(next(iter(table.values()))) - 1
     diagram = Diagram().add(channel)
     for v, rows in table.items():
-        diagram.add(Table(v, rows, config["step"]))
+        diagram.add(Table(v, rows, channel.h))
         offset = 0
         for st in topology.streams:
             diagram.add(_Slice(f"{v}_{st.name}", offset, st.size, rows.shape[1]))
             diagram.connect(f"{v}.y", f"{v}_{st.name}.x")
-            diagram.connect(f"{v}_{st.name}.y", f"ch.{v}__{st.name}")
+            diagram.connect(f"{v}_{st.name}.y", f"{channel.name}.{v}__{st.name}")
             offset += st.size
-    t0 = config["t0"]
-    result = Master(diagram, step=config["step"]).run(t0 + STEPS * config["step"],
-                                                      start_time=t0)
-    return {name: np.asarray(result[f"ch.{name}"]).reshape(STEPS + 1, -1)
+    result = Master(diagram, step=channel.h).run(t0 + steps * channel.h, start_time=t0)
+    return {name: np.asarray(result[f"{channel.name}.{name}"]).reshape(steps + 1, -1)
             for name in channel.outputs}
 
 
@@ -125,15 +133,19 @@ class _Slice(Block):
         self.y["y"][...] = self.u["x"][self.cols]
 
 
-def fly_fmu(path, topology, config, table):
+def fly_fmu(path, topology, config, table, *, values=None):
+    """Fly the FMU with the inputs of ``table``; ``values`` (default: the config's) set."""
+    steps = len(next(iter(table.values()))) - 1
     md = fmpy.read_model_description(str(path))
     refs = {v.name: v.valueReference for v in md.modelVariables}
     unzipdir = tempfile.mkdtemp(prefix="channel-")
     fmpy.extract(str(path), unzipdir)
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ch")
-    values = start_values(topology, links=config["links"], initial=config["initial"],
-                          step=config["step"], seed=config["seed"], relay=config["relay"])
+    if values is None:
+        values = start_values(topology, links=config["links"], initial=config["initial"],
+                              step=config["step"], seed=config["seed"],
+                              relay=config["relay"])
     outputs = {}
     for r, o in topology.taps:
         for st in topology.streams:
@@ -142,7 +154,7 @@ def fly_fmu(path, topology, config, table):
             outputs[f"{r}__{o}__{st.name}_age"] = [refs[f"{r}__{o}__{st.name}_age"]]
     inputs = {v: [refs[f"{v}__{st.name}[{e + 1}]"] for st in topology.streams
                   for e in range(st.size)] for v in topology.senders}
-    got = {name: np.empty((STEPS + 1, len(vrs))) for name, vrs in outputs.items()}
+    got = {name: np.empty((steps + 1, len(vrs))) for name, vrs in outputs.items()}
     fmu.instantiate()
     try:
         t0, h = config["t0"], config["step"]
@@ -154,14 +166,20 @@ def fly_fmu(path, topology, config, table):
                 fmu.setReal([refs[name]], [value])
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
-        for k in range(STEPS + 1):
-            for name, vrs in outputs.items():
-                got[name][k] = fmu.getReal(vrs)
-            if k == STEPS:
+        out_refs = [r for vrs in outputs.values() for r in vrs]
+        in_refs = [r for vrs in inputs.values() for r in vrs]
+        rows = np.concatenate([table[v] for v in inputs], axis=1) if inputs else None
+        flat = np.empty((steps + 1, len(out_refs)))
+        for k in range(steps + 1):
+            flat[k] = fmu.getReal(out_refs)
+            if k == steps:
                 break
-            for v, vrs in inputs.items():
-                fmu.setReal(vrs, table[v][k].tolist())
+            fmu.setReal(in_refs, rows[k].tolist())
             fmu.doStep(currentCommunicationPoint=t0 + k * h, communicationStepSize=h)
+        at = 0
+        for name, vrs in outputs.items():
+            got[name] = flat[:, at:at + len(vrs)]
+            at += len(vrs)
         fmu.terminate()
     finally:
         fmu.freeInstance()
@@ -227,3 +245,43 @@ def test_start_values_refuse_what_the_fmu_cannot_carry():
         start_values(topology, links=too_many, initial={}, step=0.1)
     with pytest.raises(ExportError, match="not the FMU's"):
         start_values(topology, links=links[::-1], initial={}, step=0.1)
+
+
+def _scenario_channels(plant_fmus):
+    """The channel block of every shipped scenario with links, and of 30 followers."""
+    from cosim_formation.scenario.builder import _channel
+    from cosim_formation.scenario.formations import formation_scenario
+    from cosim_formation.scenario.loader import load_scenario, scenario_from_data
+
+    fmu_dirs = [next(iter(plant_fmus.values())).parent]
+    loaded = {p.stem: load_scenario(p, fmu_dirs=fmu_dirs)
+              for p in sorted((REPO / "scenarios").glob("*.toml"))}
+    data = formation_scenario(followers=30, topology="chain", relay="shortest", seed=7)
+    loaded["formation-30-chain"] = scenario_from_data(
+        data, path=REPO / "scenarios" / "f30.toml", source="f30", fmu_dirs=fmu_dirs)
+    return {key: _channel(sc) for key, sc in loaded.items() if sc.scenario.links}
+
+
+def test_one_channel_fmu_per_topology_flies_every_shipped_scenario(plant_fmus, tmp_path):
+    channels = _scenario_channels(plant_fmus)
+    assert len(channels) >= 8
+    built: dict = {}
+    rng = np.random.default_rng(19)
+    for key, channel in channels.items():
+        topology, values = from_channel(channel)
+        windows = [a for k in channel.links for a, _ in k.down]
+        # past the last switch of a down window, to see the relay take over
+        steps = max([200, *[round(a / channel.h) + 150 for a in windows]])
+        table = inputs_table(topology, rng, steps)
+        expected = fly_block(channel, topology, table, t0=0.0)
+        if topology not in built:
+            # built with the scenario's values as start values: nothing is set
+            built[topology] = build_channel_fmu(topology, tmp_path / f"{key}.fmu",
+                                                start=values)
+            values = {}
+        got = fly_fmu(built[topology], topology, {"t0": 0.0, "step": channel.h}, table,
+                      values=values)
+        for name, value in expected.items():
+            assert np.array_equal(got[name], value), f"{key}: {name}"
+    # the paper's scenarios share one topology, hence one FMU
+    assert len(built) < len(channels)

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.blocks.channel import RELAY_POLICIES, Link, Stream
+from cosim_formation.blocks.channel import RELAY_POLICIES, Channel, Link, Stream
 from cosim_formation.errors import ExportError
 from cosim_formation.export.package import compile_binary, write_fmu_atomically
 from cosim_formation.fmu.platform import (
@@ -256,6 +256,35 @@ def start_values(topology: ChannelTopology, *, links: Sequence[Link],
             for e in range(st.size):
                 values[f"{o}__{st.name}_initial[{e + 1}]"] = float(value[e])
     return values
+
+
+def from_channel(channel: Channel) -> tuple[ChannelTopology, dict[str, float | int]]:
+    """The topology and parameter values of the FMU that is this Python channel.
+
+    Parameters
+    ----------
+    channel : Channel
+        A channel block as built, or right after its ``initialize`` (its held samples
+        are then the initial values, which become the FMU's).
+
+    Returns
+    -------
+    topology : ChannelTopology
+        With as many down windows per link as the link with the most has (at least 1).
+    start : dict of str to float or int
+        :func:`start_values` of the block's links, initial values, step, seed and relay.
+
+    """
+    topology = ChannelTopology(
+        vehicles=channel.vehicles, streams=channel.streams,
+        links=tuple((k.sender, k.receiver) for k in channel.links), taps=channel.taps,
+        windows=max([1, *[len(k.down) for k in channel.links]]))
+    index = {v: i for i, v in enumerate(channel.vehicles)}
+    held = channel.held
+    initial = {o: {st.name: held[j][index[o], t] for j, st in enumerate(channel.streams)}
+               for t, o in enumerate(topology.tracked)}
+    return topology, start_values(topology, links=channel.links, initial=initial,
+                                  step=channel.h, seed=channel.seed, relay=channel.relay)
 
 
 def _c_array(ctype: str, name: str, items: Sequence[Any]) -> str:
