@@ -361,6 +361,13 @@ def _with_starts(names: list[Variable], start: Mapping[str, float | int]) -> lis
     return out
 
 
+def _xml_number(value: float | int) -> str:
+    """An xs:double or xs:int literal (infinities as ``INF`` / ``-INF``)."""
+    if isinstance(value, float) and math.isinf(value):
+        return "INF" if value > 0 else "-INF"
+    return repr(value)
+
+
 def model_description(topology: ChannelTopology, names: list[Variable], *, guid: str,
                       identifier: str, sources: list[str]) -> bytes:
     """The FMI 2.0 ``modelDescription.xml`` of a channel FMU."""
@@ -398,7 +405,7 @@ def model_description(topology: ChannelTopology, names: list[Variable], *, guid:
         element = ET.SubElement(variables_xml, "ScalarVariable", attrs)
         typed: dict[str, str] = {}
         if v.start is not None:
-            typed["start"] = repr(v.start)
+            typed["start"] = _xml_number(v.start)
         if v.unit:
             typed["unit"] = v.unit
         ET.SubElement(element, v.kind, typed)
