@@ -12,6 +12,7 @@ from cosim_formation.control.analysis import (
     closed_loop_transfers,
     open_loop_transfer,
 )
+from cosim_formation.control.compensation_analysis import compensation_summary
 from cosim_formation.control.design_file import load_design
 from cosim_formation.control.plot import plot_sigma
 from cosim_formation.control.report import format_report, write_json
@@ -28,7 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """
     parser.add_argument("scenario", nargs="?", type=Path, default=None,
                         help="TOML file whose [design] table changes the paper's design "
-                             "(leader_poles, Q, R, leader_mass, follower_mass, g)")
+                             "(leader_poles, Q, R, leader_mass, follower_mass, g, "
+                             "compensation)")
     parser.add_argument("--out", type=Path, default=Path("results/analysis"),
                         help="folder for analysis.json and sigma.png "
                              "(default: %(default)s)")
@@ -57,9 +59,11 @@ def run(args: argparse.Namespace) -> int:
     """
     check_output(args.out, folder=True)
     kwargs = load_design(args.scenario) if args.scenario is not None else {}
+    mode = kwargs.pop("compensation", "none")
     result = analyze(**kwargs)
     data = result.to_dict()
     data["source"] = str(args.scenario) if args.scenario is not None else "paper"
+    data["compensation"] = {"mode": mode, **compensation_summary(result.follower)}
     with staged_folder(args.out) as stage:
         write_json(stage / "analysis.json", data)
         plot_sigma(stage / "sigma.png", open_loop=open_loop_transfer(result.follower),

@@ -74,6 +74,8 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
     names = []
     for v in sc.vehicles:
         signals = schema.LEADER_SIGNALS if v.role == "leader" else schema.FOLLOWER_SIGNALS
+        if v.role == "follower" and sc.compensation(v.name) != "none":
+            signals = (*signals, *schema.PREDICTION_SIGNALS)
         names += [f"{v.name}.{s}" for s in signals]
     return names
 
@@ -186,6 +188,8 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=flown.wall_time, complete=flown.error is None, error=flown.error,
         scenario=str(loaded.path), stop_time=sc.simulation.stop_time, steps=flown.steps)
+    for f, metrics in summary["followers"].items():
+        metrics["compensation"] = sc.compensation(f)
     if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
         summary["ended_early"] = flight.ended
     missing = missing_metrics(summary) if summary["complete"] else []
