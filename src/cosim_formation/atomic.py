@@ -30,7 +30,7 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from cosim_formation.errors import OutputError
 
@@ -83,7 +83,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 
 
 @contextmanager
-def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: object
+def atomic_open(path: str | os.PathLike[str], mode: str = "w", **kwargs: Any
                 ) -> Iterator[IO]:
     """Open a file for writing that appears at ``path`` only when closed without error.
 
@@ -225,7 +225,7 @@ def remove_stale_stages(out: Path) -> list[Path]:
 
 
 # --- folders --------------------------------------------------------------------------------
-def _renameat2() -> object | None:
+def _renameat2() -> Any | None:
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         function = libc.renameat2

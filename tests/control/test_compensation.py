@@ -135,6 +135,6 @@ def test_analyze_reports_the_compensation(tmp_path, capsys):
     assert "Delay compensation (the scenario's: model)" in capsys.readouterr().out
     design.write_text('[design]\ncompensation = "smith"\n', encoding="utf-8")
     assert cli.main(["analyze", str(design), "--out", str(tmp_path / "b")]) == 2
-    assert "design.compensation: expected one of 'none', 'velocity', 'model'" in \
+    assert "design.compensation: expected 'none', 'velocity' or 'model'" in \
         capsys.readouterr().err
     assert not (tmp_path / "b").exists()

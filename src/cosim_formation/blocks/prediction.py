@@ -78,13 +78,15 @@ class LeaderPrediction(Block):
         ports = ("xl", "yl", "xl_age", "yl_age") + (("c",) if self.mode == "model" else ())
         self._in = {p: Gather([self.u[f"{f}__{p}"].reshape(-1) for f in fs]) for p in ports}
         n = len(fs)
-        self._xl = stack_views([self.y[f"{f}__xl_hat"] for f in fs])
-        self._yl = stack_views([self.y[f"{f}__yl_hat"] for f in fs])
+        xl = stack_views([self.y[f"{f}__xl_hat"] for f in fs])
+        yl = stack_views([self.y[f"{f}__yl_hat"] for f in fs])
         self._views = None
-        if self._xl is None or self._yl is None:  # not laid out as one array: write rows
+        if xl is None or yl is None:  # not laid out as one array: write rows
             self._views = ([self.y[f"{f}__xl_hat"] for f in fs],
                            [self.y[f"{f}__yl_hat"] for f in fs])
-            self._xl, self._yl = np.empty((n, 12)), np.empty((n, 3))
+            xl, yl = np.empty((n, 12)), np.empty((n, 3))
+        self._xl: np.ndarray = xl
+        self._yl: np.ndarray = yl
         self._shift = np.empty((n, 3))
 
     def output(self, t: float) -> None:

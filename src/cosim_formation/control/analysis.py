@@ -25,9 +25,10 @@ from cosim_formation.control.leader import (
     design_leader,
     leader_from_gain,
 )
-from cosim_formation.control.models import linear_model
+from cosim_formation.control.models import LinearModel, linear_model
 from cosim_formation.control.norms import HinfNorm, hinf_norm, matrix_inf_norm
 from cosim_formation.control.properties import controllability_rank, is_hurwitz, pole_errors
+from cosim_formation.errors import ControlDesignError
 
 
 @dataclass(frozen=True)
@@ -127,6 +128,8 @@ class Analysis:
         """Plain JSON-ready data; poles as [re, im] pairs, frequencies in rad/s."""
         leader, follower, aug = self.leader, self.follower, self.follower.augmented
         desired = leader.desired_poles
+        if desired is None:  # analyze() designs the leader by pole placement: never
+            raise ControlDesignError("the leader design has no desired poles to compare with")
         errors = pole_errors(leader.poles, desired)
         appendix_errors = pole_errors(self.appendix_leader.poles, desired)
         closed = np.sort_complex(np.linalg.eigvals(follower.A_cl))
@@ -192,6 +195,8 @@ def analyze(
     leader_poles: object = None,
     Q: object = paper.PAPER_Q,
     R: object = paper.PAPER_R,
+    leader_model: LinearModel | None = None,
+    follower_model: LinearModel | None = None,
 ) -> Analysis:
     """Design the leader and a follower and analyse the result.
 
@@ -207,6 +212,9 @@ def analyze(
         Desired leader poles, shape (12,) complex; the paper's for the method when None.
     Q, R : array_like, optional
         LQR-PI weights, shapes (27,) or (27, 27) and (4,) or (4, 4).
+    leader_model, follower_model : LinearModel, optional
+        The models to design on (e.g. linearised plant FMUs); eq. (2) with the masses and
+        ``g`` above when omitted.
 
     Returns
     -------
@@ -218,10 +226,13 @@ def analyze(
         On an ill-posed design (see :func:`design_leader`, :func:`design_follower`).
 
     """
-    leader_model = linear_model(mass=leader_mass, g=g)
+    if leader_model is None:
+        leader_model = linear_model(mass=leader_mass, g=g)
+    if follower_model is None:
+        follower_model = linear_model(mass=follower_mass, g=g)
     leader = design_leader(leader_model, poles=leader_poles, method=leader_method)
     appendix = leader_from_gain(leader_model, paper.PAPER_LEADER_GAIN)
-    follower = design_follower(linear_model(mass=follower_mass, g=g), leader, Q=Q, R=R)
+    follower = design_follower(follower_model, leader, Q=Q, R=R)
     norms = {name: t.hinf() for name, t in closed_loop_transfers(follower).items()}
     return Analysis(leader=leader, appendix_leader=appendix, follower=follower,
                     leader_norm=leader_transfer(leader).hinf(), closed_loop_norms=norms)
@@ -236,7 +247,7 @@ def _pairs(poles: np.ndarray) -> list[list[float]]:
     return [[float(p.real), float(p.imag)] for p in np.asarray(poles, dtype=complex)]
 
 
-def _mass(model: object) -> float:
+def _mass(model: LinearModel) -> float:
     # u1 enters dvz with gain 1/m.
     B = model.B
     return float(1.0 / B[model.state_names.index("vz"), 0])

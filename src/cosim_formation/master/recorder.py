@@ -18,12 +18,12 @@ written whole or not at all (a temporary file in the same folder, then :func:`os
 from __future__ import annotations
 
 import ctypes
-import io
 import itertools
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -118,7 +118,7 @@ class Result:
             self.write_csv_to(handle)
         return path
 
-    def write_csv_to(self, handle: io.TextIOBase) -> None:
+    def write_csv_to(self, handle: IO[str]) -> None:
         """Write the CSV (see the module docstring) to an open text file."""
         if not self.typed:
             header = ",".join(("time", *self.columns))

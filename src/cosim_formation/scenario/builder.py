@@ -26,7 +26,7 @@ the scenario's ``[design]`` (the paper's by default) with :mod:`cosim_formation.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,11 +38,7 @@ from cosim_formation.blocks import (
     Constant,
     FollowerControllers,
     FormationGeometry,
-    InputDisturbance,
-    LeaderController,
     Link,
-    MotorMixer,
-    OutputDisturbance,
     Ramp,
     Sine,
     Step,
@@ -52,7 +48,8 @@ from cosim_formation.blocks import (
 )
 from cosim_formation.blocks.command import COMMAND_STREAM_UNITS
 from cosim_formation.blocks.prediction import PREDICTING_MODES, LeaderPrediction
-from cosim_formation.blocks.units import INPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS
+from cosim_formation.blocks.timefunctions import Term
+from cosim_formation.blocks.units import OUTPUT_UNITS, STATE_UNITS
 from cosim_formation.control import (
     FollowerDesign,
     LeaderDesign,
@@ -60,20 +57,21 @@ from cosim_formation.control import (
     design_leader,
 )
 from cosim_formation.control.compensation import LeaderPredictor
-from cosim_formation.control.paper import PAPER_Q, PAPER_R
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
 from cosim_formation.scenario import schema
-from cosim_formation.scenario.design_models import DesignModels
+from cosim_formation.scenario.design_models import DesignModels, leader_poles, weights
+from cosim_formation.scenario.kinds import (
+    CHANNEL,
+    COMMAND,
+    FOLLOWERS,
+    FORMATION,
+    KINDS,
+    BuildContext,
+    kind,
+)
 from cosim_formation.scenario.loader import LoadedScenario
 
-CHANNEL = "channel"
-#: the block of every follower's controller (one bank, evaluated as arrays)
-FOLLOWERS = "followers__ctrl"
-#: the order of the blocks of each kind in the diagram (block name suffixes)
-_KINDS = ("plant", "out", "ctrl", "in", "mixer")
-COMMAND = "command"
-FORMATION = "formation"
 STREAMS = (Stream("states", 12, STATE_UNITS), Stream("outputs", 3, OUTPUT_UNITS))
 #: the leader's command and its rate, sent for model-based delay compensation
 COMMAND_STREAM = Stream("command", 6, COMMAND_STREAM_UNITS)
@@ -125,7 +123,7 @@ class Flight:
 
 def time_function(terms: Sequence[object]) -> TimeFunction:
     """Turn schema command terms into a :class:`TimeFunction`."""
-    built = []
+    built: list[Term] = []
     for term in terms:
         if isinstance(term, schema.StepTerm):
             built.append(Step(term.value, term.start, term.duration))
@@ -140,27 +138,6 @@ def time_function(terms: Sequence[object]) -> TimeFunction:
     return TimeFunction(tuple(built))
 
 
-def _per_channel(value: float | list[float] | None, n: int) -> list[float | None]:
-    if isinstance(value, list):
-        return list(value)
-    return [value] * n
-
-
-def disturbance_functions(items: Sequence[schema.InputDisturbance | schema.OutputDisturbance],
-                          vehicle: str, n: int) -> list[TimeFunction]:
-    """The disturbance on each of ``n`` channels of ``vehicle`` (sum of its entries)."""
-    terms: list[list[Step]] = [[] for _ in range(n)]
-    for item in items:
-        if item.vehicle != vehicle:
-            continue
-        starts = _per_channel(item.start, n)
-        durations = _per_channel(item.duration, n)
-        for i in range(n):
-            if item.value[i] != 0.0:
-                terms[i].append(Step(item.value[i], starts[i], durations[i]))
-    return [TimeFunction(tuple(t)) for t in terms]
-
-
 def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesign]]:
     """Design the leader's and each follower's controller.
 
@@ -172,8 +149,8 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
     """
     sc = loaded.scenario
     d = sc.design
-    poles = None if d.leader_poles is None else np.array(
-        [complex(*p) if isinstance(p, list) else complex(p) for p in d.leader_poles])
+    poles = leader_poles(d)
+    Q, R = weights(d)
     models = DesignModels(design=d, plants=loaded.plants)  # eq. (2) or from the plant FMUs
     try:
         leader = design_leader(models.model(sc.leader, mass=d.leader_mass or sc.leader.mass),
@@ -186,8 +163,7 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
             if key not in by_model:
                 by_model[key] = design_follower(
                     models.model(f, mass=mass), leader,
-                    Q=PAPER_Q if d.Q is None else np.array(d.Q, dtype=float),
-                    R=PAPER_R if d.R is None else np.array(d.R, dtype=float))
+                    Q=Q, R=R)
             followers[f.name] = by_model[key]
     except (CosimError, ValueError) as exc:
         raise ScenarioError(f"{loaded.path}: design: {exc}") from exc
@@ -212,14 +188,17 @@ def build(loaded: LoadedScenario) -> Flight:
     diagram = Diagram()
     blocks: dict[str, Block] = {}
 
-    def add(block: Block) -> Block:
-        # added to the diagram at the end, by kind (all plants, then all output
-        # disturbances, ...), so that the ports of one kind lie at equal distances in the
-        # master's buffer and a bank block reads them as one array
+    layout: dict[str, int] = {}
+
+    def add(block: Block, group: int = -1) -> Block:
+        # added to the diagram at the end, by layout group (the formation-level blocks,
+        # then all plants, all output disturbances, ...), so that the ports of one kind lie
+        # at equal distances in the master's buffer and a bank block reads them as one
+        # array (see cosim_formation.scenario.kinds)
         blocks[block.name] = block
+        layout[block.name] = group
         return block
 
-    signals: dict[str, tuple[str, int | None]] = {}
     add(CommandGenerator(COMMAND, axes=[time_function(getattr(sc.command, a)) for a in "xyz"]))
     followers = [f.name for f in sc.followers]
     if followers:
@@ -232,7 +211,7 @@ def build(loaded: LoadedScenario) -> Flight:
     if channel is not None:
         add(channel)
     if followers:
-        add(FollowerControllers(FOLLOWERS, designs=follower_designs))
+        add(FollowerControllers(FOLLOWERS, designs=follower_designs), kind("ctrl").layout)
     if sends_command:
         _command_stream(loaded, add, diagram)
     for mode in PREDICTING_MODES:
@@ -242,24 +221,37 @@ def build(loaded: LoadedScenario) -> Flight:
                 if mode == "model" else None
             add(LeaderPrediction(PREDICTION.format(mode=mode), mode=mode, followers=users,
                                  predictor=predictor))
+    ctx = BuildContext(scenario=sc, path=loaded.path, plants=loaded.plants,
+                       leader_design=leader_design, follower_designs=follower_designs)
+    signals: dict[str, tuple[str, int | None]] = {}
     for i, vehicle in enumerate(sc.vehicles):
-        _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_designs)
+        _vehicle(ctx, i, vehicle, add, diagram, signals)
         if vehicle.role == "follower" and modes[vehicle.name] != "none":
             _prediction(vehicle.name, modes[vehicle.name], sc.leader.name, diagram, signals)
-    diagram.add(*sorted(blocks.values(), key=_kind_rank))
+    diagram.add(*sorted(blocks.values(), key=lambda b: layout[b.name]))
     return Flight(diagram=diagram, signals=signals, channel=channel,
                   leader_design=leader_design, follower_designs=follower_designs,
                   blocks=blocks)
 
 
-def _kind_rank(block: Block) -> int:
-    kind = block.name.rpartition("__")[2]
-    return _KINDS.index(kind) if kind in _KINDS else -1
-
-
-def _ctrl(v: str, role: str, port: str) -> str:
-    """The controller port of vehicle ``v``: its own block, or its slot in the bank."""
-    return f"{v}__ctrl.{port}" if role == "leader" else f"{FOLLOWERS}.{v}__{port}"
+def _vehicle(ctx: BuildContext, i: int, vehicle: schema.Vehicle,
+             add: Callable[[Block, int], Block], diagram: Diagram,
+             signals: dict[str, tuple[str, int | None]]) -> None:
+    """Add the blocks of every registered kind for one vehicle, wire them, name signals."""
+    ports = ctx.ports(vehicle)
+    for k in KINDS:
+        block = k.build(ctx, i, vehicle)
+        if block is not None:
+            add(block, k.layout)
+        for source, destination in k.inputs(ctx, vehicle):
+            diagram.connect(source, destination)
+        for s in k.signals:
+            if vehicle.role in s.roles:
+                signals[f"{vehicle.name}.{s.name}"] = (s.port.format(**ports), s.index)
+    v = vehicle.name
+    if any(link.sender == v for link in ctx.scenario.links):
+        diagram.connect(f"{v}__out.x_out", f"{CHANNEL}.{v}__states")
+        diagram.connect(f"{v}__out.y_out", f"{CHANNEL}.{v}__outputs")
 
 
 def _channel(loaded: LoadedScenario, *, sends_command: bool = False) -> Channel:
@@ -274,7 +266,7 @@ def _channel(loaded: LoadedScenario, *, sends_command: bool = False) -> Channel:
              for k in sc.links]
     initial = {v.name: {"states": _initial_state(v), "outputs": np.array(v.position)}
                for v in sc.vehicles}
-    streams = STREAMS
+    streams: tuple[Stream, ...] = STREAMS
     if sends_command:
         streams = (*STREAMS, COMMAND_STREAM)
         axes = [time_function(getattr(sc.command, a)) for a in "xyz"]
@@ -285,7 +277,8 @@ def _channel(loaded: LoadedScenario, *, sends_command: bool = False) -> Channel:
                    relay=sc.channel.relay)
 
 
-def _command_stream(loaded: LoadedScenario, add, diagram: Diagram) -> None:
+def _command_stream(loaded: LoadedScenario, add: Callable[..., Block], diagram: Diagram
+                    ) -> None:
     """The leader's command stream into the channel; zeros for every other sender."""
     sc = loaded.scenario
     add(CommandStream(COMMAND_SOURCE, axes=[time_function(getattr(sc.command, a))
@@ -309,8 +302,8 @@ def _prediction(v: str, mode: str, leader: str, diagram: Diagram,
     diagram.connect(f"{tap}__outputs_age", f"{block}.{v}__yl_age")
     if mode == "model":
         diagram.connect(f"{tap}__command", f"{block}.{v}__c")
-    diagram.connect(f"{block}.{v}__xl_hat", _ctrl(v, "follower", "xl"))
-    diagram.connect(f"{block}.{v}__yl_hat", _ctrl(v, "follower", "yl"))
+    diagram.connect(f"{block}.{v}__xl_hat", f"{FOLLOWERS}.{v}__xl")
+    diagram.connect(f"{block}.{v}__yl_hat", f"{FOLLOWERS}.{v}__yl")
     for j, axis in enumerate("xyz"):
         signals[f"{v}.leader_pred_{axis}"] = (f"{block}.{v}__yl_hat", j)
 
@@ -319,73 +312,3 @@ def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:
     state = np.zeros(12)
     state[[0, 2, 4]] = vehicle.position
     return state
-
-
-def _plant(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle) -> Block:
-    from cosim_formation.fmu.plant import plant_block  # fmpy is imported only when built
-
-    x0, y0, z0 = vehicle.position
-    start = {"m": vehicle.mass, "g": loaded.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
-             **vehicle.parameters}
-    try:
-        # ports U (u1..u4) and X (the paper's state order); the plant interface is checked
-        return plant_block(f"{vehicle.name}__plant", loaded.plants[vehicle.name], vector=True,
-                           start=start, tolerance=vehicle.tolerance,
-                           mapping=vehicle.mapping())
-    except CosimError as exc:
-        raise ScenarioError(f"{loaded.path}: vehicles[{i}].plant: {exc}") from exc
-
-
-def _vehicle(loaded, i, vehicle, add, diagram, signals, leader_design, follower_designs
-             ) -> None:
-    sc = loaded.scenario
-    v = vehicle.name
-    plant = _plant(loaded, i, vehicle)
-    add(plant)
-    add(OutputDisturbance(f"{v}__out", axes=disturbance_functions(
-        sc.disturbances.output, v, 3)))
-    add(InputDisturbance(f"{v}__in", channels=disturbance_functions(
-        sc.disturbances.input, v, 4)))
-    add(MotorMixer(f"{v}__mixer", mass=vehicle.mass, g=sc.design.g))
-    leader = sc.leader.name
-    if vehicle.role == "leader":
-        add(LeaderController(f"{v}__ctrl", design=leader_design))
-        diagram.connect(f"{COMMAND}.r", f"{v}__ctrl.r")
-    else:
-        if sc.compensation(v) == "none":
-            diagram.connect(f"{CHANNEL}.{v}__{leader}__states", _ctrl(v, "follower", "xl"))
-            diagram.connect(f"{CHANNEL}.{v}__{leader}__outputs", _ctrl(v, "follower", "yl"))
-        diagram.connect(f"{FORMATION}.{v}", _ctrl(v, "follower", "d"))
-    diagram.connect(f"{v}__plant.X", f"{v}__out.x_in")
-    diagram.connect(f"{v}__out.x_out", _ctrl(v, vehicle.role, "x"))
-    diagram.connect(_ctrl(v, vehicle.role, "U"), f"{v}__in.u_in")
-    diagram.connect(f"{v}__in.u_out", f"{v}__plant.U")
-    diagram.connect(f"{v}__in.u_out", f"{v}__mixer.U")
-    if any(k.sender == v for k in sc.links):
-        diagram.connect(f"{v}__out.x_out", f"{CHANNEL}.{v}__states")
-        diagram.connect(f"{v}__out.y_out", f"{CHANNEL}.{v}__outputs")
-    _signals(signals, v, vehicle.role, leader)
-
-
-def _signals(signals: dict[str, tuple[str, int | None]], v: str, role: str, leader: str
-             ) -> None:
-    for j, name in enumerate(STATE_NAMES):
-        signals[f"{v}.{name}"] = (f"{v}__out.x_out", j)
-    for j, name in enumerate(("plant_x", "plant_y", "plant_z")):
-        signals[f"{v}.{name}"] = (f"{v}__plant.X", 2 * j)
-    for j, name in enumerate(INPUT_NAMES):
-        signals[f"{v}.{name}"] = (f"{v}__in.u_out", j)
-    for j in range(4):
-        signals[f"{v}.pwm{j + 1}"] = (f"{v}__mixer.pwm", j)
-    if role == "leader":
-        for j, axis in enumerate("xyz"):
-            signals[f"{v}.r_{axis}"] = (f"{COMMAND}.r", j)
-        return
-    for j, axis in enumerate("xyz"):
-        signals[f"{v}.d_{axis}"] = (f"{FORMATION}.{v}", j)
-    for j, axis in enumerate("xyz"):
-        signals[f"{v}.e_{axis}"] = (_ctrl(v, role, "e_y"), j)
-    for j, axis in enumerate("xyz"):
-        signals[f"{v}.leader_{axis}"] = (f"{CHANNEL}.{v}__{leader}__outputs", j)
-    signals[f"{v}.age_states"] = (f"{CHANNEL}.{v}__{leader}__states_age", None)
-    signals[f"{v}.age_outputs"] = (f"{CHANNEL}.{v}__{leader}__outputs_age", None)

@@ -13,15 +13,18 @@ import re
 import tomllib
 import types
 import typing
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
+from cosim_formation.scenario.kinds import record_problems
 from cosim_formation.scenario.schema import Scenario
+
+TableT = TypeVar("TableT", bound=BaseModel)
 
 #: the discriminator values of the command terms (they appear in pydantic's error paths)
 _TAGS = frozenset({"step", "ramp", "sine", "waypoints"})
@@ -182,10 +185,39 @@ def validate(data: Any, *, source: str) -> Scenario:
         Listing every problem found.
 
     """
+    scenario = validate_table(Scenario, data, source=source)
+    problems = record_problems(scenario)
+    if problems:
+        raise _error(source, problems)
+    return scenario
+
+
+def validate_table(model: type[TableT], data: Any, *, source: str,
+                   at: tuple[str, ...] = ()) -> TableT:
+    """Validate one table of a scenario file against its part of the schema.
+
+    Parameters
+    ----------
+    model : type
+        The schema class of the table (:class:`Scenario` for the whole file).
+    data : Any
+        The parsed table.
+    source : str
+        What error messages call the file.
+    at : tuple of str
+        The table's keys from the top of the file (``("design",)``); the messages name
+        the keys from there, as for the whole file.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem found.
+
+    """
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
-        raise _error(source, _messages(exc)) from None
+        raise _error(source, _messages(exc, at=at)) from None
 
 
 #: problems listed in full in one message; beyond, a count per kind of key
@@ -233,10 +265,10 @@ def key_name(loc: tuple[Any, ...]) -> str:
     return text or "(top level)"
 
 
-def _messages(exc: ValidationError) -> list[str]:
+def _messages(exc: ValidationError, *, at: tuple[str, ...] = ()) -> list[str]:
     merged: dict[tuple[Any, ...], list[str]] = {}
     for err in exc.errors(include_url=False):
-        loc = _clean(tuple(err["loc"]))
+        loc = at + _clean(tuple(err["loc"]))
         merged.setdefault(loc, [])
         text = _message(err, loc)
         for line in text.split("\n"):
@@ -257,7 +289,7 @@ def _found(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _message(err: dict[str, Any], loc: tuple[Any, ...]) -> str:
+def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
     kind = err["type"]
     if kind == "missing":
         return "required key is missing"

@@ -37,7 +37,7 @@ from cosim_formation.report.figures import write_figures
 from cosim_formation.report.html import write_run_page
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import missing_metrics, summarize
-from cosim_formation.scenario import schema
+from cosim_formation.scenario import kinds
 from cosim_formation.scenario.builder import Flight, build
 from cosim_formation.scenario.envelope import FlightEnvelope
 from cosim_formation.scenario.loader import LoadedScenario
@@ -82,10 +82,8 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
         return list(dict.fromkeys(sc.simulation.record))
     names = []
     for v in sc.vehicles:
-        signals = schema.LEADER_SIGNALS if v.role == "leader" else schema.FOLLOWER_SIGNALS
-        if v.role == "follower" and sc.compensation(v.name) != "none":
-            signals = (*signals, *schema.PREDICTION_SIGNALS)
-        names += [f"{v.name}.{s}" for s in signals]
+        names += [f"{v.name}.{s}" for s in kinds.signal_names(
+            v.role, predicted=v.role == "follower" and sc.compensation(v.name) != "none")]
     return names
 
 
@@ -158,7 +156,8 @@ def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
         bar = tqdm(total=sc.steps, unit="step", desc=loaded.path.stem, leave=False)
         observers.append(ProgressBar(bar, period=max(1, sc.steps // 200)))
     recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
-    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers)
+    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers,
+                    algorithm=sc.simulation.algorithm)
     error = None
     steps = sc.steps
     start = time.perf_counter()
@@ -173,7 +172,7 @@ def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
         steps = int(getattr(exc, "step", 0))
     finally:
         wall = time.perf_counter() - start
-    roles = {v.name: v.role for v in sc.vehicles}
+    roles: dict[str, str] = {v.name: v.role for v in sc.vehicles}
     return Flown(record=_record(result, flight, roles), flight=flight, wall_time=wall,
                  error=error, steps=steps)
 
@@ -207,6 +206,15 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
     return summary
 
 
+def master_description(loaded: LoadedScenario, flight: Flight) -> dict[str, Any]:
+    """The algorithm of the run and, for Gauss-Seidel, the order the blocks were stepped in."""
+    algorithm = loaded.scenario.simulation.algorithm
+    described: dict[str, Any] = {"algorithm": algorithm, "step": loaded.scenario.simulation.step}
+    if algorithm == "gauss-seidel":
+        described["order"] = list(flight.diagram.blocks)
+    return described
+
+
 def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path:
     """Write ``time`` and the named signals as CSV (whole or not at all)."""
     values = np.column_stack([record.signals[n] for n in names]) if len(record) and names \
@@ -216,8 +224,8 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path
 
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
-                 progress: bool = False, figures: bool = True, animate: bool = False
-                 ) -> Outcome:
+                 progress: bool = False, figures: bool = True, animate: bool = False,
+                 estimate_error: bool = False) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -232,6 +240,10 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         Also draw the figures.
     animate : bool
         Also write the animation (see :mod:`cosim_formation.report.animation`).
+    estimate_error : bool
+        Also fly the scenario at h/2 and put the estimated position error of every
+        vehicle in summary.json (``error_estimate``, see
+        :mod:`cosim_formation.scenario.estimate`; None for an incomplete run).
 
     Returns
     -------
@@ -244,6 +256,11 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
     record = flown.record
     summary = summary_of(loaded, flown)
     error = summary["error"] if not summary["complete"] else None
+    summary["master"] = master_description(loaded, flown.flight)
+    if estimate_error:
+        from cosim_formation.scenario.estimate import estimate_error as estimate
+
+        summary["error_estimate"] = estimate(loaded, record) if error is None else None
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     sc = loaded.scenario
     extra = _Extras(note=note if figures else None, events=flight_events(sc, record),

@@ -30,12 +30,16 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   (``"none"``/``"velocity"``/``"model"``: how the followers use the leader's delayed data;
   a follower vehicle's own ``compensation`` key overrides it);
 - ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
-  (``vehicle.signal`` names for timeseries.csv; all when omitted), ``record_every``
+  (``vehicle.signal`` names for timeseries.csv, those of the registered block kinds of
+  :mod:`cosim_formation.scenario.kinds`, checked by the loader; all when omitted), ``record_every``
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
   are computed from the recorded rows, so a decimated run's RMS, maximum and final error
   are those of its samples, and its last row is the last recorded step);
   ``envelope`` (``[simulation.envelope]``: ``position`` m, ``speed`` m/s, ``attitude`` rad,
-  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted);
+  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted),
+  ``algorithm`` (``"jacobi"``, the default: every block advances with its inputs at t_k;
+  ``"gauss-seidel"``: the blocks advance one after another in the diagram's order, see
+  docs/accuracy.md);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -69,16 +73,6 @@ Positive = Annotated[float, Field(gt=0.0, le=MAX_TIME)]
 Mass = Annotated[float, Field(ge=1e-6, le=1e6)]
 Vec3 = Annotated[list[Number], Field(min_length=3, max_length=3)]
 Vec4 = Annotated[list[Number], Field(min_length=4, max_length=4)]
-
-#: signals of every vehicle in timeseries.csv (``vehicle.signal``)
-STATE_SIGNALS = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi",
-                 "dphi")
-COMMON_SIGNALS = (*STATE_SIGNALS, "plant_x", "plant_y", "plant_z", "u1", "u2", "u3", "u4",
-                  "pwm1", "pwm2", "pwm3", "pwm4")
-LEADER_SIGNALS = (*COMMON_SIGNALS, "r_x", "r_y", "r_z")
-FOLLOWER_SIGNALS = (*COMMON_SIGNALS, "d_x", "d_y", "d_z", "e_x", "e_y", "e_z",
-                    "leader_x", "leader_y", "leader_z", "age_states", "age_outputs")
-
 
 class _Table(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False,
@@ -344,7 +338,7 @@ class Envelope(_Table):
 
 
 class Simulation(_Table):
-    """Fixed step, stop time, seed of the random generators, signals to write, limits."""
+    """Fixed step, stop time, seed, signals to write, limits, master algorithm."""
 
     step: Annotated[float, Field(ge=MIN_STEP, le=MAX_TIME)] = 0.01
     stop_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)]
@@ -353,6 +347,7 @@ class Simulation(_Table):
     record_every: Annotated[int, Field(ge=1, le=MAX_STEPS)] = 1
     envelope: Envelope = Field(default_factory=Envelope)
     wall_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)] | None = None
+    algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
 
 
 class Report(_Table):
@@ -547,24 +542,4 @@ class Scenario(_Table):
                         f"links[{i}].rate: {link.rate} Hz is not 1 / (a whole number of steps "
                         f"of {sim.step} s) (allowed: {1.0 / sim.step:.10g} Hz divided by a "
                         "whole number)")
-        problems += self._record_problems()
-        return problems
-
-    def _record_problems(self) -> list[str]:
-        if self.simulation.record is None:
-            return []
-        roles = {v.name: v.role for v in self.vehicles}
-        problems = []
-        for i, name in enumerate(self.simulation.record):
-            vehicle, _, signal = name.partition(".")
-            if vehicle not in roles:
-                problems.append(f"simulation.record[{i}]: {name!r} names no vehicle "
-                                f"(allowed: vehicle.signal with vehicles {list(roles)})")
-                continue
-            allowed = LEADER_SIGNALS if roles[vehicle] == "leader" else FOLLOWER_SIGNALS
-            if roles[vehicle] == "follower" and self.compensation(vehicle) != "none":
-                allowed = (*allowed, *PREDICTION_SIGNALS)
-            if signal not in allowed:
-                problems.append(f"simulation.record[{i}]: {vehicle!r} has no signal "
-                                f"{signal!r} (allowed: {', '.join(allowed)})")
         return problems

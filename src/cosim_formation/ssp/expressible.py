@@ -14,10 +14,14 @@ key:
 - on a link from the leader: a delay of more than one step, ``down`` windows, ``loss``
   or a ``rate`` below one sample per step;
 - ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup);
+- a block kind registered in :mod:`cosim_formation.scenario.kinds` that the package does
+  not carry (each kind says what of it the SSP cannot reproduce);
 - delay compensation (``design.compensation``, ``vehicles[i].compensation`` other than
   ``"none"``): the package's followers take the leader's data as the link FMU holds it;
   it has no block that predicts the leader over the data's age (and no time stamps to
-  take the age from), and its links carry one step of delay only.
+  take the age from), and its links carry one step of delay only;
+- ``simulation.algorithm = "gauss-seidel"`` (an SSP master such as ECOS exchanges values
+  only between steps, as our Jacobi master does).
 
 Links that do not start at the leader are accepted and left out: a follower's controller
 uses only the leader's data, and a relayed sample of it (at least two steps old) is never
@@ -28,6 +32,7 @@ from __future__ import annotations
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import schema
+from cosim_formation.scenario.kinds import KINDS
 from cosim_formation.scenario.loader import LoadedScenario
 
 #: relative tolerance of "at most one step"
@@ -44,8 +49,20 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
 
     """
     return [*_command_problems(scenario), *_formation_problems(scenario),
-            *_disturbance_problems(scenario), *_link_problems(scenario),
-            *_vehicle_problems(scenario), *_compensation_problems(scenario)]
+            *_kind_problems(scenario), *_link_problems(scenario),
+            *_compensation_problems(scenario), *_algorithm_problems(scenario)]
+
+
+def _kind_problems(sc: schema.Scenario) -> list[str]:
+    """What each registered block kind says the SSP cannot carry of it."""
+    problems = []
+    for kind in KINDS:
+        if kind.ssp_problems is None:
+            problems.append(f"every vehicle has a {kind.name!r} block; the SSP package "
+                            "carries none")
+        else:
+            problems += kind.ssp_problems(sc)
+    return problems
 
 
 def check_expressible(loaded: LoadedScenario) -> None:
@@ -65,8 +82,8 @@ def check_expressible(loaded: LoadedScenario) -> None:
 
 def constant_command(scenario: schema.Scenario) -> tuple[float, float, float]:
     """The leader's command (m), for a scenario whose command terms are steps from t = 0."""
-    return tuple(sum(term.value for term in getattr(scenario.command, axis))
-                 for axis in "xyz")  # type: ignore[return-value]
+    x, y, z = (sum(term.value for term in getattr(scenario.command, axis)) for axis in "xyz")
+    return x, y, z
 
 
 def _command_problems(sc: schema.Scenario) -> list[str]:
@@ -91,12 +108,6 @@ def _formation_problems(sc: schema.Scenario) -> list[str]:
         return []
     return [f"formation.switches: {len(sc.formation.switches)} geometry switch(es); the SSP "
             "carries constant separations only"]
-
-
-def _disturbance_problems(sc: schema.Scenario) -> list[str]:
-    return [f"disturbances.{kind}[{i}]: a disturbance on {item.vehicle!r}; the SSP carries "
-            "none" for kind in ("input", "output")
-            for i, item in enumerate(getattr(sc.disturbances, kind))]
 
 
 def _link_problems(sc: schema.Scenario) -> list[str]:
@@ -124,12 +135,6 @@ def _link_problems(sc: schema.Scenario) -> list[str]:
     return problems
 
 
-def _vehicle_problems(sc: schema.Scenario) -> list[str]:
-    return [f"vehicles[{i}].tolerance: {v.tolerance}; SSP cannot pass an integrator "
-            "tolerance to the FMU's setup (leave it out)"
-            for i, v in enumerate(sc.vehicles) if v.tolerance is not None]
-
-
 def _compensation_problems(sc: schema.Scenario) -> list[str]:
     why = ("the SSP's followers take the leader's data as the link FMU holds it: the package "
            "has no block that predicts the leader over the data's age (a connection's "
@@ -142,3 +147,10 @@ def _compensation_problems(sc: schema.Scenario) -> list[str]:
                  for i, v in enumerate(sc.vehicles)
                  if v.compensation is not None and v.compensation != "none"]
     return problems
+
+
+def _algorithm_problems(sc: schema.Scenario) -> list[str]:
+    if sc.simulation.algorithm == "jacobi":
+        return []
+    return [f"simulation.algorithm: {sc.simulation.algorithm!r}; an SSP master exchanges "
+            "values only between steps (allowed: 'jacobi')"]
