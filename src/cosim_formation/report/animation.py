@@ -28,6 +28,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib import animation
@@ -205,7 +206,7 @@ class _Scene:
         segs = [(p[self.index[link.sender]], p[self.index[link.receiver]])
                 for link in self.links]
         colors = [LINK_STYLE[s][0] for s in states]
-        styles = [LINK_STYLE[s][1] for s in states]
+        styles: list[Any] = [LINK_STYLE[s][1] for s in states]
         widths = [LINK_STYLE[s][2] for s in states]
         self.lines2.set_segments([np.array(s)[:, :2] for s in segs])
         self.lines3.set_segments([np.array(s) for s in segs])
@@ -259,7 +260,8 @@ def animate(record: FlightRecord, links: Sequence[LinkSchedule], folder: Path, *
     scene.draw(int(steps[0]))
     scene.fig.draw_without_rendering()
     scene.fig.set_layout_engine("none")  # laid out once: every frame keeps the same axes
-    writers = [(folder / GIF, animation.PillowWriter(fps=fps))]
+    writers: list[tuple[Path, animation.AbstractMovieWriter]] = [
+        (folder / GIF, animation.PillowWriter(fps=fps))]
     if mp4 if mp4 is not None else animation.writers.is_available("ffmpeg"):
         writers.append((folder / MP4, animation.FFMpegWriter(fps=fps)))
     with contextlib.ExitStack() as stack:

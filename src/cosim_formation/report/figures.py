@@ -25,13 +25,15 @@ import itertools
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.cm import ScalarMappable
 from matplotlib.figure import Figure
+from matplotlib.layout_engine import ConstrainedLayoutEngine
 from matplotlib.lines import Line2D
+from mpl_toolkits.mplot3d.axes3d import Axes3D
 
 from cosim_formation.report import style
 from cosim_formation.report.events import Event
@@ -96,8 +98,8 @@ class _Look:
         bar.set_label("follower number (order of the scenario)", fontsize=8)
 
 
-def _time_axes(fig: Figure, rows: int) -> np.ndarray:
-    axes = np.atleast_1d(fig.subplots(rows, 1, sharex=True))
+def _time_axes(fig: Figure, rows: int) -> list[Axes]:
+    axes = list(np.atleast_1d(fig.subplots(rows, 1, sharex=True)))
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
@@ -124,6 +126,14 @@ def positions(record: FlightRecord, events: Sequence[Event] = (), *, note: str =
     return fig
 
 
+def _scatter(ax: Axes, points: np.ndarray, dims: int, **style_: Any) -> Any:
+    """Points of shape (m, 3) (or (3,)), in 3-D (``dims`` 3) or from above (2)."""
+    p = np.atleast_2d(points)
+    if dims == 3:
+        return ax.scatter(p[:, 0], p[:, 1], zs=p[:, 2], **style_)
+    return ax.scatter(p[:, 0], p[:, 1], **style_)
+
+
 def _mark_paths(look: _Look, ax: Axes, paths: dict[str, np.ndarray], t: np.ndarray,
                 dims: int) -> None:
     """A diamond on each concerned vehicle's path where each event starts."""
@@ -137,9 +147,8 @@ def _mark_paths(look: _Look, ax: Axes, paths: dict[str, np.ndarray], t: np.ndarr
         if not len(points):
             continue
         color = style.EVENT_STYLE[e.kind]["color"]
-        coords = [points[:, i] for i in range(dims)]
-        artist = ax.scatter(*coords, marker="D", s=28, facecolor="none", edgecolor=color,
-                            linewidths=1.2, zorder=5)
+        artist = _scatter(ax, points, dims, marker="D", s=28, facecolor="none",
+                          edgecolor=color, linewidths=1.2, zorder=5)
         artist.set_gid(f"event:{e.kind}")
         look.kinds.add(e.kind)
 
@@ -149,8 +158,10 @@ def trajectory3d(record: FlightRecord, events: Sequence[Event] = (), *, note: st
     """The true paths in 3-D and from above, to scale; circles start, squares end."""
     look = _Look(record, events)
     fig = style.new_figure(13, 6.2)
-    fig.get_layout_engine().set(wspace=0.08)  # room for the 3-D view's z label
-    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    engine = fig.get_layout_engine()
+    if isinstance(engine, ConstrainedLayoutEngine):
+        engine.set(wspace=0.08)  # room for the 3-D view's z label
+    ax3 = cast(Axes3D, fig.add_subplot(1, 2, 1, projection="3d"))
     top = fig.add_subplot(1, 2, 2)
     paths = {v: record.true_positions(v) for v in record.vehicles}
     for v, p in paths.items():
@@ -160,8 +171,8 @@ def trajectory3d(record: FlightRecord, events: Sequence[Event] = (), *, note: st
         look.line(top, v, p[:, 0], p[:, 1])
         for ax, dims in ((ax3, 3), (top, 2)):
             c = look.colors[v]
-            ax.scatter(*p[0, :dims], color=c, marker="o", s=5 if look.many else 30)
-            ax.scatter(*p[-1, :dims], color=c, marker="s", s=5 if look.many else 30)
+            _scatter(ax, p[0], dims, color=c, marker="o", s=5 if look.many else 30)
+            _scatter(ax, p[-1], dims, color=c, marker="s", s=5 if look.many else 30)
     _mark_paths(look, ax3, paths, record.time, 3)
     _mark_paths(look, top, paths, record.time, 2)
     ax3.set_xlabel("x [m]")
@@ -226,7 +237,7 @@ def separations(record: FlightRecord, events: Sequence[Event] = (), *, note: str
     leader = record.positions(record.leader)
     few = len(record.followers) <= FEW
     extra: list[Any] = []
-    errors = None if few else _error_rows(record)
+    errors = _error_rows(record)
     for i, (ax, axis) in enumerate(zip(axes[:3], "xyz", strict=True)):
         look.mark(ax)
         if few:

@@ -14,16 +14,18 @@ from __future__ import annotations
 
 import textwrap
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import Any, cast
 
 import matplotlib as mpl
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.colors import ListedColormap, Normalize, to_hex
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
+from mpl_toolkits.mplot3d.axes3d import Axes3D
 
 from cosim_formation.report.events import KINDS, Event
 
@@ -50,13 +52,18 @@ PAIR_COLORS = ("#8c564b", "#e377c2", "#bcbd22", "#17becf", "#393b79", "#637939",
 def follower_colors(n: int) -> list[str]:
     """``n`` distinct colours for the followers (hex strings), none of them black."""
     if n <= 10:
-        return [to_hex(c) for c in mpl.colormaps["tab10"].colors[:n]]
+        return [to_hex(c) for c in _table("tab10")[:n]]
     # interpolated between the 256 entries of the table, so that n > 256 stay distinct
-    table = np.asarray(mpl.colormaps["turbo"].colors)
+    table = _table("turbo")
     grid = np.linspace(0.0, 1.0, len(table))
     at = np.linspace(0.05, 0.95, n)
     rgb = np.column_stack([np.interp(at, grid, table[:, c]) for c in range(3)])
     return [to_hex(c) for c in rgb]
+
+
+def _table(name: str) -> np.ndarray:
+    """The colours of a listed colormap, shape (n, 3 or 4)."""
+    return np.asarray(cast(ListedColormap, mpl.colormaps[name]).colors)
 
 
 def vehicle_colors(vehicles: Sequence[str], leader: str) -> dict[str, str]:
@@ -90,6 +97,7 @@ def mark_events(ax: Axes, events: Iterable[Event]) -> set[str]:
     kinds = set()
     for e in events:
         style = EVENT_STYLE[e.kind]
+        artist: Artist
         if e.end is None:
             artist = ax.axvline(e.start, lw=1.2, color=style["color"], ls=style.get("ls", "-"),
                                 zorder=0.5)
@@ -103,7 +111,7 @@ def mark_events(ax: Axes, events: Iterable[Event]) -> set[str]:
 
 def event_handles(kinds: Iterable[str], events: Sequence[Event]) -> list[Any]:
     """Legend entries of the event kinds drawn (a line for instants, a patch for spans)."""
-    handles = []
+    handles: list[Artist] = []
     present = set(kinds)
     for kind in KINDS:
         if kind not in present:
@@ -190,7 +198,7 @@ def bin_max(values: np.ndarray, columns: int = 800) -> np.ndarray:
 FLAT = 0.3
 
 
-def to_scale(ax: Axes, points: np.ndarray) -> float:
+def to_scale(ax: Axes3D, points: np.ndarray) -> float:
     """Equal scales on x, y, z; a flight flatter than :data:`FLAT` gets z stretched.
 
     Returns the factor z is drawn with (1.0: to scale).
