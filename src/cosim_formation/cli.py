@@ -126,6 +126,9 @@ EXAMPLES: dict[str, tuple[str, ...]] = {
     "sweep": ("cosim-formation sweep campaigns/delay-loss-limit --workers 2",
               "cosim-formation sweep my-campaign.toml --scheduler tcp://host:8786"),
     "compare-results": ("cosim-formation compare-results ours.csv theirs.csv --rtol 1e-6",),
+    "convergence": ("cosim-formation convergence scenarios/paper-table1.toml --steps 0.02 0.01",
+                    "cosim-formation convergence scenarios/paper-table1.toml --steps 0.02 0.01 "
+                    "0.005 --algorithm jacobi gauss-seidel --stop-time 40"),
     "export-ssp": ("cosim-formation export-ssp scenarios/ssp-formation.toml --out f.ssp "
                    "--check",),
 }

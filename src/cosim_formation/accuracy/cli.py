@@ -49,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: results/<scenario name>-convergence)")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable)")
+                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
+                             "and, in a clone, its fmus/)")
 
 
 def run(args: argparse.Namespace) -> int:

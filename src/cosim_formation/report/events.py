@@ -13,14 +13,11 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
 from cosim_formation.report.record import FlightRecord
-
-if TYPE_CHECKING:  # the scenario package imports this one
-    from cosim_formation.scenario import schema
 
 #: event kinds in the order of the legends
 KINDS = ("geometry switch", "link down", "relay takes over", "input disturbance",
@@ -60,7 +57,7 @@ def _channel_times(start: float | list[float], duration: float | list[float] | N
     return [(s, None if d is None else s + d) for s, d in zip(starts, durations, strict=True)]
 
 
-def _disturbances(sc: schema.Scenario) -> list[Event]:
+def _disturbances(sc: Any) -> list[Event]:
     events = []
     for kind, items, n in (("input disturbance", sc.disturbances.input, 4),
                            ("output disturbance", sc.disturbances.output, 3)):
@@ -72,13 +69,13 @@ def _disturbances(sc: schema.Scenario) -> list[Event]:
     return events
 
 
-def scenario_events(sc: schema.Scenario) -> list[Event]:
+def scenario_events(sc: Any) -> list[Event]:
     """The events a scenario states: switches, link down windows, disturbances.
 
     Parameters
     ----------
-    sc : Scenario
-        The scenario.
+    sc : cosim_formation.scenario.schema.Scenario
+        The scenario (not imported here: the scenario package imports this one).
 
     Returns
     -------
@@ -134,7 +131,7 @@ def relay_events(record: FlightRecord, down: Iterable[Event]) -> list[Event]:
     return events
 
 
-def flight_events(sc: schema.Scenario, record: FlightRecord) -> list[Event]:
+def flight_events(sc: Any, record: FlightRecord) -> list[Event]:
     """Every event of a flight: :func:`scenario_events` and :func:`relay_events`.
 
     Events after the last recorded time are left out (a run that stopped early).
