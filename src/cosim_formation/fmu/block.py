@@ -39,7 +39,7 @@ import shutil
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import fmpy
 import numpy as np
@@ -59,7 +59,7 @@ from cosim_formation.fmu.description import (
     variables_by_name,
 )
 from cosim_formation.fmu.log import FMULog
-from cosim_formation.fmu.slave import Slave, make_slave
+from cosim_formation.fmu.slave import Slave, make_slave, status_label
 from cosim_formation.master.block import Block, Port
 
 PortSpec = Sequence[str] | Mapping[str, str | Sequence[str]] | None
@@ -154,9 +154,9 @@ class FMUBlock(Block):
         groups = []
         for port, names in items:
             vector = not isinstance(names, str)
-            names = list(names) if vector else [names]
+            listed = [names] if isinstance(names, str) else list(names)
             found = []
-            for var_name in names:
+            for var_name in listed:
                 var = self._vars.get(var_name)
                 if var is None or var.causality not in causalities:
                     raise unknown_name_error(block, var_name, md, what=what,
@@ -222,12 +222,13 @@ class FMUBlock(Block):
     def initialize(self, t0: float) -> None:
         """Instantiate, set the start values and initialise the FMU at ``t0`` (s)."""
         self.terminate()
-        self._slave = make_slave(block=self.name, description=self.description,
-                                 unzip_dir=self._unzip, log=self.log,
-                                 interface=self.interface, solver=self.solver)
-        self._slave.instantiate()
-        self._slave.initialize(t0=t0, tolerance=self.tolerance, values=self._start)
-        self._install_fast_path()
+        slave = make_slave(block=self.name, description=self.description,
+                           unzip_dir=self._unzip, log=self.log,
+                           interface=self.interface, solver=self.solver)
+        self._slave = slave
+        slave.instantiate()
+        slave.initialize(t0=t0, tolerance=self.tolerance, values=self._start)
+        self._install_fast_path(slave)
 
     def terminate(self) -> None:
         """Terminate when allowed, then always free the instance."""
@@ -285,10 +286,10 @@ class FMUBlock(Block):
         return self._slave
 
     # --- fast path --------------------------------------------------------------------
-    def _split(self, groups: list[Group], views: Mapping[str, np.ndarray], *,
+    @staticmethod
+    def _split(slave: Slave, groups: list[Group], views: Mapping[str, np.ndarray], *,
                setting: bool) -> tuple[list[tuple[int, int, int]], list[tuple]]:
         """Float64 variables as (address, vr, count); typed ports as (accessor, view)."""
-        slave = self._slave
         floats: list[tuple[int, int, int]] = []
         typed: list[tuple] = []
         for port, variables, shape, dtype in groups:
@@ -305,10 +306,9 @@ class FMUBlock(Block):
             typed.append((access, view))
         return floats, typed
 
-    def _install_fast_path(self) -> None:
-        slave = self._slave
-        float_ins, typed_ins = self._split(self._in_groups, self.u, setting=True)
-        float_outs, typed_outs = self._split(self._out_groups, self.y, setting=False)
+    def _install_fast_path(self, slave: Slave) -> None:
+        float_ins, typed_ins = self._split(slave, self._in_groups, self.u, setting=True)
+        float_outs, typed_outs = self._split(slave, self._out_groups, self.y, setting=False)
         ins, outs = slave.float_runs(float_ins), slave.float_runs(float_outs)
         (set_name, set_fn), (get_name, get_fn) = slave.float_functions()
         call = slave.step_call()
@@ -372,11 +372,17 @@ class FMUBlock(Block):
                 failed(call, s, t)
 
         typed = bool(typed_ins or typed_outs)
-        self.output = output_typed if typed else output
-        self.update = update_typed if typed else update
+        # instance attributes shadowing the methods, removed again by terminate()
+        self.__dict__["output"] = output_typed if typed else output
+        self.__dict__["update"] = update_typed if typed else update
 
-    def _fail(self, function: str, status: int, t: float) -> None:
-        raise self._slave.error(function, status, t)
+    def _fail(self, function: str, status: int, t: float) -> NoReturn:
+        slave = self._slave
+        if slave is None:  # the fast path that calls this is removed with the instance
+            raise FMUError(f"block {self.name!r}: {function} returned status "
+                           f"{status_label(status)} at t = {t:.10g} s after the instance "
+                           "was freed")
+        raise slave.error(function, status, t)
 
 
 def _store(view: np.ndarray, values: list) -> None:

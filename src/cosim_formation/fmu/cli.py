@@ -33,6 +33,7 @@ import argparse
 import csv
 import sys
 import time
+from collections.abc import Mapping
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -287,7 +288,7 @@ class _WallClock(Block):
                          time=t)
 
 
-def simulate_alone(path: Path, *, stop_time: float, step: float, start: dict[str, object],
+def simulate_alone(path: Path, *, stop_time: float, step: float, start: Mapping[str, object],
                    input_csv: Path | None, start_time: float = 0.0, input_mode: str = "hold",
                    wall_time: float | None = None, interface: str | None = None,
                    solver: str = "LSODA") -> Result:
@@ -299,7 +300,7 @@ def simulate_alone(path: Path, *, stop_time: float, step: float, start: dict[str
         The FMU.
     stop_time, step, start_time : float
         Stop time, communication step and start time, s.
-    start : dict
+    start : Mapping
         Start values by variable name.
     input_csv : Path or None
         Input table (see the module docstring).

@@ -17,11 +17,11 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from ctypes import POINTER
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import fmpy
 import numpy as np
@@ -253,7 +253,8 @@ class _ModelInstance:
         else:
             self.fmu.freeLibrary()
 
-    def _call(self, function: str, method, *args: object) -> object:
+    def _call(self, function: str, method: Callable[..., Any], *args: object) -> Any:
+        """Call fmpy's ``method`` (its result is untyped), naming ``function`` on failure."""
         try:
             return method(*args)
         except FMICallException as exc:
@@ -298,7 +299,7 @@ class _ModelInstance:
         refs = [v.valueReference for v in variables]
         return np.array(self._call("fmi2GetReal", self.fmu.getReal, refs), dtype=float)
 
-    def set_reals(self, variables: Sequence[ModelVariable], values: np.ndarray) -> None:
+    def set_reals(self, variables: Sequence[ModelVariable], values: Iterable[float]) -> None:
         self._call("fmi2SetReal", self.fmu.setReal, [v.valueReference for v in variables],
                    [float(v) for v in values])
 

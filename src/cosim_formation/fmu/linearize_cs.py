@@ -133,7 +133,7 @@ def _measure(slave: Slave, variables: Mapping, base: Mapping[str, float],
              routes: Mapping[str, str], states: list[str],
              inputs: list[str]) -> Linearization:
     real = variables[states[0]].type
-    get_y = None
+    get_y: Callable[[], list] | None = None
 
     def init(values: Mapping[str, float]) -> None:
         nonlocal get_y
@@ -145,6 +145,9 @@ def _measure(slave: Slave, variables: Mapping, base: Mapping[str, float],
                              len(states))
 
     def outputs() -> np.ndarray:
+        if get_y is None:
+            raise FMUError(f"block {slave.block!r}: outputs read before the slave was "
+                           "initialised")
         return np.array(get_y(), dtype=float)
 
     def derivative() -> tuple[np.ndarray, np.ndarray]:

@@ -36,11 +36,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Real
 from fmpy.fmi3 import FMU3Model
-from fmpy.model_description import ModelVariable
+from fmpy.model_description import ModelDescription, ModelVariable
 from scipy import integrate
 
 from cosim_formation.errors import FMUError
-from cosim_formation.fmu.slave import Slave2, Slave3, StepCall
+from cosim_formation.fmu.log import FMULog
+from cosim_formation.fmu.slave import Slave, Slave2, Slave3, StepCall
 
 #: default relative tolerance of the integration
 RTOL = 1e-8
@@ -56,14 +57,14 @@ SOLVERS = ("LSODA", "RK45", "DOP853", "BDF", "Radau")
 _P = ctypes.POINTER(fmi2Real)
 
 
-class _Integrated:
+class _Integrated(Slave):
     """The integration and event handling shared by the FMI 2.0 and 3.0 slaves.
 
     Parameters
     ----------
     solver : str
         One of :data:`SOLVERS`.
-    **kwargs
+    block, description, unzip_dir, log
         As :class:`~cosim_formation.fmu.slave.Slave`.
 
     """
@@ -72,8 +73,9 @@ class _Integrated:
     #: the fmpy method that returns the state derivatives
     _derivatives = "getDerivatives"
 
-    def __init__(self, *, solver: str = "LSODA", **kwargs: object) -> None:
-        super().__init__(**kwargs)
+    def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str,
+                 log: FMULog | None = None, solver: str = "LSODA") -> None:
+        super().__init__(block=block, description=description, unzip_dir=unzip_dir, log=log)
         if solver not in SOLVERS:
             raise FMUError(f"block {self.block!r}: solver {solver!r}; expected one of "
                            f"{list(SOLVERS)}")
@@ -232,6 +234,10 @@ class _Integrated:
         self._event_iteration(t)
         self._call(t, "enterContinuousTimeMode")
         return self.states(t)
+
+    def _update_discrete_states(self, t: float) -> tuple:
+        """fmi2NewDiscreteStates / fmi3UpdateDiscreteStates: (needed, terminate, ...)."""
+        raise NotImplementedError
 
     def _terminated(self, call: StepCall, status: int, t: float) -> bool:
         return bool(call.terminate.value)

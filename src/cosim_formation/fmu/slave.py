@@ -55,9 +55,10 @@ The raw pointers refer to the instance: they are valid from :meth:`Slave.instant
 from __future__ import annotations
 
 import ctypes
+from _ctypes import CFuncPtr
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
@@ -110,7 +111,7 @@ class StepCall:
 
     """
 
-    function: ctypes._CFuncPtr
+    function: CFuncPtr | Callable[[], int]
     name: str
     args: tuple
     time: ctypes.c_double
@@ -162,7 +163,14 @@ class Slave:
             f"at t = {t:.10g} s{extra}{self.log.tail()}"
         )
 
-    def _call(self, t: float, method: str, *args: object) -> object:
+    def _live(self) -> Any:
+        """The fmpy instance (an untyped object), or FMUError before instantiate/after free."""
+        if self.fmu is None:
+            raise FMUError(f"block {self.block!r}: the FMU is not instantiated")
+        return self.fmu
+
+    def _call(self, t: float, method: str, *args: object) -> Any:
+        """Call fmpy's ``method`` (its result is untyped) and check the status."""
         try:
             return getattr(self.fmu, method)(*args)
         except FMICallException as exc:
@@ -265,18 +273,19 @@ class Slave:
         raise NotImplementedError
 
     # --- fast path --------------------------------------------------------------------
-    def raw(self, function: str) -> ctypes._CFuncPtr:
+    def raw(self, function: str) -> CFuncPtr:
         """Return the C function ``function`` of the library, without argument conversion."""
-        fn = self.fmu.dll[function]
+        fn: CFuncPtr = self._live().dll[function]
         fn.restype = ctypes.c_int
-        fn.argtypes = None
+        # None (no conversion) is what ctypes documents; typeshed allows sequences only
+        fn.argtypes = None  # type: ignore[assignment]
         return fn
 
     def component(self) -> ctypes.c_void_p:
         """Return the instance pointer as a ctypes object (cheap to pass)."""
-        return ctypes.c_void_p(self.fmu.component)
+        return ctypes.c_void_p(self._live().component)
 
-    def float_functions(self) -> tuple[tuple[str, ctypes._CFuncPtr], tuple[str, ctypes._CFuncPtr]]:
+    def float_functions(self) -> tuple[tuple[str, CFuncPtr], tuple[str, CFuncPtr]]:
         """``((set name, set function), (get name, get function))`` of 64-bit reals."""
         raise NotImplementedError
 
@@ -369,7 +378,7 @@ class Slave2(Slave):
         _FMI2_LOGS[self.block] = self.log
         self._callbacks = _fmi2_callbacks()  # the FMU keeps a pointer to it
         callbacks = self._callbacks
-        self.fmu.instantiate(callbacks=callbacks, loggingOn=self.log.debug)
+        self._live().instantiate(callbacks=callbacks, loggingOn=self.log.debug)
 
     def initialize(self, *, t0: float, tolerance: float | None,
                    values: Sequence[tuple[ModelVariable, object]]) -> None:
@@ -414,7 +423,7 @@ class Slave2(Slave):
 
     def get_state(self) -> bytes:
         """Return the FMU's state, serialised (fmi2GetFMUstate, fmi2SerializeFMUstate)."""
-        fmu = self.fmu
+        fmu = self._live()
         state = self._call(0.0, "getFMUstate")
         try:
             return bytes(self._call(0.0, "serializeFMUstate", state))
@@ -423,13 +432,14 @@ class Slave2(Slave):
 
     def set_state(self, state: bytes) -> None:
         """Restore a state from :meth:`get_state`."""
+        fmu = self._live()
         fmu_state = self._call(0.0, "deSerializeFMUstate", state)
         try:
             self._call(0.0, "setFMUstate", fmu_state)
         finally:
-            self.fmu.freeFMUstate(fmu_state)
+            fmu.freeFMUstate(fmu_state)
 
-    def float_functions(self) -> tuple[tuple[str, ctypes._CFuncPtr], tuple[str, ctypes._CFuncPtr]]:
+    def float_functions(self) -> tuple[tuple[str, CFuncPtr], tuple[str, CFuncPtr]]:
         """``((set name, set function), (get name, get function))``: fmi2SetReal/GetReal."""
         return (("fmi2SetReal", self.raw("fmi2SetReal")),
                 ("fmi2GetReal", self.raw("fmi2GetReal")))
@@ -448,13 +458,13 @@ class Slave2(Slave):
         if status != DISCARD:
             return False
         try:
-            return bool(self.fmu.getBooleanStatus(_FMI2_TERMINATED))
+            return bool(self._live().getBooleanStatus(_FMI2_TERMINATED))
         except Exception:  # optional in the standard
             return False
 
     def _last_successful_time(self, call: StepCall) -> float | None:
         try:
-            return float(self.fmu.getRealStatus(_FMI2_LAST_SUCCESSFUL_TIME))
+            return float(self._live().getRealStatus(_FMI2_LAST_SUCCESSFUL_TIME))
         except Exception:  # optional in the standard
             return None
 
@@ -473,7 +483,7 @@ class Slave3(Slave):
         def log_message(env: object, status: int, category: bytes, message: bytes) -> None:
             self._on_message(status, category, message)
 
-        self.fmu.instantiate(loggingOn=self.log.debug, logMessage=log_message)
+        self._live().instantiate(loggingOn=self.log.debug, logMessage=log_message)
 
     def initialize(self, *, t0: float, tolerance: float | None,
                    values: Sequence[tuple[ModelVariable, object]]) -> None:
@@ -511,21 +521,23 @@ class Slave3(Slave):
 
     def get_state(self) -> bytes:
         """Return the FMU's state, serialised (fmi3GetFMUState, fmi3SerializeFMUState)."""
+        fmu = self._live()
         state = self._call(0.0, "getFMUState")
         try:
             return bytes(self._call(0.0, "serializeFMUState", state))
         finally:
-            self.fmu.freeFMUState(state)
+            fmu.freeFMUState(state)
 
     def set_state(self, state: bytes) -> None:
         """Restore a state from :meth:`get_state`."""
+        fmu = self._live()
         fmu_state = self._call(0.0, "deserializeFMUState", state)
         try:
             self._call(0.0, "setFMUState", fmu_state)
         finally:
-            self.fmu.freeFMUState(fmu_state)
+            fmu.freeFMUState(fmu_state)
 
-    def float_functions(self) -> tuple[tuple[str, ctypes._CFuncPtr], tuple[str, ctypes._CFuncPtr]]:
+    def float_functions(self) -> tuple[tuple[str, CFuncPtr], tuple[str, CFuncPtr]]:
         """``((set name, set function), (get name, get function))``: fmi3Set/GetFloat64."""
         return (("fmi3SetFloat64", self.raw("fmi3SetFloat64")),
                 ("fmi3GetFloat64", self.raw("fmi3GetFloat64")))
