@@ -10,6 +10,20 @@ REPO = Path(__file__).resolve().parents[1]
 MODELICA_DIR = REPO / "modelica"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def own_cache_dir(tmp_path_factory: pytest.TempPathFactory):
+    """The test session's own cache folder: tests never read or fill the user's cache.
+
+    Set in the environment, so the command-line tests' subprocesses use it too.
+    """
+    from cosim_formation.scenario.design_cache import ENV
+
+    with pytest.MonkeyPatch.context() as patch:
+        path = tmp_path_factory.mktemp("cache")
+        patch.setenv(ENV, str(path))
+        yield path
+
+
 @pytest.fixture(scope="session")
 def plant_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """Our plant FMUs, built once per test session from ``modelica/``.

@@ -5,24 +5,41 @@
 - :func:`design_leader`, :func:`leader_control`: pole placement and command tracking;
 - :func:`design_follower`, :func:`follower_control`: the LQR-PI controller, eq. (21);
 - :func:`analyze`: controllability, poles, H-infinity norms (Section III.A).
+
+Everything is imported on first use (PEP 562): ``import cosim_formation.control`` costs
+nothing, and python-control and scipy are imported only by the functions that design or
+analyse.
 """
 
-from cosim_formation.control.analysis import Analysis, analyze, closed_loop_transfers
-from cosim_formation.control.follower import (
-    FollowerDesign,
-    design_follower,
-    follower_control,
-    riccati_residual,
-)
-from cosim_formation.control.from_plant import linear_model_from_plant
-from cosim_formation.control.leader import (
-    LeaderDesign,
-    design_leader,
-    leader_control,
-    leader_from_gain,
-)
-from cosim_formation.control.models import LinearModel, linear_model
-from cosim_formation.control.norms import hinf_norm, matrix_inf_norm, singular_values
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+#: public name -> module of this package that defines it
+_WHERE = {
+    "Analysis": "analysis", "analyze": "analysis", "closed_loop_transfers": "analysis",
+    "FollowerDesign": "follower", "design_follower": "follower",
+    "follower_control": "follower", "riccati_residual": "follower",
+    "linear_model_from_plant": "from_plant",
+    "LeaderDesign": "leader", "design_leader": "leader", "leader_control": "leader",
+    "leader_from_gain": "leader",
+    "LinearModel": "models", "linear_model": "models",
+    "hinf_norm": "norms", "matrix_inf_norm": "norms", "singular_values": "norms",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_WHERE])
 
 __all__ = [
     "Analysis",

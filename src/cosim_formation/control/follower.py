@@ -26,9 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
-import scipy.linalg
 
 from cosim_formation.control import _checks
 from cosim_formation.control.leader import LeaderDesign
@@ -206,6 +204,8 @@ def design_follower(
         raise ControlDesignError(
             f"(A~, B~): expected a stabilisable pair, found uncontrollable modes with "
             f"Re >= 0 at {np.array2string(bad, precision=4)}")
+    import control as ct  # python-control only when designing (it takes ~1 s to import)
+
     try:
         K, P, _ = ct.lqr(aug.A, aug.B, Q, R)
     except (ValueError, np.linalg.LinAlgError, ct.ControlArgument) as exc:
@@ -235,6 +235,8 @@ def riccati_residual(design: FollowerDesign) -> float:
 
     """
     A, B, P = design.augmented.A, design.augmented.B, design.P
+    import scipy.linalg
+
     residual = A.T @ P + P @ A + design.Q - P @ B @ scipy.linalg.solve(design.R, B.T @ P)
     return float(np.abs(residual).max())
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 
 from cosim_formation.control import _checks
@@ -136,6 +135,8 @@ def design_leader(model: LinearModel, *, poles: object = PAPER_LEADER_POLES) -> 
         raise ControlDesignError(
             f"leader (A, B): expected a controllable pair (controllability rank "
             f"{model.n_states}), found rank {rank}")
+    import control as ct  # python-control only when designing (it takes ~1 s to import)
+
     try:
         with warnings.catch_warnings():
             # Tits-Yang may stop its robustness iterations early; accuracy is checked below.

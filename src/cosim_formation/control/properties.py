@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
-import scipy.optimize
 
 
 def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -23,6 +21,8 @@ def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         Shape (n, n*m).
 
     """
+    import control as ct  # python-control only when designing
+
     return np.asarray(ct.ctrb(A, B))
 
 
@@ -112,5 +112,7 @@ def pole_errors(actual: np.ndarray, desired: np.ndarray) -> np.ndarray:
 
     """
     cost = np.abs(np.subtract.outer(np.asarray(desired), np.asarray(actual)))
+    import scipy.optimize
+
     rows, cols = scipy.optimize.linear_sum_assignment(cost)
     return cost[rows, cols]

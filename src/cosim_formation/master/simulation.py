@@ -25,7 +25,6 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from scipy.linalg.blas import ddot
 
 from cosim_formation.errors import DiagramError, SimulationError
 from cosim_formation.master.block import Block
@@ -229,10 +228,11 @@ class Master:
 
     def _check_finite(self) -> None:
         # The sum of squares is finite exactly when every signal is finite, unless a finite
-        # signal above ~1e154 overflows it: only then is the element-wise test needed. BLAS
-        # ddot sets no numpy error state, so NaN, inf and overflow raise no RuntimeWarning.
+        # signal above ~1e154 overflows it: only then is the element-wise test needed.
+        # np.vdot (BLAS ddot) checks no floating-point error state, so NaN, inf and overflow
+        # raise no RuntimeWarning (np.dot would), and it needs no scipy import.
         buffer = self.buffer
-        if math.isfinite(ddot(buffer, buffer)):
+        if math.isfinite(np.vdot(buffer, buffer)):
             return
         finite = self._finite
         np.isfinite(buffer, out=finite)

@@ -51,6 +51,7 @@ from cosim_formation.control.paper import PAPER_LEADER_POLES, PAPER_Q, PAPER_R
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
 from cosim_formation.scenario import schema
+from cosim_formation.scenario.design_cache import cached_design
 from cosim_formation.scenario.design_models import DesignModels
 from cosim_formation.scenario.loader import LoadedScenario
 
@@ -146,7 +147,16 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
     ScenarioError
         When the design of ``[design]`` is ill-posed; names the file and the key.
 
+    Notes
+    -----
+    Designs are cached on disk by their inputs (:mod:`cosim_formation.scenario.design_cache`).
+
     """
+    return cached_design(loaded, lambda: _compute_design(loaded),
+                         leader_cls=LeaderDesign, follower_cls=FollowerDesign)
+
+
+def _compute_design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesign]]:
     sc = loaded.scenario
     d = sc.design
     poles = PAPER_LEADER_POLES if d.leader_poles is None else np.array(

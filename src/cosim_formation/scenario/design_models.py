@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cosim_formation.control import LinearModel, linear_model, linear_model_from_plant
+from cosim_formation.control.models import LinearModel, linear_model
 from cosim_formation.errors import ControlDesignError, CosimError
 from cosim_formation.scenario import schema
 
@@ -73,6 +73,8 @@ class DesignModels:
     def _make(self, vehicle: schema.Vehicle, *, mass: float) -> LinearModel:
         if self.design.method == "paper":
             return linear_model(mass=mass, g=self.design.g)
+        from cosim_formation.control.from_plant import linear_model_from_plant  # scipy
+
         path = self.plants[vehicle.name]
         try:
             return linear_model_from_plant(path, start=self._start(vehicle, mass=mass))

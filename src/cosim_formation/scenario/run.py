@@ -28,7 +28,6 @@ import numpy as np
 
 from cosim_formation.errors import SimulationError
 from cosim_formation.master import Block, Master, Recorder, Result
-from cosim_formation.report.figures import write_figures
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import summarize
 from cosim_formation.scenario import schema
@@ -207,6 +206,8 @@ def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[
     try:
         staged = [write_timeseries(record, names, stage / TIMESERIES)]
         if note is not None:
+            from cosim_formation.report.figures import write_figures  # matplotlib: to draw
+
             staged += write_figures(record, stage, note=note)
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

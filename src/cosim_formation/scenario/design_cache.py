@@ -1,0 +1,212 @@
+"""Controller designs cached on disk by everything they are computed from.
+
+A scenario's design (the leader's pole placement and each follower's LQR-PI gains, see
+:func:`cosim_formation.scenario.builder.design`) takes python-control and scipy, about a
+second to import, for a result of a few kilobytes. :func:`cached_design` keeps that result
+in the user's cache folder and gives it back, array for array the same (float64 stored
+exactly), whenever the same design is asked for again.
+
+Key (the SHA-256 of a JSON document of):
+
+- the format version of this module (:data:`FORMAT`);
+- the versions of cosim-formation, numpy, scipy and python-control;
+- the SHA-256 of the source of every module the design runs (``control/*.py`` and
+  ``scenario/design_models.py``), so that a change of the design code is a new key;
+- the whole ``[design]`` table (method, poles, Q, R, g, masses and any key added later);
+- per vehicle, in order: name, role, mass and parameters; with ``method = "from-plant"``
+  also the SHA-256 of its plant FMU file (the linearisation depends on its content).
+
+Invalidation: nothing is ever looked up under a stale key, since any change of the inputs,
+libraries or design code changes the key. Entries are never read with pickle (``np.load``
+with ``allow_pickle=False``); an entry that cannot be read is computed again and replaced.
+Delete the folder to reclaim its space.
+
+Folder: ``$COSIM_FORMATION_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/cosim-formation``,
+else ``~/.cache/cosim-formation``; designs go in its ``designs/`` subfolder.
+``COSIM_FORMATION_CACHE_DIR=off`` turns the cache off (every design is computed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
+import typing
+from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: bump when the stored layout changes
+FORMAT = 1
+#: the environment variable naming the cache folder ("off": no cache)
+ENV = "COSIM_FORMATION_CACHE_DIR"
+_PACKAGE = Path(__file__).resolve().parents[1]
+_SOURCES = ("control/*.py", "scenario/design_models.py")
+_LIBRARIES = ("cosim-formation", "numpy", "scipy", "control")
+
+Designs = tuple[Any, dict[str, Any]]
+
+
+def cache_dir() -> Path | None:
+    """The cache folder (see the module docstring), or None when the cache is off."""
+    chosen = os.environ.get(ENV)
+    if chosen is not None:
+        return None if chosen.strip().lower() in ("off", "0", "") else Path(chosen)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg else Path.home() / ".cache"
+    return base / "cosim-formation"
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for name in _LIBRARIES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "absent"
+    return out
+
+
+def _source_hash() -> str:
+    digest = hashlib.sha256()
+    for pattern in _SOURCES:
+        for path in sorted(_PACKAGE.glob(pattern)):
+            digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+def _file_hash(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def design_key(loaded: Any) -> str:
+    """The cache key of a loaded scenario's design (hex SHA-256; see the module docstring)."""
+    sc = loaded.scenario
+    d = sc.design
+    from_plant = d.method == "from-plant"
+    vehicles = []
+    for v in sc.vehicles:
+        entry = {"name": v.name, "role": v.role, "mass": v.mass,
+                 "parameters": dict(sorted(v.parameters.items()))}
+        if from_plant:
+            entry["plant"] = _file_hash(loaded.plants[v.name])
+        vehicles.append(entry)
+    document = {"format": FORMAT, "versions": _versions(), "code": _source_hash(),
+                "design": d.model_dump(mode="json"), "vehicles": vehicles}
+    text = json.dumps(document, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+# --- plain-array form of the design dataclasses -------------------------------------
+def _flatten(obj: Any, prefix: str, out: dict[str, np.ndarray]) -> None:
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        key = prefix + f.name
+        if dataclasses.is_dataclass(value):
+            _flatten(value, key + ".", out)
+        elif value is None:
+            out[key + "#none"] = np.zeros(0)
+        elif isinstance(value, np.ndarray):
+            out[key] = value
+        elif isinstance(value, tuple) and all(isinstance(x, str) for x in value):
+            out[key + "#str"] = np.array(value, dtype=str)
+        elif isinstance(value, bool | int | float):
+            out[key + "#scalar"] = np.array(value)
+        else:
+            raise TypeError(f"cannot store {key} of type {type(value).__name__}")
+
+
+def _rebuild(cls: type, prefix: str, data: Any) -> Any:
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        key = prefix + f.name
+        hint = hints[f.name]
+        if dataclasses.is_dataclass(hint):
+            kwargs[f.name] = _rebuild(hint, key + ".", data)
+        elif key + "#none" in data:
+            kwargs[f.name] = None
+        elif key + "#str" in data:
+            kwargs[f.name] = tuple(str(x) for x in data[key + "#str"])
+        elif key + "#scalar" in data:
+            kwargs[f.name] = data[key + "#scalar"].item()
+        else:
+            kwargs[f.name] = data[key]
+    return cls(**kwargs)
+
+
+def _store(path: Path, designs: Designs) -> None:
+    leader, followers = designs
+    arrays: dict[str, np.ndarray] = {}
+    _flatten(leader, "L.", arrays)
+    unique: list[Any] = []
+    index = []
+    for design in followers.values():
+        found = next((i for i, u in enumerate(unique) if u is design), None)
+        if found is None:
+            found = len(unique)
+            unique.append(design)
+            _flatten(design, f"F{found}.", arrays)
+        index.append(found)
+    arrays["followers#str"] = np.array(list(followers), dtype=str)
+    arrays["follower_index"] = np.array(index, dtype=np.int64)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".design.", suffix=".npz", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez(handle, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _load(path: Path, leader_cls: type, follower_cls: type) -> Designs:
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    leader = _rebuild(leader_cls, "L.", arrays)
+    names = [str(n) for n in arrays["followers#str"]]
+    index = arrays["follower_index"].tolist()
+    unique = {i: _rebuild(follower_cls, f"F{i}.", arrays) for i in sorted(set(index))}
+    return leader, {name: unique[i] for name, i in zip(names, index, strict=True)}
+
+
+def cached_design(loaded: Any, compute: Callable[[], Designs], *,
+                  leader_cls: type, follower_cls: type) -> Designs:
+    """Return the scenario's designs from the cache, or ``compute()`` them and store them.
+
+    Parameters
+    ----------
+    loaded : LoadedScenario
+        The scenario (its ``[design]``, vehicles and plant files make the key).
+    compute : callable
+        Computes ``(leader design, {follower name: follower design})``; its errors pass.
+    leader_cls, follower_cls : type
+        The design dataclasses, to rebuild a stored entry.
+
+    Returns
+    -------
+    tuple
+        ``(leader design, {follower name: follower design})``.
+
+    """
+    folder = cache_dir()
+    if folder is None:
+        return compute()
+    path = folder / "designs" / f"{design_key(loaded)}.npz"
+    if path.is_file():
+        try:
+            return _load(path, leader_cls, follower_cls)
+        except (OSError, ValueError, KeyError, TypeError):
+            pass  # unreadable or of another layout: compute it again and replace it
+    designs = compute()
+    try:
+        _store(path, designs)
+    except (OSError, TypeError):
+        pass  # a read-only or full cache folder only costs the time of the design
+    return designs
