@@ -29,17 +29,16 @@ from __future__ import annotations
 
 import ctypes
 import os
-import shutil
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import fmpy
 import numpy as np
 from fmpy.model_description import ModelVariable
 
 from cosim_formation.errors import FMUError
+from cosim_formation.fmu import extracted
 from cosim_formation.fmu.description import (
     REAL_TYPES,
     load_description,
@@ -107,8 +106,10 @@ class FMUBlock(Block):
         self._out_vars = [v for _, vs, _ in out_groups for v in vs]
         self._start = self._start_values(start or {})
         self.tolerance = tolerance
-        self._unzip = fmpy.extract(str(self.path))
-        self._cleanup = weakref.finalize(self, shutil.rmtree, self._unzip, True)
+        # extracted once per process and FMU file (see cosim_formation.fmu.extracted)
+        once = getattr(md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", False)
+        self._unzip, release = extracted.acquire(self.path, shareable=not once)
+        self._cleanup = weakref.finalize(self, release)
         self._slave: Slave | None = None
 
     # --- construction helpers ---------------------------------------------------------

@@ -13,8 +13,10 @@ Key (the SHA-256 of a JSON document of):
 - the SHA-256 of the source of every module the design runs (``control/*.py`` and
   ``scenario/design_models.py``), so that a change of the design code is a new key;
 - the whole ``[design]`` table (method, poles, Q, R, g, masses and any key added later);
-- per vehicle, in order: name, role, mass and parameters; with ``method = "from-plant"``
-  also the SHA-256 of its plant FMU file (the linearisation depends on its content).
+- per vehicle, in order: name, role, design mass (``[design] leader_mass`` /
+  ``follower_mass`` when set, else the vehicle's mass) and parameters; with
+  ``method = "from-plant"`` also the SHA-256 of its plant FMU file (the linearisation
+  depends on its content).
 
 Invalidation: nothing is ever looked up under a stale key, since any change of the inputs,
 libraries or design code changes the key. Entries are never read with pickle (``np.load``
@@ -28,7 +30,9 @@ else ``~/.cache/cosim-formation``; designs go in its ``designs/`` subfolder.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -62,6 +66,7 @@ def cache_dir() -> Path | None:
     return base / "cosim-formation"
 
 
+@functools.cache
 def _versions() -> dict[str, str]:
     out = {}
     for name in _LIBRARIES:
@@ -72,6 +77,7 @@ def _versions() -> dict[str, str]:
     return out
 
 
+@functools.cache
 def _source_hash() -> str:
     digest = hashlib.sha256()
     for pattern in _SOURCES:
@@ -91,7 +97,8 @@ def design_key(loaded: Any) -> str:
     from_plant = d.method == "from-plant"
     vehicles = []
     for v in sc.vehicles:
-        entry = {"name": v.name, "role": v.role, "mass": v.mass,
+        chosen = d.leader_mass if v.role == "leader" else d.follower_mass
+        entry = {"name": v.name, "role": v.role, "mass": chosen or v.mass,
                  "parameters": dict(sorted(v.parameters.items()))}
         if from_plant:
             entry["plant"] = _file_hash(loaded.plants[v.name])
@@ -205,8 +212,7 @@ def cached_design(loaded: Any, compute: Callable[[], Designs], *,
         except (OSError, ValueError, KeyError, TypeError):
             pass  # unreadable or of another layout: compute it again and replace it
     designs = compute()
-    try:
+    # a read-only or full cache folder only costs the time of the design
+    with contextlib.suppress(OSError, TypeError):
         _store(path, designs)
-    except (OSError, TypeError):
-        pass  # a read-only or full cache folder only costs the time of the design
     return designs
