@@ -16,7 +16,7 @@ def own_cache_dir(tmp_path_factory: pytest.TempPathFactory):
 
     Set in the environment, so the command-line tests' subprocesses use it too.
     """
-    from cosim_formation.scenario.design_cache import ENV
+    from cosim_formation.cachedir import ENV
 
     with pytest.MonkeyPatch.context() as patch:
         path = tmp_path_factory.mktemp("cache")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from scenario_files import base_scenario
 
+from cosim_formation import cachedir
 from cosim_formation.scenario import design_cache
 from cosim_formation.scenario.builder import _compute_design, design
 from cosim_formation.scenario.loader import load_scenario
@@ -33,12 +34,12 @@ def _assert_same(a, b, where="") -> None:
 @pytest.fixture()
 def cache(tmp_path, monkeypatch) -> Path:
     folder = tmp_path / "cache"
-    monkeypatch.setenv(design_cache.ENV, str(folder))
+    monkeypatch.setenv(cachedir.ENV, str(folder))
     return folder
 
 
 def test_tests_do_not_use_the_users_cache() -> None:
-    chosen = design_cache.cache_dir()
+    chosen = cachedir.cache_dir()
     user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     assert chosen is not None and user not in chosen.parents and chosen != user
 
@@ -98,8 +99,8 @@ def test_an_unreadable_entry_is_computed_again(write, linear_fmu, cache) -> None
 
 
 def test_off_computes_every_time(write, linear_fmu, monkeypatch, tmp_path) -> None:
-    monkeypatch.setenv(design_cache.ENV, "off")
-    assert design_cache.cache_dir() is None
+    monkeypatch.setenv(cachedir.ENV, "off")
+    assert cachedir.cache_dir() is None
     loaded = load_scenario(write(base_scenario(linear_fmu)))
     first, second = design(loaded), design(loaded)
     assert first[0] is not second[0]

@@ -111,6 +111,7 @@ class FMUBlock(Block):
         self._unzip, release = extracted.acquire(self.path, shareable=not once)
         self._cleanup = weakref.finalize(self, release)
         self._slave: Slave | None = None
+        self.stepper_spec: dict[str, Any] | None = None
 
     # --- construction helpers ---------------------------------------------------------
     def _groups(self, block: str, spec: PortSpec, causalities: tuple[str, ...],
@@ -190,6 +191,7 @@ class FMUBlock(Block):
         slave, self._slave = self._slave, None
         self.__dict__.pop("output", None)
         self.__dict__.pop("update", None)
+        self.stepper_spec = None
         if slave is None:
             return
         try:
@@ -336,6 +338,12 @@ class FMUBlock(Block):
 
         self.output = output
         self.update = update
+        # --- hook of cosim_formation.fmu.stepper (one C call per phase for all FMUs) ---
+        # what a C loop needs to do output() and update() as above; None: not drivable
+        self.stepper_spec = None if feed else {
+            "version": slave.version, "instance": comp,
+            "functions": (set_fn, get_fn, step_fn), "names": (set_name, get_name, step_name),
+            "inputs": [a[1:4] for a in ins], "outputs": [a[1:4] for a in outs]}
 
     def _fail(self, function: str, status: int, t: float) -> None:
         slave = self._slave

@@ -130,6 +130,10 @@ class Master:
             upds.append([(b.update, b.period * self.step) for b in due_upd])
             out_owner.append(due_out)
             upd_owner.append(due_upd)
+        if any(getattr(b, "stepper_spec", None) is not None for b in self.blocks):
+            from cosim_formation.fmu.stepper import fuse  # FMUs: one C call per phase
+
+            return fuse(outs, upds, out_owner, upd_owner)
         return outs, upds, out_owner, upd_owner
 
     def _steps_to(self, start_time: float, stop_time: float) -> int:

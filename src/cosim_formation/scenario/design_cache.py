@@ -45,25 +45,15 @@ from typing import Any
 
 import numpy as np
 
+from cosim_formation.cachedir import cache_dir
+
 #: bump when the stored layout changes
 FORMAT = 1
-#: the environment variable naming the cache folder ("off": no cache)
-ENV = "COSIM_FORMATION_CACHE_DIR"
 _PACKAGE = Path(__file__).resolve().parents[1]
 _SOURCES = ("control/*.py", "scenario/design_models.py")
 _LIBRARIES = ("cosim-formation", "numpy", "scipy", "control")
 
 Designs = tuple[Any, dict[str, Any]]
-
-
-def cache_dir() -> Path | None:
-    """The cache folder (see the module docstring), or None when the cache is off."""
-    chosen = os.environ.get(ENV)
-    if chosen is not None:
-        return None if chosen.strip().lower() in ("off", "0", "") else Path(chosen)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    base = Path(xdg) if xdg else Path.home() / ".cache"
-    return base / "cosim-formation"
 
 
 @functools.cache

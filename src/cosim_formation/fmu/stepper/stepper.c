@@ -1,0 +1,75 @@
+/* One C call per phase for a group of FMU instances (cosim_formation.fmu.stepper).
+ *
+ * cf_get:  for every unit, every output run: GetReal / GetFloat64 into the master's buffer.
+ * cf_step: for every unit, every input run:  SetReal / SetFloat64 from the buffer, then
+ *          DoStep(t, h).
+ * A run is (instance, value references, count, address of adjacent doubles). On the first
+ * status worse than warning (or an FMI 3.0 terminateSimulation) the call stops and
+ * reports which unit and which function failed; the caller raises the error.
+ */
+#include <stdbool.h>
+#include <stddef.h>
+
+typedef int (*get2_t)(void *, const unsigned *, size_t, double *);
+typedef int (*set2_t)(void *, const unsigned *, size_t, const double *);
+typedef int (*get3_t)(void *, const unsigned *, size_t, double *, size_t);
+typedef int (*set3_t)(void *, const unsigned *, size_t, const double *, size_t);
+typedef int (*step2_t)(void *, double, double, int);
+typedef int (*step3_t)(void *, double, double, bool, bool *, bool *, bool *, double *);
+
+typedef struct {
+    const unsigned *vr;
+    size_t n;
+    double *values;
+} cf_run;
+
+typedef struct {
+    int version;            /* 2 or 3 */
+    void *instance;
+    void *set, *get, *step; /* the FMU's functions */
+    const cf_run *inputs;
+    size_t n_inputs;
+    const cf_run *outputs;
+    size_t n_outputs;
+    double last_successful; /* FMI 3.0 doStep's lastSuccessfulTime */
+} cf_unit;
+
+enum { CF_SET = 1, CF_GET = 2, CF_STEP = 3, CF_TERMINATE = 4 };
+
+int cf_get(cf_unit *units, size_t n, size_t *failed, int *function) {
+    for (size_t i = 0; i < n; i++) {
+        cf_unit *u = &units[i];
+        for (size_t r = 0; r < u->n_outputs; r++) {
+            const cf_run *run = &u->outputs[r];
+            int s = u->version == 3
+                ? ((get3_t)u->get)(u->instance, run->vr, run->n, run->values, run->n)
+                : ((get2_t)u->get)(u->instance, run->vr, run->n, run->values);
+            if (s > 1) { *failed = i; *function = CF_GET; return s; }
+        }
+    }
+    return 0;
+}
+
+int cf_step(cf_unit *units, size_t n, double t, double h, size_t *failed, int *function) {
+    for (size_t i = 0; i < n; i++) {
+        cf_unit *u = &units[i];
+        for (size_t r = 0; r < u->n_inputs; r++) {
+            const cf_run *run = &u->inputs[r];
+            int s = u->version == 3
+                ? ((set3_t)u->set)(u->instance, run->vr, run->n, run->values, run->n)
+                : ((set2_t)u->set)(u->instance, run->vr, run->n, run->values);
+            if (s > 1) { *failed = i; *function = CF_SET; return s; }
+        }
+        int s;
+        if (u->version == 3) {
+            bool event = false, terminate = false, early = false;
+            s = ((step3_t)u->step)(u->instance, t, h, true, &event, &terminate, &early,
+                                   &u->last_successful);
+            if (s <= 1 && terminate) { *failed = i; *function = CF_TERMINATE; return s; }
+        } else {
+            s = ((step2_t)u->step)(u->instance, t, h, 1);
+        }
+        if (s > 1) { *failed = i; *function = CF_STEP; return s; }
+    }
+    return 0;
+}
