@@ -1,0 +1,288 @@
+"""The performance targets, measured in one run, against a reference commit run by this run.
+
+Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference 9f9e473]
+       [--followers 1000] [--runs 8] [--json bench/targets.json]
+
+Prints (medians over --repeat, with min-max as the noise, and absolute times):
+
+1. Table 1 stepping (master.run of scenarios/paper-table1.toml, in process) / the raw
+   fmi2DoStep time of its three FMUs for the same 10,000 steps (C loop, no Python);
+2. ``cosim-formation run scenarios/paper-table1.toml --no-figures`` end to end (a fresh
+   process, warm caches, and once cold) / ``python -c "import numpy, fmpy"``;
+3. campaign throughput in process (runs/min) on the delay-loss campaign's base, this tree
+   / the reference commit (``git archive`` into a temporary folder, run with the same
+   interpreter on ``PYTHONPATH``);
+4. a V of --followers followers for 100 s recording every 100th step: build (imports
+   included) and stepping time, this tree / the reference commit (one run each, fresh
+   processes), peak memory;
+5. memory against N (V of 10, 100 and --followers followers: peak RSS (VmHWM), MB per
+   follower);
+6. memory of a 1,000 s and a 10,000 s Table 1 flight recording nothing (peak RSS).
+
+The machine may be shared: every ratio is of figures taken in this one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+TABLE1 = REPO / "scenarios" / "paper-table1.toml"
+CAMPAIGN = REPO / "scenarios" / "campaigns" / "delay-loss-limit.toml"
+H = 0.01
+
+
+def stats(values: list[float]) -> dict:
+    return {"median": statistics.median(values), "min": min(values), "max": max(values),
+            "n": len(values)}
+
+
+def noise(s: dict) -> str:
+    m = s["median"]
+    spread = (s["max"] - s["min"]) / m * 100 if m else 0.0
+    return f"median {m:.4g} (min {s['min']:.4g}, max {s['max']:.4g}, spread {spread:.0f} %)"
+
+
+# --- children: one measurement in a fresh process, printed as JSON -------------------------
+def peak_mb() -> float:
+    """This process's peak resident memory, MB (VmHWM: unlike ru_maxrss, reset by exec)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def child_formation(args: argparse.Namespace) -> None:
+    start = time.perf_counter()  # the build's time includes the imports it needs
+    from cosim_formation.master import Master, Recorder
+    from cosim_formation.scenario.builder import build
+    from cosim_formation.scenario.formations import formation_scenario, write_scenario
+    from cosim_formation.scenario.loader import load_scenario
+
+    with tempfile.TemporaryDirectory() as tmp:
+        data = formation_scenario(shape="v", followers=args.followers, topology="star",
+                                  stop_time=args.stop_time, plant="LinearHover.fmu")
+        path = write_scenario(data, Path(tmp) / "v.toml")
+        loaded = load_scenario(path, fmu_dirs=[args.fmu_dir])
+        flight = build(loaded)
+        built = time.perf_counter() - start
+        recorder = Recorder(flight.recorded_ports, every=args.every)
+        master = Master(flight.diagram, step=H, recorder=recorder, check_finite=True)
+        start = time.perf_counter()
+        master.run(args.stop_time)
+        wall = time.perf_counter() - start
+    peak = peak_mb()
+    print(json.dumps({"build_s": built, "step_s": wall, "maxrss_mb": peak}))
+
+
+def child_long(args: argparse.Namespace) -> None:
+    import tomllib
+
+    from cosim_formation.master import Master, Recorder
+    from cosim_formation.scenario.builder import build
+    from cosim_formation.scenario.loader import scenario_from_data
+
+    data = tomllib.loads(TABLE1.read_text(encoding="utf-8"))
+    data["simulation"]["stop_time"] = args.stop_time
+    loaded = scenario_from_data(data, path=TABLE1, source="long", fmu_dirs=[args.fmu_dir])
+    flight = build(loaded)
+    master = Master(flight.diagram, step=H, recorder=Recorder([]), check_finite=True)
+    start = time.perf_counter()
+    master.run(args.stop_time)
+    wall = time.perf_counter() - start
+    peak = peak_mb()
+    print(json.dumps({"step_s": wall, "maxrss_mb": peak}))
+
+
+def campaign_text(runs: int) -> str:
+    text = CAMPAIGN.read_text(encoding="utf-8")
+    text = text.replace('base = "../paper-table1.toml"', f'base = "{TABLE1.as_posix()}"')
+    text = text.replace("runs = 3", f"runs = {runs}")
+    text = text.replace("values = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0]", "values = [1.0, 3.0]")
+    return text.replace("values = [0.0, 0.5, 0.8, 0.9, 0.95, 0.98]", "values = [0.0, 0.8]")
+
+
+def child_campaign(args: argparse.Namespace) -> None:
+    from cosim_formation.sweep import load_campaign, run_campaign
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "c.toml"
+        path.write_text(campaign_text(args.runs), encoding="utf-8")
+        loaded = load_campaign(path)
+        start = time.perf_counter()
+        result = run_campaign(loaded, out_dir=Path(tmp) / "out", workers=0, report=False)
+        wall = time.perf_counter() - start
+    print(json.dumps({"runs": result.executed, "failed": result.failed, "wall_s": wall,
+                      "runs_per_min": result.executed / wall * 60}))
+
+
+# --- parent ---------------------------------------------------------------------------------
+def run_child(kind: str, src: Path, env: dict, **kw: object) -> dict:
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", kind]
+    for key, value in kw.items():
+        cmd += [f"--{key.replace('_', '-')}", str(value)]
+    child_env = {**env, "PYTHONPATH": str(src)}
+    out = subprocess.run(cmd, capture_output=True, text=True, env=child_env, check=False)
+    if out.returncode:
+        raise RuntimeError(f"{kind} child failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def reference_tree(commit: str, into: Path) -> Path:
+    archive = into / "ref.tar"
+    with archive.open("wb") as handle:
+        subprocess.run(["git", "-C", str(REPO), "archive", commit], stdout=handle, check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(into / "ref", filter="data")
+    return into / "ref" / "src"
+
+
+def table1_stepping(repeat: int, fmu_dir: Path) -> list[float]:
+    from cosim_formation.master import Master, Recorder
+    from cosim_formation.scenario.builder import build
+    from cosim_formation.scenario.loader import load_scenario
+
+    loaded = load_scenario(TABLE1, fmu_dirs=[fmu_dir])
+    walls = []
+    for _ in range(repeat):
+        flight = build(loaded)
+        master = Master(flight.diagram, step=H, recorder=Recorder(flight.recorded_ports),
+                        check_finite=True)
+        start = time.perf_counter()
+        master.run(loaded.scenario.simulation.stop_time)
+        walls.append(time.perf_counter() - start)
+    return walls
+
+
+def raw_dostep(repeat: int, fmu_dir: Path, tmp: Path) -> list[float]:
+    """Seconds of 3 x 10,000 fmi2DoStep of LinearHover from C (Table 1's three FMUs)."""
+    sys.path.insert(0, str(REPO / "bench"))
+    from bench_fmus import c_timer, dostep_c
+
+    exe = c_timer(tmp)
+    fmu = fmu_dir / "LinearHover.fmu"
+    return [3 * 10_000 * dostep_c(exe, fmu, tmp, 10_000) for _ in range(repeat)]
+
+
+def timed(cmd: list[str], env: dict) -> float:
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, env=env)
+    return time.perf_counter() - start
+
+
+def end_to_end(repeat: int, env: dict, tmp: Path) -> dict:
+    exe = str(Path(sys.executable).with_name("cosim-formation"))
+    run = [exe, "run", str(TABLE1), "--out", str(tmp / "e2e"), "--no-figures"]
+    imports = [sys.executable, "-c", "import numpy, fmpy"]
+    cold_env = {**env, "COSIM_FORMATION_CACHE_DIR": str(tmp / "cold-cache")}
+    cold = timed(run, cold_env)
+    timed(run, env)  # warm the caches
+    runs, base = [], []
+    for _ in range(repeat):
+        runs.append(timed(run, env))
+        base.append(timed(imports, env))
+    return {"run": stats(runs), "imports": stats(base), "cold_run_s": cold}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--child", choices=["formation", "long", "campaign"])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--reference", default="9f9e473")
+    parser.add_argument("--followers", type=int, default=1000)
+    parser.add_argument("--runs", type=int, default=2, help="repeats per campaign grid point")
+    parser.add_argument("--stop-time", type=float, default=100.0)
+    parser.add_argument("--every", type=int, default=100)
+    parser.add_argument("--fmu-dir", type=Path, default=REPO / "fmus")
+    parser.add_argument("--long-stop", type=float, default=10000.0,
+                        help="the long flight's stop time, s (and a tenth of it)")
+    parser.add_argument("--json", type=Path, default=REPO / "bench" / "targets.json")
+    args = parser.parse_args()
+    if args.child:
+        {"formation": child_formation, "long": child_long,
+         "campaign": child_campaign}[args.child](args)
+        return
+    out: dict = {"when": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+                 "cpus": os.cpu_count(), "load_1min": os.getloadavg()[0],
+                 "reference": args.reference}
+    with tempfile.TemporaryDirectory() as tmpname:
+        tmp = Path(tmpname)
+        env = {**os.environ, "COSIM_FORMATION_CACHE_DIR": str(tmp / "cache")}
+        os.environ["COSIM_FORMATION_CACHE_DIR"] = env["COSIM_FORMATION_CACHE_DIR"]
+        new_src, ref_src = REPO / "src", reference_tree(args.reference, tmp)
+        fmu = args.fmu_dir
+
+        steps = stats(table1_stepping(args.repeat, fmu))
+        raw = stats(raw_dostep(args.repeat, fmu, tmp))
+        out["table1"] = {"stepping_s": steps, "raw_dostep_s": raw,
+                         "ratio": steps["median"] / raw["median"]}
+        print(f"1. Table 1 stepping {noise(steps)} s; raw doStep of its 3 FMUs {noise(raw)} s")
+        print(f"   ratio {out['table1']['ratio']:.1f} (target <= 5)", flush=True)
+
+        e2e = end_to_end(args.repeat, env, tmp)
+        e2e["ratio"] = e2e["run"]["median"] / e2e["imports"]["median"]
+        out["end_to_end"] = e2e
+        print(f"2. run --no-figures {noise(e2e['run'])} s (cold caches {e2e['cold_run_s']:.2f} s)"
+              f"; import numpy, fmpy {noise(e2e['imports'])} s")
+        print(f"   ratio {e2e['ratio']:.1f} (target <= 4)", flush=True)
+
+        camp = {label: run_child("campaign", src, env, runs=args.runs, fmu_dir=fmu)
+                for label, src in (("reference", ref_src), ("this", new_src))}
+        camp["ratio"] = camp["this"]["runs_per_min"] / camp["reference"]["runs_per_min"]
+        out["campaign"] = camp
+        for label in ("reference", "this"):
+            c = camp[label]
+            print(f"3. campaign ({label}): {c['runs']} runs in {c['wall_s']:.1f} s = "
+                  f"{c['runs_per_min']:.1f} runs/min ({c['failed']} failed)")
+        print(f"   throughput ratio {camp['ratio']:.2f}x (target >= 4)", flush=True)
+
+        v = {label: run_child("formation", src, env, followers=args.followers,
+                              stop_time=100.0, every=args.every, fmu_dir=fmu)
+             for label, src in (("reference", ref_src), ("this", new_src))}
+        for key in ("step_s", "build_s"):
+            v[f"ratio_{key}"] = v["this"][key] / v["reference"][key]
+        total = {k: v[k]["step_s"] + v[k]["build_s"] for k in ("reference", "this")}
+        v["ratio_total"] = total["this"] / total["reference"]
+        out["formation"] = v
+        for label in ("reference", "this"):
+            r = v[label]
+            print(f"4. V of {args.followers} ({label}): build {r['build_s']:.1f} s, stepping "
+                  f"{r['step_s']:.1f} s, peak {r['maxrss_mb']:.0f} MB")
+        print(f"   ratio stepping {v['ratio_step_s']:.2f}, build {v['ratio_build_s']:.2f}, "
+              f"build+stepping {v['ratio_total']:.2f} (target <= 0.6)", flush=True)
+
+        sizes = {n: run_child("formation", new_src, env, followers=n, stop_time=100.0,
+                              every=args.every, fmu_dir=fmu)["maxrss_mb"]
+                 for n in (10, 100)}
+        sizes[args.followers] = v["this"]["maxrss_mb"]
+        ns = sorted(sizes)
+        slope = (sizes[ns[-1]] - sizes[ns[0]]) / (ns[-1] - ns[0])
+        mid = sizes[ns[0]] + slope * (ns[1] - ns[0])
+        out["memory_vs_n"] = {"peak_mb": sizes, "mb_per_follower": slope,
+                              "middle_off_line_mb": sizes[ns[1]] - mid}
+        print("5. peak memory: " + ", ".join(f"N={n}: {sizes[n]:.0f} MB" for n in ns)
+              + f"; {slope:.3f} MB per follower; N={ns[1]} is {sizes[ns[1]] - mid:+.0f} MB "
+              "off the line through the ends", flush=True)
+
+        longs = {t: run_child("long", new_src, env, stop_time=t, fmu_dir=fmu)
+                 for t in (args.long_stop / 10, args.long_stop)}
+        out["long_flight"] = longs
+        print("6. Table 1 recording nothing: " + ", ".join(
+            f"{t:g} s peak {r['maxrss_mb']:.0f} MB ({r['step_s']:.1f} s)"
+            for t, r in longs.items()))
+    args.json.write_text(json.dumps(out, indent=2, default=str) + "\n", encoding="utf-8")
+    print(f"written {args.json}")
+
+
+if __name__ == "__main__":
+    main()
