@@ -35,6 +35,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "scenario's [design] method")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
+    parser.add_argument("--results", choices=["csv", "npz"], default="csv",
+                        help="time series as timeseries.csv (default) or as an exact, "
+                             "smaller and faster binary timeseries.npz (numpy.load)")
+    parser.add_argument("--digits", type=int, default=17, metavar="N",
+                        help="significant digits of timeseries.csv, 1-17 (default 17: "
+                             "float64 read back exactly)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,9 +50,15 @@ def run(args: argparse.Namespace) -> int:
     if args.design is not None:
         loaded = with_design(loaded, args.design)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
+    if args.digits != 17:
+        from cosim_formation.results import check_digits
+
+        # a bad value: exit 2, nothing flown or written
+        check_digits(args.digits, what=f"{args.scenario}: --digits")
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
     outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
-                           figures=not args.no_figures)
+                           figures=not args.no_figures, results=args.results,
+                           digits=args.digits)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(

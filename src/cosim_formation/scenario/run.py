@@ -4,7 +4,8 @@
 returns the record; a run that fails part way returns what was recorded up to the
 failure, marked incomplete. :func:`run_scenario` also writes, into the output folder,
 
-- ``timeseries.csv``: ``time`` then ``vehicle.signal`` columns (17 significant digits);
+- ``timeseries.csv``: ``time`` then ``vehicle.signal`` columns (17 significant digits;
+  other precisions, or ``timeseries.npz``, by option: :mod:`cosim_formation.results`);
 - ``summary.json``: see :mod:`cosim_formation.report.summary`;
 - the figures of :mod:`cosim_formation.report.figures`.
 
@@ -153,16 +154,27 @@ def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord
     return _record(result, flight, roles), flight, wall, error
 
 
-def write_timeseries(record: FlightRecord, names: list[str], path: Path) -> Path:
-    """Write ``time`` and the named signals as CSV (whole or not at all)."""
+def write_timeseries(record: FlightRecord, names: list[str], path: Path, *,
+                     format: str = "csv", digits: int = 17) -> Path:
+    """Write ``time`` and the named signals (whole or not at all).
+
+    ``format`` and ``digits``: see :mod:`cosim_formation.results` (the default, a CSV at 17
+    significant digits, round-trips float64).
+    """
     values = np.column_stack([record.signals[n] for n in names]) if len(record) else \
         np.empty((0, len(names)))
-    table = Result(time=record.time, columns=tuple(names), values=values, ports={})
-    return table.write_csv(path)
+    if format == "csv" and digits == 17:
+        table = Result(time=record.time, columns=tuple(names), values=values, ports={})
+        return table.write_csv(path)
+    from cosim_formation.results import write_table
+
+    return write_table(path, time=record.time, columns=names, values=values, format=format,
+                       digits=digits)
 
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
-                 progress: bool = False, figures: bool = True) -> Outcome:
+                 progress: bool = False, figures: bool = True, results: str = "csv",
+                 digits: int = 17) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -175,6 +187,11 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         Show a progress bar.
     figures : bool
         Also draw the figures.
+    results : {"csv", "npz"}
+        Format of the time series: ``timeseries.csv`` or ``timeseries.npz``
+        (:mod:`cosim_formation.results`).
+    digits : int
+        Significant digits of the CSV (17, the default, round-trips float64).
 
     Returns
     -------
@@ -192,19 +209,21 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         stop_time=sc.simulation.stop_time)
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
-                       note if figures else None)
+                       note if figures else None, results=results, digits=digits)
     return Outcome(record=record, summary=summary, complete=error is None, error=error,
                    files=files)
 
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
-               note: str | None) -> list[Path]:
+               note: str | None, *, results: str = "csv", digits: int = 17) -> list[Path]:
     """Stage every file, then move them into ``out``; no figures when ``note`` is None."""
+    series = TIMESERIES if results == "csv" else f"timeseries.{results}"
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
-        staged = [write_timeseries(record, names, stage / TIMESERIES)]
+        staged = [write_timeseries(record, names, stage / series, format=results,
+                                   digits=digits)]
         if note is not None:
             from cosim_formation.report.figures import write_figures  # matplotlib: to draw
 

@@ -18,30 +18,21 @@ Errors are those of the plain path: the failing block's own ``_fail`` builds the
 (block, function, status, time, last successful time), and the group reports that block's
 name to the master.
 
-The C source is compiled with the C compiler (``$CC``, else ``gcc``, else ``cc``) at first
-use into ``<cache folder>/stepper/`` (see :mod:`cosim_formation.cachedir`; a temporary
-folder when the cache is off), named by the hash of the source and the platform, so a
-changed source is compiled again. Without a compiler (or on Windows) the plain path is
-used. ``COSIM_FORMATION_STEPPER=off`` turns the helper off (the plain path is the tested
-reference of this one).
+The C source is compiled at first use into the cache folder (:mod:`cosim_formation.native`:
+named by the hash of the source and the platform, so a changed source is compiled again).
+Without a compiler (or on Windows) the plain path is used. ``COSIM_FORMATION_STEPPER=off``
+turns the helper off (the plain path is the tested reference of this one).
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
-import platform
-import shutil
-import subprocess
-import sys
-import tempfile
-import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from cosim_formation.cachedir import cache_dir
+from cosim_formation import native
 
 #: environment variable: "off" turns the helper off
 ENV = "COSIM_FORMATION_STEPPER"
@@ -49,9 +40,6 @@ SOURCE = Path(__file__).with_name("stepper.c")
 #: fewest drivable FMU blocks due at one residue for a group to replace their calls
 MIN_GROUP = 2
 _CF_SET, _CF_GET, _CF_STEP, _CF_TERMINATE = 1, 2, 3, 4
-
-_lock = threading.Lock()
-_library: list[ctypes.CDLL | None] = []  # [] until the first attempt
 
 
 class _Run(ctypes.Structure):
@@ -71,52 +59,15 @@ def enabled() -> bool:
     return os.environ.get(ENV, "").strip().lower() not in ("off", "0")
 
 
-def _compile(target: Path) -> bool:
-    compiler = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        return False
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".stepper.", suffix=".so", dir=target.parent)
-    os.close(fd)
-    try:
-        done = subprocess.run([compiler, "-O2", "-shared", "-fPIC", "-o", tmp, str(SOURCE)],
-                              capture_output=True, timeout=120, check=False)
-        if done.returncode != 0:
-            return False
-        os.replace(tmp, target)
-        return True
-    except (OSError, subprocess.SubprocessError):
-        return False
-    finally:
-        Path(tmp).unlink(missing_ok=True)
-
-
 def library() -> ctypes.CDLL | None:
     """The compiled helper (compiled at first use), or None when it cannot be had."""
-    with _lock:
-        if _library:
-            return _library[0]
-        lib = None
-        if sys.platform != "win32":
-            tag = hashlib.sha256(SOURCE.read_bytes() + platform.machine().encode()
-                                 + sys.platform.encode()).hexdigest()[:16]
-            folder = cache_dir()
-            base = Path(tempfile.mkdtemp(prefix="cosim-stepper-")) if folder is None \
-                else folder / "stepper"
-            target = base / f"stepper-{tag}.so"
-            if target.is_file() or _compile(target):
-                try:
-                    lib = ctypes.CDLL(str(target))
-                except OSError:
-                    lib = None
-        if lib is not None:
-            lib.cf_get.restype = ctypes.c_int
-            lib.cf_get.argtypes = None
-            lib.cf_step.restype = ctypes.c_int
-            lib.cf_step.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_double,
-                                    ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
-        _library.append(lib)
-        return lib
+    lib = native.load(SOURCE)
+    if lib is not None and lib.cf_step.argtypes is None:
+        lib.cf_get.restype = ctypes.c_int
+        lib.cf_step.restype = ctypes.c_int
+        lib.cf_step.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_double,
+                                ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
+    return lib
 
 
 def _address(fn: Any) -> int:
