@@ -11,13 +11,13 @@ are sums of steps are evaluated only when the time crosses one of their switch t
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from cosim_formation.blocks.timefunctions import HeldVector, TimeFunction
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
-from cosim_formation.master.block import Block, Port
+from cosim_formation.master.block import Block, Gather, Port, stack_views
 
 #: x, y, z in the state vector as a slice (a strided view, no copy)
 _POSITIONS = slice(POSITION_INDEX[0], POSITION_INDEX[-1] + 1, POSITION_INDEX[1] - POSITION_INDEX[0])
@@ -53,6 +53,7 @@ class InputDisturbance(Block):
         self.channels = _functions(name, channels, 4)
         self._active = [i for i, f in enumerate(self.channels) if f.terms]
         self._held = HeldVector(self.channels)
+        self.bank_key = "InputDisturbance"  # (cosim_formation.master.banks)
 
     def on_bind(self) -> None:
         """Cache the views."""
@@ -69,6 +70,27 @@ class InputDisturbance(Block):
             d = self._held(t)
             for i in self._active:
                 out[i] += d[i]
+
+    @classmethod
+    def make_bank(cls, members: list[InputDisturbance]) -> Callable[[float], None] | None:
+        """All members' :meth:`output` at once: one copy, then the active channels."""
+        out = stack_views([m._out for m in members])
+        if out is None:
+            return None
+        gather = Gather([m._in for m in members])
+        active = [(out[j], m._held, m._active) for j, m in enumerate(members) if m._active]
+
+        def output(t: float) -> None:
+            out[...] = gather()
+            for row, held, channels in active:
+                d = held(t)
+                if len(channels) == 4:
+                    np.add(row, d, out=row)
+                else:
+                    for i in channels:
+                        row[i] += d[i]
+
+        return output
 
     def values(self, t: np.ndarray) -> np.ndarray:
         """The disturbance d at the times ``t`` (s), shape ``t.shape + (4,)``."""
@@ -98,6 +120,7 @@ class OutputDisturbance(Block):
         self.axes = _functions(name, axes, 3)
         self._active = [i for i, f in enumerate(self.axes) if f.terms]
         self._held = HeldVector(self.axes)
+        self.bank_key = "OutputDisturbance"  # (cosim_formation.master.banks)
 
     def on_bind(self) -> None:
         """Cache the views."""
@@ -115,6 +138,31 @@ class OutputDisturbance(Block):
             for i in self._active:
                 x[POSITION_INDEX[i]] += d[i]
         self._y[...] = self._positions
+
+    @classmethod
+    def make_bank(cls, members: list[OutputDisturbance]) -> Callable[[float], None] | None:
+        """All members' :meth:`output` at once: one copy, the active axes, the positions."""
+        x = stack_views([m._x for m in members])
+        y = stack_views([m._y for m in members])
+        if x is None or y is None:
+            return None
+        gather = Gather([m._in for m in members])
+        positions = x[:, _POSITIONS]
+        active = [(x[j], positions[j], m._held, m._active)
+                  for j, m in enumerate(members) if m._active]
+
+        def output(t: float) -> None:
+            x[...] = gather()
+            for row, pos, held, axes in active:
+                d = held(t)
+                if len(axes) == 3:
+                    np.add(pos, d, out=pos)
+                else:
+                    for i in axes:
+                        row[POSITION_INDEX[i]] += d[i]
+            y[...] = positions
+
+        return output
 
     def values(self, t: np.ndarray) -> np.ndarray:
         """The disturbance d at the times ``t`` (s), shape ``t.shape + (3,)``, m."""

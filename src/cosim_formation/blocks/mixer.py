@@ -14,10 +14,12 @@ PWM range); here they are the sums of the SI values, dimensionless.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from cosim_formation.blocks.units import INPUT_UNITS
-from cosim_formation.master.block import DIMENSIONLESS, Block, Port
+from cosim_formation.master.block import DIMENSIONLESS, Block, Gather, Port, stack_views
 
 #: PWM = MIX @ [u, tau_psi, tau_theta, tau_phi]
 MIX = np.array([
@@ -67,11 +69,50 @@ class MotorMixer(Block):
         self.hover = float(mass) * float(g)
         self._offset = MIX[:, 0] * self.hover
 
+    #: mixers share a bank (:mod:`cosim_formation.master.banks`)
+    bank_key = "MotorMixer"
+
     def on_bind(self) -> None:
         """Cache the views."""
         self._U, self._pwm = self.u["U"], self.y["pwm"]
 
     def output(self, t: float) -> None:
-        """Write the PWM values."""
-        np.dot(MIX, self._U, out=self._pwm)
-        self._pwm += self._offset
+        """Write the PWM values (sums in the order of :func:`_mix_rows`)."""
+        u0, u1, u2, u3 = self._U.tolist()
+        self._pwm[:] = [(a * u0 + c * u2) + (b * u1 + d * u3) + o
+                        for (a, b, c, d), o in zip(_ROWS, self._offset.tolist(), strict=True)]
+
+    @classmethod
+    def make_bank(cls, members: list[MotorMixer]) -> Callable[[float], None] | None:
+        """All members' :meth:`output` as array operations (None: ports not laid out)."""
+        pwm = stack_views([m._pwm for m in members])
+        if pwm is None:
+            return None
+        gather = Gather([m._U for m in members])
+        offset = np.array([m._offset for m in members])
+        first, second = np.empty(pwm.shape), np.empty(pwm.shape)
+
+        def output(t: float) -> None:
+            _mix_rows(gather(), offset, pwm, first, second)
+
+        return output
+
+
+#: the rows of MIX as Python floats
+_ROWS = [tuple(row) for row in MIX.tolist()]
+
+
+def _mix_rows(U: np.ndarray, offset: np.ndarray, out: np.ndarray, first: np.ndarray,
+              second: np.ndarray) -> None:
+    """``out = (MIX[:, 0] u0 + MIX[:, 2] u2) + (MIX[:, 1] u1 + MIX[:, 3] u3) + offset``.
+
+    The one order of the sums of eq. (22) for one vehicle and for many (U, out, offset and
+    the work arrays first, second: shape (n, 4)), so that both give the same bits.
+    """
+    np.multiply(U[:, 0:1], MIX[:, 0], out=first)
+    np.multiply(U[:, 2:3], MIX[:, 2], out=second)
+    np.add(first, second, out=first)
+    np.multiply(U[:, 1:2], MIX[:, 1], out=second)
+    np.add(second, np.multiply(U[:, 3:4], MIX[:, 3]), out=second)
+    np.add(first, second, out=first)
+    np.add(first, offset, out=out)

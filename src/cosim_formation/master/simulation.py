@@ -130,6 +130,10 @@ class Master:
             upds.append([(b.update, b.period * self.step) for b in due_upd])
             out_owner.append(due_out)
             upd_owner.append(due_upd)
+        if any(getattr(b, "bank_key", None) is not None for b in self.blocks):
+            from cosim_formation.master.banks import fuse_banks  # array blocks, by size
+
+            outs, out_owner = fuse_banks(outs, out_owner, self.wiring)
         if any(getattr(b, "stepper_spec", None) is not None for b in self.blocks):
             from cosim_formation.fmu.stepper import fuse  # FMUs: one C call per phase
 
