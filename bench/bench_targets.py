@@ -1,7 +1,10 @@
 """The performance targets, measured in one run, against a reference commit run by this run.
 
 Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference 9f9e473]
-       [--followers 1000] [--runs 8] [--json bench/targets.json]
+       [--followers 1000] [--runs 2] [--json bench/targets.json] [--markdown FILE]
+
+--markdown docs/performance.md rewrites the part of that file between the lines
+``<!-- bench:start -->`` and ``<!-- bench:end -->`` with this run's table.
 
 Prints (medians over --repeat, with min-max as the noise, and absolute times):
 
@@ -207,6 +210,7 @@ def main() -> None:
     parser.add_argument("--long-stop", type=float, default=10000.0,
                         help="the long flight's stop time, s (and a tenth of it)")
     parser.add_argument("--json", type=Path, default=REPO / "bench" / "targets.json")
+    parser.add_argument("--markdown", type=Path, default=None)
     args = parser.parse_args()
     if args.child:
         {"formation": child_formation, "long": child_long,
@@ -280,8 +284,77 @@ def main() -> None:
         print("6. Table 1 recording nothing: " + ", ".join(
             f"{t:g} s peak {r['maxrss_mb']:.0f} MB ({r['step_s']:.1f} s)"
             for t, r in longs.items()))
+    out["commit"] = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                                   capture_output=True, text=True, check=False).stdout.strip()
     args.json.write_text(json.dumps(out, indent=2, default=str) + "\n", encoding="utf-8")
     print(f"written {args.json}")
+    if args.markdown is not None:
+        write_markdown(args.markdown, out, followers=args.followers)
+        print(f"written {args.markdown}")
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "**not met**"
+
+
+def _range(s: dict, scale: float = 1.0, unit: str = "s") -> str:
+    return (f"{s['median'] * scale:.3g} {unit} ({s['min'] * scale:.3g}-{s['max'] * scale:.3g},"
+            f" n={s['n']})")
+
+
+def markdown_table(out: dict, *, followers: int) -> str:
+    t, e, c, v = out["table1"], out["end_to_end"], out["campaign"], out["formation"]
+    m, lf = out["memory_vs_n"], out["long_flight"]
+    longs = sorted(lf, key=float)
+    rows = [
+        "| target | measured (median, min-max over n runs) | ratio | target | |",
+        "|---|---|---|---|---|",
+        f"| Table 1 stepping / raw doStep of its 3 FMUs | {_range(t['stepping_s'])} / "
+        f"{_range(t['raw_dostep_s'], 1e3, 'ms')} | {t['ratio']:.1f} | <= 5 | "
+        f"{_met(t['ratio'] <= 5)} |",
+        f"| `run paper-table1.toml --no-figures` / `python -c \"import numpy, fmpy\"` | "
+        f"{_range(e['run'])} / {_range(e['imports'])}; cold caches {e['cold_run_s']:.2f} s | "
+        f"{e['ratio']:.1f} | <= 4 | {_met(e['ratio'] <= 4)} |",
+        f"| campaign throughput in process, this / {out['reference']} | "
+        f"{c['this']['runs_per_min']:.1f} / {c['reference']['runs_per_min']:.1f} runs/min "
+        f"({c['this']['runs']} runs each) | {c['ratio']:.2f}x | >= 4x | "
+        f"{_met(c['ratio'] >= 4)} |",
+        f"| V of {followers}, 100 s, every 100th step recorded: stepping, this / "
+        f"{out['reference']} | {v['this']['step_s']:.1f} s / {v['reference']['step_s']:.1f} s "
+        f"| {v['ratio_step_s']:.2f} | <= 0.6 | {_met(v['ratio_step_s'] <= 0.6)} |",
+        f"| same, build (imports included) + stepping | "
+        f"{v['this']['build_s'] + v['this']['step_s']:.1f} s / "
+        f"{v['reference']['build_s'] + v['reference']['step_s']:.1f} s | "
+        f"{v['ratio_total']:.2f} | <= 0.6 | {_met(v['ratio_total'] <= 0.6)} |",
+    ]
+    peaks = ", ".join(f"N={n}: {mb:.0f} MB" for n, mb in sorted(
+        m["peak_mb"].items(), key=lambda kv: int(kv[0])))
+    lines = [
+        f"Measured by `bench/bench_targets.py` at commit {out.get('commit', '?')}, "
+        f"{out['when']}, on {out['cpus']} CPUs shared with other work (load average "
+        f"{out['load_1min']:.1f} at the start): the noise is the min-max spread shown; "
+        "only the ratios of figures taken in this one run are compared.", "",
+        *rows, "",
+        f"Memory against N (peak RSS of a fresh process, V formations, 100 s, every 100th "
+        f"step recorded): {peaks}; {m['mb_per_follower']:.3f} MB per follower, the middle "
+        f"size {m['middle_off_line_mb']:+.0f} MB off the straight line through the ends. "
+        f"Peak RSS of the reference commit's V of {followers}: "
+        f"{v['reference']['maxrss_mb']:.0f} MB, this tree's: {v['this']['maxrss_mb']:.0f} MB.",
+        "",
+        "Long flights (Table 1 recording nothing, peak RSS): " + ", ".join(
+            f"{float(k):g} s: {lf[k]['maxrss_mb']:.0f} MB in {lf[k]['step_s']:.1f} s"
+            for k in longs) + ".",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def write_markdown(path: Path, out: dict, *, followers: int) -> None:
+    text = path.read_text(encoding="utf-8")
+    start, end = "<!-- bench:start -->\n", "<!-- bench:end -->"
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    path.write_text(head + start + markdown_table(out, followers=followers) + end + tail,
+                    encoding="utf-8")
 
 
 if __name__ == "__main__":
