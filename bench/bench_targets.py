@@ -141,10 +141,10 @@ def run_child(kind: str, src: Path, env: dict, **kw: object) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def reference_tree(commit: str, into: Path) -> Path:
+def reference_tree(commit: str, into: Path, git: Path) -> Path:
     archive = into / "ref.tar"
     with archive.open("wb") as handle:
-        subprocess.run(["git", "-C", str(REPO), "archive", commit], stdout=handle, check=True)
+        subprocess.run(["git", "-C", str(git), "archive", commit], stdout=handle, check=True)
     with tarfile.open(archive) as tar:
         tar.extractall(into / "ref", filter="data")
     return into / "ref" / "src"
@@ -211,6 +211,8 @@ def main() -> None:
                         help="the long flight's stop time, s (and a tenth of it)")
     parser.add_argument("--json", type=Path, default=REPO / "bench" / "targets.json")
     parser.add_argument("--markdown", type=Path, default=None)
+    parser.add_argument("--git", type=Path, default=REPO,
+                        help="the repository holding --reference (default: this tree)")
     args = parser.parse_args()
     if args.child:
         {"formation": child_formation, "long": child_long,
@@ -223,7 +225,7 @@ def main() -> None:
         tmp = Path(tmpname)
         env = {**os.environ, "COSIM_FORMATION_CACHE_DIR": str(tmp / "cache")}
         os.environ["COSIM_FORMATION_CACHE_DIR"] = env["COSIM_FORMATION_CACHE_DIR"]
-        new_src, ref_src = REPO / "src", reference_tree(args.reference, tmp)
+        new_src, ref_src = REPO / "src", reference_tree(args.reference, tmp, args.git)
         fmu = args.fmu_dir
 
         steps = stats(table1_stepping(args.repeat, fmu))
@@ -284,7 +286,7 @@ def main() -> None:
         print("6. Table 1 recording nothing: " + ", ".join(
             f"{t:g} s peak {r['maxrss_mb']:.0f} MB ({r['step_s']:.1f} s)"
             for t, r in longs.items()))
-    out["commit"] = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+    out["commit"] = subprocess.run(["git", "-C", str(args.git), "rev-parse", "--short", "HEAD"],
                                    capture_output=True, text=True, check=False).stdout.strip()
     args.json.write_text(json.dumps(out, indent=2, default=str) + "\n", encoding="utf-8")
     print(f"written {args.json}")
