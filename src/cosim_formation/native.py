@@ -74,10 +74,10 @@ def load(source: Path) -> ctypes.CDLL | None:
             base = Path(tempfile.mkdtemp(prefix="cosim-native-")) if folder is None \
                 else folder / "native"
             target = base / f"{source.stem}-{tag}.so"
-            if target.is_file() or _compile(source, target):
-                try:
-                    lib = ctypes.CDLL(str(target))
-                except OSError:
-                    lib = None
+            try:  # an unwritable cache folder only costs the plain path
+                lib = ctypes.CDLL(str(target)) if target.is_file() or _compile(source, target) \
+                    else None
+            except OSError:
+                lib = None
         _loaded[key] = lib
         return lib

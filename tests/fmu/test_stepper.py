@@ -118,3 +118,19 @@ def test_a_formation_flies_the_same_with_and_without_the_helper(plant_fmus, monk
         results[mode] = master.run(40.0)
         assert any(isinstance(b, stepper.Group) for b in master._out_owner[0]) == (mode == "on")
     assert results["on"].values.tobytes() == results["off"].values.tobytes()
+
+
+def test_without_the_helper_the_plain_path_runs(mock_fmus, monkeypatch, tmp_path) -> None:
+    from cosim_formation import cachedir, native
+
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    monkeypatch.setenv(cachedir.ENV, str(blocked / "cache"))  # cannot be created
+    monkeypatch.setattr(native, "_loaded", {})
+    assert stepper.library() is None
+    result, master, _ = fly(lambda: chain(mock_fmus[2], 3), monkeypatch, "on")
+    assert not any(isinstance(b, stepper.Group) for b in master._out_owner[0])
+    monkeypatch.setattr(native, "_loaded", {})
+    monkeypatch.setenv(cachedir.ENV, str(tmp_path / "cache"))
+    plain, _, _ = fly(lambda: chain(mock_fmus[2], 3), monkeypatch, "off")
+    assert result.values.tobytes() == plain.values.tobytes()
