@@ -183,9 +183,10 @@ def timed(cmd: list[str], env: dict) -> float:
     return time.perf_counter() - start
 
 
-def end_to_end(repeat: int, env: dict, tmp: Path) -> dict:
+def end_to_end(repeat: int, env: dict, tmp: Path, fmu_dir: Path) -> dict:
     exe = str(Path(sys.executable).with_name("cosim-formation"))
-    run = [exe, "run", str(TABLE1), "--out", str(tmp / "e2e"), "--no-figures"]
+    run = [exe, "run", str(TABLE1), "--out", str(tmp / "e2e"), "--no-figures",
+           "--fmu-dir", str(fmu_dir)]
     imports = [sys.executable, "-c", "import numpy, fmpy"]
     cold_env = {**env, "COSIM_FORMATION_CACHE_DIR": str(tmp / "cold-cache")}
     cold = timed(run, cold_env)
@@ -235,7 +236,7 @@ def main() -> None:
         print(f"1. Table 1 stepping {noise(steps)} s; raw doStep of its 3 FMUs {noise(raw)} s")
         print(f"   ratio {out['table1']['ratio']:.1f} (target <= 5)", flush=True)
 
-        e2e = end_to_end(args.repeat, env, tmp)
+        e2e = end_to_end(args.repeat, env, tmp, fmu)
         e2e["ratio"] = e2e["run"]["median"] / e2e["imports"]["median"]
         out["end_to_end"] = e2e
         print(f"2. run --no-figures {noise(e2e['run'])} s (cold caches {e2e['cold_run_s']:.2f} s)"
