@@ -77,10 +77,15 @@ class MotorMixer(Block):
         self._U, self._pwm = self.u["U"], self.y["pwm"]
 
     def output(self, t: float) -> None:
-        """Write the PWM values (sums in the order of :func:`_mix_rows`)."""
+        """Write the PWM values (sums in the order of :func:`_mix_rows`).
+
+        The terms of MIX that are 0 are left out: they change at most the sign of a zero
+        sum, which adding the hover thrust (m g > 0) removes.
+        """
         u0, u1, u2, u3 = self._U.tolist()
-        self._pwm[:] = [(a * u0 + c * u2) + (b * u1 + d * u3) + o
-                        for (a, b, c, d), o in zip(_ROWS, self._offset.tolist(), strict=True)]
+        h = self.hover
+        self._pwm[:] = (((u0 + u2) + u1) + h, (u0 + (-u1 - u3)) + h, ((u0 - u2) + u1) + h,
+                        (u0 + (u3 - u1)) + h)
 
     @classmethod
     def make_bank(cls, members: list[MotorMixer]) -> Callable[[float], None] | None:
@@ -96,10 +101,6 @@ class MotorMixer(Block):
             _mix_rows(gather(), offset, pwm, first, second)
 
         return output
-
-
-#: the rows of MIX as Python floats
-_ROWS = [tuple(row) for row in MIX.tolist()]
 
 
 def _mix_rows(U: np.ndarray, offset: np.ndarray, out: np.ndarray, first: np.ndarray,
