@@ -22,7 +22,9 @@ Prints (medians over --repeat, with min-max as the noise, and absolute times):
    follower);
 6. memory of a 1,000 s and a 10,000 s Table 1 flight recording nothing (peak RSS).
 
-The machine may be shared: every ratio is of figures taken in this one run.
+The machine may be shared: every ratio is of figures taken in this one run. The child
+processes run with bytecode caches allowed (``PYTHONDONTWRITEBYTECODE`` removed), as a
+normal installation does.
 """
 
 from __future__ import annotations
@@ -224,7 +226,10 @@ def main() -> None:
                  "reference": args.reference}
     with tempfile.TemporaryDirectory() as tmpname:
         tmp = Path(tmpname)
-        env = {**os.environ, "COSIM_FORMATION_CACHE_DIR": str(tmp / "cache")}
+        # children write bytecode caches as a normal installation does (an environment that
+        # forbids them would compile every module of the package at every start)
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["COSIM_FORMATION_CACHE_DIR"] = str(tmp / "cache")
         os.environ["COSIM_FORMATION_CACHE_DIR"] = env["COSIM_FORMATION_CACHE_DIR"]
         new_src, ref_src = REPO / "src", reference_tree(args.reference, tmp, args.git)
         fmu = args.fmu_dir
