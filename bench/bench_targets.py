@@ -123,7 +123,7 @@ def child_campaign(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "c.toml"
         path.write_text(campaign_text(args.runs), encoding="utf-8")
-        loaded = load_campaign(path)
+        loaded = load_campaign(path, fmu_dirs=[args.fmu_dir])
         start = time.perf_counter()
         result = run_campaign(loaded, out_dir=Path(tmp) / "out", workers=0, report=False)
         wall = time.perf_counter() - start
