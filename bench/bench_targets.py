@@ -75,7 +75,7 @@ def child_formation(args: argparse.Namespace) -> None:
     from cosim_formation.scenario.loader import load_scenario
 
     with tempfile.TemporaryDirectory() as tmp:
-        data = formation_scenario(shape="v", followers=args.followers, topology="star",
+        data = formation_scenario(shape="v", followers=args.followers, topology=args.topology,
                                   stop_time=args.stop_time, plant="LinearHover.fmu")
         path = write_scenario(data, Path(tmp) / "v.toml")
         loaded = load_scenario(path, fmu_dirs=[args.fmu_dir])
@@ -209,6 +209,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=2, help="repeats per campaign grid point")
     parser.add_argument("--stop-time", type=float, default=100.0)
     parser.add_argument("--every", type=int, default=100)
+    parser.add_argument("--topology", default="star", help="links of the V formations")
     parser.add_argument("--fmu-dir", type=Path, default=REPO / "fmus")
     parser.add_argument("--long-stop", type=float, default=10000.0,
                         help="the long flight's stop time, s (and a tenth of it)")

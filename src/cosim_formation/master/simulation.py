@@ -35,6 +35,8 @@ from cosim_formation.master.recorder import Recorder, Result
 MAX_HYPERPERIOD = 100_000
 #: relative tolerance for the stop time to be a whole number of steps
 STEP_TOLERANCE = 1e-9
+#: largest buffer whose finite check is one dot product (OpenBLAS threads above 10,000)
+FINITE_DOT_MAX = 8192
 
 
 class Master:
@@ -238,9 +240,11 @@ class Master:
         # The sum of squares is finite exactly when every signal is finite, unless a finite
         # signal above ~1e154 overflows it: only then is the element-wise test needed.
         # np.vdot (BLAS ddot) checks no floating-point error state, so NaN, inf and overflow
-        # raise no RuntimeWarning (np.dot would), and it needs no scipy import.
+        # raise no RuntimeWarning (np.dot would), and it needs no scipy import. Above
+        # FINITE_DOT_MAX signals BLAS may split the sum over threads, which costs tens of ms
+        # on a busy machine (measured): the element-wise test is used directly.
         buffer = self.buffer
-        if math.isfinite(np.vdot(buffer, buffer)):
+        if buffer.size <= FINITE_DOT_MAX and math.isfinite(np.vdot(buffer, buffer)):
             return
         finite = self._finite
         np.isfinite(buffer, out=finite)
