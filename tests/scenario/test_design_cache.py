@@ -105,3 +105,14 @@ def test_off_computes_every_time(write, linear_fmu, monkeypatch, tmp_path) -> No
     first, second = design(loaded), design(loaded)
     assert first[0] is not second[0]
     _assert_same(first[0], second[0], "leader")
+
+
+def test_every_field_of_the_designs_is_stored(write, linear_fmu, cache) -> None:
+    """A field the cache cannot store would leave every design uncached: none may be."""
+    loaded = load_scenario(write(base_scenario(linear_fmu)))
+    arrays: dict = {}
+    leader, followers = _compute_design(loaded)
+    design_cache._flatten(leader, "L.", arrays)
+    design_cache._flatten(followers["follower1"], "F.", arrays)
+    design(loaded)
+    assert len(list((cache / "designs").glob("*.npz"))) == 1

@@ -48,7 +48,7 @@ import numpy as np
 from cosim_formation.cachedir import cache_dir
 
 #: bump when the stored layout changes
-FORMAT = 1
+FORMAT = 2
 _PACKAGE = Path(__file__).resolve().parents[1]
 _SOURCES = ("control/*.py", "scenario/design_models.py")
 _LIBRARIES = ("cosim-formation", "numpy", "scipy", "control")
@@ -110,6 +110,8 @@ def _flatten(obj: Any, prefix: str, out: dict[str, np.ndarray]) -> None:
             out[key + "#none"] = np.zeros(0)
         elif isinstance(value, np.ndarray):
             out[key] = value
+        elif isinstance(value, str):
+            out[key + "#text"] = np.array(value, dtype=str)
         elif isinstance(value, tuple) and all(isinstance(x, str) for x in value):
             out[key + "#str"] = np.array(value, dtype=str)
         elif isinstance(value, bool | int | float):
@@ -128,6 +130,8 @@ def _rebuild(cls: type, prefix: str, data: Any) -> Any:
             kwargs[f.name] = _rebuild(hint, key + ".", data)
         elif key + "#none" in data:
             kwargs[f.name] = None
+        elif key + "#text" in data:
+            kwargs[f.name] = str(data[key + "#text"])
         elif key + "#str" in data:
             kwargs[f.name] = tuple(str(x) for x in data[key + "#str"])
         elif key + "#scalar" in data:
