@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cosim_formation.master import Block, BlockFailedError, Diagram, Master, Port
-from cosim_formation.master.simulation import FINITE_DOT_MAX
+from cosim_formation.master.observers import FINITE_DOT_MAX
 
 
 class Wide(Block):
@@ -32,6 +32,7 @@ def test_large_and_small_buffers_are_checked_alike(size, bad) -> None:
     if bad == 1.0:
         assert master.run(1.0).complete
         return
-    with pytest.raises(BlockFailedError, match=r"signal w\.y is not finite") as exc:
+    with pytest.raises(BlockFailedError, match=r"signal w\.y\[(\d+)\] is not finite") as exc:
         master.run(1.0)
     assert exc.value.step == 3
+    assert f"w.y[{size // 2}]" in str(exc.value)

@@ -68,8 +68,8 @@ def test_run_writes_npz_with_the_csvs_values(linear_fmu, write, tmp_path) -> Non
     args = ["run", str(path), "--no-progress", "--no-figures", "--out"]
     assert cli.main([*args, str(tmp_path / "csv")]) == 0
     assert cli.main([*args, str(tmp_path / "npz"), "--results", "npz"]) == 0
-    assert sorted(p.name for p in (tmp_path / "npz").iterdir()) == \
-        ["summary.json", "timeseries.npz"]
+    written = sorted(p.name for p in (tmp_path / "npz").iterdir() if not p.name.startswith("."))
+    assert written == ["summary.json", "timeseries.npz"]
     csv = tmp_path / "csv" / "timeseries.csv"
     header = csv.read_text().splitlines()[0].split(",")
     table = np.loadtxt(csv, delimiter=",", skiprows=1)

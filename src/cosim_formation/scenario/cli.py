@@ -6,12 +6,15 @@ import argparse
 import sys
 from pathlib import Path
 
+from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.errors import SimulationError
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
+from cosim_formation.scenario.resources import check_resources
 from cosim_formation.scenario.run import run_scenario
 from cosim_formation.scenario.swap import (
     check_plants,
+    parse_plant_maps,
     parse_plant_options,
     with_design,
     with_plants,
@@ -29,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plant", action="append", default=[], metavar="VEHICLE=PATH",
                         help="fly VEHICLE on the plant FMU at PATH (repeatable; any FMU "
                              "that offers the plant interface)")
+    parser.add_argument("--plant-map", action="append", default=[], metavar="VEHICLE=TOML",
+                        help="the plant mapping of VEHICLE's --plant: its own names, gains "
+                             "and offsets (see docs/fmus.md)")
     parser.add_argument("--design", choices=METHODS, default=None,
                         help="design the controllers on eq. (2) ('paper') or on each plant "
                              "FMU linearised about hover ('from-plant'); default: the "
@@ -45,20 +51,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
+    out = args.out if args.out is not None else Path("results") / args.scenario.stem
+    check_output(out, folder=True)
     loaded = with_plants(load_scenario(args.scenario, fmu_dirs=args.fmu_dir),
-                         parse_plant_options(args.plant), fmu_dirs=args.fmu_dir)
+                         parse_plant_options(args.plant), fmu_dirs=args.fmu_dir,
+                         maps=parse_plant_maps(args.plant_map))
     if args.design is not None:
         loaded = with_design(loaded, args.design)
+    check_resources(loaded, out)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
     if args.digits != 17:
         from cosim_formation.results import check_digits
 
         # a bad value: exit 2, nothing flown or written
         check_digits(args.digits, what=f"{args.scenario}: --digits")
-    out = args.out if args.out is not None else Path("results") / args.scenario.stem
-    outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
-                           figures=not args.no_figures, results=args.results,
-                           digits=args.digits)
+    with output_lock(out):
+        outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
+                               figures=not args.no_figures, results=args.results,
+                               digits=args.digits)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(

@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.atomic import write_text_atomically
+from cosim_formation.atomic import staged_folder, write_text_atomically
+from cosim_formation.errors import ScenarioError
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import formation_error
 from cosim_formation.scenario.loader import LoadedScenario
@@ -62,7 +63,8 @@ class Study:
 
 
 def swapped(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]], *,
-            fmu_dirs: list[Path] | None = None) -> dict[str, LoadedScenario]:
+            fmu_dirs: list[Path] | None = None,
+            maps: Mapping[str, dict] | None = None) -> dict[str, LoadedScenario]:
     """The scenario once per plant, every vehicle on it; every plant checked first.
 
     Parameters
@@ -73,6 +75,8 @@ def swapped(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]]
         Label -> plant FMU (a file name is also looked up in ``fmu_dirs``).
     fmu_dirs : list of Path, optional
         See :func:`~cosim_formation.scenario.swap.with_plants`.
+    maps : mapping of str to dict, optional
+        Label -> the plant mapping of that plant (for every vehicle flying it).
 
     Raises
     ------
@@ -81,7 +85,14 @@ def swapped(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]]
 
     """
     names = [v.name for v in loaded.scenario.vehicles]
-    out = {label: with_plants(loaded, dict.fromkeys(names, path), fmu_dirs=fmu_dirs)
+    maps = dict(maps or {})
+    unknown = sorted(set(maps) - set(plants))
+    if unknown:
+        raise ScenarioError(f"--plant-map {unknown}: no --plant with that label "
+                            f"(plants: {list(plants)})")
+    out = {label: with_plants(loaded, dict.fromkeys(names, path), fmu_dirs=fmu_dirs,
+                              maps=dict.fromkeys(names, maps[label]) if label in maps
+                              else None)
            for label, path in plants.items()}
     for case in out.values():
         check_plants(case)
@@ -110,17 +121,19 @@ def run_study(cases: Mapping[str, LoadedScenario], *, out_dir: str | os.PathLike
         Runs that stop part way are kept (``complete`` false in their summaries).
 
     """
-    out = Path(out_dir)
-    outcomes = {label: run_scenario(case, out_dir=out / label, figures=figures,
-                                    progress=progress)
-                for label, case in cases.items()}
-    summary = compare(outcomes, cases)
-    from cosim_formation.report.fidelity import fidelity_figure  # matplotlib
+    out = Path(os.path.abspath(out_dir))
+    with staged_folder(out) as stage:  # the whole study folder, exchanged at the end
+        outcomes = {label: run_scenario(case, out_dir=stage / label, figures=figures,
+                                        progress=progress)
+                    for label, case in cases.items()}
+        summary = compare(outcomes, cases)
+        from cosim_formation.report.fidelity import fidelity_figure  # matplotlib
 
-    files = [f for o in outcomes.values() for f in o.files]
-    files.append(fidelity_figure({k: o.record for k, o in outcomes.items()},
-                                 out / FIGURE, reference=summary["reference"]))
-    files.append(write_text_atomically(out / SUMMARY, _json(summary)))
+        staged = [f for o in outcomes.values() for f in o.files]
+        staged.append(fidelity_figure({k: o.record for k, o in outcomes.items()},
+                                      stage / FIGURE, reference=summary["reference"]))
+        staged.append(write_text_atomically(stage / SUMMARY, _json(summary)))
+    files = [out / Path(f).relative_to(stage) for f in staged]
     return Study(outcomes=outcomes, summary=summary, files=files)
 
 
@@ -144,7 +157,7 @@ def compare(outcomes: Mapping[str, Outcome], cases: Mapping[str, LoadedScenario]
     for a, b in itertools.combinations(outcomes, 2):
         pairs[f"{b} - {a}"] = difference(outcomes[a].record, outcomes[b].record)
     return {"scenario": str(first.path), "design": first.scenario.design.method,
-            "settle_time": first.scenario.report.settle_time,
+            "settle_time": first.scenario.settle_time,
             "reference": REFERENCE if REFERENCE in outcomes else next(iter(outcomes)),
             "plants": plants, "differences": pairs}
 

@@ -43,7 +43,8 @@ _CF_SET, _CF_GET, _CF_STEP, _CF_TERMINATE = 1, 2, 3, 4
 
 
 class _Run(ctypes.Structure):
-    _fields_ = [("vr", ctypes.c_void_p), ("n", ctypes.c_size_t), ("values", ctypes.c_void_p)]
+    _fields_ = [("vr", ctypes.c_void_p), ("n", ctypes.c_size_t), ("values", ctypes.c_void_p),
+                ("count", ctypes.c_size_t)]
 
 
 class _Unit(ctypes.Structure):
@@ -76,8 +77,8 @@ def _address(fn: Any) -> int:
 
 def _runs(items: Sequence[tuple]) -> ctypes.Array:
     runs = (_Run * max(1, len(items)))()
-    for run, (vrs, n, ptr) in zip(runs, items, strict=False):
-        run.vr, run.n, run.values = ctypes.addressof(vrs), n.value, ptr.value
+    for run, (vrs, n, ptr, count) in zip(runs, items, strict=False):
+        run.vr, run.n, run.values, run.count = ctypes.addressof(vrs), n, ptr, count
     return runs
 
 
@@ -104,7 +105,7 @@ class Group:
             ins, outs = _runs(spec["inputs"]), _runs(spec["outputs"])
             keep += [ins, outs]
             unit.version = spec["version"]
-            unit.instance = spec["instance"].value
+            unit.instance = spec["call"].args[0].value
             unit.set, unit.get, unit.step = (_address(f) for f in spec["functions"])
             unit.inputs, unit.n_inputs = ctypes.cast(ins, ctypes.POINTER(_Run)), \
                 len(spec["inputs"])
@@ -138,15 +139,19 @@ class Group:
         return self._failing.name
 
     def _raise(self, code: int, t: float) -> None:
-        block = self.blocks[self._failed.value]
+        i = self._failed.value
+        block = self.blocks[i]
         self._failing = block
         function = self._function.value
         status = code if code > 0 else -1 - code  # -1 - status: the FMU asked to terminate
-        names = block.stepper_spec["names"]
-        name = names[{_CF_SET: 0, _CF_GET: 1}.get(function, 2)]
-        if block.stepper_spec["version"] == 3:
-            block._last_successful.value = self._units[self._failed.value].last_successful
-        block._fail(name, status, t)
+        spec = block.stepper_spec
+        if function in (_CF_SET, _CF_GET):
+            block._fail(spec["names"][0 if function == _CF_SET else 1], status, t)
+        call, slave = spec["call"], spec["slave"]
+        if spec["version"] == 3:  # what the plain call would have left in its flags
+            slave._last_time.value = self._units[i].last_successful
+            call.terminate.value = function == _CF_TERMINATE
+        slave.step_failed(call, status, t)
 
 
 def _drivable(block: Any) -> bool:

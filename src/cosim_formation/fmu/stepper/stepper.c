@@ -3,7 +3,7 @@
  * cf_get:  for every unit, every output run: GetReal / GetFloat64 into the master's buffer.
  * cf_step: for every unit, every input run:  SetReal / SetFloat64 from the buffer, then
  *          DoStep(t, h).
- * A run is (instance, value references, count, address of adjacent doubles). On the first
+ * A run is (value references, their count, address of adjacent doubles, value count). On the first
  * status worse than warning (or an FMI 3.0 terminateSimulation) the call stops and
  * reports which unit and which function failed; the caller raises the error.
  */
@@ -19,8 +19,9 @@ typedef int (*step3_t)(void *, double, double, bool, bool *, bool *, bool *, dou
 
 typedef struct {
     const unsigned *vr;
-    size_t n;
+    size_t n;         /* value references */
     double *values;
+    size_t count;     /* values (FMI 3.0 arrays: more than references) */
 } cf_run;
 
 typedef struct {
@@ -42,7 +43,7 @@ int cf_get(cf_unit *units, size_t n, size_t *failed, int *function) {
         for (size_t r = 0; r < u->n_outputs; r++) {
             const cf_run *run = &u->outputs[r];
             int s = u->version == 3
-                ? ((get3_t)u->get)(u->instance, run->vr, run->n, run->values, run->n)
+                ? ((get3_t)u->get)(u->instance, run->vr, run->n, run->values, run->count)
                 : ((get2_t)u->get)(u->instance, run->vr, run->n, run->values);
             if (s > 1) { *failed = i; *function = CF_GET; return s; }
         }
@@ -56,7 +57,7 @@ int cf_step(cf_unit *units, size_t n, double t, double h, size_t *failed, int *f
         for (size_t r = 0; r < u->n_inputs; r++) {
             const cf_run *run = &u->inputs[r];
             int s = u->version == 3
-                ? ((set3_t)u->set)(u->instance, run->vr, run->n, run->values, run->n)
+                ? ((set3_t)u->set)(u->instance, run->vr, run->n, run->values, run->count)
                 : ((set2_t)u->set)(u->instance, run->vr, run->n, run->values);
             if (s > 1) { *failed = i; *function = CF_SET; return s; }
         }
