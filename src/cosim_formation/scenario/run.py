@@ -201,8 +201,8 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path, *,
     ``format`` and ``digits``: see :mod:`cosim_formation.results` (the default, a CSV at 17
     significant digits, round-trips float64).
     """
-    values = np.column_stack([record.signals[n] for n in names]) if len(record) else \
-        np.empty((0, len(names)))
+    values = np.column_stack([record.signals[n] for n in names]) if len(record) and names \
+        else np.empty((len(record), len(names)))
     if format == "csv" and digits == 17:
         table = Result(time=record.time, columns=tuple(names), values=values, ports={})
         return table.write_csv(path)
