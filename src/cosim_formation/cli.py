@@ -78,7 +78,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "export the Modelica models (the plants by default) to FMI 2.0 or 3.0 FMUs",
     ),
     "analyze": (
-        "cosim_formation.control.cli",
+        "cosim_formation.scenario.analyze_cli",
         "design the paper's controllers and print their stability analysis",
     ),
     "fmu": (
@@ -93,6 +93,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "compare-results": ("cosim_formation.ssp.compare_cli", "compare two result CSVs in a band"),
     "export-ssp": ("cosim_formation.ssp.export_cli", "write a formation as an SSP 1.0 package"),
 }
+COMMANDS["convergence"] = ("cosim_formation.accuracy.cli",
+                           "error against the continuous loop for several macro steps")
 
 
 def _parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from cosim_formation.report import FIGURES, FlightRecord, formation_error, summarize, write_figures
-from cosim_formation.scenario.schema import FOLLOWER_SIGNALS, LEADER_SIGNALS
+from cosim_formation.scenario.kinds import signal_names
+
+LEADER_SIGNALS, FOLLOWER_SIGNALS = signal_names("leader"), signal_names("follower")
 
 
 def record(n=201, stop=20.0):
@@ -55,6 +57,7 @@ def test_run_ending_before_the_settle_time_has_no_statistics():
     assert s["complete"] is False and s["error"] == "stopped"
 
 
+@pytest.mark.slow
 def test_figures_are_pngs(tmp_path):
     paths = write_figures(record(), tmp_path, note="a note")
     assert [p.name for p in paths] == list(FIGURES)

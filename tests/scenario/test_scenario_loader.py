@@ -12,8 +12,10 @@ from cosim_formation.control import design_leader, linear_model
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import load_scenario
 from cosim_formation.scenario.builder import design
+from cosim_formation.scenario.kinds import signal_names
 from cosim_formation.scenario.loader import key_name
-from cosim_formation.scenario.schema import FOLLOWER_SIGNALS, LEADER_SIGNALS
+
+LEADER_SIGNALS, FOLLOWER_SIGNALS = signal_names("leader"), signal_names("follower")
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -1,7 +1,7 @@
 """The sampled controllers: the leader's pole placement and the followers' LQR-PI.
 
 Both are evaluated at every communication point and held over the step (zero-order hold,
-DESIGN.md "Co-simulation rules"):
+docs/master.md, "One step"):
 
 - :class:`LeaderController`: ``U = -K_L (X - E r)`` (no state);
 - :class:`FollowerController`: paper eq. (21),
@@ -22,6 +22,7 @@ import numpy as np
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
 from cosim_formation.control.follower import FollowerDesign
 from cosim_formation.control.leader import LeaderDesign
+from cosim_formation.errors import DiagramError
 from cosim_formation.master.block import Block, Gather, Port, stack_views
 
 #: unit of the integrated tracking error e_y
@@ -186,8 +187,11 @@ class FollowerControllers(Block):
         fs = self.followers
         self._x, self._xl, self._yl, self._d = (
             Gather([self.u[f"{f}__{p}"] for f in fs]) for p in ("x", "xl", "yl", "d"))
-        self._U = stack_views([self.y[f"{f}__U"] for f in fs])
-        self._e = stack_views([self.y[f"{f}__e_y"] for f in fs])
+        U = stack_views([self.y[f"{f}__U"] for f in fs])
+        e = stack_views([self.y[f"{f}__e_y"] for f in fs])
+        if U is None or e is None:  # pragma: no cover - one block's outputs are side by side
+            raise DiagramError(f"block {self.name!r}: the outputs are not laid out in order")
+        self._U, self._e = U, e
         # inputs already laid out as one array are read in place, without a call
         self._into = [(dst, g.array if not g.copies else g) for dst, g in
                       ((self._Zd, self._d), (self._Zx, self._x), (self._Zxl, self._xl))]
@@ -212,7 +216,7 @@ class FollowerControllers(Block):
     def update(self, t: float, h: float) -> None:
         """Advance every e_y over ``h`` (s) by forward Euler with the inputs at ``t``."""
         rate = self._rate
-        if t == self._z_time:  # the inputs at t are in Z since output(t)
+        if t == self._z_time and self.held_inputs:  # the inputs at t are in Z since output(t)
             positions, d = self._Zpos, self._Zd
         else:
             positions, d = self._x()[:, 0:5:2], self._d()

@@ -18,14 +18,27 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from cosim_formation.errors import SimulationError
 
-if TYPE_CHECKING:
-    from cosim_formation.master.simulation import Master
+
+class Master(Protocol):
+    """What an observer reads of the :class:`~cosim_formation.master.simulation.Master`.
+
+    Attributes
+    ----------
+    buffer : ndarray, shape (n,)
+        The signal buffer (every output port's slot).
+    slots : mapping of str to (int, tuple of int)
+        ``"block.port"`` -> (offset in the buffer, shape).
+
+    """
+
+    buffer: np.ndarray
+    slots: dict[str, tuple[int, tuple[int, ...]]]
 
 
 #: weight of a signal with no bound in the weighted sum of squares (relative to the others)

@@ -20,6 +20,11 @@ looked up or copied per step). A run then follows the block protocol of
 
 The schedule (which calls are due at k) is precomputed for one hyper-period
 L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods.
+
+That is the default algorithm, ``"jacobi"``. With ``algorithm="gauss-seidel"`` the blocks
+advance one after another in the diagram's order instead, each seeing the outputs already
+advanced by those before it (:mod:`cosim_formation.master.gauss_seidel`); the observers
+look at every step once the whole sweep is done.
 """
 
 from __future__ import annotations
@@ -29,9 +34,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cosim_formation.errors import DiagramError, SimulationError
+from cosim_formation.errors import BlockFailedError, DiagramError, SimulationError
 from cosim_formation.master.block import Block, EndRun, empty_signal
 from cosim_formation.master.diagram import Diagram, Endpoint
+from cosim_formation.master.gauss_seidel import SweepPosition, run_sweeps, sweeps
 from cosim_formation.master.observers import FiniteCheck, Observer
 from cosim_formation.master.recorder import Recorder, Result
 
@@ -39,6 +45,8 @@ from cosim_formation.master.recorder import Recorder, Result
 MAX_HYPERPERIOD = 100_000
 #: relative tolerance for the stop time to be a whole number of steps
 STEP_TOLERANCE = 1e-9
+#: the master algorithms: inputs held at t_k for all blocks, or one block after another
+ALGORITHMS = ("jacobi", "gauss-seidel")
 
 
 class Master:
@@ -59,6 +67,11 @@ class Master:
     check_finite : bool
         Shorthand for one :class:`~cosim_formation.master.observers.FiniteCheck` before
         the given observers: stop the run when a signal is NaN or infinite.
+    algorithm : {"jacobi", "gauss-seidel"}
+        ``"jacobi"``: every stateful block advances with its inputs at t_k.
+        ``"gauss-seidel"``: the blocks advance in the diagram's order (the order they were
+        added), each with the outputs of those before it already at t_{k+1}; the diagram
+        check refuses an order in which a block comes before one of its feedthrough sources.
 
     """
 
@@ -70,15 +83,21 @@ class Master:
         recorder: Recorder | None = None,
         observers: Sequence[Observer] = (),
         check_finite: bool = False,
+        algorithm: str = "jacobi",
     ) -> None:
+        if algorithm not in ALGORITHMS:
+            raise DiagramError(f"master: algorithm {algorithm!r} is not one of {ALGORITHMS}")
+        self.algorithm = algorithm
         h = float(step)
         if not (math.isfinite(h) and h > 0.0):
             raise DiagramError(
                 f"master: the step must be a positive number of seconds, got {step!r}"
             )
         self.step = h
-        self.wiring = diagram.check()
+        self.wiring = diagram.check(sequential=algorithm == "gauss-seidel")
         self.blocks: tuple[Block, ...] = self.wiring.blocks
+        for block in self.blocks:
+            block.held_inputs = algorithm == "jacobi"
         self.recorder = Recorder() if recorder is None else recorder
         self.observers: tuple[Observer, ...] = (
             *((FiniteCheck(),) if check_finite else ()), *observers, self.recorder)
@@ -148,6 +167,8 @@ class Master:
             upds.append([(b.update, b.period * self.step) for b in due_upd])
             out_owner.append(due_out)
             upd_owner.append(due_upd)
+        if self.algorithm != "jacobi":  # the fast paths below rely on held inputs
+            return outs, upds, out_owner, upd_owner
         if any(getattr(b, "bank_key", None) is not None for b in self.blocks):
             from cosim_formation.master.banks import fuse_banks  # array blocks, by size
 
@@ -210,7 +231,10 @@ class Master:
                     observer.start(self, t0, n)
                 except Exception as exc:
                     raise _failure(None, "observe", t0, 0, exc, recorder) from exc
-            self._loop(t0, n, recorder)
+            if self.algorithm == "jacobi":
+                self._loop(t0, n, recorder)
+            else:
+                self._sweep_loop(t0, n, recorder)
         except BaseException as exc:
             _stop_observers(watching, self._reached, exc)
             _terminate(started, exc)
@@ -259,6 +283,41 @@ class Master:
             raise _failure(block, phase, t, k, exc, recorder) from exc
         self._reached = (k, t)
 
+    def _sweep_loop(self, t0: float, n: int, recorder: Recorder) -> None:
+        """Gauss-Seidel: outputs at t_0 as in Jacobi, then one sweep per step."""
+        each = [o.step for o in self.observers if o.period == 1]
+        some = [(o.step, o.period) for o in self.observers if o.period > 1]
+        plan = sweeps(self.blocks, step=self.step, period=len(self._outs))
+        where = SweepPosition()
+        h = self.step
+
+        def after_sweep(k: int) -> None:
+            t = t0 + k * h
+            self._reached = (k, t)
+            for g in each:
+                g(k, t)
+            for g, every in some:
+                if k % every == 0:
+                    g(k, t)
+
+        f = None
+        try:
+            for f in self._outs[0]:
+                f(t0)
+            f = None
+            after_sweep(0)
+            run_sweeps(plan, t0=t0, h=h, n=n, after_sweep=after_sweep, where=where)
+        except EndRun as end:  # rows up to t_k, as under Jacobi
+            self.ended = end
+            self._reached = (where.k, where.time)
+        except Exception as exc:
+            if f is not None:
+                block, phase, t, k = self._culprit(0, "output", f), "output", t0, 0
+            else:
+                block, phase, t, k = where.block, where.phase, where.time, where.k
+            self._reached = (k, t)
+            raise _failure(block, phase, t, k, exc, recorder) from exc
+
     def _culprit(self, r: int, phase: str, fn: object) -> Block | None:
         """Find the block that owns the call ``fn`` that raised."""
         if phase == "output":
@@ -271,34 +330,6 @@ class Master:
             if call is fn:
                 return owner
         return None
-
-
-class BlockFailedError(SimulationError):
-    """A block raised during a run.
-
-    Attributes
-    ----------
-    result : Result
-        The rows recorded before the failure (``complete`` False).
-    block : str or None
-        Name of the block that failed.
-    phase : str
-        ``"initialize"``, ``"output"`` or ``"update"``.
-    time : float
-        Communication point t_k of the failing call, s.
-    step : int
-        Its step count k.
-
-    """
-
-    def __init__(self, message: str, *, result: Result, block: str | None, phase: str,
-                 time: float, step: int) -> None:
-        super().__init__(message)
-        self.result = result
-        self.block = block
-        self.phase = phase
-        self.time = time
-        self.step = step
 
 
 def _failure(
@@ -353,7 +384,9 @@ def simulate(
     stop_time: float,
     start_time: float = 0.0,
     recorder: Recorder | None = None,
+    algorithm: str = "jacobi",
 ) -> Result:
     """Check ``diagram``, run it from ``start_time`` to ``stop_time`` (s) and return the result."""
-    return Master(diagram, step=step, recorder=recorder).run(stop_time, start_time=start_time)
+    return Master(diagram, step=step, recorder=recorder, algorithm=algorithm).run(
+        stop_time, start_time=start_time)
 

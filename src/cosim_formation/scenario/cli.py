@@ -41,6 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "scenario's [design] method")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
+    parser.add_argument("--estimate-error", action="store_true",
+                        help="also fly at half the step and write each vehicle's estimated "
+                             "position error in summary.json (the link delays must be whole "
+                             "numbers of steps)")
     parser.add_argument("--results", choices=["csv", "npz"], default="csv",
                         help="time series as timeseries.csv (default) or as an exact, "
                              "smaller and faster binary timeseries.npz (numpy.load)")
@@ -65,10 +69,14 @@ def run(args: argparse.Namespace) -> int:
 
         # a bad value: exit 2, nothing flown or written
         check_digits(args.digits, what=f"{args.scenario}: --digits")
+    if args.estimate_error:
+        from cosim_formation.scenario.estimate import check_estimable
+
+        check_estimable(loaded)
     with output_lock(out):
         outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
                                figures=not args.no_figures, results=args.results,
-                               digits=args.digits)
+                               digits=args.digits, estimate_error=args.estimate_error)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(
@@ -85,6 +93,9 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"  {name}: formation error after {summary['settle_time']:g} s: "
                      f"RMS {rms:.4g} m, max {peak:.4g} m, final "
                      f"{metrics['final_error_norm']:.4g} m")
+    for name, est in (summary.get("error_estimate") or {}).get("vehicles", {}).items():
+        lines.append(f"  {name}: estimated position error {est['position_error']:.3g} m "
+                     f"(t = {est['time']:g} s; flight at h/2)")
     if summary["min_distance"] is not None:
         md = summary["min_distance"]
         lines.append(f"  closest approach: {md['distance']:.4g} m ({' - '.join(md['pair'])}, "

@@ -127,7 +127,7 @@ def _rebuild(cls: type, prefix: str, data: Any) -> Any:
         key = prefix + f.name
         hint = hints[f.name]
         if dataclasses.is_dataclass(hint):
-            kwargs[f.name] = _rebuild(hint, key + ".", data)
+            kwargs[f.name] = _rebuild(typing.cast(type, hint), key + ".", data)
         elif key + "#none" in data:
             kwargs[f.name] = None
         elif key + "#text" in data:
@@ -160,7 +160,7 @@ def _store(path: Path, designs: Designs) -> None:
     fd, tmp = tempfile.mkstemp(prefix=".design.", suffix=".npz", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)
+            np.savez(handle, **arrays)  # type: ignore[arg-type]
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

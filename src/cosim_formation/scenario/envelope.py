@@ -24,7 +24,7 @@ from cosim_formation.master.observers import FiniteCheck
 from cosim_formation.scenario.schema import Envelope
 
 if TYPE_CHECKING:
-    from cosim_formation.master import Master
+    from cosim_formation.master.observers import Master
 
 #: envelope key -> the signals it bounds and their unit
 BOUNDED: dict[str, tuple[tuple[str, ...], str]] = {

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim_formation.errors import ScenarioError
-from cosim_formation.scenario import schema
+from cosim_formation.scenario import kinds
 from cosim_formation.scenario.loader import LoadedScenario
 
 #: share of the available memory a run's recording may take
@@ -53,8 +53,7 @@ def estimate(loaded: LoadedScenario) -> Estimate:
     """Rows x columns of a run, in memory and in timeseries.csv."""
     sc = loaded.scenario
     rows = sc.steps // sc.simulation.record_every + 1
-    memory_columns = sum(len(schema.LEADER_SIGNALS if v.role == "leader" else
-                             schema.FOLLOWER_SIGNALS) for v in sc.vehicles)
+    memory_columns = sum(len(kinds.signal_names(v.role)) for v in sc.vehicles)
     if sc.simulation.record is not None:
         csv_columns = 1 + len(set(sc.simulation.record))
     else:

@@ -31,7 +31,7 @@ from cosim_formation.master import Master, Recorder, Result
 from cosim_formation.master.observers import Observer, ProgressBar, WallTimeBudget
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import missing_metrics, summarize
-from cosim_formation.scenario import schema
+from cosim_formation.scenario import kinds
 from cosim_formation.scenario.builder import Flight, build
 from cosim_formation.scenario.envelope import FlightEnvelope
 from cosim_formation.scenario.loader import LoadedScenario
@@ -73,8 +73,8 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
         return list(dict.fromkeys(sc.simulation.record))
     names = []
     for v in sc.vehicles:
-        signals = schema.LEADER_SIGNALS if v.role == "leader" else schema.FOLLOWER_SIGNALS
-        names += [f"{v.name}.{s}" for s in signals]
+        names += [f"{v.name}.{s}" for s in kinds.signal_names(
+            v.role, predicted=v.role == "follower" and sc.compensation(v.name) != "none")]
     return names
 
 
@@ -147,7 +147,8 @@ def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
         bar = tqdm(total=sc.steps, unit="step", desc=loaded.path.stem, leave=False)
         observers.append(ProgressBar(bar, period=max(1, sc.steps // 200)))
     recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
-    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers)
+    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers,
+                    algorithm=sc.simulation.algorithm)
     error = None
     steps = sc.steps
     start = time.perf_counter()
@@ -162,7 +163,7 @@ def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
         steps = int(getattr(exc, "step", 0))
     finally:
         wall = time.perf_counter() - start
-    roles = {v.name: v.role for v in sc.vehicles}
+    roles: dict[str, str] = {v.name: v.role for v in sc.vehicles}
     return Flown(record=_record(result, flight, roles), flight=flight, wall_time=wall,
                  error=error, steps=steps)
 
@@ -186,12 +187,23 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=flown.wall_time, complete=flown.error is None, error=flown.error,
         scenario=str(loaded.path), stop_time=sc.simulation.stop_time, steps=flown.steps)
+    for f, metrics in summary["followers"].items():
+        metrics["compensation"] = sc.compensation(f)
     if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
         summary["ended_early"] = flight.ended
     missing = missing_metrics(summary) if summary["complete"] else []
     if missing:
         summary.update(complete=False, error=f"metrics that are not finite: {missing}")
     return summary
+
+
+def master_description(loaded: LoadedScenario, flight: Flight) -> dict[str, Any]:
+    """The algorithm of the run and, for Gauss-Seidel, the order the blocks were stepped in."""
+    algorithm = loaded.scenario.simulation.algorithm
+    described: dict[str, Any] = {"algorithm": algorithm, "step": loaded.scenario.simulation.step}
+    if algorithm == "gauss-seidel":
+        described["order"] = list(flight.diagram.blocks)
+    return described
 
 
 def write_timeseries(record: FlightRecord, names: list[str], path: Path, *,
@@ -214,7 +226,7 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path, *,
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
                  progress: bool = False, figures: bool = True, results: str = "csv",
-                 digits: int = 17) -> Outcome:
+                 digits: int = 17, estimate_error: bool = False) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -232,6 +244,10 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         (:mod:`cosim_formation.results`).
     digits : int
         Significant digits of the CSV (17, the default, round-trips float64).
+    estimate_error : bool
+        Also fly the scenario at h/2 and put the estimated position error of every
+        vehicle in summary.json (``error_estimate``, see
+        :mod:`cosim_formation.scenario.estimate`; None for an incomplete run).
 
     Returns
     -------
@@ -244,6 +260,11 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
     record = flown.record
     summary = summary_of(loaded, flown)
     error = summary["error"] if not summary["complete"] else None
+    summary["master"] = master_description(loaded, flown.flight)
+    if estimate_error:
+        from cosim_formation.scenario.estimate import estimate_error as estimate
+
+        summary["error_estimate"] = estimate(loaded, record) if error is None else None
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary,
                        note if figures else None, results=results, digits=digits)

@@ -26,14 +26,20 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   linearised about hover), ``leader_method`` (``"per-axis"``, ``"appendix"``,
   ``"tits-yang"``), ``leader_poles``, ``Q``, ``R``, ``g``, ``leader_mass``,
   ``follower_mass`` (the keys of ``cosim-formation analyze``; the paper's design when
-  omitted; the design masses default to each vehicle's mass);
+  omitted; the design masses default to each vehicle's mass), ``compensation``
+  (``"none"``/``"velocity"``/``"model"``: how the followers use the leader's delayed data;
+  a follower vehicle's own ``compensation`` key overrides it);
 - ``[simulation]``: ``step``, ``stop_time`` (a whole number of steps), ``seed``, ``record``
-  (``vehicle.signal`` names for timeseries.csv; all when omitted), ``record_every``
+  (``vehicle.signal`` names for timeseries.csv, those of the registered block kinds of
+  :mod:`cosim_formation.scenario.kinds`, checked by the loader; all when omitted), ``record_every``
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
   are computed from the recorded rows, so a decimated run's RMS, maximum and final error
   are those of its samples, and its last row is the last recorded step);
   ``envelope`` (``[simulation.envelope]``: ``position`` m, ``speed`` m/s, ``attitude`` rad,
-  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted);
+  ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted),
+  ``algorithm`` (``"jacobi"``, the default: every block advances with its inputs at t_k;
+  ``"gauss-seidel"``: the blocks advance one after another in the diagram's order, see
+  docs/accuracy.md);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -68,19 +74,15 @@ Mass = Annotated[float, Field(ge=1e-6, le=1e6)]
 Vec3 = Annotated[list[Number], Field(min_length=3, max_length=3)]
 Vec4 = Annotated[list[Number], Field(min_length=4, max_length=4)]
 
-#: signals of every vehicle in timeseries.csv (``vehicle.signal``)
-STATE_SIGNALS = ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta", "phi",
-                 "dphi")
-COMMON_SIGNALS = (*STATE_SIGNALS, "plant_x", "plant_y", "plant_z", "u1", "u2", "u3", "u4",
-                  "pwm1", "pwm2", "pwm3", "pwm4")
-LEADER_SIGNALS = (*COMMON_SIGNALS, "r_x", "r_y", "r_z")
-FOLLOWER_SIGNALS = (*COMMON_SIGNALS, "d_x", "d_y", "d_z", "e_x", "e_y", "e_z",
-                    "leader_x", "leader_y", "leader_z", "age_states", "age_outputs")
-
-
 class _Table(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False,
                               frozen=True)
+
+
+#: delay compensation modes (see cosim_formation.control.compensation)
+Compensation = Literal["none", "velocity", "model"]
+#: signals of a follower that compensates the delay: the leader's position it predicts
+PREDICTION_SIGNALS = ("leader_pred_x", "leader_pred_y", "leader_pred_z")
 
 
 # --- vehicles -------------------------------------------------------------------------
@@ -94,6 +96,7 @@ class Vehicle(_Table):
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     parameters: dict[Name, Number] = Field(default_factory=dict)
     tolerance: Annotated[float, Field(gt=0.0, le=1.0)] | None = None
+    compensation: Compensation | None = None
     plant_map: dict[str, Any] | None = None
 
     @model_validator(mode="after")
@@ -271,10 +274,15 @@ class Design(_Table):
     ``leader_method``: how the leader's gain is made (``design_leader``): ``"per-axis"``
     the unique per-chain placement, ``"appendix"`` the paper's printed gain (no
     ``leader_poles`` then), ``"tits-yang"`` python-control's ``place``.
+    ``compensation``: how the followers use the leader's delayed data (``"none"``: as
+    received; ``"velocity"``: extrapolated at constant velocity over its age; ``"model"``:
+    predicted with the leader's closed loop and command); a follower's own
+    ``compensation`` key overrides it.
     """
 
     method: Literal["paper", "from-plant"] = "paper"
     leader_method: Literal["per-axis", "appendix", "tits-yang"] = "per-axis"
+    compensation: Compensation = "none"
     leader_poles: Annotated[list[Pole], Field(min_length=12, max_length=12)] | None = None
     Q: list[Number] | list[list[Number]] | None = None
     R: list[Number] | list[list[Number]] | None = None
@@ -330,7 +338,7 @@ class Envelope(_Table):
 
 
 class Simulation(_Table):
-    """Fixed step, stop time, seed of the random generators, signals to write, limits."""
+    """Fixed step, stop time, seed, signals to write, limits, master algorithm."""
 
     step: Annotated[float, Field(ge=MIN_STEP, le=MAX_TIME)] = 0.01
     stop_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)]
@@ -339,6 +347,7 @@ class Simulation(_Table):
     record_every: Annotated[int, Field(ge=1, le=MAX_STEPS)] = 1
     envelope: Envelope = Field(default_factory=Envelope)
     wall_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)] | None = None
+    algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
 
 
 class Report(_Table):
@@ -399,6 +408,11 @@ class Scenario(_Table):
         """The vehicle called ``name``."""
         return next(v for v in self.vehicles if v.name == name)
 
+    def compensation(self, name: str) -> str:
+        """The delay compensation of follower ``name`` (its own key, else ``[design]``)."""
+        own = self.vehicle(name).compensation
+        return self.design.compensation if own is None else own
+
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
         problems = [*self._vehicle_problems(), *self._formation_problems(),
@@ -418,6 +432,10 @@ class Scenario(_Table):
         leaders = [v.name for v in self.vehicles if v.role == "leader"]
         if len(leaders) != 1:
             problems.append(f"vehicles: exactly one must have role 'leader', found {leaders}")
+        problems += [f"vehicles[{i}].compensation: {v.name!r} is the leader; only a follower "
+                     "compensates the delay of the leader's data"
+                     for i, v in enumerate(self.vehicles)
+                     if v.role == "leader" and v.compensation is not None]
         return problems
 
     def _known(self, name: str) -> bool:
@@ -524,22 +542,4 @@ class Scenario(_Table):
                         f"links[{i}].rate: {link.rate} Hz is not 1 / (a whole number of steps "
                         f"of {sim.step} s) (allowed: {1.0 / sim.step:.10g} Hz divided by a "
                         "whole number)")
-        problems += self._record_problems()
-        return problems
-
-    def _record_problems(self) -> list[str]:
-        if self.simulation.record is None:
-            return []
-        roles = {v.name: v.role for v in self.vehicles}
-        problems = []
-        for i, name in enumerate(self.simulation.record):
-            vehicle, _, signal = name.partition(".")
-            if vehicle not in roles:
-                problems.append(f"simulation.record[{i}]: {name!r} names no vehicle "
-                                f"(allowed: vehicle.signal with vehicles {list(roles)})")
-                continue
-            allowed = LEADER_SIGNALS if roles[vehicle] == "leader" else FOLLOWER_SIGNALS
-            if signal not in allowed:
-                problems.append(f"simulation.record[{i}]: {vehicle!r} has no signal "
-                                f"{signal!r} (allowed: {', '.join(allowed)})")
         return problems

@@ -2,7 +2,7 @@
 
 ``cosim-formation run SCENARIO --plant follower1=PATH --design from-plant`` goes through
 :func:`parse_plant_options`, :func:`with_plants`, :func:`with_design` and
-:func:`check_plants`: any FMU that offers the plant interface (DESIGN.md) may replace a
+:func:`check_plants`: any FMU that offers the plant interface (docs/export.md) may replace a
 vehicle's plant, whatever tool made it; one that does not is refused before the run, the
 message naming the vehicle, the file, what is missing and what the FMU offers.
 """
@@ -20,6 +20,8 @@ from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs, fi
 
 if TYPE_CHECKING:
     from fmpy.model_description import ModelDescription
+
+    from cosim_formation.fmu.plant_map import PlantMap
 
 
 def parse_plant_options(options: Sequence[str]) -> dict[str, str]:
@@ -189,7 +191,7 @@ def check_plants(loaded: LoadedScenario) -> None:
         raise ScenarioError(f"{loaded.path}: {len(problems)} plants refused:\n{lines}")
 
 
-def direct_feedthrough(md: ModelDescription, mapping: object = None) -> list[str]:
+def direct_feedthrough(md: ModelDescription, mapping: PlantMap | None = None) -> list[str]:
     """The interface outputs that may depend directly on an input, each with why.
 
     FMI 2.0 and 3.0: an output without a ``dependencies`` attribute depends on every

@@ -29,7 +29,7 @@ def tls_security(*, ca: Path | None, cert: Path | None, key: Path | None) -> Any
     if missing:
         raise CosimError(f"TLS needs --tls-ca, --tls-cert and --tls-key; missing {missing}")
     for option, path in given.items():
-        if not Path(path).is_file():
+        if path is None or not Path(path).is_file():
             raise CosimError(f"{option} {path}: no such file")
     from distributed.security import Security
 
