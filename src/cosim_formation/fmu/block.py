@@ -35,17 +35,16 @@ asks to end the simulation (FMI 2.0: ``discard`` and ``fmi2Terminated``; FMI 3.0
 from __future__ import annotations
 
 import os
-import shutil
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-import fmpy
 import numpy as np
 from fmpy.model_description import ModelVariable
 
 from cosim_formation.errors import FMUError
+from cosim_formation.fmu import extracted
 from cosim_formation.fmu.description import (
     check_binary,
     choose_interface,
@@ -138,9 +137,13 @@ class FMUBlock(Block):
         self._start = self._start_values(self._given)
         self.tolerance = tolerance
         self.log = log
-        self._unzip = fmpy.extract(str(self.path))
-        self._cleanup = weakref.finalize(self, shutil.rmtree, self._unzip, True)
+        # extracted once per process and FMU file (see cosim_formation.fmu.extracted)
+        once = any(getattr(x, "canBeInstantiatedOnlyOncePerProcess", False)
+                   for x in (md.coSimulation, md.modelExchange))
+        self._unzip, release = extracted.acquire(self.path, shareable=not once)
+        self._cleanup = weakref.finalize(self, release)
         self._slave: Slave | None = None
+        self.stepper_spec: dict[str, Any] | None = None
 
     # --- construction helpers ---------------------------------------------------------
     def _groups(self, block: str, spec: PortSpec, causalities: tuple[str, ...],
@@ -235,6 +238,7 @@ class FMUBlock(Block):
         slave, self._slave = self._slave, None
         self.__dict__.pop("output", None)
         self.__dict__.pop("update", None)
+        self.stepper_spec = None
         if slave is None:
             return
         try:
@@ -375,6 +379,12 @@ class FMUBlock(Block):
         # instance attributes shadowing the methods, removed again by terminate()
         self.__dict__["output"] = output_typed if typed else output
         self.__dict__["update"] = update_typed if typed else update
+        # --- hook of cosim_formation.fmu.stepper (one C call per phase for all FMUs) ---
+        # what a C loop needs to do output() and update() as above; None: not drivable
+        self.stepper_spec = None if (feed or typed or not call.native) else {
+            "version": 3 if len(step_args) == 8 else 2, "call": call, "slave": slave,
+            "functions": (set_fn, get_fn, step_fn), "names": (set_name, get_name),
+            "inputs": [_run_spec(a) for a in ins], "outputs": [_run_spec(a) for a in outs]}
 
     def _fail(self, function: str, status: int, t: float) -> NoReturn:
         slave = self._slave
@@ -383,6 +393,12 @@ class FMUBlock(Block):
                            f"{status_label(status)} at t = {t:.10g} s after the instance "
                            "was freed")
         raise slave.error(function, status, t)
+
+
+def _run_spec(args: tuple) -> tuple:
+    """(value references, count of references, address, count of values) of a float run."""
+    vrs, n, ptr = args[1:4]
+    return (vrs, n.value, ptr.value, args[4].value if len(args) > 4 else n.value)
 
 
 def _store(view: np.ndarray, values: list) -> None:

@@ -167,6 +167,16 @@ class Master:
             upds.append([(b.update, b.period * self.step) for b in due_upd])
             out_owner.append(due_out)
             upd_owner.append(due_upd)
+        if self.algorithm != "jacobi":  # the fast paths below rely on held inputs
+            return outs, upds, out_owner, upd_owner
+        if any(getattr(b, "bank_key", None) is not None for b in self.blocks):
+            from cosim_formation.master.banks import fuse_banks  # array blocks, by size
+
+            outs, out_owner = fuse_banks(outs, out_owner, self.wiring)
+        if any(getattr(b, "stepper_spec", None) is not None for b in self.blocks):
+            from cosim_formation.fmu.stepper import fuse  # FMUs: one C call per phase
+
+            return fuse(outs, upds, out_owner, upd_owner)
         return outs, upds, out_owner, upd_owner
 
     def _steps_to(self, start_time: float, stop_time: float) -> int:
