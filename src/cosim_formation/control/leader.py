@@ -24,7 +24,6 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass, replace
 
-import control as ct
 import numpy as np
 
 from cosim_formation.control import _checks
@@ -197,6 +196,8 @@ def _tits_yang(model: LinearModel, desired: np.ndarray) -> np.ndarray:
         raise ControlDesignError(
             f"leader poles: a pole may repeat at most rank(B) = {rank_b} times, found "
             f"{values[counts.argmax()]} {counts.max()} times")
+    import control as ct  # python-control only when designing (it takes ~1 s to import)
+
     try:
         with warnings.catch_warnings():
             # Tits-Yang may stop its robustness iterations early; accuracy is checked after.

@@ -21,7 +21,6 @@ import time
 from typing import Any, Protocol
 
 import numpy as np
-from scipy.linalg.blas import ddot
 
 from cosim_formation.errors import SimulationError
 
@@ -70,6 +69,10 @@ class Observer:
 
 class OutOfBoundsError(SimulationError):
     """An observer found a signal outside its bounds (or not finite)."""
+
+
+#: largest buffer whose check is one dot product (OpenBLAS threads above 10,000 elements)
+FINITE_DOT_MAX = 8192
 
 
 class FiniteCheck(Observer):
@@ -136,6 +139,19 @@ class FiniteCheck(Observer):
 
     def _fast_step(self) -> Any:
         buffer, inspect, isfinite = self._buffer, self._inspect, math.isfinite
+        if buffer.size > FINITE_DOT_MAX:
+            # OpenBLAS splits a dot product of more than 10,000 elements over threads,
+            # which cost tens of ms per step on a busy machine (a V of 300 followers spent
+            # 107 of its 120 s there): the element-wise test takes microseconds
+            ok, bounds, bounded_too = np.empty(buffer.shape, dtype=bool), self._bounds, \
+                self._bounded
+
+            def elementwise(k: int, t: float) -> None:
+                np.isfinite(buffer, out=ok)
+                if not ok.all() or (bounded_too and not np.all(np.abs(buffer) <= bounds)):
+                    inspect(t)
+            return elementwise
+        ddot = np.vdot  # BLAS ddot without numpy's error state, and no scipy import
         if not self._bounded:
             def finite(k: int, t: float) -> None:
                 if not isfinite(ddot(buffer, buffer)):

@@ -60,6 +60,7 @@ from cosim_formation.control.compensation import LeaderPredictor
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
 from cosim_formation.scenario import schema
+from cosim_formation.scenario.design_cache import cached_design
 from cosim_formation.scenario.design_models import DesignModels, leader_poles, weights
 from cosim_formation.scenario.kinds import (
     CHANNEL,
@@ -146,7 +147,16 @@ def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesi
     ScenarioError
         When the design of ``[design]`` is ill-posed; names the file and the key.
 
+    Notes
+    -----
+    Designs are cached on disk by their inputs (:mod:`cosim_formation.scenario.design_cache`).
+
     """
+    return cached_design(loaded, lambda: _compute_design(loaded),
+                         leader_cls=LeaderDesign, follower_cls=FollowerDesign)
+
+
+def _compute_design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesign]]:
     sc = loaded.scenario
     d = sc.design
     poles = leader_poles(d)

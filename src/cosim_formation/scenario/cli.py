@@ -57,6 +57,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also fly at half the step and write each vehicle's estimated "
                              "position error in summary.json (the link delays must be whole "
                              "numbers of steps)")
+    parser.add_argument("--results", choices=["csv", "npz"], default="csv",
+                        help="time series as timeseries.csv (default) or as an exact, "
+                             "smaller and faster binary timeseries.npz (numpy.load)")
+    parser.add_argument("--digits", type=int, default=17, metavar="N",
+                        help="significant digits of timeseries.csv, 1-17 (default 17: "
+                             "float64 read back exactly)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -73,15 +79,20 @@ def run(args: argparse.Namespace) -> int:
         loaded = with_design(loaded, args.design)
     check_resources(loaded, out)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
+    if args.digits != 17:
+        from cosim_formation.results import check_digits
+
+        # a bad value: exit 2, nothing flown or written
+        check_digits(args.digits, what=f"{args.scenario}: --digits")
     if args.estimate_error:
         from cosim_formation.scenario.estimate import check_estimable
 
         check_estimable(loaded)
     with output_lock(out):
         outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
-                               figures=not args.no_figures,
-                               animate=args.animate,
-                               estimate_error=args.estimate_error)
+                               figures=not args.no_figures, animate=args.animate,
+                               results=args.results,
+                               digits=args.digits, estimate_error=args.estimate_error)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(
