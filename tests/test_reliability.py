@@ -232,3 +232,21 @@ def test_every_command_checks_its_output_before_any_work(command, tmp_path, caps
     assert code == 2 and f"{afile} is a file, not a folder" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
     assert time.perf_counter() - start < 30  # refused before flying (Table 1 takes longer)
+
+
+def test_a_signal_that_surfaces_as_another_error_still_exits_130(tmp_path, capsys,
+                                                                 monkeypatch):
+    """A signal inside an import comes out as ImportError: it is still an interruption."""
+    monkeypatch.setattr(cli, "RECEIVED", ["SIGHUP"])
+    code = cli.main(["run", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 130
+    assert "interrupted (SIGHUP)" in err and "error" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_sigint_handler_records_the_signal(monkeypatch):
+    monkeypatch.setattr(cli, "RECEIVED", [])
+    with pytest.raises(KeyboardInterrupt):
+        cli._keyboard(signal.SIGINT, None)
+    assert cli.RECEIVED == ["SIGINT"]

@@ -31,13 +31,24 @@ class Interrupted(BaseException):
     """SIGTERM, SIGHUP or SIGPIPE arrived (SIGINT raises KeyboardInterrupt)."""
 
 
+#: the signals received by the handlers, in order (a signal that arrives inside an import
+#: or a library call may come out as another exception; this says it was a signal)
+RECEIVED: list[str] = []
+
+
 def _interrupt(signum: int, frame: object) -> None:
-    raise Interrupted(signal.Signals(signum).name)
+    RECEIVED.append(signal.Signals(signum).name)
+    raise Interrupted(RECEIVED[-1])
+
+
+def _keyboard(signum: int, frame: object) -> None:
+    RECEIVED.append("SIGINT")
+    raise KeyboardInterrupt
 
 
 def install_signal_handlers() -> None:
     """SIGINT raises KeyboardInterrupt; SIGTERM, SIGHUP and SIGPIPE raise Interrupted."""
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, _keyboard)
     for name in ("SIGTERM", "SIGHUP", "SIGPIPE"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), _interrupt)
@@ -249,6 +260,15 @@ def _main(argv: Sequence[str] | None) -> int:
 
 
 def _say(message: str, code: int) -> int:
+    if RECEIVED and code != EXIT_INTERRUPTED:
+        # the error is what the signal left behind (an ImportError of the import it
+        # interrupted, a library's wrapped exception): report the signal instead
+        if RECEIVED[0] == "SIGPIPE":
+            return _quiet_pipe()
+        command = message.partition(": ")[0]
+        message = (f"{command}: interrupted ({RECEIVED[0]}); earlier results are left as "
+                   "they were")
+        code = EXIT_INTERRUPTED
     with contextlib.suppress(OSError, ValueError):
         print(message, file=sys.stderr)
     return code
