@@ -143,9 +143,9 @@ class Analysis:
                 "gain": follower_gain_rows(leader.K),
                 "appendix_gain": {
                     "poles": _pairs(self.appendix_leader.poles),
-                    "pole_error_max": float(appendix_errors.max()),
+                    "pole_error_max": float(np.max(appendix_errors)),
                     "pole_error_max_relative": float(
-                        (appendix_errors / np.abs(desired)).max()),
+                        np.max(appendix_errors / np.abs(desired))),
                     "hurwitz": is_hurwitz(self.appendix_leader.A_cl),
                 },
                 "G_L_hinf_norm": self.leader_norm.norm,

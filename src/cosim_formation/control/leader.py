@@ -192,10 +192,10 @@ def design_leader(model: LinearModel, *, poles: object = None,
 def _tits_yang(model: LinearModel, desired: np.ndarray) -> np.ndarray:
     rank_b = int(np.linalg.matrix_rank(model.B))
     values, counts = np.unique(np.round(desired, 12), return_counts=True)
-    if counts.max() > rank_b:
+    if np.max(counts) > rank_b:
         raise ControlDesignError(
             f"leader poles: a pole may repeat at most rank(B) = {rank_b} times, found "
-            f"{values[counts.argmax()]} {counts.max()} times")
+            f"{values[np.argmax(counts)]} {np.max(counts)} times")
     import control as ct  # python-control only when designing (it takes ~1 s to import)
 
     try:

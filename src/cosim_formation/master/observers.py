@@ -117,7 +117,7 @@ class FiniteCheck(Observer):
         bounded = np.isfinite(self._bounds)
         # weights <= 1 (no overflow in the product), > 0 (inf * w stays inf, no warning):
         # w_i = s / bound_i, and 1e-100 * s for an unbounded signal (|x| < 1e100 adds < s^2)
-        scale = min(1.0, float(self._bounds[bounded].min())) if bounded.any() else 1.0
+        scale = min(1.0, float(np.min(self._bounds[bounded]))) if bounded.any() else 1.0
         self._weights = np.where(bounded, scale / np.where(bounded, self._bounds, 1.0),
                                  scale * UNBOUNDED_WEIGHT)
         self._limit = scale * scale

@@ -230,7 +230,7 @@ def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path,
         colour = other.index if other is not None else np.zeros(len(x))
         ok = ~failed
         points = ax.scatter(x[ok] + jitter[ok], values[ok], c=colour[ok], s=14,
-                            cmap="viridis", vmin=0, vmax=max(1, colour.max()))
+                            cmap="viridis", vmin=0, vmax=max(1, np.max(colour)))
         if failed.any():
             ax.scatter(x[failed] + jitter[failed], np.full(failed.sum(), top), marker="x",
                        color="tab:red", s=30, label="failed run")
