@@ -264,13 +264,31 @@ class Slave:
         return bool(getattr(cs, "canGetAndSetFMUstate", False)
                     and getattr(cs, "canSerializeFMUstate", False))
 
+    #: fmpy's names of get, serialise, deserialise, set and free FMU state (the spelling
+    #: differs between the versions: FMUstate / FMUState)
+    _state_methods: ClassVar[tuple[str, str, str, str, str]] = ("", "", "", "", "")
+    #: the C names of the 64-bit real setter and getter
+    _float_names: ClassVar[tuple[str, str]] = ("", "")
+
     def get_state(self) -> bytes:
-        """Return the FMU's state, serialised."""
-        raise NotImplementedError
+        """Return the FMU's state, serialised (get, then serialise the FMU state)."""
+        get, serialize, _, _, free = self._state_methods
+        fmu = self._live()
+        state = self._call(0.0, get)
+        try:
+            return bytes(self._call(0.0, serialize, state))
+        finally:
+            getattr(fmu, free)(state)
 
     def set_state(self, state: bytes) -> None:
         """Restore a state from :meth:`get_state`."""
-        raise NotImplementedError
+        _, _, deserialize, put, free = self._state_methods
+        fmu = self._live()
+        fmu_state = self._call(0.0, deserialize, state)
+        try:
+            self._call(0.0, put, fmu_state)
+        finally:
+            getattr(fmu, free)(fmu_state)
 
     # --- fast path --------------------------------------------------------------------
     def raw(self, function: str) -> CFuncPtr:
@@ -287,7 +305,8 @@ class Slave:
 
     def float_functions(self) -> tuple[tuple[str, CFuncPtr], tuple[str, CFuncPtr]]:
         """``((set name, set function), (get name, get function))`` of 64-bit reals."""
-        raise NotImplementedError
+        set_name, get_name = self._float_names
+        return ((set_name, self.raw(set_name)), (get_name, self.raw(get_name)))
 
     def float_runs(self, elements: Sequence[tuple[int, int, int]]) -> list[tuple]:
         """Prebuilt arguments of the float functions, one tuple per run of adjacent memory.
@@ -370,6 +389,9 @@ class Slave2(Slave):
     version = 2
     prefix = "fmi2"
     _methods: ClassVar[dict[str, str]] = _METHODS_2
+    _state_methods = ("getFMUstate", "serializeFMUstate", "deSerializeFMUstate",
+                      "setFMUstate", "freeFMUstate")
+    _float_names = ("fmi2SetReal", "fmi2GetReal")
 
     def _fmu_class(self) -> type:
         return FMU2Slave
@@ -421,29 +443,6 @@ class Slave2(Slave):
                 raise self.error(exc.function, exc.status, t) from exc
         return put
 
-    def get_state(self) -> bytes:
-        """Return the FMU's state, serialised (fmi2GetFMUstate, fmi2SerializeFMUstate)."""
-        fmu = self._live()
-        state = self._call(0.0, "getFMUstate")
-        try:
-            return bytes(self._call(0.0, "serializeFMUstate", state))
-        finally:
-            fmu.freeFMUstate(state)
-
-    def set_state(self, state: bytes) -> None:
-        """Restore a state from :meth:`get_state`."""
-        fmu = self._live()
-        fmu_state = self._call(0.0, "deSerializeFMUstate", state)
-        try:
-            self._call(0.0, "setFMUstate", fmu_state)
-        finally:
-            fmu.freeFMUstate(fmu_state)
-
-    def float_functions(self) -> tuple[tuple[str, CFuncPtr], tuple[str, CFuncPtr]]:
-        """``((set name, set function), (get name, get function))``: fmi2SetReal/GetReal."""
-        return (("fmi2SetReal", self.raw("fmi2SetReal")),
-                ("fmi2GetReal", self.raw("fmi2GetReal")))
-
     def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
         vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
         return (comp, vrs, ctypes.c_size_t(len(run)), ctypes.c_void_p(run[0][0]))
@@ -475,6 +474,9 @@ class Slave3(Slave):
     version = 3
     prefix = "fmi3"
     _methods: ClassVar[dict[str, str]] = _METHODS_3
+    _state_methods = ("getFMUState", "serializeFMUState", "deserializeFMUState",
+                      "setFMUState", "freeFMUState")
+    _float_names = ("fmi3SetFloat64", "fmi3GetFloat64")
 
     def _fmu_class(self) -> type:
         return FMU3Slave
@@ -518,29 +520,6 @@ class Slave3(Slave):
             except FMICallException as exc:
                 raise self.error(exc.function, exc.status, t) from exc
         return put
-
-    def get_state(self) -> bytes:
-        """Return the FMU's state, serialised (fmi3GetFMUState, fmi3SerializeFMUState)."""
-        fmu = self._live()
-        state = self._call(0.0, "getFMUState")
-        try:
-            return bytes(self._call(0.0, "serializeFMUState", state))
-        finally:
-            fmu.freeFMUState(state)
-
-    def set_state(self, state: bytes) -> None:
-        """Restore a state from :meth:`get_state`."""
-        fmu = self._live()
-        fmu_state = self._call(0.0, "deserializeFMUState", state)
-        try:
-            self._call(0.0, "setFMUState", fmu_state)
-        finally:
-            fmu.freeFMUState(fmu_state)
-
-    def float_functions(self) -> tuple[tuple[str, CFuncPtr], tuple[str, CFuncPtr]]:
-        """``((set name, set function), (get name, get function))``: fmi3Set/GetFloat64."""
-        return (("fmi3SetFloat64", self.raw("fmi3SetFloat64")),
-                ("fmi3GetFloat64", self.raw("fmi3GetFloat64")))
 
     def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
         vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
