@@ -102,14 +102,26 @@ def test_bounds_stop_at_the_first_step_outside(fast):
 
 
 @pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("fast", [True, False])
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-def test_bounds_also_catch_non_finite_unbounded_signals(bad):
+def test_bounds_also_catch_non_finite_unbounded_signals(bad, fast):
     d = Diagram().add(Constant("one", 1.0), Integrator("i"), Constant("bad", [0.0, bad]))
     d.connect("one.y", "i.u")
     with pytest.raises(BlockFailedError, match=r"signal bad\.y\[1\] is not finite"):
-        Master(d, step=0.1, observers=[Bounded()]).run(1.0)
+        Master(d, step=0.1, observers=[Bounded(fast=fast)]).run(1.0)
 
 
 def test_wall_time_budget_stops_the_run():
     with pytest.raises(BlockFailedError, match="wall-time budget of 1e-09 s is spent"):
         Master(_ramp(), step=0.1, observers=[WallTimeBudget(1e-9, period=1)]).run(1.0)
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("fast", [True, False])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_the_finite_check_stops_at_the_first_non_finite_signal(bad, fast):
+    """No bound anywhere: an infinite signal is caught at once, on both paths."""
+    d = Diagram().add(Constant("bad", [0.0, bad]))
+    with pytest.raises(BlockFailedError, match=r"signal bad\.y\[1\] is not finite") as info:
+        Master(d, step=0.1, observers=[FiniteCheck(fast=fast)]).run(1.0)
+    assert info.value.step == 0

@@ -133,7 +133,8 @@ class FiniteCheck(Observer):
         per-step cost is one or two C calls); this plain method is their reference.
         """
         with np.errstate(invalid="ignore", over="ignore"):
-            if np.all(np.abs(self._buffer) <= self._bounds):
+            # |inf| <= inf holds: finiteness is tested on its own for unbounded signals
+            if np.all(np.isfinite(self._buffer)) and np.all(np.abs(self._buffer) <= self._bounds):
                 return
         self._inspect(t)
 
