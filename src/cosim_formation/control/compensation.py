@@ -28,7 +28,6 @@ prediction: it is a feed-forward of received signals.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from cosim_formation.control.leader import LeaderDesign
 from cosim_formation.errors import ControlDesignError
@@ -66,6 +65,8 @@ def sampled_closed_loop(leader: LeaderDesign, step: float) -> tuple[np.ndarray, 
     n, m = B.shape
     block = np.zeros((n + m, n + m))
     block[:n, :n], block[:n, n:] = A, B
+    import scipy.linalg  # imported where it is needed: a run without prediction skips it
+
     F = scipy.linalg.expm(block * step)
     Phi, Gamma = F[:n, :n], F[:n, n:]
     return Phi - Gamma @ leader.K, Gamma @ leader.K @ leader.E

@@ -65,6 +65,7 @@ import numpy as np
 from cosim_formation.blocks.channel.exact import ExactStepper
 from cosim_formation.blocks.channel.layout import ChannelLayout, channel_layout
 from cosim_formation.blocks.channel.links import Link, Stream
+from cosim_formation.blocks.channel.lossy import LossyPath, enabled
 from cosim_formation.blocks.channel.ports import PortViews, port_views
 from cosim_formation.blocks.channel.state import COUNTERS, ChannelState
 from cosim_formation.blocks.channel.steady import SteadyPath
@@ -98,6 +99,10 @@ class Channel(Block):
         Take the steady-state fast path (:mod:`cosim_formation.blocks.channel.steady`)
         when no link loses packets and every link sends at every step; the results are
         the same bit for bit.
+    lossy : bool
+        Take the block fast path (:mod:`cosim_formation.blocks.channel.lossy`) when some
+        link loses packets and every link sends at every step (unless
+        ``COSIM_FORMATION_CHANNEL_BLOCKS=off``); the results are the same bit for bit.
 
     Attributes
     ----------
@@ -108,6 +113,8 @@ class Channel(Block):
         :meth:`get_state`).
     steady_path : SteadyPath or None
         The fast path, when this channel can take it.
+    lossy_path : LossyPath or None
+        The fast path with loss, when this channel can take it.
 
     Raises
     ------
@@ -129,6 +136,7 @@ class Channel(Block):
         seed: int = 0,
         relay: str = "newest",
         steady: bool = True,
+        lossy: bool = True,
     ) -> None:
         layout = channel_layout(name, vehicles=vehicles, streams=streams, links=links,
                                 taps=taps, initial=initial, step=step, relay=relay)
@@ -142,6 +150,8 @@ class Channel(Block):
         self._exact = ExactStepper(layout)
         fast = steady and bool(layout.taps) and layout.every_step and not layout.loss.any()
         self.steady_path = SteadyPath(layout) if fast else None
+        blocks = LossyPath(layout) if lossy and enabled() and layout.loss.any() else None
+        self.lossy_path = blocks if blocks is not None and blocks.usable else None
         self._ports: PortViews | None = None
         self.initialize(0.0)
 
@@ -151,6 +161,8 @@ class Channel(Block):
         self.state = ChannelState.initial(self.layout, seed=self.seed)
         if self.steady_path is not None:
             self.steady_path.reset()
+        if self.lossy_path is not None:
+            self.lossy_path.reset()
 
     def on_bind(self) -> None:
         """Cache the views of the inputs and outputs (one array per group and kind)."""
@@ -160,6 +172,8 @@ class Channel(Block):
         """The state brought up to date when on the fast path."""
         if self.steady_path is not None:
             self.steady_path.leave(self.state)
+        if self.lossy_path is not None:
+            self.lossy_path.leave(self.state)
         return self.state
 
     @property
@@ -189,6 +203,11 @@ class Channel(Block):
         if steady is not None and steady.active:
             steady.output(k)
             return
+        lossy = self.lossy_path
+        if lossy is not None and lossy.active:
+            if lossy.output(k):
+                return
+            lossy.leave(self.state)
         self._exact.output(self.state, self._bound(), k)
 
     def update(self, t: float, h: float) -> None:
@@ -201,6 +220,15 @@ class Channel(Block):
                 return
             steady.leave(self.state)
         ports = self._bound()
+        lossy = self.lossy_path
+        if lossy is not None:
+            if lossy.takes(k):
+                lossy.push(k)
+                return
+            lossy.leave(self.state)
+            if lossy.enter(self.state, ports, k, t0=self.t0):
+                lossy.push(k)
+                return
         self._exact.update(self.state, ports, k, t0=self.t0)
         if steady is not None:
             steady.record(self.state, ports, k)
@@ -216,6 +244,8 @@ class Channel(Block):
         self.state = state.copy()
         if self.steady_path is not None:
             self.steady_path.reset()
+        if self.lossy_path is not None:
+            self.lossy_path.reset()
 
     # --- statistics -------------------------------------------------------------------
     def statistics(self) -> dict[str, Any]:

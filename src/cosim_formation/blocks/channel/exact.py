@@ -74,7 +74,7 @@ class ExactStepper:
         ok = sending & ~down & ~lost
         shortest = layout.relay == "shortest"
         if shortest:
-            _route(layout, state, t_now)
+            update_routes(layout, state, t_now)
         for index, group in enumerate(layout.groups):
             _send(layout, state, ports, index, group, k, ok, shortest=shortest)
         down_next = layout.schedule.down(t0 + (k + 1) * h)
@@ -82,7 +82,7 @@ class ExactStepper:
             _deliver(layout, state, index, group, k + 1, down_next, shortest=shortest)
 
 
-def _route(layout: ChannelLayout, state: ChannelState, t: float) -> None:
+def update_routes(layout: ChannelLayout, state: ChannelState, t: float) -> None:
     """Recompute the least-delay routes when the set of up links changed."""
     key = layout.schedule.interval(t)
     if key == state.route_key:
