@@ -2,8 +2,9 @@
 
 - ``csv`` (the default): ``time`` then one column per signal, every number written by
   ``numpy.savetxt`` as ``'%.<digits>g'``; ``digits = 17`` (the default) round-trips
-  float64 exactly, fewer digits only when asked (smaller files, not exact). (A C
-  formatter was measured: glibc's correctly rounded ``%.17g`` is no faster than Python's.)
+  float64 exactly, fewer digits only when asked (smaller files, not exact). At 17 digits
+  the rows are formatted in C when a compiler is at hand (:mod:`.csv17`: the same bytes,
+  several times faster; ``numpy.savetxt`` is the reference).
 - ``npz``: one uncompressed NumPy archive (``numpy.savez``) with arrays ``time``
   (n_rows,), ``values`` (n_rows, n_columns) float64 and ``columns`` (n_columns,) str:
   exact, about 2.5 times smaller than the 17-digit CSV and written at disk speed, for
@@ -17,6 +18,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -55,10 +57,29 @@ def write_csv(path: str | os.PathLike[str], *, time: np.ndarray, columns: Sequen
     time = np.asarray(time, dtype=float)
     table = np.column_stack([time, values]) if len(time) else np.empty((0, 1 + len(columns)))
     path = Path(path)
+    header = ",".join(("time", *columns))
     with atomic_open(path, "w", newline="") as handle:
-        np.savetxt(handle, table, delimiter=",", header=",".join(("time", *columns)),
-                   comments="", fmt=f"%.{digits}g")
+        write_csv_rows(handle, table, header=header, digits=digits)
     return path
+
+
+def write_csv_rows(handle: IO[str], table: np.ndarray, *, header: str,
+                   digits: int = EXACT_DIGITS) -> None:
+    """Write ``header`` and the rows of ``table`` (n_rows, n_columns) to a text file.
+
+    Every number as ``'%.<digits>g'`` (``numpy.savetxt``'s text); at 17 digits through the
+    C formatter of :mod:`.csv17` when it is available (the same bytes).
+    """
+    from cosim_formation.results.csv17 import csv17_chunks
+
+    chunks = csv17_chunks(table) if digits == EXACT_DIGITS else None
+    if chunks is None:
+        np.savetxt(handle, table, delimiter=",", header=header, comments="",
+                   fmt=f"%.{digits}g")
+        return
+    handle.write(header + "\n")
+    for text in chunks:
+        handle.write(text)
 
 
 def write_npz(path: str | os.PathLike[str], *, time: np.ndarray, columns: Sequence[str],

@@ -223,10 +223,7 @@ def write_timeseries(record: FlightRecord, names: list[str], path: Path, *,
     """
     values = np.column_stack([record.signals[n] for n in names]) if len(record) and names \
         else np.empty((len(record), len(names)))
-    if format == "csv" and digits == 17:
-        table = Result(time=record.time, columns=tuple(names), values=values, ports={})
-        return table.write_csv(path)
-    from cosim_formation.results import write_table
+    from cosim_formation.results import write_table  # 17 digits: formatted in C if it can
 
     return write_table(path, time=record.time, columns=names, values=values, format=format,
                        digits=digits)

@@ -1,0 +1,81 @@
+"""The 17-digit CSV rows of a float64 table, formatted in C.
+
+``numpy.savetxt(..., fmt="%.17g")`` formats each number with Python's ``%`` operator,
+about 0.4 microseconds a number: for Table 1 (950,000 numbers) longer than the run's
+stepping. :func:`csv17_text` writes the same characters, byte for byte, from a small C
+formatter (``format17.c``, compiled at first use by :mod:`cosim_formation.native`) whose
+digits come from exact integer arithmetic (see its header). It returns None when the
+formatter cannot be compiled here, or when ``COSIM_FORMATION_CSV_FORMATTER=off``; the
+callers then keep ``numpy.savetxt``, the tested reference.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from cosim_formation import native
+
+#: environment variable: "off" keeps numpy.savetxt
+ENV = "COSIM_FORMATION_CSV_FORMATTER"
+#: bytes one number may take, its separator included ("-1.2345678901234567e-308,")
+WIDTH = 25
+#: numbers formatted per C call (bounds the text buffer to about 6 MB)
+CHUNK = 1 << 18
+_SOURCE = Path(__file__).with_name("format17.c")
+
+
+def _library() -> ctypes.CDLL | None:
+    if os.environ.get(ENV, "").strip().lower() in ("off", "0"):
+        return None
+    lib = native.load(_SOURCE)
+    if lib is not None:  # the same library object each time: setting the types is cheap
+        lib.cf_format_rows.restype = ctypes.c_long
+        lib.cf_format_rows.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long,
+                                       ctypes.c_void_p]
+    return lib
+
+
+def available() -> bool:
+    """Tell whether the C formatter is used here."""
+    return _library() is not None
+
+
+def csv17_chunks(table: np.ndarray) -> Iterator[str] | None:
+    """The rows of ``table`` as CSV lines, as ``'%.17g'`` formats each number, in chunks.
+
+    Parameters
+    ----------
+    table : ndarray, shape (n_rows, n_columns)
+        The numbers (converted to C-contiguous float64).
+
+    Returns
+    -------
+    iterator of str or None
+        Pieces of text whose concatenation is every row, ``,``-separated, each ended by
+        a newline; None when the C formatter is not available (see the module docstring).
+
+    """
+    lib = _library()
+    if lib is None:
+        return None
+    data = np.ascontiguousarray(table, dtype=np.float64)
+    if data.ndim != 2:
+        raise ValueError(f"expected a 2-D table, got shape {data.shape}")
+    return _chunks(lib, data)
+
+
+def _chunks(lib: ctypes.CDLL, data: np.ndarray) -> Iterator[str]:
+    rows, cols = data.shape
+    if rows == 0 or cols == 0:
+        return
+    step = max(1, CHUNK // cols)
+    out = np.empty(step * cols * WIDTH, dtype=np.uint8)
+    for first in range(0, rows, step):
+        part = data[first:first + step]
+        n = lib.cf_format_rows(part.ctypes.data, part.shape[0], cols, out.ctypes.data)
+        yield out[:n].tobytes().decode("ascii")
