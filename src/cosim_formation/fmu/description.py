@@ -37,8 +37,16 @@ DTYPES: dict[str, str] = {
 INTERFACES = {"cs": "coSimulation", "me": "modelExchange"}
 
 
+#: descriptions read in this process, by (resolved path, size, modification time)
+_READ: dict[tuple[str, int, int], ModelDescription] = {}
+
+
 def load_description(path: str | os.PathLike[str]) -> ModelDescription:
     """Read the model description of an FMI 2.0 or 3.0 Co-Simulation FMU.
+
+    A description is parsed once per process and file version (path, size, modification
+    time): building a scenario asks for each plant's several times, a campaign for every
+    run. Callers only read it.
 
     Raises
     ------
@@ -48,8 +56,22 @@ def load_description(path: str | os.PathLike[str]) -> ModelDescription:
 
     """
     path = Path(path)
-    if not path.is_file():
+    try:
+        stat = path.stat()
+    except OSError:
+        stat = None
+    if stat is None or not path.is_file():
         raise FMUError(f"no FMU file at {str(path)!r}")
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+    known = _READ.get(key)
+    if known is not None:
+        return known
+    md = _parse(path)
+    _READ[key] = md
+    return md
+
+
+def _parse(path: Path) -> ModelDescription:
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises bare exceptions for broken archives
