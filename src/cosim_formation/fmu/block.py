@@ -44,7 +44,7 @@ import numpy as np
 from fmpy.model_description import ModelVariable
 
 from cosim_formation.errors import FMUError
-from cosim_formation.fmu import extracted
+from cosim_formation.fmu import extracted, reuse
 from cosim_formation.fmu.description import (
     check_binary,
     choose_interface,
@@ -58,7 +58,7 @@ from cosim_formation.fmu.description import (
     variables_by_name,
 )
 from cosim_formation.fmu.log import FMULog
-from cosim_formation.fmu.slave import Slave, make_slave, status_label
+from cosim_formation.fmu.slave import DISCARD, Slave, make_slave, status_label
 from cosim_formation.master.block import Block, Port
 
 PortSpec = Sequence[str] | Mapping[str, str | Sequence[str]] | None
@@ -141,6 +141,9 @@ class FMUBlock(Block):
         once = any(getattr(x, "canBeInstantiatedOnlyOncePerProcess", False)
                    for x in (md.coSimulation, md.modelExchange))
         self._unzip, release = extracted.acquire(self.path, shareable=not once)
+        # a parked instance of cosim_formation.fmu.reuse fits a block with this key
+        self._reuse_key = None if once else (
+            self._unzip, md.guid, md.fmiVersion, self.interface, solver, name, id(self.log))
         self._cleanup = weakref.finalize(self, release)
         self._slave: Slave | None = None
         self.stepper_spec: dict[str, Any] | None = None
@@ -225,13 +228,30 @@ class FMUBlock(Block):
     def initialize(self, t0: float) -> None:
         """Instantiate, set the start values and initialise the FMU at ``t0`` (s)."""
         self.terminate()
-        slave = make_slave(block=self.name, description=self.description,
-                           unzip_dir=self._unzip, log=self.log,
-                           interface=self.interface, solver=self.solver)
+        slave = self._reset_parked(t0)
+        if slave is None:
+            slave = make_slave(block=self.name, description=self.description,
+                               unzip_dir=self._unzip, log=self.log,
+                               interface=self.interface, solver=self.solver)
+            self._slave = slave
+            slave.instantiate()
         self._slave = slave
-        slave.instantiate()
         slave.initialize(t0=t0, tolerance=self.tolerance, values=self._start)
         self._install_fast_path(slave)
+
+    def _reset_parked(self, t0: float) -> Slave | None:
+        """A parked instance of this FMU, reset (see :mod:`cosim_formation.fmu.reuse`)."""
+        if self._reuse_key is None or not reuse.active():
+            return None
+        slave = reuse.take(self._reuse_key)
+        if slave is None:
+            return None
+        try:
+            slave.reset(t0)
+        except FMUError:  # this FMU cannot reset: a new instance instead
+            slave.free()
+            return None
+        return slave
 
     def terminate(self) -> None:
         """Terminate when allowed, then always free the instance."""
@@ -241,10 +261,14 @@ class FMUBlock(Block):
         self.stepper_spec = None
         if slave is None:
             return
+        parked = False
         try:
             slave.terminate(self.t0)
+            parked = slave.worst < DISCARD and self._reuse_key is not None \
+                and reuse.park(self._reuse_key, slave)
         finally:
-            slave.free()
+            if not parked:
+                slave.free()
 
     def close(self) -> None:
         """Free any instance and delete the extracted FMU folder."""

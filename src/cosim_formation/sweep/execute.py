@@ -24,11 +24,12 @@ from pathlib import Path
 from typing import Any
 
 from cosim_formation.errors import CosimError
+from cosim_formation.fmu.reuse import reused_instances
 from cosim_formation.sweep import sampling
 from cosim_formation.sweep.campaign import LoadedCampaign
 from cosim_formation.sweep.report import write_report
 from cosim_formation.sweep.store import TABLE, RunStore, write_table
-from cosim_formation.sweep.worker import execute_run
+from cosim_formation.sweep.worker import execute_run, execute_run_on_worker
 
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT = 20.0
@@ -228,8 +229,9 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
         if missing and client is not None:
             _on_dask(client, loaded, missing, record)
         elif missing and workers == 0 and scheduler is None:
-            for run in sampling.specs(loaded, missing):
-                record(execute_run(run, base=loaded.base_path, fmu_dirs=loaded.fmu_dirs))
+            with reused_instances():  # FMU instances reset between runs, not instantiated
+                for run in sampling.specs(loaded, missing):
+                    record(execute_run(run, base=loaded.base_path, fmu_dirs=loaded.fmu_dirs))
         elif missing:
             with dask_client(workers=workers, scheduler=scheduler,
                              security=security) as client:
@@ -261,7 +263,7 @@ def _on_dask(client: Any, loaded: LoadedCampaign, missing: list[int],
         index = next(queue, None)
         if index is None:
             return
-        future = client.submit(execute_run, sampling.spec(loaded, index),
+        future = client.submit(execute_run_on_worker, sampling.spec(loaded, index),
                                base=loaded.base_path, fmu_dirs=loaded.fmu_dirs,
                                key=f"{prefix}-{index}", retries=0)
         index_of[future.key] = index

@@ -19,6 +19,7 @@ The metrics come from the run's summary (see :mod:`cosim_formation.report.summar
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from cosim_formation.errors import CosimError, ScenarioError
+from cosim_formation.fmu import reuse
 from cosim_formation.scenario.loader import scenario_from_data
 from cosim_formation.scenario.run import fly_run, summary_of
 from cosim_formation.sweep.sampling import RunSpec
@@ -111,3 +113,17 @@ def execute_run(run: RunSpec, *, base: Path, fmu_dirs: list[Path] | None = None
     if record["metrics"].get("wall_time") is None:
         record["metrics"]["wall_time"] = round(time.perf_counter() - start, 6)
     return record
+
+
+def execute_run_on_worker(run: RunSpec, *, base: Path, fmu_dirs: list[Path] | None = None
+                          ) -> dict[str, Any]:
+    """:func:`execute_run` on a campaign's worker: a worker process keeps its FMU instances.
+
+    In a worker process of its own (a child process, as a Dask nanny starts), the FMU
+    instances are reset and reused by its next runs
+    (:func:`cosim_formation.fmu.reuse.keep_for_process`) and freed when it exits; a worker
+    thread inside another program's process leaves that process's instances alone.
+    """
+    if multiprocessing.parent_process() is not None:
+        reuse.keep_for_process()
+    return execute_run(run, base=base, fmu_dirs=fmu_dirs)
