@@ -1,10 +1,14 @@
 """The performance targets, measured in one run, against a reference commit run by this run.
 
 Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference 9f9e473]
-       [--followers 1000] [--runs 2] [--json bench/targets.json] [--markdown FILE]
+       [--followers 1000] [--runs 2] [--only table1,e2e,...] [--json bench/targets.json]
+       [--markdown docs/performance.md] [--readme README.md]
 
 --markdown docs/performance.md rewrites the part of that file between the lines
-``<!-- bench:start -->`` and ``<!-- bench:end -->`` with this run's table.
+``<!-- bench:start -->`` and ``<!-- bench:end -->`` with this run's table; --readme
+README.md rewrites README's short table between ``<!-- bench:readme:start -->`` and
+``<!-- bench:readme:end -->``. Both can be run again at any time (the sections are
+replaced whole); --only measures some targets (the others are said to be not measured).
 
 Prints (medians over --repeat, with min-max as the noise, and absolute times):
 
@@ -14,12 +18,14 @@ Prints (medians over --repeat, with min-max as the noise, and absolute times):
    process, warm caches, and once cold) / ``python -c "import numpy, fmpy"``;
 3. campaign throughput in process (runs/min) on the delay-loss campaign's base, this tree
    / the reference commit (``git archive`` into a temporary folder, run with the same
-   interpreter on ``PYTHONPATH``);
+   interpreter on ``PYTHONPATH``): the target is the throughput after the first run (the
+   rate of a long campaign; the first run's one-time costs, imports and the first design,
+   are printed apart), the rate over all runs is printed beside it;
 4. a V of --followers followers for 100 s recording every 100th step: build (imports
    included) and stepping time, this tree / the reference commit (one run each, fresh
    processes), peak memory;
 5. memory against N (V of 10, 100 and --followers followers: peak RSS (VmHWM), MB per
-   follower);
+   follower), and the part of it that is the channel's rings of packets in flight;
 6. memory of a 1,000 s and a 10,000 s Table 1 flight recording nothing (peak RSS).
 
 The machine may be shared: every ratio is of figures taken in this one run. The child
@@ -86,8 +92,18 @@ def child_formation(args: argparse.Namespace) -> None:
         start = time.perf_counter()
         master.run(args.stop_time)
         wall = time.perf_counter() - start
+        rings = channel_rings_mb(flight.channel)
     peak = peak_mb()
-    print(json.dumps({"build_s": built, "step_s": wall, "maxrss_mb": peak}))
+    print(json.dumps({"build_s": built, "step_s": wall, "maxrss_mb": peak, "rings_mb": rings}))
+
+
+def channel_rings_mb(channel: object) -> float | None:
+    """MB of the channel's rings of packets in flight (None: a tree without them)."""
+    state = getattr(channel, "state", None)
+    rings = getattr(state, "rings", None)
+    if rings is None:
+        return None
+    return sum(a.nbytes for r in rings for a in (r.ok, r.stamp, r.value, r.source)) / 2**20
 
 
 def child_long(args: argparse.Namespace) -> None:
@@ -124,11 +140,18 @@ def child_campaign(args: argparse.Namespace) -> None:
         path = Path(tmp) / "c.toml"
         path.write_text(campaign_text(args.runs), encoding="utf-8")
         loaded = load_campaign(path, fmu_dirs=[args.fmu_dir])
+        done: list[float] = []
         start = time.perf_counter()
-        result = run_campaign(loaded, out_dir=Path(tmp) / "out", workers=0, report=False)
+        result = run_campaign(loaded, out_dir=Path(tmp) / "out", workers=0, report=False,
+                              on_record=lambda _: done.append(time.perf_counter()))
         wall = time.perf_counter() - start
+    # steady throughput: the runs after the first (whose one-time costs, imports and the
+    # first design, a campaign of thousands of runs pays once)
+    steady = (len(done) - 1) / (done[-1] - done[0]) * 60 if len(done) > 1 else None
     print(json.dumps({"runs": result.executed, "failed": result.failed, "wall_s": wall,
-                      "runs_per_min": result.executed / wall * 60}))
+                      "first_run_s": done[0] - start if done else None,
+                      "runs_per_min": result.executed / wall * 60,
+                      "steady_runs_per_min": steady}))
 
 
 # --- parent ---------------------------------------------------------------------------------
@@ -200,7 +223,10 @@ def end_to_end(repeat: int, env: dict, tmp: Path, fmu_dir: Path) -> dict:
     return {"run": stats(runs), "imports": stats(base), "cold_run_s": cold}
 
 
-def main() -> None:
+TARGETS = ("table1", "e2e", "campaign", "formation", "memory", "long")
+
+
+def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--child", choices=["formation", "long", "campaign"])
     parser.add_argument("--repeat", type=int, default=5)
@@ -213,18 +239,121 @@ def main() -> None:
     parser.add_argument("--fmu-dir", type=Path, default=REPO / "fmus")
     parser.add_argument("--long-stop", type=float, default=10000.0,
                         help="the long flight's stop time, s (and a tenth of it)")
+    parser.add_argument("--only", default=",".join(TARGETS),
+                        help=f"comma-separated targets to measure, of {','.join(TARGETS)}")
     parser.add_argument("--json", type=Path, default=REPO / "bench" / "targets.json")
     parser.add_argument("--markdown", type=Path, default=None)
+    parser.add_argument("--readme", type=Path, default=None,
+                        help="rewrite that file's section between <!-- bench:readme:start "
+                             "--> and <!-- bench:readme:end --> (README.md)")
     parser.add_argument("--git", type=Path, default=REPO,
                         help="the repository holding --reference (default: this tree)")
     args = parser.parse_args()
+    args.only = [t.strip() for t in args.only.split(",") if t.strip()]
+    unknown = sorted(set(args.only) - set(TARGETS))
+    if unknown:
+        parser.error(f"--only: unknown targets {unknown}; choose from {list(TARGETS)}")
+    return args
+
+
+def measure_table1(args: argparse.Namespace, out: dict, tmp: Path) -> None:
+    steps = stats(table1_stepping(args.repeat, args.fmu_dir))
+    raw = stats(raw_dostep(args.repeat, args.fmu_dir, tmp))
+    out["table1"] = {"stepping_s": steps, "raw_dostep_s": raw,
+                     "ratio": steps["median"] / raw["median"]}
+    print(f"1. Table 1 stepping {noise(steps)} s; raw doStep of its 3 FMUs {noise(raw)} s")
+    print(f"   ratio {out['table1']['ratio']:.1f} (target <= 5)", flush=True)
+
+
+def measure_e2e(args: argparse.Namespace, out: dict, tmp: Path, env: dict) -> None:
+    e2e = end_to_end(args.repeat, env, tmp, args.fmu_dir)
+    e2e["ratio"] = e2e["run"]["median"] / e2e["imports"]["median"]
+    out["end_to_end"] = e2e
+    print(f"2. run --no-figures {noise(e2e['run'])} s (cold caches {e2e['cold_run_s']:.2f} s)"
+          f"; import numpy, fmpy {noise(e2e['imports'])} s")
+    print(f"   ratio {e2e['ratio']:.1f} (target <= 4)", flush=True)
+
+
+def measure_campaign(args: argparse.Namespace, out: dict, env: dict, srcs: dict) -> None:
+    camp = {label: run_child("campaign", src, env, runs=args.runs, fmu_dir=args.fmu_dir)
+            for label, src in srcs.items()}
+    camp["ratio_all"] = camp["this"]["runs_per_min"] / camp["reference"]["runs_per_min"]
+    camp["ratio"] = camp["this"]["steady_runs_per_min"] / camp["reference"][
+        "steady_runs_per_min"]
+    out["campaign"] = camp
+    for label in ("reference", "this"):
+        c = camp[label]
+        print(f"3. campaign ({label}): {c['runs']} runs in {c['wall_s']:.1f} s = "
+              f"{c['runs_per_min']:.1f} runs/min, first run {c['first_run_s']:.2f} s, "
+              f"then {c['steady_runs_per_min']:.1f} runs/min ({c['failed']} failed)")
+    print(f"   throughput ratio after the first run {camp['ratio']:.2f}x (target >= 4), "
+          f"all runs {camp['ratio_all']:.2f}x", flush=True)
+
+
+def measure_formation(args: argparse.Namespace, out: dict, env: dict, srcs: dict) -> None:
+    v = {label: run_child("formation", src, env, followers=args.followers, stop_time=100.0,
+                          every=args.every, topology=args.topology, fmu_dir=args.fmu_dir)
+         for label, src in srcs.items()}
+    for key in ("step_s", "build_s"):
+        v[f"ratio_{key}"] = v["this"][key] / v["reference"][key]
+    total = {k: v[k]["step_s"] + v[k]["build_s"] for k in ("reference", "this")}
+    v["ratio_total"] = total["this"] / total["reference"]
+    out["formation"] = v
+    for label in ("reference", "this"):
+        r = v[label]
+        print(f"4. V of {args.followers} ({label}): build {r['build_s']:.1f} s, stepping "
+              f"{r['step_s']:.1f} s, peak {r['maxrss_mb']:.0f} MB")
+    print(f"   ratio stepping {v['ratio_step_s']:.2f}, build {v['ratio_build_s']:.2f}, "
+          f"build+stepping {v['ratio_total']:.2f} (target <= 0.6)", flush=True)
+
+
+def measure_memory(args: argparse.Namespace, out: dict, env: dict, new_src: Path) -> None:
+    sizes = sorted({10, 100, args.followers})
+    known = out.get("formation", {}).get("this")
+    runs = {n: known if known is not None and n == args.followers else
+            run_child("formation", new_src, env, followers=n, stop_time=100.0,
+                      every=args.every, topology=args.topology, fmu_dir=args.fmu_dir)
+            for n in sizes}
+    peak = {n: runs[n]["maxrss_mb"] for n in sizes}
+    rings = {n: runs[n].get("rings_mb") for n in sizes}
+    lo, mid, hi = sizes[0], sizes[len(sizes) // 2], sizes[-1]
+    slope = (peak[hi] - peak[lo]) / (hi - lo)
+    memory = {"peak_mb": peak, "rings_mb": rings, "mb_per_follower": slope,
+              "middle_off_line_mb": peak[mid] - (peak[lo] + slope * (mid - lo)),
+              "topology": args.topology}
+    if all(r is not None for r in rings.values()):
+        rest = {n: peak[n] - rings[n] for n in sizes}
+        rest_slope = (rest[hi] - rest[lo]) / (hi - lo)
+        memory.update(rest_mb=rest, rest_mb_per_follower=rest_slope,
+                      rest_middle_off_line_mb=rest[mid] - (rest[lo] + rest_slope * (mid - lo)))
+    out["memory_vs_n"] = memory
+    print("5. peak memory: " + ", ".join(
+        f"N={n}: {peak[n]:.0f} MB (channel rings {rings[n] or 0:.0f} MB)" for n in sizes)
+        + f"; {slope:.3f} MB per follower; N={mid} is {memory['middle_off_line_mb']:+.0f} MB "
+        "off the line through the ends", flush=True)
+    if "rest_mb" in memory:
+        print(f"   without the rings: {memory['rest_mb_per_follower']:.3f} MB per follower, "
+              f"N={mid} {memory['rest_middle_off_line_mb']:+.0f} MB off the line", flush=True)
+
+
+def measure_long(args: argparse.Namespace, out: dict, env: dict, new_src: Path) -> None:
+    longs = {t: run_child("long", new_src, env, stop_time=t, fmu_dir=args.fmu_dir)
+             for t in (args.long_stop / 10, args.long_stop)}
+    out["long_flight"] = longs
+    print("6. Table 1 recording nothing: " + ", ".join(
+        f"{t:g} s peak {r['maxrss_mb']:.0f} MB ({r['step_s']:.1f} s)"
+        for t, r in longs.items()), flush=True)
+
+
+def main() -> None:
+    args = parse_args()
     if args.child:
         {"formation": child_formation, "long": child_long,
          "campaign": child_campaign}[args.child](args)
         return
     out: dict = {"when": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
                  "cpus": os.cpu_count(), "load_1min": os.getloadavg()[0],
-                 "reference": args.reference}
+                 "reference": args.reference, "measured": args.only}
     with tempfile.TemporaryDirectory() as tmpname:
         tmp = Path(tmpname)
         # children write bytecode caches as a normal installation does (an environment that
@@ -232,74 +361,35 @@ def main() -> None:
         env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         env["COSIM_FORMATION_CACHE_DIR"] = str(tmp / "cache")
         os.environ["COSIM_FORMATION_CACHE_DIR"] = env["COSIM_FORMATION_CACHE_DIR"]
-        new_src, ref_src = REPO / "src", reference_tree(args.reference, tmp, args.git)
-        fmu = args.fmu_dir
-
-        steps = stats(table1_stepping(args.repeat, fmu))
-        raw = stats(raw_dostep(args.repeat, fmu, tmp))
-        out["table1"] = {"stepping_s": steps, "raw_dostep_s": raw,
-                         "ratio": steps["median"] / raw["median"]}
-        print(f"1. Table 1 stepping {noise(steps)} s; raw doStep of its 3 FMUs {noise(raw)} s")
-        print(f"   ratio {out['table1']['ratio']:.1f} (target <= 5)", flush=True)
-
-        e2e = end_to_end(args.repeat, env, tmp, fmu)
-        e2e["ratio"] = e2e["run"]["median"] / e2e["imports"]["median"]
-        out["end_to_end"] = e2e
-        print(f"2. run --no-figures {noise(e2e['run'])} s (cold caches {e2e['cold_run_s']:.2f} s)"
-              f"; import numpy, fmpy {noise(e2e['imports'])} s")
-        print(f"   ratio {e2e['ratio']:.1f} (target <= 4)", flush=True)
-
-        camp = {label: run_child("campaign", src, env, runs=args.runs, fmu_dir=fmu)
-                for label, src in (("reference", ref_src), ("this", new_src))}
-        camp["ratio"] = camp["this"]["runs_per_min"] / camp["reference"]["runs_per_min"]
-        out["campaign"] = camp
-        for label in ("reference", "this"):
-            c = camp[label]
-            print(f"3. campaign ({label}): {c['runs']} runs in {c['wall_s']:.1f} s = "
-                  f"{c['runs_per_min']:.1f} runs/min ({c['failed']} failed)")
-        print(f"   throughput ratio {camp['ratio']:.2f}x (target >= 4)", flush=True)
-
-        v = {label: run_child("formation", src, env, followers=args.followers,
-                              stop_time=100.0, every=args.every, fmu_dir=fmu)
-             for label, src in (("reference", ref_src), ("this", new_src))}
-        for key in ("step_s", "build_s"):
-            v[f"ratio_{key}"] = v["this"][key] / v["reference"][key]
-        total = {k: v[k]["step_s"] + v[k]["build_s"] for k in ("reference", "this")}
-        v["ratio_total"] = total["this"] / total["reference"]
-        out["formation"] = v
-        for label in ("reference", "this"):
-            r = v[label]
-            print(f"4. V of {args.followers} ({label}): build {r['build_s']:.1f} s, stepping "
-                  f"{r['step_s']:.1f} s, peak {r['maxrss_mb']:.0f} MB")
-        print(f"   ratio stepping {v['ratio_step_s']:.2f}, build {v['ratio_build_s']:.2f}, "
-              f"build+stepping {v['ratio_total']:.2f} (target <= 0.6)", flush=True)
-
-        sizes = {n: run_child("formation", new_src, env, followers=n, stop_time=100.0,
-                              every=args.every, fmu_dir=fmu)["maxrss_mb"]
-                 for n in (10, 100)}
-        sizes[args.followers] = v["this"]["maxrss_mb"]
-        ns = sorted(sizes)
-        slope = (sizes[ns[-1]] - sizes[ns[0]]) / (ns[-1] - ns[0])
-        mid = sizes[ns[0]] + slope * (ns[1] - ns[0])
-        out["memory_vs_n"] = {"peak_mb": sizes, "mb_per_follower": slope,
-                              "middle_off_line_mb": sizes[ns[1]] - mid}
-        print("5. peak memory: " + ", ".join(f"N={n}: {sizes[n]:.0f} MB" for n in ns)
-              + f"; {slope:.3f} MB per follower; N={ns[1]} is {sizes[ns[1]] - mid:+.0f} MB "
-              "off the line through the ends", flush=True)
-
-        longs = {t: run_child("long", new_src, env, stop_time=t, fmu_dir=fmu)
-                 for t in (args.long_stop / 10, args.long_stop)}
-        out["long_flight"] = longs
-        print("6. Table 1 recording nothing: " + ", ".join(
-            f"{t:g} s peak {r['maxrss_mb']:.0f} MB ({r['step_s']:.1f} s)"
-            for t, r in longs.items()))
+        new_src = REPO / "src"
+        needs_ref = {"campaign", "formation"} & set(args.only)
+        ref_src = reference_tree(args.reference, tmp, args.git) if needs_ref else None
+        srcs = {"reference": ref_src, "this": new_src}
+        if "table1" in args.only:
+            measure_table1(args, out, tmp)
+        if "e2e" in args.only:
+            measure_e2e(args, out, tmp, env)
+        if "campaign" in args.only:
+            measure_campaign(args, out, env, srcs)
+        if "formation" in args.only:
+            measure_formation(args, out, env, srcs)
+        if "memory" in args.only:
+            measure_memory(args, out, env, new_src)
+        if "long" in args.only:
+            measure_long(args, out, env, new_src)
+        out["load_1min_end"] = os.getloadavg()[0]
     out["commit"] = subprocess.run(["git", "-C", str(args.git), "rev-parse", "--short", "HEAD"],
                                    capture_output=True, text=True, check=False).stdout.strip()
     args.json.write_text(json.dumps(out, indent=2, default=str) + "\n", encoding="utf-8")
     print(f"written {args.json}")
     if args.markdown is not None:
-        write_markdown(args.markdown, out, followers=args.followers)
+        write_section(args.markdown, markdown_table(out, followers=args.followers),
+                      marker="bench")
         print(f"written {args.markdown}")
+    if args.readme is not None:
+        write_section(args.readme, readme_table(out, followers=args.followers),
+                      marker="bench:readme")
+        print(f"written {args.readme}")
 
 
 def _met(ok: bool) -> str:
@@ -311,59 +401,125 @@ def _range(s: dict, scale: float = 1.0, unit: str = "s") -> str:
             f" n={s['n']})")
 
 
+def _when(out: dict) -> str:
+    load = f"{out['load_1min']:.1f}"
+    if "load_1min_end" in out:
+        load += f" at the start, {out['load_1min_end']:.1f} at the end"
+    return (f"commit {out.get('commit', '?')}, {out['when']}, {out['cpus']} CPUs shared with "
+            f"other work (load average {load})")
+
+
+def target_rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool]]:
+    """(target, measured, ratio, goal, met) of every target measured in ``out``."""
+    rows = []
+    ref = out["reference"]
+    if "table1" in out:
+        t = out["table1"]
+        rows.append(("Table 1 stepping / raw doStep of its 3 FMUs",
+                     f"{_range(t['stepping_s'])} / {_range(t['raw_dostep_s'], 1e3, 'ms')}",
+                     f"{t['ratio']:.1f}", "<= 5", t["ratio"] <= 5))
+    if "end_to_end" in out:
+        e = out["end_to_end"]
+        rows.append(("`run paper-table1.toml --no-figures` / `python -c \"import numpy, "
+                     "fmpy\"`", f"{_range(e['run'])} / {_range(e['imports'])}; cold caches "
+                     f"{e['cold_run_s']:.2f} s", f"{e['ratio']:.1f}", "<= 4", e["ratio"] <= 4))
+    if "campaign" in out:
+        c = out["campaign"]
+        rows.append((f"campaign throughput in process after the first run, this / {ref}",
+                     f"{c['this']['steady_runs_per_min']:.1f} / "
+                     f"{c['reference']['steady_runs_per_min']:.1f} runs/min (all "
+                     f"{c['this']['runs']} runs, first included: "
+                     f"{c['this']['runs_per_min']:.1f} / {c['reference']['runs_per_min']:.1f}"
+                     f", {c['ratio_all']:.2f}x)", f"{c['ratio']:.2f}x", ">= 4x",
+                     c["ratio"] >= 4))
+    if "formation" in out:
+        v = out["formation"]
+        rows.append((f"V of {followers}, 100 s, every 100th step recorded: stepping, this / "
+                     f"{ref}", f"{v['this']['step_s']:.1f} s / {v['reference']['step_s']:.1f}"
+                     " s", f"{v['ratio_step_s']:.2f}", "<= 0.6", v["ratio_step_s"] <= 0.6))
+        rows.append(("same, build (imports included) + stepping",
+                     f"{v['this']['build_s'] + v['this']['step_s']:.1f} s / "
+                     f"{v['reference']['build_s'] + v['reference']['step_s']:.1f} s",
+                     f"{v['ratio_total']:.2f}", "<= 0.6", v["ratio_total"] <= 0.6))
+    return rows
+
+
 def markdown_table(out: dict, *, followers: int) -> str:
-    t, e, c, v = out["table1"], out["end_to_end"], out["campaign"], out["formation"]
-    m, lf = out["memory_vs_n"], out["long_flight"]
-    longs = sorted(lf, key=float)
-    rows = [
-        "| target | measured (median, min-max over n runs) | ratio | target | |",
-        "|---|---|---|---|---|",
-        f"| Table 1 stepping / raw doStep of its 3 FMUs | {_range(t['stepping_s'])} / "
-        f"{_range(t['raw_dostep_s'], 1e3, 'ms')} | {t['ratio']:.1f} | <= 5 | "
-        f"{_met(t['ratio'] <= 5)} |",
-        f"| `run paper-table1.toml --no-figures` / `python -c \"import numpy, fmpy\"` | "
-        f"{_range(e['run'])} / {_range(e['imports'])}; cold caches {e['cold_run_s']:.2f} s | "
-        f"{e['ratio']:.1f} | <= 4 | {_met(e['ratio'] <= 4)} |",
-        f"| campaign throughput in process, this / {out['reference']} | "
-        f"{c['this']['runs_per_min']:.1f} / {c['reference']['runs_per_min']:.1f} runs/min "
-        f"({c['this']['runs']} runs each) | {c['ratio']:.2f}x | >= 4x | "
-        f"{_met(c['ratio'] >= 4)} |",
-        f"| V of {followers}, 100 s, every 100th step recorded: stepping, this / "
-        f"{out['reference']} | {v['this']['step_s']:.1f} s / {v['reference']['step_s']:.1f} s "
-        f"| {v['ratio_step_s']:.2f} | <= 0.6 | {_met(v['ratio_step_s'] <= 0.6)} |",
-        f"| same, build (imports included) + stepping | "
-        f"{v['this']['build_s'] + v['this']['step_s']:.1f} s / "
-        f"{v['reference']['build_s'] + v['reference']['step_s']:.1f} s | "
-        f"{v['ratio_total']:.2f} | <= 0.6 | {_met(v['ratio_total'] <= 0.6)} |",
-    ]
+    rows = ["| target | measured (median, min-max over n runs) | ratio | target | |",
+            "|---|---|---|---|---|"]
+    rows += [f"| {a} | {b} | {c} | {d} | {_met(ok)} |"
+             for a, b, c, d, ok in target_rows(out, followers=followers)]
+    lines = [f"Measured by `bench/bench_targets.py` at {_when(out)}: the noise is the min-max "
+             "spread shown; only the ratios of figures taken in this one run are compared.",
+             "", *rows, ""]
+    if "memory_vs_n" in out:
+        lines += [memory_text(out, followers=followers), ""]
+    if "long_flight" in out:
+        lf = out["long_flight"]
+        lines += ["Long flights (Table 1 recording nothing, peak RSS): " + ", ".join(
+            f"{float(k):g} s: {lf[k]['maxrss_mb']:.0f} MB in {lf[k]['step_s']:.1f} s"
+            for k in sorted(lf, key=float)) + ".", ""]
+    missing = [t for t in TARGETS if t not in out.get("measured", TARGETS)]
+    if missing:
+        lines += [f"Not measured in this run: {', '.join(missing)}.", ""]
+    return "\n".join(lines)
+
+
+def memory_text(out: dict, *, followers: int) -> str:
+    m = out["memory_vs_n"]
     peaks = ", ".join(f"N={n}: {mb:.0f} MB" for n, mb in sorted(
         m["peak_mb"].items(), key=lambda kv: int(kv[0])))
-    lines = [
-        f"Measured by `bench/bench_targets.py` at commit {out.get('commit', '?')}, "
-        f"{out['when']}, on {out['cpus']} CPUs shared with other work (load average "
-        f"{out['load_1min']:.1f} at the start): the noise is the min-max spread shown; "
-        "only the ratios of figures taken in this one run are compared.", "",
+    text = (f"Memory against N (peak RSS of a fresh process, {m.get('topology', 'star')} V "
+            f"formations, 100 s, every 100th step recorded): {peaks}; "
+            f"{m['mb_per_follower']:.3f} MB per follower, the middle size "
+            f"{m['middle_off_line_mb']:+.0f} MB off the straight line through the ends.")
+    if "rest_mb" in m:
+        rings = ", ".join(f"{float(mb):.0f}" for _, mb in sorted(
+            m["rings_mb"].items(), key=lambda kv: int(kv[0])))
+        text += (f" Of it the channel's rings of packets in flight: {rings} MB; the rest "
+                 f"grows by {m['rest_mb_per_follower']:.3f} MB per follower, the middle size "
+                 f"{m['rest_middle_off_line_mb']:+.0f} MB off the line.")
+    if "formation" in out:
+        v = out["formation"]
+        text += (f" Peak RSS of the reference commit's V of {followers}: "
+                 f"{v['reference']['maxrss_mb']:.0f} MB, this tree's: "
+                 f"{v['this']['maxrss_mb']:.0f} MB.")
+    return text
+
+
+def readme_table(out: dict, *, followers: int) -> str:
+    """The README's short section: one row per target, one line on the noise."""
+    rows = ["| target | this run | goal | |", "|---|---|---|---|"]
+    rows += [f"| {a.split(':')[0]} | {c} | {d} | {_met(ok)} |"
+             for a, _, c, d, ok in target_rows(out, followers=followers)]
+    if "memory_vs_n" in out:
+        m = out["memory_vs_n"]
+        rest = m.get("rest_mb_per_follower")
+        rows.append("| memory of a V against N | "
+                    f"{m['mb_per_follower']:.2f} MB per follower"
+                    + (f" ({rest:.2f} without the channel's packets in flight)" if rest
+                       is not None else "") + " | linear | see performance.md |")
+    if "long_flight" in out:
+        lf = out["long_flight"]
+        a, b = (lf[k]["maxrss_mb"] for k in sorted(lf, key=float))
+        rows.append(f"| memory of a 1,000 s / 10,000 s flight | {a:.0f} / {b:.0f} MB | flat | "
+                    f"{_met(b <= a * 1.1)} |")
+    return "\n".join([
         *rows, "",
-        f"Memory against N (peak RSS of a fresh process, V formations, 100 s, every 100th "
-        f"step recorded): {peaks}; {m['mb_per_follower']:.3f} MB per follower, the middle "
-        f"size {m['middle_off_line_mb']:+.0f} MB off the straight line through the ends. "
-        f"Peak RSS of the reference commit's V of {followers}: "
-        f"{v['reference']['maxrss_mb']:.0f} MB, this tree's: {v['this']['maxrss_mb']:.0f} MB.",
-        "",
-        "Long flights (Table 1 recording nothing, peak RSS): " + ", ".join(
-            f"{float(k):g} s: {lf[k]['maxrss_mb']:.0f} MB in {lf[k]['step_s']:.1f} s"
-            for k in longs) + ".",
-    ]
-    return "\n".join(lines) + "\n"
+        f"One run of `bench/bench_targets.py` ({_when(out)}); the same figure varies by tens "
+        "of percent between runs on a shared machine, so only ratios taken in one run are "
+        "compared. Details and the levers: [performance.md](docs/performance.md).", ""])
 
 
-def write_markdown(path: Path, out: dict, *, followers: int) -> None:
+def write_section(path: Path, body: str, *, marker: str) -> None:
+    """Replace the text between ``<!-- {marker}:start -->`` and ``<!-- {marker}:end -->``."""
     text = path.read_text(encoding="utf-8")
-    start, end = "<!-- bench:start -->\n", "<!-- bench:end -->"
+    start, end = f"<!-- {marker}:start -->\n", f"<!-- {marker}:end -->"
+    if start not in text or end not in text:
+        raise SystemExit(f"{path}: no {start.strip()} ... {end} section to rewrite")
     head, rest = text.split(start, 1)
     _, tail = rest.split(end, 1)
-    path.write_text(head + start + markdown_table(out, followers=followers) + end + tail,
-                    encoding="utf-8")
+    path.write_text(head + start + body + end + tail, encoding="utf-8")
 
 
 if __name__ == "__main__":
