@@ -151,3 +151,11 @@ def test_a_state_differs_from_its_copy_once_a_counter_or_the_generator_moves():
     moved = state.copy()
     moved.rings[0].stamp[0, 0, 0] += 1
     assert not state.same_as(moved)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_rings_rebuilt_a_few_steps_at_a_time_are_the_same(seed, monkeypatch):
+    from cosim_formation.blocks.channel import steady
+
+    monkeypatch.setattr(steady, "_REBUILD_VALUES", 7)  # one or two sent steps per chunk
+    test_random_channels_give_the_same_numbers_with_and_without_the_fast_path("newest", seed)

@@ -76,7 +76,7 @@ Vec4 = Annotated[list[Number], Field(min_length=4, max_length=4)]
 
 class _Table(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False,
-                              frozen=True)
+                              frozen=True, defer_build=True)
 
 
 #: delay compensation modes (see cosim_formation.control.compensation)

@@ -12,6 +12,8 @@ Modules, each with one job (none reaches into another's private attributes):
 - :mod:`~cosim_formation.blocks.channel.exact`: the exact stepper (the reference);
 - :mod:`~cosim_formation.blocks.channel.steady`: the steady fast path, bit for bit the
   exact stepper's results;
+- :mod:`~cosim_formation.blocks.channel.lossy`: the block fast path for lossy links, bit
+  for bit the exact stepper's results;
 - :mod:`~cosim_formation.blocks.channel.block`: the :class:`Channel` block over them.
 
 The model is written down in ``docs/channel.md``.

@@ -43,6 +43,8 @@ from cosim_formation.blocks.channel.state import ChannelState
 CHECK_EVERY = 8
 #: largest number of random numbers drawn at once when skipped draws are caught up
 _DRAW_CHUNK = 1 << 20
+#: about the most values rebuilt at once when the rings are rebuilt on leaving
+_REBUILD_VALUES = 1 << 21
 
 
 @dataclass
@@ -321,17 +323,21 @@ class SteadyPath:
         e, K, L, n = self.entered, self.step, group.length, self.length[index]
         ok, src, ring_stamp, value = (a.copy() for a in self._last_sent(state, index, e))
         ring.ok[np.arange(e + 1, min(K, e + L) + 1) % L] = False
-        sent = np.arange(max(e, K - L), K)                          # (c,)
-        delta = (sent - (e - 1))[:, None, None]                     # (c, 1, 1)
-        slots = group.slots[sent % L]                               # (c, n_links)
         links = layout.link_index[None, :]
-        ring.ok[slots, links] = ok[None, :] & (sent[:, None] + group.steps[None, :] > K)
-        ring.stamp[slots, links] = np.where(ring_stamp >= 0, ring_stamp + delta, -1)
-        new_src = src + delta * sender_live
-        ring.source[slots, links] = new_src
         origin = np.arange(len(layout.tracked))[None, None, :]
-        ring.value[slots, links] = np.where(sender_live[None, :, :, None],
-                                            self.hist[index][origin, new_src % n], value)
+        # the sent steps a chunk at a time: the temporaries stay near _REBUILD_VALUES values
+        # however long the ring (it holds D_max steps of packets of every link)
+        chunk = max(1, _REBUILD_VALUES // max(1, value.size))
+        for first in range(max(e, K - L), K, chunk):
+            sent = np.arange(first, min(first + chunk, K))          # (c,)
+            delta = (sent - (e - 1))[:, None, None]                 # (c, 1, 1)
+            slots = group.slots[sent % L]                           # (c, n_links)
+            ring.ok[slots, links] = ok[None, :] & (sent[:, None] + group.steps[None, :] > K)
+            ring.stamp[slots, links] = np.where(ring_stamp >= 0, ring_stamp + delta, -1)
+            new_src = src + delta * sender_live
+            ring.source[slots, links] = new_src
+            ring.value[slots, links] = np.where(sender_live[None, :, :, None],
+                                                self.hist[index][origin, new_src % n], value)
 
 
 def _root(array: np.ndarray) -> np.ndarray:
