@@ -21,7 +21,8 @@ Key (the SHA-256 of a JSON document of):
 Invalidation: nothing is ever looked up under a stale key, since any change of the inputs,
 libraries or design code changes the key. Entries are never read with pickle (``np.load``
 with ``allow_pickle=False``); an entry that cannot be read is computed again and replaced.
-Delete the folder to reclaim its space.
+Delete the folder to reclaim its space. A process reads an entry once (a campaign's
+worker, once for all its runs); every call gets arrays of its own.
 
 Folder: ``$COSIM_FORMATION_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/cosim-formation``,
 else ``~/.cache/cosim-formation``; designs go in its ``designs/`` subfolder.
@@ -167,9 +168,18 @@ def _store(path: Path, designs: Designs) -> None:
         raise
 
 
+#: entries read or written by this process, by file: a campaign's worker reads its
+#: design once, not once per run (each call still gets arrays of its own)
+_READ: dict[Path, dict[str, np.ndarray]] = {}
+
+
 def _load(path: Path, leader_cls: type, follower_cls: type) -> Designs:
-    with np.load(path, allow_pickle=False) as data:
-        arrays = {k: data[k] for k in data.files}
+    known = _READ.get(path)
+    if known is None:
+        with np.load(path, allow_pickle=False) as data:
+            known = {k: data[k] for k in data.files}
+        _READ[path] = known
+    arrays = {k: v.copy() for k, v in known.items()}
     leader = _rebuild(leader_cls, "L.", arrays)
     names = [str(n) for n in arrays["followers#str"]]
     index = arrays["follower_index"].tolist()
@@ -200,7 +210,7 @@ def cached_design(loaded: Any, compute: Callable[[], Designs], *,
     if folder is None:
         return compute()
     path = folder / "designs" / f"{design_key(loaded)}.npz"
-    if path.is_file():
+    if path in _READ or path.is_file():
         try:
             return _load(path, leader_cls, follower_cls)
         except (OSError, ValueError, KeyError, TypeError):
