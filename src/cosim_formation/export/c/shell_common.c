@@ -37,8 +37,8 @@ int shell_fail(Shell *s, const char *function, const char *format, ...) {
 
 int shell_allowed(Shell *s, const char *function, int phases) {
     if (!s) return 0;
-    if (s->core.s.phase & phases) return 1;
-    shell_fail(s, function, "not allowed in the current phase (%d)", s->core.s.phase);
+    if (SHELL_PHASE(s) & phases) return 1;
+    shell_fail(s, function, "not allowed in the current phase (%d)", SHELL_PHASE(s));
     return 0;
 }
 
@@ -61,21 +61,34 @@ Shell *shell_alloc(size_t size, const char *name) {
 Shell *shell_check_token(Shell *s, const char *function, const char *what,
                          const char *token) {
     if (!s) return NULL;
-    if (!token || strcmp(token, MODEL_GUID) != 0) {
+    if (!token || strcmp(token, SHELL_TOKEN) != 0) {
         shell_fail(s, function, "%s %s does not match this FMU's %s", what,
-                   token ? token : "(null)", MODEL_GUID);
+                   token ? token : "(null)", SHELL_TOKEN);
         shell_free(s);
         return NULL;
     }
+#ifdef SHELL_BLOCK_CORE
+    if (block_shell_reset(&s->core)) {
+        shell_fail(s, function, "out of memory");
+        shell_free(s);
+        return NULL;
+    }
+#else
     core_reset(&s->core);
+#endif
     return s;
 }
 
 void shell_free(Shell *s) {
     if (!s) return;
+#ifdef SHELL_BLOCK_CORE
+    block_shell_release(&s->core);
+#endif
     free(s->name);
     free(s);
 }
+
+#ifndef SHELL_BLOCK_CORE
 
 /* ---------------------------------------------------------------- life cycle */
 
@@ -319,3 +332,5 @@ int shell_do_step(Shell *s, const char *function, double t, double h) {
         return shell_fail(s, function, "%s", message);
     return SHELL_OK;
 }
+
+#endif /* SHELL_BLOCK_CORE */

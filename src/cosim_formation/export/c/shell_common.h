@@ -8,6 +8,10 @@
  *
  * Statuses are those FMI 2.0 and 3.0 share: SHELL_OK (0) and SHELL_ERROR (3); a function
  * that returns SHELL_ERROR has logged why, naming the FMI function.
+ *
+ * Compiled with SHELL_BLOCK_CORE defined (block_shell.c does so), the shell serves a
+ * discrete block (block_core.h) instead of an ODE model: only the logging, the checks and
+ * the instances below are then compiled, with the block's ShellCore as `core`.
  */
 #ifndef COSIM_SHELL_COMMON_H
 #define COSIM_SHELL_COMMON_H
@@ -15,7 +19,16 @@
 #include <stdarg.h>
 #include <stddef.h>
 
+#ifdef SHELL_BLOCK_CORE
+#include "block_core.h"
+#define SHELL_TOKEN BLOCK_TOKEN
+#define SHELL_PHASE(s) ((s)->core.phase)
+#else
 #include "model_core.h"
+typedef ModelCore ShellCore;
+#define SHELL_TOKEN MODEL_GUID
+#define SHELL_PHASE(s) ((s)->core.s.phase)
+#endif
 
 #define SHELL_OK 0
 #define SHELL_ERROR 3
@@ -26,7 +39,7 @@ typedef void (*ShellEmit)(struct Shell *shell, int status, const char *category,
                           const char *message);
 
 typedef struct Shell {
-    ModelCore core;
+    ShellCore core;
     char *name;      /* the instance name, malloc'ed */
     int logging_on;  /* log messages of status OK too */
     ShellEmit emit;  /* NULL: no logger */
@@ -47,6 +60,8 @@ Shell *shell_alloc(size_t size, const char *name);
 Shell *shell_check_token(Shell *s, const char *function, const char *what,
                          const char *token);
 void shell_free(Shell *s);
+
+#ifndef SHELL_BLOCK_CORE
 
 /* Life cycle. */
 int shell_setup_experiment(Shell *s, const char *function, int tolerance_defined,
@@ -92,4 +107,5 @@ int shell_no_event_indicators(Shell *s, const char *function, size_t n);
 /* Co-Simulation: one communication step. */
 int shell_do_step(Shell *s, const char *function, double t, double h);
 
+#endif /* SHELL_BLOCK_CORE */
 #endif
