@@ -285,3 +285,99 @@ def test_one_channel_fmu_per_topology_flies_every_shipped_scenario(plant_fmus, t
             assert np.array_equal(got[name], value), f"{key}: {name}"
     # the paper's scenarios share one topology, hence one FMU
     assert len(built) < len(channels)
+
+
+# ---------------------------------------------------------------- FMI 3.0
+
+@pytest.fixture(scope="module")
+def channel_fmus3(tmp_path_factory: pytest.TempPathFactory):
+    out = tmp_path_factory.mktemp("channel_fmu3")
+    return {key: build_channel_fmu(t, out / f"{key}.fmu", identifier=f"Channel3_{key}",
+                                   fmi_version=3)
+            for key, t in TOPOLOGIES.items()}
+
+
+def fly_fmu_any(path, topology, config, table, *, values=None):
+    """:func:`fly_fmu` through the version-neutral driver (FMI 2.0 or 3.0)."""
+    from block_driver import instance
+
+    steps = len(next(iter(table.values()))) - 1
+    if values is None:
+        values = start_values(topology, links=config["links"], initial=config["initial"],
+                              step=config["step"], seed=config["seed"],
+                              relay=config["relay"])
+    names = {}
+    for r, o in topology.taps:
+        for st in topology.streams:
+            names[f"{r}__{o}__{st.name}"] = [f"{r}__{o}__{st.name}[{e + 1}]"
+                                             for e in range(st.size)]
+            names[f"{r}__{o}__{st.name}_age"] = [f"{r}__{o}__{st.name}_age"]
+    inputs = [f"{v}__{st.name}[{e + 1}]" for v in topology.senders for st in topology.streams
+              for e in range(st.size)]
+    rows = np.concatenate([table[v] for v in topology.senders], axis=1)
+    with instance(path, name="ch") as fmu:
+        fmu.initialize(start_time=config["t0"], values=values)
+        out_refs = [fmu.refs[n] for vrs in names.values() for n in vrs]
+        in_refs = [fmu.refs[n] for n in inputs]
+        flat = np.empty((steps + 1, len(out_refs)))
+        t0, h = config["t0"], config["step"]
+        for k in range(steps + 1):
+            flat[k] = fmu.get_refs(out_refs)
+            if k < steps:
+                fmu.set_refs(in_refs, rows[k].tolist())
+                fmu.do_step(t0 + k * h, h)
+        fmu.fmu.terminate()
+    got, at = {}, 0
+    for name, vrs in names.items():
+        got[name] = flat[:, at:at + len(vrs)]
+        at += len(vrs)
+    return got
+
+
+@pytest.mark.parametrize("key", sorted(TOPOLOGIES))
+def test_fmi3_channel_fmu_gives_the_python_channel_bit_for_bit(channel_fmus3, key):
+    topology = TOPOLOGIES[key]
+    rng = np.random.default_rng(["triangle", "chain", "mesh"].index(key) + 3900)
+    for _ in range(CONFIGS // 2):
+        config = random_config(topology, rng)
+        table = inputs_table(topology, rng)
+        expected = fly_python(topology, config, table, steady=False)
+        got = fly_fmu_any(channel_fmus3[key], topology, config, table)
+        for name, values in expected.items():
+            assert np.array_equal(got[name].view(np.int64), values.view(np.int64)), (
+                f"{key} {name} differs from the Python channel; config {config}")
+
+
+def test_fmi3_channel_fmu_flies_the_shipped_compensated_scenario(plant_fmus, tmp_path):
+    channel = _scenario_channels(plant_fmus)["paper-table1-compensated"]
+    topology, values = from_channel(channel)
+    steps = round(36.0 / channel.h)  # past the down window's start at 35 s
+    table = inputs_table(topology, np.random.default_rng(39), steps)
+    expected = fly_block(channel, topology, table, t0=0.0)
+    path = build_channel_fmu(topology, tmp_path / "c3.fmu", start=values, fmi_version=3)
+    got = fly_fmu_any(path, topology, {"t0": 0.0, "step": channel.h}, table, values={})
+    for name, value in expected.items():
+        assert np.array_equal(got[name].view(np.int64), value.view(np.int64)), name
+
+
+def test_fmi3_value_references_and_refusals(channel_fmus3, capsys):
+    import fmpy
+    from block_driver import instance
+
+    md = fmpy.read_model_description(str(channel_fmus3["triangle"]))
+    refs = sorted(v.valueReference for v in md.modelVariables)
+    assert refs == list(range(len(refs)))  # one space: Float64, Int32, time
+    assert [v.name for v in md.modelVariables if v.causality == "independent"] == ["time"]
+    assert all(not u.dependencies for u in md.outputs)  # no direct feedthrough
+    with instance(channel_fmus3["triangle"]) as fmu, \
+            pytest.raises(Exception, match="fmi3ExitInitializationMode"):
+        fmu.initialize(values={"relay": 5})
+    captured = capsys.readouterr()
+    assert "relay must be 0 (newest), 1 (shortest) or 2 (none)" in captured.out + captured.err
+    with instance(channel_fmus3["triangle"]) as fmu:
+        fmu.initialize(values={"h": 0.02})
+        with pytest.raises(Exception, match="fmi3DoStep"):
+            fmu.do_step(0.0, 0.015)
+        fmu.do_step(0.0, 0.02)
+        with pytest.raises(Exception, match="fmi3SetInt32"):
+            fmu.set({"seed": 3})

@@ -256,3 +256,19 @@ def test_the_fmu_refuses_bad_parameters_and_ages_with_a_message(prediction_fmus,
         with pytest.raises(Exception, match="Set"):
             fmu.set({"h": 0.02})  # fixed after initialization
         assert "parameter h is fixed after initialization" in logged(capsys)
+
+
+@pytest.mark.parametrize("mode", ["velocity", "model"])
+def test_outputs_depend_directly_on_their_followers_inputs(prediction_fmus, mode):
+    import fmpy
+
+    layout = PredictionLayout(mode=mode, followers=FOLLOWERS)
+    for version in (2, 3):
+        md = fmpy.read_model_description(str(prediction_fmus(mode, version)))
+        assert len(md.outputs) == 15 * len(FOLLOWERS)
+        for unknown in md.outputs:
+            follower = unknown.variable.name.split("__")[0]
+            deps = {v.name for v in unknown.dependencies}
+            assert deps and deps <= set(input_names(layout, follower)), unknown.variable.name
+            if mode == "model":
+                assert f"{follower}__leader__command[6]" in deps

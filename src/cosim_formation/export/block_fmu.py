@@ -101,6 +101,8 @@ class BlockSpec:
         Block-specific C text appended to ``block_config.h``.
     extra_headers : mapping of str to str
         Further generated files in ``sources/`` (name -> text).
+    step_size : str or None
+        The name of the parameter whose start value is the ``DefaultExperiment``'s step.
 
     """
 
@@ -112,6 +114,7 @@ class BlockSpec:
     dependencies: Mapping[str, tuple[str, ...]]
     config: str = ""
     extra_headers: Mapping[str, str] = field(default_factory=dict)
+    step_size: str | None = None
 
     @property
     def reals(self) -> list[Variable]:
@@ -134,7 +137,7 @@ def check_fmi_version(fmi_version: object) -> int:
     """``fmi_version`` if it is 2 or 3, else ExportError naming the key."""
     if fmi_version not in INTERFACES:
         raise ExportError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
-    return int(fmi_version)  # type: ignore[call-overload]
+    return int(fmi_version)
 
 
 def with_starts(spec: BlockSpec, start: Mapping[str, float | int] | None, *, what: str
@@ -224,6 +227,13 @@ def _serialize(root: ET.Element) -> bytes:
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
 
 
+def _default_experiment(root: ET.Element, spec: BlockSpec) -> None:
+    if spec.step_size is None:
+        return
+    step = next(v.start for v in spec.variables if v.name == spec.step_size)
+    ET.SubElement(root, "DefaultExperiment", {"startTime": "0", "stepSize": repr(step)})
+
+
 def _variability(v: Variable) -> dict[str, str]:
     if v.causality == "parameter":
         return {"variability": "fixed", "initial": "exact"}
@@ -251,6 +261,7 @@ def model_description2(spec: BlockSpec, *, token: str, sources: list[str]) -> by
         definitions = ET.SubElement(root, "UnitDefinitions")
         for unit in units:
             ET.SubElement(definitions, "Unit", {"name": unit})
+    _default_experiment(root, spec)
     variables = ET.SubElement(root, "ModelVariables")
     index = {v.name: i for i, v in enumerate(spec.variables, start=1)}
     for v in spec.variables:
@@ -297,6 +308,7 @@ def model_description3(spec: BlockSpec, *, token: str) -> bytes:
     definitions = ET.SubElement(root, "UnitDefinitions")
     for unit in sorted({"s", *[v.unit for v in spec.variables if v.unit]}):
         ET.SubElement(definitions, "Unit", {"name": unit})
+    _default_experiment(root, spec)
     refs = references3(spec)
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", {

@@ -1,4 +1,4 @@
-"""The communication channel as an FMI 2.0 Co-Simulation FMU (hand-written C model core).
+"""The communication channel as an FMI 2.0 or 3.0 Co-Simulation FMU (hand-written C core).
 
 The FMU reproduces :class:`cosim_formation.blocks.channel.Channel` bit for bit. Its
 *topology* is fixed when it is built: the vehicles, the streams (name, size, units), the
@@ -6,9 +6,12 @@ directed links, the taps (receiver, origin) and how many down windows each link 
 Everything else is a parameter, so that one FMU serves every scenario with that topology:
 the base step ``h``, each link's delays (s, per stream), loss probability, send period
 (base steps) and down windows, the seed, the relay policy and the values held before any
-sample arrives. The C sources (``c/channel_*.c``) and a generated ``channel_config.h``
-(topology and value references) are compiled by the C compiler, checked by fmpy's
-validation and zipped whole or not at all.
+sample arrives. The C model core (``c/channel_*.c``) and a generated ``channel_config.h``
+(topology and value references) sit behind the discrete blocks' FMI 2.0 or 3.0 interface
+(:mod:`cosim_formation.export.block_fmu`, ``c/block_fmi2.c``, ``c/block_fmi3.c``); the FMU
+is compiled by the C compiler, checked by fmpy's validation and zipped whole or not at all.
+FMI 3.0 has the same variables (``Float64`` for Real, ``Int32`` for Integer; the Int32
+value references follow the Float64 ones, and ``time`` comes last).
 
 Variables (``[e]`` is the 1-based element of a stream):
 
@@ -22,12 +25,7 @@ Variables (``[e]`` is the 1-based element of a stream):
 
 from __future__ import annotations
 
-import hashlib
 import math
-import shutil
-import tempfile
-import uuid
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -37,19 +35,11 @@ import numpy as np
 
 from cosim_formation.blocks.channel import RELAY_POLICIES, Channel, Link, Stream
 from cosim_formation.errors import ExportError
-from cosim_formation.export.package import compile_binary, write_fmu_atomically
-from cosim_formation.fmu.platform import (
-    FMI2_HEADERS,
-    fmi2_platform,
-    fmi_header_dir,
-    shared_library_suffix,
-)
-from cosim_formation.fmu.validation import validation_problems
+from cosim_formation.export.block_fmu import BlockSpec, Variable, build_block_fmu, with_starts
 
-#: The channel's C files, beside the generic shells.
-C_DIR = Path(__file__).parent / "c"
-#: The hand-written sources of the FMU (``channel_config.h`` is generated).
-C_FILES = ("channel_fmi2.c", "channel_core.c", "channel_core.h", "channel_pcg64.c",
+#: The channel's model core (``channel_config.h`` is generated); the FMI interfaces are
+#: the discrete blocks' (:data:`cosim_formation.export.block_fmu.SHELL_FILES`).
+C_FILES = ("channel_block.c", "channel_core.c", "channel_core.h", "channel_pcg64.c",
            "channel_pcg64.h")
 #: Largest seed the two Integer parameters carry (``seed_high * 2**31 + seed``).
 SEED_LIMIT = 2**62
@@ -112,19 +102,6 @@ class ChannelTopology:
     def total_size(self) -> int:
         """Elements of all streams together."""
         return sum(s.size for s in self.streams)
-
-
-@dataclass(frozen=True)
-class Variable:
-    """One scalar variable of the FMU."""
-
-    name: str
-    kind: str                 # "Real" or "Integer"
-    reference: int
-    causality: str            # "parameter", "input" or "output"
-    start: float | int | None
-    unit: str | None = None
-    description: str = ""
 
 
 def link_prefix(sender: str, receiver: str) -> str:
@@ -348,90 +325,33 @@ def config_header(topology: ChannelTopology, guid: str, names: list[Variable]) -
     return text + "#endif\n"
 
 
-def _with_starts(names: list[Variable], start: Mapping[str, float | int]) -> list[Variable]:
-    unknown = sorted(set(start) - {v.name for v in names if v.causality != "output"})
-    if unknown:
-        raise ExportError(f"channel FMU: no parameter or input named {unknown[:5]}")
-    out = []
-    for v in names:
-        if v.name in start:
-            value = start[v.name]
-            v = replace(v, start=int(value) if v.kind == "Integer" else float(value))
-        out.append(v)
-    return out
+def channel_spec(topology: ChannelTopology, *, identifier: str = "Channel",
+                 start: Mapping[str, float | int] | None = None) -> BlockSpec:
+    """The channel FMU's variables (with ``start`` values) and model core.
 
+    Raises
+    ------
+    ExportError
+        A name in ``start`` that is no parameter or input.
 
-def _xml_number(value: float | int) -> str:
-    """An xs:double or xs:int literal (infinities as ``INF`` / ``-INF``)."""
-    if isinstance(value, float) and math.isinf(value):
-        return "INF" if value > 0 else "-INF"
-    return repr(value)
-
-
-def model_description(topology: ChannelTopology, names: list[Variable], *, guid: str,
-                      identifier: str, sources: list[str]) -> bytes:
-    """The FMI 2.0 ``modelDescription.xml`` of a channel FMU."""
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": identifier, "guid": guid,
-        "description": "Communication channel: delays in whole steps, down windows, "
-                       "seeded loss, send rates, relay (newest, shortest, none)",
-        "generationTool": "cosim-formation channel FMU",
-        "variableNamingConvention": "structured",
-        "numberOfEventIndicators": "0"})
-    cs = ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": identifier, "canHandleVariableCommunicationStepSize": "true",
-        "canBeInstantiatedOnlyOncePerProcess": "false",
-        "canNotUseMemoryManagementFunctions": "true", "canGetAndSetFMUstate": "false",
-        "canSerializeFMUstate": "false", "providesDirectionalDerivative": "false"})
-    files = ET.SubElement(cs, "SourceFiles")
-    for name in sources:
-        ET.SubElement(files, "File", {"name": name})
-    units = sorted({v.unit for v in names if v.unit})
-    definitions = ET.SubElement(root, "UnitDefinitions")
-    for unit in units:
-        ET.SubElement(definitions, "Unit", {"name": unit})
-    h = next(v.start for v in names if v.name == "h")
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0", "stepSize": repr(h)})
-    variables_xml = ET.SubElement(root, "ModelVariables")
-    for v in names:
-        attrs = {"name": v.name, "valueReference": str(v.reference),
-                 "description": v.description, "causality": v.causality}
-        if v.causality == "parameter":
-            attrs.update(variability="fixed", initial="exact")
-        elif v.causality == "input":
-            attrs["variability"] = "discrete"
-        else:
-            attrs.update(variability="discrete", initial="calculated")
-        element = ET.SubElement(variables_xml, "ScalarVariable", attrs)
-        typed: dict[str, str] = {}
-        if v.start is not None:
-            typed["start"] = _xml_number(v.start)
-        if v.unit:
-            typed["unit"] = v.unit
-        ET.SubElement(element, v.kind, typed)
-    structure = ET.SubElement(root, "ModelStructure")
-    outputs = ET.SubElement(structure, "Outputs")
-    initial = ET.SubElement(structure, "InitialUnknowns")
-    for position, v in enumerate(names, start=1):
-        if v.causality == "output":
-            # no direct feedthrough: every delay is at least one base step
-            ET.SubElement(outputs, "Unknown", {"index": str(position), "dependencies": ""})
-            ET.SubElement(initial, "Unknown", {"index": str(position)})
-    ET.indent(root)
-    return ET.tostring(root, encoding="utf-8", xml_declaration=True)
-
-
-def channel_guid(topology: ChannelTopology, names: list[Variable]) -> str:
-    """A GUID that changes with the topology, the start values and the C sources."""
-    digest = hashlib.sha256(repr((topology, names)).encode())
-    for name in C_FILES:
-        digest.update((C_DIR / name).read_bytes())
-    return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
+    """
+    bare = BlockSpec(
+        identifier=identifier,
+        description="Communication channel: delays in whole steps, down windows, "
+                    "seeded loss, send rates, relay (newest, shortest, none)",
+        variables=tuple(variables(topology)), core_files=C_FILES, feedthrough=False,
+        # no direct feedthrough: every delay is at least one base step
+        dependencies={v.name: () for v in variables(topology) if v.causality == "output"},
+        step_size="h")
+    spec = with_starts(bare, start, what="channel FMU")
+    # the core's own start values (ch_real_start) are the FMU's; CH_GUID is unused
+    header = config_header(topology, "", list(spec.variables))
+    return replace(spec, extra_headers={"channel_config.h": header})
 
 
 def build_channel_fmu(topology: ChannelTopology, target: Path, *,
                       start: Mapping[str, float | int] | None = None,
-                      identifier: str = "Channel") -> Path:
+                      identifier: str = "Channel", fmi_version: int = 2) -> Path:
     """Build the channel FMU of ``topology`` into ``target`` (a ``.fmu`` file).
 
     Parameters
@@ -446,6 +366,8 @@ def build_channel_fmu(topology: ChannelTopology, target: Path, *,
         seed 0, relay newest, zeros).
     identifier : str
         The model identifier (the name of the binary).
+    fmi_version : {2, 3}
+        FMI 2.0 or 3.0 Co-Simulation.
 
     Returns
     -------
@@ -455,29 +377,9 @@ def build_channel_fmu(topology: ChannelTopology, target: Path, *,
     Raises
     ------
     ExportError
-        An unknown variable in ``start``, a compiler failure or an invalid FMU.
+        An unknown variable in ``start``, a bad ``fmi_version``, a compiler failure or an
+        invalid FMU.
 
     """
-    names = _with_starts(variables(topology), start or {})
-    guid = channel_guid(topology, names)
-    target = Path(target)
-    with tempfile.TemporaryDirectory(prefix="cosim-channel-") as tmp:
-        content = Path(tmp) / identifier
-        sources = content / "sources"
-        sources.mkdir(parents=True)
-        for name in C_FILES:
-            shutil.copyfile(C_DIR / name, sources / name)
-        for name in FMI2_HEADERS:
-            shutil.copyfile(fmi_header_dir() / name, sources / name)
-        (sources / "channel_config.h").write_text(config_header(topology, guid, names))
-        c_files = sorted(n for n in C_FILES if n.endswith(".c"))
-        (content / "modelDescription.xml").write_bytes(model_description(
-            topology, names, guid=guid, identifier=identifier, sources=c_files))
-        binary = content / "binaries" / fmi2_platform() / (identifier + shared_library_suffix())
-        compile_binary(sources, c_files, binary, model=f"channel FMU {identifier}")
-        problems = validation_problems(content)
-        if problems:
-            raise ExportError(f"channel FMU {identifier} fails fmpy's validation:\n  "
-                              + "\n  ".join(problems))
-        write_fmu_atomically(content, target)
-    return target
+    spec = channel_spec(topology, identifier=identifier, start=start)
+    return build_block_fmu(spec, Path(target), fmi_version=fmi_version)

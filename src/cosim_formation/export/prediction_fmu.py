@@ -148,7 +148,7 @@ def prediction_spec(layout: PredictionLayout) -> BlockSpec:
         description=f"Delay compensation ({layout.mode}): the leader's present state and "
                     f"position from the delayed samples of {len(layout.followers)} followers",
         variables=tuple(out), core_files=CORE_FILES, feedthrough=True,
-        dependencies=deps, config=config)
+        dependencies=deps, config=config, step_size="h" if layout.mode == "model" else None)
 
 
 def prediction_parameters(layout: PredictionLayout, *, step: float | None = None,

@@ -1,7 +1,10 @@
 /* The channel's model core (channel_core.h) as a discrete block (block_core.h), for the
  * FMI 2.0 and 3.0 interfaces of block_fmi2.c and block_fmi3.c. No direct feedthrough:
  * the outputs change only when the channel advances (every delay is >= 1 base step). */
+#include <stddef.h>
+
 #include "block_core.h"
+#include "channel_config.h"
 #include "channel_core.h"
 
 #if BLOCK_N_REAL != CH_N_REAL || BLOCK_N_INTEGER != CH_N_INTEGER || \
