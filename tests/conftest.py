@@ -53,3 +53,49 @@ def fmi3_plant_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]
     out = tmp_path_factory.mktemp("fmi3_plants")
     return build_fmus(out_dir=out, models=["LinearHover", "Nonlinear"],
                       modelica_dir=MODELICA_DIR, fmi_version=3)
+
+
+@pytest.fixture(scope="session")
+def mixer_fmu(tmp_path_factory: pytest.TempPathFactory):
+    """The motor mixer FMU of an FMI version (2 or 3), built on first use once per session.
+
+    Returns
+    -------
+    callable
+        ``mixer_fmu(version) -> Path``.
+    """
+    from cosim_formation.export.mixer_fmu import build_mixer_fmu
+
+    out = tmp_path_factory.mktemp("mixer_fmus")
+    built: dict[int, Path] = {}
+
+    def get(version: int) -> Path:
+        if version not in built:
+            built[version] = build_mixer_fmu(out / f"MotorMixer{version}.fmu",
+                                             fmi_version=version)
+        return built[version]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def prediction_fmu(tmp_path_factory: pytest.TempPathFactory):
+    """The prediction FMU of a layout and FMI version, built on first use once per session.
+
+    Returns
+    -------
+    callable
+        ``prediction_fmu(layout, version) -> Path`` (layout: a ``PredictionLayout``).
+    """
+    from cosim_formation.export.prediction_fmu import build_prediction_fmu
+
+    out = tmp_path_factory.mktemp("prediction_fmus")
+    built: dict[tuple[object, int], Path] = {}
+
+    def get(layout, version: int) -> Path:
+        if (layout, version) not in built:
+            built[layout, version] = build_prediction_fmu(
+                layout, out / f"prediction{len(built)}.fmu", fmi_version=version)
+        return built[layout, version]
+
+    return get

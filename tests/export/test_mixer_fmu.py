@@ -27,10 +27,9 @@ INPUTS = [f"U[{e + 1}]" for e in range(4)]
 OUTPUTS = [f"pwm[{e + 1}]" for e in range(4)]
 
 
-@pytest.fixture(scope="session")
-def mixer_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
-    out = tmp_path_factory.mktemp("mixer_fmu")
-    return {v: build_mixer_fmu(out / f"mixer{v}.fmu", fmi_version=v) for v in (2, 3)}
+@pytest.fixture
+def mixer_fmus(mixer_fmu) -> dict[int, Path]:
+    return {v: mixer_fmu(v) for v in (2, 3)}
 
 
 class Table(Block):
@@ -110,6 +109,7 @@ def test_mixer_parameters_and_builds_refuse_bad_values_by_key(tmp_path):
         mass = 0.64
 
     assert mixer_parameters(Vehicle(), g=9.81) == {"mass": 0.64, "g": 9.81}
+    assert mixer_parameters({"name": "v", "mass": 2}, g=1.5) == {"mass": 2.0, "g": 1.5}
     with pytest.raises(ExportError, match="mass must be > 0"):
         mixer_parameters(0.0, g=9.81)
     with pytest.raises(ExportError, match="g must be a number"):

@@ -46,20 +46,11 @@ STEPS = 40
 MODEL_TOLERANCE = 1e-12
 
 
-@pytest.fixture(scope="session")
-def prediction_fmus(tmp_path_factory: pytest.TempPathFactory):
-    """Built on first use, once per session: (mode, fmi_version) -> path."""
-    out = tmp_path_factory.mktemp("prediction_fmu")
-    built: dict = {}
-
-    def get(mode: str, version: int):
-        if (mode, version) not in built:
-            layout = PredictionLayout(mode=mode, followers=FOLLOWERS, leader="leader")
-            built[mode, version] = build_prediction_fmu(
-                layout, out / f"{mode}{version}.fmu", fmi_version=version)
-        return built[mode, version]
-
-    return get
+@pytest.fixture
+def prediction_fmus(prediction_fmu):
+    """(mode, fmi_version) -> the session's FMU serving FOLLOWERS."""
+    return lambda mode, version: prediction_fmu(
+        PredictionLayout(mode=mode, followers=FOLLOWERS, leader="leader"), version)
 
 
 class Table(Block):

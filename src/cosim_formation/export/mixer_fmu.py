@@ -54,8 +54,8 @@ def mixer_parameters(vehicle: Any, *, g: float) -> dict[str, float]:
 
     Parameters
     ----------
-    vehicle : object with a ``mass`` attribute, or float
-        A scenario vehicle (its ``mass``, kg) or the mass itself.
+    vehicle : object with a ``mass`` attribute, mapping with a ``"mass"`` key, or float
+        A scenario vehicle (its ``mass``, kg), its table as read from TOML, or the mass.
     g : float
         Gravity, m/s^2 (the scenario's ``design.g``).
 
@@ -70,7 +70,8 @@ def mixer_parameters(vehicle: Any, *, g: float) -> dict[str, float]:
         A mass or g that is not a finite number > 0, naming the key.
 
     """
-    mass = getattr(vehicle, "mass", vehicle)
+    mass = vehicle.get("mass") if isinstance(vehicle, Mapping) else getattr(vehicle, "mass",
+                                                                              vehicle)
     values = {}
     for key, value in (("mass", mass), ("g", g)):
         try:
