@@ -70,10 +70,11 @@ def mixer_parameters(vehicle: Any, *, g: float) -> dict[str, float]:
         A mass or g that is not a finite number > 0, naming the key.
 
     """
-    mass = vehicle.get("mass") if isinstance(vehicle, Mapping) else getattr(vehicle, "mass",
-                                                                              vehicle)
+    mass: Any = vehicle.get("mass") if isinstance(vehicle, Mapping) else getattr(
+        vehicle, "mass", vehicle)
     values = {}
-    for key, value in (("mass", mass), ("g", g)):
+    pairs: tuple[tuple[str, Any], ...] = (("mass", mass), ("g", g))
+    for key, value in pairs:
         try:
             number = float(value)
         except (TypeError, ValueError) as error:
