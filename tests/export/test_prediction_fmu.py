@@ -6,10 +6,14 @@ the same inputs step by step at h, and its outputs after setting the inputs of t
 compared with the block's outputs at t_k:
 
 - ``"velocity"``: bit for bit (the same sums, in the same order);
-- ``"model"``: per entry within ``1e-12 * (|rows| @ |z|)``, the sum of the magnitudes of
-  the terms of the product (the reason: numpy multiplies the matrices with BLAS, whose
-  kernels sum the products in another order and with fused multiply-adds, the FMU in
-  index order; both follow numpy's ``matrix_power`` decomposition of the age).
+- ``"model"``: per sample, every entry within ``1e-12 * max(|rows| @ |z|)``, relative to
+  the largest magnitude of the terms summed into the predicted state (``rows`` the first
+  12 rows of ``M^N``, ``z = [x, r, rho]``). The reason: numpy multiplies the matrices with
+  BLAS, whose kernels sum the products in another order and with fused multiply-adds, the
+  FMU in index order; both follow numpy's ``matrix_power`` decomposition of the age, so
+  they differ by rounding, which the repeated squaring carries at the scale of the largest
+  entries (norm-wise: an entry that decays to ~0 over a long age keeps an absolute
+  difference of that scale).
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ SCENARIO = REPO / "scenarios" / "paper-table1-compensated.toml"
 
 FOLLOWERS = ("follower1", "follower2", "follower3")
 STEPS = 40
-#: relative to the sum of the magnitudes of the terms (see the module docstring)
+#: relative to the largest magnitude of the terms summed (see the module docstring)
 MODEL_TOLERANCE = 1e-12
 
 
@@ -68,14 +72,20 @@ PORTS = {"xl": "states", "yl": "outputs", "xl_age": "states_age", "yl_age": "out
          "c": "command"}
 
 
-def random_inputs(mode, h, rng, *, steps=STEPS, max_age=400):
+def random_ages(rng, h, steps):
+    """Whole steps of h: most below 400 steps, one in five up to 20000 steps."""
+    short = rng.integers(0, 400, size=(steps + 1, 1))
+    long = rng.integers(0, 20000, size=(steps + 1, 1))
+    return np.where(rng.random((steps + 1, 1)) < 0.2, long, short) * h
+
+
+def random_inputs(mode, h, rng, *, steps=STEPS):
     """Per follower and block port, a table (steps + 1, ...) of seeded random values."""
     out = {}
     for f in FOLLOWERS:
         out[f] = {"xl": rng.normal(size=(steps + 1, 12)) * rng.choice([1e-3, 1.0, 50.0]),
                   "yl": rng.normal(size=(steps + 1, 3)),
-                  "xl_age": rng.integers(0, max_age, size=(steps + 1, 1)) * h,
-                  "yl_age": rng.integers(0, max_age, size=(steps + 1, 1)) * h}
+                  "xl_age": random_ages(rng, h, steps), "yl_age": random_ages(rng, h, steps)}
         if mode == "model":
             out[f]["c"] = rng.normal(size=(steps + 1, 6))
     return out
@@ -122,13 +132,13 @@ def leader():
 
 
 def model_bound(predictor, inputs, f, h):
-    """Per step and entry: ``|rows(N)| @ |z|`` (the magnitude of the sums)."""
+    """Per step, shape (steps + 1, 1): ``max(|rows(N)| @ |z|)``, the largest magnitude of
+    the terms summed into one entry of the predicted state."""
     bounds = []
     for k in range(len(inputs[f]["xl"])):
         rows = predictor.rows(predictor.steps(float(inputs[f]["xl_age"][k, 0])))
         z = np.concatenate([inputs[f]["xl"][k], inputs[f]["c"][k]])
-        x = np.abs(rows) @ np.abs(z)
-        bounds.append(np.concatenate([x, x[[0, 2, 4]]]))
+        bounds.append([(np.abs(rows) @ np.abs(z)).max()])
     return np.array(bounds)
 
 
