@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import fmpy
@@ -381,3 +382,36 @@ def test_fmi3_value_references_and_refusals(channel_fmus3, capsys):
         fmu.do_step(0.0, 0.02)
         with pytest.raises(Exception, match="fmi3SetInt32"):
             fmu.set({"seed": 3})
+
+
+def test_fmi3_reset_starts_the_channel_afresh(channel_fmus3):
+    """A lossy run, reset, the same run again: the same outputs (the generator re-seeded)."""
+    from block_driver import instance
+
+    topology = TOPOLOGIES["triangle"]
+    rng = np.random.default_rng(3901)
+    config = random_config(topology, rng)
+    config["links"] = [replace(k, loss=0.5) for k in config["links"]]
+    table = inputs_table(topology, rng, 30)
+    expected = fly_python(topology, config, table, steady=False)
+    values = start_values(topology, links=config["links"], initial=config["initial"],
+                          step=config["step"], seed=config["seed"], relay=config["relay"])
+    name = next(iter(expected))
+    refs_of = [f"{name}[{e + 1}]" for e in range(expected[name].shape[1])] \
+        if not name.endswith("_age") else [name]
+    inputs = [f"{v}__{st.name}[{e + 1}]" for v in topology.senders for st in topology.streams
+              for e in range(st.size)]
+    rows = np.concatenate([table[v] for v in topology.senders], axis=1)
+    with instance(channel_fmus3["triangle"]) as fmu:
+        for _ in range(2):
+            fmu.initialize(start_time=config["t0"], values=values)
+            out = [fmu.refs[n] for n in refs_of]
+            got = []
+            for k in range(31):
+                got.append(fmu.get_refs(out))
+                if k < 30:
+                    fmu.set_refs([fmu.refs[n] for n in inputs], rows[k].tolist())
+                    fmu.do_step(config["t0"] + k * config["step"], config["step"])
+            assert np.array_equal(np.array(got), expected[name])
+            fmu.fmu.terminate()
+            fmu.fmu.reset()

@@ -142,3 +142,23 @@ def test_model_description_declares_direct_feedthrough(mixer_fmus):
         assert len(md.outputs) == 4
         for unknown in md.outputs:
             assert {v.name for v in unknown.dependencies} == inputs, version
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_reset_gives_a_fresh_instance(mixer_fmus, version):
+    """After reset the FMU takes new parameters and gives the outputs of a new instance."""
+    table = np.random.default_rng(7).normal(size=(5, 4))
+    fresh = fly_fmu(mixer_fmus[version], {"mass": 3.0, "g": 1.62}, table)
+    with instance(mixer_fmus[version]) as fmu:
+        fmu.initialize(values={"mass": 0.5, "g": 9.81})
+        fmu.set({"U[1]": 4.0})
+        fmu.do_step(0.0, H)
+        fmu.fmu.terminate()
+        fmu.fmu.reset()
+        fmu.initialize(values={"mass": 3.0, "g": 1.62})
+        ins, outs = [fmu.refs[n] for n in INPUTS], [fmu.refs[n] for n in OUTPUTS]
+        for k, row in enumerate(table):
+            if k > 0:
+                fmu.do_step((k - 1) * H, H)
+            fmu.set_refs(ins, row.tolist())
+            assert fmu.get_refs(outs) == fresh[k].tolist()
