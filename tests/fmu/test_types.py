@@ -4,6 +4,7 @@ Tolerances: integer, boolean, string and binary values must be equal; float64 va
 to 1e-15 relative (both tools read the same FMU at the same communication points).
 """
 
+import csv
 import re
 
 import fmpy
@@ -87,7 +88,8 @@ def test_the_csv_writes_every_type(c_fmus, tmp_path):
     out = tmp_path / "t.csv"
     assert cli.main(["fmu", "simulate", str(c_fmus["Types3"]), "--out", str(out)]) == 0
     lines = out.read_text().splitlines()
-    header = re.findall(r"[^,\[]+(?:\[[^\]]*\])?", lines[0])   # a[1,2] holds a comma
+    with out.open(newline="") as handle:                 # "a[1,2]" is quoted (RFC 4180)
+        header = next(csv.reader(handle))
     assert header[:4] == ["time", "x", "f32", "i8"] and "a[1,2]" in header
     assert header[-3:] == ["v[2]", "ko", "bo"]
     assert len(lines) == 12

@@ -1,5 +1,7 @@
 """Recording with decimation, the CSV format and atomic writes."""
 
+import csv
+
 import numpy as np
 import pytest
 from mock_blocks import Clock, Constant, Integrator
@@ -51,7 +53,10 @@ def test_csv_format_and_round_trip(tmp_path):
     res = simulate(d, step=h, stop_time=0.3, recorder=Recorder(["c.y", "v.y", "v.M"]))
     path = res.write_csv(tmp_path / "out.csv")
     lines = path.read_text().splitlines()
-    assert lines[0] == "time,c.y,v.y[0],v.y[1],v.M[0,0],v.M[0,1],v.M[1,0],v.M[1,1]"
+    assert lines[0] == 'time,c.y,v.y[0],v.y[1],"v.M[0,0]","v.M[0,1]","v.M[1,0]","v.M[1,1]"'
+    with path.open(newline="") as handle:   # a CSV reader sees one name per column
+        assert next(csv.reader(handle)) == ["time", "c.y", "v.y[0]", "v.y[1]", "v.M[0,0]",
+                                            "v.M[0,1]", "v.M[1,0]", "v.M[1,1]"]
     table = np.loadtxt(path, delimiter=",", skiprows=1)
     t = np.arange(4) * h
     expected = np.column_stack([t, t, t, 2 * t, t, np.ones(4), 2 * np.ones(4), 3 * t])

@@ -7,7 +7,9 @@ keeps every row taken before the failure.
 
 CSV convention (:meth:`Result.write_csv`): the first column is ``time`` (s), then one column
 per element, named ``block.port`` for a scalar port, ``block.port[i]`` for the elements of a
-1-D port and ``block.port[i,j]`` (C order) for higher dimensions. Numbers are written with
+1-D port and ``block.port[i,j]`` (C order) for higher dimensions; a header name holding a
+comma or a quote is double-quoted (a ``"`` doubled), as RFC 4180 says, so a CSV reader
+gives one name per column. Numbers are written with
 17 significant digits, so a file read back gives the same float64 values. Ports of other
 dtypes are recorded too, each in its own array, and written in the order the signals were
 asked for: float32 with 9 significant digits, integers exactly, booleans as 0/1, strings
@@ -121,7 +123,7 @@ class Result:
     def write_csv_to(self, handle: IO[str]) -> None:
         """Write the CSV (see the module docstring) to an open text file."""
         if not self.typed:
-            header = ",".join(("time", *self.columns))
+            header = csv_header(("time", *self.columns))
             table = np.column_stack([self.time, self.values]) if len(self) else np.empty(
                 (0, 1 + len(self.columns)))
             np.savetxt(handle, table, delimiter=",", header=header, comments="", fmt="%.17g")
@@ -140,9 +142,14 @@ class Result:
                 names += list(self.columns[first:first + size])
                 cells += [[f"{v:.17g}" for v in self.values[:, j].tolist()]
                           for j in range(first, first + size)]
-        handle.write(",".join(names) + "\n")
+        handle.write(csv_header(names) + "\n")
         for row in zip(*cells, strict=True):
             handle.write(",".join(row) + "\n")
+
+
+def csv_header(names: Sequence[str]) -> str:
+    """The CSV header line of ``names`` (no newline), quoting a name with ``,`` or ``"``."""
+    return ",".join(format_cell(n) if ("," in n or '"' in n) else n for n in names)
 
 
 def format_cell(value: object) -> str:
