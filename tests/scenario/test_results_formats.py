@@ -18,7 +18,7 @@ def table():
     time = np.arange(50) * 0.01
     values = rng.normal(size=(50, 3)) * np.array([1.0, 1e-7, 3e5])
     values[3, 1], values[4, 2] = np.nan, -np.inf
-    return time, ["a.x", "b.y[0]", "c.z"], values
+    return time, ["a.x", "b.y[0]", "c.z[1,2]"], values
 
 
 def test_17_digits_is_the_recorders_csv_byte_for_byte(tmp_path, table) -> None:

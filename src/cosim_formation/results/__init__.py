@@ -57,10 +57,19 @@ def write_csv(path: str | os.PathLike[str], *, time: np.ndarray, columns: Sequen
     time = np.asarray(time, dtype=float)
     table = np.column_stack([time, values]) if len(time) else np.empty((0, 1 + len(columns)))
     path = Path(path)
-    header = ",".join(("time", *columns))
+    header = csv_header(("time", *columns))
     with atomic_open(path, "w", newline="") as handle:
         write_csv_rows(handle, table, header=header, digits=digits)
     return path
+
+
+def csv_header(names: Sequence[str]) -> str:
+    """The CSV header line of ``names`` (no newline), as the recorder's CSV writes it.
+
+    A name holding ``,`` or ``"`` is double-quoted, its ``"`` doubled (RFC 4180).
+    """
+    return ",".join('"' + n.replace('"', '""') + '"' if ("," in n or '"' in n) else n
+                    for n in names)
 
 
 def write_csv_rows(handle: IO[str], table: np.ndarray, *, header: str,
