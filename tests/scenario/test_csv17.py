@@ -26,7 +26,8 @@ def edge_values() -> np.ndarray:
     tens = 10.0 ** np.arange(-25, 26)
     twos = 2.0 ** np.arange(-1074, 1024)
     base = np.concatenate([special, tens, twos, np.arange(-300, 300) * 0.01])
-    near = np.concatenate([np.nextafter(base, np.inf), np.nextafter(base, -np.inf)])
+    with np.errstate(over="ignore"):  # the neighbours of the largest float are infinite
+        near = np.concatenate([np.nextafter(base, np.inf), np.nextafter(base, -np.inf)])
     return np.concatenate([base, -base, near])
 
 
