@@ -72,12 +72,25 @@ def _live_stamps(layout: ChannelLayout, state: ChannelState, index: int) -> np.n
     return np.where(ring_stamp < held[None], -1, ring_stamp)
 
 
-def _shift(array: np.ndarray, steps: int, *, keep_negative: bool) -> np.ndarray:
-    """Stamps ``steps`` later: turn the ring by ``steps`` slots, add ``steps``."""
-    turned = np.roll(array, steps, axis=0)
-    if keep_negative:
-        return np.where(turned >= 0, turned + steps, turned)
-    return turned + steps
+def _live_shifted(layout: ChannelLayout, state: ChannelState, index: int,
+                  probe: np.ndarray) -> bool:
+    """Tell whether the live ring stamps are those of ``probe`` shifted by one step.
+
+    Shifted: the ring turned by one slot and every stamp >= 0 one step later. Compared a
+    block of ring slots at a time (the ring holds D_max slots of every link).
+    """
+    ring_stamp = state.rings[index].stamp
+    held = state.stamp[index][layout.receiver][None]
+    length = ring_stamp.shape[0]
+    step = max(1, _REBUILD_VALUES // max(1, ring_stamp[0].size))
+    for first in range(0, length, step):
+        last = min(length, first + step)
+        here = ring_stamp[first:last]
+        live = np.where(here < held, -1, here)
+        before = np.take(probe, np.arange(first - 1, last - 1) % length, axis=0)
+        if not np.array_equal(live, np.where(before >= 0, before + 1, before)):
+            return False
+    return True
 
 
 class SteadyPath:
@@ -121,7 +134,7 @@ class SteadyPath:
         self.step = 0
         self.end = 0
         self.valid_from: int | None = None  # first step kept in the history rings
-        self.taps: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.taps: list[tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         self.own: list[tuple[int, list[tuple[np.ndarray, np.ndarray]]]] = []
         self.count_step = np.zeros(0, dtype=np.int64)
         self.relayed_step = np.zeros(0, dtype=np.int64)
@@ -151,8 +164,9 @@ class SteadyPath:
 
     def output(self, k: int) -> None:
         """Write every tap's sample at step ``k`` (the ages do not change)."""
-        for n, rows, flat, values in self.taps:
-            np.take(flat, rows[k % n], axis=0, out=values, mode="clip")
+        for n, base, rows, flat, values in self.taps:
+            np.add(base, k % n, out=rows)
+            np.take(flat, rows, axis=0, out=values, mode="clip")
 
     # --- entering -----------------------------------------------------------------------
     def watch(self, state: ChannelState, ports: PortViews, k: int, *, t0: float) -> None:
@@ -199,8 +213,7 @@ class SteadyPath:
                 return False
             if not np.array_equal(ring.ok, np.roll(probe.ok[index], 1, axis=0)):
                 return False
-            if not np.array_equal(_live_stamps(self.layout, state, index),
-                                  _shift(probe.ring_stamp[index], 1, keep_negative=True)):
+            if not _live_shifted(self.layout, state, index, probe.ring_stamp[index]):
                 return False
         return True
 
@@ -252,16 +265,17 @@ class SteadyPath:
         self.end = end
         self.count_step = state.counts - probe.counts
         self.relayed_step = state.relayed_steps - probe.relayed_steps
-        # per group: the history rows each tap reads at a step k, by k % n
+        # per group: the history rows each tap reads at a step k: base + k % n
         self.taps = []
         for index, n in enumerate(self.length):
             values = ports.values[index]
             assert values is not None
             stamp = state.stamp[index][layout.tap_receiver, layout.tap_origin]
             offset = (stamp - state_step) % n                 # row of step 0, mod n
+            # a tap reads history row base + k % n at step k (computed then: a table of
+            # every step's rows would take n x n_taps, quadratic in a large formation)
             base = (layout.tap_origin * 2 * n + offset).astype(np.intp)
-            rows = base[None, :] + np.arange(n, dtype=np.intp)[:, None]
-            self.taps.append((n, rows, self.flat[index], values))
+            self.taps.append((n, base, np.empty_like(base), self.flat[index], values))
         # per group: (both copies of each own origin's rows and columns, input view)
         own_parts = self._own_parts(ports)
         self.own = [(n, [(self.pairs[index][o][:, :, cols], view) for o, parts in own_parts
