@@ -24,6 +24,7 @@ from fmpy.fmi3 import FMU3Slave
 from cosim_formation.blocks import (
     CommandGenerator,
     CommandStream,
+    Constant,
     FormationGeometry,
     InputDisturbance,
     OutputDisturbance,
@@ -35,7 +36,9 @@ from cosim_formation.blocks import (
 )
 from cosim_formation.errors import ExportError
 from cosim_formation.export import source_fmus as sf
+from cosim_formation.export.source_blocks import block_parameters, build_block_fmu
 from cosim_formation.export.source_layout import TermSlot, merge_layouts
+from cosim_formation.master import Block
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
@@ -352,6 +355,38 @@ def test_an_exact_layout_fmu_and_every_step_of_a_flight(tmp_path):
                 fmu.step((k - 1) * sc.simulation.step, sc.simulation.step)
             block.output(t)
             assert np.array_equal(bits(fmu.get(names)), bits(outputs["r"])), k
+
+
+def test_block_parameters_are_those_of_the_scenario_tables():
+    sc = load(REPO / "scenarios" / "paper-table1.toml")
+    for kind, config in scenario_configs(sc):
+        block = python_block(kind, config)[0]
+        n = {"input": 4, "formation": 0}.get(kind, 3)
+        start = block_parameters(block, step=config["h"], layout=[GENERIC] * n, rows=ROWS)
+        assert start == fmu_start(kind, config), kind
+
+
+def test_build_block_fmu_gives_the_blocks_own_fmu(tmp_path):
+    sc = load(REPO / "scenarios" / "paper-fig6-geometry-switch.toml")
+    schedule = [(0.0, dict(sc.formation.separation))]
+    schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
+    h = 0.5
+    block, outputs, _, names, _ = python_block("formation", {"schedule": schedule})
+    path = build_block_fmu(block, tmp_path / "Formation.fmu", step=h, fmi_version=3)
+    block.start(0.0)
+    with instance(path, 3, {}) as fmu:
+        for k in range(81):
+            if k:
+                fmu.step((k - 1) * h, h)
+            block.output(k * h)
+            expected = np.concatenate(list(outputs.values()))
+            assert np.array_equal(bits(fmu.get(names)), bits(expected)), k
+    constant = Constant("c", value=[1.5, -2.0], unit="m")
+    path = build_block_fmu(constant, tmp_path / "Constant.fmu", step=h, identifier="Zero")
+    with instance(path, 2, {}) as fmu:
+        assert fmu.get(elements("y", 2)).tolist() == [1.5, -2.0]
+    with pytest.raises(ExportError, match="has no source FMU"):
+        block_parameters(Block("b"), step=h)
 
 
 # --- time, feedthrough, structure, state ----------------------------------------------
