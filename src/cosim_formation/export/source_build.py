@@ -156,7 +156,9 @@ def defs_header(spec: SourceSpec, guid: str) -> str:
         f"#define MODEL_GUID {_c_string(guid)}",
         "#define SRC_FUNCTIONS 1", "#define SRC_CONSTANT 2", "#define SRC_FORMATION 3",
         f"#define SRC_KIND {KIND_CODES[spec.kind]}", f"#define SRC_TIME_EPS {TIME_EPS!r}",
-        "#define NX 0", f"#define NU {nu}", f"#define NP {np_}", f"#define NYA {ny}",
+        # NU only sizes model_core.h's Jacobian array: at least 1 (C has no empty arrays)
+        f"#define SRC_N_INPUTS {nu}", f"#define NU {max(nu, 1)}",
+        "#define NX 0", f"#define NP {np_}", f"#define NYA {ny}",
         "#define VR_X 0", "#define VR_DX 0", "#define VR_P 0", "#define VR_H 0",
         f"#define VR_T0 {np_}", f"#define VR_U {np_ + 1}", f"#define VR_YA {np_ + 1 + nu}",
         f"#define NV {len(names)}",

@@ -45,7 +45,7 @@ typedef struct {
 typedef struct {
     CoreState s;
     double work[DOPRI5_WORK_SIZE(NX > 0 ? NX : 1)];
-    double jac[NJ_ROWS * NJ_COLS > 0 ? NJ_ROWS * NJ_COLS : 1]; /* a model may have no inputs */
+    double jac[NJ_ROWS * NJ_COLS];
     dopri5_counters counters;
 } ModelCore;
 

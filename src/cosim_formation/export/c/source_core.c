@@ -7,7 +7,8 @@
  * The generated model_defs.h fixes the sizes and the layout (see
  * cosim_formation.export.source_fmus): the parameters [VR_P, VR_P + NP) with the step
  * grid h at VR_H, the start time t0 (a local variable) at VR_T0, the inputs
- * [VR_U, VR_U + NU) and the outputs [VR_YA, VR_YA + NYA); SRC_KIND says which block:
+ * [VR_U, VR_U + SRC_N_INPUTS) and the outputs [VR_YA, VR_YA + NYA) (NU, at least 1,
+ * only sizes model_core.h's Jacobian array); SRC_KIND says which block:
  *
  *   SRC_FUNCTIONS  outputs from sums of time-function terms (timefn_core.h): output
  *                  SRC_COPY[o] >= 0 first copies that input; function f then writes
@@ -200,7 +201,7 @@ long core_set_reals(ModelCore *c, const unsigned vr[], size_t n, const double va
     size_t i;
     int setup = (c->s.phase & SETUP_PHASES) != 0;
     for (i = 0; i < n; i++) {
-        int input = vr[i] >= VR_U && vr[i] < VR_U + NU;
+        int input = vr[i] >= VR_U && vr[i] < VR_U + SRC_N_INPUTS;
         int parameter = vr[i] >= VR_P && vr[i] < VR_P + NP;
         *unknown = vr[i] >= NV;
         if (*unknown || !(input || (parameter && setup))) return (long)i;
@@ -220,7 +221,7 @@ int core_jacobian_row(unsigned vr) {
 }
 
 int core_jacobian_column(unsigned vr) {
-    if (vr >= VR_U && vr < VR_U + NU) return (int)(vr - VR_U);
+    if (vr >= VR_U && vr < VR_U + SRC_N_INPUTS) return (int)(vr - VR_U);
     return -1;
 }
 
