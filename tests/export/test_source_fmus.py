@@ -289,6 +289,8 @@ def scenario_configs(sc) -> Iterator[tuple[str, dict]]:
     assert tuple(axes) == sf.command_functions(sc.command)  # the builder's functions
     base = {"h": h, "t0": 0.0}
     yield "command", {**base, "functions": axes}
+    assert sf.command_parameters(sc.command, step=h, layout=[GENERIC] * 3) == \
+        fmu_start("command", {**base, "functions": axes})
     yield "stream", {**base, "functions": axes}
     schedule = [(0.0, dict(sc.formation.separation))]
     schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
@@ -300,8 +302,13 @@ def scenario_configs(sc) -> Iterator[tuple[str, dict]]:
                                ("output", sc.disturbances.output, 3)):
             functions = disturbance_functions(items, v.name, n)
             assert tuple(functions) == sf.disturbance_functions(items, v.name, n)
+            config = {**base, "functions": functions}
+            parameters = {"input": sf.input_disturbance_parameters,
+                          "output": sf.output_disturbance_parameters}[kind]
+            assert parameters(items, v.name, step=h, layout=[GENERIC] * n) == \
+                fmu_start(kind, config)
             if any(f.terms for f in functions):
-                yield kind, {**base, "functions": functions}
+                yield kind, config
 
 
 def grid_points(config: dict, steps: int) -> list[int]:

@@ -495,7 +495,7 @@ def command_stream_parameters(command: Any, *, step: float,
 def _disturbance_parameters(items: Sequence[Any], vehicle: str, *, n: int, names: Sequence[str],
                             kind: str, step: float,
                             layout: Sequence[Sequence[TermSlot]] | None) -> dict[str, float]:
-    where = [f"disturbances.{kind} (vehicle {vehicle!r}, {name})" for name in names]
+    where = [f"disturbances.{kind} of {vehicle!r} on {name}" for name in names]
     return {**_grid(step), **functions_parameters(
         disturbance_functions(items, vehicle, n), names=names, layout=layout, where=where)}
 
