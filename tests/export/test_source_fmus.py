@@ -131,6 +131,12 @@ def instance(path: Path, version: int, start: Mapping[str, float], t0: float = 0
         shutil.rmtree(unzipdir, ignore_errors=True)
 
 
+def logged(capsys: pytest.CaptureFixture[str]) -> str:
+    """What the FMU logged (fmpy prints it, to stdout or, with a logger set up, stderr)."""
+    captured = capsys.readouterr()
+    return captured.out + captured.err
+
+
 def bits(x: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=float).view(np.uint64)
 
@@ -411,7 +417,7 @@ def test_a_step_off_the_grid_is_refused(source_fmus, capsys):
     with instance(source_fmus["command", 2], 2, {"h": 0.1}) as fmu, \
             pytest.raises(Exception, match="fmi2DoStep"):
         fmu.step(0.0, 0.05)
-    assert "not on the grid" in capsys.readouterr().out
+    assert "not on the grid" in logged(capsys)
 
 
 def test_model_structure_declares_the_feedthrough(source_fmus):
@@ -459,7 +465,7 @@ def test_a_bad_parameter_is_refused_at_exit_initialization(
     with pytest.raises(Exception, match="ExitInitializationMode"), \
             instance(source_fmus[kind, version], version, {**start, name: value}):
         pass
-    out = capsys.readouterr().out
+    out = logged(capsys)
     assert f"parameter {name} = " in out and says in out
 
 
