@@ -52,7 +52,9 @@ from cosim_formation.export.source_layout import (
 )
 
 __all__ = [
-    "FunctionLayout", "TermSlot", "build_command_fmu", "build_command_stream_fmu",
+    "AXES", "CHANNELS", "FunctionLayout", "TermSlot", "build_command_fmu",
+    "build_command_stream_fmu", "command_spec", "command_stream_spec", "constant_spec",
+    "formation_spec", "input_disturbance_spec", "output_disturbance_spec",
     "build_constant_fmu", "build_formation_fmu", "build_input_disturbance_fmu",
     "build_output_disturbance_fmu", "command_functions", "command_layout",
     "command_parameters", "command_stream_parameters", "constant_parameters",
