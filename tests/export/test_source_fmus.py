@@ -493,3 +493,37 @@ def test_bad_layouts_and_values_raise_export_errors_naming_the_key(tmp_path):
         sf.functions_parameters([TimeFunction((Step(1.0, 0.0, -1.0),))], names=["y"],
                                 where=["command.y"])
     assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_scenario_sources_give_one_fmu_per_kind_for_every_vehicle(tmp_path):
+    from cosim_formation.scenario.kinds import disturbance_functions
+
+    for path in SCENARIOS:  # every shipped scenario is carried
+        scenario = load(path)
+        sources = sf.scenario_sources(scenario)
+        assert set(sources.input) == set(sources.output) == {v.name for v in scenario.vehicles}
+    sc = load(REPO / "scenarios" / "paper-table1.toml")
+    sources = sf.scenario_sources(sc)
+    assert sources.followers == FOLLOWERS and sources.rows == 2
+    fmu = sf.build_output_disturbance_fmu(sources.output_layout, tmp_path / "Out.fmu",
+                                          fmi_version=3)
+    rng = np.random.default_rng(11)
+    for v in sc.vehicles:
+        block = OutputDisturbance("b", axes=disturbance_functions(sc.disturbances.output,
+                                                                 v.name, 3))
+        outputs = {"x_out": np.zeros(12), "y_out": np.zeros(3)}
+        x_in = np.zeros(12)
+        block.bind({"x_in": x_in}, outputs)
+        block.start(0.0)
+        ks = grid_points({"h": sc.simulation.step, "functions": block.axes}, sc.steps)
+        with instance(fmu, 3, sources.output[v.name]) as inst:
+            for i, k in enumerate(ks):
+                t = k * sc.simulation.step
+                if i:
+                    inst.step(ks[i - 1] * sc.simulation.step, t - ks[i - 1] * sc.simulation.step)
+                x_in[...] = rng.normal(size=12)
+                inst.set(dict(zip(elements("x_in", 12), x_in, strict=True)))
+                block.output(t)
+                got = inst.get(elements("x_out", 12) + elements("y_out", 3))
+                expected = np.concatenate([outputs["x_out"], outputs["y_out"]])
+                assert np.array_equal(bits(got), bits(expected)), (v.name, k)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +56,7 @@ __all__ = [
     "AXES",
     "CHANNELS",
     "FunctionLayout",
+    "ScenarioSources",
     "TermSlot",
     "build_command_fmu",
     "build_command_stream_fmu",
@@ -82,6 +84,7 @@ __all__ = [
     "merge_layouts",
     "output_disturbance_parameters",
     "output_disturbance_spec",
+    "scenario_sources",
     "schedule_parameters",
 ]
 
@@ -638,3 +641,78 @@ def constant_parameters(value: Sequence[float]) -> dict[str, float]:
     if not all(math.isfinite(x) for x in values):
         raise ExportError(f"constant: every value must be finite, got {values}")
     return {f"value[{i + 1}]": x for i, x in enumerate(values)}
+
+
+# --- a whole scenario -----------------------------------------------------------------
+@dataclass(frozen=True)
+class ScenarioSources:
+    """What a scenario's source FMUs are: their sizes and every instance's start values.
+
+    One command FMU (generator and stream share layout and values), one formation FMU,
+    and one input and one output disturbance FMU whose layouts carry every vehicle's.
+
+    Attributes
+    ----------
+    command_layout : tuple of FunctionLayout
+        x, y, z.
+    input_layout, output_layout : tuple of FunctionLayout
+        u1..u4 and x, y, z: merged over the vehicles.
+    followers : tuple of str
+        The formation FMU's followers (the scenario's, in file order; empty: none).
+    rows : int
+        The formation FMU's rows.
+    command : dict of str to float
+        Start values of the command generator and command stream FMUs.
+    formation : dict of str to float
+        Start values of the formation FMU (empty without followers).
+    input, output : dict of str to dict of str to float
+        Vehicle -> start values of its input / output disturbance FMU.
+
+    """
+
+    command_layout: tuple[FunctionLayout, ...]
+    input_layout: tuple[FunctionLayout, ...]
+    output_layout: tuple[FunctionLayout, ...]
+    followers: tuple[str, ...]
+    rows: int
+    command: dict[str, float]
+    formation: dict[str, float]
+    input: dict[str, dict[str, float]]
+    output: dict[str, dict[str, float]]
+
+
+def _merged(items: Sequence[Any], vehicles: Sequence[str], n: int
+            ) -> tuple[FunctionLayout, ...]:
+    layouts = [disturbance_layout(items, v, n) for v in vehicles]
+    return tuple(merge_layouts(*(layout[c] for layout in layouts)) for c in range(n))
+
+
+def scenario_sources(scenario: Any) -> ScenarioSources:
+    """The source FMUs of a validated scenario (``schema.Scenario``, read by its fields).
+
+    Raises
+    ------
+    ExportError
+        A value the FMUs cannot carry, naming its key.
+
+    """
+    sc = scenario
+    step = sc.simulation.step
+    vehicles = [v.name for v in sc.vehicles]
+    followers = tuple(v.name for v in sc.vehicles if v.role == "follower")
+    dist = sc.disturbances
+    layouts = {"input": _merged(dist.input, vehicles, 4),
+               "output": _merged(dist.output, vehicles, 3)}
+    command_layout_ = command_layout(sc.command)
+    return ScenarioSources(
+        command_layout=command_layout_, input_layout=layouts["input"],
+        output_layout=layouts["output"], followers=followers,
+        rows=formation_rows(sc.formation),
+        command=command_parameters(sc.command, step=step, layout=command_layout_),
+        formation=formation_parameters(sc.formation, followers, step=step)
+        if followers else {},
+        input={v: input_disturbance_parameters(dist.input, v, step=step,
+                                               layout=layouts["input"]) for v in vehicles},
+        output={v: output_disturbance_parameters(dist.output, v, step=step,
+                                                 layout=layouts["output"])
+                for v in vehicles})
