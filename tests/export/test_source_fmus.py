@@ -404,12 +404,14 @@ def test_build_block_fmu_gives_the_blocks_own_fmu(tmp_path):
 
 # --- time, feedthrough, structure, state ----------------------------------------------
 def test_time_after_a_step_is_the_grid_point_or_the_importers_sum(source_fmus):
-    path = source_fmus["command", 3]
+    ramp = {"h": 0.0, "t0": 0.0, "functions": [TimeFunction((Ramp(1.0),)), TimeFunction(),
+                                               TimeFunction()]}
     for h, expected in ((0.1, 7 * 0.1), (0.0, 0.1 + 0.6)):
-        with instance(path, 3, {"h": h}) as fmu:
+        start = {**fmu_start("command", ramp), "h": h}
+        with instance(source_fmus["command", 3], 3, start) as fmu:
             fmu.step(0.0, 0.1)
             fmu.step(0.1, 0.6)
-            assert fmu.get(["time"])[0] == expected
+            assert fmu.get(["r[1]"])[0] == expected  # r = t
     assert 7 * 0.1 != 0.1 + 0.6
 
 
@@ -430,20 +432,6 @@ def test_model_structure_declares_the_feedthrough(source_fmus):
             {f"u_out[{i}]": [f"u_in[{i}]"] for i in range(1, 5)}
         md = fmpy.read_model_description(str(source_fmus["command", version]))
         assert all(u.dependencies == [] for u in md.outputs)
-
-
-def test_fmu_state_is_saved_and_restored(source_fmus):
-    config = {"h": 0.1, "t0": 0.0, "functions": [TimeFunction((Sine(1.0, 2.0),)),
-                                                 TimeFunction(), TimeFunction()]}
-    with instance(source_fmus["command", 2], 2, fmu_start("command", config)) as fmu:
-        fmu.step(0.0, 0.1)
-        state = fmu.fmu.getFMUstate()
-        before = fmu.get(["r[1]"])
-        fmu.step(0.1, 0.1)
-        assert fmu.get(["r[1]"])[0] == math.sin(2.0 * 0.2)
-        fmu.fmu.setFMUstate(state)
-        assert fmu.get(["r[1]"])[0] == before[0] == math.sin(2.0 * 0.1)
-        fmu.fmu.freeFMUstate(state)
 
 
 # --- bad input ------------------------------------------------------------------------

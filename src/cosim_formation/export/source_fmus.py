@@ -5,13 +5,15 @@ geometry with its switches, and the input and output disturbances, each as an FM
 parameters are a scenario's values (see docs/block-fmus.md, "Sources"). The build fixes
 only sizes: the layout of each time function (:mod:`cosim_formation.export.source_layout`),
 the followers and rows of a formation, the size of a constant. The FMUs are one
-hand-written C core (``c/source_core.c``, ``c/timefn_core.c``) on the generic FMI shells;
-their outputs are the Python blocks' outputs at the same times, bit for bit.
+hand-written C core (``c/source_core.c``, ``c/timefn_core.c``) behind the discrete
+blocks' FMI interfaces (:mod:`cosim_formation.export.block_fmu`); their outputs are the
+Python blocks' outputs at the same times, bit for bit.
 
 The ``*_parameters`` functions map a scenario's values to the FMU's start values: from
-the schema tables (:mod:`cosim_formation.scenario.schema`: read by their fields, so that
-this package does not import the scenario package) or, for the ``*_of`` functions, from
-the Python blocks' own time functions.
+the schema tables (:mod:`cosim_formation.scenario.schema`, read by their fields, so that
+this package does not import the scenario package), or from time functions
+(:func:`functions_parameters`) and schedules (:func:`schedule_parameters`);
+:mod:`cosim_formation.export.source_blocks` does it for a built block.
 """
 
 from __future__ import annotations
