@@ -12,7 +12,6 @@ outputs; FMI 3.0 adds ``time`` one past the last.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -58,9 +57,9 @@ class SourceSpec:
     parameters, inputs, outputs : tuple of Variable
         In value-reference order (the first parameter is ``h``).
     defines : dict of str to int
-        ``#define`` lines of ``model_defs.h``.
+        ``#define`` lines of ``block_config.h``.
     tables : dict of str to list of int
-        ``static const int`` arrays of ``model_defs.h``.
+        ``static const int`` arrays of ``block_config.h``.
 
     """
 
@@ -110,12 +109,6 @@ def with_starts(spec: SourceSpec, start: Mapping[str, float]) -> SourceSpec:
 
 
 # --- the discrete block ---------------------------------------------------------------
-def _c_double(x: float) -> str:
-    if math.isinf(x):
-        return "HUGE_VAL" if x > 0 else "-HUGE_VAL"
-    return repr(float(x))
-
-
 def _array(ctype: str, name: str, items: Sequence[object]) -> str:
     body = ", ".join(str(x) for x in items) if items else "0"
     return f"static const {ctype} {name}[{max(1, len(items))}] = {{{body}}};"
