@@ -234,7 +234,8 @@ def random_function(rng: np.random.Generator, grid: list[float]) -> TimeFunction
 
 def random_schedule(rng: np.random.Generator, grid: list[float]):
     n = int(rng.integers(1, ROWS + 1))
-    times = [0.0, *sorted(rng.choice(grid[1:], size=n - 1, replace=False).tolist())]
+    switches = sorted(rng.choice(grid[1:], size=n - 1, replace=False).tolist())
+    times = [0.0, *(t + float(rng.choice([0.0, 3e-10, -3e-10])) for t in switches)]
     schedule = [(times[0], {f: rng.normal(size=3).tolist() for f in FOLLOWERS})]
     for t in times[1:]:
         names = [f for f in FOLLOWERS if rng.random() < 0.7]
