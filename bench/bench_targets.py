@@ -2,13 +2,15 @@
 
 Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference 9f9e473]
        [--followers 1000] [--runs 2] [--only table1,e2e,...] [--json bench/targets.json]
-       [--markdown docs/performance.md] [--readme README.md]
+       [--markdown docs/performance.md] [--readme README.md] [--from-json FILE]
 
 --markdown docs/performance.md rewrites the part of that file between the lines
 ``<!-- bench:start -->`` and ``<!-- bench:end -->`` with this run's table; --readme
 README.md rewrites README's short table between ``<!-- bench:readme:start -->`` and
 ``<!-- bench:readme:end -->``. Both can be run again at any time (the sections are
-replaced whole); --only measures some targets (the others are said to be not measured).
+replaced whole); --only measures some targets (the others are said to be not measured);
+--from-json bench/targets.json writes the sections again from a saved run, measuring
+nothing.
 
 Prints (medians over --repeat, with min-max as the noise, and absolute times):
 
@@ -246,6 +248,8 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--readme", type=Path, default=None,
                         help="rewrite that file's section between <!-- bench:readme:start "
                              "--> and <!-- bench:readme:end --> (README.md)")
+    parser.add_argument("--from-json", type=Path, default=None,
+                        help="write --markdown / --readme from a saved --json, measuring nothing")
     parser.add_argument("--git", type=Path, default=REPO,
                         help="the repository holding --reference (default: this tree)")
     args = parser.parse_args()
@@ -351,6 +355,9 @@ def main() -> None:
         {"formation": child_formation, "long": child_long,
          "campaign": child_campaign}[args.child](args)
         return
+    if args.from_json is not None:
+        write_sections(args, json.loads(args.from_json.read_text(encoding="utf-8")))
+        return
     out: dict = {"when": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
                  "cpus": os.cpu_count(), "load_1min": os.getloadavg()[0],
                  "reference": args.reference, "measured": args.only}
@@ -380,14 +387,20 @@ def main() -> None:
         out["load_1min_end"] = os.getloadavg()[0]
     out["commit"] = subprocess.run(["git", "-C", str(args.git), "rev-parse", "--short", "HEAD"],
                                    capture_output=True, text=True, check=False).stdout.strip()
+    out["followers"] = args.followers
     args.json.write_text(json.dumps(out, indent=2, default=str) + "\n", encoding="utf-8")
     print(f"written {args.json}")
+    write_sections(args, out)
+
+
+def write_sections(args: argparse.Namespace, out: dict) -> None:
+    """Write the --markdown and --readme sections of a run's results."""
+    followers = int(out.get("followers", args.followers))
     if args.markdown is not None:
-        write_section(args.markdown, markdown_table(out, followers=args.followers),
-                      marker="bench")
+        write_section(args.markdown, markdown_table(out, followers=followers), marker="bench")
         print(f"written {args.markdown}")
     if args.readme is not None:
-        write_section(args.readme, readme_table(out, followers=args.followers),
+        write_section(args.readme, readme_table(out, followers=followers),
                       marker="bench:readme")
         print(f"written {args.readme}")
 
@@ -411,6 +424,27 @@ def _when(out: dict) -> str:
 
 def target_rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool]]:
     """(target, measured, ratio, goal, met) of every target measured in ``out``."""
+    return [row[:5] for row in labelled_rows(out, followers=followers)]
+
+
+#: the README's short name of each target row, in order
+SHORT = {"Table 1 stepping": "Table 1 stepping / its FMUs' own doStep",
+         "`run": "`run paper-table1.toml --no-figures` / `import numpy, fmpy`",
+         "campaign": "campaign throughput, this / {ref}",
+         "V of": "V of {n} for 100 s, stepping, this / {ref}",
+         "same": "same, build + stepping"}
+
+
+def labelled_rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool, str]]:
+    """:func:`target_rows` with the README's short name of each row last."""
+    rows = []
+    for row in _rows(out, followers=followers):
+        short = next(v for k, v in SHORT.items() if row[0].startswith(k))
+        rows.append((*row, short.format(ref=out["reference"], n=followers)))
+    return rows
+
+
+def _rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool]]:
     rows = []
     ref = out["reference"]
     if "table1" in out:
@@ -490,8 +524,8 @@ def memory_text(out: dict, *, followers: int) -> str:
 def readme_table(out: dict, *, followers: int) -> str:
     """The README's short section: one row per target, one line on the noise."""
     rows = ["| target | this run | goal | |", "|---|---|---|---|"]
-    rows += [f"| {a.split(':')[0]} | {c} | {d} | {_met(ok)} |"
-             for a, _, c, d, ok in target_rows(out, followers=followers)]
+    rows += [f"| {short} | {c} | {d} | {_met(ok)} |"
+             for _, _, c, d, ok, short in labelled_rows(out, followers=followers)]
     if "memory_vs_n" in out:
         m = out["memory_vs_n"]
         rest = m.get("rest_mb_per_follower")
