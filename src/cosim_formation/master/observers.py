@@ -109,6 +109,11 @@ class FiniteCheck(Observer):
         """Per buffer entry the bound on ``|x|``, shape (n,); inf: only finiteness."""
         return np.full(master.buffer.shape, np.inf)
 
+    @property
+    def bounds(self) -> np.ndarray:
+        """The bound of each buffer entry since :meth:`start`, shape (n,); inf: finite."""
+        return self._bounds
+
     def start(self, master: Master, t0: float, steps: int) -> None:
         """Bind to the master's buffer and precompute the weights."""
         self._buffer = master.buffer

@@ -308,12 +308,43 @@ class Recorder(Observer):
         """Observer hook: :meth:`sample` (:meth:`attach` binds it to the right one)."""
         self.sample()
 
+    # --- the compiled loop writes rows itself (cosim_formation.master.compiled) ---------
+    @property
+    def index(self) -> np.ndarray:
+        """Buffer index of each recorded column, shape (n_columns,)."""
+        return self._index
+
+    @property
+    def records_typed(self) -> bool:
+        """True when ports of other dtypes than float64 are recorded."""
+        return bool(self._typed)
+
+    def reserve(self) -> tuple[int, int]:
+        """Room for rows written from outside: (address of the next row, rows free).
+
+        A new chunk is taken when the current one is full. Rows written there count once
+        :meth:`advance` is told how many.
+        """
+        if self._rows_in_chunk == self._capacity:
+            self._new_chunk(CHUNK_ROWS)
+        address = self._chunk.__array_interface__["data"][0]
+        return address + self._rows_in_chunk * self._row_bytes, \
+            self._capacity - self._rows_in_chunk
+
+    def advance(self, rows: int) -> None:
+        """Count ``rows`` rows written at the address :meth:`reserve` gave."""
+        self._rows_in_chunk += rows
+        self._rows += rows
+        self._next_row += rows * self._row_bytes
+
     def result(self, *, complete: bool = True, ended: str | None = None,
                end_time: float | None = None) -> Result:
         """Return the rows recorded so far as a :class:`Result`."""
         if self._chunks:
             last = self._chunks[-1][: self._rows_in_chunk]
-            values = np.concatenate([*self._chunks[:-1], last], axis=0)
+            # one chunk: its rows as they are (a later run writes into new chunks)
+            values = last if len(self._chunks) == 1 else np.concatenate(
+                [*self._chunks[:-1], last], axis=0)
         else:
             values = np.empty((0, len(self._columns)))
         steps = np.arange(self._rows, dtype=float) * self.every

@@ -231,7 +231,10 @@ class Master:
                     observer.start(self, t0, n)
                 except Exception as exc:
                     raise _failure(None, "observe", t0, 0, exc, recorder) from exc
-            if self.algorithm == "jacobi":
+            loop = self._compiled() if self.algorithm == "jacobi" else None
+            if loop is not None:
+                self._compiled_loop(loop, n, t0, recorder)
+            elif self.algorithm == "jacobi":
                 self._loop(t0, n, recorder)
             else:
                 self._sweep_loop(t0, n, recorder)
@@ -282,6 +285,24 @@ class Master:
             block = self._culprit(k % period, phase, f)
             raise _failure(block, phase, t, k, exc, recorder) from exc
         self._reached = (k, t)
+
+    def _compiled(self) -> object | None:
+        """The compiled step loop of this run, or None (:mod:`.compiled`)."""
+        from cosim_formation.master.compiled import enabled, prepare
+
+        return prepare(self) if enabled() else None
+
+    def _compiled_loop(self, loop: object, n: int, t0: float, recorder: Recorder) -> None:
+        """Run the steps in the compiled loop; fail, or end, as :meth:`_loop` does."""
+        try:
+            loop.run(t0, n)  # type: ignore[attr-defined]
+        except EndRun as end:
+            self.ended = end
+        except Exception as exc:
+            k, t = self._reached = loop.reached  # type: ignore[attr-defined]
+            raise _failure(loop.culprit, loop.phase, t, k, exc,  # type: ignore[attr-defined]
+                           recorder) from exc
+        self._reached = loop.reached  # type: ignore[attr-defined]
 
     def _sweep_loop(self, t0: float, n: int, recorder: Recorder) -> None:
         """Gauss-Seidel: outputs at t_0 as in Jacobi, then one sweep per step."""

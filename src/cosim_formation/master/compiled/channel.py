@@ -1,0 +1,156 @@
+"""The channel's kernel: the channel FMU's C model core, inside the compiled loop.
+
+``export/c/channel_core.c`` reproduces :class:`~cosim_formation.blocks.channel.Channel` bit
+for bit (delays, down windows, seeded loss with numpy's PCG64, send rates, relay). Its
+topology is fixed at compile time by a generated ``channel_config.h``
+(:func:`cosim_formation.export.channel_fmu.config_header`), so the loop's library is built
+per channel topology (cached by the hash of the whole source). Every other value (delays,
+loss, periods, windows, seed, relay, initial values) is a parameter set here from the
+block, as the channel FMU's start values are.
+
+The loop advances the core with the Python channel's counters (``loop.c``:
+``update_counted``) written into the block's own ``state.counts`` and
+``state.relayed_steps``, so :meth:`Channel.statistics` is right after a compiled run.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cosim_formation.blocks.channel import Channel
+from cosim_formation.errors import SimulationError
+from cosim_formation.export.channel_fmu import (
+    C_DIR,
+    ChannelTopology,
+    config_header,
+    from_channel,
+    variables,
+)
+
+#: the channel core's files, in the order they go into the loop's source
+CORE_FILES = ("channel_pcg64.h", "channel_pcg64.c", "channel_core.h", "channel_core.c")
+
+
+@dataclass
+class ChannelKernel:
+    """The channel block as the loop runs it.
+
+    Attributes
+    ----------
+    block : Channel
+        The block (its counters are the ones the loop advances).
+    topology : ChannelTopology
+        Vehicles, streams, links, taps, windows.
+    start : dict of str to float or int
+        The core's parameter values.
+    in_buf, in_vr, out_buf, out_vr : list of int
+        Buffer index and core variable of each input element and each output element.
+
+    """
+
+    block: Channel
+    topology: ChannelTopology
+    start: dict[str, float | int]
+    in_buf: list[int]
+    in_vr: list[int]
+    out_buf: list[int]
+    out_vr: list[int]
+
+
+def channel_kernel(block: Channel, slots: dict[str, tuple[int, tuple[int, ...]]]
+                   ) -> ChannelKernel | None:
+    """The kernel of a channel block, or None when the core cannot run it."""
+    if block.period != 1 or not block.taps:
+        return None
+    try:
+        topology, start = from_channel(block)
+    except Exception:  # a channel the FMU's core does not carry: the plain path runs it
+        return None
+    reference = {v.name: v.reference for v in variables(topology) if v.kind == "Real"}
+    in_buf: list[int] = []
+    in_vr: list[int] = []
+    out_buf: list[int] = []
+    out_vr: list[int] = []
+    for name, port in block.inputs.items():
+        offset, _ = slots[f"{block.name}.{name}"]
+        for e in range(port.size):
+            in_buf.append(offset + e)
+            in_vr.append(reference[f"{name}[{e + 1}]"])
+    for name, port in block.outputs.items():
+        offset, _ = slots[f"{block.name}.{name}"]
+        if name.endswith("_age"):
+            out_buf.append(offset)
+            out_vr.append(reference[name])
+            continue
+        for e in range(port.size):
+            out_buf.append(offset + e)
+            out_vr.append(reference[f"{name}[{e + 1}]"])
+    return ChannelKernel(block=block, topology=topology, start=start, in_buf=in_buf,
+                         in_vr=in_vr, out_buf=out_buf, out_vr=out_vr)
+
+
+def core_source(kernel: ChannelKernel) -> str:
+    """The channel core's C text for ``kernel``'s topology (local includes inlined)."""
+    names = variables(kernel.topology)
+    parts = [config_header(kernel.topology, "{compiled-loop}", names)]
+    for name in CORE_FILES:
+        text = (Path(C_DIR) / name).read_text(encoding="utf-8")
+        parts.append("\n".join(line for line in text.splitlines()
+                               if not line.startswith('#include "')))
+    return "\n".join(parts) + "\n#define CL_CHANNEL_CORE 1\n"
+
+
+class ChannelCore:
+    """One instance of the core in the loop's library, started for a run.
+
+    Parameters
+    ----------
+    lib : ctypes.CDLL
+        The loop's library (built with this kernel's topology).
+    kernel : ChannelKernel
+        The channel.
+    t0 : float
+        Start time, s.
+
+    Raises
+    ------
+    SimulationError
+        When the core refuses a parameter (named in the message).
+
+    """
+
+    def __init__(self, lib: ctypes.CDLL, kernel: ChannelKernel, t0: float) -> None:
+        self._lib = lib
+        self.handle = lib.cl_channel_new()
+        if not self.handle:
+            raise SimulationError(f"block {kernel.block.name!r}: out of memory")
+        names = variables(kernel.topology)
+        real = ctypes.cast(lib.cl_channel_real(self.handle), ctypes.POINTER(ctypes.c_double))
+        integer = ctypes.cast(lib.cl_channel_integer(self.handle),
+                              ctypes.POINTER(ctypes.c_int))
+        for v in names:
+            if v.name in kernel.start:
+                if v.kind == "Real":
+                    real[v.reference] = float(kernel.start[v.name])
+                else:
+                    integer[v.reference] = int(kernel.start[v.name])
+        problem = lib.cl_channel_start(self.handle, ctypes.c_double(t0))
+        if problem:
+            self.close()
+            raise SimulationError(f"block {kernel.block.name!r}: the channel core refused "
+                                  f"its parameters: {ctypes.string_at(problem).decode()}")
+        state = kernel.block.state
+        if state.counts.dtype != np.int64 or not state.counts.flags.c_contiguous:
+            raise SimulationError(f"block {kernel.block.name!r}: counters are not int64")
+        self.counts = state.counts
+        self.relayed = state.relayed_steps
+
+    def close(self) -> None:
+        """Free the instance (idempotent)."""
+        if self.handle:
+            self._lib.cl_channel_free(self.handle)
+            self.handle = None

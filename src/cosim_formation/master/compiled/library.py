@@ -1,0 +1,118 @@
+"""The compiled loop's C library: its source put together, compiled once, and its structs.
+
+The source is ``fmu/stepper/stepper.c`` (the FMU calls), then, when the diagram has a
+channel, the channel FMU's core with that channel's generated configuration, then
+``loop.c``: one self-contained C file, written into the cache folder under the SHA-256 of
+its text and compiled by :func:`cosim_formation.native.load` (gcc at first use; None
+without a compiler). The ctypes structures here mirror ``loop.c``'s.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import tempfile
+from pathlib import Path
+
+from cosim_formation import native
+from cosim_formation.cachedir import cache_dir
+from cosim_formation.fmu.stepper import SOURCE as STEPPER_SOURCE
+
+LOOP_SOURCE = Path(__file__).with_name("loop.c")
+
+_int_p = ctypes.POINTER(ctypes.c_int)
+_double_p = ctypes.POINTER(ctypes.c_double)
+_int64_p = ctypes.POINTER(ctypes.c_int64)
+
+
+class Op(ctypes.Structure):
+    """``cl_op``: one due call of a phase."""
+
+    _fields_ = [("kind", ctypes.c_int), ("index", ctypes.c_int), ("period", ctypes.c_int),
+                ("h", ctypes.c_double)]
+
+
+class Linear(ctypes.Structure):
+    """``cl_linear``: rows of terms (CSR) for the outputs and the state update."""
+
+    _fields_ = [("n_y", ctypes.c_int), ("y_dst", _int_p), ("y_start", _int_p),
+                ("y_src", _int_p), ("y_coef", _double_p), ("y_column", _int_p),
+                ("n_x", ctypes.c_int), ("x", _double_p), ("x_next", _double_p),
+                ("x_start", _int_p), ("x_src", _int_p), ("x_coef", _double_p),
+                ("euler", ctypes.c_int)]
+
+
+class Mixer(ctypes.Structure):
+    """``cl_mixer``: eq. (22)."""
+
+    _fields_ = [("u", ctypes.c_int * 4), ("pwm", ctypes.c_int * 4), ("hover", ctypes.c_double)]
+
+
+class Source(ctypes.Structure):
+    """``cl_source``: buffer entries written from columns of the time table."""
+
+    _fields_ = [("n", ctypes.c_int), ("dst", _int_p), ("column", _int_p)]
+
+
+class Context(ctypes.Structure):
+    """``cl_ctx``: everything one run of the loop reads and writes."""
+
+    _fields_ = [
+        ("buf", _double_p), ("t0", ctypes.c_double), ("h", ctypes.c_double),
+        ("k", ctypes.c_int64), ("k_last", ctypes.c_int64), ("stage", ctypes.c_int),
+        ("n_out", ctypes.c_int), ("n_upd", ctypes.c_int),
+        ("out", ctypes.POINTER(Op)), ("upd", ctypes.POINTER(Op)),
+        ("units", ctypes.c_void_p), ("linear", ctypes.POINTER(Linear)),
+        ("mixer", ctypes.POINTER(Mixer)), ("source", ctypes.POINTER(Source)),
+        ("table", _double_p), ("k_table", ctypes.c_int64), ("table_width", ctypes.c_int),
+        ("channel", ctypes.c_void_p), ("ch_n_in", ctypes.c_int), ("ch_n_out", ctypes.c_int),
+        ("ch_in_buf", _int_p), ("ch_in_vr", _int_p), ("ch_out_buf", _int_p),
+        ("ch_out_vr", _int_p), ("ch_counts", _int64_p), ("ch_relayed", _int64_p),
+        ("bounds", _double_p), ("n_buf", ctypes.c_int64),
+        ("n_obs", ctypes.c_int), ("obs_period", _int64_p),
+        ("rec_every", ctypes.c_int64), ("rec_n", ctypes.c_int), ("rec_index", _int64_p),
+        ("rec_row", _double_p), ("rec_free", ctypes.c_int64), ("rec_written", ctypes.c_int64),
+        ("failed_unit", ctypes.c_size_t), ("failed_function", ctypes.c_int),
+        ("status", ctypes.c_int), ("flagged", ctypes.c_int64), ("message", ctypes.c_char_p),
+    ]
+
+
+def source_text(channel_core: str | None) -> str:
+    """The loop's whole C source, with the channel core's text when there is one."""
+    parts = [STEPPER_SOURCE.read_text(encoding="utf-8")]
+    if channel_core is not None:
+        parts.append(channel_core)
+    parts.append(LOOP_SOURCE.read_text(encoding="utf-8"))
+    return "\n".join(parts)
+
+
+def load(channel_core: str | None) -> ctypes.CDLL | None:
+    """The compiled library of the loop (with ``channel_core``'s text), or None."""
+    text = source_text(channel_core)
+    tag = hashlib.sha256(text.encode()).hexdigest()[:16]
+    folder = cache_dir()
+    base = Path(tempfile.mkdtemp(prefix="cosim-loop-")) if folder is None \
+        else folder / "native" / "sources"
+    path = base / f"cosim_loop_{tag}.c"
+    try:
+        if not path.is_file():
+            base.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(".tmp")
+            tmp.write_text(text, encoding="utf-8")
+            tmp.replace(path)
+    except OSError:
+        return None
+    lib = native.load(path)
+    if lib is not None and lib.cl_run.argtypes is None:
+        lib.cl_run.argtypes = [ctypes.POINTER(Context), ctypes.c_int64]
+        lib.cl_run.restype = ctypes.c_int
+        if hasattr(lib, "cl_channel_new"):
+            lib.cl_channel_new.restype = ctypes.c_void_p
+            lib.cl_channel_free.argtypes = [ctypes.c_void_p]
+            lib.cl_channel_real.restype = ctypes.c_void_p
+            lib.cl_channel_real.argtypes = [ctypes.c_void_p]
+            lib.cl_channel_integer.restype = ctypes.c_void_p
+            lib.cl_channel_integer.argtypes = [ctypes.c_void_p]
+            lib.cl_channel_start.restype = ctypes.c_void_p
+            lib.cl_channel_start.argtypes = [ctypes.c_void_p, ctypes.c_double]
+    return lib

@@ -1,0 +1,344 @@
+/* The compiled step loop (cosim_formation.master.compiled): many master steps per call.
+ *
+ * Appended to the FMU stepping helper (fmu/stepper/stepper.c: cf_unit, cf_get, cf_step)
+ * and, when the diagram has a channel, to the channel FMU's model core (channel_core.c
+ * with the diagram's channel_config.h), into one self-contained C file.
+ *
+ * A step k, at t = t0 + k h, is the master's Jacobi step, in stages:
+ *   OUTPUT  the output ops due at k, in the master's feedthrough order;
+ *   CHECK   every signal finite and |x_i| <= bound_i (the finite check and the envelope);
+ *   PYOBS   return to Python when an observer kept in Python is due at k;
+ *   RECORD  one row of the recorded signals, when due;
+ *   UPDATE  the update ops due at k (inputs held at t_k), then k + 1.
+ * cl_run returns at the first stage that needs Python (c->k, c->stage say where it is) and
+ * resumes from there: it never repeats or skips a stage.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+enum { CL_OUTPUT = 0, CL_CHECK = 1, CL_PYOBS = 2, CL_RECORD = 3, CL_UPDATE = 4 };
+enum {
+    CL_DONE = 0,      /* the last step's observers and row are done: the run is over */
+    CL_CHUNK = 1,     /* k reached k_end: Python refills the time table */
+    CL_PAUSE = 2,     /* Python observers due at k (outputs done, checks passed) */
+    CL_FLAG = 3,      /* the check found a signal not finite or out of bounds at k */
+    CL_ROWS = 4,      /* the recorder's chunk is full */
+    CL_FMU = 5,       /* an FMU call failed (c->failed_unit, c->failed_function, c->status) */
+    CL_CHANNEL = 6    /* the channel core failed (c->message) */
+};
+enum { OP_FMU = 1, OP_SOURCE = 2, OP_LINEAR = 3, OP_MIXER = 4, OP_CHANNEL = 5 };
+
+typedef struct {
+    int kind, index, period;
+    double h;               /* the block's own step (period * h), update ops */
+} cl_op;
+
+typedef struct {            /* y = C x + D u (+ table column); x' = A x + B u, or x + h B u */
+    int n_y;
+    const int *y_dst;       /* buffer index of each output */
+    const int *y_start;     /* terms of output i: y_start[i] .. y_start[i + 1] - 1 */
+    const int *y_src;       /* term operand: buffer index (>= 0) or state -1 - j */
+    const double *y_coef;
+    const int *y_column;    /* time-table column added to output i, or -1 */
+    int n_x;
+    double *x, *x_next;     /* the state (the block's own array) and scratch */
+    const int *x_start, *x_src;
+    const double *x_coef;
+    int euler;              /* 1: x_i += (sum of terms) * h */
+} cl_linear;
+
+typedef struct {            /* paper eq. (22), in MotorMixer.output's order */
+    int u[4], pwm[4];
+    double hover;
+} cl_mixer;
+
+typedef struct {            /* buffer[dst[j]] = table[row][column[j]] */
+    int n;
+    const int *dst, *column;
+} cl_source;
+
+typedef struct {
+    double *buf;
+    double t0, h;
+    int64_t k, k_last;
+    int stage;
+    int n_out, n_upd;
+    const cl_op *out, *upd;
+    cf_unit *units;
+    const cl_linear *linear;
+    const cl_mixer *mixer;
+    const cl_source *source;
+    const double *table;    /* time table: one row per step from k_table */
+    int64_t k_table;
+    int table_width;
+    void *channel;          /* ChannelCore*, or NULL */
+    int ch_n_in, ch_n_out;
+    const int *ch_in_buf, *ch_in_vr, *ch_out_buf, *ch_out_vr;
+    int64_t *ch_counts, *ch_relayed;
+    const double *bounds;   /* per buffer entry, or NULL: no check */
+    int64_t n_buf;
+    int n_obs;
+    const int64_t *obs_period;
+    int64_t rec_every;      /* 0: nothing recorded */
+    int rec_n;
+    const int64_t *rec_index;
+    double *rec_row;
+    int64_t rec_free, rec_written;
+    size_t failed_unit;
+    int failed_function, status;
+    int64_t flagged;        /* the buffer entry the check flagged */
+    const char *message;
+} cl_ctx;
+
+#ifdef CL_CHANNEL_CORE
+/* ch_advance with the Python channel's counters (blocks/channel/exact.py): per link and
+ * stream sent, delivered, lost, down, relayed; per tap and stream the steps whose held
+ * sample came through a relay. Uses channel_core.c's send() as it is; deliver() again,
+ * counting. */
+enum { N_COUNTERS = 5, C_SENT = 0, C_DELIVERED = 1, C_LOST = 2, C_DOWN = 3, C_RELAYED = 4 };
+
+static void deliver_counted(ChannelCore *core, int j, int64_t k, int64_t *counts) {
+    ChStream *s = &core->stream[j];
+    int i, o, any = 0, shortest = core->relay == RELAY_SHORTEST;
+    int m = (int)(k % s->length);
+    unsigned char *arrived = s->ok + (size_t)m * CH_N_LINKS;
+    for (i = 0; i < CH_N_LINKS; i++) any |= arrived[i];
+    if (!any) return;
+    for (i = 0; i < CH_N_LINKS; i++) {
+        int S = ch_sender[i], R = ch_receiver[i], delivered;
+        int64_t *count = counts + ((size_t)i * CH_N_STREAMS + j) * N_COUNTERS;
+        if (arrived[i]) count[core->down_next[i] ? C_DOWN : C_DELIVERED] += 1;
+        delivered = arrived[i] && !core->down_next[i];
+        arrived[i] = 0;
+        if (!delivered) continue;
+        for (o = 0; o < CH_N_TRACKED; o++) {
+            size_t at = ((size_t)m * CH_N_LINKS + i) * CH_N_TRACKED + o;
+            int64_t fresh = s->rstamp[at], cur = s->stamp[R * CH_N_TRACKED + o];
+            int64_t came = s->via[R * CH_N_TRACKED + o];
+            int direct = ch_tracked[o] == S, take;
+            if (fresh < 0) continue;
+            take = fresh > cur || (fresh == cur && direct && came != S);
+            if (shortest) take = take && s->accept[R * CH_N_TRACKED + o] == S;
+            if (!take) continue;
+            s->stamp[R * CH_N_TRACKED + o] = fresh;
+            s->via[R * CH_N_TRACKED + o] = S;
+            memcpy(s->held + ((size_t)R * CH_N_TRACKED + o) * s->size, s->rvalue + at * s->size,
+                   (size_t)s->size * sizeof(double));
+            if (!direct) count[C_RELAYED] += 1;
+        }
+    }
+}
+
+static void update_counted(ChannelCore *core, int64_t k, int64_t *counts, int64_t *relayed) {
+    int i, j, t, sending_any = 0;
+    unsigned char sending[CH_N_LINKS];
+    for (t = 0; t < CH_N_TAPS; t++) {
+        int r = ch_tap_receiver[t], o = ch_tap_tracked[t];
+        for (j = 0; j < CH_N_STREAMS; j++) {
+            int64_t via = core->stream[j].via[r * CH_N_TRACKED + o];
+            if (via >= 0 && via != ch_tracked[o]) relayed[t * CH_N_STREAMS + j] += 1;
+        }
+    }
+    for (i = 0; i < CH_N_LINKS; i++) {
+        sending[i] = (k % core->period[i]) == 0;
+        sending_any |= sending[i];
+    }
+    if (sending_any)
+        for (i = 0; i < CH_N_LINKS; i++) core->uniform[i] = ch_pcg64_next_double(&core->rng);
+    links_down(core, core->t0 + (double)k * core->h, core->down);
+    for (i = 0; i < CH_N_LINKS; i++) {
+        int lost = sending[i] && !core->down[i] && core->uniform[i] < core->loss[i];
+        for (j = 0; j < CH_N_STREAMS; j++) {
+            int64_t *count = counts + ((size_t)i * CH_N_STREAMS + j) * N_COUNTERS;
+            count[C_SENT] += sending[i];
+            count[C_DOWN] += sending[i] && core->down[i];
+            count[C_LOST] += lost;
+        }
+        core->ok[i] = sending[i] && !core->down[i] && !lost;
+    }
+    if (core->relay == RELAY_SHORTEST) route(core);
+    for (j = 0; j < CH_N_STREAMS; j++) send(core, &core->stream[j], k);
+    links_down(core, core->t0 + (double)(k + 1) * core->h, core->down_next);
+    for (j = 0; j < CH_N_STREAMS; j++) deliver_counted(core, j, k + 1, counts);
+}
+
+/* The channel kernel: update (send from the inputs at k, deliver at k + m), then the
+ * outputs at k + m are in the core's variables (written by the output op). */
+static int channel_update(cl_ctx *c, int64_t k, int64_t m) {
+    ChannelCore *core = (ChannelCore *)c->channel;
+    double *real = ch_real(core);
+    int64_t q;
+    int i;
+    for (i = 0; i < c->ch_n_in; i++) real[c->ch_in_vr[i]] = c->buf[c->ch_in_buf[i]];
+    for (q = 0; q < m; q++) update_counted(core, k + q, c->ch_counts, c->ch_relayed);
+    output(core, k + m);
+    return 0;
+}
+
+static void channel_output(cl_ctx *c) {
+    const double *real = ch_real((ChannelCore *)c->channel);
+    int i;
+    for (i = 0; i < c->ch_n_out; i++) c->buf[c->ch_out_buf[i]] = real[c->ch_out_vr[i]];
+}
+
+void *cl_channel_new(void) { return ch_new(); }
+void cl_channel_free(void *core) { ch_free((ChannelCore *)core); }
+double *cl_channel_real(void *core) { return ch_real((ChannelCore *)core); }
+int *cl_channel_integer(void *core) { return ch_integer((ChannelCore *)core); }
+const char *cl_channel_start(void *core, double t0) { return ch_start((ChannelCore *)core, t0); }
+#else
+static int channel_update(cl_ctx *c, int64_t k, int64_t m) { (void)c; (void)k; (void)m; return 1; }
+static void channel_output(cl_ctx *c) { (void)c; }
+#endif
+
+static double term_sum(const double *buf, const double *x, const int *src, const double *coef,
+                       int start, int stop) {
+    /* in the order of the terms, from the first one (no 0.0 + first: keeps -0.0) */
+    double s;
+    int i;
+    if (start >= stop) return 0.0;
+    s = coef[start] * (src[start] >= 0 ? buf[src[start]] : x[-1 - src[start]]);
+    for (i = start + 1; i < stop; i++)
+        s += coef[i] * (src[i] >= 0 ? buf[src[i]] : x[-1 - src[i]]);
+    return s;
+}
+
+static void linear_output(cl_ctx *c, const cl_linear *l, const double *row) {
+    int i;
+    for (i = 0; i < l->n_y; i++) {
+        double y = term_sum(c->buf, l->x, l->y_src, l->y_coef, l->y_start[i], l->y_start[i + 1]);
+        if (l->y_column[i] >= 0) y += row[l->y_column[i]];
+        c->buf[l->y_dst[i]] = y;
+    }
+}
+
+static void linear_update(cl_ctx *c, const cl_linear *l, double h) {
+    int i;
+    for (i = 0; i < l->n_x; i++)
+        l->x_next[i] = term_sum(c->buf, l->x, l->x_src, l->x_coef, l->x_start[i], l->x_start[i + 1]);
+    if (l->euler)
+        for (i = 0; i < l->n_x; i++) l->x[i] += l->x_next[i] * h;
+    else
+        for (i = 0; i < l->n_x; i++) l->x[i] = l->x_next[i];
+}
+
+static void mixer_output(double *buf, const cl_mixer *m) {
+    double u0 = buf[m->u[0]], u1 = buf[m->u[1]], u2 = buf[m->u[2]], u3 = buf[m->u[3]];
+    double h = m->hover;
+    buf[m->pwm[0]] = ((u0 + u2) + u1) + h;
+    buf[m->pwm[1]] = (u0 + (-u1 - u3)) + h;
+    buf[m->pwm[2]] = ((u0 - u2) + u1) + h;
+    buf[m->pwm[3]] = (u0 + (u3 - u1)) + h;
+}
+
+static int fmu_get(cl_ctx *c, int i) {
+    size_t failed = 0;
+    int function = 0, s = cf_get(&c->units[i], 1, &failed, &function);
+    if (s) { c->failed_unit = (size_t)i; c->failed_function = function; c->status = s; }
+    return s;
+}
+
+static int fmu_step(cl_ctx *c, int i, double t, double h) {
+    size_t failed = 0;
+    int function = 0, s = cf_step(&c->units[i], 1, t, h, &failed, &function);
+    if (s || function) { c->failed_unit = (size_t)i; c->failed_function = function; c->status = s; }
+    return s || function;
+}
+
+static int outputs(cl_ctx *c, int64_t k) {
+    const double *row = c->table + (size_t)(k - c->k_table) * (size_t)c->table_width;
+    int n;
+    for (n = 0; n < c->n_out; n++) {
+        const cl_op *op = &c->out[n];
+        if (k % op->period) continue;
+        switch (op->kind) {
+        case OP_FMU:
+            if (fmu_get(c, op->index)) return CL_FMU;
+            break;
+        case OP_SOURCE: {
+            const cl_source *s = &c->source[op->index];
+            int j;
+            for (j = 0; j < s->n; j++) c->buf[s->dst[j]] = row[s->column[j]];
+            break;
+        }
+        case OP_LINEAR:
+            linear_output(c, &c->linear[op->index], row);
+            break;
+        case OP_MIXER:
+            mixer_output(c->buf, &c->mixer[op->index]);
+            break;
+        case OP_CHANNEL:
+            channel_output(c);
+            break;
+        }
+    }
+    return 0;
+}
+
+static int updates(cl_ctx *c, int64_t k, double t) {
+    int n;
+    for (n = 0; n < c->n_upd; n++) {
+        const cl_op *op = &c->upd[n];
+        if (k % op->period) continue;
+        switch (op->kind) {
+        case OP_FMU:
+            if (fmu_step(c, op->index, t, op->h)) return CL_FMU;
+            break;
+        case OP_LINEAR:
+            linear_update(c, &c->linear[op->index], op->h);
+            break;
+        case OP_CHANNEL:
+            if (channel_update(c, k, op->period)) return CL_CHANNEL;
+            break;
+        }
+    }
+    return 0;
+}
+
+static int64_t check(const cl_ctx *c) {
+    const double *b = c->bounds, *x = c->buf;
+    int64_t i;
+    for (i = 0; i < c->n_buf; i++)
+        if (!(fabs(x[i]) <= b[i]) || !isfinite(x[i])) return i;
+    return -1;
+}
+
+int cl_run(cl_ctx *c, int64_t k_end) {
+    for (;;) {
+        int64_t k = c->k;
+        double t = c->t0 + (double)k * c->h;
+        int s, i;
+        switch (c->stage) {
+        case CL_OUTPUT:
+            if ((s = outputs(c, k)) != 0) return s;
+            c->stage = CL_CHECK;
+            /* fall through */
+        case CL_CHECK:
+            if (c->bounds != NULL && (c->flagged = check(c)) >= 0) return CL_FLAG;
+            c->stage = CL_PYOBS;
+            /* fall through */
+        case CL_PYOBS:
+            c->stage = CL_RECORD;
+            for (i = 0; i < c->n_obs; i++)
+                if (k % c->obs_period[i] == 0) return CL_PAUSE;
+            /* fall through */
+        case CL_RECORD:
+            if (c->rec_every > 0 && k % c->rec_every == 0) {
+                if (c->rec_free == 0) return CL_ROWS;
+                for (i = 0; i < c->rec_n; i++) c->rec_row[i] = c->buf[c->rec_index[i]];
+                c->rec_row += c->rec_n;
+                c->rec_free -= 1;
+                c->rec_written += 1;
+            }
+            c->stage = CL_UPDATE;
+            /* fall through */
+        case CL_UPDATE:
+            if (k >= c->k_last) return CL_DONE;
+            if ((s = updates(c, k, t)) != 0) return s;
+            c->k = k + 1;
+            c->stage = CL_OUTPUT;
+            if (c->k >= k_end) return CL_CHUNK;
+        }
+    }
+}

@@ -1,0 +1,312 @@
+"""Runs a diagram's steps in the compiled loop, returning to Python only when needed.
+
+:class:`CompiledLoop` is built from a started master (blocks initialised, observers
+started). Its :meth:`~CompiledLoop.run` calls ``cl_run`` for chunks of :data:`CHUNK`
+steps, refilling the time table (the sources' values for those steps) between chunks, and
+handles what the C loop hands back:
+
+- an observer kept in Python due at step k (wall-time budget, progress bar): called with
+  (k, t) as the master calls it, between the check and the recorder;
+- the check flagged a signal (not finite, or out of the envelope) at step k: every
+  observer due at k is called in Python in the master's order (the check raises its own
+  message, the rows recorded so far are kept);
+- the recorder's chunk is full: a new one is taken;
+- an FMU call failed: the block's own error (the stepping helper's ``Group._raise``:
+  the same message, status, time, and ``EndRun`` when the FMU asked to end the run).
+
+:attr:`CompiledLoop.reached`, :attr:`~CompiledLoop.culprit` and
+:attr:`~CompiledLoop.phase` tell the master where it stopped, for its error message.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from cosim_formation.errors import SimulationError
+from cosim_formation.fmu.stepper import Group
+from cosim_formation.master.compiled import library as lib_c
+from cosim_formation.master.compiled.channel import ChannelCore, ChannelKernel
+from cosim_formation.master.compiled.kernels import (
+    Column,
+    FmuKernel,
+    LinearKernel,
+    MixerKernel,
+    Row,
+    SourceKernel,
+)
+from cosim_formation.master.observers import Observer
+
+#: most steps per call of the C loop (the time table holds this many rows) ...
+CHUNK = 16384
+#: ... and at most this many numbers in the time table (16 MB)
+TABLE_SIZE = 1 << 21
+OP_FMU, OP_SOURCE, OP_LINEAR, OP_MIXER, OP_CHANNEL = 1, 2, 3, 4, 5
+DONE, CHUNK_END, PAUSE, FLAG, ROWS, FMU, CHANNEL = range(7)
+STAGE_OUTPUT, STAGE_UPDATE = 0, 4
+_CF_TERMINATE = 4
+
+
+def _ints(values: Sequence[int]) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(list(values) or [0], dtype=np.intc))
+
+
+def _ptr(array: np.ndarray, ctype: Any) -> Any:
+    return array.ctypes.data_as(ctypes.POINTER(ctype))
+
+
+class CompiledLoop:
+    """One diagram's compiled loop, ready to run (see the module docstring).
+
+    Parameters
+    ----------
+    lib : ctypes.CDLL
+        The loop's library.
+    master : Master
+        The started master (buffer, step, observers, recorder).
+    steps : list of (Block, list of kernels)
+        Every block in the master's order with its kernels.
+    channel : ChannelKernel or None
+        The diagram's channel.
+    checks : list of Observer
+        The finite checks (and envelopes) the loop does in C.
+    python : list of Observer
+        The observers called from Python at their period.
+
+    """
+
+    def __init__(self, lib: ctypes.CDLL, master: Any, steps: list[tuple[Any, list]],
+                 channel: ChannelKernel | None, checks: list[Observer],
+                 python: list[Observer]) -> None:
+        self.lib, self.master = lib, master
+        self.reached: tuple[int, float] = (0, 0.0)
+        self.culprit: Any = None
+        self.phase = "output"
+        self._keep: list[Any] = []
+        self._columns: list[Column] = []
+        self.python = python
+        self.observers = list(master.observers)
+        self.recorder = master.recorder
+        self._core: ChannelCore | None = None
+        c = self.ctx = lib_c.Context()
+        buf = master.buffer
+        c.buf, c.h, c.n_buf = _ptr(buf, ctypes.c_double), master.step, buf.size
+        self._owners: dict[tuple[int, int], Any] = {}
+        outs, upds = self._ops(steps, channel)
+        c.n_out, c.out = len(outs), self._array(lib_c.Op, outs)
+        c.n_upd, c.upd = len(upds), self._array(lib_c.Op, upds)
+        self._bounds(checks)
+        self._observers(python)
+        self.channel = channel
+
+    # --- set-up -----------------------------------------------------------------------
+    def _array(self, ctype: Any, items: list) -> Any:
+        array = (ctype * max(1, len(items)))(*items)
+        self._keep.append(array)
+        return ctypes.cast(array, ctypes.POINTER(ctype))
+
+    def _keep_ints(self, values: Sequence[int]) -> Any:
+        array = _ints(values)
+        self._keep.append(array)
+        return _ptr(array, ctypes.c_int)
+
+    def _keep_doubles(self, values: Sequence[float]) -> Any:
+        array = np.ascontiguousarray(np.asarray(list(values) or [0.0], dtype=float))
+        self._keep.append(array)
+        return _ptr(array, ctypes.c_double)
+
+    def _column(self, column: Column | None) -> int:
+        if column is None:
+            return -1
+        self._columns.append(column)
+        return len(self._columns) - 1
+
+    def _rows(self, rows: list[Row]) -> tuple[Any, Any, Any]:
+        start = [0]
+        for row in rows:
+            start.append(start[-1] + len(row))
+        terms = [t for row in rows for t in row]
+        return (self._keep_ints(start), self._keep_ints([o for _, o in terms]),
+                self._keep_doubles([c for c, _ in terms]))
+
+    def _linear(self, k: LinearKernel) -> lib_c.Linear:
+        item = lib_c.Linear()
+        item.n_y, item.y_dst = len(k.y_dst), self._keep_ints(k.y_dst)
+        item.y_start, item.y_src, item.y_coef = self._rows(k.y_rows)
+        columns = k.y_columns or [None] * len(k.y_dst)
+        item.y_column = self._keep_ints([self._column(c) for c in columns])
+        n_x = 0 if k.state is None else k.state.size
+        item.n_x = n_x
+        if k.state is not None:
+            if k.state.dtype != np.float64 or not k.state.flags.c_contiguous:
+                raise SimulationError("compiled loop: a state is not contiguous float64")
+            item.x = _ptr(k.state, ctypes.c_double)
+            scratch = np.zeros(n_x)
+            self._keep.append(scratch)
+            item.x_next = _ptr(scratch, ctypes.c_double)
+        item.x_start, item.x_src, item.x_coef = self._rows(k.x_rows)
+        item.euler = int(k.euler)
+        return item
+
+    def _ops(self, steps: list[tuple[Any, list]], channel: ChannelKernel | None
+             ) -> tuple[list, list]:
+        h = self.master.step
+        outs: list[lib_c.Op] = []
+        upds: list[lib_c.Op] = []
+        fmus: list[Any] = []
+        linears: list[lib_c.Linear] = []
+        mixers: list[lib_c.Mixer] = []
+        sources: list[lib_c.Source] = []
+        for block, kernels in steps:
+            p = block.period
+            for k in kernels:
+                if isinstance(k, FmuKernel):
+                    self._owners[(OP_FMU, len(fmus))] = block
+                    outs.append(lib_c.Op(OP_FMU, len(fmus), p, 0.0))
+                    upds.append(lib_c.Op(OP_FMU, len(fmus), p, p * h))
+                    fmus.append(block)
+                elif isinstance(k, ChannelKernel):
+                    outs.append(lib_c.Op(OP_CHANNEL, 0, p, 0.0))
+                    upds.append(lib_c.Op(OP_CHANNEL, 0, p, p * h))
+                elif isinstance(k, LinearKernel):
+                    outs.append(lib_c.Op(OP_LINEAR, len(linears), p, 0.0))
+                    if k.state is not None:
+                        upds.append(lib_c.Op(OP_LINEAR, len(linears), p, p * h))
+                    linears.append(self._linear(k))
+                elif isinstance(k, MixerKernel):
+                    outs.append(lib_c.Op(OP_MIXER, len(mixers), p, 0.0))
+                    mixers.append(lib_c.Mixer((ctypes.c_int * 4)(*k.u), (ctypes.c_int * 4)(*k.pwm),
+                                          k.hover))
+                elif isinstance(k, SourceKernel):
+                    outs.append(lib_c.Op(OP_SOURCE, len(sources), p, 0.0))
+                    sources.append(lib_c.Source(len(k.dst), self._keep_ints(k.dst), self._keep_ints(
+                        [self._column(col) for col in k.columns])))
+        c = self.ctx
+        self.group = Group(self.lib, fmus) if fmus else None
+        c.units = ctypes.addressof(self.group._units) if self.group else None
+        c.linear = self._array(lib_c.Linear, linears)
+        c.mixer = self._array(lib_c.Mixer, mixers)
+        c.source = self._array(lib_c.Source, sources)
+        self._width = max(1, len(self._columns))
+        self._chunk = max(256, min(CHUNK, TABLE_SIZE // self._width))
+        self._table = np.zeros((self._chunk, self._width))
+        c.table, c.table_width = _ptr(self._table, ctypes.c_double), self._width
+        return outs, upds
+
+    def _bounds(self, checks: list[Observer]) -> None:
+        c = self.ctx
+        if not checks:
+            c.bounds = None
+            return
+        bounds = np.full(self.master.buffer.shape, np.inf)
+        for check in checks:
+            bounds = np.minimum(bounds, check.bounds)  # type: ignore[attr-defined]
+        self._keep.append(bounds)
+        c.bounds = _ptr(bounds, ctypes.c_double)
+
+    def _observers(self, python: list[Observer]) -> None:
+        c = self.ctx
+        periods = np.asarray([o.period for o in python] or [1], dtype=np.int64)
+        self._keep.append(periods)
+        c.n_obs, c.obs_period = len(python), _ptr(periods, ctypes.c_int64)
+        rec = self.recorder
+        index = np.ascontiguousarray(rec.index, dtype=np.int64)
+        self._keep.append(index)
+        c.rec_every = rec.period
+        c.rec_n, c.rec_index = index.size, _ptr(index, ctypes.c_int64)
+
+    def _start_channel(self, t0: float) -> None:
+        c = self.ctx
+        kernel = self.channel
+        if kernel is None:
+            c.channel = None
+            return
+        self._core = core = ChannelCore(self.lib, kernel, t0)
+        c.channel = core.handle
+        c.ch_n_in, c.ch_in_buf = len(kernel.in_buf), self._keep_ints(kernel.in_buf)
+        c.ch_in_vr = self._keep_ints(kernel.in_vr)
+        c.ch_n_out, c.ch_out_buf = len(kernel.out_buf), self._keep_ints(kernel.out_buf)
+        c.ch_out_vr = self._keep_ints(kernel.out_vr)
+        c.ch_counts, c.ch_relayed = _ptr(core.counts, ctypes.c_int64), \
+            _ptr(core.relayed, ctypes.c_int64)
+
+    # --- run --------------------------------------------------------------------------
+    def _fill(self, k: int, t0: float, n: int) -> int:
+        """The sources' values for the steps k, k+1, ... (at most to n); the chunk's end."""
+        rows = min(self._chunk, n + 1 - k)
+        steps = np.arange(k, k + rows, dtype=np.int64)
+        t = t0 + steps * self.master.step  # t0 + k*h, as the plain loop's times
+        for j, column in enumerate(self._columns):
+            self._table[:rows, j] = column(t)
+        self.ctx.k_table = k
+        return k + rows
+
+    def _sync_rows(self) -> None:
+        row, free = self.recorder.reserve()
+        self.ctx.rec_row = ctypes.cast(row, ctypes.POINTER(ctypes.c_double))
+        self.ctx.rec_free = free
+
+    def run(self, t0: float, n: int) -> None:
+        """Steps 0..n from ``t0`` (s): outputs, observers, rows and updates, as the master.
+
+        Raises what the plain loop raises (EndRun, an FMU's error, an observer's), with
+        :attr:`reached`, :attr:`culprit` and :attr:`phase` set.
+        """
+        c = self.ctx
+        c.t0, c.k, c.k_last, c.stage = t0, 0, n, STAGE_OUTPUT
+        h = self.master.step
+        try:
+            self._start_channel(t0)
+            k_end = 0
+            while True:
+                if c.stage == STAGE_OUTPUT and c.k >= k_end:
+                    k_end = self._fill(c.k, t0, n)
+                if c.rec_every:
+                    self._sync_rows()
+                code = self.lib.cl_run(ctypes.byref(c), k_end)
+                if c.rec_every:
+                    self.recorder.advance(c.rec_written)
+                    c.rec_written = 0
+                k = int(c.k)
+                t = t0 + k * h
+                self.reached = (k, t)
+                if code == DONE:
+                    return
+                if code in (CHUNK_END, ROWS):
+                    continue
+                if code == PAUSE:
+                    self._observe(self.python, k, t)
+                elif code == FLAG:
+                    self._observe(self.observers, k, t)
+                    c.stage = STAGE_UPDATE
+                elif code == FMU:
+                    self._fmu_failed(k, t)
+                else:
+                    self.culprit, self.phase = self.channel.block if self.channel else None, \
+                        "update"
+                    raise SimulationError("the channel core failed")
+        finally:
+            if self._core is not None:
+                self._core.close()
+                self._core = None
+
+    def _observe(self, observers: list[Observer], k: int, t: float) -> None:
+        self.culprit, self.phase = None, "observe"
+        for observer in observers:
+            if observer.period and k % observer.period == 0:
+                observer.step(k, t)
+        self.phase = "output"
+
+    def _fmu_failed(self, k: int, t: float) -> None:
+        c, group = self.ctx, self.group
+        assert group is not None
+        i = int(c.failed_unit)
+        self.culprit = group.blocks[i]
+        self.phase = "output" if c.stage == STAGE_OUTPUT else "update"
+        group._failed.value, group._function.value = i, c.failed_function
+        code = -1 - c.status if c.failed_function == _CF_TERMINATE else c.status
+        group._raise(code, t)
+        raise SimulationError(f"block {self.culprit.name!r}: an FMU call failed at t = {t}")
