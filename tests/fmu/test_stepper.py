@@ -110,6 +110,7 @@ def test_a_formation_flies_the_same_with_and_without_the_helper(plant_fmus, monk
     loaded = scenario_from_data(data, path=TABLE1, source="table1",
                                 fmu_dirs=[plant_fmus["LinearHover"].parent])
     results = {}
+    monkeypatch.setenv("COSIM_FORMATION_LOOP", "off")  # the helper, not the compiled loop
     for mode in ("on", "off"):
         monkeypatch.setenv(stepper.ENV, mode)
         flight = build(loaded)

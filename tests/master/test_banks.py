@@ -148,6 +148,7 @@ def test_a_disturbed_formation_flies_the_same_with_banks(plant_fmus, monkeypatch
     loaded = scenario_from_data(data, path=plant_fmus["LinearHover"].parent / "v.toml",
                                 source="v", fmu_dirs=[plant_fmus["LinearHover"].parent])
     results = {}
+    monkeypatch.setenv("COSIM_FORMATION_LOOP", "off")  # the banks, not the compiled loop
     for mode in ("on", "off"):
         monkeypatch.setenv(banks.ENV, mode)
         flight = build(loaded)

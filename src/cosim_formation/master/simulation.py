@@ -103,6 +103,8 @@ class Master:
             *((FiniteCheck(),) if check_finite else ()), *observers, self.recorder)
         self.buffer, self.slots = self._bind()
         self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
+        #: True when the last run stepped in the compiled loop (:mod:`.compiled`)
+        self.compiled = False
         self._hyperperiod()
 
     # --- set-up -----------------------------------------------------------------------
@@ -232,6 +234,7 @@ class Master:
                 except Exception as exc:
                     raise _failure(None, "observe", t0, 0, exc, recorder) from exc
             loop = self._compiled() if self.algorithm == "jacobi" else None
+            self.compiled = loop is not None
             if loop is not None:
                 self._compiled_loop(loop, n, t0, recorder)
             elif self.algorithm == "jacobi":
