@@ -1,0 +1,121 @@
+"""FMUs in the compiled step loop: failures and early ends as in the master's plain loop.
+
+The test blocks offer their own kernels (``loop_kernel``), so these diagrams run in the
+loop; the same diagrams with the loop off are the reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim_formation.fmu import FMUBlock
+from cosim_formation.master import Block, BlockFailedError, Diagram, Master, Port
+from cosim_formation.master.compiled import ENV
+from cosim_formation.master.compiled.kernels import LinearKernel, SourceKernel
+
+
+class Ramp(Block):
+    def __init__(self, name: str, slope: float):
+        super().__init__(name, outputs=[Port("y", (), "m/s")])
+        self.slope = slope
+
+    def output(self, t):
+        self.y["y"][...] = self.slope * t
+
+    def loop_kernel(self, slot):
+        return SourceKernel(dst=slot("y"), columns=[lambda t: self.slope * t])
+
+
+class Relabel(Block):
+    """y = 2 u: carries an FMU's x (m) into the next one's u (m/s)."""
+
+    def __init__(self, name: str):
+        super().__init__(name, inputs=[Port("u", (), "m")], outputs=[Port("y", (), "m/s")],
+                         feedthrough=["u"])
+
+    def output(self, t):
+        self.y["y"][...] = 2.0 * self.u["u"]
+
+    def loop_kernel(self, slot):
+        return LinearKernel(y_dst=slot("y"), y_rows=[[(2.0, slot("u")[0])]])
+
+
+def chain(fmu, n: int, start: dict | None = None) -> Diagram:
+    d = Diagram().add(Ramp("src", 1.5))
+    source = "src.y"
+    for i in range(n):
+        d.add(FMUBlock(f"m{i}", fmu, outputs=["x"], start=(start or {}).get(i)),
+              Relabel(f"r{i}"))
+        d.connect(source, f"m{i}.u").connect(f"m{i}.x", f"r{i}.u")
+        source = f"r{i}.y"
+    return d
+
+
+def fly(make, monkeypatch, mode: str, stop: float = 1.0):
+    monkeypatch.setenv(ENV, mode)
+    master = Master(make(), step=0.05, check_finite=True)
+    try:
+        return master.run(stop), master, None
+    except BlockFailedError as exc:
+        return exc.result, master, exc
+
+
+def test_a_chain_of_fmus_flies_the_same_bits(mock_fmus, monkeypatch) -> None:
+    start = {0: {"x0": 0.25}, 2: {"x0": -1.0}}
+    fast, master, _ = fly(lambda: chain(mock_fmus[2], 3, start), monkeypatch, "on")
+    assert master.compiled
+    plain, master, _ = fly(lambda: chain(mock_fmus[2], 3, start), monkeypatch, "off")
+    assert not master.compiled
+    assert fast.values.tobytes() == plain.values.tobytes()
+    t = plain.time  # the closed form of the first FMU: sums of the held ramp
+    np.testing.assert_allclose(fast["m0.x"], 0.25 + 1.5 * 0.05 * 0.05 * (
+        np.arange(len(t)) * (np.arange(len(t)) - 1) / 2), rtol=1e-12)
+
+
+@pytest.mark.parametrize("start", [{1: {"fail_time": 0.35}}, {2: {"discard_time": 0.2}},
+                                   {0: {"fail_time": 0.0}}])
+def test_a_failing_fmu_stops_the_run_as_in_the_plain_loop(mock_fmus, monkeypatch, start):
+    fast, master, fast_exc = fly(lambda: chain(mock_fmus[2], 3, start), monkeypatch, "on")
+    assert master.compiled
+    plain, _, plain_exc = fly(lambda: chain(mock_fmus[2], 3, start), monkeypatch, "off")
+    assert fast_exc is not None and plain_exc is not None
+    assert str(fast_exc) == str(plain_exc)
+    assert (fast_exc.block, fast_exc.phase, fast_exc.step, fast_exc.time) == \
+        (plain_exc.block, plain_exc.phase, plain_exc.step, plain_exc.time)
+    assert fast_exc.block == f"m{next(iter(start))}"
+    assert fast.values.tobytes() == plain.values.tobytes()
+
+
+def test_a_block_without_a_kernel_keeps_the_plain_loop(mock_fmus, monkeypatch) -> None:
+    class Plain(Relabel):
+        loop_kernel = None
+
+    def make():
+        d = chain(mock_fmus[2], 1)
+        return d.add(Plain("p")).connect("m0.x", "p.u")
+
+    fast, master, _ = fly(make, monkeypatch, "on")
+    assert not master.compiled
+    plain, _, _ = fly(make, monkeypatch, "off")
+    assert fast.values.tobytes() == plain.values.tobytes()
+
+
+@pytest.mark.parametrize("name", ["Types2", "Types3"])
+def test_an_fmu_that_ends_the_run_ends_it_at_the_same_step(c_fmus, monkeypatch, name):
+    def make():
+        d = Diagram().add(Ramp("src", 1.0),
+                          FMUBlock("f", c_fmus[name], inputs=["u"], outputs=["x"],
+                                   start={"stop_at": 0.55}))
+        return d.connect("src.y", "f.u")
+
+    results = {}
+    for mode in ("on", "off"):
+        monkeypatch.setenv(ENV, mode)
+        master = Master(make(), step=0.1)
+        results[mode] = master.run(1.0), master.compiled
+    (fast, compiled), (plain, _) = results["on"], results["off"]
+    assert compiled
+    assert fast.complete and fast.ended == plain.ended and "asked to end" in fast.ended
+    assert fast.end_time == plain.end_time == pytest.approx(0.5)
+    assert fast.values.tobytes() == plain.values.tobytes()
