@@ -2,14 +2,17 @@
 
 Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference 9f9e473]
        [--followers 1000] [--runs 2] [--json bench/targets.json] [--markdown FILE]
+       [--only-stepping]
 
 --markdown docs/performance.md rewrites the part of that file between the lines
 ``<!-- bench:start -->`` and ``<!-- bench:end -->`` with this run's table.
 
 Prints (medians over --repeat, with min-max as the noise, and absolute times):
 
-1. Table 1 stepping (master.run of scenarios/paper-table1.toml, in process) / the raw
-   fmi2DoStep time of its three FMUs for the same 10,000 steps (C loop, no Python);
+1. Table 1 stepping (master.run of scenarios/paper-table1.toml, in process, with the
+   compiled step loop, and with the plain loop: ``COSIM_FORMATION_LOOP=off``) / the raw
+   fmi2DoStep time of its three FMUs for the same 10,000 steps (C loop, no Python), the
+   three taken in turn in each repeat; ``--only-stepping`` stops after this one;
 2. ``cosim-formation run scenarios/paper-table1.toml --no-figures`` end to end (a fresh
    process, warm caches, and once cold) / ``python -c "import numpy, fmpy"``;
 3. campaign throughput in process (runs/min) on the delay-loss campaign's base, this tree
@@ -152,31 +155,64 @@ def reference_tree(commit: str, into: Path, git: Path) -> Path:
     return into / "ref" / "src"
 
 
-def table1_stepping(repeat: int, fmu_dir: Path) -> list[float]:
+def table1_once(loaded: object, loop: str) -> float:
+    """Seconds of one ``master.run`` of Table 1 with the compiled loop ``"on"`` or ``"off"``."""
     from cosim_formation.master import Master, Recorder
+    from cosim_formation.master.compiled import ENV
     from cosim_formation.scenario.builder import build
-    from cosim_formation.scenario.loader import load_scenario
 
-    loaded = load_scenario(TABLE1, fmu_dirs=[fmu_dir])
-    walls = []
-    for _ in range(repeat):
-        flight = build(loaded)
+    os.environ[ENV] = loop
+    try:
+        flight = build(loaded)  # type: ignore[arg-type]
         master = Master(flight.diagram, step=H, recorder=Recorder(flight.recorded_ports),
                         check_finite=True)
         start = time.perf_counter()
-        master.run(loaded.scenario.simulation.stop_time)
-        walls.append(time.perf_counter() - start)
-    return walls
+        master.run(100.0)
+        wall = time.perf_counter() - start
+    finally:
+        os.environ.pop(ENV, None)
+    if master.compiled != (loop == "on"):
+        raise SystemExit(f"Table 1 did not take the {'compiled' if loop == 'on' else 'plain'}"
+                         " loop")
+    return wall
 
 
-def raw_dostep(repeat: int, fmu_dir: Path, tmp: Path) -> list[float]:
-    """Seconds of 3 x 10,000 fmi2DoStep of LinearHover from C (Table 1's three FMUs)."""
+def table1_stepping(repeat: int, fmu_dir: Path, tmp: Path) -> dict:
+    """Table 1's stepping in the compiled loop and in the plain loop, and its FMUs' doStep.
+
+    The three are taken in turn in every repeat (the machine's load drifts); the first
+    compiled run, which compiles the loop's library into the empty cache, is not counted.
+    """
+    from cosim_formation.scenario.loader import load_scenario
+
+    loaded = load_scenario(TABLE1, fmu_dirs=[fmu_dir])
+    if loaded.scenario.simulation.stop_time != 100.0:
+        raise SystemExit("Table 1 is expected to fly 100 s")
+    first = table1_once(loaded, "on")
+    exe = c_timer_exe(tmp)
+    compiled, plain, raw = [], [], []
+    for _ in range(repeat):
+        compiled.append(table1_once(loaded, "on"))
+        plain.append(table1_once(loaded, "off"))
+        raw.append(raw_dostep(exe, fmu_dir, tmp))
+    steps, plain_s, raw_s = stats(compiled), stats(plain), stats(raw)
+    return {"stepping_s": steps, "plain_stepping_s": plain_s, "raw_dostep_s": raw_s,
+            "first_run_s": first, "ratio": steps["median"] / raw_s["median"],
+            "plain_ratio": plain_s["median"] / raw_s["median"]}
+
+
+def c_timer_exe(tmp: Path) -> Path:
     sys.path.insert(0, str(REPO / "bench"))
-    from bench_fmus import c_timer, dostep_c
+    from bench_fmus import c_timer
 
-    exe = c_timer(tmp)
-    fmu = fmu_dir / "LinearHover.fmu"
-    return [3 * 10_000 * dostep_c(exe, fmu, tmp, 10_000) for _ in range(repeat)]
+    return c_timer(tmp)
+
+
+def raw_dostep(exe: Path, fmu_dir: Path, tmp: Path) -> float:
+    """Seconds of 3 x 10,000 fmi2DoStep of LinearHover from C (Table 1's three FMUs)."""
+    from bench_fmus import dostep_c
+
+    return 3 * 10_000 * dostep_c(exe, fmu_dir / "LinearHover.fmu", tmp, 10_000)
 
 
 def timed(cmd: list[str], env: dict) -> float:
@@ -215,6 +251,8 @@ def main() -> None:
                         help="the long flight's stop time, s (and a tenth of it)")
     parser.add_argument("--json", type=Path, default=REPO / "bench" / "targets.json")
     parser.add_argument("--markdown", type=Path, default=None)
+    parser.add_argument("--only-stepping", action="store_true",
+                        help="measure the Table 1 stepping target only (no --markdown)")
     parser.add_argument("--git", type=Path, default=REPO,
                         help="the repository holding --reference (default: this tree)")
     args = parser.parse_args()
@@ -235,12 +273,18 @@ def main() -> None:
         new_src, ref_src = REPO / "src", reference_tree(args.reference, tmp, args.git)
         fmu = args.fmu_dir
 
-        steps = stats(table1_stepping(args.repeat, fmu))
-        raw = stats(raw_dostep(args.repeat, fmu, tmp))
-        out["table1"] = {"stepping_s": steps, "raw_dostep_s": raw,
-                         "ratio": steps["median"] / raw["median"]}
-        print(f"1. Table 1 stepping {noise(steps)} s; raw doStep of its 3 FMUs {noise(raw)} s")
-        print(f"   ratio {out['table1']['ratio']:.1f} (target <= 5)", flush=True)
+        t1 = out["table1"] = table1_stepping(args.repeat, fmu, tmp)
+        print(f"1. Table 1 stepping, compiled loop {noise(t1['stepping_s'])} s (first run, "
+              f"compiling the loop: {t1['first_run_s']:.2f} s); plain loop "
+              f"{noise(t1['plain_stepping_s'])} s; raw doStep of its 3 FMUs "
+              f"{noise(t1['raw_dostep_s'])} s")
+        print(f"   ratio {t1['ratio']:.1f} (target <= 5); plain loop {t1['plain_ratio']:.1f}",
+              flush=True)
+        if args.only_stepping:
+            args.json.write_text(json.dumps(out, indent=2, default=str) + "\n",
+                                 encoding="utf-8")
+            print(f"written {args.json}")
+            return
 
         e2e = end_to_end(args.repeat, env, tmp, fmu)
         e2e["ratio"] = e2e["run"]["median"] / e2e["imports"]["median"]
@@ -321,6 +365,8 @@ def markdown_table(out: dict, *, followers: int) -> str:
         f"| Table 1 stepping / raw doStep of its 3 FMUs | {_range(t['stepping_s'])} / "
         f"{_range(t['raw_dostep_s'], 1e3, 'ms')} | {t['ratio']:.1f} | <= 5 | "
         f"{_met(t['ratio'] <= 5)} |",
+        f"| same, plain loop (`COSIM_FORMATION_LOOP=off`) | {_range(t['plain_stepping_s'])} / "
+        f"{_range(t['raw_dostep_s'], 1e3, 'ms')} | {t['plain_ratio']:.1f} | | |",
         f"| `run paper-table1.toml --no-figures` / `python -c \"import numpy, fmpy\"` | "
         f"{_range(e['run'])} / {_range(e['imports'])}; cold caches {e['cold_run_s']:.2f} s | "
         f"{e['ratio']:.1f} | <= 4 | {_met(e['ratio'] <= 4)} |",

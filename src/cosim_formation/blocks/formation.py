@@ -91,8 +91,11 @@ class FormationGeometry(Block):
 
     def values(self, t: np.ndarray, follower: str) -> np.ndarray:
         """Separation of ``follower`` at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
-        column = self.followers.index(follower)
+        return self.table[self.rows(t), self.followers.index(follower)]
+
+    def rows(self, t: np.ndarray) -> np.ndarray:
+        """Index of the geometry in force at each of the times ``t`` (s), shape of ``t``."""
         rows = np.zeros(np.shape(t), dtype=np.intp)
         for i, time in enumerate(self.times):
             rows = np.where(np.asarray(t) >= time - TIME_EPS, i, rows)
-        return self.table[rows, column]
+        return rows

@@ -16,6 +16,7 @@ The loop advances the core with the Python channel's counters (``loop.c``:
 from __future__ import annotations
 
 import ctypes
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,13 +27,20 @@ from cosim_formation.errors import SimulationError
 from cosim_formation.export.channel_fmu import (
     C_DIR,
     ChannelTopology,
+    Variable,
     config_header,
     from_channel,
-    variables,
 )
+from cosim_formation.export.channel_fmu import variables as _variables
 
 #: the channel core's files, in the order they go into the loop's source
 CORE_FILES = ("channel_pcg64.h", "channel_pcg64.c", "channel_core.h", "channel_core.c")
+
+
+@functools.lru_cache(maxsize=64)
+def variables(topology: ChannelTopology) -> tuple[Variable, ...]:
+    """The core's variables of ``topology`` (computed once per topology and process)."""
+    return tuple(_variables(topology))
 
 
 @dataclass
@@ -95,8 +103,12 @@ def channel_kernel(block: Channel, slots: dict[str, tuple[int, tuple[int, ...]]]
 
 def core_source(kernel: ChannelKernel) -> str:
     """The channel core's C text for ``kernel``'s topology (local includes inlined)."""
-    names = variables(kernel.topology)
-    parts = [config_header(kernel.topology, "{compiled-loop}", names)]
+    return _core_source(kernel.topology)
+
+
+@functools.lru_cache(maxsize=64)
+def _core_source(topology: ChannelTopology) -> str:
+    parts = [config_header(topology, "{compiled-loop}", list(variables(topology)))]
     for name in CORE_FILES:
         text = (Path(C_DIR) / name).read_text(encoding="utf-8")
         parts.append("\n".join(line for line in text.splitlines()

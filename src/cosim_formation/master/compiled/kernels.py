@@ -240,14 +240,19 @@ def _constant_source(block: Constant, slot: Slots) -> SourceKernel:
 def _formation(block: FormationGeometry, slot: Slots) -> SourceKernel:
     dst: list[int] = []
     columns: list[Column] = []
-    for f in block.followers:
+    last: list[Any] = [None, None]  # the times asked last and the table's rows at them
+
+    def separation(column: int, axis: int) -> Column:
+        def values(t: np.ndarray) -> np.ndarray:
+            if last[0] is not t:
+                last[0], last[1] = t, block.rows(t)
+            return block.table[last[1], column, axis]
+        return values
+
+    for column, f in enumerate(block.followers):
         dst += slot(f)
-        columns += [_separation(block, f, i) for i in range(3)]
+        columns += [separation(column, axis) for axis in range(3)]
     return SourceKernel(dst=dst, columns=columns)
-
-
-def _separation(block: FormationGeometry, follower: str, axis: int) -> Column:
-    return lambda t: block.values(t, follower)[..., axis]
 
 
 #: block class (exact type) -> its kernels

@@ -36,9 +36,9 @@ class Linear(ctypes.Structure):
     """``cl_linear``: rows of terms (CSR) for the outputs and the state update."""
 
     _fields_ = [("n_y", ctypes.c_int), ("y_dst", _int_p), ("y_start", _int_p),
-                ("y_src", _int_p), ("y_coef", _double_p), ("y_column", _int_p),
+                ("y_src", ctypes.c_void_p), ("y_coef", _double_p), ("y_column", _int_p),
                 ("n_x", ctypes.c_int), ("x", _double_p), ("x_next", _double_p),
-                ("x_start", _int_p), ("x_src", _int_p), ("x_coef", _double_p),
+                ("x_start", _int_p), ("x_src", ctypes.c_void_p), ("x_coef", _double_p),
                 ("euler", ctypes.c_int)]
 
 
@@ -64,7 +64,7 @@ class Context(ctypes.Structure):
         ("out", ctypes.POINTER(Op)), ("upd", ctypes.POINTER(Op)),
         ("units", ctypes.c_void_p), ("linear", ctypes.POINTER(Linear)),
         ("mixer", ctypes.POINTER(Mixer)), ("source", ctypes.POINTER(Source)),
-        ("table", _double_p), ("k_table", ctypes.c_int64), ("table_width", ctypes.c_int),
+        ("table", _double_p), ("k_table", ctypes.c_int64), ("table_rows", ctypes.c_int64),
         ("channel", ctypes.c_void_p), ("ch_n_in", ctypes.c_int), ("ch_n_out", ctypes.c_int),
         ("ch_in_buf", _int_p), ("ch_in_vr", _int_p), ("ch_out_buf", _int_p),
         ("ch_out_vr", _int_p), ("ch_counts", _int64_p), ("ch_relayed", _int64_p),
@@ -86,8 +86,21 @@ def source_text(channel_core: str | None) -> str:
     return "\n".join(parts)
 
 
+_loaded: dict[str | None, ctypes.CDLL | None] = {}
+
+
 def load(channel_core: str | None) -> ctypes.CDLL | None:
-    """The compiled library of the loop (with ``channel_core``'s text), or None."""
+    """The compiled library of the loop (with ``channel_core``'s text), or None.
+
+    Loaded once per process and channel core (a folder that cannot be written, or no
+    compiler, gives None, for this process).
+    """
+    if channel_core not in _loaded:
+        _loaded[channel_core] = _load(channel_core)
+    return _loaded[channel_core]
+
+
+def _load(channel_core: str | None) -> ctypes.CDLL | None:
     text = source_text(channel_core)
     tag = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = cache_dir()

@@ -17,6 +17,14 @@
 #include <stdint.h>
 #include <string.h>
 
+/* the sums are taken in the order written: no reassociation (never -ffast-math) and no
+ * fused multiply-add (a*b + c rounded twice, as numpy does), whatever the target */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("O3", "fp-contract=off")
+#elif defined(__clang__)
+#pragma clang fp contract(off)
+#endif
+
 enum { CL_OUTPUT = 0, CL_CHECK = 1, CL_PYOBS = 2, CL_RECORD = 3, CL_UPDATE = 4 };
 enum {
     CL_DONE = 0,      /* the last step's observers and row are done: the run is over */
@@ -38,12 +46,13 @@ typedef struct {            /* y = C x + D u (+ table column); x' = A x + B u, o
     int n_y;
     const int *y_dst;       /* buffer index of each output */
     const int *y_start;     /* terms of output i: y_start[i] .. y_start[i + 1] - 1 */
-    const int *y_src;       /* term operand: buffer index (>= 0) or state -1 - j */
+    const double *const *y_src; /* term operand: a buffer entry or a state entry */
     const double *y_coef;
     const int *y_column;    /* time-table column added to output i, or -1 */
     int n_x;
     double *x, *x_next;     /* the state (the block's own array) and scratch */
-    const int *x_start, *x_src;
+    const int *x_start;
+    const double *const *x_src;
     const double *x_coef;
     int euler;              /* 1: x_i += (sum of terms) * h */
 } cl_linear;
@@ -69,9 +78,9 @@ typedef struct {
     const cl_linear *linear;
     const cl_mixer *mixer;
     const cl_source *source;
-    const double *table;    /* time table: one row per step from k_table */
+    const double *table;    /* time table: column j, step k at table[j * rows + k - k_table] */
     int64_t k_table;
-    int table_width;
+    int64_t table_rows;
     void *channel;          /* ChannelCore*, or NULL */
     int ch_n_in, ch_n_out;
     const int *ch_in_buf, *ch_in_vr, *ch_out_buf, *ch_out_vr;
@@ -192,31 +201,29 @@ static int channel_update(cl_ctx *c, int64_t k, int64_t m) { (void)c; (void)k; (
 static void channel_output(cl_ctx *c) { (void)c; }
 #endif
 
-static double term_sum(const double *buf, const double *x, const int *src, const double *coef,
-                       int start, int stop) {
+static double term_sum(const double *const *src, const double *coef, int start, int stop) {
     /* in the order of the terms, from the first one (no 0.0 + first: keeps -0.0) */
     double s;
     int i;
     if (start >= stop) return 0.0;
-    s = coef[start] * (src[start] >= 0 ? buf[src[start]] : x[-1 - src[start]]);
-    for (i = start + 1; i < stop; i++)
-        s += coef[i] * (src[i] >= 0 ? buf[src[i]] : x[-1 - src[i]]);
+    s = coef[start] * *src[start];
+    for (i = start + 1; i < stop; i++) s += coef[i] * *src[i];
     return s;
 }
 
 static void linear_output(cl_ctx *c, const cl_linear *l, const double *row) {
     int i;
     for (i = 0; i < l->n_y; i++) {
-        double y = term_sum(c->buf, l->x, l->y_src, l->y_coef, l->y_start[i], l->y_start[i + 1]);
-        if (l->y_column[i] >= 0) y += row[l->y_column[i]];
+        double y = term_sum(l->y_src, l->y_coef, l->y_start[i], l->y_start[i + 1]);
+        if (l->y_column[i] >= 0) y += row[(int64_t)l->y_column[i] * c->table_rows];
         c->buf[l->y_dst[i]] = y;
     }
 }
 
-static void linear_update(cl_ctx *c, const cl_linear *l, double h) {
+static void linear_update(const cl_linear *l, double h) {
     int i;
     for (i = 0; i < l->n_x; i++)
-        l->x_next[i] = term_sum(c->buf, l->x, l->x_src, l->x_coef, l->x_start[i], l->x_start[i + 1]);
+        l->x_next[i] = term_sum(l->x_src, l->x_coef, l->x_start[i], l->x_start[i + 1]);
     if (l->euler)
         for (i = 0; i < l->n_x; i++) l->x[i] += l->x_next[i] * h;
     else
@@ -247,11 +254,11 @@ static int fmu_step(cl_ctx *c, int i, double t, double h) {
 }
 
 static int outputs(cl_ctx *c, int64_t k) {
-    const double *row = c->table + (size_t)(k - c->k_table) * (size_t)c->table_width;
+    const double *row = c->table + (k - c->k_table);  /* column j at row[j * table_rows] */
     int n;
     for (n = 0; n < c->n_out; n++) {
         const cl_op *op = &c->out[n];
-        if (k % op->period) continue;
+        if (op->period > 1 && k % op->period) continue;
         switch (op->kind) {
         case OP_FMU:
             if (fmu_get(c, op->index)) return CL_FMU;
@@ -259,7 +266,8 @@ static int outputs(cl_ctx *c, int64_t k) {
         case OP_SOURCE: {
             const cl_source *s = &c->source[op->index];
             int j;
-            for (j = 0; j < s->n; j++) c->buf[s->dst[j]] = row[s->column[j]];
+            for (j = 0; j < s->n; j++)
+                c->buf[s->dst[j]] = row[(int64_t)s->column[j] * c->table_rows];
             break;
         }
         case OP_LINEAR:
@@ -280,13 +288,13 @@ static int updates(cl_ctx *c, int64_t k, double t) {
     int n;
     for (n = 0; n < c->n_upd; n++) {
         const cl_op *op = &c->upd[n];
-        if (k % op->period) continue;
+        if (op->period > 1 && k % op->period) continue;
         switch (op->kind) {
         case OP_FMU:
             if (fmu_step(c, op->index, t, op->h)) return CL_FMU;
             break;
         case OP_LINEAR:
-            linear_update(c, &c->linear[op->index], op->h);
+            linear_update(&c->linear[op->index], op->h);
             break;
         case OP_CHANNEL:
             if (channel_update(c, k, op->period)) return CL_CHANNEL;
@@ -297,8 +305,15 @@ static int updates(cl_ctx *c, int64_t k, double t) {
 }
 
 static int64_t check(const cl_ctx *c) {
+    /* one pass without branches (vectorised), then the first bad entry when there is one */
     const double *b = c->bounds, *x = c->buf;
     int64_t i;
+    int bad = 0;
+    for (i = 0; i < c->n_buf; i++) {
+        double a = fabs(x[i]);
+        bad |= (a > b[i]) | (a != a) | (a == INFINITY);
+    }
+    if (!bad) return -1;
     for (i = 0; i < c->n_buf; i++)
         if (!(fabs(x[i]) <= b[i]) || !isfinite(x[i])) return i;
     return -1;

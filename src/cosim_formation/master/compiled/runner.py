@@ -124,30 +124,38 @@ class CompiledLoop:
         self._columns.append(column)
         return len(self._columns) - 1
 
-    def _rows(self, rows: list[Row]) -> tuple[Any, Any, Any]:
+    def _rows(self, rows: list[Row], state: np.ndarray | None) -> tuple[Any, int, Any]:
+        """CSR of the terms: row starts, the operands' addresses, the coefficients."""
         start = [0]
         for row in rows:
             start.append(start[-1] + len(row))
         terms = [t for row in rows for t in row]
-        return (self._keep_ints(start), self._keep_ints([o for _, o in terms]),
+        if state is None and any(o < 0 for _, o in terms):
+            raise SimulationError("compiled loop: a kernel reads a state it does not have")
+        if state is not None and (state.dtype != np.float64 or not state.flags.c_contiguous):
+            raise SimulationError("compiled loop: a state is not contiguous float64")
+        buf = self.master.buffer.ctypes.data
+        at = 0 if state is None else state.ctypes.data
+        addresses = np.asarray([buf + 8 * o if o >= 0 else at + 8 * (-1 - o)
+                                for _, o in terms] or [0], dtype=np.uintp)
+        self._keep.append(addresses)
+        return (self._keep_ints(start), addresses.ctypes.data,
                 self._keep_doubles([c for c, _ in terms]))
 
     def _linear(self, k: LinearKernel) -> lib_c.Linear:
         item = lib_c.Linear()
         item.n_y, item.y_dst = len(k.y_dst), self._keep_ints(k.y_dst)
-        item.y_start, item.y_src, item.y_coef = self._rows(k.y_rows)
+        item.y_start, item.y_src, item.y_coef = self._rows(k.y_rows, k.state)
         columns = k.y_columns or [None] * len(k.y_dst)
         item.y_column = self._keep_ints([self._column(c) for c in columns])
         n_x = 0 if k.state is None else k.state.size
         item.n_x = n_x
         if k.state is not None:
-            if k.state.dtype != np.float64 or not k.state.flags.c_contiguous:
-                raise SimulationError("compiled loop: a state is not contiguous float64")
             item.x = _ptr(k.state, ctypes.c_double)
             scratch = np.zeros(n_x)
             self._keep.append(scratch)
             item.x_next = _ptr(scratch, ctypes.c_double)
-        item.x_start, item.x_src, item.x_coef = self._rows(k.x_rows)
+        item.x_start, item.x_src, item.x_coef = self._rows(k.x_rows, k.state)
         item.euler = int(k.euler)
         return item
 
@@ -190,10 +198,8 @@ class CompiledLoop:
         c.linear = self._array(lib_c.Linear, linears)
         c.mixer = self._array(lib_c.Mixer, mixers)
         c.source = self._array(lib_c.Source, sources)
-        self._width = max(1, len(self._columns))
-        self._chunk = max(256, min(CHUNK, TABLE_SIZE // self._width))
-        self._table = np.zeros((self._chunk, self._width))
-        c.table, c.table_width = _ptr(self._table, ctypes.c_double), self._width
+        self._chunk = max(256, min(CHUNK, TABLE_SIZE // max(1, len(self._columns))))
+        self._table = np.zeros((0, 0))
         return outs, upds
 
     def _bounds(self, checks: list[Observer]) -> None:
@@ -237,10 +243,14 @@ class CompiledLoop:
     def _fill(self, k: int, t0: float, n: int) -> int:
         """The sources' values for the steps k, k+1, ... (at most to n); the chunk's end."""
         rows = min(self._chunk, n + 1 - k)
+        if self._table.shape[1] < rows:  # one column per time function, a row per step
+            self._table = np.zeros((max(1, len(self._columns)), rows))
+            self.ctx.table = _ptr(self._table, ctypes.c_double)
+            self.ctx.table_rows = rows
         steps = np.arange(k, k + rows, dtype=np.int64)
         t = t0 + steps * self.master.step  # t0 + k*h, as the plain loop's times
         for j, column in enumerate(self._columns):
-            self._table[:rows, j] = column(t)
+            self._table[j, :rows] = column(t)
         self.ctx.k_table = k
         return k + rows
 
