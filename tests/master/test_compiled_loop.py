@@ -220,3 +220,19 @@ def test_recorded_rows_span_chunks_and_decimate(plant_fmus, monkeypatch):
     (fast, ff), (plain, pf) = results["on"], results["off"]
     assert len(fast) == 401
     assert_same_flight(fast, plain, ff, pf)
+
+
+def test_the_checks_integer_limits_are_finite_and_within_bounds() -> None:
+    from cosim_formation.master.compiled.runner import limits
+
+    rng = np.random.default_rng(7)
+    x = np.concatenate([rng.normal(scale=10.0, size=200), [np.nan, np.inf, -np.inf, 0.0,
+                                                           -0.0, 5e-324, 1.7e308, -1.7e308]])
+    bounds = np.concatenate([rng.choice([0.5, 3.0, 30.0, np.inf], size=200),
+                             [np.inf, np.inf, 1.0, 0.0, -0.0, 0.0, np.inf, 1e308]])
+    for b in (bounds, np.full(x.shape, np.inf), np.where(bounds > 10, -1.0, bounds),
+              np.where(bounds > 10, np.nan, bounds)):
+        with np.errstate(invalid="ignore"):
+            expected = np.isfinite(x) & (np.abs(x) <= b)
+        magnitude = np.abs(x).view(np.int64)
+        assert np.array_equal(magnitude <= limits(b), expected)

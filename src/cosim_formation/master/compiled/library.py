@@ -68,7 +68,7 @@ class Context(ctypes.Structure):
         ("channel", ctypes.c_void_p), ("ch_n_in", ctypes.c_int), ("ch_n_out", ctypes.c_int),
         ("ch_in_buf", _int_p), ("ch_in_vr", _int_p), ("ch_out_buf", _int_p),
         ("ch_out_vr", _int_p), ("ch_counts", _int64_p), ("ch_relayed", _int64_p),
-        ("bounds", _double_p), ("n_buf", ctypes.c_int64),
+        ("limits", _int64_p), ("n_buf", ctypes.c_int64),
         ("n_obs", ctypes.c_int), ("obs_period", _int64_p),
         ("rec_every", ctypes.c_int64), ("rec_n", ctypes.c_int), ("rec_index", _int64_p),
         ("rec_row", _double_p), ("rec_free", ctypes.c_int64), ("rec_written", ctypes.c_int64),

@@ -85,7 +85,7 @@ typedef struct {
     int ch_n_in, ch_n_out;
     const int *ch_in_buf, *ch_in_vr, *ch_out_buf, *ch_out_vr;
     int64_t *ch_counts, *ch_relayed;
-    const double *bounds;   /* per buffer entry, or NULL: no check */
+    const int64_t *limits;  /* per buffer entry, or NULL: no check (see check()) */
     int64_t n_buf;
     int n_obs;
     const int64_t *obs_period;
@@ -304,18 +304,26 @@ static int updates(cl_ctx *c, int64_t k, double t) {
     return 0;
 }
 
+/* |x| as the bits of a double, compared as an integer: for |x| and a bound b >= 0,
+ * |x| <= b exactly when bits(|x|) <= bits(b), and NaN and infinity lie above the largest
+ * finite double. Python gives limit = bits(min(b, DBL_MAX)) (-1 for a bound that is
+ * negative or NaN: nothing passes it), so "finite and |x| <= b" is bits(|x|) <= limit. */
 static int64_t check(const cl_ctx *c) {
-    /* one pass without branches (vectorised), then the first bad entry when there is one */
-    const double *b = c->bounds, *x = c->buf;
-    int64_t i;
+    const int64_t *limit = c->limits;
+    const double *x = c->buf;
+    int64_t i, n = c->n_buf;
     int bad = 0;
-    for (i = 0; i < c->n_buf; i++) {
-        double a = fabs(x[i]);
-        bad |= (a > b[i]) | (a != a) | (a == INFINITY);
+    for (i = 0; i < n; i++) {
+        uint64_t bits;
+        memcpy(&bits, &x[i], sizeof bits);
+        bad |= (int64_t)(bits & 0x7fffffffffffffffULL) > limit[i];
     }
     if (!bad) return -1;
-    for (i = 0; i < c->n_buf; i++)
-        if (!(fabs(x[i]) <= b[i]) || !isfinite(x[i])) return i;
+    for (i = 0; i < n; i++) {
+        uint64_t bits;
+        memcpy(&bits, &x[i], sizeof bits);
+        if ((int64_t)(bits & 0x7fffffffffffffffULL) > limit[i]) return i;
+    }
     return -1;
 }
 
@@ -330,7 +338,7 @@ int cl_run(cl_ctx *c, int64_t k_end) {
             c->stage = CL_CHECK;
             /* fall through */
         case CL_CHECK:
-            if (c->bounds != NULL && (c->flagged = check(c)) >= 0) return CL_FLAG;
+            if (c->limits != NULL && (c->flagged = check(c)) >= 0) return CL_FLAG;
             c->stage = CL_PYOBS;
             /* fall through */
         case CL_PYOBS:

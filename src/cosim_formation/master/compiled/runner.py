@@ -58,6 +58,19 @@ def _ptr(array: np.ndarray, ctype: Any) -> Any:
     return array.ctypes.data_as(ctypes.POINTER(ctype))
 
 
+def limits(bounds: np.ndarray) -> np.ndarray:
+    """The check's integer limits of ``bounds`` (``loop.c``, ``check``), int64.
+
+    An entry passes when it is finite and ``|x| <= bound``: the bits of ``|x|`` are at
+    most those of ``min(bound, largest finite double)``; a negative or NaN bound lets
+    nothing pass (-1), as ``|x| <= bound`` in Python.
+    """
+    finite = np.abs(np.minimum(bounds, np.finfo(float).max))  # -0.0 as 0.0
+    out = np.ascontiguousarray(finite).view(np.int64).copy()
+    out[~(bounds >= 0.0)] = -1
+    return out
+
+
 class CompiledLoop:
     """One diagram's compiled loop, ready to run (see the module docstring).
 
@@ -205,13 +218,12 @@ class CompiledLoop:
     def _bounds(self, checks: list[Observer]) -> None:
         c = self.ctx
         if not checks:
-            c.bounds = None
+            c.limits = None
             return
-        bounds = np.full(self.master.buffer.shape, np.inf)
-        for check in checks:
-            bounds = np.minimum(bounds, check.bounds)  # type: ignore[attr-defined]
-        self._keep.append(bounds)
-        c.bounds = _ptr(bounds, ctypes.c_double)
+        self._limits = limits(np.minimum.reduce(
+            [np.asarray(check.bounds, dtype=float)  # type: ignore[attr-defined]
+             for check in checks]).reshape(self.master.buffer.shape))
+        c.limits = _ptr(self._limits, ctypes.c_int64)
 
     def _observers(self, python: list[Observer]) -> None:
         c = self.ctx
