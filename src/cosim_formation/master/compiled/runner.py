@@ -220,9 +220,10 @@ class CompiledLoop:
         if not checks:
             c.limits = None
             return
-        self._limits = limits(np.minimum.reduce(
-            [np.asarray(check.bounds, dtype=float)  # type: ignore[attr-defined]
-             for check in checks]).reshape(self.master.buffer.shape))
+        bounds = np.full(self.master.buffer.shape, np.inf)
+        for check in checks:
+            bounds = np.minimum(bounds, check.bounds)  # type: ignore[attr-defined]
+        self._limits = limits(bounds)
         c.limits = _ptr(self._limits, ctypes.c_int64)
 
     def _observers(self, python: list[Observer]) -> None:
