@@ -157,8 +157,8 @@ def reference_tree(commit: str, into: Path, git: Path) -> Path:
 
 def table1_once(loaded: object, loop: str) -> float:
     """Seconds of one ``master.run`` of Table 1 with the compiled loop ``"on"`` or ``"off"``."""
+    from cosim_formation.loop import ENV
     from cosim_formation.master import Master, Recorder
-    from cosim_formation.master.compiled import ENV
     from cosim_formation.scenario.builder import build
 
     os.environ[ENV] = loop

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from cosim_formation.fmu import FMUBlock
+from cosim_formation.loop import ENV
+from cosim_formation.loop.kernels import LinearKernel, SourceKernel
 from cosim_formation.master import Block, BlockFailedError, Diagram, Master, Port
-from cosim_formation.master.compiled import ENV
-from cosim_formation.master.compiled.kernels import LinearKernel, SourceKernel
 
 
 class Ramp(Block):

@@ -308,7 +308,7 @@ class Recorder(Observer):
         """Observer hook: :meth:`sample` (:meth:`attach` binds it to the right one)."""
         self.sample()
 
-    # --- the compiled loop writes rows itself (cosim_formation.master.compiled) ---------
+    # --- the compiled loop writes rows itself (cosim_formation.loop) ---------
     @property
     def index(self) -> np.ndarray:
         """Buffer index of each recorded column, shape (n_columns,)."""

@@ -103,7 +103,7 @@ class Master:
             *((FiniteCheck(),) if check_finite else ()), *observers, self.recorder)
         self.buffer, self.slots = self._bind()
         self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
-        #: True when the last run stepped in the compiled loop (:mod:`.compiled`)
+        #: True when the last run stepped in the compiled loop (:mod:`cosim_formation.loop`)
         self.compiled = False
         self._hyperperiod()
 
@@ -290,8 +290,8 @@ class Master:
         self._reached = (k, t)
 
     def _compiled(self) -> object | None:
-        """The compiled step loop of this run, or None (:mod:`.compiled`)."""
-        from cosim_formation.master.compiled import enabled, prepare
+        """The compiled step loop of this run, or None (:mod:`cosim_formation.loop`)."""
+        from cosim_formation.loop import enabled, prepare
 
         return prepare(self) if enabled() else None
 

@@ -1,4 +1,4 @@
-/* The compiled step loop (cosim_formation.master.compiled): many master steps per call.
+/* The compiled step loop (cosim_formation.loop): many master steps per call.
  *
  * Appended to the FMU stepping helper (fmu/stepper/stepper.c: cf_unit, cf_get, cf_step)
  * and, when the diagram has a channel, to the channel FMU's model core (channel_core.c

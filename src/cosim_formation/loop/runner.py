@@ -28,9 +28,9 @@ import numpy as np
 
 from cosim_formation.errors import SimulationError
 from cosim_formation.fmu.stepper import Group
-from cosim_formation.master.compiled import library as lib_c
-from cosim_formation.master.compiled.channel import ChannelCore, ChannelKernel
-from cosim_formation.master.compiled.kernels import (
+from cosim_formation.loop import library as lib_c
+from cosim_formation.loop.channel import ChannelCore, ChannelKernel
+from cosim_formation.loop.kernels import (
     Column,
     FmuKernel,
     LinearKernel,

@@ -12,7 +12,7 @@ A kernel description says, over indices of the master's signal buffer, what a bl
   :meth:`~cosim_formation.blocks.mixer.MotorMixer.output` (bit for bit);
 - :class:`SourceKernel`: outputs that are functions of time only, evaluated for a chunk of
   steps in numpy before the loop runs them (the same numbers as the block's ``output``);
-- the channel: :mod:`cosim_formation.master.compiled.channel`.
+- the channel: :mod:`cosim_formation.loop.channel`.
 
 :func:`kernel_of` returns a block's description, or None when its kind has none (the run
 then takes the master's plain loop). A block class may offer its own by defining

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cosim_formation.loop import ENV
 from cosim_formation.master import BlockFailedError, Master, Recorder
-from cosim_formation.master.compiled import ENV
 from cosim_formation.master.observers import FiniteCheck, ProgressBar, WallTimeBudget
 from cosim_formation.scenario.builder import build
 from cosim_formation.scenario.formations import formation_scenario
@@ -200,8 +200,8 @@ def test_python_observers_run_at_their_period(plant_fmus, monkeypatch):
 
 def test_recorded_rows_span_chunks_and_decimate(plant_fmus, monkeypatch):
     """Rows every 3rd step over more steps than one table chunk and one recorder chunk."""
+    from cosim_formation.loop import runner
     from cosim_formation.master import recorder
-    from cosim_formation.master.compiled import runner
 
     monkeypatch.setattr(runner, "CHUNK", 300)
     monkeypatch.setattr(recorder, "CHUNK_ROWS", 64)
@@ -223,7 +223,7 @@ def test_recorded_rows_span_chunks_and_decimate(plant_fmus, monkeypatch):
 
 
 def test_the_checks_integer_limits_are_finite_and_within_bounds() -> None:
-    from cosim_formation.master.compiled.runner import limits
+    from cosim_formation.loop.runner import limits
 
     rng = np.random.default_rng(7)
     x = np.concatenate([rng.normal(scale=10.0, size=200), [np.nan, np.inf, -np.inf, 0.0,

@@ -2,7 +2,7 @@
 
 The master's plain loop (:meth:`Master._loop <cosim_formation.master.simulation.Master>`)
 costs a few Python calls per block and step. When every block of a diagram offers a C
-kernel (:mod:`~cosim_formation.master.compiled.kernels`: FMUs through their function
+kernel (:mod:`~cosim_formation.loop.kernels`: FMUs through their function
 pointers, linear controllers, mixers, disturbances, command and formation sources, the
 channel through the channel FMU's core), the master instead runs ``loop.c``: the same
 Jacobi step (outputs in feedthrough order, the finite check and the flight envelope, one
@@ -26,8 +26,8 @@ import os
 from typing import Any
 
 from cosim_formation.blocks.channel import Channel
-from cosim_formation.master.compiled.channel import ChannelKernel, channel_kernel, core_source
-from cosim_formation.master.compiled.kernels import Slots, kernel_of
+from cosim_formation.loop.channel import ChannelKernel, channel_kernel, core_source
+from cosim_formation.loop.kernels import Slots, kernel_of
 from cosim_formation.master.observers import FiniteCheck, Observer
 
 #: environment variable: "off" keeps the master's plain loop
@@ -94,8 +94,8 @@ def prepare(master: Any) -> Any:
         if kernels is None:
             return None
         steps.append((block, kernels))
-    from cosim_formation.master.compiled import library
-    from cosim_formation.master.compiled.runner import CompiledLoop
+    from cosim_formation.loop import library
+    from cosim_formation.loop.runner import CompiledLoop
 
     lib = library.load(None if channel is None else core_source(channel))
     if lib is None:
