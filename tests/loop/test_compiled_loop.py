@@ -26,8 +26,8 @@ from cosim_formation.scenario.run import observers_for
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
-#: shipped scenarios with a block that has no kernel (the delay compensation's prediction)
-PLAIN = {"paper-table1-compensated"}
+#: shipped scenarios with a block that has no kernel (none: every one takes the loop)
+PLAIN: set[str] = set()
 #: largest difference between the loops, relative to max(1, |x|)
 TOLERANCE = 1e-12
 
@@ -134,6 +134,22 @@ def test_the_switch_gauss_seidel_and_a_check_in_python_keep_the_plain_loop(plant
     master = Master(flight.diagram, step=0.01, algorithm="gauss-seidel")
     master.run(3.0)
     assert not master.compiled
+
+
+def test_the_model_prediction_has_no_kernel_and_keeps_the_plain_loop(plant_fmus,
+                                                                     monkeypatch):
+    path = REPO / "scenarios" / "paper-table1-compensated.toml"
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    data["design"]["compensation"] = "model"
+    data["simulation"]["stop_time"] = 5.0
+    data["report"]["settle_time"] = 0.0
+    for link in data["links"]:
+        for key in ("delay_states", "delay_outputs"):
+            link[key] = min(link[key], 1.0)
+    loaded = load(data, plant_fmus["LinearHover"].parent, path)
+    _, master, flight, error = fly(loaded, monkeypatch, "on")
+    assert error is None and not master.compiled
+    assert any(type(b).__name__ == "LeaderPrediction" for b in flight.diagram.blocks.values())
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")

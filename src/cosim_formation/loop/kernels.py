@@ -43,15 +43,17 @@ from cosim_formation.blocks.controllers import (
 from cosim_formation.blocks.disturbance import InputDisturbance, OutputDisturbance
 from cosim_formation.blocks.formation import FormationGeometry
 from cosim_formation.blocks.mixer import MotorMixer
+from cosim_formation.blocks.prediction import LeaderPrediction
 from cosim_formation.blocks.timefunctions import Sine, TimeFunction
 from cosim_formation.blocks.units import POSITION_INDEX
 from cosim_formation.master.block import Block
 
 #: a column of the time table: the values at an array of times (s), same shape
 Column = Callable[[np.ndarray], np.ndarray]
-#: one row of a linear map: (coefficient, operand) terms; operand >= 0 a buffer index,
-#: -1 - j the state entry j
-Row = list[tuple[float, int]]
+#: one row of a linear map: (coefficient, operand) terms, or (coefficient, operand,
+#: operand) for a product of two signals (outputs only); operand >= 0 a buffer index,
+#: -1 - j the state entry j; a term is (coefficient * operand) * operand
+Row = list[tuple[float, int] | tuple[float, int, int]]
 
 
 class Slots:
@@ -199,6 +201,24 @@ def _followers(block: FollowerControllers, slot: Slots) -> list[Kernel]:
     return kernels
 
 
+def _prediction(block: LeaderPrediction, slot: Slots) -> list[Kernel] | None:
+    """Velocity extrapolation: positions + age * velocities (``"model"``: no kernel)."""
+    if block.mode != "velocity":
+        return None
+    positions, velocities = POSITION_INDEX, [p + 1 for p in POSITION_INDEX]
+    kernels: list[Kernel] = []
+    for f in block.followers:
+        xl, yl = slot(f"{f}__xl"), slot(f"{f}__yl")
+        x_age, y_age = slot(f"{f}__xl_age")[0], slot(f"{f}__yl_age")[0]
+        rows: list[Row] = [[(1.0, i)] for i in xl]
+        for p, v in zip(positions, velocities, strict=True):
+            rows[p] = [(1.0, xl[p]), (1.0, xl[v], x_age)]
+        rows += [[(1.0, yl[i]), (1.0, xl[v], y_age)] for i, v in enumerate(velocities)]
+        kernels.append(LinearKernel(y_dst=slot(f"{f}__xl_hat") + slot(f"{f}__yl_hat"),
+                                    y_rows=rows))
+    return kernels
+
+
 def _mixer(block: MotorMixer, slot: Slots) -> MixerKernel:
     return MixerKernel(u=slot("U"), pwm=slot("pwm"), hover=block.hover)
 
@@ -217,9 +237,9 @@ def _output_disturbance(block: OutputDisturbance, slot: Slots) -> LinearKernel:
         if block.axes[axis].terms:
             columns[entry] = time_column(block.axes[axis])
     positions = [columns[e] for e in POSITION_INDEX]
-    return LinearKernel(y_dst=slot("x_out") + slot("y_out"),
-                        y_rows=[[(1.0, i)] for i in x_in] + [[(1.0, x_in[e])]
-                                                            for e in POSITION_INDEX],
+    rows: list[Row] = [[(1.0, i)] for i in x_in]
+    rows += [[(1.0, x_in[e])] for e in POSITION_INDEX]
+    return LinearKernel(y_dst=slot("x_out") + slot("y_out"), y_rows=rows,
                         y_columns=columns + positions)
 
 
@@ -256,7 +276,7 @@ def _formation(block: FormationGeometry, slot: Slots) -> SourceKernel:
 
 
 #: block class (exact type) -> its kernels
-BUILDERS: dict[type, Callable[[Any, Slots], Kernel | list[Kernel]]] = {
+BUILDERS: dict[type, Callable[[Any, Slots], Kernel | list[Kernel] | None]] = {
     LeaderController: _leader,
     FollowerController: _follower,
     FollowerControllers: _followers,
@@ -267,6 +287,7 @@ BUILDERS: dict[type, Callable[[Any, Slots], Kernel | list[Kernel]]] = {
     CommandStream: _command_stream,
     Constant: _constant_source,
     FormationGeometry: _formation,
+    LeaderPrediction: _prediction,
 }
 
 

@@ -36,7 +36,8 @@ class Linear(ctypes.Structure):
     """``cl_linear``: rows of terms (CSR) for the outputs and the state update."""
 
     _fields_ = [("n_y", ctypes.c_int), ("y_dst", _int_p), ("y_start", _int_p),
-                ("y_src", ctypes.c_void_p), ("y_coef", _double_p), ("y_column", _int_p),
+                ("y_src", ctypes.c_void_p), ("y_src2", ctypes.c_void_p),
+                ("y_coef", _double_p), ("y_column", _int_p),
                 ("n_x", ctypes.c_int), ("x", _double_p), ("x_next", _double_p),
                 ("x_start", _int_p), ("x_src", ctypes.c_void_p), ("x_coef", _double_p),
                 ("euler", ctypes.c_int)]

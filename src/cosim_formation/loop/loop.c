@@ -47,6 +47,7 @@ typedef struct {            /* y = C x + D u (+ table column); x' = A x + B u, o
     const int *y_dst;       /* buffer index of each output */
     const int *y_start;     /* terms of output i: y_start[i] .. y_start[i + 1] - 1 */
     const double *const *y_src; /* term operand: a buffer entry or a state entry */
+    const double *const *y_src2; /* NULL, or each term's second factor (products) */
     const double *y_coef;
     const int *y_column;    /* time-table column added to output i, or -1 */
     int n_x;
@@ -211,10 +212,23 @@ static double term_sum(const double *const *src, const double *coef, int start, 
     return s;
 }
 
+static double product_sum(const double *const *src, const double *const *src2,
+                          const double *coef, int start, int stop) {
+    /* terms (coef * a) * b, in order, from the first one */
+    double s;
+    int i;
+    if (start >= stop) return 0.0;
+    s = coef[start] * *src[start] * *src2[start];
+    for (i = start + 1; i < stop; i++) s += coef[i] * *src[i] * *src2[i];
+    return s;
+}
+
 static void linear_output(cl_ctx *c, const cl_linear *l, const double *row) {
     int i;
     for (i = 0; i < l->n_y; i++) {
-        double y = term_sum(l->y_src, l->y_coef, l->y_start[i], l->y_start[i + 1]);
+        double y = l->y_src2 == NULL
+            ? term_sum(l->y_src, l->y_coef, l->y_start[i], l->y_start[i + 1])
+            : product_sum(l->y_src, l->y_src2, l->y_coef, l->y_start[i], l->y_start[i + 1]);
         if (l->y_column[i] >= 0) y += row[(int64_t)l->y_column[i] * c->table_rows];
         c->buf[l->y_dst[i]] = y;
     }

@@ -99,6 +99,7 @@ class CompiledLoop:
         self.culprit: Any = None
         self.phase = "output"
         self._keep: list[Any] = []
+        self._one = np.ones(1)  # the second factor of a term that is not a product
         self._columns: list[Column] = []
         self.python = python
         self.observers = list(master.observers)
@@ -137,28 +138,41 @@ class CompiledLoop:
         self._columns.append(column)
         return len(self._columns) - 1
 
-    def _rows(self, rows: list[Row], state: np.ndarray | None) -> tuple[Any, int, Any]:
-        """CSR of the terms: row starts, the operands' addresses, the coefficients."""
+    def _rows(self, rows: list[Row], state: np.ndarray | None
+              ) -> tuple[Any, int, int | None, Any]:
+        """CSR of the terms: starts, addresses of operands and second factors, coefficients.
+
+        The second factors' addresses are None when no term is a product.
+        """
         start = [0]
         for row in rows:
             start.append(start[-1] + len(row))
         terms = [t for row in rows for t in row]
-        if state is None and any(o < 0 for _, o in terms):
+        if state is None and any(o < 0 for t in terms for o in t[1:]):
             raise SimulationError("compiled loop: a kernel reads a state it does not have")
         if state is not None and (state.dtype != np.float64 or not state.flags.c_contiguous):
             raise SimulationError("compiled loop: a state is not contiguous float64")
         buf = self.master.buffer.ctypes.data
         at = 0 if state is None else state.ctypes.data
-        addresses = np.asarray([buf + 8 * o if o >= 0 else at + 8 * (-1 - o)
-                                for _, o in terms] or [0], dtype=np.uintp)
-        self._keep.append(addresses)
-        return (self._keep_ints(start), addresses.ctypes.data,
-                self._keep_doubles([c for c, _ in terms]))
+
+        def address(o: int) -> int:
+            return buf + 8 * o if o >= 0 else at + 8 * (-1 - o)
+
+        first = np.asarray([address(t[1]) for t in terms] or [0], dtype=np.uintp)
+        self._keep.append(first)
+        second = None
+        if any(len(t) > 2 for t in terms):
+            second_array = np.asarray([address(t[2]) if len(t) > 2 else self._one.ctypes.data
+                                       for t in terms], dtype=np.uintp)
+            self._keep.append(second_array)
+            second = second_array.ctypes.data
+        return (self._keep_ints(start), first.ctypes.data, second,
+                self._keep_doubles([t[0] for t in terms]))
 
     def _linear(self, k: LinearKernel) -> lib_c.Linear:
         item = lib_c.Linear()
         item.n_y, item.y_dst = len(k.y_dst), self._keep_ints(k.y_dst)
-        item.y_start, item.y_src, item.y_coef = self._rows(k.y_rows, k.state)
+        item.y_start, item.y_src, item.y_src2, item.y_coef = self._rows(k.y_rows, k.state)
         columns = k.y_columns or [None] * len(k.y_dst)
         item.y_column = self._keep_ints([self._column(c) for c in columns])
         n_x = 0 if k.state is None else k.state.size
@@ -168,7 +182,9 @@ class CompiledLoop:
             scratch = np.zeros(n_x)
             self._keep.append(scratch)
             item.x_next = _ptr(scratch, ctypes.c_double)
-        item.x_start, item.x_src, item.x_coef = self._rows(k.x_rows, k.state)
+        item.x_start, item.x_src, products, item.x_coef = self._rows(k.x_rows, k.state)
+        if products is not None:
+            raise SimulationError("compiled loop: a state update with products of signals")
         item.euler = int(k.euler)
         return item
 
