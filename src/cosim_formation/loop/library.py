@@ -20,9 +20,8 @@ from cosim_formation.fmu.stepper import SOURCE as STEPPER_SOURCE
 
 LOOP_SOURCE = Path(__file__).with_name("loop.c")
 
-_int_p = ctypes.POINTER(ctypes.c_int)
-_double_p = ctypes.POINTER(ctypes.c_double)
-_int64_p = ctypes.POINTER(ctypes.c_int64)
+#: every pointer of the structures: an address (int), as numpy gives them
+_ptr = ctypes.c_void_p
 
 
 class Op(ctypes.Structure):
@@ -35,11 +34,11 @@ class Op(ctypes.Structure):
 class Linear(ctypes.Structure):
     """``cl_linear``: rows of terms (CSR) for the outputs and the state update."""
 
-    _fields_ = [("n_y", ctypes.c_int), ("y_dst", _int_p), ("y_start", _int_p),
+    _fields_ = [("n_y", ctypes.c_int), ("y_dst", _ptr), ("y_start", _ptr),
                 ("y_src", ctypes.c_void_p), ("y_src2", ctypes.c_void_p),
-                ("y_coef", _double_p), ("y_column", _int_p),
-                ("n_x", ctypes.c_int), ("x", _double_p), ("x_next", _double_p),
-                ("x_start", _int_p), ("x_src", ctypes.c_void_p), ("x_coef", _double_p),
+                ("y_coef", _ptr), ("y_column", _ptr),
+                ("n_x", ctypes.c_int), ("x", _ptr), ("x_next", _ptr),
+                ("x_start", _ptr), ("x_src", ctypes.c_void_p), ("x_coef", _ptr),
                 ("euler", ctypes.c_int)]
 
 
@@ -52,29 +51,29 @@ class Mixer(ctypes.Structure):
 class Source(ctypes.Structure):
     """``cl_source``: buffer entries written from columns of the time table."""
 
-    _fields_ = [("n", ctypes.c_int), ("dst", _int_p), ("column", _int_p)]
+    _fields_ = [("n", ctypes.c_int), ("dst", _ptr), ("column", _ptr)]
 
 
 class Context(ctypes.Structure):
     """``cl_ctx``: everything one run of the loop reads and writes."""
 
     _fields_ = [
-        ("buf", _double_p), ("t0", ctypes.c_double), ("h", ctypes.c_double),
+        ("buf", _ptr), ("t0", ctypes.c_double), ("h", ctypes.c_double),
         ("k", ctypes.c_int64), ("k_last", ctypes.c_int64), ("stage", ctypes.c_int),
         ("n_out", ctypes.c_int), ("n_upd", ctypes.c_int),
-        ("out", ctypes.POINTER(Op)), ("upd", ctypes.POINTER(Op)),
-        ("units", ctypes.c_void_p), ("linear", ctypes.POINTER(Linear)),
-        ("mixer", ctypes.POINTER(Mixer)), ("source", ctypes.POINTER(Source)),
-        ("table", _double_p), ("k_table", ctypes.c_int64), ("table_rows", ctypes.c_int64),
+        ("out", _ptr), ("upd", _ptr),
+        ("units", ctypes.c_void_p), ("linear", _ptr),
+        ("mixer", _ptr), ("source", _ptr),
+        ("table", _ptr), ("k_table", ctypes.c_int64), ("table_rows", ctypes.c_int64),
         ("channel", ctypes.c_void_p), ("ch_n_in", ctypes.c_int), ("ch_n_out", ctypes.c_int),
-        ("ch_in_buf", _int_p), ("ch_in_vr", _int_p), ("ch_out_buf", _int_p),
-        ("ch_out_vr", _int_p), ("ch_counts", _int64_p), ("ch_relayed", _int64_p),
-        ("limits", _int64_p), ("n_buf", ctypes.c_int64),
-        ("n_obs", ctypes.c_int), ("obs_period", _int64_p),
-        ("rec_every", ctypes.c_int64), ("rec_n", ctypes.c_int), ("rec_index", _int64_p),
-        ("rec_row", _double_p), ("rec_free", ctypes.c_int64), ("rec_written", ctypes.c_int64),
+        ("ch_in_buf", _ptr), ("ch_in_vr", _ptr), ("ch_out_buf", _ptr),
+        ("ch_out_vr", _ptr), ("ch_counts", _ptr), ("ch_relayed", _ptr),
+        ("limits", _ptr), ("n_buf", ctypes.c_int64),
+        ("n_obs", ctypes.c_int), ("obs_period", _ptr),
+        ("rec_every", ctypes.c_int64), ("rec_n", ctypes.c_int), ("rec_index", _ptr),
+        ("rec_row", _ptr), ("rec_free", ctypes.c_int64), ("rec_written", ctypes.c_int64),
         ("failed_unit", ctypes.c_size_t), ("failed_function", ctypes.c_int),
-        ("status", ctypes.c_int), ("flagged", ctypes.c_int64), ("message", ctypes.c_char_p),
+        ("status", ctypes.c_int), ("flagged", ctypes.c_int64), ("message", _ptr),
     ]
 
 

@@ -54,8 +54,8 @@ def _ints(values: Sequence[int]) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(list(values) or [0], dtype=np.intc))
 
 
-def _ptr(array: np.ndarray, ctype: Any) -> Any:
-    return array.ctypes.data_as(ctypes.POINTER(ctype))
+def _ptr(array: np.ndarray) -> int:
+    return int(array.ctypes.data)
 
 
 def limits(bounds: np.ndarray) -> np.ndarray:
@@ -107,7 +107,7 @@ class CompiledLoop:
         self._core: ChannelCore | None = None
         c = self.ctx = lib_c.Context()
         buf = master.buffer
-        c.buf, c.h, c.n_buf = _ptr(buf, ctypes.c_double), master.step, buf.size
+        c.buf, c.h, c.n_buf = _ptr(buf), master.step, buf.size
         self._owners: dict[tuple[int, int], Any] = {}
         outs, upds = self._ops(steps, channel)
         c.n_out, c.out = len(outs), self._array(lib_c.Op, outs)
@@ -117,20 +117,20 @@ class CompiledLoop:
         self.channel = channel
 
     # --- set-up -----------------------------------------------------------------------
-    def _array(self, ctype: Any, items: list) -> Any:
+    def _array(self, ctype: Any, items: list) -> int:
         array = (ctype * max(1, len(items)))(*items)
         self._keep.append(array)
-        return ctypes.cast(array, ctypes.POINTER(ctype))
+        return ctypes.addressof(array)
 
     def _keep_ints(self, values: Sequence[int]) -> Any:
         array = _ints(values)
         self._keep.append(array)
-        return _ptr(array, ctypes.c_int)
+        return _ptr(array)
 
     def _keep_doubles(self, values: Sequence[float]) -> Any:
         array = np.ascontiguousarray(np.asarray(list(values) or [0.0], dtype=float))
         self._keep.append(array)
-        return _ptr(array, ctypes.c_double)
+        return _ptr(array)
 
     def _column(self, column: Column | None) -> int:
         if column is None:
@@ -178,10 +178,10 @@ class CompiledLoop:
         n_x = 0 if k.state is None else k.state.size
         item.n_x = n_x
         if k.state is not None:
-            item.x = _ptr(k.state, ctypes.c_double)
+            item.x = _ptr(k.state)
             scratch = np.zeros(n_x)
             self._keep.append(scratch)
-            item.x_next = _ptr(scratch, ctypes.c_double)
+            item.x_next = _ptr(scratch)
         item.x_start, item.x_src, products, item.x_coef = self._rows(k.x_rows, k.state)
         if products is not None:
             raise SimulationError("compiled loop: a state update with products of signals")
@@ -240,18 +240,18 @@ class CompiledLoop:
         for check in checks:
             bounds = np.minimum(bounds, check.bounds)  # type: ignore[attr-defined]
         self._limits = limits(bounds)
-        c.limits = _ptr(self._limits, ctypes.c_int64)
+        c.limits = _ptr(self._limits)
 
     def _observers(self, python: list[Observer]) -> None:
         c = self.ctx
         periods = np.asarray([o.period for o in python] or [1], dtype=np.int64)
         self._keep.append(periods)
-        c.n_obs, c.obs_period = len(python), _ptr(periods, ctypes.c_int64)
+        c.n_obs, c.obs_period = len(python), _ptr(periods)
         rec = self.recorder
         index = np.ascontiguousarray(rec.index, dtype=np.int64)
         self._keep.append(index)
         c.rec_every = rec.period
-        c.rec_n, c.rec_index = index.size, _ptr(index, ctypes.c_int64)
+        c.rec_n, c.rec_index = index.size, _ptr(index)
 
     def _start_channel(self, t0: float) -> None:
         c = self.ctx
@@ -265,8 +265,8 @@ class CompiledLoop:
         c.ch_in_vr = self._keep_ints(kernel.in_vr)
         c.ch_n_out, c.ch_out_buf = len(kernel.out_buf), self._keep_ints(kernel.out_buf)
         c.ch_out_vr = self._keep_ints(kernel.out_vr)
-        c.ch_counts, c.ch_relayed = _ptr(core.counts, ctypes.c_int64), \
-            _ptr(core.relayed, ctypes.c_int64)
+        c.ch_counts, c.ch_relayed = _ptr(core.counts), \
+            _ptr(core.relayed)
 
     # --- run --------------------------------------------------------------------------
     def _fill(self, k: int, t0: float, n: int) -> int:
@@ -274,7 +274,7 @@ class CompiledLoop:
         rows = min(self._chunk, n + 1 - k)
         if self._table.shape[1] < rows:  # one column per time function, a row per step
             self._table = np.zeros((max(1, len(self._columns)), rows))
-            self.ctx.table = _ptr(self._table, ctypes.c_double)
+            self.ctx.table = _ptr(self._table)
             self.ctx.table_rows = rows
         steps = np.arange(k, k + rows, dtype=np.int64)
         t = t0 + steps * self.master.step  # t0 + k*h, as the plain loop's times
@@ -285,7 +285,7 @@ class CompiledLoop:
 
     def _sync_rows(self) -> None:
         row, free = self.recorder.reserve()
-        self.ctx.rec_row = ctypes.cast(row, ctypes.POINTER(ctypes.c_double))
+        self.ctx.rec_row = row
         self.ctx.rec_free = free
 
     def run(self, t0: float, n: int) -> None:
