@@ -9,10 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from cosim_formation.errors import BlockParameterError
 from cosim_formation.fmu import FMUBlock
 from cosim_formation.loop import ENV
 from cosim_formation.loop.kernels import LinearKernel, SourceKernel
 from cosim_formation.master import Block, BlockFailedError, Diagram, Master, Port
+from cosim_formation.master.block import EndRun
 
 
 class Ramp(Block):
@@ -87,13 +89,55 @@ def test_a_failing_fmu_stops_the_run_as_in_the_plain_loop(mock_fmus, monkeypatch
     assert fast.values.tobytes() == plain.values.tobytes()
 
 
-def test_a_block_without_a_kernel_keeps_the_plain_loop(mock_fmus, monkeypatch) -> None:
-    class Plain(Relabel):
-        loop_kernel = None
+class Plain(Relabel):
+    """A block with no kernel: called from Python; fails or ends the run when asked."""
 
+    loop_kernel = None
+
+    def __init__(self, name: str, *, fail_at: float = 1e300, end_at: float = 1e300):
+        super().__init__(name)
+        self.fail_at, self.end_at = fail_at, end_at
+        self.seen = 0.0
+
+    def output(self, t):
+        if t >= self.fail_at - 1e-9:
+            raise BlockParameterError(f"block {self.name!r}: asked to fail at t = {t:g} s")
+        self.y["y"][...] = 2.0 * self.u["u"] + self.seen
+
+    def update(self, t, h):
+        if t >= self.end_at - 1e-9:
+            raise EndRun(f"block {self.name!r} ended the run at t = {t:g} s", time=t)
+        self.seen += h * float(self.u["u"])
+
+
+def hybrid(fmu, **plain) -> Diagram:
+    """ramp -> m0 -> p (Python, stateful) -> m1 -> r1: the loop hands p's calls to Python."""
+    d = Diagram().add(Ramp("src", 1.5), FMUBlock("m0", fmu, outputs=["x"]), Plain("p", **plain),
+                      FMUBlock("m1", fmu, outputs=["x"]), Relabel("r1"))
+    return d.connect("src.y", "m0.u").connect("m0.x", "p.u").connect("p.y", "m1.u") \
+        .connect("m1.x", "r1.u")
+
+
+@pytest.mark.parametrize("plain", [{}, {"fail_at": 0.4}, {"end_at": 0.6}])
+def test_a_block_without_a_kernel_runs_in_python_in_its_place(mock_fmus, monkeypatch, plain):
+    fast, master, fast_exc = fly(lambda: hybrid(mock_fmus[2], **plain), monkeypatch, "on")
+    assert master.compiled
+    reference, _, plain_exc = fly(lambda: hybrid(mock_fmus[2], **plain), monkeypatch, "off")
+    assert fast.values.tobytes() == reference.values.tobytes()
+    assert (fast.ended, fast.end_time) == (reference.ended, reference.end_time)
+    assert str(fast_exc) == str(plain_exc)
+    if plain_exc is not None:
+        assert (fast_exc.block, fast_exc.phase, fast_exc.step) == ("p", "output", 8)
+    if "end_at" in plain:
+        assert fast.complete and "ended the run at t = 0.6 s" in fast.ended
+
+
+def test_a_diagram_mostly_without_kernels_keeps_the_plain_loop(mock_fmus, monkeypatch):
     def make():
         d = chain(mock_fmus[2], 1)
-        return d.add(Plain("p")).connect("m0.x", "p.u")
+        for i in range(4):
+            d.add(Plain(f"p{i}")).connect("m0.x", f"p{i}.u")
+        return d
 
     fast, master, _ = fly(make, monkeypatch, "on")
     assert not master.compiled

@@ -136,8 +136,9 @@ def test_the_switch_gauss_seidel_and_a_check_in_python_keep_the_plain_loop(plant
     assert not master.compiled
 
 
-def test_the_model_prediction_has_no_kernel_and_keeps_the_plain_loop(plant_fmus,
+def test_the_model_prediction_is_called_from_python_in_a_hybrid_loop(plant_fmus,
                                                                      monkeypatch):
+    """The model prediction has no kernel: the loop hands its calls to Python."""
     path = REPO / "scenarios" / "paper-table1-compensated.toml"
     data = tomllib.loads(path.read_text(encoding="utf-8"))
     data["design"]["compensation"] = "model"
@@ -147,9 +148,12 @@ def test_the_model_prediction_has_no_kernel_and_keeps_the_plain_loop(plant_fmus,
         for key in ("delay_states", "delay_outputs"):
             link[key] = min(link[key], 1.0)
     loaded = load(data, plant_fmus["LinearHover"].parent, path)
-    _, master, flight, error = fly(loaded, monkeypatch, "on")
-    assert error is None and not master.compiled
-    assert any(type(b).__name__ == "LeaderPrediction" for b in flight.diagram.blocks.values())
+    fast, master, fast_flight, error = fly(loaded, monkeypatch, "on")
+    assert error is None and master.compiled
+    assert any(type(b).__name__ == "LeaderPrediction"
+               for b in fast_flight.diagram.blocks.values())
+    plain, _, plain_flight, _ = fly(loaded, monkeypatch, "off")
+    assert_same_flight(fast, plain, fast_flight, plain_flight)
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")

@@ -1,23 +1,24 @@
 """The compiled step loop: many master steps per C call.
 
 The master's plain loop (:meth:`Master._loop <cosim_formation.master.simulation.Master>`)
-costs a few Python calls per block and step. When every block of a diagram offers a C
-kernel (:mod:`~cosim_formation.loop.kernels`: FMUs through their function
+costs a few Python calls per block and step. When the blocks of a diagram offer C
+kernels (:mod:`~cosim_formation.loop.kernels`: FMUs through their function
 pointers, linear controllers, mixers, disturbances, command and formation sources, the
 channel through the channel FMU's core), the master instead runs ``loop.c``: the same
 Jacobi step (outputs in feedthrough order, the finite check and the flight envelope, one
 recorded row every ``every`` steps, the updates with the inputs held), for chunks of
 steps per call, over the master's own signal buffer and into the recorder's own rows.
-Observers it cannot do in C (wall-time budget, progress bar) are called from Python at
-their period; a check that fails hands the step to Python, where the observers raise
-their own messages, so a failing run stops at the same step, with the same error and the
-same rows, as the plain loop.
+Blocks without a kernel are called from Python in their place in the step (a hybrid
+loop: the C loop returns to Python for each of their calls); observers it cannot do in C
+(wall-time budget, progress bar) are called from Python at their period; a check that
+fails hands the step to Python, where the observers raise their own messages, so a failing
+run stops at the same step, with the same error and the same rows, as the plain loop.
 
 :func:`prepare` returns None, and the master takes its plain loop, when the loop is off
-(``COSIM_FORMATION_LOOP=off``), the algorithm is Gauss-Seidel, a block has no kernel
-(a prediction block, an FMU with direct feedthrough, any other kind), a port is not
-float64, an observer in Python runs at every step, or the library cannot be compiled.
-The plain loop is the tested reference of this one.
+(``COSIM_FORMATION_LOOP=off``), the algorithm is Gauss-Seidel, more than half of the
+blocks have no kernel (the model prediction, an FMU with direct feedthrough or typed
+ports, any other kind), a port is not float64, an observer in Python runs at every step,
+or the library cannot be compiled. The plain loop is the tested reference of this one.
 """
 
 from __future__ import annotations
@@ -79,21 +80,20 @@ def prepare(master: Any) -> Any:
     split = _split_observers(master)
     if split is None:
         return None
-    steps: list[tuple[Any, list]] = []
+    steps: list[tuple[Any, list | None]] = []
     channel: ChannelKernel | None = None
     for block in master.blocks:
+        kernels: list | None = None
         if isinstance(block, Channel):
-            if channel is not None:
-                return None
-            channel = channel_kernel(block, master.slots)
-            if channel is None:
-                return None
-            steps.append((block, [channel]))
-            continue
-        kernels = kernel_of(block, Slots(master.slots, block))
-        if kernels is None:
-            return None
+            made = None if channel is not None else channel_kernel(block, master.slots)
+            if made is not None:
+                channel, kernels = made, [made]
+        else:
+            kernels = kernel_of(block, Slots(master.slots, block))
         steps.append((block, kernels))
+    in_python = sum(kernels is None for _, kernels in steps)
+    if in_python * 2 > len(steps):  # mostly Python: the plain loop costs less
+        return None
     from cosim_formation.loop import library
     from cosim_formation.loop.runner import CompiledLoop
 

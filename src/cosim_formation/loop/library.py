@@ -60,6 +60,7 @@ class Context(ctypes.Structure):
     _fields_ = [
         ("buf", _ptr), ("t0", ctypes.c_double), ("h", ctypes.c_double),
         ("k", ctypes.c_int64), ("k_last", ctypes.c_int64), ("stage", ctypes.c_int),
+        ("op", ctypes.c_int),
         ("n_out", ctypes.c_int), ("n_upd", ctypes.c_int),
         ("out", _ptr), ("upd", _ptr),
         ("units", ctypes.c_void_p), ("linear", _ptr),

@@ -33,9 +33,10 @@ enum {
     CL_FLAG = 3,      /* the check found a signal not finite or out of bounds at k */
     CL_ROWS = 4,      /* the recorder's chunk is full */
     CL_FMU = 5,       /* an FMU call failed (c->failed_unit, c->failed_function, c->status) */
-    CL_CHANNEL = 6    /* the channel core failed (c->message) */
+    CL_CHANNEL = 6,   /* the channel core failed (c->message) */
+    CL_PYTHON = 7     /* a block without a kernel is due: Python calls it (op c->op) */
 };
-enum { OP_FMU = 1, OP_SOURCE = 2, OP_LINEAR = 3, OP_MIXER = 4, OP_CHANNEL = 5 };
+enum { OP_FMU = 1, OP_SOURCE = 2, OP_LINEAR = 3, OP_MIXER = 4, OP_CHANNEL = 5, OP_PYTHON = 6 };
 
 typedef struct {
     int kind, index, period;
@@ -73,6 +74,7 @@ typedef struct {
     double t0, h;
     int64_t k, k_last;
     int stage;
+    int op;                 /* the next op of the phase (after a block called in Python) */
     int n_out, n_upd;
     const cl_op *out, *upd;
     cf_unit *units;
@@ -270,7 +272,7 @@ static int fmu_step(cl_ctx *c, int i, double t, double h) {
 static int outputs(cl_ctx *c, int64_t k) {
     const double *row = c->table + (k - c->k_table);  /* column j at row[j * table_rows] */
     int n;
-    for (n = 0; n < c->n_out; n++) {
+    for (n = c->op; n < c->n_out; n++) {
         const cl_op *op = &c->out[n];
         if (op->period > 1 && k % op->period) continue;
         switch (op->kind) {
@@ -293,14 +295,18 @@ static int outputs(cl_ctx *c, int64_t k) {
         case OP_CHANNEL:
             channel_output(c);
             break;
+        case OP_PYTHON:
+            c->op = n;
+            return CL_PYTHON;
         }
     }
+    c->op = 0;
     return 0;
 }
 
 static int updates(cl_ctx *c, int64_t k, double t) {
     int n;
-    for (n = 0; n < c->n_upd; n++) {
+    for (n = c->op; n < c->n_upd; n++) {
         const cl_op *op = &c->upd[n];
         if (op->period > 1 && k % op->period) continue;
         switch (op->kind) {
@@ -313,8 +319,12 @@ static int updates(cl_ctx *c, int64_t k, double t) {
         case OP_CHANNEL:
             if (channel_update(c, k, op->period)) return CL_CHANNEL;
             break;
+        case OP_PYTHON:
+            c->op = n;
+            return CL_PYTHON;
         }
     }
+    c->op = 0;
     return 0;
 }
 

@@ -38,14 +38,15 @@ from cosim_formation.loop.kernels import (
     Row,
     SourceKernel,
 )
+from cosim_formation.master.block import Block
 from cosim_formation.master.observers import Observer
 
 #: most steps per call of the C loop (the time table holds this many rows) ...
 CHUNK = 16384
 #: ... and at most this many numbers in the time table (16 MB)
 TABLE_SIZE = 1 << 21
-OP_FMU, OP_SOURCE, OP_LINEAR, OP_MIXER, OP_CHANNEL = 1, 2, 3, 4, 5
-DONE, CHUNK_END, PAUSE, FLAG, ROWS, FMU, CHANNEL = range(7)
+OP_FMU, OP_SOURCE, OP_LINEAR, OP_MIXER, OP_CHANNEL, OP_PYTHON = 1, 2, 3, 4, 5, 6
+DONE, CHUNK_END, PAUSE, FLAG, ROWS, FMU, CHANNEL, PYTHON = range(8)
 STAGE_OUTPUT, STAGE_UPDATE = 0, 4
 _CF_TERMINATE = 4
 
@@ -80,8 +81,8 @@ class CompiledLoop:
         The loop's library.
     master : Master
         The started master (buffer, step, observers, recorder).
-    steps : list of (Block, list of kernels)
-        Every block in the master's order with its kernels.
+    steps : list of (Block, list of kernels or None)
+        Every block in the master's order with its kernels (None: called from Python).
     channel : ChannelKernel or None
         The diagram's channel.
     checks : list of Observer
@@ -91,7 +92,7 @@ class CompiledLoop:
 
     """
 
-    def __init__(self, lib: ctypes.CDLL, master: Any, steps: list[tuple[Any, list]],
+    def __init__(self, lib: ctypes.CDLL, master: Any, steps: list[tuple[Any, list | None]],
                  channel: ChannelKernel | None, checks: list[Observer],
                  python: list[Observer]) -> None:
         self.lib, self.master = lib, master
@@ -188,7 +189,7 @@ class CompiledLoop:
         item.euler = int(k.euler)
         return item
 
-    def _ops(self, steps: list[tuple[Any, list]], channel: ChannelKernel | None
+    def _ops(self, steps: list[tuple[Any, list | None]], channel: ChannelKernel | None
              ) -> tuple[list, list]:
         h = self.master.step
         outs: list[lib_c.Op] = []
@@ -197,8 +198,18 @@ class CompiledLoop:
         linears: list[lib_c.Linear] = []
         mixers: list[lib_c.Mixer] = []
         sources: list[lib_c.Source] = []
+        self._py_out: dict[int, tuple[Any, Any]] = {}
+        self._py_upd: dict[int, tuple[Any, Any, float]] = {}
         for block, kernels in steps:
             p = block.period
+            if kernels is None:  # no kernel: the loop hands the block's calls to Python
+                if type(block).output is not Block.output:
+                    self._py_out[len(outs)] = (block, block.output)
+                    outs.append(lib_c.Op(OP_PYTHON, 0, p, 0.0))
+                if block.stateful:
+                    self._py_upd[len(upds)] = (block, block.update, p * h)
+                    upds.append(lib_c.Op(OP_PYTHON, 0, p, p * h))
+                continue
             for k in kernels:
                 if isinstance(k, FmuKernel):
                     self._owners[(OP_FMU, len(fmus))] = block
@@ -295,7 +306,7 @@ class CompiledLoop:
         :attr:`reached`, :attr:`culprit` and :attr:`phase` set.
         """
         c = self.ctx
-        c.t0, c.k, c.k_last, c.stage = t0, 0, n, STAGE_OUTPUT
+        c.t0, c.k, c.k_last, c.stage, c.op = t0, 0, n, STAGE_OUTPUT, 0
         h = self.master.step
         try:
             self._start_channel(t0)
@@ -321,6 +332,8 @@ class CompiledLoop:
                 elif code == FLAG:
                     self._observe(self.observers, k, t)
                     c.stage = STAGE_UPDATE
+                elif code == PYTHON:
+                    self._python_block(t)
                 elif code == FMU:
                     self._fmu_failed(k, t)
                 else:
@@ -331,6 +344,19 @@ class CompiledLoop:
             if self._core is not None:
                 self._core.close()
                 self._core = None
+
+    def _python_block(self, t: float) -> None:
+        """Call the due block that has no kernel, then go on with the next op."""
+        c = self.ctx
+        if c.stage == STAGE_OUTPUT:
+            self.culprit, output = self._py_out[c.op]
+            self.phase = "output"
+            output(t)
+        else:
+            self.culprit, update, hh = self._py_upd[c.op]
+            self.phase = "update"
+            update(t, hh)
+        c.op += 1
 
     def _observe(self, observers: list[Observer], k: int, t: float) -> None:
         self.culprit, self.phase = None, "observe"
