@@ -109,7 +109,6 @@ class CompiledLoop:
         c = self.ctx = lib_c.Context()
         buf = master.buffer
         c.buf, c.h, c.n_buf = _ptr(buf), master.step, buf.size
-        self._owners: dict[tuple[int, int], Any] = {}
         outs, upds = self._ops(steps, channel)
         c.n_out, c.out = len(outs), self._array(lib_c.Op, outs)
         c.n_upd, c.upd = len(upds), self._array(lib_c.Op, upds)
@@ -212,7 +211,6 @@ class CompiledLoop:
                 continue
             for k in kernels:
                 if isinstance(k, FmuKernel):
-                    self._owners[(OP_FMU, len(fmus))] = block
                     outs.append(lib_c.Op(OP_FMU, len(fmus), p, 0.0))
                     upds.append(lib_c.Op(OP_FMU, len(fmus), p, p * h))
                     fmus.append(block)
