@@ -256,3 +256,16 @@ def test_the_checks_integer_limits_are_finite_and_within_bounds() -> None:
             expected = np.isfinite(x) & (np.abs(x) <= b)
         magnitude = np.abs(x).view(np.int64)
         assert np.array_equal(magnitude <= limits(b), expected)
+
+
+def test_without_a_compiler_the_plain_loop_runs(plant_fmus, monkeypatch, tmp_path):
+    from cosim_formation import native
+    from cosim_formation.loop import library
+
+    monkeypatch.setattr(library, "_loaded", {})
+    monkeypatch.setattr(native, "_loaded", {})
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    monkeypatch.setenv("COSIM_FORMATION_CACHE_DIR", str(tmp_path / "cache"))
+    loaded = table1(plant_fmus, stop_time=3.0)
+    result, master, _, error = fly(loaded, monkeypatch, "on")
+    assert error is None and not master.compiled and len(result) == 301

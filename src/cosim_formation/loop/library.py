@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import os
 import tempfile
 from pathlib import Path
 
@@ -109,11 +110,12 @@ def _load(channel_core: str | None) -> ctypes.CDLL | None:
         else folder / "native" / "sources"
     path = base / f"cosim_loop_{tag}.c"
     try:
-        if not path.is_file():
+        if not path.is_file():  # written whole (processes may race for it), then renamed
             base.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(text, encoding="utf-8")
-            tmp.replace(path)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".c", dir=base)
+            with os.fdopen(fd, "w", encoding="utf-8") as handle:
+                handle.write(text)
+            os.replace(tmp, path)
     except OSError:
         return None
     lib = native.load(path)
