@@ -11,7 +11,9 @@
  *   RECORD  one row of the recorded signals, when due;
  *   UPDATE  the update ops due at k (inputs held at t_k), then k + 1.
  * cl_run returns at the first stage that needs Python (c->k, c->stage say where it is) and
- * resumes from there: it never repeats or skips a stage.
+ * resumes from there: it never repeats or skips a stage. Within a phase, an op of a block
+ * without a kernel (OP_PYTHON) returns CL_PYTHON with c->op at it: Python calls the block
+ * and advances c->op, and the phase goes on from the next op.
  */
 #include <math.h>
 #include <stdint.h>
