@@ -51,6 +51,25 @@ def fly(loaded, monkeypatch, mode: str, *, observers=None, check=False):
         return exc.result, master, flight, exc
 
 
+def assert_same_channel_state(fast, plain) -> None:
+    """Two channel states: values within the tolerance, everything else the same."""
+    def close(a, b):
+        scale = np.maximum(1.0, np.abs(b))
+        return a.shape == b.shape and bool(np.all(np.abs(a - b) <= TOLERANCE * scale))
+
+    assert fast.rng.bit_generator.state == plain.rng.bit_generator.state
+    assert all(close(a, b) for a, b in zip(fast.held, plain.held, strict=True))
+    for name in ("stamp", "via", "accept_from"):
+        assert all(np.array_equal(a, b) for a, b in
+                   zip(getattr(fast, name), getattr(plain, name), strict=True)), name
+    for a, b in zip(fast.rings, plain.rings, strict=True):
+        assert np.array_equal(a.ok, b.ok) and np.array_equal(a.stamp, b.stamp)
+        assert np.array_equal(a.source, b.source) and close(a.value, b.value)
+    assert np.array_equal(fast.counts, plain.counts)
+    assert np.array_equal(fast.relayed_steps, plain.relayed_steps)
+    assert fast.route_key == plain.route_key
+
+
 def assert_same_flight(fast, plain, fast_flight, plain_flight) -> None:
     assert fast.columns == plain.columns
     assert fast.time.tobytes() == plain.time.tobytes()
@@ -61,6 +80,8 @@ def assert_same_flight(fast, plain, fast_flight, plain_flight) -> None:
             assert fast[name].tobytes() == plain[name].tobytes(), name
     if plain_flight.channel is not None:
         assert fast_flight.channel.statistics() == plain_flight.channel.statistics()
+        assert_same_channel_state(fast_flight.channel.get_state(),
+                                  plain_flight.channel.get_state())
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])

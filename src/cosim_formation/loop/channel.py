@@ -10,7 +10,10 @@ block, as the channel FMU's start values are.
 
 The loop advances the core with the Python channel's counters (``loop.c``:
 ``update_counted``) written into the block's own ``state.counts`` and
-``state.relayed_steps``, so :meth:`Channel.statistics` is right after a compiled run.
+``state.relayed_steps``, and keeps the senders' stamps of the packets in flight
+(``ring.source``); at the end of a run :meth:`ChannelCore.state` gives the block the
+core's state in the Python channel's layout, so :meth:`Channel.statistics` and
+:meth:`Channel.get_state` are those of the plain loop's channel.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim_formation.blocks.channel import Channel
+from cosim_formation.blocks.channel import Channel, ChannelState, Ring
 from cosim_formation.errors import SimulationError
 from cosim_formation.export.channel_fmu import (
     C_DIR,
@@ -160,6 +163,69 @@ class ChannelCore:
             raise SimulationError(f"block {kernel.block.name!r}: counters are not int64")
         self.counts = state.counts
         self.relayed = state.relayed_steps
+        self.kernel, self.t0 = kernel, t0
+        layout = kernel.block.layout
+        n_links, nt = len(layout.links), len(layout.tracked)
+        self.lengths = [lib.cl_channel_length(self.handle, j)
+                        for j in range(len(layout.streams))]
+        sizes = [length * n_links * nt for length in self.lengths]
+        #: every stream's ring.source, one array (filled by the loop)
+        self.source = np.full(max(1, sum(sizes)), -1, dtype=np.int64)
+        self.source_at = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
+
+    def state(self, last_step: int) -> ChannelState:
+        """The core's state as the Python channel's, after its update from ``last_step``.
+
+        Parameters
+        ----------
+        last_step : int
+            The last step the core was advanced from (-1: none).
+
+        Returns
+        -------
+        ChannelState
+            Held samples, stamps, rings, generator, counters and routes of the groups of
+            streams, array for array what the Python channel's steps would have left.
+
+        """
+        block = self.kernel.block
+        layout = block.layout
+        n, nt, n_links = len(layout.vehicles), len(layout.tracked), len(layout.links)
+        streams = []
+        for j, stream in enumerate(layout.streams):
+            length = self.lengths[j]
+            arrays = (np.empty((n, nt, stream.size)), np.empty((n, nt), np.int64),
+                      np.empty((n, nt), np.int64), np.empty((n, nt), np.int64),
+                      np.empty((length, n_links), np.uint8),
+                      np.empty((length, n_links, nt), np.int64),
+                      np.empty((length, n_links, nt, stream.size)))
+            self._lib.cl_channel_copy(self.handle, j, *(a.ctypes.data for a in arrays))
+            at = int(self.source_at[j])
+            source = self.source[at:at + length * n_links * nt].reshape(length, n_links, nt)
+            streams.append((*arrays, source.copy()))
+        held, stamp, via, accept, rings = [], [], [], [], []
+        for group in layout.groups:
+            first = streams[group.streams[0]]
+            held.append(np.concatenate([streams[j][0] for j in group.streams], axis=2))
+            stamp.append(first[1])
+            via.append(first[2])
+            accept.append(first[3])
+            rings.append(Ring(ok=first[4].astype(bool), stamp=first[5],
+                              value=np.concatenate([streams[j][6] for j in group.streams],
+                                                   axis=3), source=first[7]))
+        words = np.zeros(4, dtype=np.uint64)
+        self._lib.cl_channel_rng(self.handle, words.ctypes.data)
+        hi, lo, inc_hi, inc_lo = (int(w) for w in words)
+        rng = np.random.default_rng()
+        rng.bit_generator.state = {"bit_generator": "PCG64",
+                                   "state": {"state": hi << 64 | lo, "inc": inc_hi << 64 | inc_lo},
+                                   "has_uint32": 0, "uinteger": 0}
+        key = None
+        if layout.relay == "shortest" and last_step >= 0:
+            key = layout.schedule.interval(self.t0 + last_step * layout.h)
+        return ChannelState(held=held, stamp=stamp, via=via, rings=rings, rng=rng,
+                            counts=self.counts, relayed_steps=self.relayed, route_key=key,
+                            accept_from=accept)
 
     def close(self) -> None:
         """Free the instance (idempotent)."""

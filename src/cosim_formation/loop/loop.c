@@ -90,6 +90,10 @@ typedef struct {
     int ch_n_in, ch_n_out;
     const int *ch_in_buf, *ch_in_vr, *ch_out_buf, *ch_out_vr;
     int64_t *ch_counts, *ch_relayed;
+    int64_t *ch_source;     /* per stream, from ch_source_at[j]: the senders' stamps of
+                             * every value in flight, carried or not (ring.source) */
+    const int64_t *ch_source_at;
+    int64_t ch_last_k;      /* the last step the channel was advanced from (-1: none) */
     const int64_t *limits;  /* per buffer entry, or NULL: no check (see check()) */
     int64_t n_buf;
     int n_obs;
@@ -144,7 +148,8 @@ static void deliver_counted(ChannelCore *core, int j, int64_t k, int64_t *counts
     }
 }
 
-static void update_counted(ChannelCore *core, int64_t k, int64_t *counts, int64_t *relayed) {
+static void update_counted(ChannelCore *core, int64_t k, int64_t *counts, int64_t *relayed,
+                           int64_t *const *source) {
     int i, j, t, sending_any = 0;
     unsigned char sending[CH_N_LINKS];
     for (t = 0; t < CH_N_TAPS; t++) {
@@ -172,7 +177,17 @@ static void update_counted(ChannelCore *core, int64_t k, int64_t *counts, int64_
         core->ok[i] = sending[i] && !core->down[i] && !lost;
     }
     if (core->relay == RELAY_SHORTEST) route(core);
-    for (j = 0; j < CH_N_STREAMS; j++) send(core, &core->stream[j], k);
+    for (j = 0; j < CH_N_STREAMS; j++) {
+        ChStream *s = &core->stream[j];
+        send(core, s, k);
+        for (i = 0; i < CH_N_LINKS; i++) {  /* ring.source of the Python channel */
+            int S = ch_sender[i], o;
+            int slot = (int)((k % s->length + s->steps[i]) % s->length);
+            for (o = 0; o < CH_N_TRACKED; o++)
+                source[j][((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o] =
+                    s->stamp[S * CH_N_TRACKED + o];
+        }
+    }
     links_down(core, core->t0 + (double)(k + 1) * core->h, core->down_next);
     for (j = 0; j < CH_N_STREAMS; j++) deliver_counted(core, j, k + 1, counts);
 }
@@ -182,10 +197,12 @@ static void update_counted(ChannelCore *core, int64_t k, int64_t *counts, int64_
 static int channel_update(cl_ctx *c, int64_t k, int64_t m) {
     ChannelCore *core = (ChannelCore *)c->channel;
     double *real = ch_real(core);
-    int64_t q;
+    int64_t *source[CH_N_STREAMS], q;
     int i;
+    for (i = 0; i < CH_N_STREAMS; i++) source[i] = c->ch_source + c->ch_source_at[i];
     for (i = 0; i < c->ch_n_in; i++) real[c->ch_in_vr[i]] = c->buf[c->ch_in_buf[i]];
-    for (q = 0; q < m; q++) update_counted(core, k + q, c->ch_counts, c->ch_relayed);
+    for (q = 0; q < m; q++) update_counted(core, k + q, c->ch_counts, c->ch_relayed, source);
+    c->ch_last_k = k + m - 1;
     output(core, k + m);
     return 0;
 }
@@ -194,6 +211,31 @@ static void channel_output(cl_ctx *c) {
     const double *real = ch_real((ChannelCore *)c->channel);
     int i;
     for (i = 0; i < c->ch_n_out; i++) c->buf[c->ch_out_buf[i]] = real[c->ch_out_vr[i]];
+}
+
+/* The state of stream j, copied into arrays laid out as the Python channel's:
+ * held (n, nt, size), stamp, via, accept (n, nt), ok (L, n_links), rstamp (L, n_links, nt),
+ * rvalue (L, n_links, nt, size); L = cl_channel_length(core, j). */
+int cl_channel_length(void *core, int j) { return ((ChannelCore *)core)->stream[j].length; }
+
+void cl_channel_copy(void *core, int j, double *held, int64_t *stamp, int64_t *via,
+                     int64_t *accept, unsigned char *ok, int64_t *rstamp, double *rvalue) {
+    const ChStream *s = &((ChannelCore *)core)->stream[j];
+    size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
+    size_t ring = L * CH_N_LINKS * CH_N_TRACKED;
+    memcpy(held, s->held, nt * (size_t)s->size * sizeof(double));
+    memcpy(stamp, s->stamp, nt * sizeof(int64_t));
+    memcpy(via, s->via, nt * sizeof(int64_t));
+    memcpy(accept, s->accept, nt * sizeof(int64_t));
+    memcpy(ok, s->ok, L * CH_N_LINKS);
+    memcpy(rstamp, s->rstamp, ring * sizeof(int64_t));
+    memcpy(rvalue, s->rvalue, ring * (size_t)s->size * sizeof(double));
+}
+
+/* The loss generator: state (high, low 64 bits), increment (high, low). */
+void cl_channel_rng(void *core, uint64_t *out) {
+    const ch_pcg64 *rng = &((ChannelCore *)core)->rng;
+    out[0] = rng->state.hi; out[1] = rng->state.lo; out[2] = rng->inc.hi; out[3] = rng->inc.lo;
 }
 
 void *cl_channel_new(void) { return ch_new(); }

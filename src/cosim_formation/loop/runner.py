@@ -274,8 +274,9 @@ class CompiledLoop:
         c.ch_in_vr = self._keep_ints(kernel.in_vr)
         c.ch_n_out, c.ch_out_buf = len(kernel.out_buf), self._keep_ints(kernel.out_buf)
         c.ch_out_vr = self._keep_ints(kernel.out_vr)
-        c.ch_counts, c.ch_relayed = _ptr(core.counts), \
-            _ptr(core.relayed)
+        c.ch_counts, c.ch_relayed = _ptr(core.counts), _ptr(core.relayed)
+        c.ch_source, c.ch_source_at = _ptr(core.source), _ptr(core.source_at)
+        c.ch_last_k = -1
 
     # --- run --------------------------------------------------------------------------
     def _fill(self, k: int, t0: float, n: int) -> int:
@@ -339,7 +340,9 @@ class CompiledLoop:
                         "update"
                     raise SimulationError("the channel core failed")
         finally:
-            if self._core is not None:
+            if self._core is not None and self.channel is not None:
+                # the channel block's state is the core's (snapshots, statistics)
+                self.channel.block.state = self._core.state(int(c.ch_last_k))
                 self._core.close()
                 self._core = None
 
