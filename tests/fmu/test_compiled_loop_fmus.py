@@ -163,3 +163,21 @@ def test_an_fmu_that_ends_the_run_ends_it_at_the_same_step(c_fmus, monkeypatch, 
     assert fast.complete and fast.ended == plain.ended and "asked to end" in fast.ended
     assert fast.end_time == plain.end_time == pytest.approx(0.5)
     assert fast.values.tobytes() == plain.values.tobytes()
+
+
+def test_an_fmu_with_typed_ports_is_called_from_python(c_fmus, monkeypatch) -> None:
+    from cosim_formation.master import Recorder
+
+    def make():
+        d = Diagram().add(Ramp("src", 1.0), FMUBlock("f", c_fmus["Types2"], inputs=["u"]),
+                          Relabel("r0"), Relabel("r1"))
+        return d.connect("src.y", "f.u").connect("f.x", "r0.u").connect("f.x", "r1.u")
+
+    results = {}
+    for mode in ("on", "off"):
+        monkeypatch.setenv(ENV, mode)
+        master = Master(make(), step=0.1, recorder=Recorder(["f.x", "r0.y", "r1.y"]))
+        results[mode] = master.run(1.0), master.compiled, master.typed
+    (fast, compiled, typed), (plain, _, _) = results["on"], results["off"]
+    assert compiled and typed  # typed ports in the diagram, float ones recorded
+    assert fast.values.tobytes() == plain.values.tobytes() and len(fast) == 11

@@ -16,9 +16,10 @@ run stops at the same step, with the same error and the same rows, as the plain 
 
 :func:`prepare` returns None, and the master takes its plain loop, when the loop is off
 (``COSIM_FORMATION_LOOP=off``), the algorithm is Gauss-Seidel, more than half of the
-blocks have no kernel (the model prediction, an FMU with direct feedthrough or typed
-ports, any other kind), a port is not float64, an observer in Python runs at every step,
-or the library cannot be compiled. The plain loop is the tested reference of this one.
+blocks have no kernel (the model prediction, an FMU with direct feedthrough, a block with
+ports of other types than float64, any other kind), a port of another type is recorded,
+an observer in Python runs at every step, or the library cannot be compiled. The plain
+loop is the tested reference of this one.
 """
 
 from __future__ import annotations
@@ -73,9 +74,7 @@ def prepare(master: Any) -> Any:
     CompiledLoop or None
 
     """
-    if not enabled() or master.algorithm != "jacobi" or master.typed:
-        return None
-    if master.recorder.records_typed:
+    if not enabled() or master.algorithm != "jacobi" or master.recorder.records_typed:
         return None
     split = _split_observers(master)
     if split is None:

@@ -295,6 +295,8 @@ def kernel_of(block: Block, slot: Slots) -> list[Kernel] | None:
     """The kernels that do ``block``'s work, or None when its kind offers none."""
     if getattr(block, "stepper_spec", None) is not None:
         return [FmuKernel(block)]
+    if not all(p.float64 for p in (*block.inputs.values(), *block.outputs.values())):
+        return None  # kernels work on the float64 buffer only
     own = getattr(block, "loop_kernel", None)
     if callable(own):
         made = own(slot)
