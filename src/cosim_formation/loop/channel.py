@@ -27,13 +27,8 @@ import numpy as np
 
 from cosim_formation.blocks.channel import Channel, ChannelState, Ring
 from cosim_formation.errors import SimulationError
-from cosim_formation.export.channel_fmu import (
-    C_DIR,
-    ChannelTopology,
-    Variable,
-    config_header,
-    from_channel,
-)
+from cosim_formation.export.block_fmu import C_DIR, Variable
+from cosim_formation.export.channel_fmu import ChannelTopology, config_header, from_channel
 from cosim_formation.export.channel_fmu import variables as _variables
 
 #: the channel core's files, in the order they go into the loop's source
