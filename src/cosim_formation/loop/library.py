@@ -104,7 +104,10 @@ def load(channel_core: str | None) -> ctypes.CDLL | None:
 
 
 def _load(channel_core: str | None) -> ctypes.CDLL | None:
-    text = source_text(channel_core)
+    try:
+        text = source_text(channel_core)
+    except OSError:  # an installation without the C sources: the plain loop
+        return None
     tag = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = cache_dir()
     base = Path(tempfile.mkdtemp(prefix="cosim-loop-")) if folder is None \
