@@ -19,7 +19,10 @@ looked up or copied per step). A run then follows the block protocol of
   with the rows recorded until then in its ``result``.
 
 The schedule (which calls are due at k) is precomputed for one hyper-period
-L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods.
+L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods. When the
+blocks offer C kernels, a Jacobi run takes the compiled step loop instead
+(:mod:`cosim_formation.loop`: the same step in C; ``COSIM_FORMATION_LOOP=off`` keeps this
+one, its reference); :attr:`Master.compiled` says which ran.
 
 That is the default algorithm, ``"jacobi"``. With ``algorithm="gauss-seidel"`` the blocks
 advance one after another in the diagram's order instead, each seeing the outputs already
