@@ -186,28 +186,28 @@ class ChannelCore:
         block = self.kernel.block
         layout = block.layout
         n, nt, n_links = len(layout.vehicles), len(layout.tracked), len(layout.links)
-        streams = []
-        for j, stream in enumerate(layout.streams):
-            length = self.lengths[j]
-            arrays = (np.empty((n, nt, stream.size)), np.empty((n, nt), np.int64),
-                      np.empty((n, nt), np.int64), np.empty((n, nt), np.int64),
-                      np.empty((length, n_links), np.uint8),
-                      np.empty((length, n_links, nt), np.int64),
-                      np.empty((length, n_links, nt, stream.size)))
-            self._lib.cl_channel_copy(self.handle, j, *(a.ctypes.data for a in arrays))
-            at = int(self.source_at[j])
-            source = self.source[at:at + length * n_links * nt].reshape(length, n_links, nt)
-            streams.append((*arrays, source.copy()))
         held, stamp, via, accept, rings = [], [], [], [], []
-        for group in layout.groups:
-            first = streams[group.streams[0]]
-            held.append(np.concatenate([streams[j][0] for j in group.streams], axis=2))
-            stamp.append(first[1])
-            via.append(first[2])
-            accept.append(first[3])
-            rings.append(Ring(ok=first[4].astype(bool), stamp=first[5],
-                              value=np.concatenate([streams[j][6] for j in group.streams],
-                                                   axis=3), source=first[7]))
+        for group in layout.groups:  # copied straight into the group's arrays
+            j0, length = group.streams[0], self.lengths[group.streams[0]]
+            g_held = np.empty((n, nt, group.size))
+            g_value = np.empty((length, n_links, nt, group.size))
+            firsts = (np.empty((n, nt), np.int64), np.empty((n, nt), np.int64),
+                      np.empty((n, nt), np.int64), np.empty((length, n_links), np.uint8),
+                      np.empty((length, n_links, nt), np.int64))
+            for j, columns in zip(group.streams, group.columns, strict=True):
+                parts = firsts if j == j0 else (None,) * 5
+                self._lib.cl_channel_copy(
+                    self.handle, j, group.size, columns.start, g_held.ctypes.data,
+                    *(None if a is None else a.ctypes.data for a in parts),
+                    g_value.ctypes.data)
+            at = int(self.source_at[j0])
+            source = self.source[at:at + length * n_links * nt].reshape(length, n_links, nt)
+            held.append(g_held)
+            stamp.append(firsts[0])
+            via.append(firsts[1])
+            accept.append(firsts[2])
+            rings.append(Ring(ok=firsts[3].astype(bool), stamp=firsts[4], value=g_value,
+                              source=source.copy()))
         words = np.zeros(4, dtype=np.uint64)
         self._lib.cl_channel_rng(self.handle, words.ctypes.data)
         hi, lo, inc_hi, inc_lo = (int(w) for w in words)

@@ -138,7 +138,8 @@ def _load(channel_core: str | None) -> ctypes.CDLL | None:
             lib.cl_channel_length.restype = ctypes.c_int
             lib.cl_channel_length.argtypes = [ctypes.c_void_p, ctypes.c_int]
             lib.cl_channel_copy.restype = None
-            lib.cl_channel_copy.argtypes = [ctypes.c_void_p, ctypes.c_int] + [ctypes.c_void_p] * 7
+            lib.cl_channel_copy.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int,
+                                            ctypes.c_int] + [ctypes.c_void_p] * 7
             lib.cl_channel_rng.restype = None
             lib.cl_channel_rng.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     return lib

@@ -213,23 +213,30 @@ static void channel_output(cl_ctx *c) {
     for (i = 0; i < c->ch_n_out; i++) c->buf[c->ch_out_buf[i]] = real[c->ch_out_vr[i]];
 }
 
-/* The state of stream j, copied into arrays laid out as the Python channel's:
- * held (n, nt, size), stamp, via, accept (n, nt), ok (L, n_links), rstamp (L, n_links, nt),
- * rvalue (L, n_links, nt, size); L = cl_channel_length(core, j). */
+/* The state of stream j, copied into arrays laid out as the Python channel's group of
+ * streams (size g values per origin, stream j at columns offset .. offset + size - 1):
+ * held (n, nt, g), rvalue (L, n_links, nt, g); and, unless NULL, stamp, via, accept
+ * (n, nt), ok (L, n_links), rstamp (L, n_links, nt); L = cl_channel_length(core, j). */
 int cl_channel_length(void *core, int j) { return ((ChannelCore *)core)->stream[j].length; }
 
-void cl_channel_copy(void *core, int j, double *held, int64_t *stamp, int64_t *via,
-                     int64_t *accept, unsigned char *ok, int64_t *rstamp, double *rvalue) {
+void cl_channel_copy(void *core, int j, int g, int offset, double *held, int64_t *stamp,
+                     int64_t *via, int64_t *accept, unsigned char *ok, int64_t *rstamp,
+                     double *rvalue) {
     const ChStream *s = &((ChannelCore *)core)->stream[j];
     size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
-    size_t ring = L * CH_N_LINKS * CH_N_TRACKED;
-    memcpy(held, s->held, nt * (size_t)s->size * sizeof(double));
-    memcpy(stamp, s->stamp, nt * sizeof(int64_t));
-    memcpy(via, s->via, nt * sizeof(int64_t));
-    memcpy(accept, s->accept, nt * sizeof(int64_t));
-    memcpy(ok, s->ok, L * CH_N_LINKS);
-    memcpy(rstamp, s->rstamp, ring * sizeof(int64_t));
-    memcpy(rvalue, s->rvalue, ring * (size_t)s->size * sizeof(double));
+    size_t ring = L * CH_N_LINKS * CH_N_TRACKED, a, size = (size_t)s->size;
+    for (a = 0; a < nt; a++)
+        memcpy(held + a * (size_t)g + (size_t)offset, s->held + a * size, size * sizeof(double));
+    for (a = 0; a < ring; a++)
+        memcpy(rvalue + a * (size_t)g + (size_t)offset, s->rvalue + a * size,
+               size * sizeof(double));
+    if (stamp != NULL) {
+        memcpy(stamp, s->stamp, nt * sizeof(int64_t));
+        memcpy(via, s->via, nt * sizeof(int64_t));
+        memcpy(accept, s->accept, nt * sizeof(int64_t));
+        memcpy(ok, s->ok, L * CH_N_LINKS);
+        memcpy(rstamp, s->rstamp, ring * sizeof(int64_t));
+    }
 }
 
 /* The loss generator: state (high, low 64 bits), increment (high, low). */

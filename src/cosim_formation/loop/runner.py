@@ -21,6 +21,7 @@ handles what the C loop hands back:
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -269,6 +270,11 @@ class CompiledLoop:
             c.channel = None
             return
         self._core = core = ChannelCore(self.lib, kernel, t0)
+        # until the run ends the loop holds the channel's state (the block gets it back
+        # then): the initial held samples and rings are not kept twice (counters stay)
+        state = kernel.block.state
+        kernel.block.state = dataclasses.replace(state, held=[], stamp=[], via=[], rings=[],
+                                                 accept_from=[])
         c.channel = core.handle
         c.ch_n_in, c.ch_in_buf = len(kernel.in_buf), self._keep_ints(kernel.in_buf)
         c.ch_in_vr = self._keep_ints(kernel.in_vr)
