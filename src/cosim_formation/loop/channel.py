@@ -19,6 +19,7 @@ core's state in the Python channel's layout, so :meth:`Channel.statistics` and
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import functools
 from dataclasses import dataclass
 from pathlib import Path
@@ -218,9 +219,10 @@ class ChannelCore:
         key = None
         if layout.relay == "shortest" and last_step >= 0:
             key = layout.schedule.interval(self.t0 + last_step * layout.h)
-        return ChannelState(held=held, stamp=stamp, via=via, rings=rings, rng=rng,
-                            counts=self.counts, relayed_steps=self.relayed, route_key=key,
-                            accept_from=accept)
+        # the block's own state object gives whatever else it holds
+        return dataclasses.replace(block.state, held=held, stamp=stamp, via=via, rings=rings,
+                                   rng=rng, counts=self.counts, relayed_steps=self.relayed,
+                                   route_key=key, accept_from=accept)
 
     def close(self) -> None:
         """Free the instance (idempotent)."""
