@@ -6,6 +6,11 @@ a temporary folder when the cache is off), named after the source and the SHA-25
 text and the platform (a changed source is compiled again), and loads it with ctypes. It
 returns None when that is not possible (no compiler, Windows, a failed build): every caller
 keeps a plain Python path for that case.
+
+The flags (:data:`FLAGS`) keep IEEE arithmetic as written: ``-ffp-contract=off`` stops the
+compiler from fusing a multiply and an add (GCC does by default outside ISO mode on
+processors with FMA, clang within expressions), so a helper gives the same bits on every
+machine. The flags are part of the cache key.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ from pathlib import Path
 
 from cosim_formation.cachedir import cache_dir
 
+#: compiler flags of every helper
+FLAGS = ("-O2", "-ffp-contract=off", "-shared", "-fPIC")
 _lock = threading.Lock()
 _loaded: dict[str, ctypes.CDLL | None] = {}
 
@@ -35,7 +42,7 @@ def _compile(source: Path, target: Path) -> bool:
     fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=".so", dir=target.parent)
     os.close(fd)
     try:
-        done = subprocess.run([compiler, "-O2", "-shared", "-fPIC", "-o", tmp, str(source)],
+        done = subprocess.run([compiler, *FLAGS, "-o", tmp, str(source)],
                               capture_output=True, timeout=120, check=False)
         if done.returncode != 0:
             return False
@@ -68,7 +75,7 @@ def load(source: Path) -> ctypes.CDLL | None:
         lib = None
         if sys.platform != "win32":
             text = source.read_bytes()
-            tag = hashlib.sha256(text + platform.machine().encode()
+            tag = hashlib.sha256(text + " ".join(FLAGS).encode() + platform.machine().encode()
                                  + sys.platform.encode()).hexdigest()[:16]
             folder = cache_dir()
             base = Path(tempfile.mkdtemp(prefix="cosim-native-")) if folder is None \

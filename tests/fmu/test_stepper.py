@@ -135,3 +135,17 @@ def test_without_the_helper_the_plain_path_runs(mock_fmus, monkeypatch, tmp_path
     monkeypatch.setenv(cachedir.ENV, str(tmp_path / "cache"))
     plain, _, _ = fly(lambda: chain(mock_fmus[2], 3), monkeypatch, "off")
     assert result.values.tobytes() == plain.values.tobytes()
+
+
+def test_helpers_and_fmus_are_compiled_without_fused_multiply_add(tmp_path, monkeypatch):
+    """Same bits on every machine: no FMA contraction in helpers (cache key too) or FMUs."""
+    from cosim_formation import native
+    from cosim_formation.export import package
+
+    assert "-ffp-contract=off" in native.FLAGS and "-ffp-contract=off" in package._C_FLAGS
+    seen: list[list[str]] = []
+    monkeypatch.setattr(native.subprocess, "run",
+                        lambda cmd, **kw: seen.append(cmd) or native.subprocess.CompletedProcess(
+                            cmd, 1))
+    assert native._compile(tmp_path / "x.c", tmp_path / "x.so") is False
+    assert "-ffp-contract=off" in seen[0]

@@ -20,8 +20,10 @@ from cosim_formation.errors import ExportError
 
 #: Timestamp of every archive entry (the earliest a zip file can hold).
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
-_C_FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-fvisibility=hidden", "-Wall",
-            "-Wno-unused-function", "-Wno-unused-variable")
+#: ``-ffp-contract=off``: no fused multiply-add, so an FMU's bits do not depend on the
+#: compiler's default (clang fuses within expressions, GCC outside ISO mode)
+_C_FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden",
+            "-Wall", "-Wno-unused-function", "-Wno-unused-variable")
 
 
 def compiler() -> str:
