@@ -3,6 +3,7 @@
 Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference 9f9e473]
        [--followers 1000] [--runs 2] [--only table1,e2e,...] [--json bench/targets.json]
        [--markdown docs/performance.md] [--readme README.md] [--from-json FILE]
+       [--only-stepping]
 
 --markdown docs/performance.md rewrites the part of that file between the lines
 ``<!-- bench:start -->`` and ``<!-- bench:end -->`` with this run's table; --readme
@@ -14,8 +15,10 @@ nothing.
 
 Prints (medians over --repeat, with min-max as the noise, and absolute times):
 
-1. Table 1 stepping (master.run of scenarios/paper-table1.toml, in process) / the raw
-   fmi2DoStep time of its three FMUs for the same 10,000 steps (C loop, no Python);
+1. Table 1 stepping (master.run of scenarios/paper-table1.toml, in process, with the
+   compiled step loop, and with the plain loop: ``COSIM_FORMATION_LOOP=off``) / the raw
+   fmi2DoStep time of its three FMUs for the same 10,000 steps (C loop, no Python), the
+   three taken in turn in each repeat; ``--only-stepping`` stops after this one;
 2. ``cosim-formation run scenarios/paper-table1.toml --no-figures`` end to end (a fresh
    process, warm caches, and once cold) / ``python -c "import numpy, fmpy"``;
 3. campaign throughput in process (runs/min) on the delay-loss campaign's base, this tree
@@ -177,31 +180,64 @@ def reference_tree(commit: str, into: Path, git: Path) -> Path:
     return into / "ref" / "src"
 
 
-def table1_stepping(repeat: int, fmu_dir: Path) -> list[float]:
+def table1_once(loaded: object, loop: str) -> float:
+    """Seconds of one ``master.run`` of Table 1 with the compiled loop ``"on"`` or ``"off"``."""
+    from cosim_formation.loop import ENV
     from cosim_formation.master import Master, Recorder
     from cosim_formation.scenario.builder import build
-    from cosim_formation.scenario.loader import load_scenario
 
-    loaded = load_scenario(TABLE1, fmu_dirs=[fmu_dir])
-    walls = []
-    for _ in range(repeat):
-        flight = build(loaded)
+    os.environ[ENV] = loop
+    try:
+        flight = build(loaded)  # type: ignore[arg-type]
         master = Master(flight.diagram, step=H, recorder=Recorder(flight.recorded_ports),
                         check_finite=True)
         start = time.perf_counter()
-        master.run(loaded.scenario.simulation.stop_time)
-        walls.append(time.perf_counter() - start)
-    return walls
+        master.run(100.0)
+        wall = time.perf_counter() - start
+    finally:
+        os.environ.pop(ENV, None)
+    if master.compiled != (loop == "on"):
+        raise SystemExit(f"Table 1 did not take the {'compiled' if loop == 'on' else 'plain'}"
+                         " loop")
+    return wall
 
 
-def raw_dostep(repeat: int, fmu_dir: Path, tmp: Path) -> list[float]:
-    """Seconds of 3 x 10,000 fmi2DoStep of LinearHover from C (Table 1's three FMUs)."""
+def table1_stepping(repeat: int, fmu_dir: Path, tmp: Path) -> dict:
+    """Table 1's stepping in the compiled loop and in the plain loop, and its FMUs' doStep.
+
+    The three are taken in turn in every repeat (the machine's load drifts); the first
+    compiled run, which compiles the loop's library into the empty cache, is not counted.
+    """
+    from cosim_formation.scenario.loader import load_scenario
+
+    loaded = load_scenario(TABLE1, fmu_dirs=[fmu_dir])
+    if loaded.scenario.simulation.stop_time != 100.0:
+        raise SystemExit("Table 1 is expected to fly 100 s")
+    first = table1_once(loaded, "on")
+    exe = c_timer_exe(tmp)
+    compiled, plain, raw = [], [], []
+    for _ in range(repeat):
+        compiled.append(table1_once(loaded, "on"))
+        plain.append(table1_once(loaded, "off"))
+        raw.append(raw_dostep(exe, fmu_dir, tmp))
+    steps, plain_s, raw_s = stats(compiled), stats(plain), stats(raw)
+    return {"stepping_s": steps, "plain_stepping_s": plain_s, "raw_dostep_s": raw_s,
+            "first_run_s": first, "ratio": steps["median"] / raw_s["median"],
+            "plain_ratio": plain_s["median"] / raw_s["median"]}
+
+
+def c_timer_exe(tmp: Path) -> Path:
     sys.path.insert(0, str(REPO / "bench"))
-    from bench_fmus import c_timer, dostep_c
+    from bench_fmus import c_timer
 
-    exe = c_timer(tmp)
-    fmu = fmu_dir / "LinearHover.fmu"
-    return [3 * 10_000 * dostep_c(exe, fmu, tmp, 10_000) for _ in range(repeat)]
+    return c_timer(tmp)
+
+
+def raw_dostep(exe: Path, fmu_dir: Path, tmp: Path) -> float:
+    """Seconds of 3 x 10,000 fmi2DoStep of LinearHover from C (Table 1's three FMUs)."""
+    from bench_fmus import dostep_c
+
+    return 3 * 10_000 * dostep_c(exe, fmu_dir / "LinearHover.fmu", tmp, 10_000)
 
 
 def timed(cmd: list[str], env: dict) -> float:
@@ -250,10 +286,13 @@ def parse_args() -> argparse.Namespace:
                              "--> and <!-- bench:readme:end --> (README.md)")
     parser.add_argument("--from-json", type=Path, default=None,
                         help="write --markdown / --readme from a saved --json, measuring nothing")
+    parser.add_argument("--only-stepping", action="store_true",
+                        help="measure the Table 1 stepping target only (--only table1)")
     parser.add_argument("--git", type=Path, default=REPO,
                         help="the repository holding --reference (default: this tree)")
     args = parser.parse_args()
-    args.only = [t.strip() for t in args.only.split(",") if t.strip()]
+    args.only = ["table1"] if args.only_stepping else [
+        t.strip() for t in args.only.split(",") if t.strip()]
     unknown = sorted(set(args.only) - set(TARGETS))
     if unknown:
         parser.error(f"--only: unknown targets {unknown}; choose from {list(TARGETS)}")
@@ -261,12 +300,13 @@ def parse_args() -> argparse.Namespace:
 
 
 def measure_table1(args: argparse.Namespace, out: dict, tmp: Path) -> None:
-    steps = stats(table1_stepping(args.repeat, args.fmu_dir))
-    raw = stats(raw_dostep(args.repeat, args.fmu_dir, tmp))
-    out["table1"] = {"stepping_s": steps, "raw_dostep_s": raw,
-                     "ratio": steps["median"] / raw["median"]}
-    print(f"1. Table 1 stepping {noise(steps)} s; raw doStep of its 3 FMUs {noise(raw)} s")
-    print(f"   ratio {out['table1']['ratio']:.1f} (target <= 5)", flush=True)
+    t1 = out["table1"] = table1_stepping(args.repeat, args.fmu_dir, tmp)
+    print(f"1. Table 1 stepping, compiled loop {noise(t1['stepping_s'])} s (first run, "
+          f"compiling the loop: {t1['first_run_s']:.2f} s); plain loop "
+          f"{noise(t1['plain_stepping_s'])} s; raw doStep of its 3 FMUs "
+          f"{noise(t1['raw_dostep_s'])} s")
+    print(f"   ratio {t1['ratio']:.1f} (target <= 5); plain loop {t1['plain_ratio']:.1f}",
+          flush=True)
 
 
 def measure_e2e(args: argparse.Namespace, out: dict, tmp: Path, env: dict) -> None:
@@ -429,6 +469,7 @@ def target_rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, 
 
 #: the README's short name of each target row, in order
 SHORT = {"Table 1 stepping": "Table 1 stepping / its FMUs' own doStep",
+         "same, plain loop": "same, plain loop (`COSIM_FORMATION_LOOP=off`)",
          "`run": "`run paper-table1.toml --no-figures` / `import numpy, fmpy`",
          "campaign": "campaign throughput, this / {ref}",
          "V of": "V of {n} for 100 s, stepping, this / {ref}",
@@ -452,6 +493,11 @@ def _rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool]]
         rows.append(("Table 1 stepping / raw doStep of its 3 FMUs",
                      f"{_range(t['stepping_s'])} / {_range(t['raw_dostep_s'], 1e3, 'ms')}",
                      f"{t['ratio']:.1f}", "<= 5", t["ratio"] <= 5))
+        if "plain_stepping_s" in t:
+            rows.append(("same, plain loop (`COSIM_FORMATION_LOOP=off`)",
+                         f"{_range(t['plain_stepping_s'])} / "
+                         f"{_range(t['raw_dostep_s'], 1e3, 'ms')}", f"{t['plain_ratio']:.1f}",
+                         "", t["plain_ratio"] <= 5))
     if "end_to_end" in out:
         e = out["end_to_end"]
         rows.append(("`run paper-table1.toml --no-figures` / `python -c \"import numpy, "
