@@ -5,9 +5,18 @@ import pytest
 
 from cosim_formation.blocks import Channel, Link, Stream
 from cosim_formation.blocks.channel.lossy import MIN_BLOCK
+from cosim_formation.loop import ENV as LOOP_ENV
 from cosim_formation.master import Block, Diagram, Master, Port
 
 H = 0.1
+
+
+@pytest.fixture(autouse=True)
+def plain_loop(monkeypatch):
+    """The master's plain loop: the Python channel's paths (the compiled loop has its own)."""
+    monkeypatch.setenv(LOOP_ENV, "off")
+
+
 STREAMS = [Stream("s", 3, None), Stream("o", 2, None)]
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from cosim_formation.blocks.channel import lossy
+from cosim_formation.loop import ENV as LOOP_ENV
 from cosim_formation.scenario import run_scenario
 from cosim_formation.scenario.loader import scenario_from_data
 from cosim_formation.scenario.run import fly_run
@@ -17,6 +18,7 @@ TABLE1 = Path(__file__).resolve().parents[2] / "scenarios" / "paper-table1.toml"
 @pytest.mark.parametrize("relay", ["newest", "shortest"])
 def test_table1_with_loss_is_byte_identical_with_and_without_blocks(
         linear_fmu, tmp_path, monkeypatch, relay):
+    monkeypatch.setenv(LOOP_ENV, "off")  # the Python channel (the compiled loop has its own)
     data = tomllib.loads(TABLE1.read_text(encoding="utf-8"))
     data["simulation"]["stop_time"] = 40.0  # past the link switch at 35 s
     data.setdefault("channel", {})["relay"] = relay
