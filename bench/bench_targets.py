@@ -527,7 +527,7 @@ def _rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool]]
 def markdown_table(out: dict, *, followers: int) -> str:
     rows = ["| target | measured (median, min-max over n runs) | ratio | target | |",
             "|---|---|---|---|---|"]
-    rows += [f"| {a} | {b} | {c} | {d} | {_met(ok)} |"
+    rows += [f"| {a} | {b} | {c} | {d} | {_met(ok) if d else ''} |"
              for a, b, c, d, ok in target_rows(out, followers=followers)]
     lines = [f"Measured by `bench/bench_targets.py` at {_when(out)}: the noise is the min-max "
              "spread shown; only the ratios of figures taken in this one run are compared.",
@@ -570,14 +570,14 @@ def memory_text(out: dict, *, followers: int) -> str:
 def readme_table(out: dict, *, followers: int) -> str:
     """The README's short section: one row per target, one line on the noise."""
     rows = ["| target | this run | goal | |", "|---|---|---|---|"]
-    rows += [f"| {short} | {c} | {d} | {_met(ok)} |"
+    rows += [f"| {short} | {c} | {d} | {_met(ok) if d else ''} |"
              for _, _, c, d, ok, short in labelled_rows(out, followers=followers)]
     if "memory_vs_n" in out:
         m = out["memory_vs_n"]
         rest = m.get("rest_mb_per_follower")
         rows.append("| memory of a V against N | "
                     f"{m['mb_per_follower']:.2f} MB per follower"
-                    + (f" ({rest:.2f} without the channel's packets in flight)" if rest
+                    + (f" ({rest:.2f} without the Python channel's rings)" if rest
                        is not None else "") + " | linear | see performance.md |")
     if "long_flight" in out:
         lf = out["long_flight"]
