@@ -1,7 +1,7 @@
 """The channel FMU driven alone by fmpy gives the Python channel's outputs bit for bit.
 
 Each topology is built once; seeded random link configurations (delays whole and not,
-loss, send periods, down windows, seeds up to 2**62, the three relay policies, start
+loss, send periods, down windows, seeds up to 2**64, the three relay policies, start
 times) are then set as parameters of that one FMU and flown against
 :class:`cosim_formation.blocks.channel.Channel` in our master with the same random inputs.
 """
@@ -89,7 +89,8 @@ def random_config(topology: ChannelTopology, rng: np.random.Generator) -> dict:
                           period=int(rng.choice([1, 1, 2, 3]))))
     initial = {v: {st.name: rng.normal(size=st.size) for st in topology.streams}
                for v in topology.vehicles}
-    seed = int(rng.integers(0, 2**62)) if rng.random() < 0.5 else int(rng.integers(0, 100))
+    big = rng.random() < 0.5
+    seed = int(rng.integers(0, 2**64, dtype=np.uint64)) if big else int(rng.integers(0, 100))
     return {"links": links, "initial": initial, "step": h, "seed": seed,
             "relay": str(rng.choice(RELAY_POLICIES)),
             "t0": float(rng.choice([0.0, 0.3, 12.0]))}
@@ -240,7 +241,7 @@ def test_start_values_refuse_what_the_fmu_cannot_carry():
     topology = TOPOLOGIES["triangle"]
     links = [Link(s, r) for s, r in topology.links]
     with pytest.raises(ExportError, match="seed"):
-        start_values(topology, links=links, initial={}, step=0.1, seed=2**62)
+        start_values(topology, links=links, initial={}, step=0.1, seed=2**64)
     too_many = [Link("L", "F1", down=((0, 1), (2, 3), (4, 5))), *links[1:]]
     with pytest.raises(ExportError, match="3 down windows"):
         start_values(topology, links=too_many, initial={}, step=0.1)

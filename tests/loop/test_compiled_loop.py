@@ -130,6 +130,25 @@ def test_random_formations_with_loss_fly_as_in_the_plain_loop(seed, plant_fmus, 
     assert lost > 0 or all(k.get("loss", 0.0) == 0.0 for k in data["links"])
 
 
+def test_a_campaign_size_seed_keeps_the_channel_in_c(plant_fmus, monkeypatch, tmp_path):
+    """A campaign's runs draw seeds up to 2**63: the channel still steps in C, as exact."""
+    import cosim_formation.loop as loop_package
+
+    made = []
+    real = loop_package.channel_kernel
+    monkeypatch.setattr(loop_package, "channel_kernel",
+                        lambda *a: made.append(real(*a)) or made[-1])
+    data = formation_scenario(shape="v", followers=3, topology="chain", relay="shortest",
+                              stop_time=3.0, plant="LinearHover.fmu", seed=2**63 - 1)
+    for link in data["links"]:
+        link["loss"] = 0.5
+    loaded = load(data, plant_fmus["LinearHover"].parent, tmp_path / "seeded.toml")
+    fast, master, fast_flight, error = fly(loaded, monkeypatch, "on", check=True)
+    assert error is None and master.compiled and made and made[0] is not None
+    plain, _, plain_flight, _ = fly(loaded, monkeypatch, "off", check=True)
+    assert_same_flight(fast, plain, fast_flight, plain_flight)
+
+
 def table1(plant_fmus, **simulation) -> object:
     data = tomllib.loads((REPO / "scenarios" / "paper-table1.toml").read_text("utf-8"))
     data["simulation"].update(simulation)

@@ -17,8 +17,9 @@ Variables (``[e]`` is the 1-based element of a stream):
 
 - parameters: ``h``; per link ``{sender}__to__{receiver}__delay_{stream}``, ``..__loss``,
   ``..__down_start[w]``, ``..__down_end[w]`` (Real) and ``..__period`` (Integer);
-  ``{origin}__{stream}_initial[e]``; Integer ``seed``, ``seed_high`` (the seed is
-  ``seed_high * 2**31 + seed``) and ``relay`` (0 newest, 1 shortest, 2 none);
+  ``{origin}__{stream}_initial[e]``; Integer ``seed``, ``seed_high``, ``seed_top`` (the
+  seed is ``seed_top * 2**62 + seed_high * 2**31 + seed``, any 64-bit seed) and ``relay``
+  (0 newest, 1 shortest, 2 none);
 - inputs: ``{sender}__{stream}[e]`` for every vehicle that sends on a link;
 - outputs: ``{receiver}__{origin}__{stream}[e]`` and ``{receiver}__{origin}__{stream}_age``.
 """
@@ -41,8 +42,9 @@ from cosim_formation.export.block_fmu import BlockSpec, Variable, build_block_fm
 #: the discrete blocks' (:data:`cosim_formation.export.block_fmu.SHELL_FILES`).
 C_FILES = ("channel_block.c", "channel_core.c", "channel_core.h", "channel_pcg64.c",
            "channel_pcg64.h")
-#: Largest seed the two Integer parameters carry (``seed_high * 2**31 + seed``).
-SEED_LIMIT = 2**62
+#: Seeds the three Integer parameters carry (``seed_top * 2**62 + seed_high * 2**31 +
+#: seed``): every 64-bit seed, as a campaign's runs draw them.
+SEED_LIMIT = 2**64
 
 
 @dataclass(frozen=True)
@@ -121,7 +123,7 @@ def variables(topology: ChannelTopology) -> list[Variable]:
     Real references: ``h`` 0; then per link ``n_streams + 1 + 2 * windows`` parameters;
     then the initial values, the inputs, the outputs and the ages, each laid out per
     vehicle (or tap) and stream, ``total_size`` Reals per vehicle. Integer references:
-    ``seed`` 0, ``seed_high`` 1, ``relay`` 2, the periods from 3.
+    ``seed`` 0, ``seed_high`` 1, ``relay`` 2, the periods from 3, ``seed_top`` last.
     """
     t = topology
     out = [Variable("h", "Real", 0, "parameter", 0.01, "s", "base step")]
@@ -154,12 +156,14 @@ def variables(topology: ChannelTopology) -> list[Variable]:
     integers = [Variable("seed", "Integer", 0, "parameter", 0, None,
                          "seed of the loss generator, low 31 bits"),
                 Variable("seed_high", "Integer", 1, "parameter", 0, None,
-                         "seed of the loss generator: bits 31 and up"),
+                         "seed of the loss generator: bits 31 to 61"),
                 Variable("relay", "Integer", 2, "parameter", 0, None,
                          "relay policy: 0 newest, 1 shortest, 2 none")]
     integers += [Variable(f"{link_prefix(s, r)}__period", "Integer", 3 + i, "parameter", 1,
                           None, f"{s}->{r} sends every period base steps")
                  for i, (s, r) in enumerate(t.links)]
+    integers.append(Variable("seed_top", "Integer", len(integers), "parameter", 0, None,
+                             "seed of the loss generator: bits 62 and 63 (0 to 3)"))
     return out + integers
 
 
@@ -187,7 +191,7 @@ def start_values(topology: ChannelTopology, *, links: Sequence[Link],
     step : float
         Base step h, s.
     seed : int
-        Seed of the loss generator, 0 <= seed < 2**62.
+        Seed of the loss generator, 0 <= seed < 2**64.
     relay : {"newest", "shortest", "none"}
         Relay policy.
 
@@ -209,9 +213,10 @@ def start_values(topology: ChannelTopology, *, links: Sequence[Link],
     if relay not in RELAY_POLICIES:
         raise ExportError(f"channel FMU: relay {relay!r}; allowed {RELAY_POLICIES}")
     if not 0 <= int(seed) < SEED_LIMIT:
-        raise ExportError(f"channel FMU: seed {seed} must be in [0, 2**62)")
+        raise ExportError(f"channel FMU: seed {seed} must be in [0, 2**64)")
     values: dict[str, float | int] = {"h": float(step), "seed": int(seed) % 2**31,
-                                      "seed_high": int(seed) >> 31,
+                                      "seed_high": (int(seed) >> 31) % 2**31,
+                                      "seed_top": int(seed) >> 62,
                                       "relay": RELAY_POLICIES.index(relay)}
     for k in links:
         p = link_prefix(k.sender, k.receiver)
@@ -305,7 +310,7 @@ def config_header(topology: ChannelTopology, guid: str, names: list[Variable]) -
         f"#define CH_VR_INITIAL {vr_initial}", f"#define CH_VR_INPUT {vr_input}",
         f"#define CH_VR_OUTPUT {vr_output}", f"#define CH_VR_AGE {vr_age}",
         "#define CH_VI_SEED 0", "#define CH_VI_SEED_HIGH 1", "#define CH_VI_RELAY 2",
-        "#define CH_VI_PERIOD 3", "",
+        "#define CH_VI_PERIOD 3", f"#define CH_VI_SEED_TOP {3 + len(t.links)}", "",
     ]
     text = "\n".join(lines)
     text += _c_array("int", "ch_stream_size", [s.size for s in t.streams])

@@ -110,6 +110,8 @@ static const char *read_parameters(ChannelCore *core) {
         return fail(core, "relay must be 0 (newest), 1 (shortest) or 2 (none)", "");
     if (core->integer[CH_VI_SEED] < 0 || core->integer[CH_VI_SEED_HIGH] < 0)
         return fail(core, "seed and seed_high must be >= 0", "");
+    if (core->integer[CH_VI_SEED_TOP] < 0 || core->integer[CH_VI_SEED_TOP] > 3)
+        return fail(core, "seed_top must be 0, 1, 2 or 3 (bits 62 and 63 of the seed)", "");
     for (i = 0; i < CH_N_LINKS; i++) {
         const double *p = core->real + CH_VR_LINK + i * CH_LINK_STRIDE;
         core->period[i] = core->integer[CH_VI_PERIOD + i];
@@ -183,7 +185,8 @@ const char *ch_start(ChannelCore *core, double t0) {
             }
         for (i = 0; i < s->length * CH_N_LINKS * CH_N_TRACKED; i++) s->rstamp[i] = -1;
     }
-    seed = ((uint64_t)(unsigned)core->integer[CH_VI_SEED_HIGH] << 31)
+    seed = ((uint64_t)(unsigned)core->integer[CH_VI_SEED_TOP] << 62)
+           + ((uint64_t)(unsigned)core->integer[CH_VI_SEED_HIGH] << 31)
            + (uint64_t)(unsigned)core->integer[CH_VI_SEED];
     ch_pcg64_seed(&core->rng, seed);
     memset(core->uniform, 0, sizeof(core->uniform));
