@@ -15,10 +15,12 @@ nothing.
 
 Prints (medians over --repeat, with min-max as the noise, and absolute times):
 
-1. Table 1 stepping (master.run of scenarios/paper-table1.toml, in process, with the
-   compiled step loop, and with the plain loop: ``COSIM_FORMATION_LOOP=off``) / the raw
-   fmi2DoStep time of its three FMUs for the same 10,000 steps (C loop, no Python), the
-   three taken in turn in each repeat; ``--only-stepping`` stops after this one;
+1. Table 1 stepping (the steps of master.run of scenarios/paper-table1.toml,
+   ``Master.timings["steps"]``, in process, with the compiled step loop, and with the plain
+   loop: ``COSIM_FORMATION_LOOP=off``) / the raw fmi2DoStep time of its three FMUs for the
+   same 10,000 steps (C loop, no Python), the three taken in turn in each repeat; the whole
+   master.run (instantiating the FMUs, preparing the loop, terminating) is printed beside
+   it; ``--only-stepping`` stops after this one;
 2. ``cosim-formation run scenarios/paper-table1.toml --no-figures`` end to end (a fresh
    process, warm caches, and once cold) / ``python -c "import numpy, fmpy"``;
 3. campaign throughput in process (runs/min) on the delay-loss campaign's base, this tree
@@ -180,8 +182,8 @@ def reference_tree(commit: str, into: Path, git: Path) -> Path:
     return into / "ref" / "src"
 
 
-def table1_once(loaded: object, loop: str) -> float:
-    """Seconds of one ``master.run`` of Table 1 with the compiled loop ``"on"`` or ``"off"``."""
+def table1_once(loaded: object, loop: str) -> tuple[float, float]:
+    """Seconds of one ``master.run`` of Table 1 and of its steps, loop ``"on"`` or ``"off"``."""
     from cosim_formation.loop import ENV
     from cosim_formation.master import Master, Recorder
     from cosim_formation.scenario.builder import build
@@ -199,7 +201,7 @@ def table1_once(loaded: object, loop: str) -> float:
     if master.compiled != (loop == "on"):
         raise SystemExit(f"Table 1 did not take the {'compiled' if loop == 'on' else 'plain'}"
                          " loop")
-    return wall
+    return wall, master.timings["steps"]
 
 
 def table1_stepping(repeat: int, fmu_dir: Path, tmp: Path) -> dict:
@@ -213,16 +215,19 @@ def table1_stepping(repeat: int, fmu_dir: Path, tmp: Path) -> dict:
     loaded = load_scenario(TABLE1, fmu_dirs=[fmu_dir])
     if loaded.scenario.simulation.stop_time != 100.0:
         raise SystemExit("Table 1 is expected to fly 100 s")
-    first = table1_once(loaded, "on")
+    first, _ = table1_once(loaded, "on")
     exe = c_timer_exe(tmp)
-    compiled, plain, raw = [], [], []
+    compiled, plain, raw, runs = [], [], [], []
     for _ in range(repeat):
-        compiled.append(table1_once(loaded, "on"))
-        plain.append(table1_once(loaded, "off"))
+        run_s, steps_s = table1_once(loaded, "on")
+        compiled.append(steps_s)
+        runs.append(run_s)
+        plain.append(table1_once(loaded, "off")[1])
         raw.append(raw_dostep(exe, fmu_dir, tmp))
-    steps, plain_s, raw_s = stats(compiled), stats(plain), stats(raw)
+    steps, plain_s, raw_s, run = stats(compiled), stats(plain), stats(raw), stats(runs)
     return {"stepping_s": steps, "plain_stepping_s": plain_s, "raw_dostep_s": raw_s,
-            "first_run_s": first, "ratio": steps["median"] / raw_s["median"],
+            "run_s": run, "first_run_s": first, "ratio": steps["median"] / raw_s["median"],
+            "run_ratio": run["median"] / raw_s["median"],
             "plain_ratio": plain_s["median"] / raw_s["median"]}
 
 
@@ -305,7 +310,8 @@ def measure_table1(args: argparse.Namespace, out: dict, tmp: Path) -> None:
           f"compiling the loop: {t1['first_run_s']:.2f} s); plain loop "
           f"{noise(t1['plain_stepping_s'])} s; raw doStep of its 3 FMUs "
           f"{noise(t1['raw_dostep_s'])} s")
-    print(f"   ratio {t1['ratio']:.1f} (target <= 5); plain loop {t1['plain_ratio']:.1f}",
+    print(f"   ratio {t1['ratio']:.1f} (target <= 5); plain loop {t1['plain_ratio']:.1f}; "
+          f"the whole master.run {noise(t1['run_s'])} s, ratio {t1['run_ratio']:.1f}",
           flush=True)
 
 
@@ -469,6 +475,7 @@ def target_rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, 
 
 #: the README's short name of each target row, in order
 SHORT = {"Table 1 stepping": "Table 1 stepping / its FMUs' own doStep",
+         "same, the whole master.run": "same, the whole master.run (FMUs instantiated)",
          "same, plain loop": "same, plain loop (`COSIM_FORMATION_LOOP=off`)",
          "`run": "`run paper-table1.toml --no-figures` / `import numpy, fmpy`",
          "campaign": "campaign throughput, this / {ref}",
@@ -493,6 +500,10 @@ def _rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool]]
         rows.append(("Table 1 stepping / raw doStep of its 3 FMUs",
                      f"{_range(t['stepping_s'])} / {_range(t['raw_dostep_s'], 1e3, 'ms')}",
                      f"{t['ratio']:.1f}", "<= 5", t["ratio"] <= 5))
+        if "run_s" in t:
+            rows.append(("same, the whole master.run (instantiating the FMUs, preparing "
+                         "the loop, terminating)", f"{_range(t['run_s'])}",
+                         f"{t['run_ratio']:.1f}", "", t["run_ratio"] <= 5))
         if "plain_stepping_s" in t:
             rows.append(("same, plain loop (`COSIM_FORMATION_LOOP=off`)",
                          f"{_range(t['plain_stepping_s'])} / "

@@ -182,3 +182,27 @@ def test_a_master_runs_twice_with_the_same_numbers():
     a = master.run(1.0)
     b = master.run(1.0)
     np.testing.assert_array_equal(a.values, b.values)
+
+
+def test_a_run_says_how_long_its_phases_took():
+    """``Master.timings``: start, steps and stop, each >= 0, together the run's wall time."""
+    import time
+
+    class Slow(Block):
+        def __init__(self):
+            super().__init__("slow", outputs=[Port("y", (), "1")])
+
+        def initialize(self, t0):
+            time.sleep(0.05)
+
+        def output(self, t):
+            self.y["y"][...] = t
+
+    master = Master(Diagram().add(Slow(), Clock("c")), step=0.1)
+    begin = time.perf_counter()
+    master.run(1.0)
+    wall = time.perf_counter() - begin
+    assert set(master.timings) == {"start", "steps", "stop"}
+    assert min(master.timings.values()) >= 0.0
+    assert master.timings["start"] >= 0.05 > master.timings["steps"]
+    assert sum(master.timings.values()) <= wall

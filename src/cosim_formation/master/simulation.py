@@ -33,6 +33,7 @@ look at every step once the whole sweep is done.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -108,6 +109,9 @@ class Master:
         self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
         #: True when the last run stepped in the compiled loop (:mod:`cosim_formation.loop`)
         self.compiled = False
+        #: wall time of the last run's phases, s: ``start`` (blocks initialised, observers
+        #: started, the loop prepared), ``steps`` (the steps), ``stop`` (terminated)
+        self.timings: dict[str, float] = {}
         self._hyperperiod()
 
     # --- set-up -----------------------------------------------------------------------
@@ -222,6 +226,8 @@ class Master:
         started: list[Block] = []
         watching: list[Observer] = []
         self._reached = (0, t0)
+        self.timings = {}
+        clock = time.perf_counter()
         try:
             for block in self.blocks:
                 started.append(block)
@@ -238,18 +244,22 @@ class Master:
                     raise _failure(None, "observe", t0, 0, exc, recorder) from exc
             loop = self._compiled() if self.algorithm == "jacobi" else None
             self.compiled = loop is not None
+            self.timings["start"] = time.perf_counter() - clock
             if loop is not None:
                 self._compiled_loop(loop, n, t0, recorder)
             elif self.algorithm == "jacobi":
                 self._loop(t0, n, recorder)
             else:
                 self._sweep_loop(t0, n, recorder)
+            self.timings["steps"] = time.perf_counter() - clock - self.timings["start"]
         except BaseException as exc:
             _stop_observers(watching, self._reached, exc)
             _terminate(started, exc)
             raise
         problems = _stop_observers(watching, self._reached, None)
         _terminate(started, None)
+        self.timings["stop"] = (time.perf_counter() - clock - self.timings["start"]
+                                - self.timings["steps"])
         if problems:
             raise SimulationError("; ".join(problems))
         if self.ended is not None:
