@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import shutil
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -28,24 +27,15 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from cosim_formation.errors import ExportError
-from cosim_formation.export.package import compile_binary, write_fmu_atomically
-from cosim_formation.fmu.platform import (
-    FMI2_HEADERS,
-    FMI3_HEADERS,
-    fmi2_platform,
-    fmi3_platform,
-    fmi_header_dir,
-    shared_library_suffix,
-)
-from cosim_formation.fmu.validation import validation_problems
+from cosim_formation.export.package import build_description_element, finish_fmu, new_sources
 
 #: The C files beside this module.
 C_DIR = Path(__file__).parent / "c"
 #: What every discrete block's FMU carries besides its model core.
 SHELL_FILES = ("block_core.h", "block_shell.h", "block_shell.c", "shell_common.h",
                "shell_common.c")
-#: The FMI interface per version.
-INTERFACES = {2: "block_fmi2.c", 3: "block_fmi3.c"}
+#: The FMI interface per version, and the header it shares with the ODE models' shell.
+INTERFACES = {2: ("block_fmi2.c", "fmi2_common.h"), 3: ("block_fmi3.c", "fmi3_common.h")}
 #: C files in ``sources/`` that are included, not compiled on their own.
 INCLUDED_ONLY = ("shell_common.c",)
 
@@ -205,12 +195,17 @@ def config_header(spec: BlockSpec, token: str) -> str:
     return text + spec.config + "\n#endif\n"
 
 
+def source_files(spec: BlockSpec, fmi_version: int) -> tuple[str, ...]:
+    """The C files of :data:`C_DIR` the FMU of ``spec`` carries in ``sources/``."""
+    return (*SHELL_FILES, *INTERFACES[fmi_version], *spec.core_files)
+
+
 def token_of(spec: BlockSpec, fmi_version: int) -> str:
     """GUID / instantiation token: changes with the variables, the C sources, the version."""
     digest = hashlib.sha256(repr((fmi_version, spec.identifier, spec.variables,
                                   sorted(spec.dependencies.items()), spec.config,
                                   sorted(spec.extra_headers.items()))).encode())
-    for name in (*SHELL_FILES, INTERFACES[fmi_version], *spec.core_files):
+    for name in source_files(spec, fmi_version):
         digest.update((C_DIR / name).read_bytes())
     return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
 
@@ -335,25 +330,29 @@ def model_description3(spec: BlockSpec, *, token: str) -> bytes:
 
 def build_description3(spec: BlockSpec, *, sources: list[str]) -> bytes:
     """``sources/buildDescription.xml`` of an FMI 3.0 block FMU: the C files, C99."""
-    root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
-    config = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": spec.identifier})
-    files = ET.SubElement(config, "SourceFileSet", {"language": "C99"})
-    for name in sources:
-        ET.SubElement(files, "SourceFile", {"name": name})
-    return _serialize(root)
+    return _serialize(build_description_element(spec.identifier, sources=sources))
 
 
-def build_block_fmu(spec: BlockSpec, target: Path, *, fmi_version: int = 2) -> Path:
+def build_block_fmu(spec: BlockSpec, target: Path | str, *, fmi_version: int = 2,
+                    start: Mapping[str, float | int] | None = None,
+                    identifier: str | None = None, what: str | None = None) -> Path:
     """Compile, describe, validate and zip the FMU of ``spec`` into ``target``.
 
     Parameters
     ----------
     spec : BlockSpec
-        The block's variables, C core and dependencies.
-    target : Path
+        The block's variables (with their default starts), C core and dependencies.
+    target : Path or str
         The ``.fmu`` to write; replaced only once the new one is whole and valid.
     fmi_version : {2, 3}
         FMI 2.0 or 3.0 Co-Simulation.
+    start : mapping of str to float or int, optional
+        Start values of parameters or inputs; the others keep those of ``spec``.
+    identifier : str, optional
+        Model identifier (the name of the binary); that of ``spec`` by default.
+    what : str, optional
+        Names the FMU in the messages about ``start`` (e.g. ``"mixer FMU"``); the
+        identifier by default.
 
     Returns
     -------
@@ -363,40 +362,32 @@ def build_block_fmu(spec: BlockSpec, target: Path, *, fmi_version: int = 2) -> P
     Raises
     ------
     ExportError
-        A bad ``fmi_version``, a compiler failure or an FMU fmpy finds invalid.
+        A bad ``fmi_version``, an unknown name or a value that is not a number in
+        ``start``, a compiler failure or an FMU fmpy finds invalid.
 
     """
+    spec = with_starts(spec, start, what=what or spec.identifier)
+    if identifier is not None and identifier != spec.identifier:
+        spec = replace(spec, identifier=identifier)
     version = check_fmi_version(fmi_version)
     token = token_of(spec, version)
     target = Path(target)
-    interface = INTERFACES[version]
-    files = (*SHELL_FILES, interface, *spec.core_files)
+    files = source_files(spec, version)
     c_files = sorted(n for n in files if n.endswith(".c") and n not in INCLUDED_ONLY)
     with tempfile.TemporaryDirectory(prefix="cosim-block-") as tmp:
         content = Path(tmp) / spec.identifier
-        sources = content / "sources"
-        sources.mkdir(parents=True)
-        for name in files:
-            shutil.copyfile(C_DIR / name, sources / name)
-        for name in (FMI2_HEADERS if version == 2 else FMI3_HEADERS):
-            shutil.copyfile(fmi_header_dir() / name, sources / name)
+        sources = new_sources(content, c_dir=C_DIR, names=files, fmi_version=version)
         (sources / "block_config.h").write_text(config_header(spec, token))
         for name, text in spec.extra_headers.items():
             (sources / name).write_text(text)
         if version == 2:
             (content / "modelDescription.xml").write_bytes(
                 model_description2(spec, token=token, sources=c_files))
-            platform = fmi2_platform()
         else:
             (content / "modelDescription.xml").write_bytes(model_description3(spec, token=token))
             (sources / "buildDescription.xml").write_bytes(
                 build_description3(spec, sources=c_files))
-            platform = fmi3_platform()
-        binary = content / "binaries" / platform / (spec.identifier + shared_library_suffix())
-        compile_binary(sources, c_files, binary, model=f"{spec.identifier} (FMI {version}.0)")
-        problems = validation_problems(content)
-        if problems:
-            raise ExportError(f"FMU {spec.identifier} (FMI {version}.0) fails fmpy's "
-                              "validation:\n  " + "\n  ".join(problems))
-        write_fmu_atomically(content, target)
+        label = f"{spec.identifier} (FMI {version}.0)"
+        finish_fmu(content, target, identifier=spec.identifier, c_files=c_files,
+                   fmi_version=version, model=label, what=f"FMU {label}")
     return target

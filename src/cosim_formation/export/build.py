@@ -12,7 +12,6 @@ binaries folder name: :class:`FMIVersion` holds those differences.
 
 from __future__ import annotations
 
-import shutil
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,16 +36,7 @@ from cosim_formation.export.model_description3 import (
     instantiation_token,
     model_description3_xml,
 )
-from cosim_formation.export.package import compile_binary, write_fmu_atomically
-from cosim_formation.fmu.platform import (
-    FMI2_HEADERS,
-    FMI3_HEADERS,
-    fmi2_platform,
-    fmi3_platform,
-    fmi_header_dir,
-    shared_library_suffix,
-)
-from cosim_formation.fmu.validation import validation_problems
+from cosim_formation.export.package import finish_fmu, new_sources
 
 #: The package whose models ``build-fmus`` exports by default.
 PLANTS_PACKAGE = "QuadcopterFormation.Plants"
@@ -65,14 +55,14 @@ class FMIVersion:
 
     Attributes
     ----------
+    number : int
+        2 or 3 (which headers and ``binaries/`` folder name, see :mod:`.package`).
     label : str
         ``"FMI 2.0"`` or ``"FMI 3.0"``, for messages.
     shell : str
         The shell's C file in :data:`SHELL_DIR`.
-    headers : tuple of str
-        The standard's C headers copied into ``sources/``.
-    platform : callable
-        The ``binaries/`` folder name of this machine.
+    common : str
+        The header it shares with the discrete blocks' interface of the same version.
     identity : callable
         ``(model, tools) -> str``: the GUID (2.0) or instantiation token (3.0).
     describe : callable
@@ -81,10 +71,10 @@ class FMIVersion:
 
     """
 
+    number: int
     label: str
     shell: str
-    headers: tuple[str, ...]
-    platform: Callable[[], str]
+    common: str
     identity: Callable[[FlatModel, ToolVersions], str]
     describe: Callable[[FlatModel, Path, list[str], str, ToolVersions], None]
 
@@ -104,9 +94,8 @@ def _describe3(model: FlatModel, content: Path, c_files: list[str], token: str,
 
 
 FMI_VERSIONS = {
-    2: FMIVersion("FMI 2.0", "fmi2_shell.c", FMI2_HEADERS, fmi2_platform, model_guid,
-                  _describe2),
-    3: FMIVersion("FMI 3.0", "fmi3_shell.c", FMI3_HEADERS, fmi3_platform,
+    2: FMIVersion(2, "FMI 2.0", "fmi2_shell.c", "fmi2_common.h", model_guid, _describe2),
+    3: FMIVersion(3, "FMI 3.0", "fmi3_shell.c", "fmi3_common.h",
                   instantiation_token, _describe3),
 }
 
@@ -218,24 +207,13 @@ def build_fmu(library: ParsedLibrary, model_name: str, *, out_dir: Path,
     identity = version.identity(model, tools)
     with tempfile.TemporaryDirectory(prefix="cosim-fmu-") as tmp:
         content = Path(tmp) / model.identifier
-        sources = content / "sources"
-        sources.mkdir(parents=True)
-        for name in (version.shell, *CORE_FILES):
-            shutil.copyfile(SHELL_DIR / name, sources / name)
-        for name in version.headers:
-            shutil.copyfile(fmi_header_dir() / name, sources / name)
-        c_files = sorted([n for n in (version.shell, *CORE_FILES) if n.endswith(".c")]
+        shell = (version.shell, version.common, *CORE_FILES)
+        sources = new_sources(content, c_dir=SHELL_DIR, names=shell, fmi_version=version.number)
+        c_files = sorted([n for n in shell if n.endswith(".c")]
                          + write_model_code(model, sources, guid=identity))
         version.describe(model, content, c_files, identity, tools)
-        binary = content / "binaries" / version.platform() / (
-            model.identifier + shared_library_suffix())
-        compile_binary(sources, c_files, binary, model=model_name)
-        problems = validation_problems(content)
-        if problems:
-            raise ExportError(
-                f"model {model_name}: the {version.label} FMU fails fmpy's validation:\n  "
-                + "\n  ".join(problems)
-            )
         target = out_dir / f"{model.identifier}.fmu"
-        write_fmu_atomically(content, target)
+        finish_fmu(content, target, identifier=model.identifier, c_files=c_files,
+                   fmi_version=version.number, model=model_name,
+                   what=f"model {model_name}: the {version.label} FMU")
     return target

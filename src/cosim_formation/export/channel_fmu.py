@@ -377,13 +377,8 @@ def build_channel_fmu(topology: ChannelTopology, target: Path, *,
     Returns
     -------
     Path
-        ``target``.
-
-    Raises
-    ------
-    ExportError
-        An unknown variable in ``start``, a bad ``fmi_version``, a compiler failure or an
-        invalid FMU.
+        ``target``; for the errors raised see :func:`.block_fmu.build_block_fmu` and
+        :func:`channel_spec`.
 
     """
     spec = channel_spec(topology, identifier=identifier, start=start)

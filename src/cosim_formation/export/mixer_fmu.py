@@ -13,13 +13,12 @@ depend directly on the four inputs (direct feedthrough, no state).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from cosim_formation.blocks.units import INPUT_UNITS
 from cosim_formation.errors import ExportError
-from cosim_formation.export.block_fmu import BlockSpec, Variable, build_block_fmu, with_starts
+from cosim_formation.export.block_fmu import BlockSpec, Variable, build_block_fmu
 
 #: The model core's C file.
 CORE_FILES = ("mixer_core.c",)
@@ -104,16 +103,8 @@ def build_mixer_fmu(target: Path | str, *, fmi_version: int = 2,
     Returns
     -------
     Path
-        ``target``.
-
-    Raises
-    ------
-    ExportError
-        A bad ``fmi_version``, an unknown name in ``start``, a compiler failure or an
-        invalid FMU.
+        ``target``; for the errors raised see :func:`.block_fmu.build_block_fmu`.
 
     """
-    spec = with_starts(mixer_spec(), start, what="mixer FMU")
-    if identifier != spec.identifier:
-        spec = replace(spec, identifier=identifier)
-    return build_block_fmu(spec, Path(target), fmi_version=fmi_version)
+    return build_block_fmu(mixer_spec(), target, fmi_version=fmi_version, start=start,
+                           identifier=identifier, what="mixer FMU")

@@ -28,6 +28,7 @@ from cosim_formation.export.model_description import (
     units_used,
 )
 from cosim_formation.export.model_description import dependencies_of as dependencies
+from cosim_formation.export.package import build_description_element
 
 _XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
 
@@ -68,12 +69,8 @@ def build_description_xml(model: FlatModel, *, sources: list[str]) -> bytes:
         UTF-8 XML.
 
     """
-    root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
-    config = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": model.identifier})
-    files = ET.SubElement(config, "SourceFileSet", {"language": "C99"})
-    for name in sources:
-        ET.SubElement(files, "SourceFile", {"name": name})
-    return _serialize(root)
+    return _serialize(build_description_element(model.identifier, sources=sources))
+
 
 
 def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions) -> bytes:

@@ -1,5 +1,8 @@
 """Compile an FMU's sources with the C compiler and zip the FMU, whole or not at all.
 
+:func:`new_sources` starts an FMU's folder, :func:`finish_fmu` compiles, validates and
+zips it: the sequence every exporter (the ODE models, the discrete blocks) shares.
+
 The archive is deterministic: entries sorted, fixed timestamps and permissions, so that
 building twice gives the same ``modelDescription.xml`` and ``sources/`` bytes (and, with
 the same compiler, the same binary). The FMU is written to a temporary file beside the
@@ -12,11 +15,22 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 
 from cosim_formation.atomic import atomic_path
 from cosim_formation.errors import ExportError
+from cosim_formation.fmu.platform import (
+    FMI2_HEADERS,
+    FMI3_HEADERS,
+    fmi2_platform,
+    fmi3_platform,
+    fmi_header_dir,
+    shared_library_suffix,
+)
+from cosim_formation.fmu.validation import validation_problems
 
 #: Timestamp of every archive entry (the earliest a zip file can hold).
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
@@ -80,3 +94,94 @@ def write_fmu_atomically(content_dir: Path, target: Path) -> None:
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = (0o755 if os.access(path, os.X_OK) else 0o644) << 16
             archive.writestr(info, path.read_bytes())
+
+
+def new_sources(content_dir: Path, *, c_dir: Path, names: Sequence[str],
+                fmi_version: int) -> Path:
+    """Create ``content_dir/sources`` with the files ``names`` of ``c_dir`` and the headers.
+
+    Parameters
+    ----------
+    content_dir : Path
+        The FMU's folder (created if missing).
+    c_dir : Path
+        Where the C files ``names`` are.
+    names : sequence of str
+        The C files to copy into ``sources/``.
+    fmi_version : {2, 3}
+        Which standard's C headers to copy beside them.
+
+    Returns
+    -------
+    Path
+        The ``sources`` folder.
+
+    """
+    sources = content_dir / "sources"
+    sources.mkdir(parents=True)
+    for name in names:
+        shutil.copyfile(c_dir / name, sources / name)
+    for name in FMI2_HEADERS if fmi_version == 2 else FMI3_HEADERS:
+        shutil.copyfile(fmi_header_dir() / name, sources / name)
+    return sources
+
+
+def finish_fmu(content_dir: Path, target: Path, *, identifier: str, c_files: list[str],
+               fmi_version: int, model: str, what: str) -> None:
+    """Compile the binary of ``content_dir``, validate it with fmpy and zip it to ``target``.
+
+    Parameters
+    ----------
+    content_dir : Path
+        The FMU's folder, with ``modelDescription.xml`` and ``sources/``.
+    target : Path
+        The ``.fmu`` file; replaced only once the new one is whole and valid.
+    identifier : str
+        The model identifier (the name of the binary).
+    c_files : list of str
+        The C files of ``sources/`` to compile.
+    fmi_version : {2, 3}
+        Which standard's ``binaries/`` folder name to use.
+    model : str
+        Names the model in a compiler failure's message.
+    what : str
+        Names the FMU in a validation failure's message.
+
+    Raises
+    ------
+    ExportError
+        The compiler failed, or fmpy finds the FMU invalid (the message lists why);
+        ``target`` is then untouched.
+
+    """
+    platform = fmi2_platform() if fmi_version == 2 else fmi3_platform()
+    binary = content_dir / "binaries" / platform / (identifier + shared_library_suffix())
+    compile_binary(content_dir / "sources", c_files, binary, model=model)
+    problems = validation_problems(content_dir)
+    if problems:
+        raise ExportError(f"{what} fails fmpy's validation:\n  " + "\n  ".join(problems))
+    write_fmu_atomically(content_dir, target)
+
+
+def build_description_element(identifier: str, *, sources: Sequence[str]) -> ET.Element:
+    """The root of a ``buildDescription.xml``: one configuration compiling ``sources``.
+
+    Parameters
+    ----------
+    identifier : str
+        The model identifier the build configuration is for.
+    sources : sequence of str
+        The C files in ``sources/`` to compile, in C99.
+
+    Returns
+    -------
+    xml.etree.ElementTree.Element
+        ``fmiBuildDescription``, for the caller to serialize.
+
+    """
+    root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
+    config = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": identifier})
+    files = ET.SubElement(config, "SourceFileSet", {"language": "C99"})
+    for name in sources:
+        ET.SubElement(files, "SourceFile", {"name": name})
+    return root

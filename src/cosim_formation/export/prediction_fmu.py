@@ -21,7 +21,7 @@ same followers. Direct feedthrough: each output depends on its follower's inputs
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from cosim_formation.blocks.command import COMMAND_STREAM_UNITS
@@ -29,7 +29,7 @@ from cosim_formation.blocks.prediction import PREDICTING_MODES, LeaderPrediction
 from cosim_formation.blocks.units import OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
 from cosim_formation.control.compensation import LeaderPredictor
 from cosim_formation.errors import ExportError
-from cosim_formation.export.block_fmu import BlockSpec, Variable, build_block_fmu, with_starts
+from cosim_formation.export.block_fmu import BlockSpec, Variable, build_block_fmu
 
 #: The model core's C file.
 CORE_FILES = ("prediction_core.c",)
@@ -245,17 +245,15 @@ def build_prediction_fmu(layout: PredictionLayout, target: Path | str, *,
     Raises
     ------
     ExportError
-        A bad ``fmi_version``, an unknown name in ``start``, a compiler failure or an
-        invalid FMU.
+        ``layout`` is no :class:`PredictionLayout`; the other errors are those of
+        :func:`.block_fmu.build_block_fmu`.
 
     """
     if not isinstance(layout, PredictionLayout):
         raise ExportError(f"prediction FMU: layout must be a PredictionLayout, got "
                           f"{type(layout).__name__}")
-    spec = with_starts(prediction_spec(layout), start, what="prediction FMU")
-    if identifier is not None:
-        spec = replace(spec, identifier=identifier)
-    return build_block_fmu(spec, Path(target), fmi_version=fmi_version)
+    return build_block_fmu(prediction_spec(layout), target, fmi_version=fmi_version,
+                           start=start, identifier=identifier, what="prediction FMU")
 
 
 def input_names(layout: PredictionLayout, follower: str) -> list[str]:

@@ -1,41 +1,21 @@
 /*
  * FMI 2.0 Co-Simulation interface of a discrete block (block_core.h): the channel, the
  * motor mixer, the prediction block. A thin shell: the life cycle, variables and step
- * are in block_shell.c, the logging and checks in shell_common.c; here the FMI 2.0 types
- * and signatures. The parameters are read when initialization ends.
+ * are in block_shell.c, the logging and checks in shell_common.c, what it shares with the
+ * ODE models' FMI 2.0 shell in fmi2_common.h; here the FMI 2.0 types and signatures. The
+ * parameters are read when initialization ends.
  */
 #include <stdlib.h>
 
-#include "fmi2Functions.h"
 #include "block_shell.h"
-
-typedef struct {
-    Shell shell; /* first: an Instance * is a Shell * */
-    fmi2CallbackFunctions callbacks;
-} Instance;
-
-#define SHELL(c) ((Shell *)(c))
-#define FAIL(c, ...) ((fmi2Status)shell_fail(SHELL(c), __VA_ARGS__))
-#define STATUS(call) ((fmi2Status)(call))
-
-static void emit(Shell *s, int status, const char *category, const char *message) {
-    Instance *inst = (Instance *)s;
-    if (!inst->callbacks.logger) return;
-    inst->callbacks.logger(inst->callbacks.componentEnvironment, s->name, (fmi2Status)status,
-                           category, "%s", message);
-}
+#include "fmi2_common.h"
 
 /* ---------------------------------------------------------------- life cycle */
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-
-const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn) {
-    Instance *inst;
     (void)fmuResourceLocation;
     (void)visible;
     if (!instanceName || !fmuGUID || !functions) return NULL;
@@ -45,23 +25,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               "logStatusError", "fmi2Instantiate: only Co-Simulation");
         return NULL;
     }
-    inst = (Instance *)shell_alloc(sizeof(Instance), instanceName);
-    if (!inst) return NULL;
-    inst->callbacks = *functions;
-    inst->shell.logging_on = loggingOn;
-    inst->shell.emit = emit;
-    return shell_check_token(SHELL(inst), "fmi2Instantiate", "GUID", fmuGUID);
-}
-
-void fmi2FreeInstance(fmi2Component c) { shell_free(SHELL(c)); }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[]) {
-    (void)nCategories;
-    (void)categories;
-    if (!c) return fmi2Error;
-    SHELL(c)->logging_on = loggingOn;
-    return fmi2OK;
+    return new_instance(instanceName, fmuGUID, functions, loggingOn);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
@@ -109,20 +73,6 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
                           const fmi2Integer value[]) {
     return STATUS(block_set_integers(SHELL(c), "fmi2SetInteger", vr, nvr, value, 0));
 }
-
-#define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \
-    fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,            \
-                    CONST TYPE value[]) {                                                  \
-        (void)value;                                                                       \
-        if (!c) return fmi2Error;                                                          \
-        if (nvr > 0) return FAIL(c, #NAME, "no variables of this type (%u)", vr[0]);       \
-        return fmi2OK;                                                                     \
-    }
-
-NO_VARIABLES_OF_TYPE(fmi2GetBoolean, fmi2Boolean, )
-NO_VARIABLES_OF_TYPE(fmi2GetString, fmi2String, )
-NO_VARIABLES_OF_TYPE(fmi2SetBoolean, fmi2Boolean, const)
-NO_VARIABLES_OF_TYPE(fmi2SetString, fmi2String, const)
 
 /* ---------------------------------------------------------------- not supported */
 

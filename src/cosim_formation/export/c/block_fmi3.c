@@ -1,7 +1,8 @@
 /*
  * FMI 3.0 Co-Simulation interface of a discrete block (block_core.h): the channel, the
  * motor mixer, the prediction block. A thin shell like block_fmi2.c: the life cycle,
- * variables and step are in block_shell.c, the logging and checks in shell_common.c.
+ * variables and step are in block_shell.c, the logging and checks in shell_common.c, what
+ * it shares with the ODE models' FMI 3.0 shell in fmi3_common.h.
  *
  * Value references: the Float64 variables are the block's Reals [0, BLOCK_N_REAL), the
  * Int32 variables its Integers shifted by BLOCK_N_REAL, and the independent variable
@@ -9,30 +10,13 @@
  */
 #include <stdlib.h>
 
-#include "fmi3Functions.h"
 #include "block_shell.h"
+#include "fmi3_common.h"
 
 #define VR_INT32 BLOCK_N_REAL
 #define VR_TIME (BLOCK_N_REAL + BLOCK_N_INTEGER)
 
-typedef struct {
-    Shell shell; /* first: an Instance * is a Shell * */
-    fmi3InstanceEnvironment environment;
-    fmi3LogMessageCallback logger;
-} Instance;
-
-#define SHELL(c) ((Shell *)(c))
-#define FAIL(c, ...) ((fmi3Status)shell_fail(SHELL(c), __VA_ARGS__))
-#define STATUS(call) ((fmi3Status)(call))
-
-static void emit(Shell *s, int status, const char *category, const char *message) {
-    Instance *inst = (Instance *)s;
-    if (inst->logger) inst->logger(inst->environment, (fmi3Status)status, category, message);
-}
-
 /* ---------------------------------------------------------------- life cycle */
-
-const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Instance fmi3InstantiateCoSimulation(
     fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
@@ -40,7 +24,6 @@ fmi3Instance fmi3InstantiateCoSimulation(
     fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
     size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
     fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
-    Instance *inst;
     (void)resourcePath;
     (void)visible;
     (void)eventModeUsed;      /* no events: event mode is never needed */
@@ -48,24 +31,8 @@ fmi3Instance fmi3InstantiateCoSimulation(
     (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
-    if (!instanceName || !instantiationToken) return NULL;
-    inst = (Instance *)shell_alloc(sizeof(Instance), instanceName);
-    if (!inst) return NULL;
-    inst->environment = instanceEnvironment;
-    inst->logger = logMessage;
-    inst->shell.logging_on = loggingOn;
-    inst->shell.emit = emit;
-    return shell_check_token(SHELL(inst), "fmi3InstantiateCoSimulation", "instantiation token",
-                             instantiationToken);
-}
-
-static fmi3Instance only_co_simulation(fmi3String name, fmi3InstanceEnvironment environment,
-                                       fmi3LogMessageCallback logMessage) {
-    (void)name;
-    if (logMessage)
-        logMessage(environment, fmi3Error, "logStatusError",
-                   "fmi3Instantiate: this FMU has Co-Simulation only");
-    return NULL;
+    return new_instance(instanceName, instantiationToken, "fmi3InstantiateCoSimulation", 1,
+                        loggingOn, instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
@@ -74,37 +41,13 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage) {
+    (void)instanceName;
     (void)instantiationToken;
     (void)resourcePath;
     (void)visible;
     (void)loggingOn;
-    return only_co_simulation(instanceName, instanceEnvironment, logMessage);
-}
-
-fmi3Instance fmi3InstantiateScheduledExecution(
-    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
-    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
-    fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
-    fmi3LockPreemptionCallback lockPreemption, fmi3UnlockPreemptionCallback unlockPreemption) {
-    (void)instantiationToken;
-    (void)resourcePath;
-    (void)visible;
-    (void)loggingOn;
-    (void)clockUpdate;
-    (void)lockPreemption;
-    (void)unlockPreemption;
-    return only_co_simulation(instanceName, instanceEnvironment, logMessage);
-}
-
-void fmi3FreeInstance(fmi3Instance instance) { shell_free(SHELL(instance)); }
-
-fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
-                               size_t nCategories, const fmi3String categories[]) {
-    (void)nCategories;
-    (void)categories;
-    if (!instance) return fmi3Error;
-    SHELL(instance)->logging_on = loggingOn;
-    return fmi3OK;
+    return refuse(instanceEnvironment, logMessage,
+                  "fmi3InstantiateModelExchange: this FMU has Co-Simulation only");
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
@@ -137,11 +80,6 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 
 /* ---------------------------------------------------------------- get and set */
 
-#define COUNTS(instance, NAME)                                                             \
-    if (nValues != nValueReferences)                                                       \
-        return FAIL(instance, NAME, "%zu values for %zu scalar variables", nValues,        \
-                    nValueReferences);
-
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
     COUNTS(instance, "fmi3GetFloat64")
@@ -169,66 +107,6 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
     COUNTS(instance, "fmi3SetInt32")
     return STATUS(block_set_integers(SHELL(instance), "fmi3SetInt32", valueReferences,
                                      nValueReferences, values, VR_INT32));
-}
-
-/* Accessors of the types this FMU has no variables of: only empty calls succeed. */
-#define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \
-    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[],     \
-                    size_t nValueReferences, CONST TYPE values[], size_t nValues) {        \
-        (void)valueReferences;                                                             \
-        (void)values;                                                                      \
-        (void)nValues;                                                                     \
-        if (!instance) return fmi3Error;                                                   \
-        if (nValueReferences > 0)                                                          \
-            return FAIL(instance, #NAME, "this FMU has no variables of this type");        \
-        return fmi3OK;                                                                     \
-    }
-
-NO_VARIABLES_OF_TYPE(fmi3GetFloat32, fmi3Float32, )
-NO_VARIABLES_OF_TYPE(fmi3GetInt8, fmi3Int8, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt8, fmi3UInt8, )
-NO_VARIABLES_OF_TYPE(fmi3GetInt16, fmi3Int16, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt16, fmi3UInt16, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt32, fmi3UInt32, )
-NO_VARIABLES_OF_TYPE(fmi3GetInt64, fmi3Int64, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt64, fmi3UInt64, )
-NO_VARIABLES_OF_TYPE(fmi3GetBoolean, fmi3Boolean, )
-NO_VARIABLES_OF_TYPE(fmi3GetString, fmi3String, )
-NO_VARIABLES_OF_TYPE(fmi3SetFloat32, fmi3Float32, const)
-NO_VARIABLES_OF_TYPE(fmi3SetInt8, fmi3Int8, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt8, fmi3UInt8, const)
-NO_VARIABLES_OF_TYPE(fmi3SetInt16, fmi3Int16, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt16, fmi3UInt16, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt32, fmi3UInt32, const)
-NO_VARIABLES_OF_TYPE(fmi3SetInt64, fmi3Int64, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt64, fmi3UInt64, const)
-NO_VARIABLES_OF_TYPE(fmi3SetBoolean, fmi3Boolean, const)
-NO_VARIABLES_OF_TYPE(fmi3SetString, fmi3String, const)
-
-fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
-                         size_t nValues) {
-    (void)valueReferences;
-    (void)valueSizes;
-    (void)values;
-    (void)nValues;
-    if (!instance) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3GetBinary", "this FMU has no Binary variables");
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, const size_t valueSizes[],
-                         const fmi3Binary values[], size_t nValues) {
-    (void)valueReferences;
-    (void)valueSizes;
-    (void)values;
-    (void)nValues;
-    if (!instance) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3SetBinary", "this FMU has no Binary variables");
-    return fmi3OK;
 }
 
 /* ---------------------------------------------------------------- not provided */
@@ -262,25 +140,6 @@ NOT_PROVIDED(fmi3GetAdjointDerivative, const fmi3ValueReference unknowns[],
              size_t nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns,
              const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[],
              size_t nSensitivity)
-NOT_PROVIDED(fmi3GetIntervalDecimal, const fmi3ValueReference vr[], size_t n,
-             fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
-NOT_PROVIDED(fmi3GetIntervalFraction, const fmi3ValueReference vr[], size_t n,
-             fmi3UInt64 counters[], fmi3UInt64 resolutions[],
-             fmi3IntervalQualifier qualifiers[])
-NOT_PROVIDED(fmi3GetShiftDecimal, const fmi3ValueReference vr[], size_t n,
-             fmi3Float64 shifts[])
-NOT_PROVIDED(fmi3GetShiftFraction, const fmi3ValueReference vr[], size_t n,
-             fmi3UInt64 counters[], fmi3UInt64 resolutions[])
-NOT_PROVIDED(fmi3SetIntervalDecimal, const fmi3ValueReference vr[], size_t n,
-             const fmi3Float64 intervals[])
-NOT_PROVIDED(fmi3SetIntervalFraction, const fmi3ValueReference vr[], size_t n,
-             const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
-NOT_PROVIDED(fmi3SetShiftDecimal, const fmi3ValueReference vr[], size_t n,
-             const fmi3Float64 shifts[])
-NOT_PROVIDED(fmi3SetShiftFraction, const fmi3ValueReference vr[], size_t n,
-             const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
-NOT_PROVIDED(fmi3ActivateModelPartition, fmi3ValueReference clockReference,
-             fmi3Float64 activationTime)
 NOT_PROVIDED(fmi3GetOutputDerivatives, const fmi3ValueReference valueReferences[],
              size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
              size_t nValues)
@@ -301,14 +160,6 @@ NOT_PROVIDED(fmi3UpdateDiscreteStates, fmi3Boolean *discreteStatesNeedUpdate,
              fmi3Boolean *nominalsOfContinuousStatesChanged,
              fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
              fmi3Float64 *nextEventTime)
-
-fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-    return FAIL(instance, "fmi3EnterConfigurationMode", "no structural parameters");
-}
-
-fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
-    return FAIL(instance, "fmi3ExitConfigurationMode", "no structural parameters");
-}
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
     return FAIL(instance, "fmi3EnterContinuousTimeMode", "Co-Simulation only");

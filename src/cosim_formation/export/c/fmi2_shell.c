@@ -9,63 +9,24 @@
  *
  * A thin shell: what does not depend on the FMI version is in model_core.c (variables,
  * evaluation, the step, FMU states) and shell_common.c (logging, checks, the functions
- * both APIs have), shared with the FMI 3.0 shell. Here: the FMI 2.0 types and signatures.
+ * both APIs have), shared with the FMI 3.0 shell, and what it shares with the FMI 2.0 shell
+ * of a discrete block is in fmi2_common.h. Here: the FMI 2.0 types and signatures.
  */
 #include <stdlib.h>
 
-#include "fmi2Functions.h"
 #include "shell_common.h"
-
-typedef struct {
-    Shell shell; /* first: an Instance * is a Shell * */
-    fmi2CallbackFunctions callbacks;
-    fmi2Type type;
-} Instance;
-
-#define SHELL(c) ((Shell *)(c))
-#define FAIL(c, ...) ((fmi2Status)shell_fail(SHELL(c), __VA_ARGS__))
-#define ALLOWED(c, function, phases) shell_allowed(SHELL(c), function, phases)
-#define STATUS(call) ((fmi2Status)(call))
-
-static void emit(Shell *s, int status, const char *category, const char *message) {
-    Instance *inst = (Instance *)s;
-    if (!inst->callbacks.logger) return;
-    inst->callbacks.logger(inst->callbacks.componentEnvironment, s->name, (fmi2Status)status,
-                           category, "%s", message);
-}
+#include "fmi2_common.h"
 
 /* ---------------------------------------------------------------- life cycle */
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-
-const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn) {
-    Instance *inst;
+    (void)fmuType; /* both Model Exchange and Co-Simulation */
     (void)fmuResourceLocation;
     (void)visible;
-    if (!instanceName || !fmuGUID) return NULL;
-    inst = (Instance *)shell_alloc(sizeof(Instance), instanceName);
-    if (!inst) return NULL;
-    if (functions) inst->callbacks = *functions;
-    inst->type = fmuType;
-    inst->shell.logging_on = loggingOn;
-    inst->shell.emit = emit;
-    return shell_check_token(SHELL(inst), "fmi2Instantiate", "GUID", fmuGUID);
-}
-
-void fmi2FreeInstance(fmi2Component c) { shell_free(SHELL(c)); }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[]) {
-    (void)nCategories;
-    (void)categories;
-    if (!ALLOWED(c, "fmi2SetDebugLogging", ALL_PHASES)) return fmi2Error;
-    SHELL(c)->logging_on = loggingOn;
-    return fmi2OK;
+    return new_instance(instanceName, fmuGUID, functions, loggingOn);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
@@ -106,22 +67,9 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return STATUS(shell_set_reals(SHELL(c), "fmi2SetReal", vr, nvr, value, -1));
 }
 
-#define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \
-    fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,            \
-                    CONST TYPE value[]) {                                                  \
-        (void)vr;                                                                          \
-        (void)value;                                                                       \
-        if (!ALLOWED(c, #NAME, ALL_PHASES)) return fmi2Error;                              \
-        if (nvr > 0) return FAIL(c, #NAME, "this FMU has no variables of this type");      \
-        return fmi2OK;                                                                     \
-    }
-
+/* No Integer variables (Boolean and String: fmi2_common.h). */
 NO_VARIABLES_OF_TYPE(fmi2GetInteger, fmi2Integer, )
-NO_VARIABLES_OF_TYPE(fmi2GetBoolean, fmi2Boolean, )
-NO_VARIABLES_OF_TYPE(fmi2GetString, fmi2String, )
 NO_VARIABLES_OF_TYPE(fmi2SetInteger, fmi2Integer, const)
-NO_VARIABLES_OF_TYPE(fmi2SetBoolean, fmi2Boolean, const)
-NO_VARIABLES_OF_TYPE(fmi2SetString, fmi2String, const)
 
 /* ---------------------------------------------------------------- FMU state */
 

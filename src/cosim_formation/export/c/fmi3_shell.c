@@ -11,54 +11,18 @@
  * Value references are those of model_defs.h, plus VR_TIME = NV for the independent
  * variable "time". A thin shell: what does not depend on the FMI version is in
  * model_core.c (variables, evaluation, the step, FMU states) and shell_common.c (logging,
- * checks, the functions both APIs have), shared with the FMI 2.0 shell. Here: the FMI 3.0
+ * checks, the functions both APIs have), shared with the FMI 2.0 shell, and what it
+ * shares with the FMI 3.0 shell of a discrete block is in fmi3_common.h. Here: the FMI 3.0
  * types and signatures, and the functions FMI 2.0 does not have.
  */
 #include <stdlib.h>
 
-#include "fmi3Functions.h"
 #include "shell_common.h"
+#include "fmi3_common.h"
 
 #define VR_TIME NV
 
-typedef enum { KIND_ME = 0, KIND_CS = 1 } Kind;
-
-typedef struct {
-    Shell shell; /* first: an Instance * is a Shell * */
-    fmi3InstanceEnvironment environment;
-    fmi3LogMessageCallback logger;
-    Kind kind;
-} Instance;
-
-#define SHELL(c) ((Shell *)(c))
-#define FAIL(c, ...) ((fmi3Status)shell_fail(SHELL(c), __VA_ARGS__))
-#define ALLOWED(c, function, phases) shell_allowed(SHELL(c), function, phases)
-#define STATUS(call) ((fmi3Status)(call))
-
-static void emit(Shell *s, int status, const char *category, const char *message) {
-    Instance *inst = (Instance *)s;
-    if (inst->logger) inst->logger(inst->environment, (fmi3Status)status, category, message);
-}
-
 /* ---------------------------------------------------------------- life cycle */
-
-const char *fmi3GetVersion(void) { return fmi3Version; }
-
-static Instance *instantiate(fmi3String instanceName, fmi3String token, Kind kind,
-                             fmi3Boolean loggingOn, fmi3InstanceEnvironment environment,
-                             fmi3LogMessageCallback logger) {
-    Instance *inst;
-    if (!instanceName || !token) return NULL;
-    inst = (Instance *)shell_alloc(sizeof(Instance), instanceName);
-    if (!inst) return NULL;
-    inst->environment = environment;
-    inst->logger = logger;
-    inst->kind = kind;
-    inst->shell.logging_on = loggingOn;
-    inst->shell.emit = emit;
-    return (Instance *)shell_check_token(SHELL(inst), "fmi3Instantiate", "instantiation token",
-                                         token);
-}
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3String instantiationToken,
@@ -68,8 +32,8 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3LogMessageCallback logMessage) {
     (void)resourcePath;
     (void)visible;
-    return instantiate(instanceName, instantiationToken, KIND_ME, loggingOn,
-                       instanceEnvironment, logMessage);
+    return new_instance(instanceName, instantiationToken, "fmi3Instantiate", 0, loggingOn,
+                        instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(
@@ -85,38 +49,8 @@ fmi3Instance fmi3InstantiateCoSimulation(
     (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
-    return instantiate(instanceName, instantiationToken, KIND_CS, loggingOn,
-                       instanceEnvironment, logMessage);
-}
-
-fmi3Instance fmi3InstantiateScheduledExecution(
-    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
-    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
-    fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
-    fmi3LockPreemptionCallback lockPreemption, fmi3UnlockPreemptionCallback unlockPreemption) {
-    (void)instanceName;
-    (void)instantiationToken;
-    (void)resourcePath;
-    (void)visible;
-    (void)loggingOn;
-    (void)clockUpdate;
-    (void)lockPreemption;
-    (void)unlockPreemption;
-    if (logMessage)
-        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                   "fmi3InstantiateScheduledExecution: this FMU has no Scheduled Execution");
-    return NULL;
-}
-
-void fmi3FreeInstance(fmi3Instance instance) { shell_free(SHELL(instance)); }
-
-fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
-                               size_t nCategories, const fmi3String categories[]) {
-    (void)nCategories;
-    (void)categories;
-    if (!ALLOWED(instance, "fmi3SetDebugLogging", ALL_PHASES)) return fmi3Error;
-    SHELL(instance)->logging_on = loggingOn;
-    return fmi3OK;
+    return new_instance(instanceName, instantiationToken, "fmi3Instantiate", 1, loggingOn,
+                        instanceEnvironment, logMessage);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
@@ -151,9 +85,7 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
     if (!ALLOWED(instance, "fmi3GetFloat64", ALL_PHASES)) return fmi3Error;
-    if (nValues != nValueReferences)
-        return FAIL(instance, "fmi3GetFloat64", "%zu values for %zu scalar variables", nValues,
-                    nValueReferences);
+    COUNTS(instance, "fmi3GetFloat64")
     return STATUS(shell_get_reals(SHELL(instance), "fmi3GetFloat64", valueReferences,
                                   nValueReferences, values, VR_TIME));
 }
@@ -162,74 +94,14 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, const fmi3Float64 values[],
                           size_t nValues) {
     if (!ALLOWED(instance, "fmi3SetFloat64", SETUP_PHASES | PHASE_RUNNING)) return fmi3Error;
-    if (nValues != nValueReferences)
-        return FAIL(instance, "fmi3SetFloat64", "%zu values for %zu scalar variables", nValues,
-                    nValueReferences);
+    COUNTS(instance, "fmi3SetFloat64")
     return STATUS(shell_set_reals(SHELL(instance), "fmi3SetFloat64", valueReferences,
                                   nValueReferences, values, VR_TIME));
 }
 
-/* Accessors of the types this FMU has no variables of: only empty calls succeed. */
-#define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \
-    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[],     \
-                    size_t nValueReferences, CONST TYPE values[], size_t nValues) {        \
-        (void)valueReferences;                                                             \
-        (void)values;                                                                      \
-        (void)nValues;                                                                     \
-        if (!ALLOWED(instance, #NAME, ALL_PHASES)) return fmi3Error;                       \
-        if (nValueReferences > 0)                                                          \
-            return FAIL(instance, #NAME, "this FMU has no variables of this type");        \
-        return fmi3OK;                                                                     \
-    }
-
-NO_VARIABLES_OF_TYPE(fmi3GetFloat32, fmi3Float32, )
-NO_VARIABLES_OF_TYPE(fmi3GetInt8, fmi3Int8, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt8, fmi3UInt8, )
-NO_VARIABLES_OF_TYPE(fmi3GetInt16, fmi3Int16, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt16, fmi3UInt16, )
+/* No Int32 variables (the other types neither shell has: fmi3_common.h). */
 NO_VARIABLES_OF_TYPE(fmi3GetInt32, fmi3Int32, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt32, fmi3UInt32, )
-NO_VARIABLES_OF_TYPE(fmi3GetInt64, fmi3Int64, )
-NO_VARIABLES_OF_TYPE(fmi3GetUInt64, fmi3UInt64, )
-NO_VARIABLES_OF_TYPE(fmi3GetBoolean, fmi3Boolean, )
-NO_VARIABLES_OF_TYPE(fmi3GetString, fmi3String, )
-NO_VARIABLES_OF_TYPE(fmi3SetFloat32, fmi3Float32, const)
-NO_VARIABLES_OF_TYPE(fmi3SetInt8, fmi3Int8, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt8, fmi3UInt8, const)
-NO_VARIABLES_OF_TYPE(fmi3SetInt16, fmi3Int16, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt16, fmi3UInt16, const)
 NO_VARIABLES_OF_TYPE(fmi3SetInt32, fmi3Int32, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt32, fmi3UInt32, const)
-NO_VARIABLES_OF_TYPE(fmi3SetInt64, fmi3Int64, const)
-NO_VARIABLES_OF_TYPE(fmi3SetUInt64, fmi3UInt64, const)
-NO_VARIABLES_OF_TYPE(fmi3SetBoolean, fmi3Boolean, const)
-NO_VARIABLES_OF_TYPE(fmi3SetString, fmi3String, const)
-
-fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
-                         size_t nValues) {
-    (void)valueReferences;
-    (void)valueSizes;
-    (void)values;
-    (void)nValues;
-    if (!ALLOWED(instance, "fmi3GetBinary", ALL_PHASES)) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3GetBinary", "this FMU has no Binary variables");
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, const size_t valueSizes[],
-                         const fmi3Binary values[], size_t nValues) {
-    (void)valueReferences;
-    (void)valueSizes;
-    (void)values;
-    (void)nValues;
-    if (!ALLOWED(instance, "fmi3SetBinary", ALL_PHASES)) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3SetBinary", "this FMU has no Binary variables");
-    return fmi3OK;
-}
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                         size_t nValueReferences, fmi3Clock values[]) {
@@ -341,42 +213,7 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
                                            sensitivity));
 }
 
-/* ---------------------------------------------------------------- configuration and clocks */
-
-#define NOT_PROVIDED(NAME, ...)                                                            \
-    fmi3Status NAME(fmi3Instance instance, __VA_ARGS__) {                                  \
-        return FAIL(instance, #NAME, "this FMU has no clocks or structural parameters");   \
-    }
-
-fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-    return FAIL(instance, "fmi3EnterConfigurationMode",
-                "this FMU has no structural parameters");
-}
-
-fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
-    return FAIL(instance, "fmi3ExitConfigurationMode",
-                "this FMU has no structural parameters");
-}
-
-NOT_PROVIDED(fmi3GetIntervalDecimal, const fmi3ValueReference vr[], size_t n,
-             fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])
-NOT_PROVIDED(fmi3GetIntervalFraction, const fmi3ValueReference vr[], size_t n,
-             fmi3UInt64 counters[], fmi3UInt64 resolutions[],
-             fmi3IntervalQualifier qualifiers[])
-NOT_PROVIDED(fmi3GetShiftDecimal, const fmi3ValueReference vr[], size_t n,
-             fmi3Float64 shifts[])
-NOT_PROVIDED(fmi3GetShiftFraction, const fmi3ValueReference vr[], size_t n,
-             fmi3UInt64 counters[], fmi3UInt64 resolutions[])
-NOT_PROVIDED(fmi3SetIntervalDecimal, const fmi3ValueReference vr[], size_t n,
-             const fmi3Float64 intervals[])
-NOT_PROVIDED(fmi3SetIntervalFraction, const fmi3ValueReference vr[], size_t n,
-             const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
-NOT_PROVIDED(fmi3SetShiftDecimal, const fmi3ValueReference vr[], size_t n,
-             const fmi3Float64 shifts[])
-NOT_PROVIDED(fmi3SetShiftFraction, const fmi3ValueReference vr[], size_t n,
-             const fmi3UInt64 counters[], const fmi3UInt64 resolutions[])
-NOT_PROVIDED(fmi3ActivateModelPartition, fmi3ValueReference clockReference,
-             fmi3Float64 activationTime)
+/* ---------------------------------------------------------------- events */
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
     return ALLOWED(instance, "fmi3EvaluateDiscreteStates", LIVE_PHASES)
@@ -434,7 +271,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = inst->shell.core.s.time;
-    if (inst->kind != KIND_CS)
+    if (!inst->co_simulation)
         return FAIL(inst, "fmi3DoStep", "the instance is not a Co-Simulation instance");
     status = shell_do_step(SHELL(inst), "fmi3DoStep", currentCommunicationPoint,
                            communicationStepSize);
