@@ -33,7 +33,7 @@ from cosim_formation.export.package import build_description_element, finish_fmu
 C_DIR = Path(__file__).parent / "c"
 #: What every discrete block's FMU carries besides its model core.
 SHELL_FILES = ("block_core.h", "block_shell.h", "block_shell.c", "shell_common.h",
-               "shell_common.c")
+               "shell_common.c", "shell_phases.h")
 #: The FMI interface per version, and the header it shares with the ODE models' shell.
 INTERFACES = {2: ("block_fmi2.c", "fmi2_common.h"), 3: ("block_fmi3.c", "fmi3_common.h")}
 #: C files in ``sources/`` that are included, not compiled on their own.

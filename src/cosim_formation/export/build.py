@@ -45,8 +45,8 @@ CONTROLLERS_PACKAGE = "QuadcopterFormation.Controllers"
 #: The generic FMI shells' C files, shipped with this package.
 SHELL_DIR = Path(__file__).parent / "c"
 #: The shell's files both FMI versions use.
-CORE_FILES = ("model_core.c", "model_core.h", "shell_common.c", "shell_common.h", "dopri5.c",
-              "dopri5.h", "model_interface.h")
+CORE_FILES = ("model_core.c", "model_core.h", "shell_common.c", "shell_common.h",
+              "shell_phases.h", "dopri5.c", "dopri5.h", "model_interface.h")
 
 
 @dataclass(frozen=True)

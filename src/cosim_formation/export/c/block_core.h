@@ -16,6 +16,7 @@
 #define COSIM_BLOCK_CORE_H
 
 #include "block_config.h"
+#include "shell_phases.h"
 
 typedef struct BlockCore BlockCore;
 
@@ -35,18 +36,20 @@ const char *block_evaluate(BlockCore *core);
 /* From the communication point t (s) by step (s): the outputs are then those at t + step. */
 const char *block_advance(BlockCore *core, double t, double step);
 
-/* The phases of an instance (the values of model_core.h, for shell_common.c). */
-typedef enum {
-    PHASE_INSTANTIATED = 1,
-    PHASE_INITIALIZATION = 2,
-    PHASE_RUNNING = 4,
-    PHASE_TERMINATED = 8,
-    PHASE_ERROR = 16
-} Phase;
-
-#define ALL_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_RUNNING | \
-                    PHASE_TERMINATED | PHASE_ERROR)
-#define SETUP_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION)
+/* The four functions above for a core whose struct BlockCore holds its variables in
+ * members `double real[BLOCK_N_REAL]` and `int integer[]` (a new core: calloc'ed, the
+ * reals at BLOCK_REAL_START): such a core writes BLOCK_CORE_IN_ARRAYS once, after its
+ * struct, with <stdlib.h> and <string.h> included. */
+#define BLOCK_CORE_IN_ARRAYS                                                               \
+    BlockCore *block_new(void) {                                                           \
+        BlockCore *core = (BlockCore *)calloc(1, sizeof(BlockCore));                       \
+        if (!core) return NULL;                                                            \
+        memcpy(core->real, BLOCK_REAL_START, sizeof core->real);                           \
+        return core;                                                                       \
+    }                                                                                      \
+    void block_free(BlockCore *core) { free(core); }                                       \
+    double *block_reals(BlockCore *core) { return core->real; }                            \
+    int *block_integers(BlockCore *core) { return core->integer; }
 
 /* What shell_common.c keeps of a discrete block's instance. */
 typedef struct {

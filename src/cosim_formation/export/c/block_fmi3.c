@@ -18,23 +18,6 @@
 
 /* ---------------------------------------------------------------- life cycle */
 
-fmi3Instance fmi3InstantiateCoSimulation(
-    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
-    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
-    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
-    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
-    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
-    (void)resourcePath;
-    (void)visible;
-    (void)eventModeUsed;      /* no events: event mode is never needed */
-    (void)earlyReturnAllowed; /* never returns early */
-    (void)requiredIntermediateVariables;
-    (void)nRequiredIntermediateVariables;
-    (void)intermediateUpdate;
-    return new_instance(instanceName, instantiationToken, "fmi3InstantiateCoSimulation", 1,
-                        loggingOn, instanceEnvironment, logMessage);
-}
-
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3String instantiationToken,
                                           fmi3String resourcePath, fmi3Boolean visible,

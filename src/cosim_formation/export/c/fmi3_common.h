@@ -1,8 +1,8 @@
 /*
  * What the FMI 3.0 shell of an ODE model (fmi3_shell.c) and that of a discrete block
  * (block_fmi3.c) write alike, written once: the instance and its logger, instantiation,
- * and the functions whose code does not depend on what the shell serves (the variable
- * types neither has, clocks, Scheduled Execution). Each of the two includes this file
+ * and the functions whose code does not depend on what the shell serves (Co-Simulation
+ * instances, the variable types neither has, clocks, Scheduled Execution). Each of the two includes this file
  * once, after shell_common.h (or block_shell.h), which give Shell, the phases and the
  * shell_* functions used here.
  */
@@ -61,6 +61,23 @@ static fmi3Instance refuse(fmi3InstanceEnvironment environment, fmi3LogMessageCa
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
+    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
+    (void)resourcePath;
+    (void)visible;
+    (void)eventModeUsed;      /* no events: event mode is never needed */
+    (void)earlyReturnAllowed; /* never returns early */
+    (void)requiredIntermediateVariables;
+    (void)nRequiredIntermediateVariables;
+    (void)intermediateUpdate;
+    return new_instance(instanceName, instantiationToken, "fmi3InstantiateCoSimulation", 1,
+                        loggingOn, instanceEnvironment, logMessage);
+}
 
 fmi3Instance fmi3InstantiateScheduledExecution(
     fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,

@@ -32,25 +32,8 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName,
                                           fmi3LogMessageCallback logMessage) {
     (void)resourcePath;
     (void)visible;
-    return new_instance(instanceName, instantiationToken, "fmi3Instantiate", 0, loggingOn,
-                        instanceEnvironment, logMessage);
-}
-
-fmi3Instance fmi3InstantiateCoSimulation(
-    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
-    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
-    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
-    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
-    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
-    (void)resourcePath;
-    (void)visible;
-    (void)eventModeUsed;      /* no events: event mode is never needed */
-    (void)earlyReturnAllowed; /* never returns early */
-    (void)requiredIntermediateVariables;
-    (void)nRequiredIntermediateVariables;
-    (void)intermediateUpdate;
-    return new_instance(instanceName, instantiationToken, "fmi3Instantiate", 1, loggingOn,
-                        instanceEnvironment, logMessage);
+    return new_instance(instanceName, instantiationToken, "fmi3InstantiateModelExchange", 0,
+                        loggingOn, instanceEnvironment, logMessage);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,

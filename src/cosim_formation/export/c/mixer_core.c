@@ -27,17 +27,7 @@ struct BlockCore {
     double hover; /* m g, N */
 };
 
-BlockCore *block_new(void) {
-    BlockCore *core = (BlockCore *)calloc(1, sizeof(BlockCore));
-    if (!core) return NULL;
-    memcpy(core->real, BLOCK_REAL_START, sizeof core->real);
-    return core;
-}
-
-void block_free(BlockCore *core) { free(core); }
-
-double *block_reals(BlockCore *core) { return core->real; }
-int *block_integers(BlockCore *core) { return core->integer; }
+BLOCK_CORE_IN_ARRAYS
 
 const char *block_start(BlockCore *core, double t0) {
     double mass = core->real[VR_MASS], g = core->real[VR_G];

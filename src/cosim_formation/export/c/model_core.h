@@ -14,23 +14,11 @@
 
 #include "dopri5.h"
 #include "model_defs.h"
+#include "shell_phases.h"
 
 #define NYA_ALLOC (NYA > 0 ? NYA : 1)
 #define NJ_ROWS (NX + NYA)
 #define NJ_COLS (NX + NU)
-
-typedef enum {
-    PHASE_INSTANTIATED = 1,
-    PHASE_INITIALIZATION = 2,
-    PHASE_RUNNING = 4, /* CS: stepping; ME: event or continuous-time mode */
-    PHASE_TERMINATED = 8,
-    PHASE_ERROR = 16
-} Phase;
-
-#define ALL_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION | PHASE_RUNNING | \
-                    PHASE_TERMINATED | PHASE_ERROR)
-#define SETUP_PHASES (PHASE_INSTANTIATED | PHASE_INITIALIZATION)
-#define LIVE_PHASES (PHASE_INITIALIZATION | PHASE_RUNNING | PHASE_TERMINATED)
 
 typedef struct {
     double v[NV];       /* every real variable, indexed by value reference */
