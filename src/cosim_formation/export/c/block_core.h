@@ -51,6 +51,16 @@ const char *block_advance(BlockCore *core, double t, double step);
     double *block_reals(BlockCore *core) { return core->real; }                            \
     int *block_integers(BlockCore *core) { return core->integer; }
 
+/* block_advance of a block without state (its outputs are functions of its inputs
+ * alone): it only checks the step. */
+#define BLOCK_ADVANCE_WITHOUT_STATE                                                        \
+    const char *block_advance(BlockCore *core, double t, double step) {                    \
+        (void)core;                                                                        \
+        (void)t;                                                                           \
+        if (!(step >= 0.0)) return "the communication step must be >= 0";                  \
+        return NULL;                                                                       \
+    }
+
 /* What shell_common.c keeps of a discrete block's instance. */
 typedef struct {
     BlockCore *block; /* NULL only while out of memory */

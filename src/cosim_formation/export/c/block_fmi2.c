@@ -42,16 +42,6 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return STATUS(block_enter_initialization(SHELL(c), "fmi2EnterInitializationMode"));
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return STATUS(block_exit_initialization(SHELL(c), "fmi2ExitInitializationMode"));
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    return STATUS(block_terminate(SHELL(c), "fmi2Terminate"));
-}
-
-fmi2Status fmi2Reset(fmi2Component c) { return STATUS(block_reset(SHELL(c), "fmi2Reset")); }
-
 /* ---------------------------------------------------------------- variables */
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

@@ -45,20 +45,8 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     return STATUS(block_enter_initialization(SHELL(instance), "fmi3EnterInitializationMode"));
 }
 
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    return STATUS(block_exit_initialization(SHELL(instance), "fmi3ExitInitializationMode"));
-}
-
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
     return FAIL(instance, "fmi3EnterEventMode", "this FMU has no events");
-}
-
-fmi3Status fmi3Terminate(fmi3Instance instance) {
-    return STATUS(block_terminate(SHELL(instance), "fmi3Terminate"));
-}
-
-fmi3Status fmi3Reset(fmi3Instance instance) {
-    return STATUS(block_reset(SHELL(instance), "fmi3Reset"));
 }
 
 /* ---------------------------------------------------------------- get and set */

@@ -34,7 +34,7 @@ int block_enter_initialization(Shell *s, const char *function) {
     return SHELL_OK;
 }
 
-int block_exit_initialization(Shell *s, const char *function) {
+int shell_exit_initialization(Shell *s, const char *function) {
     const char *problem;
     if (!shell_allowed(s, function, PHASE_INITIALIZATION)) return SHELL_ERROR;
     problem = block_start(s->core.block, s->core.t0);
@@ -48,13 +48,13 @@ int block_exit_initialization(Shell *s, const char *function) {
     return SHELL_OK;
 }
 
-int block_terminate(Shell *s, const char *function) {
+int shell_terminate(Shell *s, const char *function) {
     if (!shell_allowed(s, function, PHASE_RUNNING | PHASE_ERROR)) return SHELL_ERROR;
     s->core.phase = PHASE_TERMINATED;
     return SHELL_OK;
 }
 
-int block_reset(Shell *s, const char *function) {
+int shell_reset(Shell *s, const char *function) {
     if (!s) return SHELL_ERROR;
     if (block_shell_reset(&s->core)) return shell_fail(s, function, "out of memory");
     return SHELL_OK;

@@ -19,10 +19,6 @@
 
 int block_setup(Shell *s, const char *function, double start_time);
 int block_enter_initialization(Shell *s, const char *function);
-/* Reads and checks the parameters: a bad one fails here with a message naming it. */
-int block_exit_initialization(Shell *s, const char *function);
-int block_terminate(Shell *s, const char *function);
-int block_reset(Shell *s, const char *function);
 
 /* Reals by value reference; `time_vr` (or -1) is the reference of the variable time. */
 int block_get_reals(Shell *s, const char *function, const unsigned vr[], size_t n,

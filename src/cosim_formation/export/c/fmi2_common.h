@@ -1,9 +1,10 @@
 /*
  * What the FMI 2.0 shell of an ODE model (fmi2_shell.c) and that of a discrete block
  * (block_fmi2.c) write alike, written once: the instance and its logger, instantiation,
- * and the functions whose code does not depend on what the shell serves. Each of the two
- * includes this file once, after shell_common.h (or block_shell.h), which give Shell,
- * the phases and the shell_* functions used here.
+ * the life-cycle calls both forward to shell_common.h's functions, and the accessors of
+ * the variable types neither has. Each of the two includes this file once, after
+ * shell_common.h (or block_shell.h), which give Shell, the phases and the shell_*
+ * functions used here.
  */
 #ifndef COSIM_FMI2_COMMON_H
 #define COSIM_FMI2_COMMON_H
@@ -56,6 +57,16 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     SHELL(c)->logging_on = loggingOn;
     return fmi2OK;
 }
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    return STATUS(shell_exit_initialization(SHELL(c), "fmi2ExitInitializationMode"));
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    return STATUS(shell_terminate(SHELL(c), "fmi2Terminate"));
+}
+
+fmi2Status fmi2Reset(fmi2Component c) { return STATUS(shell_reset(SHELL(c), "fmi2Reset")); }
 
 /* Accessors of the types the FMU has no variables of: only empty calls succeed. */
 #define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \

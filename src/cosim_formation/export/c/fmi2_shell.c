@@ -43,16 +43,6 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     return STATUS(shell_enter_initialization(SHELL(c), "fmi2EnterInitializationMode"));
 }
 
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return STATUS(shell_exit_initialization(SHELL(c), "fmi2ExitInitializationMode"));
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    return STATUS(shell_terminate(SHELL(c), "fmi2Terminate"));
-}
-
-fmi2Status fmi2Reset(fmi2Component c) { return STATUS(shell_reset(SHELL(c), "fmi2Reset")); }
-
 /* ---------------------------------------------------------------- get and set */
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

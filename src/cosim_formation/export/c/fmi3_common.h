@@ -1,10 +1,10 @@
 /*
  * What the FMI 3.0 shell of an ODE model (fmi3_shell.c) and that of a discrete block
- * (block_fmi3.c) write alike, written once: the instance and its logger, instantiation,
- * and the functions whose code does not depend on what the shell serves (Co-Simulation
- * instances, the variable types neither has, clocks, Scheduled Execution). Each of the two includes this file
- * once, after shell_common.h (or block_shell.h), which give Shell, the phases and the
- * shell_* functions used here.
+ * (block_fmi3.c) write alike, written once: the instance and its logger, instantiation
+ * (Co-Simulation; Scheduled Execution refused), the life-cycle calls both forward to
+ * shell_common.h's functions, and the accessors of the variable types and clocks neither
+ * has. Each of the two includes this file once, after shell_common.h (or block_shell.h),
+ * which give Shell, the phases and the shell_* functions used here.
  */
 #ifndef COSIM_FMI3_COMMON_H
 #define COSIM_FMI3_COMMON_H
@@ -105,6 +105,18 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
     if (!ALLOWED(instance, "fmi3SetDebugLogging", ALL_PHASES)) return fmi3Error;
     SHELL(instance)->logging_on = loggingOn;
     return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
+    return STATUS(shell_exit_initialization(SHELL(instance), "fmi3ExitInitializationMode"));
+}
+
+fmi3Status fmi3Terminate(fmi3Instance instance) {
+    return STATUS(shell_terminate(SHELL(instance), "fmi3Terminate"));
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance) {
+    return STATUS(shell_reset(SHELL(instance), "fmi3Reset"));
 }
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {

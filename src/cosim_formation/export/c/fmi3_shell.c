@@ -47,20 +47,8 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     return STATUS(shell_enter_initialization(SHELL(instance), "fmi3EnterInitializationMode"));
 }
 
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    return STATUS(shell_exit_initialization(SHELL(instance), "fmi3ExitInitializationMode"));
-}
-
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
     return ALLOWED(instance, "fmi3EnterEventMode", PHASE_RUNNING) ? fmi3OK : fmi3Error;
-}
-
-fmi3Status fmi3Terminate(fmi3Instance instance) {
-    return STATUS(shell_terminate(SHELL(instance), "fmi3Terminate"));
-}
-
-fmi3Status fmi3Reset(fmi3Instance instance) {
-    return STATUS(shell_reset(SHELL(instance), "fmi3Reset"));
 }
 
 /* ---------------------------------------------------------------- get and set */

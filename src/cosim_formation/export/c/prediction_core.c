@@ -202,9 +202,4 @@ const char *block_evaluate(BlockCore *core) {
     return NULL;
 }
 
-const char *block_advance(BlockCore *core, double t, double step) {
-    (void)core;
-    (void)t;
-    if (!(step >= 0.0)) return "the communication step must be >= 0";
-    return NULL;
-}
+BLOCK_ADVANCE_WITHOUT_STATE

@@ -61,15 +61,19 @@ Shell *shell_check_token(Shell *s, const char *function, const char *what,
                          const char *token);
 void shell_free(Shell *s);
 
+/* Life cycle steps either kind of shell has (block_shell.c defines them for a block):
+ * the end of initialization (a block reads and checks its parameters there: a bad one
+ * fails with a message naming it), terminate, and reset to the start values. */
+int shell_exit_initialization(Shell *s, const char *function);
+int shell_terminate(Shell *s, const char *function);
+int shell_reset(Shell *s, const char *function);
+
 #ifndef SHELL_BLOCK_CORE
 
 /* Life cycle. */
 int shell_setup_experiment(Shell *s, const char *function, int tolerance_defined,
                            double tolerance, double start_time);
 int shell_enter_initialization(Shell *s, const char *function);
-int shell_exit_initialization(Shell *s, const char *function);
-int shell_terminate(Shell *s, const char *function);
-int shell_reset(Shell *s, const char *function);
 int shell_set_time(Shell *s, const char *function, double time);
 
 /* Real variables (the caller checks the phase); `time_vr` is the value reference of the
