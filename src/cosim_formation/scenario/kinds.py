@@ -276,13 +276,6 @@ def _tolerance_problems(sc: schema.Scenario) -> list[str]:
             for i, v in enumerate(sc.vehicles) if v.tolerance is not None]
 
 
-def _disturbance_problems(kind: str) -> Callable[[schema.Scenario], list[str]]:
-    def problems(sc: schema.Scenario) -> list[str]:
-        return [f"disturbances.{kind}[{i}]: a disturbance on {item.vehicle!r}; the SSP "
-                "carries none" for i, item in enumerate(getattr(sc.disturbances, kind))]
-    return problems
-
-
 def _leader_ctrl(ctx: BuildContext, i: int, vehicle: schema.Vehicle) -> Block | None:
     if vehicle.role != "leader":
         return None  # the followers' controllers are one bank block
@@ -316,7 +309,7 @@ register(BlockKind(
         axes=disturbance_functions(ctx.scenario.disturbances.output, vehicle.name, 3)),
     inputs=lambda ctx, vehicle: [(f"{vehicle.name}__plant.X", f"{vehicle.name}__out.x_in")],
     signals=tuple(Signal(name, "{v}__out.x_out", j) for j, name in enumerate(STATE_NAMES)),
-    ssp_problems=_disturbance_problems("output")))
+    ssp_problems=_no_ssp_problems))  # the package carries disturbance FMUs
 register(BlockKind(
     name="plant", layout=0, build=_plant,
     inputs=lambda ctx, vehicle: [(f"{vehicle.name}__in.u_out", f"{vehicle.name}__plant.U")],
@@ -329,7 +322,7 @@ register(BlockKind(
         channels=disturbance_functions(ctx.scenario.disturbances.input, vehicle.name, 4)),
     inputs=lambda ctx, vehicle: [(f"{ctx.ports(vehicle)['ctrl']}U", f"{vehicle.name}__in.u_in")],
     signals=tuple(Signal(name, "{v}__in.u_out", j) for j, name in enumerate(INPUT_NAMES)),
-    ssp_problems=_disturbance_problems("input")))
+    ssp_problems=_no_ssp_problems))
 register(BlockKind(
     name="mixer", layout=4,
     build=lambda ctx, i, vehicle: MotorMixer(f"{vehicle.name}__mixer", mass=vehicle.mass,

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from cosim_formation.scenario.loader import LoadedScenario
+    from cosim_formation.ssp.system import SystemSpec
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from cosim_formation.atomic import check_output, output_lock
     from cosim_formation.errors import ExportError
     from cosim_formation.scenario import load_scenario
+    from cosim_formation.ssp.blocks import BlockFmus
     from cosim_formation.ssp.controllers import (
         build_controllers,
         default_controller_dirs,
@@ -45,46 +47,50 @@ def run(args: argparse.Namespace) -> int:
     check_output(out, folder=False)
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
     check_expressible(loaded)  # before any FMU is built
-    with output_lock(out), tempfile.TemporaryDirectory(prefix="ssp-controllers-") as scratch:
-        if args.controllers is not None:
-            controllers = find_controllers([args.controllers])
-            if controllers is None:
-                raise ExportError(f"--controllers {args.controllers}: needs "
-                                  f"{[f'{m}.fmu' for m in CONTROLLER_MODELS]} (cosim-formation "
-                                  "build-fmus --package Controllers)")
-        else:
-            controllers = find_controllers(default_controller_dirs()) or \
-                build_controllers(scratch)
-        system = formation_system(loaded, controllers=controllers)
-        write_ssp(system, out)
+    blocks = BlockFmus()
+    try:
+        with output_lock(out), tempfile.TemporaryDirectory(prefix="ssp-controllers-") as tmp:
+            if args.controllers is not None:
+                controllers = find_controllers([args.controllers])
+                if controllers is None:
+                    raise ExportError(f"--controllers {args.controllers}: needs "
+                                      f"{[f'{m}.fmu' for m in CONTROLLER_MODELS]} "
+                                      "(cosim-formation build-fmus --package Controllers)")
+            else:
+                controllers = find_controllers(default_controller_dirs()) or \
+                    build_controllers(tmp)
+            system = formation_system(loaded, controllers=controllers, blocks=blocks)
+            write_ssp(system, out)
+    finally:
+        blocks.close()
     print(f"{out}: {len(system.components)} FMU instances, {len(system.connections)} "
-          f"connections; step {system.step} s (controllers at {system.base_step} s), "
+          f"connections; step size hints {system.step} s, base step {system.base_step:.10g} s "
+          f"({system.sub_steps} per step: feedthrough depth {system.sub_steps - 1}), "
           f"stop time {system.stop_time} s")
     if args.check:
-        print(_check(loaded, out))
+        print(_check(loaded, out, system))
     return 0
 
 
-def _check(loaded: LoadedScenario, path: Path) -> str:
+def _check(loaded: LoadedScenario, path: Path, system: SystemSpec) -> str:
     """Fly the package and the scenario with our master; describe the largest difference."""
-    import numpy as np
-
-    from cosim_formation.blocks.units import STATE_NAMES
     from cosim_formation.errors import SimulationError
     from cosim_formation.scenario import fly
+    from cosim_formation.ssp.compare import largest_difference
     from cosim_formation.ssp.loader import fly_ssp
 
     record, _, _, error = fly(loaded)
     if error is not None:
         raise SimulationError(f"the scenario's flight failed: {error}")
-    h = loaded.scenario.simulation.step
-    result = fly_ssp(path, every=2)  # the package's base step is h/2
-    worst, where = 0.0, ""
-    for v in loaded.scenario.vehicles:
-        for s in STATE_NAMES:
-            diff = np.abs(result[f"{v.name}_plant.{s}"] - record.signals[f"{v.name}.{s}"])
-            if diff.max() >= worst:
-                k = int(diff.argmax())
-                worst, where = float(diff.max()), f"{v.name}.{s} at t = {k * h:.10g} s"
-    return (f"our master, {path.name} against the scenario: largest state difference "
-            f"{worst:.3g} ({where}), {len(record)} steps")
+    result = fly_ssp(path, every=system.sub_steps)
+    worst = largest_difference(system, record,
+                               lambda comp, var: result[f"{comp}.{_port(var)}"])
+    return (f"our master, {path.name} against the scenario: largest difference "
+            f"{worst.error:.3g} ({worst.signal} at t = {worst.time:.10g} s) over "
+            f"{len(system.signals)} signals, {len(record)} steps")
+
+
+def _port(variable: str) -> str:
+    from cosim_formation.fmu.description import port_name
+
+    return port_name(variable)

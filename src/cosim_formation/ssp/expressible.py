@@ -1,31 +1,20 @@
 """What of a scenario an SSP package of the formation can carry, and what it refuses.
 
-SSP 1.0 describes FMUs and the connections between them; it has no transport delay, no
-packet loss and no timed event. The package of :mod:`cosim_formation.ssp.system` holds the
-plants, the controllers and, per follower, a link FMU that delivers the leader's state one
-step late (the channel's smallest delay). A co-simulation of it equals our master's flight
-of the scenario only when the scenario has none of the following, each refused naming its
-key:
+The package of :mod:`cosim_formation.ssp.system` holds every block of the scenario's
+diagram as an FMU: plants, controllers, the channel (every link: delays in whole steps,
+down windows, seeded loss, rates, relay), and the command generator, formation geometry,
+disturbances, mixer and prediction blocks where their FMUs are part of this installation.
+What it refuses, each naming its key:
 
-- a command that varies in time (only ``step`` terms from t = 0 without ``duration``);
-- ``formation.switches`` (a geometry switch is a timed event);
-- ``disturbances.input`` / ``disturbances.output``;
-- a follower without a direct link from the leader (relayed data);
-- on a link from the leader: a delay of more than one step, ``down`` windows, ``loss``
-  or a ``rate`` below one sample per step;
-- ``vehicles[i].tolerance`` (SSP cannot pass an integrator tolerance to the FMU's setup);
+- ``vehicles[i].tolerance``: SSP cannot pass an integrator tolerance to an FMU's setup;
+- ``vehicles[i].plant_map``: the package wires a plant by the plant interface's names
+  (a map's renaming and scaling are not connections);
+- ``simulation.seed`` of 2**62 or more: the channel FMU carries seeds below 2**62;
+- ``simulation.algorithm = "gauss-seidel"``: an SSP master such as ECOS exchanges values
+  only between steps, as our Jacobi master does;
 - a block kind registered in :mod:`cosim_formation.scenario.kinds` that the package does
   not carry (each kind says what of it the SSP cannot reproduce);
-- delay compensation (``design.compensation``, ``vehicles[i].compensation`` other than
-  ``"none"``): the package's followers take the leader's data as the link FMU holds it;
-  it has no block that predicts the leader over the data's age (and no time stamps to
-  take the age from), and its links carry one step of delay only;
-- ``simulation.algorithm = "gauss-seidel"`` (an SSP master such as ECOS exchanges values
-  only between steps, as our Jacobi master does).
-
-Links that do not start at the leader are accepted and left out: a follower's controller
-uses only the leader's data, and a relayed sample of it (at least two steps old) is never
-newer than the direct one-step sample, so those links change nothing in the flight.
+- a block the package needs whose FMU this installation cannot build.
 """
 
 from __future__ import annotations
@@ -34,9 +23,6 @@ from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import schema
 from cosim_formation.scenario.kinds import KINDS
 from cosim_formation.scenario.loader import LoadedScenario
-
-#: relative tolerance of "at most one step"
-WHOLE_STEPS = 1e-9
 
 
 def ssp_problems(scenario: schema.Scenario) -> list[str]:
@@ -48,9 +34,9 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
         ``"key: what it is; what the SSP allows"`` lines, empty when the scenario fits.
 
     """
-    return [*_command_problems(scenario), *_formation_problems(scenario),
-            *_kind_problems(scenario), *_link_problems(scenario),
-            *_compensation_problems(scenario), *_algorithm_problems(scenario)]
+    return [*_block_problems(scenario), *_kind_problems(scenario),
+            *_vehicle_problems(scenario), *_seed_problems(scenario),
+            *_algorithm_problems(scenario)]
 
 
 def _kind_problems(sc: schema.Scenario) -> list[str]:
@@ -86,67 +72,52 @@ def constant_command(scenario: schema.Scenario) -> tuple[float, float, float]:
     return x, y, z
 
 
-def _command_problems(sc: schema.Scenario) -> list[str]:
-    problems = []
+def _available(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(f"cosim_formation.export.{module}") is not None
+
+
+def _block_problems(sc: schema.Scenario) -> list[str]:
+    """Blocks the package needs whose FMU builder is not part of this installation."""
+    needs: list[tuple[str, str, str]] = []
     for axis in "xyz":
         for i, term in enumerate(getattr(sc.command, axis)):
-            key = f"command.{axis}[{i}]"
-            if not isinstance(term, schema.StepTerm):
-                problems.append(f"{key}: a {term.kind} term varies in time; the SSP carries "
-                                "a constant command only (step terms from t = 0)")
-            elif term.start != 0.0 or term.duration is not None:
-                problems.append(f"{key}: a step at {term.start} s"
-                                + ("" if term.duration is None else
-                                   f" lasting {term.duration} s")
-                                + "; the SSP carries a constant command only (start = 0, "
-                                  "no duration)")
-    return problems
+            if not (isinstance(term, schema.StepTerm) and term.start == 0.0
+                    and term.duration is None):
+                needs.append((f"command.{axis}[{i}]", "source_fmus", "command generator"))
+    if sc.formation.switches:
+        needs.append(("formation.switches", "source_fmus", "formation geometry"))
+    for kind in ("input", "output"):
+        needs += [(f"disturbances.{kind}[{i}]", "source_fmus", f"{kind} disturbance")
+                  for i in range(len(getattr(sc.disturbances, kind)))]
+    modes = {sc.compensation(f.name) for f in sc.followers} - {"none"}
+    if modes:
+        key = "design.compensation" if sc.design.compensation != "none" else \
+            "vehicles[].compensation"
+        needs.append((key, "prediction_fmu", "prediction"))
+        if "model" in modes:
+            needs.append((key, "source_fmus", "command stream"))
+    return [f"{key}: needs the {what} FMU, which this installation cannot build"
+            for key, module, what in needs if not _available(module)]
 
 
-def _formation_problems(sc: schema.Scenario) -> list[str]:
-    if not sc.formation.switches:
-        return []
-    return [f"formation.switches: {len(sc.formation.switches)} geometry switch(es); the SSP "
-            "carries constant separations only"]
-
-
-def _link_problems(sc: schema.Scenario) -> list[str]:
-    h = sc.simulation.step
-    leader = sc.leader.name
-    direct = {k.receiver: i for i, k in enumerate(sc.links) if k.sender == leader}
-    problems = [f"links: no link {leader} -> {f.name}; the SSP carries direct links from the "
-                f"leader only (no relayed data)" for f in sc.followers if f.name not in direct]
-    for i in direct.values():
-        link = sc.links[i]
-        key = f"links[{i}]"
-        for name in ("delay_states", "delay_outputs"):
-            delay = getattr(link, name)
-            if delay > h * (1.0 + WHOLE_STEPS):
-                problems.append(f"{key}.{name}: {delay} s is more than one step ({h} s); "
-                                "the SSP carries the smallest delay only (at most one step)")
-        if link.down:
-            problems.append(f"{key}.down: {len(link.down)} down window(s); the SSP carries "
-                            "links that are always up")
-        if link.loss > 0.0:
-            problems.append(f"{key}.loss: {link.loss}; the SSP carries links without loss")
-        if link.rate is not None and round(1.0 / (link.rate * h)) != 1:
-            problems.append(f"{key}.rate: {link.rate} Hz is below one sample per step; the "
-                            f"SSP carries links that send every step ({1.0 / h:.10g} Hz)")
-    return problems
-
-
-def _compensation_problems(sc: schema.Scenario) -> list[str]:
-    why = ("the SSP's followers take the leader's data as the link FMU holds it: the package "
-           "has no block that predicts the leader over the data's age (a connection's "
-           "linear transformation scales one signal, it cannot add a velocity to a "
-           "position); use \"none\"")
+def _vehicle_problems(sc: schema.Scenario) -> list[str]:
     problems = []
-    if sc.design.compensation != "none":
-        problems.append(f"design.compensation: {sc.design.compensation!r}; {why}")
-    problems += [f"vehicles[{i}].compensation: {v.compensation!r}; {why}"
-                 for i, v in enumerate(sc.vehicles)
-                 if v.compensation is not None and v.compensation != "none"]
+    for i, v in enumerate(sc.vehicles):
+        if v.plant_map is not None:
+            problems.append(f"vehicles[{i}].plant_map: the package wires the plant by the "
+                            "plant interface's names (u1..u4, x..dphi); leave the map out")
     return problems
+
+
+def _seed_problems(sc: schema.Scenario) -> list[str]:
+    from cosim_formation.export.channel_fmu import SEED_LIMIT
+
+    if not sc.followers or sc.simulation.seed < SEED_LIMIT:
+        return []
+    return [f"simulation.seed: {sc.simulation.seed}; the channel FMU carries seeds below "
+            "2**62"]
 
 
 def _algorithm_problems(sc: schema.Scenario) -> list[str]:

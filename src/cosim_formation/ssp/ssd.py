@@ -11,6 +11,7 @@ together. The default experiment has the start and stop time and, as
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from pathlib import Path
@@ -82,15 +83,28 @@ def ssd_tree(system: SystemSpec, *, resources: Mapping[str, str]) -> ET.ElementT
     return ET.ElementTree(root)
 
 
-def ssv_tree(parameters: Mapping[str, float], *, name: str = PARAMETER_SET) -> ET.ElementTree:
-    """An SSP 1.0 parameter set (``.ssv``) of real values, written with 17 digits."""
+def ssv_tree(parameters: Mapping[str, float | int], *,
+             name: str = PARAMETER_SET) -> ET.ElementTree:
+    """An SSP 1.0 parameter set (``.ssv``): ints as Integer, the rest as Real.
+
+    Reals are written with 17 digits, infinities as ``INF`` / ``-INF`` (xs:double).
+    """
     root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": name})
     params = ET.SubElement(root, _q("ssv", "Parameters"))
     for variable, value in parameters.items():
         p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": variable})
-        ET.SubElement(p, _q("ssv", "Real"), {"value": repr(float(value))})
+        if isinstance(value, int) and not isinstance(value, bool):
+            ET.SubElement(p, _q("ssv", "Integer"), {"value": str(value)})
+        else:
+            ET.SubElement(p, _q("ssv", "Real"), {"value": _double(float(value))})
     ET.indent(root)
     return ET.ElementTree(root)
+
+
+def _double(value: float) -> str:
+    if math.isinf(value):
+        return "INF" if value > 0 else "-INF"
+    return repr(value)
 
 
 def write_xml(tree: ET.ElementTree, path: Path) -> Path:

@@ -158,6 +158,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     size_t i;
     if (!allowed(inst, "fmi2GetReal", INITIALIZATION | STEPPING | TERMINATED | FAILED))
         return fmi2Error;
+    /* In initialization mode the outputs are those at the start time, from the parameters
+     * set so far (an importer propagates them before the first step); a bad parameter is
+     * reported by fmi2ExitInitializationMode. */
+    if (inst->phase == INITIALIZATION) (void)ch_start(inst->core, inst->t0);
     for (i = 0; i < nvr; i++) {
         if (vr[i] >= (fmi2ValueReference)ch_n_real())
             return fail(inst, "fmi2GetReal", "no Real variable has value reference %u", vr[i]);
