@@ -23,7 +23,7 @@ def test_export_builds_the_controllers_and_checks_the_package(tmp_path, monkeypa
     assert main(["export-ssp", str(SCENARIO), "--out", str(out), "--check",
                  "--fmu-dir", str(plant_fmus["Nonlinear"].parent)]) == 0
     text = capsys.readouterr().out
-    assert "9 FMU instances" in text and out.is_file()
+    assert "12 FMU instances" in text and out.is_file()
     worst = float(re.search(r"largest difference (\S+) ", text).group(1))
     assert worst <= 1e-9
 

@@ -114,9 +114,9 @@ def test_the_package_is_ssp_1_0_with_fig3_wiring(exported):
         channel_ssv = zf.read("ssv/channel.ssv").decode()
     sources = {c.source for c in ssd.system.elements}
     assert sources <= files and all(s.startswith("resources/") for s in sources)
-    assert len([f for f in files if f.endswith(".fmu")]) == len(sources) == 6  # stored once
+    assert len([f for f in files if f.endswith(".fmu")]) == len(sources) == 7  # stored once
     system = read_ssp(ssp_file)
-    assert system.base_step == pytest.approx(0.005)  # controllers: feedthrough depth 1
+    assert system.base_step == pytest.approx(0.005)  # controller (1) -> plant; mixer (2)
     assert {system.period(c) for c in system.components} == {2}  # every hint is h
     wires = set(system.connections)
     assert (("leader_plant", "theta"), ("channel", "leader__states[9]")) in wires
@@ -134,6 +134,7 @@ def test_ecos_with_fewer_sub_steps_answers_late(tmp_path, scenario_flight, expor
     answers one step late: the base step h / n is what makes the flights agree."""
     _, record = scenario_flight
     _, system = exported
+    assert system.sub_steps == 2
     short = replace(system, base_step=system.step / (system.sub_steps - 1))
     write_ssp(short, tmp_path / "short.ssp")
     names = [f"leader_plant::{s}" for s in STATE_NAMES]

@@ -11,7 +11,6 @@ not part of the build: they are the package's parameter sets.
 from __future__ import annotations
 
 import hashlib
-import importlib
 import shutil
 import tempfile
 from collections.abc import Callable
@@ -24,38 +23,24 @@ C_DIR = Path(__file__).resolve().parents[1] / "export" / "c"
 
 
 def _builders() -> dict[str, Callable[..., Path]]:
+    from cosim_formation.export import source_fmus as src
     from cosim_formation.export.channel_fmu import build_channel_fmu
+    from cosim_formation.export.mixer_fmu import build_mixer_fmu
+    from cosim_formation.export.prediction_fmu import build_prediction_fmu
 
-    builders: dict[str, Callable[..., Path]] = {
+    return {
         "channel": lambda target, topology: build_channel_fmu(topology, target),
+        "command": lambda target, layout: src.build_command_fmu(layout, target),
+        "command_stream": lambda target, layout: src.build_command_stream_fmu(layout, target),
+        "formation": lambda target, followers, rows: src.build_formation_fmu(
+            followers, rows, target),
+        "input_disturbance": lambda target, layout: src.build_input_disturbance_fmu(
+            layout, target),
+        "output_disturbance": lambda target, layout: src.build_output_disturbance_fmu(
+            layout, target),
+        "mixer": lambda target: build_mixer_fmu(target),
+        "prediction": lambda target, layout: build_prediction_fmu(layout, target),
     }
-    try:
-        src: Any = importlib.import_module("cosim_formation.export.source_fmus")
-    except ImportError:  # pragma: no cover - the source FMUs are part of the package
-        pass
-    else:
-        builders |= {
-            "command": lambda target, layout: src.build_command_fmu(layout, target),
-            "command_stream": lambda target, layout: src.build_command_stream_fmu(
-                layout, target),
-            "formation": lambda target, followers, rows: src.build_formation_fmu(
-                followers, rows, target),
-            "input_disturbance": lambda target, layout: src.build_input_disturbance_fmu(
-                layout, target),
-            "output_disturbance": lambda target, layout: src.build_output_disturbance_fmu(
-                layout, target),
-        }
-    try:
-        from cosim_formation.export.mixer_fmu import build_mixer_fmu
-        from cosim_formation.export.prediction_fmu import build_prediction_fmu
-    except ImportError:  # pragma: no cover - the mixer and prediction FMUs are part of it
-        pass
-    else:
-        builders |= {
-            "mixer": lambda target: build_mixer_fmu(target),
-            "prediction": lambda target, layout: build_prediction_fmu(layout, target),
-        }
-    return builders
 
 
 def _sources_digest() -> str:
@@ -63,7 +48,8 @@ def _sources_digest() -> str:
     for path in sorted(C_DIR.iterdir()):
         if path.is_file():
             digest.update(path.name.encode() + path.read_bytes())
-    for module in ("channel_fmu", "source_fmus", "mixer_fmu", "prediction_fmu"):
+    for module in ("channel_fmu", "source_fmus", "source_layout", "block_fmu", "mixer_fmu",
+                   "prediction_fmu"):
         path = C_DIR.parent / f"{module}.py"
         if path.is_file():
             digest.update(path.read_bytes())

@@ -2,8 +2,9 @@
 
 The package of :mod:`cosim_formation.ssp.system` holds every block of the scenario's
 diagram as an FMU: plants, controllers, the channel (every link: delays in whole steps,
-down windows, seeded loss, rates, relay), and the command generator, formation geometry,
-disturbances, mixer and prediction blocks where their FMUs are part of this installation.
+down windows, seeded loss, rates, relay), the command generator, the formation geometry
+with its switches, the disturbances, the mixer, the command stream and the prediction
+blocks of delay compensation.
 What it refuses, each naming its key:
 
 - ``vehicles[i].tolerance``: SSP cannot pass an integrator tolerance to an FMU's setup;
@@ -13,8 +14,7 @@ What it refuses, each naming its key:
 - ``simulation.algorithm = "gauss-seidel"``: an SSP master such as ECOS exchanges values
   only between steps, as our Jacobi master does;
 - a block kind registered in :mod:`cosim_formation.scenario.kinds` that the package does
-  not carry (each kind says what of it the SSP cannot reproduce);
-- a block the package needs whose FMU this installation cannot build.
+  not carry (each kind says what of it the SSP cannot reproduce).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
         ``"key: what it is; what the SSP allows"`` lines, empty when the scenario fits.
 
     """
-    return [*_block_problems(scenario), *_kind_problems(scenario),
+    return [*_kind_problems(scenario),
             *_vehicle_problems(scenario), *_seed_problems(scenario),
             *_algorithm_problems(scenario)]
 
@@ -70,36 +70,6 @@ def constant_command(scenario: schema.Scenario) -> tuple[float, float, float]:
     """The leader's command (m), for a scenario whose command terms are steps from t = 0."""
     x, y, z = (sum(term.value for term in getattr(scenario.command, axis)) for axis in "xyz")
     return x, y, z
-
-
-def _available(module: str) -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec(f"cosim_formation.export.{module}") is not None
-
-
-def _block_problems(sc: schema.Scenario) -> list[str]:
-    """Blocks the package needs whose FMU builder is not part of this installation."""
-    needs: list[tuple[str, str, str]] = []
-    for axis in "xyz":
-        for i, term in enumerate(getattr(sc.command, axis)):
-            if not (isinstance(term, schema.StepTerm) and term.start == 0.0
-                    and term.duration is None):
-                needs.append((f"command.{axis}[{i}]", "source_fmus", "command generator"))
-    if sc.formation.switches:
-        needs.append(("formation.switches", "source_fmus", "formation geometry"))
-    for kind in ("input", "output"):
-        needs += [(f"disturbances.{kind}[{i}]", "source_fmus", f"{kind} disturbance")
-                  for i in range(len(getattr(sc.disturbances, kind)))]
-    modes = {sc.compensation(f.name) for f in sc.followers} - {"none"}
-    if modes:
-        key = "design.compensation" if sc.design.compensation != "none" else \
-            "vehicles[].compensation"
-        needs.append((key, "prediction_fmu", "prediction"))
-        if "model" in modes:
-            needs.append((key, "source_fmus", "command stream"))
-    return [f"{key}: needs the {what} FMU, which this installation cannot build"
-            for key, module, what in needs if not _available(module)]
 
 
 def _vehicle_problems(sc: schema.Scenario) -> list[str]:

@@ -32,7 +32,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from cosim_formation.blocks.units import STATE_NAMES
 from cosim_formation.errors import CosimError, ScenarioError
@@ -196,9 +196,9 @@ def formation_system(loaded: LoadedScenario, *, controllers: Mapping[str, Path],
     leader_data = _channel(loaded, flight, parts, blocks, states)
     _controllers(loaded, flight, parts, controllers, blocks, states, sources, leader_data)
     feed = {c.name: timing.has_feedthrough(c.fmu) for c in parts.components}
-    depths = timing.feedthrough_depths(
-        feed, [(c.start[0], c.end[0]) for c in parts.connections])
-    n = timing.sub_steps(depths)
+    edges = [(c.start[0], c.end[0]) for c in parts.connections]
+    depths = timing.feedthrough_depths(feed, edges)
+    n = timing.sub_steps(depths, edges)
     signals = {}
     for name, (port, index) in flight.signals.items():
         where = parts.ports.get((port, index))
@@ -224,7 +224,8 @@ def _sources(loaded: LoadedScenario, parts: _Parts, blocks: BlockFmus) -> _Sourc
     h = sc.simulation.step
     command = None
     if not _constant(sc):
-        src = _source_fmus()
+        from cosim_formation.export import source_fmus as src
+
         layout = src.command_layout(sc.command)
         parts.add("command", blocks("command", layout=layout),
                   src.command_parameters(sc.command, step=h, layout=layout))
@@ -233,7 +234,8 @@ def _sources(loaded: LoadedScenario, parts: _Parts, blocks: BlockFmus) -> _Sourc
     separation = None
     followers = [f.name for f in sc.followers]
     if followers and sc.formation.switches:
-        src = _source_fmus()
+        from cosim_formation.export import source_fmus as src
+
         rows = src.formation_rows(sc.formation)
         parts.add("formation", blocks("formation", followers=tuple(followers), rows=rows),
                   src.formation_parameters(sc.formation, followers, step=h, rows=rows))
@@ -242,13 +244,6 @@ def _sources(loaded: LoadedScenario, parts: _Parts, blocks: BlockFmus) -> _Sourc
         for f in followers:
             parts.port(f"formation.{f}", separation[f])
     return _Sources(command=command, separation=separation)
-
-
-def _source_fmus() -> Any:
-    """The source FMUs' builders (:mod:`cosim_formation.export.source_fmus`)."""
-    import importlib
-
-    return importlib.import_module("cosim_formation.export.source_fmus")
 
 
 def _constant(sc: schema.Scenario) -> bool:
@@ -262,7 +257,7 @@ class _VehicleIO:
 
     state: list[tuple[str, str]]
     inputs: list[tuple[str, str]]
-    mixer: str | None
+    mixer: str
 
 
 def _vehicle_io(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle, parts: _Parts,
@@ -276,7 +271,8 @@ def _vehicle_io(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle, parts: 
     inputs = [(plant, u) for u in INPUTS]
     h = sc.simulation.step
     if any(d.vehicle == v for d in sc.disturbances.output):
-        src = _source_fmus()
+        from cosim_formation.export import source_fmus as src
+
         layout = src.disturbance_layout(sc.disturbances.output, v, 3)
         out = parts.add(f"{v}_out", blocks("output_disturbance", layout=layout),
                         src.output_disturbance_parameters(sc.disturbances.output, v, step=h,
@@ -285,7 +281,8 @@ def _vehicle_io(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle, parts: 
         state = [(out, f"x_out[{j + 1}]") for j in range(12)]
     parts.port(f"{v}__out.x_out", state)
     if any(d.vehicle == v for d in sc.disturbances.input):
-        src = _source_fmus()
+        from cosim_formation.export import source_fmus as src
+
         layout = src.disturbance_layout(sc.disturbances.input, v, 4)
         d_in = parts.add(f"{v}_in", blocks("input_disturbance", layout=layout),
                          src.input_disturbance_parameters(sc.disturbances.input, v, step=h,
@@ -296,11 +293,9 @@ def _vehicle_io(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle, parts: 
 
 
 def _mixer(vehicle: schema.Vehicle, sc: schema.Scenario, parts: _Parts,
-           blocks: BlockFmus) -> str | None:
-    try:
-        from cosim_formation.export.mixer_fmu import mixer_parameters
-    except ImportError:  # pragma: no cover - the mixer FMU is part of the package
-        return None
+           blocks: BlockFmus) -> str:
+    from cosim_formation.export.mixer_fmu import mixer_parameters
+
     mixer = parts.add(f"{vehicle.name}_mixer", blocks("mixer"),
                       mixer_parameters(vehicle, g=sc.design.g))
     parts.port(f"{vehicle.name}__mixer.pwm", [(mixer, f"pwm[{j + 1}]") for j in range(4)])
@@ -341,7 +336,8 @@ def _channel(loaded: LoadedScenario, flight: Flight, parts: _Parts, blocks: Bloc
 def _command_stream(loaded: LoadedScenario, parts: _Parts, blocks: BlockFmus,
                     leader: str) -> None:
     """The leader's command stream into the channel (other senders keep zeros)."""
-    src = _source_fmus()
+    from cosim_formation.export import source_fmus as src
+
     sc = loaded.scenario
     layout = src.command_layout(sc.command)
     stream = parts.add("command_stream", blocks("command_stream", layout=layout),
@@ -380,8 +376,7 @@ def _control_output(parts: _Parts, ctrl: str, io: _VehicleIO) -> None:
     else:
         u_out = [(sink, f"u_out[{j + 1}]") for j in range(4)]
     parts.port(f"{ctrl.removesuffix('_ctrl')}__in.u_out", u_out)
-    if io.mixer is not None:
-        parts.wires(u_out, io.mixer, [f"U[{j + 1}]" for j in range(4)])
+    parts.wires(u_out, io.mixer, [f"U[{j + 1}]" for j in range(4)])
 
 
 def _follower(loaded: LoadedScenario, flight: Flight, parts: _Parts,
@@ -409,17 +404,17 @@ def _predictions(loaded: LoadedScenario, flight: Flight, parts: _Parts, blocks: 
                  data: Mapping[str, Mapping[str, list[tuple[str, str]]]]
                  ) -> dict[str, dict[str, list[tuple[str, str]]]]:
     """The prediction blocks; each compensating follower's predicted leader data."""
+    from cosim_formation.blocks.prediction import PREDICTING_MODES, LeaderPrediction
+    from cosim_formation.export.prediction_fmu import from_prediction
     from cosim_formation.scenario.builder import PREDICTION
 
     sc = loaded.scenario
     out: dict[str, dict[str, list[tuple[str, str]]]] = {}
-    for mode in ("velocity", "model"):
+    for mode in PREDICTING_MODES:
         name = PREDICTION.format(mode=mode)
         block = flight.blocks.get(name)
-        if block is None:
+        if not isinstance(block, LeaderPrediction):
             continue
-        from cosim_formation.export.prediction_fmu import from_prediction
-
         layout, values = from_prediction(block, leader=sc.leader.name)
         comp = parts.add(name, blocks("prediction", layout=layout), values)
         for f in layout.followers:

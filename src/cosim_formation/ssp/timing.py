@@ -16,10 +16,11 @@ The rule (docs/ssp-timing.md):
 - each component's *feedthrough depth* is 0 when no output depends directly on an input
   (plants, channel, integrators, sources), else 1 + the largest depth of the components
   feeding it; a cycle of feedthrough components (an algebraic loop) is refused;
-- the base step is h / n with n = 1 + the largest depth: after the step, the value of
-  depth d is right from base step d on, the plants' inputs (depth <= n - 1 upstream) by
-  base step n - 1, before the plants step again at base step n, and every output is
-  right at t_k+1 = the n-th base step, where it is recorded.
+- after the step at base step 0, an output of depth d is right from the d-th base step
+  on, and reaches a component fed by it one base step later; so the base step is h / n
+  with n the larger of 1 + the largest depth of a component that feeds one without
+  feedthrough (the plants get their inputs before they step again at base step n) and
+  the largest depth (every output is right at t_k+1, n base steps on, where it is read).
 
 With that, ECOS's exchange gives, at every t_k, our master's Jacobi values.
 """
@@ -98,6 +99,13 @@ def feedthrough_depths(feedthrough: Mapping[str, bool],
     return depths
 
 
-def sub_steps(depths: Mapping[str, int]) -> int:
-    """Base steps per step h: 1 + the largest feedthrough depth."""
-    return 1 + max(depths.values(), default=0)
+def sub_steps(depths: Mapping[str, int], connections: Iterable[tuple[str, str]]) -> int:
+    """Base steps per step h.
+
+    The larger of 1 + the largest depth of a component that feeds a component without
+    feedthrough (which steps with the inputs it has then) and the largest depth (whose
+    outputs are read at t_k+1); at least 1.
+    """
+    feeding = [depths.get(source, 0) + 1 for source, sink in connections
+               if depths.get(sink, 0) == 0]
+    return max([1, *feeding, *depths.values()])

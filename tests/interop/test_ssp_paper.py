@@ -1,0 +1,125 @@
+"""Every shipped paper scenario and the make-formation formations as SSP packages: ECOS
+flies each package, our master flies the scenario, every signal the package has agrees
+within 1e-9.
+
+The scenarios are flown with their events (command terms, geometry switches,
+disturbances, down windows) 20 times earlier and a stop time of 5 s, so that a short
+flight passes every one of them: the package carries the scenario's values as
+parameters, so the same code paths and FMUs serve the full-length flights. Set
+``COSIM_SSP_FULL=1`` to fly every paper scenario for its whole stop time instead.
+Between them the cases place every block kind in a package: command generator, formation
+geometry with switches, input and output disturbances, channel (delays of 1 and 2 s, a
+down window, relay, loss and rates in the formations), velocity and model prediction with
+the command stream, the mixer.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+
+import pytest
+from ssp_support import (
+    BAND,
+    compressed,
+    ecos_difference,
+    export,
+    loaded_from,
+    master_difference,
+    scenario_record,
+)
+
+from cosim_formation.scenario.formations import formation_scenario
+
+REPO = Path(__file__).resolve().parents[2]
+PAPER = sorted((REPO / "scenarios").glob("paper-*.toml"))
+FULL = os.environ.get("COSIM_SSP_FULL", "") == "1"
+FACTOR = 20.0
+STOP = 5.0
+
+
+def _paper(path: Path, *, model: bool = False) -> dict:
+    data = tomllib.loads(path.read_text())
+    if model:
+        data.setdefault("design", {})["compensation"] = "model"
+    if not FULL:
+        compressed(data, FACTOR)
+        data["simulation"]["stop_time"] = STOP
+        data.get("report", {}).pop("settle_time", None)
+    return data
+
+
+def _fly_both(data: dict, tmp_path: Path, plant_fmus, controller_fmus, name: str):
+    loaded = loaded_from(data, tmp_path / f"{name}.toml", plant_fmus)
+    record = scenario_record(loaded)
+    system = export(loaded, controller_fmus[2], tmp_path / f"{name}.ssp")
+    return system, record, ecos_difference(system, tmp_path / f"{name}.ssp", record)
+
+
+def test_every_shipped_paper_scenario_is_here():
+    assert {p.stem for p in PAPER} >= {
+        "paper-table1", "paper-table1-alt-command", "paper-fig6-geometry-switch",
+        "paper-fig8-sine", "paper-fig9-extended", "paper-fig10-follower2-perturbation",
+        "paper-link-loss-relay", "paper-table1-compensated"}
+
+
+@pytest.mark.parametrize("path", PAPER, ids=[p.stem for p in PAPER])
+def test_ecos_flies_the_paper_scenario_like_our_master(path, tmp_path, plant_fmus,
+                                                       controller_fmus):
+    system, record, diff = _fly_both(_paper(path), tmp_path, plant_fmus, controller_fmus,
+                                     path.stem)
+    assert diff.error <= BAND, diff
+    assert diff.compared == len(system.signals)
+    # the package has the states, positions, inputs and PWM values of every vehicle
+    for v in record.vehicles:
+        assert {f"{v}.x", f"{v}.plant_z", f"{v}.u4", f"{v}.pwm1"} <= set(system.signals)
+
+
+def test_model_compensation_flies_with_the_command_stream(tmp_path, plant_fmus,
+                                                          controller_fmus):
+    data = _paper(REPO / "scenarios" / "paper-table1.toml", model=True)
+    system, _, diff = _fly_both(data, tmp_path, plant_fmus, controller_fmus, "model")
+    assert diff.error <= BAND, diff
+    names = {c.name for c in system.components}
+    assert {"command_stream", "prediction_model"} <= names
+    assert "follower1.leader_pred_x" in system.signals
+
+
+def test_our_master_flies_the_table1_package_like_the_scenario(tmp_path, plant_fmus,
+                                                               controller_fmus):
+    data = _paper(REPO / "scenarios" / "paper-table1.toml")
+    loaded = loaded_from(data, tmp_path / "t1.toml", plant_fmus)
+    record = scenario_record(loaded)
+    system = export(loaded, controller_fmus[2], tmp_path / "t1.ssp")
+    assert system.sub_steps == 4  # out -> ctrl -> in -> plant (and the mixer, depth 4)
+    diff = master_difference(system, tmp_path / "t1.ssp", record)
+    assert diff.error <= BAND, diff
+    # one sub-step fewer: the input disturbance's answer reaches the plants a step late
+    from dataclasses import replace
+
+    from cosim_formation.ssp.package import write_ssp
+
+    short = replace(system, base_step=system.step / 3)
+    write_ssp(short, tmp_path / "short.ssp")
+    assert ecos_difference(short, tmp_path / "short.ssp", record).error > 1e-4
+
+
+FORMATIONS = [
+    pytest.param("v", 30, "star", "shortest", 2.0, marks=pytest.mark.slow, id="v30-star"),
+    pytest.param("line", 6, "chain", "newest", 2.0, id="line6-chain"),
+    pytest.param("grid", 3, "mesh", "shortest", 2.0, id="grid3-mesh"),
+]
+
+
+@pytest.mark.parametrize(("shape", "n", "topology", "relay", "stop"), FORMATIONS)
+def test_ecos_flies_make_formation_formations(shape, n, topology, relay, stop, tmp_path,
+                                              plant_fmus, controller_fmus):
+    data = formation_scenario(shape=shape, followers=n, topology=topology, spacing=0.5,
+                              delay=0.02, relay=relay, plant="LinearHover.fmu",
+                              stop_time=stop, step=0.01, seed=5)
+    for link in data["links"][::3]:  # loss and a rate on some links
+        link.update(loss=0.2, rate=50.0)
+    _, record, diff = _fly_both(data, tmp_path, plant_fmus, controller_fmus, shape)
+    assert diff.error <= BAND, diff
+    assert len(record.followers) == n
