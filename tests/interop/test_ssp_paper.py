@@ -84,6 +84,13 @@ def test_model_compensation_flies_with_the_command_stream(tmp_path, plant_fmus,
     names = {c.name for c in system.components}
     assert {"command_stream", "prediction_model"} <= names
     assert "follower1.leader_pred_x" in system.signals
+    # the feedthrough depth of every block kind (docs/ssp-timing.md)
+    kinds = {"command": 0, "formation": 0, "command_stream": 0, "channel": 0,
+             "prediction_model": 1, "leader_plant": 0, "leader_ctrl": 1, "leader_mixer": 2,
+             "follower1_plant": 0, "follower1_out": 1, "follower1_integrator": 0,
+             "follower1_ctrl": 2, "follower1_in": 3, "follower1_mixer": 4}
+    assert {c: system.depths[c] for c in kinds} == kinds
+    assert system.sub_steps == 4
 
 
 def test_our_master_flies_the_table1_package_like_the_scenario(tmp_path, plant_fmus,

@@ -29,8 +29,8 @@ Timing: :mod:`cosim_formation.ssp.timing` (every hint h, the base step h / n).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -184,7 +184,6 @@ def formation_system(loaded: LoadedScenario, *, controllers: Mapping[str, Path],
 
     """
     from cosim_formation.scenario.builder import build
-    from cosim_formation.ssp import timing
 
     check_expressible(loaded)
     sc = loaded.scenario
@@ -195,20 +194,39 @@ def formation_system(loaded: LoadedScenario, *, controllers: Mapping[str, Path],
               enumerate(sc.vehicles)}
     leader_data = _channel(loaded, flight, parts, blocks, states)
     _controllers(loaded, flight, parts, controllers, blocks, states, sources, leader_data)
-    feed = {c.name: timing.has_feedthrough(c.fmu) for c in parts.components}
-    edges = [(c.start[0], c.end[0]) for c in parts.connections]
-    depths = timing.feedthrough_depths(feed, edges)
-    n = timing.sub_steps(depths, edges)
     signals = {}
     for name, (port, index) in flight.signals.items():
         where = parts.ports.get((port, index))
         if where is not None:
             signals[name] = where
-    return SystemSpec(name=loaded.path.stem, step=parts.h, base_step=parts.h / n,
-                      stop_time=sc.simulation.stop_time, components=tuple(parts.components),
-                      connections=tuple(parts.connections),
-                      description=sc.title or f"formation of {loaded.path.name}",
-                      signals=signals, depths=depths)
+    return timed_system(loaded.path.stem, step=parts.h, stop_time=sc.simulation.stop_time,
+                        components=parts.components, connections=parts.connections,
+                        description=sc.title or f"formation of {loaded.path.name}",
+                        signals=signals)
+
+
+def timed_system(name: str, *, step: float, stop_time: float,
+                 components: Sequence[Component], connections: Sequence[Connection],
+                 description: str = "",
+                 signals: Mapping[str, tuple[str, str]] | None = None) -> SystemSpec:
+    """A system whose components all hint ``step``, at the base step of the timing rule.
+
+    Raises
+    ------
+    SspError
+        When the FMUs' feedthrough forms an algebraic loop.
+
+    """
+    from cosim_formation.ssp import timing
+
+    feed = {c.name: timing.has_feedthrough(c.fmu) for c in components}
+    edges = [(c.start[0], c.end[0]) for c in connections]
+    depths = timing.feedthrough_depths(feed, edges)
+    n = timing.sub_steps(depths, edges)
+    return SystemSpec(name=name, step=step, base_step=step / n, stop_time=stop_time,
+                      components=tuple(replace(c, step=step) for c in components),
+                      connections=tuple(connections), description=description,
+                      signals=dict(signals or {}), depths=depths)
 
 
 @dataclass(frozen=True)
