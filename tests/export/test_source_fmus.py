@@ -24,6 +24,7 @@ from fmpy.fmi3 import FMU3Slave
 from cosim_formation.blocks import (
     CommandGenerator,
     CommandStream,
+    Constant,
     FormationGeometry,
     InputDisturbance,
     OutputDisturbance,
@@ -35,7 +36,9 @@ from cosim_formation.blocks import (
 )
 from cosim_formation.errors import ExportError
 from cosim_formation.export import source_fmus as sf
+from cosim_formation.export.source_blocks import block_parameters, build_block_fmu
 from cosim_formation.export.source_layout import TermSlot, merge_layouts
+from cosim_formation.master import Block
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
@@ -126,6 +129,12 @@ def instance(path: Path, version: int, start: Mapping[str, float], t0: float = 0
             inst.fmu.freeInstance()
     finally:
         shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def logged(capsys: pytest.CaptureFixture[str]) -> str:
+    """What the FMU logged (fmpy prints it, to stdout or, with a logger set up, stderr)."""
+    captured = capsys.readouterr()
+    return captured.out + captured.err
 
 
 def bits(x: np.ndarray) -> np.ndarray:
@@ -286,6 +295,8 @@ def scenario_configs(sc) -> Iterator[tuple[str, dict]]:
     assert tuple(axes) == sf.command_functions(sc.command)  # the builder's functions
     base = {"h": h, "t0": 0.0}
     yield "command", {**base, "functions": axes}
+    assert sf.command_parameters(sc.command, step=h, layout=[GENERIC] * 3) == \
+        fmu_start("command", {**base, "functions": axes})
     yield "stream", {**base, "functions": axes}
     schedule = [(0.0, dict(sc.formation.separation))]
     schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
@@ -297,8 +308,13 @@ def scenario_configs(sc) -> Iterator[tuple[str, dict]]:
                                ("output", sc.disturbances.output, 3)):
             functions = disturbance_functions(items, v.name, n)
             assert tuple(functions) == sf.disturbance_functions(items, v.name, n)
+            config = {**base, "functions": functions}
+            parameters = {"input": sf.input_disturbance_parameters,
+                          "output": sf.output_disturbance_parameters}[kind]
+            assert parameters(items, v.name, step=h, layout=[GENERIC] * n) == \
+                fmu_start(kind, config)
             if any(f.terms for f in functions):
-                yield kind, {**base, "functions": functions}
+                yield kind, config
 
 
 def grid_points(config: dict, steps: int) -> list[int]:
@@ -354,6 +370,38 @@ def test_an_exact_layout_fmu_and_every_step_of_a_flight(tmp_path):
             assert np.array_equal(bits(fmu.get(names)), bits(outputs["r"])), k
 
 
+def test_block_parameters_are_those_of_the_scenario_tables():
+    sc = load(REPO / "scenarios" / "paper-table1.toml")
+    for kind, config in scenario_configs(sc):
+        block = python_block(kind, config)[0]
+        n = {"input": 4, "formation": 0}.get(kind, 3)
+        start = block_parameters(block, step=config["h"], layout=[GENERIC] * n, rows=ROWS)
+        assert start == fmu_start(kind, config), kind
+
+
+def test_build_block_fmu_gives_the_blocks_own_fmu(tmp_path):
+    sc = load(REPO / "scenarios" / "paper-fig6-geometry-switch.toml")
+    schedule = [(0.0, dict(sc.formation.separation))]
+    schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
+    h = 0.5
+    block, outputs, _, names, _ = python_block("formation", {"schedule": schedule})
+    path = build_block_fmu(block, tmp_path / "Formation.fmu", step=h, fmi_version=3)
+    block.start(0.0)
+    with instance(path, 3, {}) as fmu:
+        for k in range(81):
+            if k:
+                fmu.step((k - 1) * h, h)
+            block.output(k * h)
+            expected = np.concatenate(list(outputs.values()))
+            assert np.array_equal(bits(fmu.get(names)), bits(expected)), k
+    constant = Constant("c", value=[1.5, -2.0], unit="m")
+    path = build_block_fmu(constant, tmp_path / "Constant.fmu", step=h, identifier="Zero")
+    with instance(path, 2, {}) as fmu:
+        assert fmu.get(elements("y", 2)).tolist() == [1.5, -2.0]
+    with pytest.raises(ExportError, match="has no source FMU"):
+        block_parameters(Block("b"), step=h)
+
+
 # --- time, feedthrough, structure, state ----------------------------------------------
 def test_time_after_a_step_is_the_grid_point_or_the_importers_sum(source_fmus):
     path = source_fmus["command", 3]
@@ -369,7 +417,7 @@ def test_a_step_off_the_grid_is_refused(source_fmus, capsys):
     with instance(source_fmus["command", 2], 2, {"h": 0.1}) as fmu, \
             pytest.raises(Exception, match="fmi2DoStep"):
         fmu.step(0.0, 0.05)
-    assert "not on the grid" in capsys.readouterr().out
+    assert "not on the grid" in logged(capsys)
 
 
 def test_model_structure_declares_the_feedthrough(source_fmus):
@@ -417,7 +465,7 @@ def test_a_bad_parameter_is_refused_at_exit_initialization(
     with pytest.raises(Exception, match="ExitInitializationMode"), \
             instance(source_fmus[kind, version], version, {**start, name: value}):
         pass
-    out = capsys.readouterr().out
+    out = logged(capsys)
     assert f"parameter {name} = " in out and says in out
 
 
