@@ -65,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
         blocks.close()
     print(f"{out}: {len(system.components)} FMU instances, {len(system.connections)} "
           f"connections; step size hints {system.step} s, base step {system.base_step:.10g} s "
-          f"({system.sub_steps} per step: feedthrough depth {system.sub_steps - 1}), "
+          f"({system.sub_steps} per step; largest feedthrough depth "
+          f"{max(system.depths.values(), default=0)}), "
           f"stop time {system.stop_time} s")
     if args.check:
         print(_check(loaded, out, system))

@@ -62,17 +62,17 @@ int block_reset(Shell *s, const char *function) {
 
 /* ---------------------------------------------------------------- variables */
 
-/* A feedthrough block's outputs of the current inputs (and, while initializing, of the
- * current parameters). */
+/* A feedthrough block's outputs of the current inputs; while initializing, every block's
+ * outputs at the start time, of the current parameters (an importer such as ECOS passes
+ * them on before the first step). */
 static int evaluate(Shell *s, const char *function) {
     const char *problem = NULL;
-    if (!BLOCK_FEEDTHROUGH) return SHELL_OK;
     if (s->core.phase == PHASE_INITIALIZATION) {
         problem = block_start(s->core.block, s->core.t0);
-    } else if (!s->core.dirty || !(s->core.phase & PHASE_RUNNING)) {
+    } else if (!BLOCK_FEEDTHROUGH || !s->core.dirty || !(s->core.phase & PHASE_RUNNING)) {
         return SHELL_OK;
     }
-    if (!problem) problem = block_evaluate(s->core.block);
+    if (!problem && BLOCK_FEEDTHROUGH) problem = block_evaluate(s->core.block);
     if (problem) return shell_fail(s, function, "%s", problem);
     s->core.dirty = 0;
     return SHELL_OK;
