@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from cosim_formation.blocks.channel import Stream
+from cosim_formation.blocks.channel import Link, Stream
 from cosim_formation.export.channel_fmu import ChannelTopology
 from cosim_formation.ssp.blocks import BlockFmus
 from cosim_formation.ssp.timing import feedthrough_depths, has_feedthrough, sub_steps
@@ -51,3 +51,34 @@ def test_the_channel_fmu_has_no_feedthrough():
     assert not has_feedthrough(blocks("channel", topology=topology))
     # built once per key: the same file again
     assert blocks("channel", topology=topology) == blocks("channel", topology=topology)
+
+
+def test_the_channel_fmu_answers_in_initialization_mode(tmp_path):
+    """ECOS reads outputs in initialization mode and passes them on before the first step:
+    the channel must hold its initial values (age 0) there, not zeros."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from cosim_formation.export.channel_fmu import start_values
+
+    topology = ChannelTopology(vehicles=("a", "b"), streams=(Stream("s", 2, None),),
+                               links=(("a", "b"),), taps=(("b", "a"),))
+    fmu = BlockFmus()("channel", topology=topology)
+    values = start_values(topology, links=[Link("a", "b", delays={"s": 0.02})],
+                          initial={"a": {"s": [1.5, -2.0]}}, step=0.01)
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu), str(tmp_path / "x")),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ch")
+    slave.instantiate()
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        reals = {k: v for k, v in values.items() if isinstance(v, float)}
+        slave.setReal([vr[k] for k in reals], list(reals.values()))
+        assert slave.getReal([vr["b__a__s[1]"], vr["b__a__s[2]"], vr["b__a__s_age"]]) == \
+            [1.5, -2.0, 0.0]
+        slave.exitInitializationMode()
+    finally:
+        slave.terminate()
+        slave.freeInstance()
