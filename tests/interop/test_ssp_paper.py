@@ -69,6 +69,7 @@ def test_ecos_flies_the_paper_scenario_like_our_master(path, tmp_path, plant_fmu
                                                        controller_fmus):
     system, record, diff = _fly_both(_paper(path), tmp_path, plant_fmus, controller_fmus,
                                      path.stem)
+    print(f"{path.stem}: ECOS {diff}")  # shown with -rP
     assert diff.error <= BAND, diff
     assert diff.compared == len(system.signals)
     # the package has the states, positions, inputs and PWM values of every vehicle
@@ -80,6 +81,7 @@ def test_model_compensation_flies_with_the_command_stream(tmp_path, plant_fmus,
                                                           controller_fmus):
     data = _paper(REPO / "scenarios" / "paper-table1.toml", model=True)
     system, _, diff = _fly_both(data, tmp_path, plant_fmus, controller_fmus, "model")
+    print(f"paper-table1 with model compensation: ECOS {diff}")
     assert diff.error <= BAND, diff
     names = {c.name for c in system.components}
     assert {"command_stream", "prediction_model"} <= names
@@ -128,5 +130,6 @@ def test_ecos_flies_make_formation_formations(shape, n, topology, relay, stop, t
     for link in data["links"][::3]:  # loss and a rate on some links
         link.update(loss=0.2, rate=50.0)
     _, record, diff = _fly_both(data, tmp_path, plant_fmus, controller_fmus, shape)
+    print(f"{shape} {n} {topology}: ECOS {diff}")
     assert diff.error <= BAND, diff
     assert len(record.followers) == n
