@@ -1,6 +1,7 @@
 """The controller blocks of the SSP package, each against its law with random inputs:
 FollowerFeedback gives follower_control, TrackingErrorIntegrator advances by forward
-Euler, LinkHold delivers its input one step late."""
+Euler; and LinkHold of the Controllers package (a one-step hold for other tools; the
+packages carry the channel FMU instead) delivers its input one step late."""
 
 from __future__ import annotations
 
