@@ -85,7 +85,7 @@ def _lossy() -> dict:
     data["links"].append({"sender": "follower2", "receiver": "follower1",
                           "delay_states": 0.2, "delay_outputs": 0.2})
     data["channel"] = {"relay": "newest"}
-    data["simulation"]["seed"] = 2**40 + 7
+    data["simulation"].update(seed=2**40 + 7, record_every=3)  # every third step recorded
     return data
 
 
@@ -98,7 +98,7 @@ def test_ecos_flies_every_channel_effect_like_our_master(tmp_path, plant_fmus, c
         assert diff.error <= BAND, diff
     # the relay took over on follower1 after its direct link went down at 2.5 s
     ages = record.signals["follower1.age_states"]
-    assert ages[-1] > 0.2 and ages[100] == pytest.approx(0.01)
+    assert ages[-1] > 0.2 and ages[33] == pytest.approx(0.01)  # at t = 0.99 s
     assert record.signals["follower2.age_states"].max() > 0.1  # losses and windows
 
 
