@@ -42,6 +42,7 @@ from cosim_formation.scenario.loader import LoadedScenario
 from cosim_formation.ssp.expressible import check_expressible, constant_command
 
 if TYPE_CHECKING:
+    from cosim_formation.export.source_fmus import ScenarioSources
     from cosim_formation.scenario.builder import Flight
 
 LEADER_CONTROLLER = "LeaderStateFeedback"
@@ -183,16 +184,18 @@ def formation_system(loaded: LoadedScenario, *, controllers: Mapping[str, Path],
         When the FMUs' feedthrough forms an algebraic loop.
 
     """
+    from cosim_formation.export.source_fmus import scenario_sources
     from cosim_formation.scenario.builder import build
 
     check_expressible(loaded)
     sc = loaded.scenario
     flight = build(loaded)
     parts = _Parts(sc.simulation.step)
-    sources = _sources(loaded, parts, blocks)
-    states = {v.name: _vehicle_io(loaded, i, v, parts, blocks) for i, v in
+    values = scenario_sources(sc)
+    sources = _sources(loaded, parts, blocks, values)
+    states = {v.name: _vehicle_io(loaded, i, v, parts, blocks, values) for i, v in
               enumerate(sc.vehicles)}
-    leader_data = _channel(loaded, flight, parts, blocks, states)
+    leader_data = _channel(loaded, flight, parts, blocks, states, values)
     _controllers(loaded, flight, parts, controllers, blocks, states, sources, leader_data)
     signals = {}
     for name, (port, index) in flight.signals.items():
@@ -237,26 +240,19 @@ class _Sources:
     separation: dict[str, list[tuple[str, str]]] | None
 
 
-def _sources(loaded: LoadedScenario, parts: _Parts, blocks: BlockFmus) -> _Sources:
+def _sources(loaded: LoadedScenario, parts: _Parts, blocks: BlockFmus,
+             values: ScenarioSources) -> _Sources:
     sc = loaded.scenario
-    h = sc.simulation.step
     command = None
     if not _constant(sc):
-        from cosim_formation.export import source_fmus as src
-
-        layout = src.command_layout(sc.command)
-        parts.add("command", blocks("command", layout=layout),
-                  src.command_parameters(sc.command, step=h, layout=layout))
+        parts.add("command", blocks("command", layout=values.command_layout), values.command)
         command = [("command", f"r[{j + 1}]") for j in range(3)]
         parts.port("command.r", command)
     separation = None
     followers = [f.name for f in sc.followers]
     if followers and sc.formation.switches:
-        from cosim_formation.export import source_fmus as src
-
-        rows = src.formation_rows(sc.formation)
-        parts.add("formation", blocks("formation", followers=tuple(followers), rows=rows),
-                  src.formation_parameters(sc.formation, followers, step=h, rows=rows))
+        parts.add("formation", blocks("formation", followers=values.followers,
+                                      rows=values.rows), values.formation)
         separation = {f: [("formation", f"{f}[{j + 1}]") for j in range(3)]
                       for f in followers}
         for f in followers:
@@ -279,32 +275,26 @@ class _VehicleIO:
 
 
 def _vehicle_io(loaded: LoadedScenario, i: int, vehicle: schema.Vehicle, parts: _Parts,
-                blocks: BlockFmus) -> _VehicleIO:
-    """The plant, its disturbances and its mixer; where its state is and its input goes."""
+                blocks: BlockFmus, values: ScenarioSources) -> _VehicleIO:
+    """The plant, its disturbances and its mixer; where its state is and its input goes.
+
+    The disturbance FMUs of all vehicles share one layout (one FMU file per kind).
+    """
     sc = loaded.scenario
     v = vehicle.name
     plant = parts.add(f"{v}_plant", *_plant(loaded, i, vehicle))
     state = [(plant, s) for s in STATE_NAMES]
     parts.port(f"{v}__plant.X", state)
     inputs = [(plant, u) for u in INPUTS]
-    h = sc.simulation.step
     if any(d.vehicle == v for d in sc.disturbances.output):
-        from cosim_formation.export import source_fmus as src
-
-        layout = src.disturbance_layout(sc.disturbances.output, v, 3)
-        out = parts.add(f"{v}_out", blocks("output_disturbance", layout=layout),
-                        src.output_disturbance_parameters(sc.disturbances.output, v, step=h,
-                                                          layout=layout))
+        out = parts.add(f"{v}_out", blocks("output_disturbance", layout=values.output_layout),
+                        values.output[v])
         parts.wires(state, out, [f"x_in[{j + 1}]" for j in range(12)])
         state = [(out, f"x_out[{j + 1}]") for j in range(12)]
     parts.port(f"{v}__out.x_out", state)
     if any(d.vehicle == v for d in sc.disturbances.input):
-        from cosim_formation.export import source_fmus as src
-
-        layout = src.disturbance_layout(sc.disturbances.input, v, 4)
-        d_in = parts.add(f"{v}_in", blocks("input_disturbance", layout=layout),
-                         src.input_disturbance_parameters(sc.disturbances.input, v, step=h,
-                                                          layout=layout))
+        d_in = parts.add(f"{v}_in", blocks("input_disturbance", layout=values.input_layout),
+                         values.input[v])
         parts.wires([(d_in, f"u_out[{j + 1}]") for j in range(4)], plant, list(INPUTS))
         inputs = [(d_in, f"u_in[{j + 1}]") for j in range(4)]
     return _VehicleIO(state=state, inputs=inputs, mixer=_mixer(vehicle, sc, parts, blocks))
@@ -321,15 +311,16 @@ def _mixer(vehicle: schema.Vehicle, sc: schema.Scenario, parts: _Parts,
 
 
 def _channel(loaded: LoadedScenario, flight: Flight, parts: _Parts, blocks: BlockFmus,
-             io: Mapping[str, _VehicleIO]) -> dict[str, dict[str, list[tuple[str, str]]]]:
+             io: Mapping[str, _VehicleIO], values: ScenarioSources
+             ) -> dict[str, dict[str, list[tuple[str, str]]]]:
     """The channel FMU; each follower's leader data: stream -> variables (and ages)."""
     from cosim_formation.export.channel_fmu import from_channel
 
     sc = loaded.scenario
     if flight.channel is None:
         return {}
-    topology, values = from_channel(flight.channel)
-    channel = parts.add("channel", blocks("channel", topology=topology), values)
+    topology, start = from_channel(flight.channel)
+    channel = parts.add("channel", blocks("channel", topology=topology), start)
     for v in topology.senders:
         state = io[v].state
         parts.wires(state, channel, [f"{v}__states[{j + 1}]" for j in range(12)])
@@ -347,20 +338,15 @@ def _channel(loaded: LoadedScenario, flight: Flight, parts: _Parts, blocks: Bloc
             data[r][f"{st.name}_age"] = age
             parts.ports[(f"channel.{tap}__{st.name}_age", None)] = age[0]
     if any(st.name == "command" for st in topology.streams):
-        _command_stream(loaded, parts, blocks, leader)
+        _command_stream(parts, blocks, leader, values)
     return data
 
 
-def _command_stream(loaded: LoadedScenario, parts: _Parts, blocks: BlockFmus,
-                    leader: str) -> None:
+def _command_stream(parts: _Parts, blocks: BlockFmus, leader: str,
+                    values: ScenarioSources) -> None:
     """The leader's command stream into the channel (other senders keep zeros)."""
-    from cosim_formation.export import source_fmus as src
-
-    sc = loaded.scenario
-    layout = src.command_layout(sc.command)
-    stream = parts.add("command_stream", blocks("command_stream", layout=layout),
-                       src.command_stream_parameters(sc.command, step=sc.simulation.step,
-                                                     layout=layout))
+    stream = parts.add("command_stream",
+                       blocks("command_stream", layout=values.command_layout), values.command)
     parts.wires([(stream, f"c[{e + 1}]") for e in range(6)], "channel",
                 [f"{leader}__command[{e + 1}]" for e in range(6)])
 
