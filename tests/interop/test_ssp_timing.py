@@ -82,3 +82,10 @@ def test_the_channel_fmu_answers_in_initialization_mode(tmp_path):
     finally:
         slave.terminate()
         slave.freeInstance()
+
+
+def test_an_unknown_block_kind_is_refused_naming_the_known_ones():
+    from cosim_formation.errors import ExportError
+
+    with pytest.raises(ExportError, match=r"no builder of 'gearbox' FMUs \(known: \['channel'"):
+        BlockFmus()("gearbox")

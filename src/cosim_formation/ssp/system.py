@@ -173,7 +173,7 @@ def formation_system(loaded: LoadedScenario, *, controllers: Mapping[str, Path],
         FMU of each of :data:`CONTROLLER_MODELS`.
     blocks : callable
         ``blocks(kind, **arguments)`` -> the block FMU of that kind
-        (:func:`cosim_formation.ssp.blocks.block_fmu`).
+        (a :class:`cosim_formation.ssp.blocks.BlockFmus`).
 
     Raises
     ------
