@@ -3,9 +3,10 @@
 :class:`BlockFmus` builds each FMU a package needs with the builder of its kind in
 :mod:`cosim_formation.export` and keeps it: in the user's cache folder
 (:func:`cosim_formation.cachedir.cache_dir`, ``ssp-fmus/``) under a key of the kind, the
-build arguments (what the build fixes: a topology, a layout, a row count) and the C
-sources, else in a scratch folder for the life of the object. The scenario's values are
-not part of the build: they are the package's parameter sets.
+build arguments (what the build fixes: a topology, a layout, a row count) and the
+exporter's sources (C files and modules), else in a scratch folder for the life of the
+object. The scenario's values are not part of the build: they are the package's
+parameter sets.
 """
 
 from __future__ import annotations
@@ -44,15 +45,11 @@ def _builders() -> dict[str, Callable[..., Path]]:
 
 
 def _sources_digest() -> str:
+    """A digest of the exporter: its C files and its Python modules."""
     digest = hashlib.sha256()
-    for path in sorted(C_DIR.iterdir()):
+    for path in sorted([*C_DIR.iterdir(), *C_DIR.parent.glob("*.py")]):
         if path.is_file():
             digest.update(path.name.encode() + path.read_bytes())
-    for module in ("channel_fmu", "source_fmus", "source_layout", "block_fmu", "mixer_fmu",
-                   "prediction_fmu"):
-        path = C_DIR.parent / f"{module}.py"
-        if path.is_file():
-            digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
