@@ -19,7 +19,10 @@ looked up or copied per step). A run then follows the block protocol of
   with the rows recorded until then in its ``result``.
 
 The schedule (which calls are due at k) is precomputed for one hyper-period
-L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods.
+L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods. When the
+blocks offer C kernels, a Jacobi run takes the compiled step loop instead
+(:mod:`cosim_formation.loop`: the same step in C; ``COSIM_FORMATION_LOOP=off`` keeps this
+one, its reference); :attr:`Master.compiled` says which ran.
 
 That is the default algorithm, ``"jacobi"``. With ``algorithm="gauss-seidel"`` the blocks
 advance one after another in the diagram's order instead, each seeing the outputs already
@@ -103,6 +106,8 @@ class Master:
             *((FiniteCheck(),) if check_finite else ()), *observers, self.recorder)
         self.buffer, self.slots = self._bind()
         self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
+        #: True when the last run stepped in the compiled loop (:mod:`cosim_formation.loop`)
+        self.compiled = False
         self._hyperperiod()
 
     # --- set-up -----------------------------------------------------------------------
@@ -231,7 +236,11 @@ class Master:
                     observer.start(self, t0, n)
                 except Exception as exc:
                     raise _failure(None, "observe", t0, 0, exc, recorder) from exc
-            if self.algorithm == "jacobi":
+            loop = self._compiled() if self.algorithm == "jacobi" else None
+            self.compiled = loop is not None
+            if loop is not None:
+                self._compiled_loop(loop, n, t0, recorder)
+            elif self.algorithm == "jacobi":
                 self._loop(t0, n, recorder)
             else:
                 self._sweep_loop(t0, n, recorder)
@@ -282,6 +291,24 @@ class Master:
             block = self._culprit(k % period, phase, f)
             raise _failure(block, phase, t, k, exc, recorder) from exc
         self._reached = (k, t)
+
+    def _compiled(self) -> object | None:
+        """The compiled step loop of this run, or None (:mod:`cosim_formation.loop`)."""
+        from cosim_formation.loop import enabled, prepare
+
+        return prepare(self) if enabled() else None
+
+    def _compiled_loop(self, loop: object, n: int, t0: float, recorder: Recorder) -> None:
+        """Run the steps in the compiled loop; fail, or end, as :meth:`_loop` does."""
+        try:
+            loop.run(t0, n)  # type: ignore[attr-defined]
+        except EndRun as end:
+            self.ended = end
+        except Exception as exc:
+            k, t = self._reached = loop.reached  # type: ignore[attr-defined]
+            raise _failure(loop.culprit, loop.phase, t, k, exc,  # type: ignore[attr-defined]
+                           recorder) from exc
+        self._reached = loop.reached  # type: ignore[attr-defined]
 
     def _sweep_loop(self, t0: float, n: int, recorder: Recorder) -> None:
         """Gauss-Seidel: outputs at t_0 as in Jacobi, then one sweep per step."""

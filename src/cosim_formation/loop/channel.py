@@ -1,0 +1,231 @@
+"""The channel's kernel: the channel FMU's C model core, inside the compiled loop.
+
+``export/c/channel_core.c`` reproduces :class:`~cosim_formation.blocks.channel.Channel` bit
+for bit (delays, down windows, seeded loss with numpy's PCG64, send rates, relay). Its
+topology is fixed at compile time by a generated ``channel_config.h``
+(:func:`cosim_formation.export.channel_fmu.config_header`), so the loop's library is built
+per channel topology (cached by the hash of the whole source). Every other value (delays,
+loss, periods, windows, seed, relay, initial values) is a parameter set here from the
+block, as the channel FMU's start values are.
+
+The loop advances the core with the Python channel's counters (``loop.c``:
+``update_counted``) written into the block's own ``state.counts`` and
+``state.relayed_steps``, and keeps the senders' stamps of the packets in flight
+(``ring.source``); at the end of a run :meth:`ChannelCore.state` gives the block the
+core's state in the Python channel's layout, so :meth:`Channel.statistics` and
+:meth:`Channel.get_state` are those of the plain loop's channel.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cosim_formation.blocks.channel import Channel, ChannelState, Ring
+from cosim_formation.errors import SimulationError
+from cosim_formation.export.block_fmu import C_DIR, Variable
+from cosim_formation.export.channel_fmu import ChannelTopology, config_header, from_channel
+from cosim_formation.export.channel_fmu import variables as _variables
+
+#: the channel core's files, in the order they go into the loop's source
+CORE_FILES = ("channel_pcg64.h", "channel_pcg64.c", "channel_core.h", "channel_core.c")
+
+
+@functools.lru_cache(maxsize=64)
+def variables(topology: ChannelTopology) -> tuple[Variable, ...]:
+    """The core's variables of ``topology`` (computed once per topology and process)."""
+    return tuple(_variables(topology))
+
+
+@dataclass
+class ChannelKernel:
+    """The channel block as the loop runs it.
+
+    Attributes
+    ----------
+    block : Channel
+        The block (its counters are the ones the loop advances).
+    topology : ChannelTopology
+        Vehicles, streams, links, taps, windows.
+    start : dict of str to float or int
+        The core's parameter values.
+    in_buf, in_vr, out_buf, out_vr : list of int
+        Buffer index and core variable of each input element and each output element.
+
+    """
+
+    block: Channel
+    topology: ChannelTopology
+    start: dict[str, float | int]
+    in_buf: list[int]
+    in_vr: list[int]
+    out_buf: list[int]
+    out_vr: list[int]
+
+
+def channel_kernel(block: Channel, slots: dict[str, tuple[int, tuple[int, ...]]]
+                   ) -> ChannelKernel | None:
+    """The kernel of a channel block, or None when the core cannot run it."""
+    if block.period != 1 or not block.taps:
+        return None
+    try:
+        topology, start = from_channel(block)
+    except Exception:  # a channel the FMU's core does not carry: the plain path runs it
+        return None
+    reference = {v.name: v.reference for v in variables(topology) if v.kind == "Real"}
+    in_buf: list[int] = []
+    in_vr: list[int] = []
+    out_buf: list[int] = []
+    out_vr: list[int] = []
+    for name, port in block.inputs.items():
+        offset, _ = slots[f"{block.name}.{name}"]
+        for e in range(port.size):
+            in_buf.append(offset + e)
+            in_vr.append(reference[f"{name}[{e + 1}]"])
+    for name, port in block.outputs.items():
+        offset, _ = slots[f"{block.name}.{name}"]
+        if name.endswith("_age"):
+            out_buf.append(offset)
+            out_vr.append(reference[name])
+            continue
+        for e in range(port.size):
+            out_buf.append(offset + e)
+            out_vr.append(reference[f"{name}[{e + 1}]"])
+    return ChannelKernel(block=block, topology=topology, start=start, in_buf=in_buf,
+                         in_vr=in_vr, out_buf=out_buf, out_vr=out_vr)
+
+
+def core_source(kernel: ChannelKernel) -> str:
+    """The channel core's C text for ``kernel``'s topology (local includes inlined)."""
+    return _core_source(kernel.topology)
+
+
+@functools.lru_cache(maxsize=64)
+def _core_source(topology: ChannelTopology) -> str:
+    parts = [config_header(topology, "{compiled-loop}", list(variables(topology)))]
+    for name in CORE_FILES:
+        text = (Path(C_DIR) / name).read_text(encoding="utf-8")
+        parts.append("\n".join(line for line in text.splitlines()
+                               if not line.startswith('#include "')))
+    return "\n".join(parts) + "\n#define CL_CHANNEL_CORE 1\n"
+
+
+class ChannelCore:
+    """One instance of the core in the loop's library, started for a run.
+
+    Parameters
+    ----------
+    lib : ctypes.CDLL
+        The loop's library (built with this kernel's topology).
+    kernel : ChannelKernel
+        The channel.
+    t0 : float
+        Start time, s.
+
+    Raises
+    ------
+    SimulationError
+        When the core refuses a parameter (named in the message).
+
+    """
+
+    def __init__(self, lib: ctypes.CDLL, kernel: ChannelKernel, t0: float) -> None:
+        self._lib = lib
+        self.handle = lib.cl_channel_new()
+        if not self.handle:
+            raise SimulationError(f"block {kernel.block.name!r}: out of memory")
+        names = variables(kernel.topology)
+        real = ctypes.cast(lib.cl_channel_real(self.handle), ctypes.POINTER(ctypes.c_double))
+        integer = ctypes.cast(lib.cl_channel_integer(self.handle),
+                              ctypes.POINTER(ctypes.c_int))
+        for v in names:
+            if v.name in kernel.start:
+                if v.kind == "Real":
+                    real[v.reference] = float(kernel.start[v.name])
+                else:
+                    integer[v.reference] = int(kernel.start[v.name])
+        problem = lib.cl_channel_start(self.handle, ctypes.c_double(t0))
+        if problem:
+            self.close()
+            raise SimulationError(f"block {kernel.block.name!r}: the channel core refused "
+                                  f"its parameters: {ctypes.string_at(problem).decode()}")
+        state = kernel.block.state
+        if state.counts.dtype != np.int64 or not state.counts.flags.c_contiguous:
+            raise SimulationError(f"block {kernel.block.name!r}: counters are not int64")
+        self.counts = state.counts
+        self.relayed = state.relayed_steps
+        self.kernel, self.t0 = kernel, t0
+        layout = kernel.block.layout
+        n_links, nt = len(layout.links), len(layout.tracked)
+        self.lengths = [lib.cl_channel_length(self.handle, j)
+                        for j in range(len(layout.streams))]
+        sizes = [length * n_links * nt for length in self.lengths]
+        #: every stream's ring.source, one array (filled by the loop)
+        self.source = np.full(max(1, sum(sizes)), -1, dtype=np.int64)
+        self.source_at = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
+
+    def state(self, last_step: int) -> ChannelState:
+        """The core's state as the Python channel's, after its update from ``last_step``.
+
+        Parameters
+        ----------
+        last_step : int
+            The last step the core was advanced from (-1: none).
+
+        Returns
+        -------
+        ChannelState
+            Held samples, stamps, rings, generator, counters and routes of the groups of
+            streams, array for array what the Python channel's steps would have left.
+
+        """
+        block = self.kernel.block
+        layout = block.layout
+        n, nt, n_links = len(layout.vehicles), len(layout.tracked), len(layout.links)
+        held, stamp, via, accept, rings = [], [], [], [], []
+        for group in layout.groups:  # copied straight into the group's arrays
+            j0, length = group.streams[0], self.lengths[group.streams[0]]
+            g_held = np.empty((n, nt, group.size))
+            g_value = np.empty((length, n_links, nt, group.size))
+            firsts = (np.empty((n, nt), np.int64), np.empty((n, nt), np.int64),
+                      np.empty((n, nt), np.int64), np.empty((length, n_links), np.uint8),
+                      np.empty((length, n_links, nt), np.int64))
+            for j, columns in zip(group.streams, group.columns, strict=True):
+                parts = firsts if j == j0 else (None,) * 5
+                self._lib.cl_channel_copy(
+                    self.handle, j, group.size, columns.start, g_held.ctypes.data,
+                    *(None if a is None else a.ctypes.data for a in parts),
+                    g_value.ctypes.data)
+            at = int(self.source_at[j0])
+            source = self.source[at:at + length * n_links * nt].reshape(length, n_links, nt)
+            held.append(g_held)
+            stamp.append(firsts[0])
+            via.append(firsts[1])
+            accept.append(firsts[2])
+            rings.append(Ring(ok=firsts[3].astype(bool), stamp=firsts[4], value=g_value,
+                              source=source.copy()))
+        words = np.zeros(4, dtype=np.uint64)
+        self._lib.cl_channel_rng(self.handle, words.ctypes.data)
+        hi, lo, inc_hi, inc_lo = (int(w) for w in words)
+        rng = np.random.default_rng()
+        rng.bit_generator.state = {"bit_generator": "PCG64",
+                                   "state": {"state": hi << 64 | lo, "inc": inc_hi << 64 | inc_lo},
+                                   "has_uint32": 0, "uinteger": 0}
+        key = None
+        if layout.relay == "shortest" and last_step >= 0:
+            key = layout.schedule.interval(self.t0 + last_step * layout.h)
+        # the block's own state object gives whatever else it holds
+        return dataclasses.replace(block.state, held=held, stamp=stamp, via=via, rings=rings,
+                                   rng=rng, counts=self.counts, relayed_steps=self.relayed,
+                                   route_key=key, accept_from=accept)
+
+    def close(self) -> None:
+        """Free the instance (idempotent)."""
+        if self.handle:
+            self._lib.cl_channel_free(self.handle)
+            self.handle = None
