@@ -1,5 +1,5 @@
 """export-ssp refuses, naming its key, what the package cannot carry (an integrator
-tolerance, a plant map, a seed of 2**62 or more, Gauss-Seidel) and carries the rest; the
+tolerance, a plant map, Gauss-Seidel) and carries the rest; the
 SSP reader refuses packages it cannot fly."""
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ MAP = REPO / "tests" / "fmu" / "models" / "aero2-map.toml"
     (lambda d: d["vehicles"][0].__setitem__("tolerance", 1e-9), "vehicles[0].tolerance"),
     (lambda d: d["vehicles"][2].__setitem__("plant_map", tomllib.loads(MAP.read_text())),
      "vehicles[2].plant_map"),
-    (lambda d: d["simulation"].__setitem__("seed", 2**62), "simulation.seed: 4611686018427387904"),
     (lambda d: d["simulation"].__setitem__("algorithm", "gauss-seidel"),
      "simulation.algorithm"),
 ])
@@ -57,7 +56,7 @@ def test_each_feature_ssp_cannot_carry_is_refused_by_key(change, key):
     lambda d: d["links"][0].__setitem__("delay_states", 0.05),
     lambda d: d["links"][1].update(loss=0.2, rate=50.0, down=[{"start": 2.0}]),
     lambda d: d["links"].pop(1),  # follower2 hears the leader only through follower1
-    lambda d: d["simulation"].__setitem__("seed", 2**62 - 1),
+    lambda d: d["simulation"].__setitem__("seed", 2**63 - 1),  # the schema's largest
 ])
 def test_the_channel_carries_every_link(change):
     data = _base()

@@ -10,7 +10,6 @@ What it refuses, each naming its key:
 - ``vehicles[i].tolerance``: SSP cannot pass an integrator tolerance to an FMU's setup;
 - ``vehicles[i].plant_map``: the package wires a plant by the plant interface's names
   (a map's renaming and scaling are not connections);
-- ``simulation.seed`` of 2**62 or more: the channel FMU carries seeds below 2**62;
 - ``simulation.algorithm = "gauss-seidel"``: an SSP master such as ECOS exchanges values
   only between steps, as our Jacobi master does;
 - a block kind registered in :mod:`cosim_formation.scenario.kinds` that the package does
@@ -35,7 +34,7 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
 
     """
     return [*_kind_problems(scenario),
-            *_vehicle_problems(scenario), *_seed_problems(scenario),
+            *_vehicle_problems(scenario),
             *_algorithm_problems(scenario)]
 
 
@@ -79,15 +78,6 @@ def _vehicle_problems(sc: schema.Scenario) -> list[str]:
             problems.append(f"vehicles[{i}].plant_map: the package wires the plant by the "
                             "plant interface's names (u1..u4, x..dphi); leave the map out")
     return problems
-
-
-def _seed_problems(sc: schema.Scenario) -> list[str]:
-    from cosim_formation.export.channel_fmu import SEED_LIMIT
-
-    if not sc.followers or sc.simulation.seed < SEED_LIMIT:
-        return []
-    return [f"simulation.seed: {sc.simulation.seed}; the channel FMU carries seeds below "
-            "2**62"]
 
 
 def _algorithm_problems(sc: schema.Scenario) -> list[str]:
