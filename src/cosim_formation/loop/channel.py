@@ -8,8 +8,9 @@ per channel topology (cached by the hash of the whole source). Every other value
 loss, periods, windows, seed, relay, initial values) is a parameter set here from the
 block, as the channel FMU's start values are.
 
-The loop advances the core with the Python channel's counters (``loop.c``:
-``update_counted``) written into the block's own ``state.counts`` and
+The loop advances the core with its own step counting as the Python channel does
+(``channel_core.h``: ``ChCounters``; the FMU passes none) into the block's own
+``state.counts`` and
 ``state.relayed_steps``, and keeps the senders' stamps of the packets in flight
 (``ring.source``); at the end of a run :meth:`ChannelCore.state` gives the block the
 core's state in the Python channel's layout, so :meth:`Channel.statistics` and

@@ -110,98 +110,21 @@ typedef struct {
 } cl_ctx;
 
 #ifdef CL_CHANNEL_CORE
-/* ch_advance with the Python channel's counters (blocks/channel/exact.py): per link and
- * stream sent, delivered, lost, down, relayed; per tap and stream the steps whose held
- * sample came through a relay. Uses channel_core.c's send() as it is; deliver() again,
- * counting. */
-enum { N_COUNTERS = 5, C_SENT = 0, C_DELIVERED = 1, C_LOST = 2, C_DOWN = 3, C_RELAYED = 4 };
-
-static void deliver_counted(ChannelCore *core, int j, int64_t k, int64_t *counts) {
-    ChStream *s = &core->stream[j];
-    int i, o, any = 0, shortest = core->relay == RELAY_SHORTEST;
-    int m = (int)(k % s->length);
-    unsigned char *arrived = s->ok + (size_t)m * CH_N_LINKS;
-    for (i = 0; i < CH_N_LINKS; i++) any |= arrived[i];
-    if (!any) return;
-    for (i = 0; i < CH_N_LINKS; i++) {
-        int S = ch_sender[i], R = ch_receiver[i], delivered;
-        int64_t *count = counts + ((size_t)i * CH_N_STREAMS + j) * N_COUNTERS;
-        if (arrived[i]) count[core->down_next[i] ? C_DOWN : C_DELIVERED] += 1;
-        delivered = arrived[i] && !core->down_next[i];
-        arrived[i] = 0;
-        if (!delivered) continue;
-        for (o = 0; o < CH_N_TRACKED; o++) {
-            size_t at = ((size_t)m * CH_N_LINKS + i) * CH_N_TRACKED + o;
-            int64_t fresh = s->rstamp[at], cur = s->stamp[R * CH_N_TRACKED + o];
-            int64_t came = s->via[R * CH_N_TRACKED + o];
-            int direct = ch_tracked[o] == S, take;
-            if (fresh < 0) continue;
-            take = fresh > cur || (fresh == cur && direct && came != S);
-            if (shortest) take = take && s->accept[R * CH_N_TRACKED + o] == S;
-            if (!take) continue;
-            s->stamp[R * CH_N_TRACKED + o] = fresh;
-            s->via[R * CH_N_TRACKED + o] = S;
-            memcpy(s->held + ((size_t)R * CH_N_TRACKED + o) * s->size, s->rvalue + at * s->size,
-                   (size_t)s->size * sizeof(double));
-            if (!direct) count[C_RELAYED] += 1;
-        }
-    }
-}
-
-static void update_counted(ChannelCore *core, int64_t k, int64_t *counts, int64_t *relayed,
-                           int64_t *const *source) {
-    int i, j, t, sending_any = 0;
-    unsigned char sending[CH_N_LINKS];
-    for (t = 0; t < CH_N_TAPS; t++) {
-        int r = ch_tap_receiver[t], o = ch_tap_tracked[t];
-        for (j = 0; j < CH_N_STREAMS; j++) {
-            int64_t via = core->stream[j].via[r * CH_N_TRACKED + o];
-            if (via >= 0 && via != ch_tracked[o]) relayed[t * CH_N_STREAMS + j] += 1;
-        }
-    }
-    for (i = 0; i < CH_N_LINKS; i++) {
-        sending[i] = (k % core->period[i]) == 0;
-        sending_any |= sending[i];
-    }
-    if (sending_any)
-        for (i = 0; i < CH_N_LINKS; i++) core->uniform[i] = ch_pcg64_next_double(&core->rng);
-    links_down(core, core->t0 + (double)k * core->h, core->down);
-    for (i = 0; i < CH_N_LINKS; i++) {
-        int lost = sending[i] && !core->down[i] && core->uniform[i] < core->loss[i];
-        for (j = 0; j < CH_N_STREAMS; j++) {
-            int64_t *count = counts + ((size_t)i * CH_N_STREAMS + j) * N_COUNTERS;
-            count[C_SENT] += sending[i];
-            count[C_DOWN] += sending[i] && core->down[i];
-            count[C_LOST] += lost;
-        }
-        core->ok[i] = sending[i] && !core->down[i] && !lost;
-    }
-    if (core->relay == RELAY_SHORTEST) route(core);
-    for (j = 0; j < CH_N_STREAMS; j++) {
-        ChStream *s = &core->stream[j];
-        send(core, s, k);
-        for (i = 0; i < CH_N_LINKS; i++) {  /* ring.source of the Python channel */
-            int S = ch_sender[i], o;
-            int slot = (int)((k % s->length + s->steps[i]) % s->length);
-            for (o = 0; o < CH_N_TRACKED; o++)
-                source[j][((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o] =
-                    s->stamp[S * CH_N_TRACKED + o];
-        }
-    }
-    links_down(core, core->t0 + (double)(k + 1) * core->h, core->down_next);
-    for (j = 0; j < CH_N_STREAMS; j++) deliver_counted(core, j, k + 1, counts);
-}
-
 /* The channel kernel: update (send from the inputs at k, deliver at k + m), then the
  * outputs at k + m are in the core's variables (written by the output op). */
 static int channel_update(cl_ctx *c, int64_t k, int64_t m) {
     ChannelCore *core = (ChannelCore *)c->channel;
     double *real = ch_real(core);
     int64_t *source[CH_N_STREAMS], q;
+    ChCounters counters;
     int i;
     for (i = 0; i < CH_N_STREAMS; i++) source[i] = c->ch_source + c->ch_source_at[i];
     for (i = 0; i < c->ch_n_in; i++) real[c->ch_in_vr[i]] = c->buf[c->ch_in_buf[i]];
-    for (q = 0; q < m; q++) update_counted(core, k + q, c->ch_counts, c->ch_relayed, source);
+    counters.counts = c->ch_counts;
+    counters.relayed = c->ch_relayed;
+    counters.source = source;
+    /* the core's own step, counting as the Python channel does (channel_core.h) */
+    for (q = 0; q < m; q++) update(core, k + q, &counters);
     c->ch_last_k = k + m - 1;
     output(core, k + m);
     return 0;

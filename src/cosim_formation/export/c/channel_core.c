@@ -275,7 +275,9 @@ static void send(ChannelCore *core, ChStream *s, int64_t k) {
     }
 }
 
-static void deliver(ChannelCore *core, ChStream *s, int64_t k) {
+/* Deliver what arrives at step k on stream j; count into `counts` unless NULL. */
+static void deliver(ChannelCore *core, int j, int64_t k, int64_t *counts) {
+    ChStream *s = &core->stream[j];
     int i, o, any = 0, shortest = core->relay == RELAY_SHORTEST;
     int m = (int)(k % s->length);
     unsigned char *arrived = s->ok + (size_t)m * CH_N_LINKS;
@@ -283,6 +285,9 @@ static void deliver(ChannelCore *core, ChStream *s, int64_t k) {
     if (!any) return;
     for (i = 0; i < CH_N_LINKS; i++) {
         int S = ch_sender[i], R = ch_receiver[i], delivered = arrived[i] && !core->down_next[i];
+        int64_t *count = counts ? counts + ((size_t)i * CH_N_STREAMS + j) * CH_N_COUNTERS
+                                : NULL;
+        if (count && arrived[i]) count[core->down_next[i] ? CH_DOWN : CH_DELIVERED] += 1;
         arrived[i] = 0;
         if (!delivered) continue;
         for (o = 0; o < CH_N_TRACKED; o++) {
@@ -298,13 +303,42 @@ static void deliver(ChannelCore *core, ChStream *s, int64_t k) {
             s->via[R * CH_N_TRACKED + o] = S;
             memcpy(s->held + ((size_t)R * CH_N_TRACKED + o) * s->size, s->rvalue + at * s->size,
                    (size_t)s->size * sizeof(double));
+            if (count && !direct) count[CH_RELAYED] += 1;
         }
     }
 }
 
-static void update(ChannelCore *core, int64_t k) {
+/* Per tap and stream, one more step whose held sample came through a relay. */
+static void count_relayed(const ChannelCore *core, int64_t *relayed) {
+    int t, j;
+    for (t = 0; t < CH_N_TAPS; t++) {
+        int r = ch_tap_receiver[t], o = ch_tap_tracked[t];
+        for (j = 0; j < CH_N_STREAMS; j++) {
+            int64_t via = core->stream[j].via[r * CH_N_TRACKED + o];
+            if (via >= 0 && via != ch_tracked[o]) relayed[t * CH_N_STREAMS + j] += 1;
+        }
+    }
+}
+
+/* The senders' stamps of what stream j's ring now carries from step k (the Python ring's
+ * `source`, laid out (length, n_links, n_tracked)). */
+static void record_sources(const ChannelCore *core, int j, int64_t k, int64_t *source) {
+    const ChStream *s = &core->stream[j];
+    int i, o;
+    for (i = 0; i < CH_N_LINKS; i++) {
+        int S = ch_sender[i], slot = (int)((k % s->length + s->steps[i]) % s->length);
+        for (o = 0; o < CH_N_TRACKED; o++)
+            source[((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o] =
+                s->stamp[S * CH_N_TRACKED + o];
+    }
+}
+
+/* One base step from k: draw, send from the inputs, deliver at k + 1; count into `c`
+ * (the Python channel's counters) unless it is NULL, as the FMU's steps do. */
+static void update(ChannelCore *core, int64_t k, const ChCounters *c) {
     int i, j, sending_any = 0;
     unsigned char sending[CH_N_LINKS];
+    if (c) count_relayed(core, c->relayed);
     for (i = 0; i < CH_N_LINKS; i++) {
         sending[i] = (k % core->period[i]) == 0;
         sending_any |= sending[i];
@@ -312,12 +346,24 @@ static void update(ChannelCore *core, int64_t k) {
     if (sending_any)
         for (i = 0; i < CH_N_LINKS; i++) core->uniform[i] = ch_pcg64_next_double(&core->rng);
     links_down(core, core->t0 + (double)k * core->h, core->down);
-    for (i = 0; i < CH_N_LINKS; i++)
-        core->ok[i] = sending[i] && !core->down[i] && !(core->uniform[i] < core->loss[i]);
+    for (i = 0; i < CH_N_LINKS; i++) {
+        int lost = sending[i] && !core->down[i] && core->uniform[i] < core->loss[i];
+        if (c)
+            for (j = 0; j < CH_N_STREAMS; j++) {
+                int64_t *count = c->counts + ((size_t)i * CH_N_STREAMS + j) * CH_N_COUNTERS;
+                count[CH_SENT] += sending[i];
+                count[CH_DOWN] += sending[i] && core->down[i];
+                count[CH_LOST] += lost;
+            }
+        core->ok[i] = sending[i] && !core->down[i] && !lost;
+    }
     if (core->relay == RELAY_SHORTEST) route(core);
-    for (j = 0; j < CH_N_STREAMS; j++) send(core, &core->stream[j], k);
+    for (j = 0; j < CH_N_STREAMS; j++) {
+        send(core, &core->stream[j], k);
+        if (c) record_sources(core, j, k, c->source[j]);
+    }
     links_down(core, core->t0 + (double)(k + 1) * core->h, core->down_next);
-    for (j = 0; j < CH_N_STREAMS; j++) deliver(core, &core->stream[j], k + 1);
+    for (j = 0; j < CH_N_STREAMS; j++) deliver(core, j, k + 1, c ? c->counts : NULL);
 }
 
 const char *ch_advance(ChannelCore *core, double t, double step) {
@@ -328,7 +374,7 @@ const char *ch_advance(ChannelCore *core, double t, double step) {
         return fail(core, "the communication step must be a whole number (>= 1) of h", "");
     k = (int64_t)nearbyint((t - core->t0) / h);
     m = (int64_t)whole;
-    for (q = 0; q < m; q++) update(core, k + q);
+    for (q = 0; q < m; q++) update(core, k + q, NULL);
     output(core, k + m);
     return NULL;
 }
