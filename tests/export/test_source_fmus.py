@@ -288,8 +288,8 @@ def load(path: Path):
 
 def scenario_configs(sc) -> Iterator[tuple[str, dict]]:
     """Every source block of a scenario, as (kind, config)."""
-    from cosim_formation.scenario.builder import time_function
-    from cosim_formation.scenario.kinds import disturbance_functions
+    from cosim_formation.blocks.disturbance import disturbance_functions
+    from cosim_formation.blocks.timefunctions import function_from_terms as time_function
 
     h = sc.simulation.step
     axes = [time_function(getattr(sc.command, a)) for a in "xyz"]

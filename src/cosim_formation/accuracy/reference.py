@@ -39,11 +39,11 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from cosim_formation.accuracy.source_times import NONE, LinkTimes, Piecewise, source_times
-from cosim_formation.blocks.timefunctions import TIME_EPS
+from cosim_formation.blocks.disturbance import disturbance_functions
+from cosim_formation.blocks.timefunctions import TIME_EPS, function_from_terms
 from cosim_formation.blocks.units import POSITION_INDEX
 from cosim_formation.errors import ScenarioError
-from cosim_formation.scenario.builder import design, time_function
-from cosim_formation.scenario.kinds import disturbance_functions
+from cosim_formation.scenario.builder import design
 from cosim_formation.scenario.loader import LoadedScenario
 
 #: the plant equations the reference can use
@@ -197,7 +197,7 @@ class ContinuousLoop:
         self.gains = {f: tuple(np.asarray(m, dtype=float) for m in
                                (d.K_I, d.K_XF, d.K_XL, d.E))
                       for f, d in follower_designs.items()}
-        self.command = [time_function(getattr(sc.command, a)) for a in "xyz"]
+        self.command = [function_from_terms(getattr(sc.command, a)) for a in "xyz"]
         self.w = {v: disturbance_functions(sc.disturbances.input, v, 4) for v in self.vehicles}
         self.v_out = {v: disturbance_functions(sc.disturbances.output, v, 3)
                       for v in self.vehicles}

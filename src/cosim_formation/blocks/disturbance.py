@@ -12,10 +12,11 @@ are sums of steps are evaluated only when the time crosses one of their switch t
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
-from cosim_formation.blocks.timefunctions import HeldVector, TimeFunction
+from cosim_formation.blocks.timefunctions import HeldVector, Step, TimeFunction
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
 from cosim_formation.errors import BlockParameterError
 from cosim_formation.master.block import Block, Gather, Port, stack_views
@@ -169,3 +170,40 @@ class OutputDisturbance(Block):
     def values(self, t: np.ndarray) -> np.ndarray:
         """The disturbance d at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
         return np.stack([f.values(t) for f in self.axes], axis=-1)
+
+
+def disturbance_functions(items: Sequence[object], vehicle: str, n: int
+                          ) -> tuple[TimeFunction, ...]:
+    """The disturbance of ``vehicle`` on each of its ``n`` channels (4 input, 3 output).
+
+    Parameters
+    ----------
+    items : sequence
+        The ``[[disturbances.input]]`` or ``[[disturbances.output]]`` tables (``vehicle``,
+        ``value`` of n, ``start`` and ``duration`` each one or n values).
+    vehicle : str
+        Whose disturbance.
+    n : int
+        Channels.
+
+    Returns
+    -------
+    tuple of TimeFunction
+        Per channel, a step (a pulse with a duration) for each non-zero value of an item
+        for the vehicle, in item order.
+
+    """
+    terms: list[list[Step]] = [[] for _ in range(n)]
+    for entry in items:
+        item: Any = entry
+        if item.vehicle != vehicle:
+            continue
+        starts, durations = _per_channel(item.start, n), _per_channel(item.duration, n)
+        for i in range(n):
+            if item.value[i] != 0.0:
+                terms[i].append(Step(item.value[i], starts[i], durations[i]))
+    return tuple(TimeFunction(tuple(t)) for t in terms)
+
+
+def _per_channel(value: Any, n: int) -> list[Any]:
+    return list(value) if isinstance(value, list | tuple) else [value] * n

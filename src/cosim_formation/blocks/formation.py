@@ -8,6 +8,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -99,3 +100,22 @@ class FormationGeometry(Block):
         for i, time in enumerate(self.times):
             rows = np.where(np.asarray(t) >= time - TIME_EPS, i, rows)
         return rows
+
+
+def formation_schedule(formation: object) -> list[tuple[float, dict[str, Any]]]:
+    """The schedule of a ``[formation]`` table: ``separation`` at 0 s, then each switch.
+
+    Parameters
+    ----------
+    formation : object
+        With ``separation`` (follower -> (x, y, z), m) and ``switches`` (each with ``time``,
+        s, and ``separation``), as the scenario schema has.
+
+    Returns
+    -------
+    list of (float, dict)
+        The ``schedule`` of :class:`FormationGeometry`.
+
+    """
+    f: Any = formation
+    return [(0.0, dict(f.separation)), *((s.time, dict(s.separation)) for s in f.switches)]

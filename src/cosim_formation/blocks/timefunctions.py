@@ -18,6 +18,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -343,3 +344,30 @@ class HeldVector:
         for i, f in enumerate(self.functions):
             values[i] = f(t)
         return values
+
+
+def term_from_table(table: object) -> Term:
+    """The term of a command table (``kind`` and its fields, as the scenario schema has).
+
+    Raises
+    ------
+    BlockParameterError
+        A ``kind`` other than step, ramp, sine, waypoints.
+
+    """
+    t: Any = table
+    if t.kind == "step":
+        return Step(t.value, t.start, t.duration)
+    if t.kind == "ramp":
+        return Ramp(t.slope, t.start, t.stop)
+    if t.kind == "sine":
+        return Sine(t.amplitude, t.omega, t.phase, t.bias, t.start)
+    if t.kind == "waypoints":
+        return Waypoints(tuple(t.times), tuple(t.points))
+    raise BlockParameterError(f"command term kind {t.kind!r}; allowed step, ramp, sine, "
+                              "waypoints")
+
+
+def function_from_terms(tables: Sequence[object]) -> TimeFunction:
+    """The sum of the terms of command tables (one axis of ``[command]``)."""
+    return TimeFunction(tuple(term_from_table(t) for t in tables))

@@ -1,8 +1,9 @@
 """The start values of the source FMUs: from a scenario's tables, functions or schedules.
 
 The schema tables (:mod:`cosim_formation.scenario.schema`) are read by their fields, so
-that this package does not import the scenario package; :func:`command_functions` and
-:func:`disturbance_functions` make of them the time functions the scenario builder makes.
+that this package does not import the scenario package, through the functions the
+scenario builder uses too (:mod:`cosim_formation.blocks`: ``function_from_terms``,
+``disturbance_functions``, ``formation_schedule``).
 Every function raises :class:`~cosim_formation.errors.ExportError` naming the scenario
 key when a value does not fit the FMU.
 """
@@ -14,8 +15,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from cosim_formation.blocks.timefunctions import Ramp, Sine, Step, Term, TimeFunction, Waypoints
-from cosim_formation.errors import ExportError
+from cosim_formation.blocks.disturbance import disturbance_functions
+from cosim_formation.blocks.formation import formation_schedule
+from cosim_formation.blocks.timefunctions import TimeFunction, function_from_terms
+from cosim_formation.errors import BlockParameterError, ExportError
 from cosim_formation.export.source_layout import (
     FunctionLayout,
     TermSlot,
@@ -27,54 +30,20 @@ from cosim_formation.export.source_specs import AXES, CHANNELS
 
 
 # --- from the schema's tables (read by their fields) ----------------------------------
-def _term(table: Any) -> Term:
-    kind = table.kind
-    if kind == "step":
-        return Step(table.value, table.start, table.duration)
-    if kind == "ramp":
-        return Ramp(table.slope, table.start, table.stop)
-    if kind == "sine":
-        return Sine(table.amplitude, table.omega, table.phase, table.bias, table.start)
-    if kind == "waypoints":
-        return Waypoints(tuple(table.times), tuple(table.points))
-    raise ExportError(f"command term kind {kind!r}; allowed step, ramp, sine, waypoints")
-
-
 def command_functions(command: Any) -> tuple[TimeFunction, ...]:
     """The time functions of a ``[command]`` table (``schema.Command``): x, y, z.
 
-    The same functions as the scenario builder's command generator.
+    The scenario builder's (:func:`~cosim_formation.blocks.timefunctions.function_from_terms`).
     """
-    return tuple(TimeFunction(tuple(_term(t) for t in getattr(command, a))) for a in AXES)
+    try:
+        return tuple(function_from_terms(getattr(command, a)) for a in AXES)
+    except BlockParameterError as exc:
+        raise ExportError(str(exc)) from exc
 
 
 def command_layout(command: Any) -> tuple[FunctionLayout, ...]:
     """The exact layout of a ``[command]`` table's x, y, z."""
     return tuple(function_layout(f) for f in command_functions(command))
-
-
-def _per_channel(value: Any, n: int) -> list[Any]:
-    return list(value) if isinstance(value, list | tuple) else [value] * n
-
-
-def disturbance_functions(items: Sequence[Any], vehicle: str, n: int
-                          ) -> tuple[TimeFunction, ...]:
-    """The disturbance of ``vehicle`` on each of ``n`` channels (4 input, 3 output).
-
-    ``items``: the ``[[disturbances.input]]`` or ``[[disturbances.output]]`` tables; each
-    non-zero value of an item for the vehicle is a step (a pulse with a duration) on its
-    channel, in item order: the scenario builder's functions.
-    """
-    terms: list[list[Term]] = [[] for _ in range(n)]
-    for item in items:
-        if item.vehicle != vehicle:
-            continue
-        starts = _per_channel(item.start, n)
-        durations = _per_channel(item.duration, n)
-        for i in range(n):
-            if item.value[i] != 0.0:
-                terms[i].append(Step(item.value[i], starts[i], durations[i]))
-    return tuple(TimeFunction(tuple(t)) for t in terms)
 
 
 def disturbance_layout(items: Sequence[Any], vehicle: str, n: int
@@ -271,9 +240,7 @@ def formation_parameters(formation: Any, followers: Sequence[str], *, step: floa
     ``rows``: the FMU's (default :func:`formation_rows`). Raises ExportError as
     :func:`schedule_parameters`.
     """
-    schedule = [(0.0, dict(formation.separation))]
-    schedule += [(s.time, dict(s.separation)) for s in formation.switches]
-    return schedule_parameters(schedule, followers, step=step, rows=rows,
+    return schedule_parameters(formation_schedule(formation), followers, step=step, rows=rows,
                                where="formation.switches")
 
 

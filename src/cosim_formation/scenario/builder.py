@@ -26,7 +26,7 @@ the scenario's ``[design]`` (the paper's by default) with :mod:`cosim_formation.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,16 +39,12 @@ from cosim_formation.blocks import (
     FollowerControllers,
     FormationGeometry,
     Link,
-    Ramp,
-    Sine,
-    Step,
     Stream,
-    TimeFunction,
-    Waypoints,
 )
 from cosim_formation.blocks.command import COMMAND_STREAM_UNITS
+from cosim_formation.blocks.formation import formation_schedule
 from cosim_formation.blocks.prediction import PREDICTING_MODES, LeaderPrediction
-from cosim_formation.blocks.timefunctions import Term
+from cosim_formation.blocks.timefunctions import function_from_terms
 from cosim_formation.blocks.units import OUTPUT_UNITS, STATE_UNITS
 from cosim_formation.control import (
     FollowerDesign,
@@ -122,23 +118,6 @@ class Flight:
         return ports
 
 
-def time_function(terms: Sequence[object]) -> TimeFunction:
-    """Turn schema command terms into a :class:`TimeFunction`."""
-    built: list[Term] = []
-    for term in terms:
-        if isinstance(term, schema.StepTerm):
-            built.append(Step(term.value, term.start, term.duration))
-        elif isinstance(term, schema.RampTerm):
-            built.append(Ramp(term.slope, term.start, term.stop))
-        elif isinstance(term, schema.SineTerm):
-            built.append(Sine(term.amplitude, term.omega, term.phase, term.bias, term.start))
-        elif isinstance(term, schema.WaypointsTerm):
-            built.append(Waypoints(tuple(term.times), tuple(term.points)))
-        else:  # pragma: no cover - the schema admits no other kind
-            raise TypeError(f"unknown command term {term!r}")
-    return TimeFunction(tuple(built))
-
-
 def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesign]]:
     """Design the leader's and each follower's controller.
 
@@ -209,12 +188,11 @@ def build(loaded: LoadedScenario) -> Flight:
         layout[block.name] = group
         return block
 
-    add(CommandGenerator(COMMAND, axes=[time_function(getattr(sc.command, a)) for a in "xyz"]))
+    add(CommandGenerator(COMMAND, axes=[function_from_terms(getattr(sc.command, a))
+                                        for a in "xyz"]))
     followers = [f.name for f in sc.followers]
     if followers:
-        schedule = [(0.0, dict(sc.formation.separation))]
-        schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
-        add(FormationGeometry(FORMATION, schedule=schedule))
+        add(FormationGeometry(FORMATION, schedule=formation_schedule(sc.formation)))
     modes = {f: sc.compensation(f) for f in followers}
     sends_command = "model" in modes.values()
     channel = _channel(loaded, sends_command=sends_command) if followers else None
@@ -279,7 +257,7 @@ def _channel(loaded: LoadedScenario, *, sends_command: bool = False) -> Channel:
     streams: tuple[Stream, ...] = STREAMS
     if sends_command:
         streams = (*STREAMS, COMMAND_STREAM)
-        axes = [time_function(getattr(sc.command, a)) for a in "xyz"]
+        axes = [function_from_terms(getattr(sc.command, a)) for a in "xyz"]
         initial[sc.leader.name]["command"] = CommandStream("initial", axes=axes).value(0.0)
     return Channel(CHANNEL, vehicles=[v.name for v in sc.vehicles], streams=streams,
                    links=links, taps=[(f.name, sc.leader.name) for f in sc.followers],
@@ -291,7 +269,7 @@ def _command_stream(loaded: LoadedScenario, add: Callable[..., Block], diagram: 
                     ) -> None:
     """The leader's command stream into the channel; zeros for every other sender."""
     sc = loaded.scenario
-    add(CommandStream(COMMAND_SOURCE, axes=[time_function(getattr(sc.command, a))
+    add(CommandStream(COMMAND_SOURCE, axes=[function_from_terms(getattr(sc.command, a))
                                             for a in "xyz"]))
     diagram.connect(f"{COMMAND_SOURCE}.c", f"{CHANNEL}.{sc.leader.name}__command")
     others = sorted({k.sender for k in sc.links} - {sc.leader.name})

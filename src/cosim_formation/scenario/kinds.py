@@ -32,20 +32,19 @@ bank block). Their layout groups are plant, out, ctrl, in, mixer.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, TypeVar
+from typing import Literal
 
 from cosim_formation.blocks import (
     InputDisturbance,
     LeaderController,
     MotorMixer,
     OutputDisturbance,
-    Step,
-    TimeFunction,
 )
+from cosim_formation.blocks.disturbance import disturbance_functions
 from cosim_formation.blocks.units import INPUT_NAMES, STATE_NAMES
 from cosim_formation.control import FollowerDesign, LeaderDesign
 from cosim_formation.errors import CosimError, ScenarioError
@@ -59,7 +58,6 @@ CHANNEL = "channel"
 #: the block of every follower's controller (one bank, evaluated as arrays)
 FOLLOWERS = "followers__ctrl"
 
-T = TypeVar("T")
 Role = Literal["leader", "follower"]
 ROLES: tuple[Role, ...] = ("leader", "follower")
 
@@ -233,28 +231,6 @@ def record_problems(scenario: schema.Scenario) -> list[str]:
 
 
 # --- the built-in kinds ---------------------------------------------------------------
-def disturbance_functions(items: Sequence[schema.InputDisturbance | schema.OutputDisturbance],
-                          vehicle: str, n: int) -> list[TimeFunction]:
-    """The disturbance on each of ``n`` channels of ``vehicle`` (sum of its entries)."""
-    terms: list[list[Step]] = [[] for _ in range(n)]
-    for item in items:
-        if item.vehicle != vehicle:
-            continue
-        starts: list[float] = _per_channel(item.start, n)
-        durations: list[float | None] = (list(item.duration) if isinstance(item.duration, list)
-                                         else [item.duration] * n)
-        for i in range(n):
-            if item.value[i] != 0.0:
-                terms[i].append(Step(item.value[i], starts[i], durations[i]))
-    return [TimeFunction(tuple(t)) for t in terms]
-
-
-def _per_channel(value: T | list[T], n: int) -> list[T]:
-    if isinstance(value, list):
-        return list(value)
-    return [value] * n
-
-
 def _plant(ctx: BuildContext, i: int, vehicle: schema.Vehicle) -> Block:
     from cosim_formation.fmu.plant import plant_block  # fmpy is imported only when built
 
