@@ -104,7 +104,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "fidelity": ("cosim_formation.scenario.fidelity_cli", "fly one scenario on several plants"),
     "sweep": ("cosim_formation.sweep.cli", "run a Monte-Carlo campaign of scenario runs on Dask"),
     "compare-results": ("cosim_formation.ssp.compare_cli", "compare two result CSVs in a band"),
-    "export-ssp": ("cosim_formation.ssp.export_cli", "write a formation as an SSP 1.0 package"),
+    "export-ssp": ("cosim_formation.ssp.export_cli", "a scenario as an SSP 1.0 package of FMUs"),
 }
 COMMANDS["convergence"] = ("cosim_formation.accuracy.cli",
                            "error against the continuous loop for several macro steps")

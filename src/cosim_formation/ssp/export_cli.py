@@ -1,4 +1,4 @@
-"""``cosim-formation export-ssp``: the formation of a scenario as an SSP 1.0 package."""
+"""``cosim-formation export-ssp``: a whole scenario as an SSP 1.0 package of FMUs."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "then the source tree's; built from the Modelica sources if absent)")
     parser.add_argument("--check", action="store_true",
                         help="then fly the package with our master and the scenario itself, "
-                        "and print the largest difference of the vehicles' states")
+                        "and print the largest difference over every signal the package has")
 
 
 def run(args: argparse.Namespace) -> int:
