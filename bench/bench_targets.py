@@ -110,7 +110,9 @@ def channel_rings_mb(channel: object) -> float | None:
     rings = getattr(state, "rings", None)
     if rings is None:
         return None
-    return sum(a.nbytes for r in rings for a in (r.ok, r.stamp, r.value, r.source)) / 2**20
+    arrays = [a for r in rings for a in vars(r).values()]  # every tree's Ring fields
+    arrays += getattr(state, "samples", [])                # the origins' own samples
+    return sum(a.nbytes for a in arrays if hasattr(a, "nbytes")) / 2**20
 
 
 def child_long(args: argparse.Namespace) -> None:

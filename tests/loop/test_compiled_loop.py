@@ -59,12 +59,13 @@ def assert_same_channel_state(fast, plain) -> None:
 
     assert fast.rng.bit_generator.state == plain.rng.bit_generator.state
     assert all(close(a, b) for a, b in zip(fast.held, plain.held, strict=True))
+    assert all(close(a, b) for a, b in zip(fast.samples, plain.samples, strict=True))
     for name in ("stamp", "via", "accept_from"):
         assert all(np.array_equal(a, b) for a, b in
                    zip(getattr(fast, name), getattr(plain, name), strict=True)), name
     for a, b in zip(fast.rings, plain.rings, strict=True):
         assert np.array_equal(a.ok, b.ok) and np.array_equal(a.stamp, b.stamp)
-        assert np.array_equal(a.source, b.source) and close(a.value, b.value)
+        assert close(a.value, b.value)
     assert np.array_equal(fast.counts, plain.counts)
     assert np.array_equal(fast.relayed_steps, plain.relayed_steps)
     assert fast.route_key == plain.route_key

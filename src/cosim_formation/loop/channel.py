@@ -10,11 +10,11 @@ block, as the channel FMU's start values are.
 
 The loop advances the core with its own step counting as the Python channel does
 (``channel_core.h``: ``ChCounters``; the FMU passes none) into the block's own
-``state.counts`` and
-``state.relayed_steps``, and keeps the senders' stamps of the packets in flight
-(``ring.source``); at the end of a run :meth:`ChannelCore.state` gives the block the
-core's state in the Python channel's layout, so :meth:`Channel.statistics` and
-:meth:`Channel.get_state` are those of the plain loop's channel.
+``state.counts`` and ``state.relayed_steps``; at the end of a run
+:meth:`ChannelCore.state` gives the block the core's state in the Python channel's layout
+(the core's layout is the same: stamps per packet, values only of relayed samples, the
+origins' own samples once), so :meth:`Channel.statistics` and :meth:`Channel.get_state`
+are those of the plain loop's channel.
 """
 
 from __future__ import annotations
@@ -162,13 +162,8 @@ class ChannelCore:
         self.relayed = state.relayed_steps
         self.kernel, self.t0 = kernel, t0
         layout = kernel.block.layout
-        n_links, nt = len(layout.links), len(layout.tracked)
         self.lengths = [lib.cl_channel_length(self.handle, j)
                         for j in range(len(layout.streams))]
-        sizes = [length * n_links * nt for length in self.lengths]
-        #: every stream's ring.source, one array (filled by the loop)
-        self.source = np.full(max(1, sum(sizes)), -1, dtype=np.int64)
-        self.source_at = np.cumsum([0, *sizes[:-1]]).astype(np.int64)
 
     def state(self, last_step: int) -> ChannelState:
         """The core's state as the Python channel's, after its update from ``last_step``.
@@ -181,18 +176,21 @@ class ChannelCore:
         Returns
         -------
         ChannelState
-            Held samples, stamps, rings, generator, counters and routes of the groups of
-            streams, array for array what the Python channel's steps would have left.
+            Held samples, stamps, rings, the origins' samples, generator, counters and
+            routes of the groups of streams, array for array what the Python channel's
+            steps would have left.
 
         """
         block = self.kernel.block
         layout = block.layout
         n, nt, n_links = len(layout.vehicles), len(layout.tracked), len(layout.links)
-        held, stamp, via, accept, rings = [], [], [], [], []
+        n_relayed = len(layout.relayed_link)
+        held, stamp, via, accept, rings, samples = [], [], [], [], [], []
         for group in layout.groups:  # copied straight into the group's arrays
             j0, length = group.streams[0], self.lengths[group.streams[0]]
             g_held = np.empty((n, nt, group.size))
-            g_value = np.empty((length, n_links, nt, group.size))
+            g_value = np.empty((length, n_relayed, group.size))
+            g_samples = np.empty((nt, length, group.size))
             firsts = (np.empty((n, nt), np.int64), np.empty((n, nt), np.int64),
                       np.empty((n, nt), np.int64), np.empty((length, n_links), np.uint8),
                       np.empty((length, n_links, nt), np.int64))
@@ -201,15 +199,13 @@ class ChannelCore:
                 self._lib.cl_channel_copy(
                     self.handle, j, group.size, columns.start, g_held.ctypes.data,
                     *(None if a is None else a.ctypes.data for a in parts),
-                    g_value.ctypes.data)
-            at = int(self.source_at[j0])
-            source = self.source[at:at + length * n_links * nt].reshape(length, n_links, nt)
+                    g_value.ctypes.data, g_samples.ctypes.data)
             held.append(g_held)
+            samples.append(g_samples)
             stamp.append(firsts[0])
             via.append(firsts[1])
             accept.append(firsts[2])
-            rings.append(Ring(ok=firsts[3].astype(bool), stamp=firsts[4], value=g_value,
-                              source=source.copy()))
+            rings.append(Ring(ok=firsts[3].astype(bool), stamp=firsts[4], value=g_value))
         words = np.zeros(4, dtype=np.uint64)
         self._lib.cl_channel_rng(self.handle, words.ctypes.data)
         hi, lo, inc_hi, inc_lo = (int(w) for w in words)
@@ -222,8 +218,9 @@ class ChannelCore:
             key = layout.schedule.interval(self.t0 + last_step * layout.h)
         # the block's own state object gives whatever else it holds
         return dataclasses.replace(block.state, held=held, stamp=stamp, via=via, rings=rings,
-                                   rng=rng, counts=self.counts, relayed_steps=self.relayed,
-                                   route_key=key, accept_from=accept)
+                                   samples=samples, rng=rng, counts=self.counts,
+                                   relayed_steps=self.relayed, route_key=key,
+                                   accept_from=accept)
 
     def close(self) -> None:
         """Free the instance (idempotent)."""

@@ -70,7 +70,7 @@ class Context(ctypes.Structure):
         ("channel", ctypes.c_void_p), ("ch_n_in", ctypes.c_int), ("ch_n_out", ctypes.c_int),
         ("ch_in_buf", _ptr), ("ch_in_vr", _ptr), ("ch_out_buf", _ptr),
         ("ch_out_vr", _ptr), ("ch_counts", _ptr), ("ch_relayed", _ptr),
-        ("ch_source", _ptr), ("ch_source_at", _ptr), ("ch_last_k", ctypes.c_int64),
+        ("ch_last_k", ctypes.c_int64),
         ("limits", _ptr), ("n_buf", ctypes.c_int64),
         ("n_obs", ctypes.c_int), ("obs_period", _ptr),
         ("rec_every", ctypes.c_int64), ("rec_n", ctypes.c_int), ("rec_index", _ptr),
@@ -139,7 +139,7 @@ def _load(channel_core: str | None) -> ctypes.CDLL | None:
             lib.cl_channel_length.argtypes = [ctypes.c_void_p, ctypes.c_int]
             lib.cl_channel_copy.restype = None
             lib.cl_channel_copy.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int,
-                                            ctypes.c_int] + [ctypes.c_void_p] * 7
+                                            ctypes.c_int] + [ctypes.c_void_p] * 8
             lib.cl_channel_rng.restype = None
             lib.cl_channel_rng.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     return lib

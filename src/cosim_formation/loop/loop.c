@@ -90,9 +90,6 @@ typedef struct {
     int ch_n_in, ch_n_out;
     const int *ch_in_buf, *ch_in_vr, *ch_out_buf, *ch_out_vr;
     int64_t *ch_counts, *ch_relayed;
-    int64_t *ch_source;     /* per stream, from ch_source_at[j]: the senders' stamps of
-                             * every value in flight, carried or not (ring.source) */
-    const int64_t *ch_source_at;
     int64_t ch_last_k;      /* the last step the channel was advanced from (-1: none) */
     const int64_t *limits;  /* per buffer entry, or NULL: no check (see check()) */
     int64_t n_buf;
@@ -115,14 +112,12 @@ typedef struct {
 static int channel_update(cl_ctx *c, int64_t k, int64_t m) {
     ChannelCore *core = (ChannelCore *)c->channel;
     double *real = ch_real(core);
-    int64_t *source[CH_N_STREAMS], q;
+    int64_t q;
     ChCounters counters;
     int i;
-    for (i = 0; i < CH_N_STREAMS; i++) source[i] = c->ch_source + c->ch_source_at[i];
     for (i = 0; i < c->ch_n_in; i++) real[c->ch_in_vr[i]] = c->buf[c->ch_in_buf[i]];
     counters.counts = c->ch_counts;
     counters.relayed = c->ch_relayed;
-    counters.source = source;
     /* the core's own step, counting as the Python channel does (channel_core.h) */
     for (q = 0; q < m; q++) update(core, k + q, &counters);
     c->ch_last_k = k + m - 1;
@@ -138,20 +133,25 @@ static void channel_output(cl_ctx *c) {
 
 /* The state of stream j, copied into arrays laid out as the Python channel's group of
  * streams (size g values per origin, stream j at columns offset .. offset + size - 1):
- * held (n, nt, g), rvalue (L, n_links, nt, g); and, unless NULL, stamp, via, accept
- * (n, nt), ok (L, n_links), rstamp (L, n_links, nt); L = cl_channel_length(core, j). */
+ * held (n, nt, g), rvalue (L, n_relayed, g), samples (nt, L, g); and, unless NULL, stamp,
+ * via, accept (n, nt), ok (L, n_links), rstamp (L, n_links, nt);
+ * L = cl_channel_length(core, j). */
 int cl_channel_length(void *core, int j) { return ((ChannelCore *)core)->stream[j].length; }
 
 void cl_channel_copy(void *core, int j, int g, int offset, double *held, int64_t *stamp,
                      int64_t *via, int64_t *accept, unsigned char *ok, int64_t *rstamp,
-                     double *rvalue) {
+                     double *rvalue, double *samples) {
     const ChStream *s = &((ChannelCore *)core)->stream[j];
     size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
     size_t ring = L * CH_N_LINKS * CH_N_TRACKED, a, size = (size_t)s->size;
+    size_t values = L * (size_t)((ChannelCore *)core)->n_relayed;
     for (a = 0; a < nt; a++)
         memcpy(held + a * (size_t)g + (size_t)offset, s->held + a * size, size * sizeof(double));
-    for (a = 0; a < ring; a++)
+    for (a = 0; a < values; a++)
         memcpy(rvalue + a * (size_t)g + (size_t)offset, s->rvalue + a * size,
+               size * sizeof(double));
+    for (a = 0; a < (size_t)CH_N_TRACKED * L; a++)
+        memcpy(samples + a * (size_t)g + (size_t)offset, s->samples + a * size,
                size * sizeof(double));
     if (stamp != NULL) {
         memcpy(stamp, s->stamp, nt * sizeof(int64_t));

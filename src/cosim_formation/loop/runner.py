@@ -274,14 +274,13 @@ class CompiledLoop:
         # then): the initial held samples and rings are not kept twice (counters stay)
         state = kernel.block.state
         kernel.block.state = dataclasses.replace(state, held=[], stamp=[], via=[], rings=[],
-                                                 accept_from=[])
+                                                 samples=[], accept_from=[])
         c.channel = core.handle
         c.ch_n_in, c.ch_in_buf = len(kernel.in_buf), self._keep_ints(kernel.in_buf)
         c.ch_in_vr = self._keep_ints(kernel.in_vr)
         c.ch_n_out, c.ch_out_buf = len(kernel.out_buf), self._keep_ints(kernel.out_buf)
         c.ch_out_vr = self._keep_ints(kernel.out_vr)
         c.ch_counts, c.ch_relayed = _ptr(core.counts), _ptr(core.relayed)
-        c.ch_source, c.ch_source_at = _ptr(core.source), _ptr(core.source_at)
         c.ch_last_k = -1
 
     # --- run --------------------------------------------------------------------------

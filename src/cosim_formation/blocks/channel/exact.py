@@ -105,23 +105,80 @@ def _count_relayed_steps(layout: ChannelLayout, state: ChannelState) -> None:
 def _send(layout: ChannelLayout, state: ChannelState, ports: PortViews, index: int,
           group: StreamGroup, k: int, ok: np.ndarray, *, shortest: bool) -> None:
     held, stamp, via = state.held[index], state.stamp[index], state.via[index]
-    ring = state.rings[index]
+    ring, samples = state.rings[index], state.samples[index]
+    row = k % group.length
     for node, o, views in ports.own:
         for j, cols in zip(group.streams, group.columns, strict=True):
             held[node, o, cols] = views[j]
+        samples[o, row] = held[node, o]
         stamp[node, o] = k
         via[node, o] = node
     sender = layout.sender
-    slots = group.slots[k % group.length]
+    slots = group.slots[row]
     links = layout.link_index
     ring.ok[slots, links] = ok
     carry = layout.carry & (via[sender] >= 0) & ok[:, None]
     if shortest:
         carry &= state.accept_from[index][layout.receiver] == sender[:, None]
-    sent = stamp[sender]
-    ring.stamp[slots, links] = np.where(carry, sent, -1)
-    ring.source[slots, links] = sent
-    ring.value[slots, links] = held[sender]
+    ring.stamp[slots, links] = np.where(carry, stamp[sender], -1)
+    ring.value[slots[layout.relayed_link], np.arange(len(layout.relayed_link))] = \
+        relayed_values(layout, held, carry)
+
+
+def relayed_values(layout: ChannelLayout, held: np.ndarray, carry: np.ndarray) -> np.ndarray:
+    """What the relayed pairs' packets carry: the senders' held samples, 0 if not carried.
+
+    Parameters
+    ----------
+    layout : ChannelLayout
+        The channel's layout.
+    held : ndarray, shape (..., n, nt, size)
+        Held samples (a leading axis of steps allowed).
+    carry : ndarray, shape (..., n_links, nt), bool
+        Which pairs carry their origin's sample.
+
+    Returns
+    -------
+    ndarray, shape (..., n_relayed, size)
+
+    """
+    links, origins = layout.relayed_link, layout.relayed_origin
+    values = held[..., layout.sender[links], origins, :]
+    return np.where(carry[..., links, origins, None], values, 0.0)
+
+
+def carried_values(layout: ChannelLayout, state: ChannelState, index: int, slot: int,
+                   links: np.ndarray, origins: np.ndarray, stamps: np.ndarray) -> np.ndarray:
+    """The values that packets in ring slot ``slot`` carry.
+
+    Parameters
+    ----------
+    layout : ChannelLayout
+        The channel's layout.
+    state : ChannelState
+        The state holding the packets.
+    index : int
+        The group.
+    slot : int
+        Ring slot of the packets.
+    links, origins, stamps : ndarray, shape (m,)
+        Each value's link, origin and carried stamp (>= 0).
+
+    Returns
+    -------
+    ndarray, shape (m, size)
+        A direct pair's value is the origin's own sample of its stamp; a relayed pair's
+        the one kept in the ring.
+
+    """
+    group = layout.groups[index]
+    out = np.empty((links.size, group.size))
+    direct = layout.direct[links, origins]
+    out[direct] = state.samples[index][origins[direct], stamps[direct] % group.length]
+    relayed = ~direct
+    out[relayed] = state.rings[index].value[slot, layout.pair_index[links[relayed],
+                                                                    origins[relayed]]]
+    return out
 
 
 def _deliver(layout: ChannelLayout, state: ChannelState, index: int, group: StreamGroup,
@@ -138,7 +195,7 @@ def _deliver(layout: ChannelLayout, state: ChannelState, index: int, group: Stre
     counts[:, streams, _DELIVERED] += delivered[:, None]
     arrived[...] = False
     held, stamp, via = state.held[index], state.stamp[index], state.via[index]
-    ring_stamp, ring_value = ring.stamp[m], ring.value[m]
+    ring_stamp = ring.stamp[m]
     for q in layout.rounds:
         new = ring_stamp[q]
         valid = delivered[q][:, None] & (new >= 0)
@@ -153,9 +210,10 @@ def _deliver(layout: ChannelLayout, state: ChannelState, index: int, group: Stre
         rows, origins = np.nonzero(take)
         if rows.size == 0:
             continue
-        receivers = r[rows]
-        stamp[receivers, origins] = new[rows, origins]
-        held[receivers, origins] = ring_value[q[rows], origins]
+        receivers, taken = r[rows], new[rows, origins]
+        held[receivers, origins] = carried_values(layout, state, index, m, q[rows], origins,
+                                                  taken)
+        stamp[receivers, origins] = taken
         via[receivers, origins] = s[rows]
         relayed = ~direct[rows, origins]
         if relayed.any():

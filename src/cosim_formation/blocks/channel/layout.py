@@ -95,6 +95,12 @@ class ChannelLayout:
     carry : ndarray, shape (n_links, n_tracked)
         The link may carry the origin's samples (never to the origin itself; only the
         sender's own samples without relaying).
+    relayed_link, relayed_origin : ndarray, shape (n_relayed,)
+        The (link, origin) pairs that may carry an origin's samples relayed by the sender
+        (``carry`` and not ``direct``), in row-major order: the packets of these pairs keep
+        their values in the rings; a direct pair's value is the origin's own sample.
+    pair_index : ndarray, shape (n_links, n_tracked)
+        Index of each relayed pair in ``relayed_link`` (-1: not a relayed pair).
     groups : list of StreamGroup
         The groups of streams.
     initial : list of ndarray, shape (n_tracked, size)
@@ -130,6 +136,9 @@ class ChannelLayout:
     loss: np.ndarray
     direct: np.ndarray
     carry: np.ndarray
+    relayed_link: np.ndarray
+    relayed_origin: np.ndarray
+    pair_index: np.ndarray
     groups: list[StreamGroup]
     initial: list[np.ndarray]
     rounds: list[np.ndarray]
@@ -185,12 +194,16 @@ def channel_layout(name: str, *, vehicles: Sequence[str], streams: Sequence[Stre
                              np.asarray([row[members[0]] for row in steps], dtype=np.int64))
               for members in _same_delays(steps, len(streams))]
     senders = tuple(v for v in vehicles if any(k.sender == v for k in links))
+    relayed_link, relayed_origin = np.nonzero(carry & ~direct)
+    pair_index = np.full(carry.shape, -1, dtype=np.intp)
+    pair_index[relayed_link, relayed_origin] = np.arange(relayed_link.size)
     return ChannelLayout(
         vehicles=vehicles, streams=streams, links=links, relay=relay, h=h,
         delay_steps=steps, tracked=tracked, sender=sender, receiver=receiver,
         link_index=np.arange(len(links)), every_step=bool(np.all(periods == 1)),
         periods=periods, loss=np.asarray([k.loss for k in links], dtype=float),
-        direct=direct, carry=carry, groups=groups,
+        direct=direct, carry=carry, relayed_link=relayed_link.astype(np.intp),
+        relayed_origin=relayed_origin.astype(np.intp), pair_index=pair_index, groups=groups,
         initial=[_initial_values(g, tracked_nodes, vehicles, streams, initial)
                  for g in groups],
         rounds=_rounds(receiver),

@@ -23,10 +23,11 @@ over arrays of shape (B, ...):
   than what its receiver holds, or as new and direct. Its node (``via``) and the row of
   its value are carried forward to the following steps;
 - the taps' outputs at each step are rows of a table of the values that can be held
-  during the block (those held at its start and those of the packets arriving in it);
-- the packets sent during the block (their stamps, flags and senders' stamps) follow from
-  the stamps and nodes of each step; their values, which include the origins' own samples
-  of the block, are written when the block is applied.
+  during the block (those held at its start, the origins' own samples that direct links
+  deliver, and the relayed values of the packets arriving in it);
+- the packets sent during the block (their stamps and flags) follow from the stamps and
+  nodes of each step; their relayed values and the origins' own samples of the block are
+  written when the block is applied.
 
 The channel's state stays that of the block's start while the block runs; it is brought to
 the exact state of any step of the block (:meth:`LossyPath.leave`: the block's prefix is
@@ -40,12 +41,13 @@ steps, as it does at the steps where a link goes down or comes back up.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from cosim_formation.blocks.channel.exact import update_routes
+from cosim_formation.blocks.channel.exact import relayed_values, update_routes
 from cosim_formation.blocks.channel.layout import ChannelLayout
 from cosim_formation.blocks.channel.ports import PortViews
 from cosim_formation.blocks.channel.state import COUNTERS, ChannelState
@@ -77,7 +79,7 @@ class _GroupBlock:
     stamp: np.ndarray      # (B + 1, n, nt), int64
     via: np.ndarray        # (B + 1, n, nt), int64
     rows: np.ndarray       # (B + 1, n, nt), intp: row of the held value in ``table``
-    table: np.ndarray      # (n * nt + B * n_links * nt, size)
+    table: np.ndarray      # (n * nt + nt * L + B * n_relayed, size)
     tap_rows: np.ndarray   # (B + 1, n_taps), intp
     ages: np.ndarray       # (B + 1, n_taps, 1), s
     arrivals: np.ndarray   # (B,), ring slots of the arrivals of the block's steps
@@ -185,7 +187,7 @@ class LossyPath:
                steps: int) -> _GroupBlock:
         layout = self.layout
         group, ring = layout.groups[index], state.rings[index]
-        n, nt, n_links = len(layout.vehicles), len(layout.tracked), len(layout.links)
+        n, nt = len(layout.vehicles), len(layout.tracked)
         stamp0, via0, held0 = state.stamp[index], state.via[index], state.held[index]
         arrivals = (k0 + 1 + np.arange(steps)) % group.length
         arrived = ring.ok[arrivals]                                   # (B, n_links)
@@ -195,10 +197,20 @@ class LossyPath:
         if layout.relay == "shortest":
             accept = state.accept_from[index][layout.receiver] == layout.sender[:, None]
             new = np.where(accept[None], new, -1)
-        stamp, via, rows, relayed = _takes(layout, new, stamp0, via0, n * nt)
-        table = np.concatenate([held0.reshape(n * nt, group.size),
-                                ring.value[arrivals].reshape(steps * n_links * nt,
-                                                             group.size)])
+        length, n_relayed = group.length, len(layout.relayed_link)
+        base_samples, base_relayed = n * nt, n * nt + nt * length
+
+        def rows_of(b: np.ndarray, link: np.ndarray, o: np.ndarray) -> np.ndarray:
+            """Table row of the value that ``link`` delivers of origin ``o`` at block step b."""
+            sent = k0 + 1 + b - group.steps[link]          # a direct packet's stamp
+            return np.where(layout.direct[link, o], base_samples + o * length + sent % length,
+                            base_relayed + b * n_relayed + layout.pair_index[link, o])
+
+        stamp, via, rows, relayed = _takes(layout, new, stamp0, via0, rows_of)
+        table = np.concatenate([
+            held0.reshape(n * nt, group.size),
+            state.samples[index].reshape(nt * length, group.size),
+            ring.value[arrivals].reshape(steps * n_relayed, group.size)])
         r, o = layout.tap_receiver, layout.tap_origin
         tap_stamp = stamp[:, r, o]
         ages = ((k0 + np.arange(steps + 1))[:, None] - tap_stamp) * layout.h
@@ -274,15 +286,19 @@ class LossyPath:
         links = layout.link_index[None, :]
         ring.ok[slots, links] = ok
         ring.stamp[slots, links] = np.where(carry, sent_stamp[:, sender], -1)
-        ring.source[slots, links] = sent_stamp[:, sender]
-        ring.value[slots, links] = sent_held[:, sender]
+        ring.value[slots[:, layout.relayed_link], np.arange(len(layout.relayed_link))[None]] \
+            = relayed_values(layout, sent_held, carry)
+        rows = (self.entered + np.arange(done)) % group.length  # done < length: no repeats
+        for n, (_, own_o) in enumerate(layout.own):
+            state.samples[index][own_o, rows] = g.own[:done, n]
         state.stamp[index][...] = stamp[done]
         state.via[index][...] = via[done]
         state.held[index][...] = held[done]
 
 
 def _takes(layout: ChannelLayout, new: np.ndarray, stamp0: np.ndarray, via0: np.ndarray,
-           base: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+           rows_of: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Stamps, nodes and value rows after each step of a block, and relayed takes.
 
     Parameters
@@ -293,8 +309,9 @@ def _takes(layout: ChannelLayout, new: np.ndarray, stamp0: np.ndarray, via0: np.
         The stamp each link delivers at each step of the block (-1: nothing valid).
     stamp0, via0 : ndarray, shape (n, nt)
         Stamps and nodes at the block's start.
-    base : int
-        Row of the first arrival in the block's table (``n * nt``).
+    rows_of : callable
+        ``rows_of(b, link, origin)``: the block table's row of the value ``link`` delivers
+        of ``origin`` at block step ``b`` (arrays broadcast together).
 
     Returns
     -------
@@ -327,7 +344,7 @@ def _takes(layout: ChannelLayout, new: np.ndarray, stamp0: np.ndarray, via0: np.
     when = np.maximum.accumulate(when, axis=0)
     last = np.take_along_axis(taken, np.maximum(when, 0), axis=0)
     origin = np.arange(nt)[None, None, :]
-    row_of = base + (np.maximum(when, 0) * n_links + last) * nt + origin
+    row_of = rows_of(np.maximum(when, 0), last, origin)
     got = when >= 0
     via = np.where(got, sender[last], via0[None])
     rows0 = np.arange(n * nt, dtype=np.intp).reshape(n, nt)

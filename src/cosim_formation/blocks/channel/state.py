@@ -3,7 +3,15 @@
 A :class:`ChannelState` is the channel's snapshot: :meth:`ChannelState.copy` is what
 ``Channel.get_state`` returns and ``Channel.set_state`` takes. Shapes below use the
 channel's layout: ``n`` nodes, ``nt`` tracked origins, ``L`` ring slots and ``size``
-values per origin of a group, ``n_links`` links, ``n_streams`` streams, ``n_taps`` taps.
+values per origin of a group, ``n_links`` links, ``n_relayed`` relayed (link, origin)
+pairs, ``n_streams`` streams, ``n_taps`` taps.
+
+A packet in flight is its flag and the stamps it carries; its values are not copied into
+it when they are the sender's own samples (a direct link from the origin, every packet of
+a star): those are the origin's sample of that stamp, kept once per origin in ``samples``
+for the ``L`` steps a packet can be in flight. Only samples relayed by another node keep
+their values in the rings. So the rings cost 1 + 8 ``nt`` bytes per link and slot, and
+values only for the relayed pairs.
 """
 
 from __future__ import annotations
@@ -28,19 +36,17 @@ class Ring:
     ok : ndarray, shape (L, n_links), bool
         A packet is in flight in the slot (sent, not lost, not blocked).
     stamp : ndarray, shape (L, n_links, nt), int64
-        Step stamp of each origin's sample the packet carries (-1: not carried).
-    value : ndarray, shape (L, n_links, nt, size)
-        The samples (the sender's held values, carried or not).
-    source : ndarray, shape (L, n_links, nt), int64
-        The sender's stamp of every value in the packet, carried or not (the steady
-        path rebuilds ``value`` from it).
+        Step stamp of each origin's sample the packet carries (-1: not carried). For a
+        direct pair it is the step the packet was sent at.
+    value : ndarray, shape (L, n_relayed, size)
+        The relayed samples the packets carry (pairs ``layout.relayed_link``,
+        ``layout.relayed_origin``; 0 where the stamp is -1).
 
     """
 
     ok: np.ndarray
     stamp: np.ndarray
     value: np.ndarray
-    source: np.ndarray
 
 
 @dataclass
@@ -57,6 +63,10 @@ class ChannelState:
         Per group: the node the held sample came from (-1: the initial value).
     rings : list of Ring
         Per group: the packets in flight.
+    samples : list of ndarray, shape (nt, L, size)
+        Per group: each tracked origin's own samples of the last L steps, the sample of
+        step k in row ``k % L`` (zeros before it was written): the values of the packets
+        on direct links.
     rng : numpy.random.Generator
         The loss generator (one uniform number per link and step with sending).
     counts : ndarray, shape (n_links, n_streams, len(COUNTERS)), int64
@@ -74,6 +84,7 @@ class ChannelState:
     stamp: list[np.ndarray]
     via: list[np.ndarray]
     rings: list[Ring]
+    samples: list[np.ndarray]
     rng: np.random.Generator
     counts: np.ndarray
     relayed_steps: np.ndarray
@@ -93,6 +104,7 @@ class ChannelState:
 
         """
         n, nt, n_links = len(layout.vehicles), len(layout.tracked), len(layout.links)
+        n_relayed = len(layout.relayed_link)
         groups = layout.groups
         return cls(
             held=[np.broadcast_to(init, (n, *init.shape)).copy() for init in layout.initial],
@@ -100,9 +112,9 @@ class ChannelState:
             via=[np.full((n, nt), -1, dtype=np.int64) for _ in groups],
             rings=[Ring(ok=np.zeros((g.length, n_links), dtype=bool),
                         stamp=np.full((g.length, n_links, nt), -1, dtype=np.int64),
-                        value=np.zeros((g.length, n_links, nt, g.size)),
-                        source=np.full((g.length, n_links, nt), -1, dtype=np.int64))
+                        value=np.zeros((g.length, n_relayed, g.size)))
                    for g in groups],
+            samples=[np.zeros((nt, g.length, g.size)) for g in groups],
             rng=np.random.default_rng(seed),
             counts=np.zeros((n_links, len(layout.streams), len(COUNTERS)), dtype=np.int64),
             relayed_steps=np.zeros((len(layout.taps), len(layout.streams)), dtype=np.int64),

@@ -232,7 +232,8 @@ class SteadyPath:
                 first = int(state.stamp[index][live].min())
                 if state_step - first >= n - 1 or first < valid_from:
                     return False
-            src = self._last_sent(state, index, state_step)[1][live[layout.sender]]
+            carried = self._last_sent(state, index, state_step)[1]
+            src = carried[carried >= 0]
             if src.size:
                 first = int(src.min())
                 if state_step + group.length - first >= n - 1 or first < valid_from:
@@ -240,17 +241,16 @@ class SteadyPath:
         return True
 
     def _last_sent(self, state: ChannelState, index: int, state_step: int
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                   ) -> tuple[np.ndarray, np.ndarray]:
         """The packets each link sent at step ``state_step - 1``.
 
-        Returns ok (n_links,), the sender's stamp (n_links, nt), the stamp carried (-1: none,
-        (n_links, nt)) and the value (n_links, nt, size), as views of the rings.
+        Returns ok (n_links,) and the stamp carried (-1: none, (n_links, nt)), as views of
+        the rings.
         """
         group, ring = self.layout.groups[index], state.rings[index]
         slots = group.slots[(state_step - 1) % group.length]
         links = self.layout.link_index
-        return (ring.ok[slots, links], ring.source[slots, links], ring.stamp[slots, links],
-                ring.value[slots, links])
+        return ring.ok[slots, links], ring.stamp[slots, links]
 
     def _taps_live(self, state: ChannelState) -> bool:
         r, o = self.layout.tap_receiver, self.layout.tap_origin
@@ -335,24 +335,28 @@ class SteadyPath:
         layout = self.layout
         group, ring = layout.groups[index], state.rings[index]
         e, K, L, n = self.entered, self.step, group.length, self.length[index]
-        ok, src, ring_stamp, value = (a.copy() for a in self._last_sent(state, index, e))
+        hist = self.hist[index]
+        ok, ring_stamp = (a.copy() for a in self._last_sent(state, index, e))
         ring.ok[np.arange(e + 1, min(K, e + L) + 1) % L] = False
         links = layout.link_index[None, :]
-        origin = np.arange(len(layout.tracked))[None, None, :]
+        rel_links, rel_origins = layout.relayed_link, layout.relayed_origin
+        pairs = np.arange(rel_links.size)[None, :]
         # the sent steps a chunk at a time: the temporaries stay near _REBUILD_VALUES values
         # however long the ring (it holds D_max steps of packets of every link)
-        chunk = max(1, _REBUILD_VALUES // max(1, value.size))
+        chunk = max(1, _REBUILD_VALUES // max(1, ring_stamp.size + rel_links.size * group.size))
         for first in range(max(e, K - L), K, chunk):
             sent = np.arange(first, min(first + chunk, K))          # (c,)
             delta = (sent - (e - 1))[:, None, None]                 # (c, 1, 1)
             slots = group.slots[sent % L]                           # (c, n_links)
             ring.ok[slots, links] = ok[None, :] & (sent[:, None] + group.steps[None, :] > K)
-            ring.stamp[slots, links] = np.where(ring_stamp >= 0, ring_stamp + delta, -1)
-            new_src = src + delta * sender_live
-            ring.source[slots, links] = new_src
-            ring.value[slots, links] = np.where(sender_live[None, :, :, None],
-                                                self.hist[index][origin, new_src % n], value)
-
+            stamps = np.where(ring_stamp >= 0, ring_stamp + delta, -1)
+            ring.stamp[slots, links] = stamps
+            rel = stamps[:, rel_links, rel_origins]                 # (c, n_relayed)
+            ring.value[slots[:, rel_links], pairs] = np.where(
+                rel[..., None] >= 0, hist[rel_origins[None, :], np.maximum(rel, 0) % n], 0.0)
+        # the origins' own samples of the steps the fast path ran (the older ones are kept)
+        steps = np.arange(max(e, K - L), K)
+        state.samples[index][:, steps % L] = hist[:, steps % n]
 
 def _root(array: np.ndarray) -> np.ndarray:
     while isinstance(array.base, np.ndarray):

@@ -3,15 +3,21 @@
  * Per stream (a stream's delays, rings and held samples are independent of the others):
  *   held[node][origin][size], stamp[node][origin] (base step of the sample), via[node][origin]
  *   (the node it came from, -1 before any), accept[node][origin] (shortest: the previous hop
- *   on the least-delay path), and a ring of in-flight packets indexed by arrival step with
- *   length max delay + 1: ok[slot][link], rstamp[slot][link][origin], rvalue[...][size].
+ *   on the least-delay path), samples[origin][L][size] (each tracked origin's own samples of
+ *   the last L steps, step k in row k % L), and a ring of in-flight packets indexed by
+ *   arrival step with length L = max delay + 1: ok[slot][link], rstamp[slot][link][origin]
+ *   and, for the relayed pairs only (a link that may carry an origin other than its
+ *   sender), rvalue[slot][pair][size]. A direct packet's value is samples[origin][stamp % L]:
+ *   values are not copied per link, so the rings cost 1 + 8 n_tracked bytes per link and
+ *   slot (blocks/channel/state.py).
  * One base step k (cosim_formation.blocks.channel.Channel.update):
  *   1. link i sends when k % period_i == 0; when any link sends, one uniform number is drawn
  *      per link, in link order (the same draws as numpy's Generator.random(out=...));
  *   2. a sending link is blocked when down at t0 + k h, lost when its number < loss;
  *   3. shortest: the routes are recomputed when the set of up links changed;
- *   4. each stream: the senders' own inputs become their held samples (stamp k), every
- *      link puts the sender's held samples into slot (k + D_i) % L;
+ *   4. each stream: the senders' own inputs become their held samples (stamp k) and their
+ *      samples of step k, every link puts the sender's held stamps (and relayed values)
+ *      into slot (k + D_i) % L;
  *   5. each stream: the packets of slot (k + 1) % L arrive unless their link is down at
  *      t0 + (k + 1) h; taken link by link, a sample replaces the receiver's when newer (a
  *      tie goes to the direct link from the origin).
@@ -37,7 +43,7 @@ typedef struct {
     int64_t *stamp, *via, *accept;
     unsigned char *ok;
     int64_t *rstamp;
-    double *rvalue;
+    double *rvalue, *samples;
 } ChStream;
 
 struct ChannelCore {
@@ -51,6 +57,8 @@ struct ChannelCore {
     unsigned char down[CH_N_LINKS], down_next[CH_N_LINKS], routed_down[CH_N_LINKS];
     unsigned char ok[CH_N_LINKS];
     int routed;
+    int n_relayed;
+    int *pair; /* pair[link * CH_N_TRACKED + o]: index of a relayed pair, -1 otherwise */
     ch_pcg64 rng;
     ChStream stream[CH_N_STREAMS];
     char message[256];
@@ -67,10 +75,12 @@ static void release(ChannelCore *core) {
     for (j = 0; j < CH_N_STREAMS; j++) {
         ChStream *s = &core->stream[j];
         free(s->held); free(s->stamp); free(s->via); free(s->accept);
-        free(s->ok); free(s->rstamp); free(s->rvalue);
+        free(s->ok); free(s->rstamp); free(s->rvalue); free(s->samples);
         s->held = NULL; s->stamp = s->via = s->accept = s->rstamp = NULL;
-        s->ok = NULL; s->rvalue = NULL;
+        s->ok = NULL; s->rvalue = s->samples = NULL;
     }
+    free(core->pair);
+    core->pair = NULL;
     core->started = 0;
 }
 
@@ -131,7 +141,7 @@ static const char *read_parameters(ChannelCore *core) {
     return NULL;
 }
 
-static int allocate(ChStream *s) {
+static int allocate(ChStream *s, int n_relayed) {
     size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
     s->held = (double *)calloc(nt * (size_t)s->size + 1, sizeof(double));
     s->stamp = (int64_t *)calloc(nt + 1, sizeof(int64_t));
@@ -139,9 +149,29 @@ static int allocate(ChStream *s) {
     s->accept = (int64_t *)calloc(nt + 1, sizeof(int64_t));
     s->ok = (unsigned char *)calloc(L * CH_N_LINKS + 1, 1);
     s->rstamp = (int64_t *)calloc(L * CH_N_LINKS * CH_N_TRACKED + 1, sizeof(int64_t));
-    s->rvalue = (double *)calloc(L * CH_N_LINKS * CH_N_TRACKED * (size_t)s->size + 1,
-                                 sizeof(double));
-    return s->held && s->stamp && s->via && s->accept && s->ok && s->rstamp && s->rvalue;
+    s->rvalue = (double *)calloc(L * (size_t)n_relayed * (size_t)s->size + 1, sizeof(double));
+    s->samples = (double *)calloc((size_t)CH_N_TRACKED * L * (size_t)s->size + 1,
+                                  sizeof(double));
+    return s->held && s->stamp && s->via && s->accept && s->ok && s->rstamp && s->rvalue
+           && s->samples;
+}
+
+/* The relayed pairs (link, origin): the link may carry the origin, which is neither its
+ * sender nor its receiver (and the relay policy is not "none"), numbered in link-major
+ * order as ChannelLayout.relayed_link / relayed_origin. Returns 0 when out of memory. */
+static int number_pairs(ChannelCore *core) {
+    int i, o, p = 0;
+    core->pair = (int *)malloc(((size_t)CH_N_LINKS * CH_N_TRACKED + 1) * sizeof(int));
+    if (core->pair == NULL) return 0;
+    for (i = 0; i < CH_N_LINKS; i++)
+        for (o = 0; o < CH_N_TRACKED; o++) {
+            int origin = ch_tracked[o];
+            int relayed = core->relay != RELAY_NONE && origin != ch_sender[i]
+                          && origin != ch_receiver[i];
+            core->pair[(size_t)i * CH_N_TRACKED + o] = relayed ? p++ : -1;
+        }
+    core->n_relayed = p;
+    return 1;
 }
 
 static void output(ChannelCore *core, int64_t k) {
@@ -166,6 +196,7 @@ const char *ch_start(ChannelCore *core, double t0) {
     release(core);
     if ((problem = read_parameters(core)) != NULL) return problem;
     core->t0 = t0;
+    if (!number_pairs(core)) { release(core); return fail(core, "out of memory", ""); }
     for (j = 0; j < CH_N_STREAMS; j++) {
         ChStream *s = &core->stream[j];
         s->size = ch_stream_size[j];
@@ -173,7 +204,10 @@ const char *ch_start(ChannelCore *core, double t0) {
         s->length = 1;
         for (i = 0; i < CH_N_LINKS; i++)
             if (s->steps[i] + 1 > s->length) s->length = s->steps[i] + 1;
-        if (!allocate(s)) { release(core); return fail(core, "out of memory", ""); }
+        if (!allocate(s, core->n_relayed)) {
+            release(core);
+            return fail(core, "out of memory", "");
+        }
         for (n = 0; n < CH_N_NODES; n++)
             for (o = 0; o < CH_N_TRACKED; o++) {
                 memcpy(s->held + ((size_t)n * CH_N_TRACKED + o) * s->size,
@@ -250,11 +284,12 @@ static void route(ChannelCore *core) {
 
 static void send(ChannelCore *core, ChStream *s, int64_t k) {
     int p, i, o, e, shortest = core->relay == RELAY_SHORTEST;
+    size_t size = (size_t)s->size, row = (size_t)(k % s->length);
     for (p = 0; p < CH_N_OWN; p++) {
         int node = ch_own_node[p], ot = ch_own_tracked[p];
         const double *in = core->real + CH_VR_INPUT + ch_own_input[p] * CH_TOTAL_SIZE + s->offset;
-        memcpy(s->held + ((size_t)node * CH_N_TRACKED + ot) * s->size, in,
-               (size_t)s->size * sizeof(double));
+        memcpy(s->held + ((size_t)node * CH_N_TRACKED + ot) * size, in, size * sizeof(double));
+        memcpy(s->samples + ((size_t)ot * s->length + row) * size, in, size * sizeof(double));
         s->stamp[node * CH_N_TRACKED + ot] = k;
         s->via[node * CH_N_TRACKED + ot] = node;
     }
@@ -263,14 +298,17 @@ static void send(ChannelCore *core, ChStream *s, int64_t k) {
         int slot = (int)((k % s->length + s->steps[i]) % s->length);
         s->ok[slot * CH_N_LINKS + i] = core->ok[i];
         for (o = 0; o < CH_N_TRACKED; o++) {
-            int origin = ch_tracked[o];
+            int origin = ch_tracked[o], pair = core->pair[(size_t)i * CH_N_TRACKED + o];
             size_t at = ((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o;
             int carry = origin != R && (core->relay != RELAY_NONE || origin == S)
                         && s->via[S * CH_N_TRACKED + o] >= 0 && core->ok[i];
             if (shortest) carry = carry && s->accept[R * CH_N_TRACKED + o] == S;
             s->rstamp[at] = carry ? s->stamp[S * CH_N_TRACKED + o] : -1;
-            for (e = 0; e < s->size; e++)
-                s->rvalue[at * s->size + e] = s->held[((size_t)S * CH_N_TRACKED + o) * s->size + e];
+            if (pair >= 0) {
+                double *value = s->rvalue + ((size_t)slot * core->n_relayed + pair) * size;
+                const double *held = s->held + ((size_t)S * CH_N_TRACKED + o) * size;
+                for (e = 0; e < s->size; e++) value[e] = carry ? held[e] : 0.0;
+            }
         }
     }
 }
@@ -295,13 +333,18 @@ static void deliver(ChannelCore *core, int j, int64_t k, int64_t *counts) {
             int64_t fresh = s->rstamp[at], cur = s->stamp[R * CH_N_TRACKED + o];
             int64_t came = s->via[R * CH_N_TRACKED + o];
             int direct = ch_tracked[o] == S, take;
+            const double *value;
             if (fresh < 0) continue;
             take = fresh > cur || (fresh == cur && direct && came != S);
             if (shortest) take = take && s->accept[R * CH_N_TRACKED + o] == S;
             if (!take) continue;
             s->stamp[R * CH_N_TRACKED + o] = fresh;
             s->via[R * CH_N_TRACKED + o] = S;
-            memcpy(s->held + ((size_t)R * CH_N_TRACKED + o) * s->size, s->rvalue + at * s->size,
+            value = direct
+                ? s->samples + ((size_t)o * s->length + (size_t)(fresh % s->length)) * s->size
+                : s->rvalue + ((size_t)m * core->n_relayed
+                               + core->pair[(size_t)i * CH_N_TRACKED + o]) * s->size;
+            memcpy(s->held + ((size_t)R * CH_N_TRACKED + o) * s->size, value,
                    (size_t)s->size * sizeof(double));
             if (count && !direct) count[CH_RELAYED] += 1;
         }
@@ -317,19 +360,6 @@ static void count_relayed(const ChannelCore *core, int64_t *relayed) {
             int64_t via = core->stream[j].via[r * CH_N_TRACKED + o];
             if (via >= 0 && via != ch_tracked[o]) relayed[t * CH_N_STREAMS + j] += 1;
         }
-    }
-}
-
-/* The senders' stamps of what stream j's ring now carries from step k (the Python ring's
- * `source`, laid out (length, n_links, n_tracked)). */
-static void record_sources(const ChannelCore *core, int j, int64_t k, int64_t *source) {
-    const ChStream *s = &core->stream[j];
-    int i, o;
-    for (i = 0; i < CH_N_LINKS; i++) {
-        int S = ch_sender[i], slot = (int)((k % s->length + s->steps[i]) % s->length);
-        for (o = 0; o < CH_N_TRACKED; o++)
-            source[((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o] =
-                s->stamp[S * CH_N_TRACKED + o];
     }
 }
 
@@ -358,10 +388,7 @@ static void update(ChannelCore *core, int64_t k, const ChCounters *c) {
         core->ok[i] = sending[i] && !core->down[i] && !lost;
     }
     if (core->relay == RELAY_SHORTEST) route(core);
-    for (j = 0; j < CH_N_STREAMS; j++) {
-        send(core, &core->stream[j], k);
-        if (c) record_sources(core, j, k, c->source[j]);
-    }
+    for (j = 0; j < CH_N_STREAMS; j++) send(core, &core->stream[j], k);
     links_down(core, core->t0 + (double)(k + 1) * core->h, core->down_next);
     for (j = 0; j < CH_N_STREAMS; j++) deliver(core, j, k + 1, c ? c->counts : NULL);
 }

@@ -40,14 +40,12 @@ int ch_started(const ChannelCore *core);
  * the core in place of that channel keeps (the FMU counts nothing): per link and stream
  * (counts[(link * n_streams + stream) * CH_N_COUNTERS + counter]) sent, delivered, lost,
  * down, relayed; per tap and stream (relayed[tap * n_streams + stream]) the steps whose
- * held sample came through a relay; per stream the senders' stamps of the packets in
- * flight (source[stream], laid out (ring length, n_links, n_tracked)). */
+ * held sample came through a relay. */
 enum { CH_N_COUNTERS = 5, CH_SENT = 0, CH_DELIVERED = 1, CH_LOST = 2, CH_DOWN = 3,
        CH_RELAYED = 4 };
 typedef struct {
     int64_t *counts;
     int64_t *relayed;
-    int64_t *const *source;
 } ChCounters;
 
 #endif
