@@ -150,6 +150,13 @@ class ChannelCore:
                     real[v.reference] = float(kernel.start[v.name])
                 else:
                     integer[v.reference] = int(kernel.start[v.name])
+        #: per group: the flags and stamps of the packets in flight, which the core steps
+        #: in place (not copied: in a large formation they are most of the channel)
+        self.rings = [_ring_storage(kernel.block, index)
+                      for index in range(len(kernel.block.layout.groups))]
+        for group, (ok, stamp) in zip(kernel.block.layout.groups, self.rings, strict=True):
+            lib.cl_channel_use_ring(self.handle, group.streams[0], ok.ctypes.data,
+                                    stamp.ctypes.data, group.length)
         problem = lib.cl_channel_start(self.handle, ctypes.c_double(t0))
         if problem:
             self.close()
@@ -183,19 +190,19 @@ class ChannelCore:
         """
         block = self.kernel.block
         layout = block.layout
-        n, nt, n_links = len(layout.vehicles), len(layout.tracked), len(layout.links)
+        n, nt = len(layout.vehicles), len(layout.tracked)
         n_relayed = len(layout.relayed_link)
         held, stamp, via, accept, rings, samples = [], [], [], [], [], []
-        for group in layout.groups:  # copied straight into the group's arrays
+        for group, (ok, ring_stamp) in zip(layout.groups, self.rings, strict=True):
+            # copied straight into the group's arrays; the ring is the core's own storage
             j0, length = group.streams[0], self.lengths[group.streams[0]]
             g_held = np.empty((n, nt, group.size))
             g_value = np.empty((length, n_relayed, group.size))
             g_samples = np.empty((nt, length, group.size))
             firsts = (np.empty((n, nt), np.int64), np.empty((n, nt), np.int64),
-                      np.empty((n, nt), np.int64), np.empty((length, n_links), np.uint8),
-                      np.empty((length, n_links, nt), np.int64))
+                      np.empty((n, nt), np.int64))
             for j, columns in zip(group.streams, group.columns, strict=True):
-                parts = firsts if j == j0 else (None,) * 5
+                parts = (*firsts, None, None) if j == j0 else (None,) * 5
                 self._lib.cl_channel_copy(
                     self.handle, j, group.size, columns.start, g_held.ctypes.data,
                     *(None if a is None else a.ctypes.data for a in parts),
@@ -205,7 +212,7 @@ class ChannelCore:
             stamp.append(firsts[0])
             via.append(firsts[1])
             accept.append(firsts[2])
-            rings.append(Ring(ok=firsts[3].astype(bool), stamp=firsts[4], value=g_value))
+            rings.append(Ring(ok=ok, stamp=ring_stamp, value=g_value))
         words = np.zeros(4, dtype=np.uint64)
         self._lib.cl_channel_rng(self.handle, words.ctypes.data)
         hi, lo, inc_hi, inc_lo = (int(w) for w in words)
@@ -227,3 +234,23 @@ class ChannelCore:
         if self.handle:
             self._lib.cl_channel_free(self.handle)
             self.handle = None
+
+
+def _ring_storage(block: Channel, index: int) -> tuple[np.ndarray, np.ndarray]:
+    """Flags and stamps for group ``index``'s ring: the block's own when they fit.
+
+    The block's state at the start of a run holds an empty ring of the right shape; the
+    core takes it over (and initialises it), so the ring is never held twice.
+    """
+    layout = block.layout
+    shape = (layout.groups[index].length, len(layout.links))
+    rings = block.state.rings
+    ring = rings[index] if index < len(rings) else None
+    if ring is not None and ring.ok.shape == shape and ring.ok.dtype == np.bool_ \
+            and ring.ok.flags.c_contiguous and ring.stamp.dtype == np.int64 \
+            and ring.stamp.shape == (*shape, len(layout.tracked)) \
+            and ring.stamp.flags.c_contiguous and ring.ok.flags.writeable \
+            and ring.stamp.flags.writeable:
+        return ring.ok, ring.stamp
+    return (np.zeros(shape, dtype=np.bool_),
+            np.empty((*shape, len(layout.tracked)), dtype=np.int64))

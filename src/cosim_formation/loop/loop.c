@@ -133,9 +133,9 @@ static void channel_output(cl_ctx *c) {
 
 /* The state of stream j, copied into arrays laid out as the Python channel's group of
  * streams (size g values per origin, stream j at columns offset .. offset + size - 1):
- * held (n, nt, g), rvalue (L, n_relayed, g), samples (nt, L, g); and, unless NULL, stamp,
- * via, accept (n, nt), ok (L, n_links), rstamp (L, n_links, nt);
- * L = cl_channel_length(core, j). */
+ * held (n, nt, g), rvalue (L, n_relayed, g), samples (nt, L, g); and each unless NULL:
+ * stamp, via, accept (n, nt), ok (L, n_links), rstamp (L, n_links, nt);
+ * L = cl_channel_length(core, j). A ring given by cl_channel_use_ring is not copied. */
 int cl_channel_length(void *core, int j) { return ((ChannelCore *)core)->stream[j].length; }
 
 void cl_channel_copy(void *core, int j, int g, int offset, double *held, int64_t *stamp,
@@ -153,13 +153,15 @@ void cl_channel_copy(void *core, int j, int g, int offset, double *held, int64_t
     for (a = 0; a < (size_t)CH_N_TRACKED * L; a++)
         memcpy(samples + a * (size_t)g + (size_t)offset, s->samples + a * size,
                size * sizeof(double));
-    if (stamp != NULL) {
-        memcpy(stamp, s->stamp, nt * sizeof(int64_t));
-        memcpy(via, s->via, nt * sizeof(int64_t));
-        memcpy(accept, s->accept, nt * sizeof(int64_t));
-        memcpy(ok, s->ok, L * CH_N_LINKS);
-        memcpy(rstamp, s->rstamp, ring * sizeof(int64_t));
-    }
+    if (stamp != NULL) memcpy(stamp, s->stamp, nt * sizeof(int64_t));
+    if (via != NULL) memcpy(via, s->via, nt * sizeof(int64_t));
+    if (accept != NULL) memcpy(accept, s->accept, nt * sizeof(int64_t));
+    if (ok != NULL && ok != s->ok) memcpy(ok, s->ok, L * CH_N_LINKS);
+    if (rstamp != NULL && rstamp != s->rstamp) memcpy(rstamp, s->rstamp, ring * sizeof(int64_t));
+}
+
+void cl_channel_use_ring(void *core, int j, unsigned char *ok, int64_t *rstamp, int length) {
+    ch_use_ring((ChannelCore *)core, j, ok, rstamp, length);
 }
 
 /* The loss generator: state (high, low 64 bits), increment (high, low). */

@@ -38,6 +38,9 @@
 
 typedef struct {
     int size, offset, length;
+    int lead;        /* the first stream with the same delays: its ring is this one's */
+    int last;        /* no later stream shares this ring: its delivery clears the flags */
+    int owns_ring;   /* ok and rstamp were allocated here (not a lead's, not given) */
     int steps[CH_N_LINKS];
     double *held;
     int64_t *stamp, *via, *accept;
@@ -59,6 +62,9 @@ struct ChannelCore {
     int routed;
     int n_relayed;
     int *pair; /* pair[link * CH_N_TRACKED + o]: index of a relayed pair, -1 otherwise */
+    unsigned char *given_ok[CH_N_STREAMS];  /* ring storage given by ch_use_ring, or NULL */
+    int64_t *given_rstamp[CH_N_STREAMS];
+    int given_length[CH_N_STREAMS];
     ch_pcg64 rng;
     ChStream stream[CH_N_STREAMS];
     char message[256];
@@ -74,8 +80,10 @@ static void release(ChannelCore *core) {
     int j;
     for (j = 0; j < CH_N_STREAMS; j++) {
         ChStream *s = &core->stream[j];
+        if (s->owns_ring) { free(s->ok); free(s->rstamp); }
+        s->owns_ring = 0;
         free(s->held); free(s->stamp); free(s->via); free(s->accept);
-        free(s->ok); free(s->rstamp); free(s->rvalue); free(s->samples);
+        free(s->rvalue); free(s->samples);
         s->held = NULL; s->stamp = s->via = s->accept = s->rstamp = NULL;
         s->ok = NULL; s->rvalue = s->samples = NULL;
     }
@@ -141,19 +149,63 @@ static const char *read_parameters(ChannelCore *core) {
     return NULL;
 }
 
-static int allocate(ChStream *s, int n_relayed) {
+/* Allocate stream j's arrays; its ring is its lead's, the one given, or its own. */
+static int allocate(ChannelCore *core, int j) {
+    ChStream *s = &core->stream[j];
     size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
+    int n_relayed = core->n_relayed;
     s->held = (double *)calloc(nt * (size_t)s->size + 1, sizeof(double));
     s->stamp = (int64_t *)calloc(nt + 1, sizeof(int64_t));
     s->via = (int64_t *)calloc(nt + 1, sizeof(int64_t));
     s->accept = (int64_t *)calloc(nt + 1, sizeof(int64_t));
-    s->ok = (unsigned char *)calloc(L * CH_N_LINKS + 1, 1);
-    s->rstamp = (int64_t *)calloc(L * CH_N_LINKS * CH_N_TRACKED + 1, sizeof(int64_t));
+    if (s->lead != j) {
+        s->ok = core->stream[s->lead].ok;
+        s->rstamp = core->stream[s->lead].rstamp;
+    } else if (core->given_ok[j] != NULL) {
+        s->ok = core->given_ok[j];
+        s->rstamp = core->given_rstamp[j];
+        memset(s->ok, 0, L * CH_N_LINKS);
+    } else {
+        s->ok = (unsigned char *)calloc(L * CH_N_LINKS + 1, 1);
+        s->rstamp = (int64_t *)malloc((L * CH_N_LINKS * CH_N_TRACKED + 1) * sizeof(int64_t));
+        s->owns_ring = 1;
+    }
     s->rvalue = (double *)calloc(L * (size_t)n_relayed * (size_t)s->size + 1, sizeof(double));
     s->samples = (double *)calloc((size_t)CH_N_TRACKED * L * (size_t)s->size + 1,
                                   sizeof(double));
-    return s->held && s->stamp && s->via && s->accept && s->ok && s->rstamp && s->rvalue
-           && s->samples;
+    if (!(s->held && s->stamp && s->via && s->accept && s->ok && s->rstamp && s->rvalue
+          && s->samples)) return 0;
+    if (s->lead == j) {
+        size_t i, n = L * CH_N_LINKS * CH_N_TRACKED;
+        for (i = 0; i < n; i++) s->rstamp[i] = -1;
+    }
+    return 1;
+}
+
+/* Streams with the same delays on every link travel in the same packets: they share the
+ * ring of the first of them (the Python channel's groups, layout.py _same_delays). */
+static void group_streams(ChannelCore *core) {
+    int j, a;
+    for (j = 0; j < CH_N_STREAMS; j++) {
+        ChStream *s = &core->stream[j];
+        s->lead = j;
+        for (a = 0; a < j; a++)
+            if (memcmp(core->stream[a].steps, s->steps, sizeof(s->steps)) == 0) {
+                s->lead = core->stream[a].lead;
+                break;
+            }
+    }
+    for (j = 0; j < CH_N_STREAMS; j++) {
+        core->stream[j].last = 1;
+        for (a = j + 1; a < CH_N_STREAMS; a++)
+            if (core->stream[a].lead == core->stream[j].lead) core->stream[j].last = 0;
+    }
+}
+
+void ch_use_ring(ChannelCore *core, int j, unsigned char *ok, int64_t *rstamp, int length) {
+    core->given_ok[j] = ok;
+    core->given_rstamp[j] = ok != NULL ? rstamp : NULL;
+    core->given_length[j] = length;
 }
 
 /* The relayed pairs (link, origin): the link may carry the origin, which is neither its
@@ -196,15 +248,25 @@ const char *ch_start(ChannelCore *core, double t0) {
     release(core);
     if ((problem = read_parameters(core)) != NULL) return problem;
     core->t0 = t0;
+    group_streams(core);
+    for (j = 0; j < CH_N_STREAMS; j++) {
+        ChStream *s = &core->stream[j];
+        s->length = 1;
+        for (i = 0; i < CH_N_LINKS; i++)
+            if (s->steps[i] + 1 > s->length) s->length = s->steps[i] + 1;
+        if (core->given_ok[j] != NULL && (s->lead != j || core->given_length[j] != s->length)) {
+            snprintf(core->message, sizeof(core->message),
+                     "the ring given for stream %d has %d slots; it needs %d and no other "
+                     "stream's", j, core->given_length[j], s->length);
+            return core->message;
+        }
+    }
     if (!number_pairs(core)) { release(core); return fail(core, "out of memory", ""); }
     for (j = 0; j < CH_N_STREAMS; j++) {
         ChStream *s = &core->stream[j];
         s->size = ch_stream_size[j];
         s->offset = ch_stream_offset[j];
-        s->length = 1;
-        for (i = 0; i < CH_N_LINKS; i++)
-            if (s->steps[i] + 1 > s->length) s->length = s->steps[i] + 1;
-        if (!allocate(s, core->n_relayed)) {
+        if (!allocate(core, j)) {
             release(core);
             return fail(core, "out of memory", "");
         }
@@ -217,7 +279,6 @@ const char *ch_start(ChannelCore *core, double t0) {
                 s->via[n * CH_N_TRACKED + o] = -1;
                 s->accept[n * CH_N_TRACKED + o] = -1;
             }
-        for (i = 0; i < s->length * CH_N_LINKS * CH_N_TRACKED; i++) s->rstamp[i] = -1;
     }
     seed = ((uint64_t)(unsigned)core->integer[CH_VI_SEED_TOP] << 62)
            + ((uint64_t)(unsigned)core->integer[CH_VI_SEED_HIGH] << 31)
@@ -282,8 +343,9 @@ static void route(ChannelCore *core) {
         for (o = 0; o < CH_N_TRACKED; o++) least_delay(core, &core->stream[j], ch_tracked[o], o);
 }
 
-static void send(ChannelCore *core, ChStream *s, int64_t k) {
-    int p, i, o, e, shortest = core->relay == RELAY_SHORTEST;
+static void send(ChannelCore *core, int j, int64_t k) {
+    ChStream *s = &core->stream[j];
+    int p, i, o, e, shortest = core->relay == RELAY_SHORTEST, lead = s->lead == j;
     size_t size = (size_t)s->size, row = (size_t)(k % s->length);
     for (p = 0; p < CH_N_OWN; p++) {
         int node = ch_own_node[p], ot = ch_own_tracked[p];
@@ -296,14 +358,15 @@ static void send(ChannelCore *core, ChStream *s, int64_t k) {
     for (i = 0; i < CH_N_LINKS; i++) {
         int S = ch_sender[i], R = ch_receiver[i];
         int slot = (int)((k % s->length + s->steps[i]) % s->length);
-        s->ok[slot * CH_N_LINKS + i] = core->ok[i];
+        if (lead) s->ok[slot * CH_N_LINKS + i] = core->ok[i];
         for (o = 0; o < CH_N_TRACKED; o++) {
             int origin = ch_tracked[o], pair = core->pair[(size_t)i * CH_N_TRACKED + o];
             size_t at = ((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o;
             int carry = origin != R && (core->relay != RELAY_NONE || origin == S)
                         && s->via[S * CH_N_TRACKED + o] >= 0 && core->ok[i];
             if (shortest) carry = carry && s->accept[R * CH_N_TRACKED + o] == S;
-            s->rstamp[at] = carry ? s->stamp[S * CH_N_TRACKED + o] : -1;
+            /* a stream sharing its lead's ring has the lead's stamps (same delays) */
+            if (lead) s->rstamp[at] = carry ? s->stamp[S * CH_N_TRACKED + o] : -1;
             if (pair >= 0) {
                 double *value = s->rvalue + ((size_t)slot * core->n_relayed + pair) * size;
                 const double *held = s->held + ((size_t)S * CH_N_TRACKED + o) * size;
@@ -326,7 +389,7 @@ static void deliver(ChannelCore *core, int j, int64_t k, int64_t *counts) {
         int64_t *count = counts ? counts + ((size_t)i * CH_N_STREAMS + j) * CH_N_COUNTERS
                                 : NULL;
         if (count && arrived[i]) count[core->down_next[i] ? CH_DOWN : CH_DELIVERED] += 1;
-        arrived[i] = 0;
+        if (s->last) arrived[i] = 0;  /* the ring's last stream has taken the packet */
         if (!delivered) continue;
         for (o = 0; o < CH_N_TRACKED; o++) {
             size_t at = ((size_t)m * CH_N_LINKS + i) * CH_N_TRACKED + o;
@@ -388,7 +451,7 @@ static void update(ChannelCore *core, int64_t k, const ChCounters *c) {
         core->ok[i] = sending[i] && !core->down[i] && !lost;
     }
     if (core->relay == RELAY_SHORTEST) route(core);
-    for (j = 0; j < CH_N_STREAMS; j++) send(core, &core->stream[j], k);
+    for (j = 0; j < CH_N_STREAMS; j++) send(core, j, k);
     links_down(core, core->t0 + (double)(k + 1) * core->h, core->down_next);
     for (j = 0; j < CH_N_STREAMS; j++) deliver(core, j, k + 1, c ? c->counts : NULL);
 }

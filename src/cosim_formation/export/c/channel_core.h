@@ -28,6 +28,12 @@ int ch_n_integer(void);
  * Returns NULL, or a message naming the bad parameter. */
 const char *ch_start(ChannelCore *core, double t0);
 
+/* Give the core the storage of stream j's ring before ch_start: ok (length, n_links)
+ * bytes and rstamp (length, n_links, n_tracked) int64, kept by the caller and used in
+ * place (NULL: the core allocates its own). ch_start refuses a length other than the
+ * ring's (largest delay + 1) or a stream that shares another's ring. */
+void ch_use_ring(ChannelCore *core, int j, unsigned char *ok, int64_t *rstamp, int length);
+
 /* Advance from the communication point t (s) by step (s), a whole number of base steps:
  * each base step sends from the current inputs and delivers what arrives at its end.
  * The outputs are then those at t + step. Returns NULL, or a message. */
