@@ -558,14 +558,31 @@ def markdown_table(out: dict, *, followers: int) -> str:
     return "\n".join(lines)
 
 
+#: memory is read as linear in N when the middle size lies within this fraction of its
+#: value on the straight line through the smallest and the largest size
+LINEAR_BAND = 0.10
+
+
+def memory_linear(m: dict) -> tuple[bool, float]:
+    """Whether peak memory is linear in N (see LINEAR_BAND), and the middle size's offset."""
+    peaks = {int(n): mb for n, mb in m["peak_mb"].items()}
+    sizes = sorted(peaks)
+    mid = sizes[len(sizes) // 2]
+    on_line = peaks[mid] - m["middle_off_line_mb"]
+    offset = m["middle_off_line_mb"] / on_line
+    return abs(offset) <= LINEAR_BAND, offset
+
+
 def memory_text(out: dict, *, followers: int) -> str:
     m = out["memory_vs_n"]
+    linear, offset = memory_linear(m)
     peaks = ", ".join(f"N={n}: {mb:.0f} MB" for n, mb in sorted(
         m["peak_mb"].items(), key=lambda kv: int(kv[0])))
     text = (f"Memory against N (peak RSS of a fresh process, {m.get('topology', 'star')} V "
             f"formations, 100 s, every 100th step recorded): {peaks}; "
             f"{m['mb_per_follower']:.3f} MB per follower, the middle size "
-            f"{m['middle_off_line_mb']:+.0f} MB off the straight line through the ends.")
+            f"{m['middle_off_line_mb']:+.0f} MB ({offset:+.0%}) off the straight line "
+            f"through the ends: linear {_met(linear)} (within {LINEAR_BAND:.0%}).")
     if "rest_mb" in m:
         rings = ", ".join(f"{float(mb):.0f}" for _, mb in sorted(
             m["rings_mb"].items(), key=lambda kv: int(kv[0])))
@@ -590,8 +607,8 @@ def readme_table(out: dict, *, followers: int) -> str:
         rest = m.get("rest_mb_per_follower")
         rows.append("| memory of a V against N | "
                     f"{m['mb_per_follower']:.2f} MB per follower"
-                    + (f" ({rest:.2f} without the Python channel's rings)" if rest
-                       is not None else "") + " | linear | see performance.md |")
+                    + (f" ({rest:.2f} without the channel's rings)" if rest
+                       is not None else "") + f" | linear | {_met(memory_linear(m)[0])} |")
     if "long_flight" in out:
         lf = out["long_flight"]
         a, b = (lf[k]["maxrss_mb"] for k in sorted(lf, key=float))
