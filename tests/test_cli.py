@@ -31,3 +31,28 @@ def test_console_script_runs():
     )
     assert proc.returncode == 0
     assert "cosim-formation" in proc.stdout
+
+
+def test_the_progress_bar_is_drawn_only_on_a_terminal(monkeypatch):
+    import io
+    import os
+
+    from cosim_formation.options import show_progress
+
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    assert not show_progress(no_progress=False)      # a file or a pipe: no bar
+    leader, follower = os.openpty()
+    with os.fdopen(follower, "w") as terminal:
+        monkeypatch.setattr(sys, "stderr", terminal)
+        assert show_progress(no_progress=False)
+        assert not show_progress(no_progress=True)   # --no-progress wins
+    os.close(leader)
+
+
+def test_a_run_into_a_pipe_writes_no_progress_bar(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "cosim_formation.cli", "run", "paper-table1", "--stop-time",
+         "40", "--no-figures", "--out", str(tmp_path / "run")],
+        capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "step/s" not in out.stderr and "\r" not in out.stderr

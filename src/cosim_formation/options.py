@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from collections.abc import Callable
 
 
@@ -45,3 +46,17 @@ def whole(low: int, high: int) -> Callable[[str], int]:
         return value
 
     return parse
+
+
+def show_progress(*, no_progress: bool) -> bool:
+    """Whether a command draws its progress bar: asked for, and stderr is a terminal.
+
+    A bar written to a file or a pipe is a line of carriage returns in a log, so it is
+    drawn only for a person watching.
+    """
+    if no_progress:
+        return False
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):  # replaced or closed stderr
+        return False

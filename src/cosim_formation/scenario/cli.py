@@ -8,6 +8,7 @@ from pathlib import Path
 
 from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.errors import SimulationError
+from cosim_formation.options import show_progress
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
@@ -47,7 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stop-time", type=float, default=None, metavar="S",
                         help="fly only up to this time, s (default: the scenario's "
                              "[simulation] stop_time)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (one is shown only when stderr is a terminal)")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
     parser.add_argument("--animate", action="store_true",
                         help="also write animation.gif (and animation.mp4 when ffmpeg is "
@@ -89,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
 
         check_estimable(loaded)
     with output_lock(out):
-        outcome = run_scenario(loaded, out_dir=out, progress=not args.no_progress,
+        outcome = run_scenario(loaded, out_dir=out,
+                               progress=show_progress(no_progress=args.no_progress),
                                figures=not args.no_figures, animate=args.animate,
                                results=args.results,
                                digits=args.digits, estimate_error=args.estimate_error)

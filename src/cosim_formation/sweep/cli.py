@@ -9,6 +9,7 @@ from typing import Any
 
 from cosim_formation.atomic import check_output
 from cosim_formation.errors import CosimError
+from cosim_formation.options import show_progress
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.sweep.campaign import load_campaign
 from cosim_formation.sweep.execute import check_security, run_campaign
@@ -69,7 +70,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
                         help="folder to search for plant FMUs (repeatable; default: ./fmus "
                              "and, in a clone, its fmus/)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (one is shown only when stderr is a terminal)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -82,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
     check_security(args.scheduler, security)
     loaded = load_campaign(args.campaign, fmu_dirs=args.fmu_dir)
     result = run_campaign(loaded, out_dir=out, workers=args.workers,
-                          scheduler=args.scheduler, progress=not args.no_progress,
+                          scheduler=args.scheduler,
+                          progress=show_progress(no_progress=args.no_progress),
                           max_runs=args.max_runs, security=security)
     lines = [f"{args.campaign}: {result.executed} runs flown, {result.skipped} already "
              f"recorded, {len(result.records)} of {result.total} in {result.table}"]
