@@ -59,6 +59,29 @@ def test_chunks_cover_every_row(monkeypatch):
     assert len(parts) == 10 and "".join(parts) == python_rows(table)
 
 
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_chunks_formatted_by_threads_come_in_order(monkeypatch, threads):
+    monkeypatch.setattr(csv17, "CHUNK", 11)
+    monkeypatch.setattr(csv17, "THREADS", threads)
+    rng = np.random.default_rng(threads)
+    table = rng.standard_normal((301, 4)) * 10.0 ** rng.integers(-30, 30, (301, 4))
+    parts = list(csv17.csv17_chunks(table))
+    assert len(parts) == 151 and "".join(parts) == python_rows(table)
+
+
+def test_a_formatter_error_reaches_the_caller(monkeypatch):
+    monkeypatch.setattr(csv17, "CHUNK", 4)
+    monkeypatch.setattr(csv17, "THREADS", 2)
+
+    class Failing:
+        def cf_format_rows(self, *args):
+            raise MemoryError("no buffer")
+
+    chunks = csv17._chunks(Failing(), np.ones((20, 2)))
+    with pytest.raises(MemoryError, match="no buffer"):
+        list(chunks)
+
+
 def test_off_keeps_numpy_savetxt_with_the_same_bytes(tmp_path, monkeypatch):
     rng = np.random.default_rng(3)
     values = rng.normal(size=(200, 5)) * 10.0 ** rng.integers(-20, 20, (200, 5))

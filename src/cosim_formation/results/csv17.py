@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import ctypes
 import os
+from collections import deque
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +28,8 @@ ENV = "COSIM_FORMATION_CSV_FORMATTER"
 WIDTH = 25
 #: numbers formatted per C call (bounds the text buffer to about 6 MB)
 CHUNK = 1 << 18
+#: threads formatting chunks at once (the formatter runs without the GIL)
+THREADS = min(2, os.cpu_count() or 1)
 _SOURCE = Path(__file__).with_name("format17.c")
 
 
@@ -70,12 +74,31 @@ def csv17_chunks(table: np.ndarray) -> Iterator[str] | None:
 
 
 def _chunks(lib: ctypes.CDLL, data: np.ndarray) -> Iterator[str]:
+    """The chunks in order, formatted by up to :data:`THREADS` threads at a time.
+
+    ctypes releases the GIL while the C formatter runs, so two chunks format at once on
+    two CPUs; at most ``2 * THREADS`` chunks are held, whatever the table's size.
+    """
     rows, cols = data.shape
     if rows == 0 or cols == 0:
         return
     step = max(1, CHUNK // cols)
-    out = np.empty(step * cols * WIDTH, dtype=np.uint8)
-    for first in range(0, rows, step):
+
+    def format_rows(first: int) -> str:
         part = data[first:first + step]
+        out = np.empty(part.shape[0] * cols * WIDTH, dtype=np.uint8)
         n = lib.cf_format_rows(part.ctypes.data, part.shape[0], cols, out.ctypes.data)
-        yield out[:n].tobytes().decode("ascii")
+        return out[:n].tobytes().decode("ascii")
+
+    firsts = range(0, rows, step)
+    if THREADS < 2 or len(firsts) < 2:
+        yield from map(format_rows, firsts)
+        return
+    with ThreadPoolExecutor(max_workers=THREADS) as pool:
+        pending: deque[Future[str]] = deque()
+        for first in firsts:
+            pending.append(pool.submit(format_rows, first))
+            if len(pending) >= 2 * THREADS:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
