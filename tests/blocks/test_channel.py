@@ -159,3 +159,17 @@ def test_state_snapshot_restores_the_run():
         out.append((channel.held[0].copy(), channel.statistics()))
     np.testing.assert_array_equal(out[0][0], out[1][0])
     assert out[0][1] == out[1][1]
+
+
+def test_a_packet_in_flight_stores_its_flag_and_stamps_not_the_values():
+    """Direct packets' values are the origin's own samples, kept once: 1 + 8 nt bytes each."""
+    vehicles = ["L", *(f"F{i}" for i in range(20))]
+    links = [Link("L", f, delays={"x": 0.1 * (i + 1)}) for i, f in enumerate(vehicles[1:])]
+    channel = Channel("ch", vehicles=vehicles, streams=[Stream("x", 12, None)], links=links,
+                      taps=[(f, "L") for f in vehicles[1:]], initial={}, step=0.01)
+    state = channel.state
+    (ring,), (samples,) = state.rings, state.samples
+    slots = channel.layout.groups[0].length                    # 201: the largest delay + 1
+    assert ring.ok.nbytes + ring.stamp.nbytes == slots * len(links) * (1 + 8)
+    assert ring.value.size == 0                                # a star relays nothing
+    assert samples.shape == (1, slots, 12)                     # the leader's, once

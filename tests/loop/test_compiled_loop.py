@@ -310,3 +310,31 @@ def test_without_a_compiler_the_plain_loop_runs(plant_fmus, monkeypatch, tmp_pat
     loaded = table1(plant_fmus, stop_time=3.0)
     result, master, _, error = fly(loaded, monkeypatch, "on")
     assert error is None and not master.compiled and len(result) == 301
+
+
+def test_the_core_steps_the_blocks_own_rings_in_place(plant_fmus, monkeypatch, tmp_path):
+    """The rings of packets in flight exist once: the block's arrays, stepped by the core."""
+    import cosim_formation.loop.channel as loop_channel
+
+    given = []
+    real = loop_channel._ring_storage
+
+    def storage(block, index):
+        ok, stamp = real(block, index)
+        own = block.state.rings[index]
+        given.append((ok, stamp, ok is own.ok and stamp is own.stamp))
+        return ok, stamp
+
+    monkeypatch.setattr(loop_channel, "_ring_storage", storage)
+    data = formation_scenario(shape="v", followers=6, topology="star", stop_time=4.0,
+                              plant="LinearHover.fmu")
+    loaded = load(data, plant_fmus["LinearHover"].parent, tmp_path / "star.toml")
+    _, master, flight, _ = fly(loaded, monkeypatch, "on")
+    assert master.compiled and given and all(adopted for _, _, adopted in given)
+    after = flight.channel.state.rings
+    assert all(ring.ok is ok and ring.stamp is st
+               for ring, (ok, st, _) in zip(after, given, strict=True))
+    assert any(ring.ok.any() for ring in after)  # stepped: packets are in flight
+    _, _, plain_flight, _ = fly(loaded, monkeypatch, "off")
+    # and what they hold is what the plain loop's channel holds
+    assert_same_channel_state(flight.channel.get_state(), plain_flight.channel.get_state())
