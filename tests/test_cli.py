@@ -49,10 +49,11 @@ def test_the_progress_bar_is_drawn_only_on_a_terminal(monkeypatch):
     os.close(leader)
 
 
-def test_a_run_into_a_pipe_writes_no_progress_bar(tmp_path):
+def test_a_run_into_a_pipe_writes_no_progress_bar(tmp_path, plant_fmus):
     out = subprocess.run(
         [sys.executable, "-m", "cosim_formation.cli", "run", "paper-table1", "--stop-time",
-         "40", "--no-figures", "--out", str(tmp_path / "run")],
+         "40", "--no-figures", "--out", str(tmp_path / "run"),
+         "--fmu-dir", str(plant_fmus["LinearHover"].parent)],
         capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert "step/s" not in out.stderr and "\r" not in out.stderr
