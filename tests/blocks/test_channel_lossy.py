@@ -3,33 +3,16 @@
 import numpy as np
 import pytest
 
-from cosim_formation.blocks import Channel, Link, Stream
+from channel_flights import STREAMS, H, fly
+from cosim_formation.blocks import Channel, Link
 from cosim_formation.blocks.channel.lossy import MIN_BLOCK
 from cosim_formation.loop import ENV as LOOP_ENV
-from cosim_formation.master import Block, Diagram, Master, Port
-
-H = 0.1
 
 
 @pytest.fixture(autouse=True)
 def plain_loop(monkeypatch):
     """The master's plain loop: the Python channel's paths (the compiled loop has its own)."""
     monkeypatch.setenv(LOOP_ENV, "off")
-
-
-STREAMS = [Stream("s", 3, None), Stream("o", 2, None)]
-
-
-class Source(Block):
-    """Writes a different smooth signal per vehicle at every step."""
-
-    def __init__(self, name, offset):
-        super().__init__(name, outputs=[Port("s", (3,), None), Port("o", (2,), None)])
-        self.offset = offset
-
-    def output(self, t):
-        self.y["s"][...] = [np.sin(t + self.offset), t * self.offset, np.cos(3 * t)]
-        self.y["o"][...] = [self.offset - t, np.sin(2 * t) * self.offset]
 
 
 def random_links(rng, vehicles, *, shortest_delay):
@@ -48,24 +31,6 @@ def random_links(rng, vehicles, *, shortest_delay):
             links.append(Link(s, r, delays={"s": d_s, "o": d_o}, down=down,
                               loss=float(rng.choice([0.0, 0.3, 0.8, 0.98]))))
     return links
-
-
-def fly(links, vehicles, taps, relay, *, lossy, stop, snapshots=()):
-    channel = Channel("ch", vehicles=vehicles, streams=STREAMS, links=links, taps=taps,
-                      initial={v: {"s": np.full(3, i + 0.5), "o": np.full(2, -i)}
-                               for i, v in enumerate(vehicles)},
-                      step=H, seed=4, relay=relay, lossy=lossy)
-    d = Diagram().add(channel)
-    for i, v in enumerate(vehicles):
-        if f"{v}__s" in channel.inputs:
-            d.add(Source(v, i + 1))
-            d.connect(f"{v}.s", f"ch.{v}__s").connect(f"{v}.o", f"ch.{v}__o")
-    master = Master(d, step=H)
-    snaps = []
-    for t in snapshots:
-        master.run(t)
-        snaps.append((channel.get_state(), channel.statistics()))
-    return master.run(stop), channel, snaps
 
 
 def assert_same(a, b):

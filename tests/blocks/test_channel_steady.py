@@ -3,23 +3,9 @@
 import numpy as np
 import pytest
 
-from cosim_formation.blocks import Channel, Link, Stream
-from cosim_formation.master import Block, Diagram, Master, Port
-
-H = 0.1
-STREAMS = [Stream("s", 3, None), Stream("o", 2, None)]
-
-
-class Source(Block):
-    """Writes a different smooth signal per vehicle at every step."""
-
-    def __init__(self, name, offset):
-        super().__init__(name, outputs=[Port("s", (3,), None), Port("o", (2,), None)])
-        self.offset = offset
-
-    def output(self, t):
-        self.y["s"][...] = [np.sin(t + self.offset), t * self.offset, np.cos(3 * t)]
-        self.y["o"][...] = [self.offset - t, np.sin(2 * t) * self.offset]
+from channel_flights import STREAMS, H
+from channel_flights import fly as fly_channel
+from cosim_formation.blocks import Channel, Link
 
 
 def random_links(rng, vehicles):
@@ -41,22 +27,11 @@ def random_links(rng, vehicles):
 
 
 def fly(links, vehicles, taps, relay, *, steady, stop, snapshot_at=None):
-    channel = Channel("ch", vehicles=vehicles, streams=STREAMS, links=links, taps=taps,
-                      initial={v: {"s": np.full(3, i + 0.5), "o": np.full(2, -i)}
-                               for i, v in enumerate(vehicles)},
-                      step=H, seed=4, relay=relay, steady=steady)
-    d = Diagram().add(channel)
-    for i, v in enumerate(vehicles):
-        if f"{v}__s" in channel.inputs:
-            d.add(Source(v, i + 1))
-            d.connect(f"{v}.s", f"ch.{v}__s").connect(f"{v}.o", f"ch.{v}__o")
-    master = Master(d, step=H)
-    snap = None
-    if snapshot_at is not None:
-        master.run(snapshot_at)
-        snap = channel.get_state()
-    result = master.run(stop)
-    return result, channel, snap
+    """(result, channel, the state at ``snapshot_at`` or None)."""
+    times = () if snapshot_at is None else (snapshot_at,)
+    result, channel, snaps = fly_channel(links, vehicles, taps, relay, stop=stop,
+                                         snapshots=times, steady=steady)
+    return result, channel, snaps[0][0] if snaps else None
 
 
 def same_state(a, b):
