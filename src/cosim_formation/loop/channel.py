@@ -202,7 +202,7 @@ class ChannelCore:
             firsts = (np.empty((n, nt), np.int64), np.empty((n, nt), np.int64),
                       np.empty((n, nt), np.int64))
             for j, columns in zip(group.streams, group.columns, strict=True):
-                parts = (*firsts, None, None) if j == j0 else (None,) * 5
+                parts = firsts if j == j0 else (None,) * 3
                 self._lib.cl_channel_copy(
                     self.handle, j, group.size, columns.start, g_held.ctypes.data,
                     *(None if a is None else a.ctypes.data for a in parts),

@@ -139,7 +139,7 @@ def _load(channel_core: str | None) -> ctypes.CDLL | None:
             lib.cl_channel_length.argtypes = [ctypes.c_void_p, ctypes.c_int]
             lib.cl_channel_copy.restype = None
             lib.cl_channel_copy.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int,
-                                            ctypes.c_int] + [ctypes.c_void_p] * 8
+                                            ctypes.c_int] + [ctypes.c_void_p] * 6
             lib.cl_channel_use_ring.restype = None
             lib.cl_channel_use_ring.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p,
                                                 ctypes.c_void_p, ctypes.c_int]

@@ -134,16 +134,15 @@ static void channel_output(cl_ctx *c) {
 /* The state of stream j, copied into arrays laid out as the Python channel's group of
  * streams (size g values per origin, stream j at columns offset .. offset + size - 1):
  * held (n, nt, g), rvalue (L, n_relayed, g), samples (nt, L, g); and each unless NULL:
- * stamp, via, accept (n, nt), ok (L, n_links), rstamp (L, n_links, nt);
- * L = cl_channel_length(core, j). A ring given by cl_channel_use_ring is not copied. */
+ * stamp, via, accept (n, nt); L = cl_channel_length(core, j). The ring's flags and stamps
+ * are not copied: the core steps the arrays given by cl_channel_use_ring. */
 int cl_channel_length(void *core, int j) { return ((ChannelCore *)core)->stream[j].length; }
 
 void cl_channel_copy(void *core, int j, int g, int offset, double *held, int64_t *stamp,
-                     int64_t *via, int64_t *accept, unsigned char *ok, int64_t *rstamp,
-                     double *rvalue, double *samples) {
+                     int64_t *via, int64_t *accept, double *rvalue, double *samples) {
     const ChStream *s = &((ChannelCore *)core)->stream[j];
     size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
-    size_t ring = L * CH_N_LINKS * CH_N_TRACKED, a, size = (size_t)s->size;
+    size_t a, size = (size_t)s->size;
     size_t values = L * (size_t)((ChannelCore *)core)->n_relayed;
     for (a = 0; a < nt; a++)
         memcpy(held + a * (size_t)g + (size_t)offset, s->held + a * size, size * sizeof(double));
@@ -156,8 +155,6 @@ void cl_channel_copy(void *core, int j, int g, int offset, double *held, int64_t
     if (stamp != NULL) memcpy(stamp, s->stamp, nt * sizeof(int64_t));
     if (via != NULL) memcpy(via, s->via, nt * sizeof(int64_t));
     if (accept != NULL) memcpy(accept, s->accept, nt * sizeof(int64_t));
-    if (ok != NULL && ok != s->ok) memcpy(ok, s->ok, L * CH_N_LINKS);
-    if (rstamp != NULL && rstamp != s->rstamp) memcpy(rstamp, s->rstamp, ring * sizeof(int64_t));
 }
 
 void cl_channel_use_ring(void *core, int j, unsigned char *ok, int64_t *rstamp, int length) {

@@ -362,8 +362,10 @@ static void send(ChannelCore *core, int j, int64_t k) {
         for (o = 0; o < CH_N_TRACKED; o++) {
             int origin = ch_tracked[o], pair = core->pair[(size_t)i * CH_N_TRACKED + o];
             size_t at = ((size_t)slot * CH_N_LINKS + i) * CH_N_TRACKED + o;
-            int carry = origin != R && (core->relay != RELAY_NONE || origin == S)
-                        && s->via[S * CH_N_TRACKED + o] >= 0 && core->ok[i];
+            int carry;
+            if (!lead && pair < 0) continue;  /* nothing of this pair is the stream's own */
+            carry = origin != R && (core->relay != RELAY_NONE || origin == S)
+                    && s->via[S * CH_N_TRACKED + o] >= 0 && core->ok[i];
             if (shortest) carry = carry && s->accept[R * CH_N_TRACKED + o] == S;
             /* a stream sharing its lead's ring has the lead's stamps (same delays) */
             if (lead) s->rstamp[at] = carry ? s->stamp[S * CH_N_TRACKED + o] : -1;
