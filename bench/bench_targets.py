@@ -1,6 +1,6 @@
 """The performance targets, measured in one run, against a reference commit run by this run.
 
-Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference 9f9e473]
+Usage: .venv/bin/python bench/bench_targets.py [--repeat 5] [--reference abb3e49]
        [--followers 1000] [--runs 2] [--only table1,e2e,...] [--json bench/targets.json]
        [--markdown docs/performance.md] [--readme README.md] [--from-json FILE]
        [--only-stepping]
@@ -17,10 +17,11 @@ Prints (medians over --repeat, with min-max as the noise, and absolute times):
 
 1. Table 1 stepping (the steps of master.run of scenarios/paper-table1.toml,
    ``Master.timings["steps"]``, in process, with the compiled step loop, and with the plain
-   loop: ``COSIM_FORMATION_LOOP=off``) / the raw fmi2DoStep time of its three FMUs for the
-   same 10,000 steps (C loop, no Python), the three taken in turn in each repeat; the whole
-   master.run (instantiating the FMUs, preparing the loop, terminating) is printed beside
-   it; ``--only-stepping`` stops after this one;
+   loop, the reference: the engine ``plain``, as ``run --engine plain`` flies) / the raw
+   fmi2DoStep time of its three FMUs for the same 10,000 steps (C loop, no Python), the
+   three taken in turn in each repeat; the whole master.run (instantiating the FMUs,
+   preparing the loop, terminating) is printed beside it; ``--only-stepping`` stops after
+   this one;
 2. ``cosim-formation run scenarios/paper-table1.toml --no-figures`` end to end (a fresh
    process, warm caches, and once cold) / ``python -c "import numpy, fmpy"``;
 3. campaign throughput in process (runs/min) on the delay-loss campaign's base, this tree
@@ -184,13 +185,18 @@ def reference_tree(commit: str, into: Path, git: Path) -> Path:
     return into / "ref" / "src"
 
 
+#: the engine's environment: this tree's variable, and the one of trees before it had one
+ENGINE_ENV = {"compiled": {"COSIM_FORMATION_ENGINE": "compiled", "COSIM_FORMATION_LOOP": "on"},
+              "plain": {"COSIM_FORMATION_ENGINE": "plain", "COSIM_FORMATION_LOOP": "off"}}
+
+
 def table1_once(loaded: object, loop: str) -> tuple[float, float]:
     """Seconds of one ``master.run`` of Table 1 and of its steps, loop ``"on"`` or ``"off"``."""
-    from cosim_formation.loop import ENV
     from cosim_formation.master import Master, Recorder
     from cosim_formation.scenario.builder import build
 
-    os.environ[ENV] = loop
+    engine = ENGINE_ENV["compiled" if loop == "on" else "plain"]
+    os.environ.update(engine)
     try:
         flight = build(loaded)  # type: ignore[arg-type]
         master = Master(flight.diagram, step=H, recorder=Recorder(flight.recorded_ports),
@@ -199,11 +205,27 @@ def table1_once(loaded: object, loop: str) -> tuple[float, float]:
         master.run(100.0)
         wall = time.perf_counter() - start
     finally:
-        os.environ.pop(ENV, None)
-    if master.compiled != (loop == "on"):
+        for name in engine:
+            os.environ.pop(name, None)
+    compiled = getattr(master, "compiled", None)  # older commits do not say which loop ran
+    if compiled is not None and compiled != (loop == "on"):
         raise SystemExit(f"Table 1 did not take the {'compiled' if loop == 'on' else 'plain'}"
                          " loop")
-    return wall, master.timings["steps"]
+    timings = getattr(master, "timings", None)  # older commits do not time the steps
+    return wall, None if timings is None else timings["steps"]
+
+
+def child_table1(args: argparse.Namespace) -> None:
+    """Table 1's compiled stepping, --repeat times after a first run (this process's tree)."""
+    from cosim_formation.scenario.loader import load_scenario
+
+    loaded = load_scenario(TABLE1, fmu_dirs=[args.fmu_dir])
+    table1_once(loaded, "on")
+    steps = [table1_once(loaded, "on")[1] for _ in range(args.repeat)]
+    if None in steps:
+        print(json.dumps({"stepping_s": None, "why": "its Master does not time the steps"}))
+        return
+    print(json.dumps({"stepping_s": steps}))
 
 
 def table1_stepping(repeat: int, fmu_dir: Path, tmp: Path) -> dict:
@@ -273,9 +295,9 @@ TARGETS = ("table1", "e2e", "campaign", "formation", "memory", "long")
 
 def parse_args() -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--child", choices=["formation", "long", "campaign"])
+    parser.add_argument("--child", choices=["formation", "long", "campaign", "table1"])
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--reference", default="9f9e473")
+    parser.add_argument("--reference", default="abb3e49")
     parser.add_argument("--followers", type=int, default=1000)
     parser.add_argument("--runs", type=int, default=2, help="repeats per campaign grid point")
     parser.add_argument("--stop-time", type=float, default=100.0)
@@ -306,8 +328,31 @@ def parse_args() -> argparse.Namespace:
     return args
 
 
-def measure_table1(args: argparse.Namespace, out: dict, tmp: Path) -> None:
+def measure_table1(args: argparse.Namespace, out: dict, tmp: Path, env: dict,
+                   srcs: dict) -> None:
     t1 = out["table1"] = table1_stepping(args.repeat, args.fmu_dir, tmp)
+    if srcs.get("reference") is not None:  # both trees in children, taken in turn
+        runs: dict[str, list[float]] = {"reference": [], "this": []}
+        why = None
+        for _ in range(args.repeat):
+            for label, src in srcs.items():
+                child = run_child("table1", src, env, repeat=1, fmu_dir=args.fmu_dir)
+                why = child.get("why")
+                if why is not None:
+                    break
+                runs[label] += child["stepping_s"]
+            if why is not None:
+                break
+        if why is not None:
+            print(f"   Table 1 stepping against {out['reference']}: not measured ({why})",
+                  flush=True)
+        else:
+            versus = {label: stats(values) for label, values in runs.items()}
+            versus["ratio"] = versus["this"]["median"] / versus["reference"]["median"]
+            t1["versus_reference"] = versus
+            print(f"   Table 1 stepping in fresh processes: this {noise(versus['this'])} s, "
+                  f"{out['reference']} {noise(versus['reference'])} s, this / reference "
+                  f"{versus['ratio']:.2f}", flush=True)
     print(f"1. Table 1 stepping, compiled loop {noise(t1['stepping_s'])} s (first run, "
           f"compiling the loop: {t1['first_run_s']:.2f} s); plain loop "
           f"{noise(t1['plain_stepping_s'])} s; raw doStep of its 3 FMUs "
@@ -400,8 +445,8 @@ def measure_long(args: argparse.Namespace, out: dict, env: dict, new_src: Path) 
 def main() -> None:
     args = parse_args()
     if args.child:
-        {"formation": child_formation, "long": child_long,
-         "campaign": child_campaign}[args.child](args)
+        {"formation": child_formation, "long": child_long, "campaign": child_campaign,
+         "table1": child_table1}[args.child](args)
         return
     if args.from_json is not None:
         write_sections(args, json.loads(args.from_json.read_text(encoding="utf-8")))
@@ -417,11 +462,11 @@ def main() -> None:
         env["COSIM_FORMATION_CACHE_DIR"] = str(tmp / "cache")
         os.environ["COSIM_FORMATION_CACHE_DIR"] = env["COSIM_FORMATION_CACHE_DIR"]
         new_src = REPO / "src"
-        needs_ref = {"campaign", "formation"} & set(args.only)
+        needs_ref = {"campaign", "formation", "table1"} & set(args.only)
         ref_src = reference_tree(args.reference, tmp, args.git) if needs_ref else None
         srcs = {"reference": ref_src, "this": new_src}
         if "table1" in args.only:
-            measure_table1(args, out, tmp)
+            measure_table1(args, out, tmp, env, srcs)
         if "e2e" in args.only:
             measure_e2e(args, out, tmp, env)
         if "campaign" in args.only:
@@ -478,7 +523,7 @@ def target_rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, 
 #: the README's short name of each target row, in order
 SHORT = {"Table 1 stepping": "Table 1 stepping / its FMUs' own doStep",
          "same, the whole master.run": "same, the whole master.run (FMUs instantiated)",
-         "same, plain loop": "same, plain loop (`COSIM_FORMATION_LOOP=off`)",
+         "same, plain loop": "same, plain loop (`--engine plain`)",
          "`run": "`run paper-table1.toml --no-figures` / `import numpy, fmpy`",
          "campaign": "campaign throughput, this / {ref}",
          "V of": "V of {n} for 100 s, stepping, this / {ref}",
@@ -507,7 +552,7 @@ def _rows(out: dict, *, followers: int) -> list[tuple[str, str, str, str, bool]]
                          "the loop, terminating)", f"{_range(t['run_s'])}",
                          f"{t['run_ratio']:.1f}", "", t["run_ratio"] <= 5))
         if "plain_stepping_s" in t:
-            rows.append(("same, plain loop (`COSIM_FORMATION_LOOP=off`)",
+            rows.append(("same, plain loop (`--engine plain`)",
                          f"{_range(t['plain_stepping_s'])} / "
                          f"{_range(t['raw_dostep_s'], 1e3, 'ms')}", f"{t['plain_ratio']:.1f}",
                          "", t["plain_ratio"] <= 5))

@@ -30,8 +30,7 @@ from cosim_formation.control import analyze
 from cosim_formation.control.compensation import MODES
 from cosim_formation.control.compensation_analysis import error_gain
 from cosim_formation.report import formation_error
-from cosim_formation.report.summary import follower_metrics
-from cosim_formation.scenario import fly
+from cosim_formation.scenario.flying import fly_run
 from cosim_formation.scenario.loader import scenario_from_data
 
 REPO = Path(__file__).resolve().parents[1]
@@ -52,16 +51,17 @@ def flown(data: dict, mode: str, *, plant: str | None = None, method: str = "pap
         for v in data["vehicles"]:
             v["plant"] = plant
     loaded = scenario_from_data(data, path=SCENARIOS / "study.toml", source="study")
-    record, _, _, error = fly(loaded)
-    if error is not None:
-        raise RuntimeError(error)
-    return record, loaded.scenario.report.settle_time
+    result = fly_run(loaded)
+    if result.error is not None:
+        raise RuntimeError(result.error)
+    return result, loaded.scenario.report.settle_time
 
 
-def errors_cm(record, settle: float) -> dict[str, tuple[float, float, float]]:
+def errors_cm(result) -> dict[str, tuple[float, float, float]]:
+    """RMS and max after the settle time and final formation error per follower, cm."""
     out = {}
     for f in FOLLOWERS:
-        m = follower_metrics(record, f, settle_time=settle)
+        m = result.metrics["followers"][f]
         out[f] = (100 * m["rms_after_settle"], 100 * m["max_after_settle"],
                   100 * m["final_error_norm"])
     return out
@@ -85,8 +85,8 @@ def results_table() -> dict:
     for name in FLOWN:
         data = scenario_data(name)
         for mode in MODES:
-            record, settle = flown(data, mode)
-            e = errors_cm(record, settle)
+            result, _ = flown(data, mode)
+            record, e = result.record, errors_cm(result)
             cells = [" / ".join(f"{v:.3f}" for v in e[f]) for f in FOLLOWERS]
             print(f"| {name} | {mode} | {cells[0]} | {cells[1]} |")
             if name == "paper-table1":
@@ -135,8 +135,8 @@ def studies() -> None:
     print("|---|---|---|---|---|")
     for label, data, options in cases:
         for mode in MODES:
-            record, settle = flown(data, mode, **options)
-            e = errors_cm(record, settle)
+            result, settle = flown(data, mode, **options)
+            record, e = result.record, errors_cm(result)
             miss = [prediction_miss_cm(record, f, after=settle) for f in FOLLOWERS]
             print(f"| {label} | {mode} | {miss[0]:.3f} / {miss[1]:.3f} | "
                   f"{e['follower1'][0]:.3f} / {e['follower1'][1]:.3f} | "

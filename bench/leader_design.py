@@ -26,8 +26,8 @@ from cosim_formation.control.leader import LEADER_METHODS
 from cosim_formation.control.paper import PAPER_LEADER_GAIN, PAPER_LEADER_POLES
 from cosim_formation.control.properties import pole_errors
 from cosim_formation.report.summary import summarize
+from cosim_formation.scenario.flying import fly_run
 from cosim_formation.scenario.loader import load_scenario
-from cosim_formation.scenario.run import fly
 
 REPO = Path(__file__).resolve().parents[1]
 TABLE1 = REPO / "scenarios" / "paper-table1.toml"
@@ -43,11 +43,12 @@ def fly_table1(method: str, fmu_dir: Path, tmp: Path) -> tuple[object, dict]:
     path = tmp / f"table1-{method}.toml"
     path.write_text(text + f'\n[design]\nleader_method = "{method}"\n', encoding="utf-8")
     loaded = load_scenario(path, fmu_dirs=[fmu_dir])
-    record, _, wall, error = fly(loaded)
-    if error is not None:
-        raise SystemExit(f"Table 1 with {method}: {error}")
-    return record, summarize(record, settle_time=loaded.scenario.settle_time,
-                             channel=None, wall_time=wall, complete=True)
+    result = fly_run(loaded)
+    if result.error is not None:
+        raise SystemExit(f"Table 1 with {method}: {result.error}")
+    return result.record, summarize(result.record, metrics=result.metrics,
+                                    settle_time=loaded.scenario.settle_time, channel=None,
+                                    wall_time=result.wall_time, complete=True)
 
 
 def rise_time(t: np.ndarray, y: np.ndarray, start: float, target: float) -> float:

@@ -27,8 +27,8 @@ TABLE1 = REPO / "scenarios" / "paper-table1.toml"
 def write(out: Path, fmu_dir: Path | None) -> None:
     import scipy
 
+    from cosim_formation.scenario.flying import fly
     from cosim_formation.scenario.loader import load_scenario
-    from cosim_formation.scenario.run import fly
 
     with tempfile.TemporaryDirectory() as tmp:
         if fmu_dir is None:

@@ -40,6 +40,19 @@ def plant_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def modelica_fmus():
+    """Builds the Modelica library's models with given defaults, kept in the session's cache.
+
+    One per session: the library is parsed and each model flattened once.
+    """
+    from cosim_formation.export.modelica_fmus import ModelicaFmus
+
+    fmus = ModelicaFmus(MODELICA_DIR)
+    yield fmus
+    fmus.close()
+
+
+@pytest.fixture(scope="session")
 def fmi3_plant_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """FMI 3.0 FMUs of the two paper plants, built once per test session.
 
@@ -64,14 +77,15 @@ def mixer_fmu(tmp_path_factory: pytest.TempPathFactory):
     callable
         ``mixer_fmu(version) -> Path``.
     """
-    from cosim_formation.export.mixer_fmu import build_mixer_fmu
+    from cosim_formation.blocks.mixer import mixer_spec
+    from cosim_formation.export.block_fmu import build_block_fmu
 
     out = tmp_path_factory.mktemp("mixer_fmus")
     built: dict[int, Path] = {}
 
     def get(version: int) -> Path:
         if version not in built:
-            built[version] = build_mixer_fmu(out / f"MotorMixer{version}.fmu",
+            built[version] = build_block_fmu(mixer_spec(), out / f"MotorMixer{version}.fmu",
                                              fmi_version=version)
         return built[version]
 
@@ -87,15 +101,17 @@ def prediction_fmu(tmp_path_factory: pytest.TempPathFactory):
     callable
         ``prediction_fmu(layout, version) -> Path`` (layout: a ``PredictionLayout``).
     """
-    from cosim_formation.export.prediction_fmu import build_prediction_fmu
+    from cosim_formation.blocks.prediction import prediction_spec
+    from cosim_formation.export.block_fmu import build_block_fmu
 
     out = tmp_path_factory.mktemp("prediction_fmus")
     built: dict[tuple[object, int], Path] = {}
 
     def get(layout, version: int) -> Path:
         if (layout, version) not in built:
-            built[layout, version] = build_prediction_fmu(
-                layout, out / f"prediction{len(built)}.fmu", fmi_version=version)
+            built[layout, version] = build_block_fmu(
+                prediction_spec(layout), out / f"prediction{len(built)}.fmu",
+                fmi_version=version)
         return built[layout, version]
 
     return get

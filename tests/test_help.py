@@ -7,7 +7,7 @@ import argparse
 
 import pytest
 
-from cosim_formation.cli import COMMANDS, EXAMPLES, command_parser, main
+from cosim_formation.cli import COMMANDS, command_parser, main
 
 FLAGS = (argparse._StoreTrueAction, argparse._StoreFalseAction, argparse._HelpAction,
          argparse._VersionAction, argparse._CountAction)
@@ -63,15 +63,3 @@ def test_fmu_actions_have_their_own_help(action, capsys):
     out = capsys.readouterr().out
     assert f"cosim-formation fmu {action} " in out.split("examples:")[1]
     assert "PATH" in out and "the FMU file" in out
-
-
-def test_every_example_names_a_command_and_parses():
-    """The examples are command lines the parser accepts (they are not run)."""
-    import shlex
-
-    for name, examples in EXAMPLES.items():
-        for example in examples:
-            words = shlex.split(example)
-            assert words[0] == "cosim-formation" and words[1] == name.split()[0]
-            parser = command_parser(words[1])
-            parser.parse_args(words[2:])

@@ -1,4 +1,5 @@
-"""The command line's guarantee: exit 0/1/2/130, no traceback, whole folders, checked outputs."""
+"""The command line's guarantee: exit 0/1/2, 128 + the signal when interrupted, no traceback,
+whole folders, checked outputs (an unexpected error, exit 70: tests/test_cli.py)."""
 
 import os
 import signal
@@ -128,10 +129,17 @@ def test_handlers_come_before_the_heavy_imports():
     assert out.stdout.split() == ["_interrupt", "False"]
 
 
+def test_a_signal_ends_a_command_with_128_plus_the_signal():
+    assert [cli.signal_status(name) for name in ("SIGINT", "SIGHUP", "SIGPIPE", "SIGTERM")] \
+        == [130, 129, 141, 143] == [128 + s for s in (signal.SIGINT, signal.SIGHUP,
+                                                       signal.SIGPIPE, signal.SIGTERM)]
+    assert (cli.EXIT_INTERRUPTED, cli.EXIT_PIPE) == (130, 141)
+
+
 @pytest.mark.parametrize(("sig", "delay"), [(signal.SIGINT, 0.0), (signal.SIGINT, 0.3),
                                             (signal.SIGTERM, 0.1), (signal.SIGHUP, 0.6),
                                             (signal.SIGPIPE, 0.4)])
-def test_a_signal_at_start_up_ends_quietly_with_130(sig, delay, tmp_path):
+def test_a_signal_at_start_up_ends_quietly_with_128_plus_the_signal(sig, delay, tmp_path):
     """From the moment the handlers are in (the interpreter's own start-up is before)."""
     if not COMMAND.exists() or not Path("/proc/self/status").exists():
         pytest.skip("needs the console script and /proc")
@@ -144,18 +152,21 @@ def test_a_signal_at_start_up_ends_quietly_with_130(sig, delay, tmp_path):
     _, err = process.communicate(timeout=120)
     if process.returncode == 0:  # it was faster than the signal
         return
-    assert process.returncode == 130, err
+    assert process.returncode == 128 + sig, err
     assert "Traceback" not in err and "Exception ignored" not in err
     assert not (tmp_path / "out").exists()
 
 
-def test_output_into_a_closed_pipe_ends_quietly(plant_fmus):
+def test_output_into_a_closed_pipe_ends_quietly_with_141(plant_fmus, tmp_path):
     if not COMMAND.exists():
         pytest.skip("the console script is not installed")
+    status = tmp_path / "status"
     result = subprocess.run(f"'{COMMAND}' fmu simulate '{plant_fmus['Nonlinear']}' "
-                            "--stop-time 20 | head -1", shell=True, capture_output=True,
+                            f"--stop-time 20 | head -1; echo ${{PIPESTATUS[0]}} > '{status}'",
+                            shell=True, executable="/bin/bash", capture_output=True,
                             text=True, timeout=120)
     assert result.stdout.startswith("time,") and result.stderr == ""
+    assert status.read_text().strip() == "141"
 
 
 @pytest.mark.parametrize("args", [
@@ -234,15 +245,32 @@ def test_every_command_checks_its_output_before_any_work(command, tmp_path, caps
     assert time.perf_counter() - start < 30  # refused before flying (Table 1 takes longer)
 
 
-def test_a_signal_that_surfaces_as_another_error_still_exits_130(tmp_path, capsys,
-                                                                 monkeypatch):
+@pytest.mark.parametrize(("received", "status"), [("SIGHUP", 129), ("SIGTERM", 143)])
+def test_a_signal_that_surfaces_as_another_error_is_still_the_interruption(
+        received, status, tmp_path, capsys, monkeypatch):
     """A signal inside an import comes out as ImportError: it is still an interruption."""
-    monkeypatch.setattr(cli, "RECEIVED", ["SIGHUP"])
+    monkeypatch.setattr(cli, "RECEIVED", [received])
     code = cli.main(["run", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
-    assert code == 130
-    assert "interrupted (SIGHUP)" in err and "error" not in err
+    assert code == status
+    assert f"interrupted ({received})" in err and "error" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_an_unexpected_error_after_a_signal_is_the_interruption(tmp_path, capsys,
+                                                                monkeypatch):
+    """What a library raises when a signal lands inside it is no bug: no traceback file."""
+    monkeypatch.setattr(cli, "RECEIVED", ["SIGTERM"])
+    monkeypatch.setenv("COSIM_FORMATION_CACHE_DIR", str(tmp_path / "cache"))
+
+    def wrapped(args):
+        raise RuntimeError("the library's call was interrupted")
+
+    monkeypatch.setattr("cosim_formation.scenario.catalog_cli.run", wrapped)
+    code = cli.main(["scenarios"])
+    err = capsys.readouterr().err
+    assert code == 143 and "interrupted (SIGTERM)" in err and cli.UNEXPECTED not in err
+    assert not (tmp_path / "cache").exists()
 
 
 def test_the_sigint_handler_records_the_signal(monkeypatch):

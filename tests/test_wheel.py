@@ -1,8 +1,14 @@
-"""The built wheel works where it is installed: from an empty folder, it builds the FMUs
-from the Modelica package it carries and flies the paper's Table 1 by name."""
+"""The built wheel works where it is installed: from an empty folder, every example of
+every ``--help`` and of the README runs as written (it builds the FMUs from the Modelica
+package it carries, flies the shipped scenarios by name, ...), in the order of
+``cli.EXAMPLE_ORDER``; only an example that says after ``#`` what the user must bring (a
+server, a file of their own) is left out. The ``COMMAND --help`` examples run in one
+process of the installed package (one start-up instead of one per command)."""
 
 from __future__ import annotations
 
+import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -11,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim_formation.cli import main
+from cosim_formation.cli import COMMANDS, EXAMPLE_ORDER, EXAMPLES, MAIN_EXAMPLES, main
 
 REPO = Path(__file__).resolve().parents[1]
 #: what a wheel is built from
@@ -63,34 +69,85 @@ def _venv(tmp: Path, wheel: Path) -> Path:
     return venv
 
 
-def test_installed_wheel_flies_table1_from_an_empty_folder(tmp_path):
-    wheel = _build_wheel(tmp_path)
-    venv = _venv(tmp_path, wheel)
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A venv with the wheel built from this tree installed (built once per module)."""
+    tmp = tmp_path_factory.mktemp("wheel")
+    return _venv(tmp, _build_wheel(tmp))
+
+
+def readme_examples(text: str) -> list[str]:
+    """The ``cosim-formation`` lines of the README's code blocks, and its inline ones."""
+    found = []
+    for block in re.findall(r"^```\w*\n(.*?)^```$", text, flags=re.M | re.S):
+        found += [line.strip() for line in block.splitlines()
+                  if line.strip().startswith("cosim-formation ")]
+    found += re.findall(r"`(cosim-formation [^`]+)`", text)
+    return found
+
+
+def examples() -> list[str]:
+    """Every example, once, in the order they run (see the module docstring)."""
+    lines = [*MAIN_EXAMPLES, *(e for group in EXAMPLES.values() for e in group),
+             *readme_examples((REPO / "README.md").read_text(encoding="utf-8"))]
+    expanded = []
+    for line in lines:  # COMMAND stands for each command
+        expanded += [line.replace("COMMAND", c) for c in COMMANDS] if "COMMAND" in line \
+            else [line]
+    unique = list(dict.fromkeys(shlex.join(shlex.split(e, comments=True))
+                                for e in expanded if not _needs(e)))
+
+    def rank(example: str) -> int:
+        words = example.split()
+        return -1 if "--help" in words else EXAMPLE_ORDER.index(words[1])
+
+    return sorted(unique, key=rank)
+
+
+def _needs(example: str) -> bool:
+    """An example that says what the user must bring (``# needs ...``): left out."""
+    return "# needs" in example
+
+
+def test_every_example_runs_from_an_empty_folder_with_the_wheel(installed, tmp_path):
+    venv = installed
     empty = tmp_path / "empty"
     empty.mkdir()
     exe = str(venv / "bin" / "cosim-formation")
 
     def cli(*args: str) -> str:
-        done = subprocess.run([exe, *args], cwd=empty, capture_output=True, text=True)
-        assert done.returncode == 0, done.stderr
+        done = subprocess.run([exe, *args], cwd=empty, capture_output=True, text=True,
+                              timeout=600)
+        assert done.returncode == 0, f"cosim-formation {shlex.join(args)}: {done.stderr}"
         return done.stdout
 
     where = subprocess.run([str(venv / "bin" / "python"), "-c",
                             "import cosim_formation; print(cosim_formation.__file__)"],
                            cwd=empty, capture_output=True, text=True, check=True).stdout
     assert Path(where.strip()).is_relative_to(venv)  # the wheel's copy, not the clone's
-    assert "paper-table1 " in cli("scenarios")
-    cli("build-fmus")
+    ran = examples()
+    assert any("--scheduler" in e for g in EXAMPLES.values() for e in g)  # one left out
+    helps = [shlex.split(e)[1:] for e in ran if e.endswith(" --help")]
+    script = ("import contextlib, io, sys\nfrom cosim_formation.cli import main\n"
+              f"for args in {helps!r}:\n"
+              "    out = io.StringIO()\n"
+              "    with contextlib.redirect_stdout(out):\n"
+              "        try:\n            main(args)\n"
+              "        except SystemExit as done:\n            assert done.code == 0, args\n"
+              "    assert 'examples:' in out.getvalue(), args\n")
+    subprocess.run([str(venv / "bin" / "python"), "-c", script], cwd=empty, check=True,
+                   timeout=300)
+    for example in ran:
+        if not example.endswith(" --help"):
+            cli(*shlex.split(example)[1:])
+    assert "cosim-formation run paper-table1" in ran and len(ran) > 30
     assert sorted(p.name for p in (empty / "fmus").glob("*.fmu")) == [
         "HighFidelity.fmu", "LinearHover.fmu", "Nonlinear.fmu"]
-    cli("run", "paper-table1", "--stop-time", "40", "--no-figures", "--no-progress")
-    installed = (empty / "results" / "paper-table1" / "timeseries.csv").read_bytes()
+    installed_run = (empty / "results" / "paper-table1" / "timeseries.csv").read_bytes()
     # the same flight from the clone, on the same FMUs: the same bytes
     out = tmp_path / "clone"
-    assert main(["run", str(REPO / "scenarios" / "paper-table1.toml"), "--stop-time", "40",
-                 "--no-figures", "--no-progress", "--fmu-dir", str(empty / "fmus"),
-                 "--out", str(out)]) == 0
-    assert (out / "timeseries.csv").read_bytes() == installed
-    cli("scenarios", "--copy", "paper-table1")
-    assert (empty / "paper-table1.toml").read_bytes() == \
+    assert main(["run", str(REPO / "scenarios" / "paper-table1.toml"), "--no-figures",
+                 "--no-progress", "--fmu-dir", str(empty / "fmus"), "--out", str(out)]) == 0
+    assert (out / "timeseries.csv").read_bytes() == installed_run
+    assert (empty / "my-scenarios" / "paper-table1.toml").read_bytes() == \
         (REPO / "scenarios" / "paper-table1.toml").read_bytes()

@@ -21,13 +21,16 @@ staging folders a killed run left behind.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import errno
 import fcntl
+import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+import zipfile
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -109,7 +112,53 @@ def write_text_atomically(path: str | os.PathLike[str], text: str) -> Path:
 
 
 # --- output locations -----------------------------------------------------------------------
-def check_output(path: str | os.PathLike[str], *, folder: bool, replace: bool = True) -> Path:
+def identity(command: str, of: Path | str, options: Mapping[str, Any] | None = None
+             ) -> dict[str, Any]:
+    """What a command writes into its output's :data:`MARKER`: itself, what it ran, how.
+
+    Parameters
+    ----------
+    command : str
+        The command (``run``, ``sweep``, ...).
+    of : Path or str
+        The file it ran (made absolute, not resolved: the path as the user named it), or a
+        phrase for what it ran when there is no file.
+    options : mapping, optional
+        Option -> value of the options that change what it writes; those that are None
+        or ``[]`` are left out.
+
+    """
+    what = os.path.abspath(of) if isinstance(of, Path) else of
+    given = {k: v for k, v in dict(options or {}).items() if v not in (None, [])}
+    return {"command": command, "of": what, "options": given}
+
+
+def read_identity(folder: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """What a results folder says it holds (its :data:`MARKER`), or None when it says nothing.
+
+    The marker holds JSON ``{"written_by": "cosim-formation", "identity": {...}}``: the
+    command, what it ran (``of``) and its options (``options``). Folders written before
+    the marker had one, and foreign text, say nothing.
+    """
+    try:
+        data = json.loads((Path(folder) / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeError):
+        return None
+    identity = data.get("identity") if isinstance(data, dict) else None
+    return identity if isinstance(identity, dict) else None
+
+
+def describe(identity: Mapping[str, Any]) -> str:
+    """``run paper-table1.toml --stop-time 40``: an identity in the words of a command line."""
+    words = [str(identity.get("command", "?")), str(identity.get("of", ""))]
+    for option, value in dict(identity.get("options") or {}).items():
+        values = value if isinstance(value, list) else [value]
+        words += [f"{option} {v}" if v is not True else option for v in values]
+    return " ".join(w for w in words if w)
+
+
+def check_output(path: str | os.PathLike[str], *, folder: bool, replace: bool = True,
+                 identity: Mapping[str, Any] | None = None, force: bool = False) -> Path:
     """Check that ``path`` can be written, before any work starts.
 
     Parameters
@@ -121,6 +170,12 @@ def check_output(path: str | os.PathLike[str], *, folder: bool, replace: bool = 
     replace : bool
         The folder is replaced whole (:func:`staged_folder`): a folder holding files this
         package did not write is refused. False for a folder written into (a campaign's).
+    identity : mapping, optional
+        What this command writes there (:func:`describe`); a folder whose marker names
+        something else (another scenario, other options) is refused unless ``force``.
+        The same command run again replaces its own results.
+    force : bool
+        Replace a results folder of this package whatever it holds.
 
     Returns
     -------
@@ -130,9 +185,9 @@ def check_output(path: str | os.PathLike[str], *, folder: bool, replace: bool = 
     Raises
     ------
     OutputError
-        ``path`` is of the wrong kind, a parent is a file, the nearest existing folder is
-        not writable or on a read-only file system, or a folder to replace holds files
-        this package did not write.
+        ``path`` is of the wrong kind, a parent is a file, it cannot be written there
+        ("cannot write PATH: reason"), a folder to replace holds files this package did
+        not write, or another command's results (naming them and the way out).
 
     """
     target = Path(os.path.abspath(path))
@@ -146,24 +201,86 @@ def check_output(path: str | os.PathLike[str], *, folder: bool, replace: bool = 
             raise OutputError(
                 f"{path}: the folder holds files this command did not write (no {MARKER}); "
                 "it is replaced whole, so give a new or empty folder")
+        held = read_identity(target) if folder else None
+        if identity is not None and held is not None and dict(held) != dict(identity) \
+                and not force:
+            raise OutputError(
+                f"{path}: holds the results of '{describe(held)}', not of "
+                f"'{describe(identity)}'; give --force to replace them, or another --out")
     parent = target.parent
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
-        raise OutputError(f"{path}: {parent} is a file, not a folder")
+        raise OutputError(f"cannot write {path}: {parent} is a file, not a folder")
     _writable(parent, path)
     return target
 
 
 def _writable(folder: Path, path: object) -> None:
+    """Refuse a folder that cannot be written: try it (a probe folder, removed at once)."""
     try:
         readonly = bool(os.statvfs(folder).f_flag & os.ST_RDONLY)
     except OSError:
         readonly = False
     if readonly:
-        raise OutputError(f"{path}: {folder} is on a read-only file system")
+        raise OutputError(f"cannot write {path}: {folder} is on a read-only file system")
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputError(f"{path}: no permission to write in {folder}")
+        raise OutputError(f"cannot write {path}: no permission to write in {folder}")
+    try:
+        probe = tempfile.mkdtemp(prefix=".cosim-formation-probe-", dir=folder)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc} (in {folder})") \
+            from None
+    with contextlib.suppress(OSError):
+        os.rmdir(probe)
+
+
+def _same_content(a: Path, b: Path) -> bool:
+    """The same bytes, or two zip files with the same members (timestamps aside)."""
+    if a.read_bytes() == b.read_bytes():
+        return True
+    if not (zipfile.is_zipfile(a) and zipfile.is_zipfile(b)):
+        return False
+    with zipfile.ZipFile(a) as za, zipfile.ZipFile(b) as zb:
+        names = za.namelist()
+        return names == zb.namelist() and all(za.read(n) == zb.read(n) for n in names)
+
+
+def _what_is_in(path: Path) -> str:
+    """A few words on what a file holds (the start of its text, or its size)."""
+    try:
+        with path.open("rb") as handle:
+            head = handle.read(4096)
+    except OSError:
+        return "a file"
+    if head.startswith(b"PK"):
+        return f"a zip file of {path.stat().st_size} bytes"
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError:
+        return f"a binary file of {path.stat().st_size} bytes"
+    first = next((line.strip() for line in text.splitlines() if line.strip()), "")
+    if "[[vehicles]]" in text or first.startswith(("title", "[", "#")):
+        return f"a TOML file (a scenario?) starting {first[:50]!r}"
+    return f"a text file starting {first[:50]!r}"
+
+
+@contextmanager
+def replacing_file(path: str | os.PathLike[str], *, force: bool = False,
+                   option: str = "--out") -> Iterator[Path]:
+    """Yield a temporary path for a new ``path``; move it there when the block succeeds.
+
+    A ``path`` that exists is replaced only when it holds what was written now (the
+    same command run again) or with ``force``; otherwise nothing is replaced and
+    :class:`OutputError` names what the file holds and the way out.
+    """
+    target = Path(path)
+    with atomic_path(target) as temporary:
+        yield temporary
+        if target.is_file() and not force and not _same_content(temporary, target):
+            raise OutputError(
+                f"{path}: already holds {_what_is_in(target)}, not what this command writes "
+                f"now; give --force to replace it, or another {option}")
 
 
 # --- locks ----------------------------------------------------------------------------------
@@ -274,7 +391,8 @@ def exchange(new: Path, old: Path, *, atomic: bool = True) -> bool:
 
 
 @contextmanager
-def staged_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
+def staged_folder(path: str | os.PathLike[str], *,
+                  identity: Mapping[str, Any] | None = None) -> Iterator[Path]:
     """Yield an empty staging folder; when the block succeeds it replaces ``path`` whole.
 
     The lock of ``path`` is held throughout; stale staging folders of killed runs are
@@ -285,6 +403,8 @@ def staged_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
     ----------
     path : str or PathLike
         The output folder (checked with :func:`check_output`).
+    identity : mapping, optional
+        What the folder holds, written into its marker (:func:`read_identity`).
 
     Yields
     ------
@@ -301,7 +421,10 @@ def staged_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
         try:
             os.chmod(stage, 0o777 & ~_umask())
             yield stage
-            (stage / MARKER).write_text("written by cosim-formation\n", encoding="utf-8")
+            marker = {"written_by": "cosim-formation",
+                      **({"identity": dict(identity)} if identity is not None else {})}
+            (stage / MARKER).write_text(json.dumps(marker, indent=1) + "\n",
+                                        encoding="utf-8")
             exchange(stage, out)
         finally:
             shutil.rmtree(stage, ignore_errors=True)

@@ -1,4 +1,4 @@
-"""The user's cache folder of cosim-formation (designs, the compiled stepping helper).
+"""The user's cache folder of cosim-formation (designs, compiled libraries, block FMUs).
 
 ``$COSIM_FORMATION_CACHE_DIR`` when set (``off``: no cache), else
 ``$XDG_CACHE_HOME/cosim-formation``, else ``~/.cache/cosim-formation``.

@@ -18,6 +18,10 @@ class ExportError(CosimError, RuntimeError):
     """A Modelica model could not be exported to an FMU (parse, front end, C compiler)."""
 
 
+class CompileError(ExportError):
+    """C code could not be compiled or loaded: no compiler, or it failed (its messages)."""
+
+
 class FMUError(CosimError, RuntimeError):
     """An FMU could not be loaded, or an FMI call returned an error status."""
 
@@ -60,6 +64,33 @@ class BlockFailedError(SimulationError):
         self.phase = phase
         self.time = time
         self.step = step
+
+
+class EndRun(Exception):  # noqa: N818 - a request, not an error
+    """Raised by a block in its update at t_k to end the run, as complete.
+
+    Not a :class:`CosimError`: a request of a block (an FMU that asks to end the
+    simulation), which the master honours; it lives here, below the master and the
+    compiled loop, so that both can catch it.
+
+    Parameters
+    ----------
+    reason : str
+        Who ended the run and why (goes into the result and the run's summary).
+    time : float
+        The communication point t_k of the update that asked, s.
+    completed : bool
+        True when the block completed its step to t_k + p*h before asking: the master
+        then completes the step (every other update at t_k) and records t_{k+1}, the row
+        in which the block ended the run; False: the rows end at t_k.
+
+    """
+
+    def __init__(self, reason: str, *, time: float, completed: bool = False) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.time = time
+        self.completed = completed
 
 
 class ControlDesignError(CosimError, ValueError):

@@ -12,7 +12,10 @@ Shipped scenarios have names: the file name without ``.toml`` (``paper-table1``)
 
 from __future__ import annotations
 
+import difflib
+import os
 import shutil
+from collections.abc import Iterable
 from pathlib import Path
 
 from cosim_formation.errors import ScenarioError
@@ -46,6 +49,52 @@ def source_fmu_dir() -> list[Path]:
     return [folder] if (SOURCE_TREE / "pyproject.toml").is_file() and folder.is_dir() else []
 
 
+def default_fmu_dirs() -> list[Path]:
+    """The FMU folders searched by file name: ``./fmus``, and a clone's ``fmus/``."""
+    return [Path.cwd() / "fmus", *source_fmu_dir()]
+
+
+def fmu_candidates(given: str | os.PathLike[str], *, folder: Path | None = None,
+                   fmu_dirs: Iterable[Path] | None = None) -> list[Path]:
+    """Where an FMU named ``given`` is looked for, in order (every command the same).
+
+    An absolute path is itself. A relative one is looked for in ``folder`` (the
+    scenario's folder, when there is one), then in the working folder; a bare file name
+    (``LinearHover.fmu``, no folder part) then also in each of ``fmu_dirs``
+    (:func:`default_fmu_dirs` when None).
+    """
+    path = Path(given)
+    if path.is_absolute():
+        return [path]
+    places = [] if folder is None else [Path(folder) / path]
+    places.append(Path.cwd() / path)
+    if len(path.parts) == 1:
+        dirs = default_fmu_dirs() if fmu_dirs is None else list(fmu_dirs)
+        places += [Path(d) / path for d in dirs]
+    return list(dict.fromkeys(Path(os.path.abspath(p)) for p in places))
+
+
+def find_fmu(given: str | os.PathLike[str], *, folder: Path | None = None,
+             fmu_dirs: Iterable[Path] | None = None) -> Path | None:
+    """The first of :func:`fmu_candidates` that is a file, resolved; None when none is."""
+    for candidate in fmu_candidates(given, folder=folder, fmu_dirs=fmu_dirs):
+        try:
+            if candidate.is_file():
+                return candidate.resolve()
+        except OSError:
+            continue
+    return None
+
+
+def missing_fmu(given: str | os.PathLike[str], *, folder: Path | None = None,
+                fmu_dirs: Iterable[Path] | None = None, what: str = "") -> str:
+    """The message of an FMU not found: what, the places searched, how to build ours."""
+    places = ", ".join(str(p) for p in fmu_candidates(given, folder=folder,
+                                                        fmu_dirs=fmu_dirs))
+    return (f"{what + ': ' if what else ''}no FMU file {os.fspath(given)!r} (looked for "
+            f"{places}; build ours with 'cosim-formation build-fmus --out fmus')")
+
+
 def shipped_scenarios() -> dict[str, Path]:
     """Name -> file of every shipped scenario and campaign, sorted by name."""
     root = scenarios_dir()
@@ -53,13 +102,41 @@ def shipped_scenarios() -> dict[str, Path]:
     return {p.relative_to(root).with_suffix("").as_posix(): p for p in files}
 
 
-def resolve_scenario(value: str | Path) -> Path:
-    """A scenario file given as a path, or as the name of a shipped scenario.
+def suggest(word: str, choices: Iterable[str], *, cutoff: float = 0.6) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``choices`` to a misspelt ``word``.
+
+    Empty when none is close (:func:`difflib.get_close_matches`, ``cutoff`` 0 to 1).
+    """
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=cutoff)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+#: what a TOML file is, by its top-level keys
+SCENARIO, CAMPAIGN = "scenario", "campaign"
+
+
+def file_kind(data: object) -> str | None:
+    """``"scenario"`` (``[[vehicles]]``), ``"campaign"`` (``base``), or None for neither."""
+    if not isinstance(data, dict):
+        return None
+    if "vehicles" in data:
+        return SCENARIO
+    if "base" in data and ("parameters" in data or "runs" in data or "set" in data):
+        return CAMPAIGN
+    return None
+
+
+def resolve_scenario(value: str | os.PathLike[str]) -> Path:
+    """A scenario or campaign file given as a path, or as the name of a shipped one.
+
+    The one way every command and the Python API name a scenario or a campaign: a file
+    (relative to the working folder), else a name of :func:`shipped_scenarios`
+    (``.toml`` optional: ``paper-table1``, ``campaigns/delay-loss-limit``).
 
     Parameters
     ----------
-    value : str or Path
-        An existing file, or a name of :func:`shipped_scenarios` (``.toml`` optional).
+    value : str or path-like
+        The file or the name.
 
     Returns
     -------
@@ -68,7 +145,8 @@ def resolve_scenario(value: str | Path) -> Path:
     Raises
     ------
     ScenarioError
-        Neither a file nor a shipped name; the message lists the names.
+        Neither a file nor a shipped name; the message names both places searched, the
+        closest shipped name and the way to list them.
 
     """
     path = Path(value)
@@ -78,9 +156,11 @@ def resolve_scenario(value: str | Path) -> Path:
     shipped = shipped_scenarios()
     if name in shipped:
         return shipped[name]
-    raise ScenarioError(f"{value}: no such file, and no shipped scenario of that name "
-                        f"(shipped: {', '.join(shipped) or 'none'}; "
-                        "'cosim-formation scenarios' lists them)")
+    where = Path.cwd() / path if not path.is_absolute() else path
+    what = "a folder, not a file" if path.is_dir() else "no such file"
+    raise ScenarioError(f"{os.fspath(value)}: {what} (looked for {where}), and no shipped "
+                        f"scenario or campaign of that name in {scenarios_dir()}"
+                        f"{suggest(name, shipped)} ('cosim-formation scenarios' lists them)")
 
 
 def copy_scenario(name: str, folder: Path) -> list[Path]:

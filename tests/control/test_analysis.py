@@ -51,6 +51,9 @@ def test_paper_hinf_is_reproduced(data):
     """Section III.A: peak singular value -18.4 dB, H-infinity norm 0.12 (rounded)."""
     closed = data["closed_loop"]
     assert closed["system"] == PAPER_TRANSFER
+    # the paper prints one decimal of the dB value and two of the norm: the bands are half
+    # a unit of the last printed digit (ours, -18.4403 dB and 0.11967, lie well inside;
+    # round-off of the design and of the norm moves them by ~1e-13)
     assert abs(closed["hinf_norm_db"] - PAPER_HINF_DB) < 0.05
     assert round(closed["hinf_norm"], 2) == PAPER_HINF_NORM
 

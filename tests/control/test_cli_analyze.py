@@ -30,6 +30,8 @@ def test_writes_json_and_png(run_default, capsys):
 def test_report_names_the_system(tmp_path, capsys):
     assert cli.main(["analyze", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
+    # printed with two decimals: -18.4403 dB is 0.0047 dB from the next rounding boundary,
+    # far beyond what round-off of the design and of the norm (~1e-13 dB) can move
     assert "-18.44 dB" in text and "U -> dY" in text and "||K||_inf" in text
 
 
@@ -51,7 +53,8 @@ def test_scenario_changes_the_design(tmp_path):
 
 
 @pytest.mark.parametrize(("body", "message"), [
-    ("[design]\nleader_gain = 1\n", "design.leader_gain: unknown key (allowed: method, "),
+    ("[design]\nleader_gain = 1\n", "design.leader_gain: unknown key (did you mean "
+                                     "'leader_mass'?) (allowed: method, "),
     ("[design]\nQ = [1, 2, 3]\n", "Q: expected 27 diagonal entries or a 27x27 matrix, found 3"),
     ("[design]\nR = [1, 0, 1, 1]\n", "R: a diagonal needs entries > 0 (found 0.0)"),
     ("[design]\nR = [[1, 0], [0, 1]]\n", "R: expected size 4x4, found 2x2"),
@@ -96,4 +99,5 @@ def test_unknown_key_names_the_file(tmp_path, capsys):
 
 def test_missing_file(tmp_path, capsys):
     assert cli.main(["analyze", str(tmp_path / "none.toml")]) == 2
-    assert "cannot read" in capsys.readouterr().err
+    assert f"none.toml: no such file (looked for {tmp_path / 'none.toml'})" in \
+        capsys.readouterr().err

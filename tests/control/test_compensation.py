@@ -92,7 +92,10 @@ def test_compensation_is_feed_forward(paper, mode, age):
     aug = follower.augmented
     norm = hinf_norm(A, aug.B, aug.C, np.zeros((3, 4)))
     assert norm.norm == pytest.approx(paper.paper_norm.norm, rel=1e-9)
-    assert 20 * np.log10(norm.norm) == pytest.approx(-18.44, abs=0.01)
+    # -18.44 dB as docs/control.md quotes it: two decimals, so half a unit (0.005 dB); the
+    # value (-18.4403) lies 0.0047 dB inside; round-off of the design and of the norm moves
+    # it by ~1e-13 dB
+    assert 20 * np.log10(norm.norm) == pytest.approx(-18.44, abs=0.005)
 
 
 def test_frequency_response_of_the_formation_error(paper):

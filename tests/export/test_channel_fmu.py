@@ -18,15 +18,19 @@ import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from cosim_formation.blocks.channel import RELAY_POLICIES, Channel, Link, Stream
+from cosim_formation.blocks.channel import RELAY_POLICIES, Channel, Link, Stream, from_channel
+from cosim_formation.blocks.channel.spec import ChannelTopology, channel_spec, start_values
 from cosim_formation.errors import ExportError
-from cosim_formation.export.channel_fmu import (
-    ChannelTopology,
-    build_channel_fmu,
-    from_channel,
-    start_values,
-)
+from cosim_formation.export.block_fmu import build_block_fmu
 from cosim_formation.master import Block, Diagram, Master, Port
+from cosim_formation.policy import ExecutionPolicy
+
+PLAIN = ExecutionPolicy(engine="plain")
+
+
+def build_channel_fmu(topology, path, *, identifier="Channel", start=None, fmi_version=2):
+    return build_block_fmu(channel_spec(topology, identifier=identifier), path, start=start,
+                           fmi_version=fmi_version)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -101,11 +105,10 @@ def inputs_table(topology: ChannelTopology, rng: np.random.Generator, steps: int
     return {v: rng.normal(size=(steps + 1, topology.total_size)) for v in topology.senders}
 
 
-def fly_python(topology, config, table, *, steady):
+def fly_python(topology, config, table):
     channel = Channel("ch", vehicles=topology.vehicles, streams=topology.streams,
                       links=config["links"], taps=topology.taps, initial=config["initial"],
-                      step=config["step"], seed=config["seed"], relay=config["relay"],
-                      steady=steady)
+                      step=config["step"], seed=config["seed"], relay=config["relay"])
     return fly_block(channel, topology, table, t0=config["t0"])
 
 
@@ -120,7 +123,8 @@ def fly_block(channel, topology, table, *, t0):
             diagram.connect(f"{v}.y", f"{v}_{st.name}.x")
             diagram.connect(f"{v}_{st.name}.y", f"{channel.name}.{v}__{st.name}")
             offset += st.size
-    result = Master(diagram, step=channel.h).run(t0 + steps * channel.h, start_time=t0)
+    master = Master(diagram, step=channel.h, policy=PLAIN)  # the exact Python stepper
+    result = master.run(t0 + steps * channel.h, start_time=t0)
     return {name: np.asarray(result[f"{channel.name}.{name}"]).reshape(steps + 1, -1)
             for name in channel.outputs}
 
@@ -197,12 +201,10 @@ def test_channel_fmu_gives_the_python_channel_bit_for_bit(channel_fmus, key):
     for _ in range(CONFIGS):
         config = random_config(topology, rng)
         table = inputs_table(topology, rng)
-        expected = fly_python(topology, config, table, steady=False)
-        steady = fly_python(topology, config, table, steady=True)
+        expected = fly_python(topology, config, table)
         got = fly_fmu(channel_fmus[key], topology, config, table)
         lossy += any(0 < k.loss < 1 for k in config["links"])
         for name, values in expected.items():
-            np.testing.assert_array_equal(steady[name], values, err_msg=name)
             # bit for bit
             assert np.array_equal(got[name].view(np.int64), values.view(np.int64)), (
                 f"{key} {name} differs from the Python channel; config {config}")
@@ -343,7 +345,7 @@ def test_fmi3_channel_fmu_gives_the_python_channel_bit_for_bit(channel_fmus3, ke
     for _ in range(CONFIGS // 2):
         config = random_config(topology, rng)
         table = inputs_table(topology, rng)
-        expected = fly_python(topology, config, table, steady=False)
+        expected = fly_python(topology, config, table)
         got = fly_fmu_any(channel_fmus3[key], topology, config, table)
         for name, values in expected.items():
             assert np.array_equal(got[name].view(np.int64), values.view(np.int64)), (
@@ -364,6 +366,7 @@ def test_fmi3_channel_fmu_flies_the_shipped_compensated_scenario(plant_fmus, tmp
 
 def test_fmi3_value_references_and_refusals(channel_fmus3, capsys):
     import fmpy
+
     from block_driver import instance
 
     md = fmpy.read_model_description(str(channel_fmus3["triangle"]))
@@ -394,7 +397,7 @@ def test_fmi3_reset_starts_the_channel_afresh(channel_fmus3):
     config = random_config(topology, rng)
     config["links"] = [replace(k, loss=0.5) for k in config["links"]]
     table = inputs_table(topology, rng, 30)
-    expected = fly_python(topology, config, table, steady=False)
+    expected = fly_python(topology, config, table)
     values = start_values(topology, links=config["links"], initial=config["initial"],
                           step=config["step"], seed=config["seed"], relay=config["relay"])
     name = next(iter(expected))

@@ -2,7 +2,7 @@
 
 Seeded random inputs and masses, and the shipped scenario's vehicles: the FMU's outputs
 after setting the inputs of t_k equal :class:`~cosim_formation.blocks.mixer.MotorMixer`'s
-outputs at t_k (the same sums in the same order), and its bank path's.
+outputs at t_k (the same sums in the same order), in the plain and the compiled loop.
 """
 
 from __future__ import annotations
@@ -11,12 +11,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from block_driver import instance
 
-from cosim_formation.blocks.mixer import MotorMixer, mix
-from cosim_formation.errors import ExportError
-from cosim_formation.export.mixer_fmu import build_mixer_fmu, mixer_parameters
+from block_driver import instance
+from cosim_formation.blocks.mixer import MotorMixer, mix, mixer_parameters, mixer_spec
+from cosim_formation.errors import BlockParameterError, ExportError
+from cosim_formation.export.block_fmu import build_block_fmu
 from cosim_formation.master import Block, Diagram, Master, Port, Recorder
+from cosim_formation.policy import ExecutionPolicy
 from cosim_formation.scenario.loader import read_toml
 
 REPO = Path(__file__).resolve().parents[2]
@@ -41,14 +42,17 @@ class Table(Block):
         self.y["y"][...] = self.table[round(t / H)]
 
 
-def fly_mixers(masses, g, tables):
-    """Our master flies one mixer per mass (a bank of them when there are several)."""
+def fly_mixers(masses, g, tables, *, engine="compiled"):
+    """Our master flies one mixer per mass."""
     d = Diagram()
     for i, (mass, table) in enumerate(zip(masses, tables, strict=True)):
         d.add(Table(f"u{i}", table), MotorMixer(f"m{i}", mass=mass, g=g))
         d.connect(f"u{i}.y", f"m{i}.U")
     names = [f"m{i}.pwm" for i in range(len(masses))]
-    result = Master(d, step=H, recorder=Recorder(names)).run(STEPS * H)
+    master = Master(d, step=H, recorder=Recorder(names),
+                    policy=ExecutionPolicy(engine=engine))
+    result = master.run(STEPS * H)
+    assert master.compiled == (engine == "compiled")
     return [np.asarray(result[n]) for n in names]
 
 
@@ -79,8 +83,9 @@ def test_mixer_fmu_gives_the_python_mixer_bit_for_bit(mixer_fmus, version):
               for _ in masses]
     tables[0][3] = [-masses[0] * g, 0.0, -0.0, 0.0]  # sums that cancel
     expected = fly_mixers(masses, g, tables)
-    single = fly_mixers(masses[:1], g, tables[:1])[0]
-    assert np.array_equal(bits(single), bits(expected[0]))
+    plain = fly_mixers(masses, g, tables, engine="plain")
+    for a, b in zip(plain, expected, strict=True):  # the C core: the Python's bits
+        assert np.array_equal(bits(a), bits(b))
     for mass, table, want in zip(masses, tables, expected, strict=True):
         got = fly_fmu(mixer_fmus[version], mixer_parameters(mass, g=g), table)
         assert np.array_equal(bits(got), bits(want))
@@ -92,7 +97,7 @@ def test_mixer_fmu_with_the_shipped_scenario_vehicles(mixer_fmus, tmp_path):
     data = read_toml(SCENARIO)
     g = float(data.get("design", {}).get("g", 9.81))
     rng = np.random.default_rng(22)
-    path = build_mixer_fmu(tmp_path / "leader.fmu", fmi_version=3,
+    path = build_block_fmu(mixer_spec(), tmp_path / "leader.fmu", fmi_version=3,
                            start=mixer_parameters(data["vehicles"][0]["mass"], g=g))
     for i, vehicle in enumerate(data["vehicles"]):
         table = rng.normal(size=(STEPS + 1, 4))
@@ -110,14 +115,16 @@ def test_mixer_parameters_and_builds_refuse_bad_values_by_key(tmp_path):
 
     assert mixer_parameters(Vehicle(), g=9.81) == {"mass": 0.64, "g": 9.81}
     assert mixer_parameters({"name": "v", "mass": 2}, g=1.5) == {"mass": 2.0, "g": 1.5}
-    with pytest.raises(ExportError, match="mass must be > 0"):
+    with pytest.raises(BlockParameterError, match="mass must be > 0"):
         mixer_parameters(0.0, g=9.81)
-    with pytest.raises(ExportError, match="g must be a number"):
+    with pytest.raises(BlockParameterError, match="g must be a number"):
         mixer_parameters(1.0, g="x")
+    with pytest.raises(BlockParameterError, match="mass must be > 0"):
+        MotorMixer("m", mass=-1.0, g=9.81)
     with pytest.raises(ExportError, match=r"no parameter or input named \['m'\]"):
-        build_mixer_fmu(tmp_path / "m.fmu", start={"m": 1.0})
+        build_block_fmu(mixer_spec(), tmp_path / "m.fmu", start={"m": 1.0})
     with pytest.raises(ExportError, match="fmi_version must be 2 or 3, got '3'"):
-        build_mixer_fmu(tmp_path / "m.fmu", fmi_version="3")  # type: ignore[arg-type]
+        build_block_fmu(mixer_spec(), tmp_path / "m.fmu", fmi_version="3")  # type: ignore[arg-type]
     assert not (tmp_path / "m.fmu").exists()
 
 

@@ -22,20 +22,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from block_driver import instance
 
-from cosim_formation.blocks.prediction import LeaderPrediction
+from block_driver import instance
+from cosim_formation.blocks.prediction import (
+    LeaderPrediction,
+    PredictionLayout,
+    prediction_parameters,
+    prediction_spec,
+)
 from cosim_formation.control import design_leader, linear_model
 from cosim_formation.control.compensation import LeaderPredictor
 from cosim_formation.errors import ExportError
-from cosim_formation.export.prediction_fmu import (
-    PredictionLayout,
-    build_prediction_fmu,
-    from_prediction,
-    input_names,
-    output_names,
-    prediction_parameters,
-)
+from cosim_formation.export.block_fmu import build_block_fmu
 from cosim_formation.master import Block, Diagram, Master, Port, Recorder
 from cosim_formation.scenario.builder import PREDICTION, build
 from cosim_formation.scenario.kinds import CHANNEL
@@ -54,7 +52,7 @@ MODEL_TOLERANCE = 1e-12
 def prediction_fmus(prediction_fmu):
     """(mode, fmi_version) -> the session's FMU serving FOLLOWERS."""
     return lambda mode, version: prediction_fmu(
-        PredictionLayout(mode=mode, followers=FOLLOWERS, leader="leader"), version)
+        PredictionLayout(mode=mode, followers=FOLLOWERS), version)
 
 
 class Table(Block):
@@ -70,6 +68,25 @@ class Table(Block):
 
 PORTS = {"xl": "states", "yl": "outputs", "xl_age": "states_age", "yl_age": "outputs_age",
          "c": "command"}
+
+
+def from_prediction(block):
+    """The layout and values of the core that is this block."""
+    form = block.core_form(step=block.predictor.h if block.predictor else 0.01)
+    return PredictionLayout(mode=block.mode, followers=block.followers), dict(form.parameters)
+
+
+def input_names(layout, follower):
+    """A follower's inputs in the core's reference order (its ports' variables)."""
+    spec = prediction_spec(layout)
+    return [v.name for v in spec.reals if v.causality == "input"
+            and v.name.startswith(f"{follower}__")]
+
+
+def output_names(follower):
+    """A follower's outputs in reference order: xl_hat (12), yl_hat (3)."""
+    return ([f"{follower}__xl_hat[{e + 1}]" for e in range(12)]
+            + [f"{follower}__yl_hat[{e + 1}]" for e in range(3)])
 
 
 def random_ages(rng, h, steps):
@@ -150,7 +167,7 @@ def test_prediction_fmu_gives_the_python_block(prediction_fmus, leader, mode, ve
     for h in (0.01, 0.05):
         predictor = LeaderPredictor(leader, step=h)
         block = LeaderPrediction("pred", mode=mode, followers=FOLLOWERS, predictor=predictor)
-        layout, values = from_prediction(block, leader="leader")
+        layout, values = from_prediction(block)
         inputs = random_inputs(mode, h, rng)
         expected = fly_block(block, inputs, h)
         got = fly_fmu(path, layout, values, inputs, h)
@@ -192,13 +209,13 @@ def scenario_record(plant_fmus, mode, seconds):
 @pytest.mark.parametrize("mode", ["velocity", "model"])
 def test_prediction_fmu_flies_the_shipped_compensated_scenario(plant_fmus, tmp_path, mode):
     """The scenario's values as the FMU's start values (nothing set), both FMI versions."""
-    block, leader, h, inputs, expected = scenario_record(plant_fmus, mode, 3.0)
-    layout, values = from_prediction(block, leader=leader)
+    block, _, h, inputs, expected = scenario_record(plant_fmus, mode, 3.0)
+    layout, values = from_prediction(block)
     steps = len(expected[layout.followers[0]]) - 1
     assert min(inputs[f]["xl_age"].max() for f in layout.followers) >= 1.0 - 1e-9
     for version in (2, 3):
-        path = build_prediction_fmu(layout, tmp_path / f"scenario{version}.fmu",
-                                    fmi_version=version, start=values)
+        path = build_block_fmu(prediction_spec(layout), tmp_path / f"scenario{version}.fmu",
+                               fmi_version=version, start=values)
         got = fly_fmu(path, layout, {}, inputs, h, steps=steps)
         for f in layout.followers:
             if mode == "velocity":
@@ -220,7 +237,7 @@ def test_bad_layouts_and_parameters_are_refused_by_key(leader, tmp_path):
     with pytest.raises(ExportError, match="distinct"):
         PredictionLayout(mode="velocity", followers=("f1", "f1"))
     with pytest.raises(ExportError, match="distinct"):
-        PredictionLayout(mode="velocity", followers=("leader",))
+        PredictionLayout(mode="velocity", followers=())
     model = PredictionLayout(mode="model", followers=("f1",))
     with pytest.raises(ExportError, match="needs predictor"):
         prediction_parameters(model)
@@ -228,9 +245,9 @@ def test_bad_layouts_and_parameters_are_refused_by_key(leader, tmp_path):
         prediction_parameters(model, step=0.02, predictor=LeaderPredictor(leader, step=0.01))
     assert prediction_parameters(PredictionLayout("velocity", ("f1",))) == {}
     with pytest.raises(ExportError, match=r"no parameter or input named \['Phi'\]"):
-        build_prediction_fmu(model, tmp_path / "x.fmu", start={"Phi": 1.0})
+        build_block_fmu(prediction_spec(model), tmp_path / "x.fmu", start={"Phi": 1.0})
     with pytest.raises(ExportError, match="fmi_version must be 2 or 3, got 4"):
-        build_prediction_fmu(model, tmp_path / "x.fmu", fmi_version=4)
+        build_block_fmu(prediction_spec(model), tmp_path / "x.fmu", fmi_version=4)
     assert not (tmp_path / "x.fmu").exists()
 
 
@@ -246,7 +263,7 @@ def test_the_fmu_refuses_bad_parameters_and_ages_with_a_message(prediction_fmus,
         assert f"parameter {key} must be" in logged(capsys)
     with instance(path) as fmu:
         fmu.initialize(values=values)
-        age = fmu.refs["follower2__leader__states_age"]
+        age = fmu.refs["follower2__xl_age"]
         out = fmu.refs["follower2__xl_hat[1]"]
         fmu.set_refs([age], [0.015])
         with pytest.raises(Exception, match="Get"):
@@ -272,4 +289,4 @@ def test_outputs_depend_directly_on_their_followers_inputs(prediction_fmus, mode
             deps = {v.name for v in unknown.dependencies}
             assert deps and deps <= set(input_names(layout, follower)), unknown.variable.name
             if mode == "model":
-                assert f"{follower}__leader__command[6]" in deps
+                assert f"{follower}__c[6]" in deps

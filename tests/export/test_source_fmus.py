@@ -1,9 +1,10 @@
 """The source FMUs driven by fmpy give the Python blocks' outputs bit for bit.
 
 One FMU per block kind and FMI version is built per test session with a layout that
-carries every shipped scenario and the random configurations; each configuration is set
-as parameters of that FMU and stepped at its h, the outputs after each doStep to t_k (and
-after initialization, at t0) compared with the Python block's output at t_k as bits.
+carries every shipped scenario's blocks and the random configurations; each configuration
+is set as parameters of that FMU and stepped at its h, the outputs after each doStep to
+t_k (and after initialization, at t0) compared with the Python block's output at t_k as
+bits. A block's own FMU (its exact layout, its values as defaults) is checked too.
 """
 
 from __future__ import annotations
@@ -34,10 +35,15 @@ from cosim_formation.blocks import (
     TimeFunction,
     Waypoints,
 )
+from cosim_formation.blocks.sources import spec as sf
+from cosim_formation.blocks.sources.layout import TermSlot
+from cosim_formation.blocks.sources.parameters import (
+    constant_parameters,
+    functions_parameters,
+    schedule_parameters,
+)
 from cosim_formation.errors import ExportError
-from cosim_formation.export import source_fmus as sf
-from cosim_formation.export.source_blocks import block_parameters, build_block_fmu
-from cosim_formation.export.source_layout import TermSlot, merge_layouts
+from cosim_formation.export.block_fmu import build_block_fmu, build_block_fmu_of
 from cosim_formation.master import Block
 
 REPO = Path(__file__).resolve().parents[2]
@@ -47,22 +53,27 @@ GENERIC = (TermSlot("step"), TermSlot("step"), TermSlot("ramp"), TermSlot("sine"
 FOLLOWERS = ("follower1", "follower2")
 ROWS = 4
 VERSIONS = (2, 3)
-KINDS = {
-    "command": lambda v, p: sf.build_command_fmu([GENERIC] * 3, p, fmi_version=v),
-    "stream": lambda v, p: sf.build_command_stream_fmu([GENERIC] * 3, p, fmi_version=v),
-    "input": lambda v, p: sf.build_input_disturbance_fmu([GENERIC] * 4, p, fmi_version=v),
-    "output": lambda v, p: sf.build_output_disturbance_fmu([GENERIC] * 3, p, fmi_version=v),
-    "formation": lambda v, p: sf.build_formation_fmu(FOLLOWERS, ROWS, p, fmi_version=v),
-    "constant": lambda v, p: sf.build_constant_fmu(6, p, unit="m", fmi_version=v),
+SPECS = {
+    "command": lambda: sf.command_spec([GENERIC] * 3),
+    "stream": lambda: sf.command_stream_spec([GENERIC] * 3),
+    "input": lambda: sf.input_disturbance_spec([GENERIC] * 4),
+    "output": lambda: sf.output_disturbance_spec([GENERIC] * 3),
+    "formation": lambda: sf.formation_spec(FOLLOWERS, ROWS),
+    "constant": lambda: sf.constant_spec(6, "m"),
 }
+
+
+def build(kind: str, version: int, path: Path) -> Path:
+    spec = sf.core_spec(SPECS[kind](), identifier=f"Source_{kind}")
+    return build_block_fmu(spec, path, fmi_version=version)
 
 
 @pytest.fixture(scope="session")
 def source_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, int], Path]:
     """Every source FMU kind in FMI 2.0 and 3.0, built once per test session."""
     out = tmp_path_factory.mktemp("source_fmus")
-    return {(kind, v): build(v, out / f"{kind}{v}.fmu")
-            for kind, build in KINDS.items() for v in VERSIONS}
+    return {(kind, v): build(kind, v, out / f"{kind}{v}.fmu")
+            for kind in SPECS for v in VERSIONS}
 
 
 # --- an fmpy instance of either version -----------------------------------------------
@@ -171,11 +182,10 @@ def python_block(kind: str, config: dict):
 def fmu_start(kind: str, config: dict) -> dict[str, float]:
     h = config["h"]
     if kind == "formation":
-        return sf.schedule_parameters(config["schedule"], FOLLOWERS, step=h, rows=ROWS)
+        return schedule_parameters(config["schedule"], FOLLOWERS, step=h, rows=ROWS)
     names = {"input": sf.CHANNELS}.get(kind, sf.AXES)
     layout = [GENERIC] * len(names)
-    return {"h": h, **sf.functions_parameters(config["functions"], names=names,
-                                              layout=layout)}
+    return {"h": h, **functions_parameters(config["functions"], names=names, layout=layout)}
 
 
 def fly(path: Path, version: int, kind: str, config: dict, ks: list[int],
@@ -272,7 +282,7 @@ def test_the_constant_fmu_writes_its_values(source_fmus):
     value = [0.5, -1.25, 3e-300, -0.0, 7.0, 1e300]
     for version in VERSIONS:
         with instance(source_fmus["constant", version], version,
-                      sf.constant_parameters(value)) as fmu:
+                      constant_parameters(value)) as fmu:
             names = elements("y", 6)
             assert np.array_equal(bits(fmu.get(names)), bits(np.array(value)))
             fmu.step(0.0, 0.5)
@@ -286,36 +296,28 @@ def load(path: Path):
     return validate(read_toml(path), source=str(path))
 
 
-def scenario_configs(sc) -> Iterator[tuple[str, dict]]:
-    """Every source block of a scenario, as (kind, config)."""
-    from cosim_formation.blocks.disturbance import disturbance_functions
-    from cosim_formation.blocks.timefunctions import function_from_terms as time_function
+def source_blocks(path: Path, fmu_dir: Path) -> Iterator[tuple[str, Block]]:
+    """Every source block of a scenario's built diagram, as (kind, block)."""
+    from cosim_formation.scenario.builder import build as build_flight
+    from cosim_formation.scenario.loader import load_scenario
 
-    h = sc.simulation.step
-    axes = [time_function(getattr(sc.command, a)) for a in "xyz"]
-    assert tuple(axes) == sf.command_functions(sc.command)  # the builder's functions
-    base = {"h": h, "t0": 0.0}
-    yield "command", {**base, "functions": axes}
-    assert sf.command_parameters(sc.command, step=h, layout=[GENERIC] * 3) == \
-        fmu_start("command", {**base, "functions": axes})
-    yield "stream", {**base, "functions": axes}
-    schedule = [(0.0, dict(sc.formation.separation))]
-    schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
-    assert sf.formation_parameters(sc.formation, FOLLOWERS, step=h, rows=ROWS) == \
-        sf.schedule_parameters(schedule, FOLLOWERS, step=h, rows=ROWS)
-    yield "formation", {**base, "schedule": schedule}
-    for v in sc.vehicles:
-        for kind, items, n in (("input", sc.disturbances.input, 4),
-                               ("output", sc.disturbances.output, 3)):
-            functions = disturbance_functions(items, v.name, n)
-            assert tuple(functions) == sf.disturbance_functions(items, v.name, n)
-            config = {**base, "functions": functions}
-            parameters = {"input": sf.input_disturbance_parameters,
-                          "output": sf.output_disturbance_parameters}[kind]
-            assert parameters(items, v.name, step=h, layout=[GENERIC] * n) == \
-                fmu_start(kind, config)
-            if any(f.terms for f in functions):
-                yield kind, config
+    flight = build_flight(load_scenario(path, fmu_dirs=[fmu_dir]))
+    kinds = {CommandGenerator: "command", CommandStream: "stream",
+             FormationGeometry: "formation", InputDisturbance: "input",
+             OutputDisturbance: "output"}
+    for block in flight.blocks.values():
+        kind = kinds.get(type(block))
+        if kind is not None:
+            yield kind, block
+
+
+def config_of(kind: str, block: Block, h: float) -> dict:
+    """The configuration (h, t0, functions or schedule) of a scenario's block."""
+    if kind == "formation":
+        assert isinstance(block, FormationGeometry)
+        return {"h": h, "t0": 0.0, "schedule": block.schedule()}
+    functions = block.channels if kind == "input" else block.axes  # type: ignore[attr-defined]
+    return {"h": h, "t0": 0.0, "functions": list(functions)}
 
 
 def grid_points(config: dict, steps: int) -> list[int]:
@@ -332,61 +334,49 @@ def grid_points(config: dict, steps: int) -> list[int]:
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_every_shipped_scenario_gives_the_python_blocks_outputs(source_fmus, path):
+def test_every_shipped_scenario_gives_the_python_blocks_outputs(source_fmus, plant_fmus,
+                                                                path):
     sc = load(path)
     rng = np.random.default_rng(7)
     assert [f.name for f in sc.followers] == list(FOLLOWERS)
-    for kind, config in scenario_configs(sc):
+    flown = 0
+    for kind, block in source_blocks(path, plant_fmus["LinearHover"].parent):
+        config = config_of(kind, block, sc.simulation.step)
+        if kind in ("input", "output") and not any(f.terms for f in config["functions"]):
+            continue
         ks = grid_points(config, sc.steps)
         for version in VERSIONS:
             fly(source_fmus[kind, version], version, kind, config, ks, rng)
+        flown += 1
+    assert flown >= 2  # the command and the formation at least
 
 
-def test_merged_layouts_carry_each_function():
-    s, r, w = TermSlot("step"), TermSlot("ramp"), TermSlot
-    functions = [TimeFunction((Step(1.0), Ramp(0.5))), TimeFunction((Sine(1.0, 1.0),)),
-                 TimeFunction((Waypoints((0.0, 1.0), (1.0, 2.0)), Step(2.0))),
-                 TimeFunction((Step(1.0), Waypoints((0.0, 1.0, 2.0), (0.0, 1.0, 0.0))))]
-    merged = merge_layouts(*(sf.function_layout(f) for f in functions))
-    assert merged == (w("waypoints", 2), s, r, w("sine"), w("waypoints", 3))
-    for f in functions:  # each fits: placement does not raise
-        sf.functions_parameters([f], names=["x"], layout=[merged])
-    assert merge_layouts((s, r), (r, s)) in ((s, r, s), (r, s, r))
-
-
-def test_an_exact_layout_fmu_and_every_step_of_a_flight(tmp_path):
-    sc = load(REPO / "scenarios" / "paper-fig9-extended.toml")  # waypoints, a held ramp
-    layout = sf.command_layout(sc.command)
-    start = sf.command_parameters(sc.command, step=sc.simulation.step)
-    path = sf.build_command_fmu(layout, tmp_path / "Command.fmu", fmi_version=3, start=start)
-    config = {"h": sc.simulation.step, "t0": 0.0, "functions": sf.command_functions(sc.command)}
-    block, outputs, _, names, _ = python_block("command", config)
-    block.start(0.0)
-    with instance(path, 3, {}) as fmu:  # the start values are the scenario's
+def test_a_blocks_own_fmu_at_every_step_of_a_flight(tmp_path, plant_fmus):
+    """The command of Fig. 9 (waypoints, a held ramp): its exact layout, its values."""
+    path = REPO / "scenarios" / "paper-fig9-extended.toml"
+    sc = load(path)
+    h = sc.simulation.step
+    block = next(b for kind, b in source_blocks(path, plant_fmus["LinearHover"].parent)
+                 if kind == "command")
+    fmu = build_block_fmu_of(block, tmp_path / "Command.fmu", step=h, fmi_version=3)
+    config = {"h": h, "t0": 0.0, "functions": list(block.axes)}  # type: ignore[attr-defined]
+    copy, outputs, _, names, _ = python_block("command", config)
+    copy.start(0.0)
+    with instance(fmu, 3, {}) as inst:  # the start values are the block's
         for k in range(0, sc.steps + 1):
-            t = k * sc.simulation.step
             if k:
-                fmu.step((k - 1) * sc.simulation.step, sc.simulation.step)
-            block.output(t)
-            assert np.array_equal(bits(fmu.get(names)), bits(outputs["r"])), k
+                inst.step((k - 1) * h, h)
+            copy.output(k * h)
+            assert np.array_equal(bits(inst.get(names)), bits(outputs["r"])), k
 
 
-def test_block_parameters_are_those_of_the_scenario_tables():
-    sc = load(REPO / "scenarios" / "paper-table1.toml")
-    for kind, config in scenario_configs(sc):
-        block = python_block(kind, config)[0]
-        n = {"input": 4, "formation": 0}.get(kind, 3)
-        start = block_parameters(block, step=config["h"], layout=[GENERIC] * n, rows=ROWS)
-        assert start == fmu_start(kind, config), kind
-
-
-def test_build_block_fmu_gives_the_blocks_own_fmu(tmp_path):
+def test_build_block_fmu_of_gives_the_blocks_own_fmu(tmp_path):
     sc = load(REPO / "scenarios" / "paper-fig6-geometry-switch.toml")
     schedule = [(0.0, dict(sc.formation.separation))]
     schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
     h = 0.5
     block, outputs, _, names, _ = python_block("formation", {"schedule": schedule})
-    path = build_block_fmu(block, tmp_path / "Formation.fmu", step=h, fmi_version=3)
+    path = build_block_fmu_of(block, tmp_path / "Formation.fmu", step=h, fmi_version=3)
     block.start(0.0)
     with instance(path, 3, {}) as fmu:
         for k in range(81):
@@ -396,11 +386,11 @@ def test_build_block_fmu_gives_the_blocks_own_fmu(tmp_path):
             expected = np.concatenate(list(outputs.values()))
             assert np.array_equal(bits(fmu.get(names)), bits(expected)), k
     constant = Constant("c", value=[1.5, -2.0], unit="m")
-    path = build_block_fmu(constant, tmp_path / "Constant.fmu", step=h, identifier="Zero")
+    path = build_block_fmu_of(constant, tmp_path / "Constant.fmu", step=h, identifier="Zero")
     with instance(path, 2, {}) as fmu:
         assert fmu.get(elements("y", 2)).tolist() == [1.5, -2.0]
-    with pytest.raises(ExportError, match="has no source FMU"):
-        block_parameters(Block("b"), step=h)
+    with pytest.raises(ExportError, match="has no C core"):
+        build_block_fmu_of(Block("b"), tmp_path / "b.fmu", step=h)
 
 
 # --- time, feedthrough, structure, state ----------------------------------------------
@@ -464,55 +454,23 @@ def test_bad_layouts_and_values_raise_export_errors_naming_the_key(tmp_path):
     with pytest.raises(ExportError, match="knots"):
         TermSlot("waypoints")
     with pytest.raises(ExportError, match="expected 3 function layouts"):
-        sf.build_command_fmu([GENERIC], tmp_path / "c.fmu")
+        sf.command_spec([GENERIC])
+    constant = sf.core_spec(sf.constant_spec(2), identifier="Constant")
     with pytest.raises(ExportError, match="fmi_version must be 2 or 3"):
-        sf.build_constant_fmu(2, tmp_path / "c.fmu", fmi_version=1)
+        build_block_fmu(constant, tmp_path / "c.fmu", fmi_version=1)
     with pytest.raises(ExportError, match=r"no parameter or input named \['nope'\]"):
-        sf.build_constant_fmu(2, tmp_path / "c.fmu", start={"nope": 1.0})
+        build_block_fmu(constant, tmp_path / "c.fmu", start={"nope": 1.0})
     with pytest.raises(ExportError, match="followers must be distinct"):
-        sf.build_formation_fmu(["a", "a"], 2, tmp_path / "f.fmu")
-    sc = load(REPO / "scenarios" / "paper-fig8-sine.toml")
+        sf.formation_spec(["a", "a"], 2)
+    sine = TimeFunction((Sine(1.0, 1.0),))
     steps_only = [(TermSlot("step"), TermSlot("ramp"))] * 3
-    with pytest.raises(ExportError, match=r"command\.x: the terms \['sine'\] do not fit"):
-        sf.command_parameters(sc.command, step=0.01, layout=steps_only)
-    with pytest.raises(ExportError, match=r"formation\.switches: 2 rows"):
-        sf.formation_parameters(load(SCENARIOS[0].parent / "paper-table1.toml").formation,
-                                FOLLOWERS, step=0.01, rows=1)
+    with pytest.raises(ExportError, match=r"block 'c', x: the terms \['sine'\] do not fit"):
+        functions_parameters([sine, TimeFunction(), TimeFunction()], names=sf.AXES,
+                             layout=steps_only, where=["block 'c', x", "y", "z"])
+    schedule = [(0.0, {f: [0.0, 1.0, 0.0] for f in FOLLOWERS}), (5.0, {})]
+    with pytest.raises(ExportError, match=r"block 'f': 2 rows"):
+        schedule_parameters(schedule, FOLLOWERS, step=0.01, rows=1, where="block 'f'")
     with pytest.raises(ExportError, match=r"command\.y\[0\]\.duration"):
-        sf.functions_parameters([TimeFunction((Step(1.0, 0.0, -1.0),))], names=["y"],
-                                where=["command.y"])
+        functions_parameters([TimeFunction((Step(1.0, 0.0, -1.0),))], names=["y"],
+                             where=["command.y"])
     assert not list(tmp_path.iterdir())  # nothing written
-
-
-def test_scenario_sources_give_one_fmu_per_kind_for_every_vehicle(tmp_path):
-    from cosim_formation.scenario.kinds import disturbance_functions
-
-    for path in SCENARIOS:  # every shipped scenario is carried
-        scenario = load(path)
-        sources = sf.scenario_sources(scenario)
-        assert set(sources.input) == set(sources.output) == {v.name for v in scenario.vehicles}
-    sc = load(REPO / "scenarios" / "paper-table1.toml")
-    sources = sf.scenario_sources(sc)
-    assert sources.followers == FOLLOWERS and sources.rows == 2
-    fmu = sf.build_output_disturbance_fmu(sources.output_layout, tmp_path / "Out.fmu",
-                                          fmi_version=3)
-    rng = np.random.default_rng(11)
-    for v in sc.vehicles:
-        block = OutputDisturbance("b", axes=disturbance_functions(sc.disturbances.output,
-                                                                 v.name, 3))
-        outputs = {"x_out": np.zeros(12), "y_out": np.zeros(3)}
-        x_in = np.zeros(12)
-        block.bind({"x_in": x_in}, outputs)
-        block.start(0.0)
-        ks = grid_points({"h": sc.simulation.step, "functions": block.axes}, sc.steps)
-        with instance(fmu, 3, sources.output[v.name]) as inst:
-            for i, k in enumerate(ks):
-                t = k * sc.simulation.step
-                if i:
-                    inst.step(ks[i - 1] * sc.simulation.step, t - ks[i - 1] * sc.simulation.step)
-                x_in[...] = rng.normal(size=12)
-                inst.set(dict(zip(elements("x_in", 12), x_in, strict=True)))
-                block.output(t)
-                got = inst.get(elements("x_out", 12) + elements("y_out", 3))
-                expected = np.concatenate([outputs["x_out"], outputs["y_out"]])
-                assert np.array_equal(bits(got), bits(expected)), (v.name, k)

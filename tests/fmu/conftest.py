@@ -63,6 +63,11 @@ def c_fmus(tmp_path_factory):
         "Aero2": build(out, "Aero2", source="aero2", version=2, libs=libs),
         "AeroEnding2": build(out, "AeroEnding2", source="aero2", version=2, libs=libs,
                              defines={"STOP_AT": "0.25"}),
+        # crash, hang, exit or end the simulation like the Reference FMUs' Stair (faulty*.c);
+        # a plant of another tool that can fail the same ways (hover2.c)
+        "Hover2": build(out, "Hover2", source="hover2", version=2, libs=libs),
+        "Faulty2": build(out, "Faulty2", source="faulty2", version=2, libs=libs),
+        "Faulty3": build(out, "Faulty3", source="faulty3", version=3, libs=libs),
         "Win2": build(out, "Win2", source="types2", version=2, replace=short, libs=libs,
                       folder="win64"),
     }

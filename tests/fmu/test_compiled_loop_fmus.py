@@ -1,7 +1,7 @@
 """FMUs in the compiled step loop: failures and early ends as in the master's plain loop.
 
-The test blocks offer their own kernels (``loop_kernel``), so these diagrams run in the
-loop; the same diagrams with the loop off are the reference.
+The test blocks offer their own kernels (:meth:`Block.kernels`), so these diagrams run in
+the loop; the same diagrams in the plain loop are the reference.
 """
 
 from __future__ import annotations
@@ -9,12 +9,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from cosim_formation.blocks.sources import CommandGenerator, TimeFunction
+from cosim_formation.blocks.sources import Ramp as RampTerm
 from cosim_formation.errors import BlockParameterError
 from cosim_formation.fmu import FMUBlock
-from cosim_formation.loop import ENV
-from cosim_formation.loop.kernels import LinearKernel, SourceKernel
+from cosim_formation.loop.kernels import LinearKernel, core_kernel
 from cosim_formation.master import Block, BlockFailedError, Diagram, Master, Port
 from cosim_formation.master.block import EndRun
+from cosim_formation.policy import ENV as POLICY_ENV
+
+
+def engine(monkeypatch, mode: str) -> None:
+    """``"on"``: the compiled loop (the default engine); ``"off"``: the plain loop."""
+    monkeypatch.setenv(POLICY_ENV["engine"], "compiled" if mode == "on" else "plain")
 
 
 class Ramp(Block):
@@ -25,8 +32,14 @@ class Ramp(Block):
     def output(self, t):
         self.y["y"][...] = self.slope * t
 
-    def loop_kernel(self, slot):
-        return SourceKernel(dst=slot("y"), columns=[lambda t: self.slope * t])
+    def kernels(self, slots, *, step):
+        """The source core of a command with this ramp on x, its r[1] into y."""
+        axes = [TimeFunction((RampTerm(self.slope),)), TimeFunction(), TimeFunction()]
+        form = CommandGenerator("c", axes=axes).core_form(step=step)
+        kernel = core_kernel(self.name, form.spec, form.parameters, inputs=[], outputs=[],
+                             slots=slots)
+        kernel.out_buf, kernel.out_vr = slots("y"), [form.spec.by_name()["r[1]"].reference]
+        return [kernel]
 
 
 class Relabel(Block):
@@ -39,8 +52,8 @@ class Relabel(Block):
     def output(self, t):
         self.y["y"][...] = 2.0 * self.u["u"]
 
-    def loop_kernel(self, slot):
-        return LinearKernel(y_dst=slot("y"), y_rows=[[(2.0, slot("u")[0])]])
+    def kernels(self, slots, *, step):
+        return [LinearKernel(y_dst=slots("y"), y_rows=[[(2.0, slots("u")[0])]])]
 
 
 def chain(fmu, n: int, start: dict | None = None) -> Diagram:
@@ -55,7 +68,7 @@ def chain(fmu, n: int, start: dict | None = None) -> Diagram:
 
 
 def fly(make, monkeypatch, mode: str, stop: float = 1.0):
-    monkeypatch.setenv(ENV, mode)
+    engine(monkeypatch, mode)
     master = Master(make(), step=0.05, check_finite=True)
     try:
         return master.run(stop), master, None
@@ -92,7 +105,8 @@ def test_a_failing_fmu_stops_the_run_as_in_the_plain_loop(mock_fmus, monkeypatch
 class Plain(Relabel):
     """A block with no kernel: called from Python; fails or ends the run when asked."""
 
-    loop_kernel = None
+    def kernels(self, slots, *, step):
+        return None
 
     def __init__(self, name: str, *, fail_at: float = 1e300, end_at: float = 1e300):
         super().__init__(name)
@@ -155,13 +169,19 @@ def test_an_fmu_that_ends_the_run_ends_it_at_the_same_step(c_fmus, monkeypatch, 
 
     results = {}
     for mode in ("on", "off"):
-        monkeypatch.setenv(ENV, mode)
+        engine(monkeypatch, mode)
         master = Master(make(), step=0.1)
         results[mode] = master.run(1.0), master.compiled
     (fast, compiled), (plain, _) = results["on"], results["off"]
     assert compiled
-    assert fast.complete and fast.ended == plain.ended and "asked to end" in fast.ended
-    assert fast.end_time == plain.end_time == pytest.approx(0.5)
+    assert fast.complete and fast.ended == plain.ended
+    # Types2 refuses the step that would pass stop_at (its last successful time is 0.5 s);
+    # Types3 completes it, then asks to end: that step's row is recorded
+    end = 0.5 if name == "Types2" else 0.6
+    words = "asked to end the simulation at t = 0.5 s" if name == "Types2" else \
+        "ended the simulation at t = 0.6 s, at the end of its step from t = 0.5 s"
+    assert words in fast.ended
+    assert fast.end_time == plain.end_time == pytest.approx(end) == fast.time[-1]
     assert fast.values.tobytes() == plain.values.tobytes()
 
 
@@ -175,7 +195,7 @@ def test_an_fmu_with_typed_ports_is_called_from_python(c_fmus, monkeypatch) -> N
 
     results = {}
     for mode in ("on", "off"):
-        monkeypatch.setenv(ENV, mode)
+        engine(monkeypatch, mode)
         master = Master(make(), step=0.1, recorder=Recorder(["f.x", "r0.y", "r1.y"]))
         results[mode] = master.run(1.0), master.compiled, master.typed
     (fast, compiled, typed), (plain, _, _) = results["on"], results["off"]

@@ -134,8 +134,8 @@ def test_simulate_uses_the_default_experiment_and_start_time_like_fmpy(c_fmus, t
     np.testing.assert_allclose(table["x"][1:], np.cumsum(0.1 * u[:-1]), rtol=1e-12)
     # interpolated: fmpy sets the input interpolated at t_k and holds it over the step
     rc = cli.main(["fmu", "simulate", str(c_fmus["Types2"]), "--start-time", "0.3",
-                   "--input", str(inp), "--input-mode", "linear", "--out", str(out)])
-    assert rc == 0
+                   "--input", str(inp), "--input-mode", "linear", "--out", str(out), "--force"])
+    assert rc == 0  # other options into the same file: --force replaces it
     linear = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
     np.testing.assert_allclose(linear["x"], ref["x"], rtol=1e-12, atol=1e-15)
 

@@ -23,7 +23,8 @@ from cosim_formation.errors import PlantInterfaceError, ScenarioError
 from cosim_formation.fmu.description import load_description
 from cosim_formation.fmu.plant import check_plant_interface
 from cosim_formation.fmu.plant_map import PlantMap
-from cosim_formation.scenario import fly, load_scenario
+from cosim_formation.scenario import load_scenario
+from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.swap import check_plants, with_plants
 
 MAP_FILE = Path(__file__).parent / "models" / "aero2-map.toml"
@@ -147,10 +148,12 @@ def test_a_plant_that_ends_the_simulation_ends_a_complete_scenario_run(c_fmus, t
     assert outcome.complete
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["complete"] is True
-    # in the step from 0.24 s the FMU reaches 0.25 s and asks to end: the rows end at 0.24 s
-    assert "asked to end the simulation at t = 0.24 s (FMU time 0.25 s)" in summary[
-        "ended_early"]
-    assert outcome.record.time[-1] == pytest.approx(0.24)
+    # in the step from 0.24 s the FMU reaches 0.25 s and asks to end: that step is
+    # recorded, the rows end at 0.25 s
+    assert "ended the simulation at t = 0.25 s, at the end of its step from t = 0.24 s" \
+        in summary["ended_early"]
+    assert outcome.record.time[-1] == pytest.approx(0.25)
+    assert summary["steps"] == 25 and summary["time_reached"] == pytest.approx(0.25)
 
 
 def test_from_plant_on_a_mapped_plant_gives_our_plants_model(c_fmus, plant_fmus, tmp_path):
@@ -171,3 +174,54 @@ def test_from_plant_on_a_mapped_plant_gives_our_plants_model(c_fmus, plant_fmus,
     np.testing.assert_allclose(followers["follower1"].model.B,
                                linear_model_from_plant(plant_fmus["Nonlinear"],
                                                        start={"m": 0.64}).B, atol=1e-6)
+
+
+def _without_units(source: Path, target: Path, *, rename: dict[str, str]) -> Path:
+    """A copy of one of our plant FMUs that declares no unit (and renames some outputs)."""
+    import re
+    import zipfile
+
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = re.sub(r'\s(unit|displayUnit|declaredType)="[^"]*"', "",
+                              data.decode("utf-8"))
+                text = re.sub(r"<(Unit|Type)Definitions>.*?</\1Definitions>", "", text,
+                              flags=re.S)
+                for old, new in rename.items():
+                    text = text.replace(f'name="{old}"', f'name="{new}"')
+                data = text.encode("utf-8")
+            zout.writestr(item, data)
+    return target
+
+
+def test_a_plant_without_units_flies_through_a_map_the_package_writes(
+        plant_fmus, tmp_path, capsys):
+    """'px' has unit None, expected 'm' even with a map; unit = "" refused too; the
+    refusal did not mention --plant-map."""
+    bare = _without_units(plant_fmus["LinearHover"], tmp_path / "Bare.fmu",
+                          rename={"x": "px"})
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(to_toml(base_scenario(plant_fmus["LinearHover"], stop_time=0.5)))
+    run = ["run", str(scenario), "--plant", f"follower1={bare}", "--no-figures",
+           "--no-progress"]
+    assert cli.main([*run, "--out", str(tmp_path / "no")]) == 2
+    err = capsys.readouterr().err
+    assert "'vx' declares no unit, expected 'm/s'" in err and "missing output 'x'" in err
+    assert "--plant-map VEHICLE=map.toml" in err and "fmu plant-map" in err
+    assert 'x = { name = "px", unit = "m" }' in err  # the ready entry for this FMU
+    written = tmp_path / "map.toml"
+    assert cli.main(["fmu", "plant-map", str(bare), "--out", str(written)]) == 0
+    assert cli.main([*run, "--plant-map", f"follower1={written}",
+                     "--out", str(tmp_path / "mapped")]) == 0
+    assert cli.main(["run", str(scenario), "--out", str(tmp_path / "ours"), "--no-figures",
+                     "--no-progress"]) == 0
+    np.testing.assert_array_equal(_column(tmp_path / "mapped", "follower1.x"),
+                                  _column(tmp_path / "ours", "follower1.x"))
+    # unit = "": the FMU declares none, and it is in the interface's unit
+    table = tomllib.loads(written.read_text())
+    empty = {k: {**v, "unit": ""} if "unit" in v else v for k, v in table["variables"].items()}
+    md = load_description(bare)
+    check_plant_interface(md, where="p", mapping=PlantMap.from_table(
+        {"variables": empty}, where="m"))

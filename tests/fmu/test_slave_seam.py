@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from cosim_formation.fmu.description import load_description, variables_by_name
-from cosim_formation.fmu.slave import Slave2, Slave3, make_slave
+from cosim_formation.fmu.slave import Slave2, Slave3
+from cosim_formation.fmu.slave_factory import make_slave
 
 
 @pytest.fixture(params=["Mock2", "Types3"])

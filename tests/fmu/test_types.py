@@ -123,13 +123,19 @@ def test_a_wire_between_types_is_refused_naming_both_ends(c_fmus):
 @pytest.mark.parametrize("name", ["Types2", "Types3"])
 def test_an_fmu_that_ends_the_simulation_ends_a_complete_run(c_fmus, name):
     _, res = _fly(c_fmus[name], start={"stop_at": 0.55})
-    assert res.complete and res.end_time == pytest.approx(0.5)
-    assert "block 'f'" in res.ended and "asked to end the simulation at t = 0.5 s" in res.ended
+    # Types2 refuses the step past stop_at (last successful time 0.5 s): the rows end at
+    # 0.5 s; Types3 completes it and then asks to end: its row at 0.6 s is the last
+    rows = 6 if name == "Types2" else 7
+    assert res.complete and len(res) == rows and res.end_time == res.time[-1]
+    words = "asked to end the simulation at t = 0.5 s" if name == "Types2" else \
+        "ended the simulation at t = 0.6 s"
+    assert "block 'f'" in res.ended and words in res.ended
     ref = fmpy.simulate_fmu(str(c_fmus[name]), stop_time=1.0, output_interval=H,
                             start_values={"u": 2.0, "ki": 7, "bi": True, "stop_at": 0.55})
-    # fmpy also samples the time at which the FMU stopped; the rows in common are equal
-    np.testing.assert_allclose(res.time, ref["time"][:6], rtol=1e-15)
-    np.testing.assert_allclose(res["f.x"], ref["x"][:6], rtol=1e-15)
+    # fmpy samples the time at which the FMU stopped (again, for Types2); the rows in
+    # common are equal
+    np.testing.assert_allclose(res.time, ref["time"][:rows], rtol=1e-15)
+    np.testing.assert_allclose(res["f.x"], ref["x"][:rows], rtol=1e-15)
     assert ref["time"][-1] == pytest.approx(0.5 if name == "Types2" else 0.6)
 
 

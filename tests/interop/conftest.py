@@ -37,3 +37,17 @@ def paper_designs():
     follower = design_follower(linear_model(mass=PAPER_FOLLOWER_MASS, g=PAPER_G), leader,
                                Q=PAPER_Q, R=PAPER_R)
     return leader, follower
+
+
+@pytest.fixture(scope="session")
+def package_fmus(modelica_fmus):
+    """The FMUs of packages, one per parameterisation, shared by the session's packages.
+
+    Built from the repository's Modelica library and kept in the session's cache folder,
+    so a package that reuses a plant's or a controller's values builds nothing again.
+    """
+    from cosim_formation.ssp.fmus import PackageFmus
+
+    fmus = PackageFmus(modelica=modelica_fmus)
+    yield fmus
+    fmus.blocks.close()

@@ -41,7 +41,8 @@ def import_ecospy() -> ModuleType:
     return ecospy
 
 
-def run_ecos(models, *, parameters, inputs, step, n_steps, outputs):
+def run_ecos(models, *, parameters, inputs, step, n_steps, outputs,
+             parameter_set="initialValues"):
     """Step an ECOS simulation and sample its outputs at every communication point.
 
     Parameters
@@ -58,6 +59,9 @@ def run_ecos(models, *, parameters, inputs, step, n_steps, outputs):
         Number of steps.
     outputs : list of str
         ``"instance::variable"`` names to sample.
+    parameter_set : str or None
+        For an SSP package: the parameter set ECOS applies (None: none, every FMU on
+        its own defaults).
 
     Returns
     -------
@@ -71,7 +75,7 @@ def run_ecos(models, *, parameters, inputs, step, n_steps, outputs):
     structure = None
     if "ssp" in models:
         simulation = ecos.EcosSimulation(ssp_path=str(models["ssp"]), step_size=step)
-        init = {"parameter_set": "initialValues"} if parameters is None else {}
+        init = {} if parameter_set is None else {"parameter_set": parameter_set}
     else:
         structure = ecos.EcosSimulationStructure()
         for name, path in models.items():

@@ -1,8 +1,7 @@
 """Export a scenario as an SSP package, fly it in ECOS and with our master, compare.
 
-``compressed(data, factor)`` moves every event of a scenario (command term starts,
-stops, durations and waypoint times, geometry switches, disturbance starts and
-durations, down windows) ``factor`` times earlier, so that a short flight passes them all.
+``compressed(data, factor)`` (from ``short_flights``) moves every event of a scenario
+``factor`` times earlier, so that a short flight passes them all.
 """
 
 from __future__ import annotations
@@ -13,39 +12,16 @@ from typing import Any
 import numpy as np
 from ecos_support import run_ecos
 
-from cosim_formation.scenario import fly
+from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.loader import LoadedScenario, validate
-from cosim_formation.ssp.blocks import BlockFmus
 from cosim_formation.ssp.compare import Difference, largest_difference
+from cosim_formation.ssp.fmus import PackageFmus
 from cosim_formation.ssp.loader import fly_ssp
 from cosim_formation.ssp.package import write_ssp
 from cosim_formation.ssp.system import SystemSpec, formation_system
+from short_flights import compressed  # noqa: F401 - the tests import it from here
 
 BAND = 1e-9
-
-
-def compressed(data: dict[str, Any], factor: float) -> dict[str, Any]:
-    """The scenario's content with every event time divided by ``factor``."""
-    def scale(table: dict[str, Any], *keys: str) -> None:
-        for key in keys:
-            value = table.get(key)
-            if isinstance(value, list):
-                table[key] = [v / factor for v in value]
-            elif isinstance(value, int | float):
-                table[key] = value / factor
-
-    for axis in "xyz":
-        for term in data["command"].get(axis, []):
-            scale(term, "start", "stop", "duration", "times")
-    for switch in data.get("formation", {}).get("switches", []):
-        scale(switch, "time")
-    for kind in ("input", "output"):
-        for item in data.get("disturbances", {}).get(kind, []):
-            scale(item, "start", "duration")
-    for link in data.get("links", []):
-        for window in link.get("down", []):
-            scale(window, "start", "end")
-    return data
 
 
 def loaded_from(data: dict[str, Any], path: Path, plants: dict[str, Path]) -> LoadedScenario:
@@ -55,24 +31,26 @@ def loaded_from(data: dict[str, Any], path: Path, plants: dict[str, Path]) -> Lo
                           plants={v.name: plants[Path(v.plant).stem] for v in scenario.vehicles})
 
 
-def export(loaded: LoadedScenario, controllers: dict[str, Path], out: Path) -> SystemSpec:
+def export(loaded: LoadedScenario, fmus: PackageFmus, out: Path) -> SystemSpec:
     """Write the package of ``loaded`` into ``out``; return its system."""
-    blocks = BlockFmus()
-    try:
-        system = formation_system(loaded, controllers=controllers, blocks=blocks)
-        write_ssp(system, out)
-    finally:
-        blocks.close()
+    system = formation_system(loaded, fmus=fmus)
+    write_ssp(system, out)
     return system
 
 
-def ecos_difference(system: SystemSpec, ssp: Path, record) -> Difference:
-    """ECOS flies the package at its base step; every signal against the record."""
+def ecos_difference(system: SystemSpec, ssp: Path, record, *,
+                    parameter_set: str | None = "initialValues") -> Difference:
+    """ECOS flies the package at its base step; every signal against the record.
+
+    ``parameter_set=None``: ECOS applies no parameter set, every FMU flies on its own
+    defaults.
+    """
     names = sorted(set(system.signals.values()))
     steps = round(system.stop_time / system.step)
     rows = run_ecos({"ssp": ssp}, parameters=None, inputs=None, step=system.base_step,
                     n_steps=steps * system.sub_steps,
-                    outputs=[f"{c}::{v}" for c, v in names])[::system.sub_steps]
+                    outputs=[f"{c}::{v}" for c, v in names],
+                    parameter_set=parameter_set)[::system.sub_steps]
     columns = {n: rows[:, i] for i, n in enumerate(names)}
     return largest_difference(system, record, lambda c, v: columns[(c, v)])
 
@@ -91,3 +69,37 @@ def scenario_record(loaded: LoadedScenario):
     record, _, _, error = fly(loaded)
     assert error is None, error
     return record
+
+
+def plant_positions(record) -> list[str]:
+    """The names of every vehicle's position as its plant has it (``vehicle.plant_x`` ...)."""
+    return [f"{v}.plant_{a}" for v in record.vehicles for a in "xyz"]
+
+
+def fmpy_ssp_difference(system: SystemSpec, ssp: Path, record,
+                        signals: list[str] | None = None) -> Difference:
+    """fmpy's ``simulate_ssp`` flies the package with no parameter set; the signals.
+
+    fmpy steps every FMU once per step h and copies the connections once, after the
+    steps; its row of time t_k holds what the FMUs give after the step from t_k, so it is
+    compared with the record at t_k+1 (t_1 .. the stop time). ``signals``: the names to
+    compare (default: every signal the package has).
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+
+    rows = simulate_ssp(str(ssp), stop_time=system.stop_time, step_size=system.step)
+    n = round(system.stop_time / system.step)
+    assert len(rows) >= n, (len(rows), n)
+    worst = Difference(0.0, "", 0.0, 0)
+    compared = 0
+    for name, (component, variable) in system.signals.items():
+        if name not in record.signals or (signals is not None and name not in signals):
+            continue
+        theirs = np.asarray(rows[f"{component}.{variable}"][:n], dtype=float)
+        gap = np.abs(theirs - np.asarray(record.signals[name][1:n + 1], dtype=float))
+        gap[~np.isfinite(gap)] = np.inf
+        compared += 1
+        k = int(np.argmax(gap))
+        if gap[k] >= worst.error:
+            worst = Difference(float(gap[k]), name, float(record.time[k + 1]), 0)
+    return Difference(worst.error, worst.signal, worst.time, compared)

@@ -17,13 +17,13 @@ import pytest
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
-from cosim_formation.control import follower_control, leader_control
-from cosim_formation.errors import ExportError
-from cosim_formation.export.controller_parameters import (
+from cosim_formation.blocks.controllers.fmu import (
     follower_parameters,
     leader_parameters,
     matrix_parameters,
 )
+from cosim_formation.control import follower_control, leader_control
+from cosim_formation.errors import ExportError
 from cosim_formation.fmu.plant import OUTPUTS
 
 #: these tests build FMUs of their own (several seconds each)

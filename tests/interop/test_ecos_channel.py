@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 from ecos_support import run_ecos
 
-from cosim_formation.blocks.channel import Channel, Link, Stream
-from cosim_formation.export.channel_fmu import build_channel_fmu, from_channel
+from cosim_formation.blocks.channel import Channel, Link, Stream, from_channel
+from cosim_formation.blocks.channel.spec import channel_spec
+from cosim_formation.export.block_fmu import build_block_fmu
 from cosim_formation.master import Block, Diagram, Master, Port
 
 H = 0.05
@@ -41,7 +42,7 @@ def _channel() -> Channel:
 def test_ecos_flies_the_channel_fmu_as_our_master_flies_the_channel(tmp_path):
     channel = _channel()
     topology, values = from_channel(channel)
-    fmu = build_channel_fmu(topology, tmp_path / "Channel.fmu", start=values)
+    fmu = build_block_fmu(channel_spec(topology), tmp_path / "Channel.fmu", start=values)
     rng = np.random.default_rng(4)
     tables = {v: rng.normal(size=(STEPS + 1, 6)) for v in topology.senders}
 

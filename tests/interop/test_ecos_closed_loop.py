@@ -19,8 +19,8 @@ import pytest
 from ecos_support import import_ecospy
 
 from cosim_formation.blocks.controllers import LeaderController
+from cosim_formation.blocks.controllers.fmu import leader_parameters
 from cosim_formation.blocks.units import OUTPUT_UNITS
-from cosim_formation.export.controller_parameters import leader_parameters
 from cosim_formation.fmu import PlantBlock
 from cosim_formation.fmu.plant import OUTPUTS
 from cosim_formation.master import Block, Diagram, Master, Port

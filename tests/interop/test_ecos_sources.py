@@ -17,7 +17,7 @@ from cosim_formation.blocks import (
     TimeFunction,
     Waypoints,
 )
-from cosim_formation.export.source_blocks import block_parameters, build_block_fmu
+from cosim_formation.export.block_fmu import build_block_fmu_of as build_block_fmu
 
 H = 0.01
 STEPS = 300
@@ -39,7 +39,7 @@ def _expected(block, ports: dict[str, int], inputs: np.ndarray | None = None) ->
 
 
 def _fly(block, path: Path, names: list[str], inputs=None) -> np.ndarray:
-    start = {f"b::{k}": v for k, v in block_parameters(block, step=H).items()}
+    start = {f"b::{k}": v for k, v in block.core_form(step=H).parameters.items()}
     return run_ecos({"b": path}, parameters=start, inputs=inputs, step=H, n_steps=STEPS,
                     outputs=[f"b::{n}" for n in names])
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 from test_controller_fmus import AXES, STATES, instance
 
+from cosim_formation.blocks.controllers.fmu import follower_parameters
 from cosim_formation.control import follower_control
-from cosim_formation.export.controller_parameters import follower_parameters
 
 H = 0.01
 

@@ -49,13 +49,12 @@ def scenario_flight(plant_fmus):
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory, plant_fmus, controller_fmus, scenario_flight):
+def exported(tmp_path_factory, plant_fmus, package_fmus, scenario_flight):
     """The scenario exported by the command line, and its system."""
     out = tmp_path_factory.mktemp("ssp") / "formation.ssp"
-    folder = controller_fmus[2]["LeaderStateFeedback"].parent
-    assert main(["export-ssp", str(SCENARIO), "--out", str(out), "--controllers", str(folder),
+    assert main(["export-ssp", str(SCENARIO), "--out", str(out),
                  "--fmu-dir", str(plant_fmus["Nonlinear"].parent)]) == 0
-    system = export(scenario_flight[0], controller_fmus[2], out.with_suffix(".again.ssp"))
+    system = export(scenario_flight[0], package_fmus, out.with_suffix(".again.ssp"))
     return out, system
 
 
@@ -64,6 +63,8 @@ def test_ecos_flies_the_ssp_like_our_master_flies_the_scenario(scenario_flight, 
     out, system = exported
     diff = ecos_difference(system, out, record)
     assert diff.error <= BAND, diff
+    # the FMUs carry the values themselves: ECOS without the parameter set flies the same
+    assert ecos_difference(system, out, record, parameter_set=None).error <= BAND
     assert diff.compared == len(system.signals) >= 70
     # not a trivial flight: the leader climbs 0.3 m, the followers' integrators are non-zero
     assert np.abs(record.signals["leader.z"][-1] - record.signals["leader.z"][0]) > 0.2
@@ -89,10 +90,10 @@ def _lossy() -> dict:
     return data
 
 
-def test_ecos_flies_every_channel_effect_like_our_master(tmp_path, plant_fmus, controller_fmus):
+def test_ecos_flies_every_channel_effect_like_our_master(tmp_path, plant_fmus, package_fmus):
     loaded = loaded_from(_lossy(), tmp_path / "lossy.toml", plant_fmus)
     record = scenario_record(loaded)
-    system = export(loaded, controller_fmus[2], tmp_path / "lossy.ssp")
+    system = export(loaded, package_fmus, tmp_path / "lossy.ssp")
     for diff in (ecos_difference(system, tmp_path / "lossy.ssp", record),
                  master_difference(system, tmp_path / "lossy.ssp", record)):
         assert diff.error <= BAND, diff
@@ -114,18 +115,26 @@ def test_the_package_is_ssp_1_0_with_fig3_wiring(exported):
         channel_ssv = zf.read("ssv/channel.ssv").decode()
     sources = {c.source for c in ssd.system.elements}
     assert sources <= files and all(s.startswith("resources/") for s in sources)
-    assert len([f for f in files if f.endswith(".fmu")]) == len(sources) == 7  # stored once
+    # one FMU per parameterisation, each stored once: three plants (each vehicle's mass
+    # and position), the leader's controller, one follower controller (the followers share
+    # a design) and one integrator, two mixers (2 kg, 0.64 kg), channel, command, formation
+    assert len([f for f in files if f.endswith(".fmu")]) == len(sources) == 11
     system = read_ssp(ssp_file)
     assert system.base_step == pytest.approx(0.005)  # controller (1) -> plant; mixer (2)
     assert {system.period(c) for c in system.components} == {2}  # every hint is h
     wires = set(system.connections)
-    assert (("leader_plant", "theta"), ("channel", "leader__states[9]")) in wires
-    assert (("channel", "follower1__leader__outputs[2]"), ("follower1_integrator", "yl_y")) \
+    assert (("leader__plant", "theta"), ("channel", "leader__states[9]")) in wires
+    assert (("channel", "follower1__leader__outputs[2]"), ("follower1__integrator", "yl_y")) \
         in wires
-    assert (("follower2_ctrl", "u3"), ("follower2_plant", "u3")) in wires
-    ctrl = next(c for c in system.components if c.name == "follower1_ctrl")
-    assert float(ctrl.parameters["d_y"]) == -0.15 and "K_XL[4,12]" in ctrl.parameters
-    assert all(f"ssv/{c.name}.ssv" in files for c in system.components)
+    assert (("follower2__ctrl", "u3"), ("follower2__plant", "u3")) in wires
+    assert (("formation", "follower1[2]"), ("follower1__ctrl", "d_y")) in wires
+    assert (("formation", "follower1[2]"), ("follower1__integrator", "d_y")) in wires
+    ctrl = next(c for c in system.components if c.name == "follower1__ctrl")
+    assert "K_XL[4,12]" in ctrl.parameters
+    formation = next(c for c in system.components if c.name == "formation")
+    assert float(formation.parameters["follower1__separation[1,2]"]) == -0.15
+    assert all((f"ssv/{c.name}.ssv" in files) == bool(c.parameters)
+               for c in system.components)
     assert PARAMETER_SET in channel_ssv and '<ssv:Integer value="1"' in channel_ssv
 
 
@@ -137,7 +146,7 @@ def test_ecos_with_fewer_sub_steps_answers_late(tmp_path, scenario_flight, expor
     assert system.sub_steps == 2
     short = replace(system, base_step=system.step / (system.sub_steps - 1))
     write_ssp(short, tmp_path / "short.ssp")
-    names = [f"leader_plant::{s}" for s in STATE_NAMES]
+    names = [f"leader__plant::{s}" for s in STATE_NAMES]
     rows = run_ecos({"ssp": tmp_path / "short.ssp"}, parameters=None, inputs=None,
                     step=short.base_step, n_steps=round(short.stop_time / short.base_step),
                     outputs=names)[::short.sub_steps]
@@ -149,6 +158,7 @@ def test_a_hint_that_is_not_a_whole_number_of_base_steps_is_refused(exported):
     from cosim_formation.ssp.loader import SspError
 
     system = read_ssp(exported[0])
-    odd = replace(system.components[0], step_size_hint=0.0075)
-    with pytest.raises(SspError, match=r"'leader_plant': step size hint 0.0075 s is not a whole"):
+    plant = next(c for c in system.components if c.name == "leader__plant")
+    odd = replace(plant, step_size_hint=0.0075)
+    with pytest.raises(SspError, match=r"'leader__plant': step size hint 0.0075 s is not a whole"):
         system.period(odd)

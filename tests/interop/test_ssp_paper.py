@@ -1,6 +1,7 @@
 """Every shipped paper scenario and the make-formation formations as SSP packages: ECOS
 flies each package, our master flies the scenario, every signal the package has agrees
-within 1e-9.
+within 1e-9 — with the package's parameter set applied, and for the paper scenarios also
+without it (every FMU carries its component's values as its own defaults).
 
 The scenarios are flown with their events (command terms, geometry switches,
 disturbances, down windows) 20 times earlier and a stop time of 5 s, so that a short
@@ -50,10 +51,10 @@ def _paper(path: Path, *, model: bool = False) -> dict:
     return data
 
 
-def _fly_both(data: dict, tmp_path: Path, plant_fmus, controller_fmus, name: str):
+def _fly_both(data: dict, tmp_path: Path, plant_fmus, package_fmus, name: str):
     loaded = loaded_from(data, tmp_path / f"{name}.toml", plant_fmus)
     record = scenario_record(loaded)
-    system = export(loaded, controller_fmus[2], tmp_path / f"{name}.ssp")
+    system = export(loaded, package_fmus, tmp_path / f"{name}.ssp")
     return system, record, ecos_difference(system, tmp_path / f"{name}.ssp", record)
 
 
@@ -66,21 +67,23 @@ def test_every_shipped_paper_scenario_is_here():
 
 @pytest.mark.parametrize("path", PAPER, ids=[p.stem for p in PAPER])
 def test_ecos_flies_the_paper_scenario_like_our_master(path, tmp_path, plant_fmus,
-                                                       controller_fmus):
-    system, record, diff = _fly_both(_paper(path), tmp_path, plant_fmus, controller_fmus,
+                                                       package_fmus):
+    system, record, diff = _fly_both(_paper(path), tmp_path, plant_fmus, package_fmus,
                                      path.stem)
-    print(f"{path.stem}: ECOS {diff}")  # shown with -rP
+    bare = ecos_difference(system, tmp_path / f"{path.stem}.ssp", record, parameter_set=None)
+    print(f"{path.stem}: ECOS {diff}; without the parameter set {bare}")  # shown with -rP
     assert diff.error <= BAND, diff
-    assert diff.compared == len(system.signals)
+    assert bare.error <= BAND, bare
+    assert diff.compared == bare.compared == len(system.signals)
     # the package has the states, positions, inputs and PWM values of every vehicle
     for v in record.vehicles:
         assert {f"{v}.x", f"{v}.plant_z", f"{v}.u4", f"{v}.pwm1"} <= set(system.signals)
 
 
 def test_model_compensation_flies_with_the_command_stream(tmp_path, plant_fmus,
-                                                          controller_fmus):
+                                                          package_fmus):
     data = _paper(REPO / "scenarios" / "paper-table1.toml", model=True)
-    system, _, diff = _fly_both(data, tmp_path, plant_fmus, controller_fmus, "model")
+    system, _, diff = _fly_both(data, tmp_path, plant_fmus, package_fmus, "model")
     print(f"paper-table1 with model compensation: ECOS {diff}")
     assert diff.error <= BAND, diff
     names = {c.name for c in system.components}
@@ -88,19 +91,34 @@ def test_model_compensation_flies_with_the_command_stream(tmp_path, plant_fmus,
     assert "follower1.leader_pred_x" in system.signals
     # the feedthrough depth of every block kind (docs/ssp-timing.md)
     kinds = {"command": 0, "formation": 0, "command_stream": 0, "channel": 0,
-             "prediction_model": 1, "leader_plant": 0, "leader_ctrl": 1, "leader_mixer": 2,
-             "follower1_plant": 0, "follower1_out": 1, "follower1_integrator": 0,
-             "follower1_ctrl": 2, "follower1_in": 3, "follower1_mixer": 4}
+             "prediction_model": 1, "leader__plant": 0, "leader__ctrl": 1, "leader__mixer": 2,
+             "follower1__plant": 0, "follower1__out": 1, "follower1__integrator": 0,
+             "follower1__ctrl": 2, "follower1__in": 3, "follower1__mixer": 4}
     assert {c: system.depths[c] for c in kinds} == kinds
     assert system.sub_steps == 4
 
 
+def test_measurement_noise_flies_in_the_package(tmp_path, plant_fmus, package_fmus):
+    """Noise on a follower and on the leader: its FMU, seeded as the block, in ECOS."""
+    data = _paper(REPO / "scenarios" / "paper-table1.toml")
+    data["noise"] = [{"vehicle": "follower2", "sigma": [0.01, 0.02, 0.005],
+                      "bias": [0.0, 0.003, 0.0]},
+                     {"vehicle": "leader", "sigma": [0.004, 0.0, 0.0], "seed": 2**40 + 3}]
+    system, record, diff = _fly_both(data, tmp_path, plant_fmus, package_fmus, "noise")
+    print(f"paper-table1 with measurement noise: ECOS {diff}")
+    assert diff.error <= BAND, diff
+    assert {"leader__noise", "follower2__noise"} <= {c.name for c in system.components}
+    assert "follower2.measured_y" in system.signals
+    noise = record.signals["follower2.measured_x"] - record.signals["follower2.x"]
+    assert noise.std() > 0.005  # there is noise to compare
+
+
 def test_our_master_flies_the_table1_package_like_the_scenario(tmp_path, plant_fmus,
-                                                               controller_fmus):
+                                                               package_fmus):
     data = _paper(REPO / "scenarios" / "paper-table1.toml")
     loaded = loaded_from(data, tmp_path / "t1.toml", plant_fmus)
     record = scenario_record(loaded)
-    system = export(loaded, controller_fmus[2], tmp_path / "t1.ssp")
+    system = export(loaded, package_fmus, tmp_path / "t1.ssp")
     assert system.sub_steps == 4  # out -> ctrl -> in -> plant (and the mixer, depth 4)
     diff = master_difference(system, tmp_path / "t1.ssp", record)
     assert diff.error <= BAND, diff
@@ -123,13 +141,13 @@ FORMATIONS = [
 
 @pytest.mark.parametrize(("shape", "n", "topology", "relay", "stop"), FORMATIONS)
 def test_ecos_flies_make_formation_formations(shape, n, topology, relay, stop, tmp_path,
-                                              plant_fmus, controller_fmus):
+                                              plant_fmus, package_fmus):
     data = formation_scenario(shape=shape, followers=n, topology=topology, spacing=0.5,
                               delay=0.02, relay=relay, plant="LinearHover.fmu",
                               stop_time=stop, step=0.01, seed=5)
     for link in data["links"][::3]:  # loss and a rate on some links
         link.update(loss=0.2, rate=50.0)
-    _, record, diff = _fly_both(data, tmp_path, plant_fmus, controller_fmus, shape)
+    _, record, diff = _fly_both(data, tmp_path, plant_fmus, package_fmus, shape)
     print(f"{shape} {n} {topology}: ECOS {diff}")
     assert diff.error <= BAND, diff
     assert len(record.followers) == n

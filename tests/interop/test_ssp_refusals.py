@@ -93,14 +93,14 @@ def test_reader_refuses_what_it_cannot_fly(tmp_path):
         read_ssp(bad)
 
 
-def test_a_vehicle_on_a_non_plant_fmu_is_refused_by_key(controller_fmus, plant_fmus):
+def test_a_vehicle_on_a_non_plant_fmu_is_refused_by_key(controller_fmus, plant_fmus,
+                                                        package_fmus):
     from cosim_formation.errors import ScenarioError
     from cosim_formation.scenario.loader import LoadedScenario
-    from cosim_formation.ssp.blocks import BlockFmus
     from cosim_formation.ssp.system import formation_system
 
     plants = {"leader": plant_fmus["Nonlinear"], "follower1": controller_fmus[2]["LinkHold"],
               "follower2": plant_fmus["Nonlinear"]}
     loaded = LoadedScenario(path=SCENARIO, scenario=validate(_base(), source="t"), plants=plants)
     with pytest.raises(ScenarioError, match=r"vehicles\[1\].plant: .*missing input 'u1'"):
-        formation_system(loaded, controllers=controller_fmus[2], blocks=BlockFmus())
+        formation_system(loaded, fmus=package_fmus)

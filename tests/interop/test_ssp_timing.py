@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from cosim_formation.blocks.channel import Link, Stream
-from cosim_formation.export.channel_fmu import ChannelTopology
+from cosim_formation.blocks.channel.spec import ChannelTopology, channel_spec
 from cosim_formation.ssp.blocks import BlockFmus
 from cosim_formation.ssp.timing import feedthrough_depths, has_feedthrough, sub_steps
 
@@ -48,9 +48,9 @@ def test_the_channel_fmu_has_no_feedthrough():
     blocks = BlockFmus()
     topology = ChannelTopology(vehicles=("a", "b"), streams=(Stream("s", 2, None),),
                                links=(("a", "b"),), taps=(("b", "a"),))
-    assert not has_feedthrough(blocks("channel", topology=topology))
-    # built once per key: the same file again
-    assert blocks("channel", topology=topology) == blocks("channel", topology=topology)
+    assert not has_feedthrough(blocks(channel_spec(topology)))
+    # built once per configuration: the same file again
+    assert blocks(channel_spec(topology)) == blocks(channel_spec(topology))
 
 
 def test_the_channel_fmu_answers_in_initialization_mode(tmp_path):
@@ -59,11 +59,11 @@ def test_the_channel_fmu_answers_in_initialization_mode(tmp_path):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from cosim_formation.export.channel_fmu import start_values
+    from cosim_formation.blocks.channel.spec import start_values
 
     topology = ChannelTopology(vehicles=("a", "b"), streams=(Stream("s", 2, None),),
                                links=(("a", "b"),), taps=(("b", "a"),))
-    fmu = BlockFmus()("channel", topology=topology)
+    fmu = BlockFmus()(channel_spec(topology))
     values = start_values(topology, links=[Link("a", "b", delays={"s": 0.02})],
                           initial={"a": {"s": [1.5, -2.0]}}, step=0.01)
     md = read_model_description(str(fmu))
@@ -82,10 +82,3 @@ def test_the_channel_fmu_answers_in_initialization_mode(tmp_path):
     finally:
         slave.terminate()
         slave.freeInstance()
-
-
-def test_an_unknown_block_kind_is_refused_naming_the_known_ones():
-    from cosim_formation.errors import ExportError
-
-    with pytest.raises(ExportError, match=r"no builder of 'gearbox' FMUs \(known: \['channel'"):
-        BlockFmus()("gearbox")

@@ -1,6 +1,6 @@
 """The compiled step loop flies like the master's plain loop: rows, statistics, failures.
 
-The plain loop (``COSIM_FORMATION_LOOP=off``) is the reference. The loop's kernels sum
+The plain loop (the engine ``"plain"``) is the reference. The loop's kernels sum
 in the order of their terms; the controllers' gain products in the plain loop are
 OpenBLAS's (``np.dot`` / ``np.matmul``: other orders, fused multiply-adds), so a run's
 values may differ in the last bits: by at most :data:`TOLERANCE` relative to
@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim_formation.loop import ENV
 from cosim_formation.master import BlockFailedError, Master, Recorder
 from cosim_formation.master.observers import FiniteCheck, ProgressBar, WallTimeBudget
+from cosim_formation.policy import ENV as POLICY_ENV
 from cosim_formation.scenario.builder import build
 from cosim_formation.scenario.formations import formation_scenario
 from cosim_formation.scenario.loader import scenario_from_data
@@ -32,13 +32,18 @@ PLAIN: set[str] = set()
 TOLERANCE = 1e-12
 
 
+def engine(monkeypatch, mode: str) -> None:
+    """``"on"``: the compiled loop (the default engine); ``"off"``: the plain loop."""
+    monkeypatch.setenv(POLICY_ENV["engine"], "compiled" if mode == "on" else "plain")
+
+
 def load(data: dict, fmu_dir: Path, where: Path):
     return scenario_from_data(data, path=where, source=where.name, fmu_dirs=[fmu_dir])
 
 
 def fly(loaded, monkeypatch, mode: str, *, observers=None, check=False):
     """Run a scenario's diagram with the loop on or off; (result, master, flight, error)."""
-    monkeypatch.setenv(ENV, mode)
+    engine(monkeypatch, mode)
     flight = build(loaded)
     sim = loaded.scenario.simulation
     chosen = observers_for(loaded, flight) if observers is None else observers()
@@ -133,19 +138,16 @@ def test_random_formations_with_loss_fly_as_in_the_plain_loop(seed, plant_fmus, 
 
 def test_a_campaign_size_seed_keeps_the_channel_in_c(plant_fmus, monkeypatch, tmp_path):
     """A campaign's runs draw seeds up to 2**63: the channel still steps in C, as exact."""
-    import cosim_formation.loop as loop_package
-
-    made = []
-    real = loop_package.channel_kernel
-    monkeypatch.setattr(loop_package, "channel_kernel",
-                        lambda *a: made.append(real(*a)) or made[-1])
     data = formation_scenario(shape="v", followers=3, topology="chain", relay="shortest",
                               stop_time=3.0, plant="LinearHover.fmu", seed=2**63 - 1)
     for link in data["links"]:
         link["loss"] = 0.5
     loaded = load(data, plant_fmus["LinearHover"].parent, tmp_path / "seeded.toml")
     fast, master, fast_flight, error = fly(loaded, monkeypatch, "on", check=True)
-    assert error is None and master.compiled and made and made[0] is not None
+    assert error is None and master.compiled
+    channel = master.provenance.blocks["channel"]
+    assert channel["path"] == "compiled" and "channel_core.c" in channel["form"]
+    assert channel["seed"] == 2**63 - 1
     plain, _, plain_flight, _ = fly(loaded, monkeypatch, "off", check=True)
     assert_same_flight(fast, plain, fast_flight, plain_flight)
 
@@ -168,7 +170,7 @@ def test_the_switch_gauss_seidel_and_a_check_in_python_keep_the_plain_loop(plant
         def step(self, k, t):
             super().step(k, t)
 
-    monkeypatch.setenv(ENV, "on")
+    engine(monkeypatch, "on")
     master = Master(flight.diagram, step=0.01, observers=[Watcher()])
     master.run(3.0)
     assert not master.compiled
@@ -203,7 +205,7 @@ def test_a_signal_that_is_not_finite_stops_at_the_same_step(plant_fmus, monkeypa
     loaded = table1(plant_fmus, stop_time=5.0)
     runs = {}
     for mode in ("on", "off"):
-        monkeypatch.setenv(ENV, mode)
+        engine(monkeypatch, mode)
         flight = build(loaded)
         flight.diagram.blocks["leader__ctrl"].K[...] *= 1e200
         flight.diagram.blocks["leader__ctrl"].KE[...] *= 1e200
@@ -260,16 +262,14 @@ def test_python_observers_run_at_their_period(plant_fmus, monkeypatch):
 
 
 def test_recorded_rows_span_chunks_and_decimate(plant_fmus, monkeypatch):
-    """Rows every 3rd step over more steps than one table chunk and one recorder chunk."""
-    from cosim_formation.loop import runner
+    """Rows every 3rd step over more steps than one recorder chunk."""
     from cosim_formation.master import recorder
 
-    monkeypatch.setattr(runner, "CHUNK", 300)
     monkeypatch.setattr(recorder, "CHUNK_ROWS", 64)
     loaded = table1(plant_fmus, stop_time=12.0, record_every=3)
     results = {}
     for mode in ("on", "off"):
-        monkeypatch.setenv(ENV, mode)
+        engine(monkeypatch, mode)
         flight = build(loaded)
         rec = Recorder(flight.recorded_ports, every=3)
         master = Master(flight.diagram, step=0.01, recorder=rec, check_finite=True)
@@ -300,28 +300,47 @@ def test_the_checks_integer_limits_are_finite_and_within_bounds() -> None:
 
 
 def test_without_a_compiler_the_plain_loop_runs(plant_fmus, monkeypatch, tmp_path):
-    from cosim_formation import native
-    from cosim_formation.loop import library
+    from cosim_formation.native import toolchain
 
-    monkeypatch.setattr(library, "_loaded", {})
-    monkeypatch.setattr(native, "_loaded", {})
+    monkeypatch.setattr(toolchain, "_loaded", {})
     monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
     monkeypatch.setenv("COSIM_FORMATION_CACHE_DIR", str(tmp_path / "cache"))
     loaded = table1(plant_fmus, stop_time=3.0)
     result, master, _, error = fly(loaded, monkeypatch, "on")
     assert error is None and not master.compiled and len(result) == 301
+    assert "the compiled loop cannot be built here" in master.provenance.reason
+    assert "no C compiler found" in master.provenance.reason
+
+
+def test_a_fallback_is_said_once_on_stderr(plant_fmus, monkeypatch, tmp_path, capsys):
+    """README: a path that cannot run falls back to the plain one and says so once."""
+    from cosim_formation import policy
+    from cosim_formation.native import toolchain
+
+    monkeypatch.setattr(toolchain, "_loaded", {})
+    monkeypatch.setattr(policy, "_said", set())
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    monkeypatch.setenv("COSIM_FORMATION_CACHE_DIR", str(tmp_path / "cache"))
+    loaded = table1(plant_fmus, stop_time=3.0)
+    capsys.readouterr()
+    for _ in range(2):
+        _, master, _, error = fly(loaded, monkeypatch, "on")
+        assert error is None and not master.compiled
+    err = capsys.readouterr().err
+    assert err.count("the compiled loop cannot be built here") == 1, err
+    assert err.startswith("cosim-formation: ")
 
 
 def test_the_core_steps_the_blocks_own_rings_in_place(plant_fmus, monkeypatch, tmp_path):
     """The rings of packets in flight exist once: the block's arrays, stepped by the core."""
-    import cosim_formation.loop.channel as loop_channel
+    import cosim_formation.blocks.channel.kernel as loop_channel
 
     given = []
     real = loop_channel._ring_storage
 
-    def storage(block, index):
-        ok, stamp = real(block, index)
-        own = block.state.rings[index]
+    def storage(layout, state, index):
+        ok, stamp = real(layout, state, index)
+        own = state.rings[index]
         given.append((ok, stamp, ok is own.ok and stamp is own.stamp))
         return ok, stamp
 
@@ -329,8 +348,9 @@ def test_the_core_steps_the_blocks_own_rings_in_place(plant_fmus, monkeypatch, t
     data = formation_scenario(shape="v", followers=6, topology="star", stop_time=4.0,
                               plant="LinearHover.fmu")
     loaded = load(data, plant_fmus["LinearHover"].parent, tmp_path / "star.toml")
-    _, master, flight, _ = fly(loaded, monkeypatch, "on")
-    assert master.compiled and given and all(adopted for _, _, adopted in given)
+    _, master, flight, error = fly(loaded, monkeypatch, "on")
+    assert error is None and master.compiled
+    assert given and all(adopted for _, _, adopted in given)
     after = flight.channel.state.rings
     assert all(ring.ok is ok and ring.stamp is st
                for ring, (ok, st, _) in zip(after, given, strict=True))

@@ -1,8 +1,11 @@
 """Rewrite the committed reference results: ``python tests/reference/refresh.py``.
 
 Builds the plant FMUs into a temporary folder, designs the paper's controllers, flies
-Table 1 and writes ``paper_gains.json``, ``table1_end_state.json`` and
-``table1_positions.csv`` next to this file.
+Table 1, derives the bands (a condition estimate of the gains, Table 1 flown with the gains
+moved by their bands) and writes ``paper_gains.json``, ``table1_end_state.json``,
+``table1_positions.csv``, ``bands.json`` and ``made_with.json`` next to this file
+(reference_data.py says what each holds). Run it with the Python of the main constraints
+file (3.11) and without ``OPENBLAS_CORETYPE``: made_with.json records both.
 """
 
 from __future__ import annotations

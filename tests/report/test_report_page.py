@@ -19,16 +19,17 @@ needs_browser = pytest.mark.skipif(
 
 
 @pytest.fixture(scope="module")
-def run_folder(flights, tmp_path_factory):
+def run_folder(flights, flown, tmp_path_factory):
     """A run's folder with figures, a short animation and report.html."""
     loaded, record, events = flights(3)
+    metrics = flown(3)[1].metrics
     folder = tmp_path_factory.mktemp("page")
     pngs = write_figures(record, folder, events=events)
     gif = animate(record, schedules(loaded.scenario), folder, frames=3, mp4=False).files[0]
     from cosim_formation.report.summary import summarize
 
-    summary = summarize(record, settle_time=3.0, channel=None, wall_time=1.0, complete=True,
-                        scenario="v3.toml", stop_time=6.0)
+    summary = summarize(record, metrics=metrics, settle_time=3.0, channel=None,
+                        wall_time=1.0, complete=True, scenario="v3.toml", stop_time=6.0)
     page = write_run_page(folder, summary, scenario_text="title = 'x <&>'\n", title="V of 3",
                           description="three followers", figures=pngs, animation=gif)
     return folder, page

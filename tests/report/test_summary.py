@@ -1,12 +1,13 @@
 """Summary metrics and figures on records with known answers."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
+from cosim_formation.metrics import FlightMetrics
 from cosim_formation.report import FIGURES, FlightRecord, formation_error, summarize, write_figures
-from cosim_formation.scenario.kinds import signal_names
-
-LEADER_SIGNALS, FOLLOWER_SIGNALS = signal_names("leader"), signal_names("follower")
+from role_signals import FOLLOWER_SIGNALS, LEADER_SIGNALS
 
 
 def record(n=201, stop=20.0):
@@ -19,9 +20,28 @@ def record(n=201, stop=20.0):
     # follower: desired -1 m behind, with an error of 0.3 m in y that decays after 10 s
     signals["f1.x"] = t - 1.0
     signals["f1.y"] = np.where(t < 10.0, 0.3, 0.3 * np.exp(-(t - 10.0)))
+    for v in ("leader", "f1"):
+        for a in "xyz":
+            signals[f"{v}.plant_{a}"] = signals[f"{v}.{a}"]
     signals["f1.age_states"] = np.full(n, 0.5)
     signals["f1.age_outputs"] = np.linspace(0.0, 1.0, n)
     return FlightRecord(time=t, roles=roles, signals=signals)
+
+
+def metrics_of(rec: FlightRecord, *, settle_time: float) -> dict:
+    """The flight metrics of every row of a record (the plain loop's observer)."""
+    names = list(rec.signals)
+    master = SimpleNamespace(buffer=np.zeros(len(names)),
+                             slots={n: (i, 1) for i, n in enumerate(names)})
+    observer = FlightMetrics(leader=rec.leader, followers=rec.followers,
+                             vehicles=rec.vehicles, ports={n: (n, None) for n in names},
+                             settle_time=settle_time, step=float(rec.time[1] - rec.time[0]))
+    observer.start(master, 0.0, len(rec) - 1)
+    rows = np.column_stack([rec.signals[n] for n in names])
+    for k, (t, row) in enumerate(zip(rec.time, rows, strict=True)):
+        master.buffer[:] = row
+        observer.step(k, float(t))
+    return observer.result()
 
 
 def test_formation_error_is_position_minus_leader_minus_separation():
@@ -33,7 +53,8 @@ def test_formation_error_is_position_minus_leader_minus_separation():
 
 def test_summary_statistics_after_settling():
     rec = record()
-    s = summarize(rec, settle_time=10.0, channel=None, wall_time=2.0, complete=True)
+    s = summarize(rec, metrics=metrics_of(rec, settle_time=10.0), settle_time=10.0,
+                  channel=None, wall_time=2.0, complete=True)
     f1 = s["followers"]["f1"]
     late = rec.time >= 10.0
     y = rec.get("f1", "y")[late]
@@ -51,8 +72,9 @@ def test_summary_statistics_after_settling():
 
 
 def test_run_ending_before_the_settle_time_has_no_statistics():
-    s = summarize(record(), settle_time=50.0, channel=None, wall_time=1.0, complete=False,
-                  error="stopped")
+    rec = record()
+    s = summarize(rec, metrics=metrics_of(rec, settle_time=50.0), settle_time=50.0,
+                  channel=None, wall_time=1.0, complete=False, error="stopped")
     assert s["followers"]["f1"]["rms_after_settle"] is None
     assert s["complete"] is False and s["error"] == "stopped"
 

@@ -13,6 +13,8 @@ DOC = Path(__file__).resolve().parents[2] / "docs" / "summary.md"
 
 def _keys(value, prefix, names):
     """Key paths, with the names of vehicles, links, taps and streams as placeholders."""
+    if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+        return set().union(*(_keys(v, f"{prefix}[]", names) for v in value))
     if not isinstance(value, dict) or prefix in ("min_distance.pair",):
         return {prefix}
     out = set()
@@ -26,6 +28,14 @@ def _placeholders(summary):
     names = {}
     for f in summary["followers"]:
         names[("followers", f)] = "<follower>"
+    for block in summary["provenance"]["blocks"]:
+        names[("provenance.blocks", block)] = "<block>"
+    for vehicle in summary["provenance"]["fmus"]:
+        names[("provenance.fmus", vehicle)] = "<vehicle>"
+    for option in summary["provenance"]["overrides"]:
+        names[("provenance.overrides", option)] = "<option>"
+    for observer in summary["provenance"]["observers"]:
+        names[("provenance.observers", observer)] = "<observer>"
     links = summary["links"]
     for group, placeholder in (("links", "<link>"), ("receivers", "<tap>"),
                                ("delay_steps", "<link>")):

@@ -11,7 +11,8 @@ from scenario_files import base_scenario
 from cosim_formation import cli
 from cosim_formation.control.compensation_analysis import formation_error_response
 from cosim_formation.report import formation_error
-from cosim_formation.scenario import fly, load_scenario, run_scenario
+from cosim_formation.scenario import load_scenario, run_scenario
+from cosim_formation.scenario.flying import fly
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -74,8 +74,8 @@ def test_convergence_command_writes_the_table_json_and_figure(linear_fmu, write,
     code = main(["convergence", str(path), "--steps", "0.02", "0.01", "--algorithm",
                  "jacobi", "gauss-seidel", "--out", str(out)])
     assert code == 0
-    assert sorted(p.name for p in out.iterdir()) == ["convergence.csv", "convergence.json",
-                                                     "convergence.png"]
+    assert sorted(p.name for p in out.iterdir()) == [".cosim-formation", "convergence.csv",
+                                                     "convergence.json", "convergence.png"]
     data = json.loads((out / "convergence.json").read_text())
     assert set(data["observed_order"]) == {"jacobi", "gauss-seidel"}
     assert len(data["rows"]) == 4 and data["target"]["jacobi"]["target"] == 1e-3

@@ -7,6 +7,7 @@ import io
 import numpy as np
 import pytest
 
+from cosim_formation.policy import ENV as POLICY_ENV
 from cosim_formation.results import csv17, write_csv
 
 pytestmark = pytest.mark.skipif(not csv17.available(), reason="no C compiler here")
@@ -87,9 +88,44 @@ def test_off_keeps_numpy_savetxt_with_the_same_bytes(tmp_path, monkeypatch):
     values = rng.normal(size=(200, 5)) * 10.0 ** rng.integers(-20, 20, (200, 5))
     time = np.arange(200) * 0.01
     fast = write_csv(tmp_path / "fast.csv", time=time, columns=list("abcde"), values=values)
-    monkeypatch.setenv(csv17.ENV, "off")
+    monkeypatch.setenv(POLICY_ENV["csv"], "numpy")
     assert csv17.csv17_chunks(values) is None
     plain = write_csv(tmp_path / "plain.csv", time=time, columns=list("abcde"), values=values)
     assert fast.read_bytes() == plain.read_bytes()
     empty = write_csv(tmp_path / "e.csv", time=time[:0], columns=["a"], values=values[:0, :1])
     assert empty.read_text() == "time,a\n"
+
+
+def test_a_run_writes_with_its_policys_formatter_and_says_which(linear_fmu, write, tmp_path,
+                                                                monkeypatch):
+    """run_scenario(policy=...) chose the formatter by the environment, and said nothing."""
+    from scenario_files import base_scenario
+
+    from cosim_formation.errors import CompileError
+    from cosim_formation.policy import ExecutionPolicy
+    from cosim_formation.scenario import load_scenario
+    from cosim_formation.scenario.run import run_scenario
+
+    loaded = load_scenario(write(base_scenario(linear_fmu, stop_time=0.5)))
+    monkeypatch.setenv(POLICY_ENV["csv"], "c")
+    outcomes = {csv: run_scenario(loaded, out_dir=tmp_path / csv, figures=False,
+                                  policy=ExecutionPolicy(csv=csv)) for csv in ("c", "numpy")}
+    assert outcomes["numpy"].summary["provenance"]["csv"] == {
+        "asked": "numpy", "ran": "numpy", "reason": None}
+    assert outcomes["c"].summary["provenance"]["csv"] == {"asked": "c", "ran": "c",
+                                                          "reason": None}
+    series = [(tmp_path / csv / "timeseries.csv").read_bytes() for csv in ("c", "numpy")]
+    assert series[0] == series[1]
+
+    def no_compiler(*args, **kwargs):
+        raise CompileError("no C compiler")
+
+    monkeypatch.setattr(csv17, "library", no_compiler)
+    fallen = run_scenario(loaded, out_dir=tmp_path / "fallen", figures=False,
+                          policy=ExecutionPolicy(csv="c")).summary["provenance"]["csv"]
+    assert fallen["asked"] == "c" and fallen["ran"] == "numpy"
+    assert "no C compiler" in fallen["reason"]
+    assert (tmp_path / "fallen" / "timeseries.csv").read_bytes() == series[0]
+    few = run_scenario(loaded, out_dir=tmp_path / "few", figures=False, digits=6,
+                       policy=ExecutionPolicy(csv="numpy")).summary["provenance"]["csv"]
+    assert few == {"asked": "numpy", "ran": "numpy", "reason": None}

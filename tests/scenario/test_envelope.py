@@ -8,7 +8,8 @@ import pytest
 from scenario_files import base_scenario
 
 from cosim_formation import cli
-from cosim_formation.scenario import fly, load_scenario
+from cosim_formation.scenario import load_scenario
+from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.schema import DEFAULT_ENVELOPE
 
 

@@ -5,9 +5,9 @@ import pytest
 
 from cosim_formation.cli import main
 from cosim_formation.errors import ScenarioError
+from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.formations import formation_scenario, links, separations
 from cosim_formation.scenario.loader import load_scenario, read_toml, validate
-from cosim_formation.scenario.run import fly
 
 
 def test_v_wings_are_mirror_images_behind_the_leader():

@@ -15,8 +15,9 @@ from cosim_formation.control import design_follower, design_leader, linear_model
 from cosim_formation.control.paper import PAPER_Q, PAPER_R
 from cosim_formation.errors import ScenarioError
 from cosim_formation.report import formation_error
-from cosim_formation.scenario import fly, load_scenario
+from cosim_formation.scenario import load_scenario
 from cosim_formation.scenario.builder import design
+from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.swap import parse_plant_options, with_design, with_plants
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -105,6 +106,20 @@ def test_a_pythonfmu_plant_flies_like_our_linear_hover(foreign_fmu, linear_fmu, 
             np.testing.assert_allclose(got[f"{f}{signal}"], ref[f"{f}{signal}"], rtol=0,
                                        atol=1e-8, err_msg=f"{f}.{signal}")
     assert np.abs(got["follower1x"] - got["follower1x"][0]).max() > 0.02  # it did fly
+
+
+def test_a_pythonfmu_plant_that_crashes_writes_its_rows_and_fails(foreign_fmu, tmp_path,
+                                                                  capsys):
+    """A null dereference at t = 5 s in do_step: in its host, the 5 s computed are kept."""
+    out = tmp_path / "out.csv"
+    code = cli.main(["fmu", "simulate", str(foreign_fmu), "--stop-time", "10", "--step",
+                     "0.1", "--start", "crash_at=5", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "the FMU ForeignHover.fmu crashed in fmi2DoStep at t = 5 s: its host process " \
+           "was killed by signal 11 (SIGSEGV" in err
+    lines = out.read_text().splitlines()
+    assert len(lines) == 1 + 51 and lines[-1].startswith("5,")  # t = 0 .. 5 s
 
 
 # --- refused plants -------------------------------------------------------------------

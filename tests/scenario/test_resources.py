@@ -7,12 +7,13 @@ from scenario_files import base_scenario
 
 from cosim_formation import cli
 from cosim_formation.errors import ScenarioError
-from cosim_formation.scenario import kinds, load_scenario
+from cosim_formation.scenario import load_scenario
 from cosim_formation.scenario.resources import (
     MEMORY_SHARE,
     check_resources,
     estimate,
 )
+from role_signals import FOLLOWER_SIGNALS, LEADER_SIGNALS
 
 
 def test_the_estimate_counts_rows_and_columns(linear_fmu, write):
@@ -20,7 +21,7 @@ def test_the_estimate_counts_rows_and_columns(linear_fmu, write):
     data["simulation"]["record_every"] = 7
     need = estimate(load_scenario(write(data)))
     assert need.rows == 1000 // 7 + 1
-    columns = len(kinds.signal_names("leader")) + 2 * len(kinds.signal_names("follower"))
+    columns = len(LEADER_SIGNALS) + 2 * len(FOLLOWER_SIGNALS)
     assert need.memory_columns == columns and need.memory_bytes == 8 * need.rows * columns
 
 

@@ -63,20 +63,90 @@ def test_bad_options_are_refused(tmp_path, table, kwargs) -> None:
     assert not list(tmp_path.iterdir())
 
 
-def test_run_writes_npz_with_the_csvs_values(linear_fmu, write, tmp_path) -> None:
+def test_run_writes_npz_and_mat_with_the_csvs_values_and_compare_reads_them(
+        linear_fmu, write, tmp_path, capsys) -> None:
+    """compare-results refused the npz (not a UTF-8 text file); the mat is new."""
+    from scipy.io import loadmat
+
+    from cosim_formation.results import read_table
+
     path = write(base_scenario(linear_fmu, stop_time=1.0))
     args = ["run", str(path), "--no-progress", "--no-figures", "--out"]
-    assert cli.main([*args, str(tmp_path / "csv")]) == 0
-    assert cli.main([*args, str(tmp_path / "npz"), "--results", "npz"]) == 0
-    written = sorted(p.name for p in (tmp_path / "npz").iterdir() if not p.name.startswith("."))
-    assert written == ["report.html", "summary.json", "timeseries.npz"]
+    for kind in ("csv", "npz", "mat"):
+        assert cli.main([*args, str(tmp_path / kind), "--results", kind]) == 0
+    written = sorted(p.name for p in (tmp_path / "mat").iterdir() if not p.name.startswith("."))
+    assert written == ["report.html", "scenario.toml", "summary.json", "timeseries.mat"]
     csv = tmp_path / "csv" / "timeseries.csv"
     header = csv.read_text().splitlines()[0].split(",")
     table = np.loadtxt(csv, delimiter=",", skiprows=1)
-    with np.load(tmp_path / "npz" / "timeseries.npz") as data:
-        assert ["time", *data["columns"]] == header
-        assert np.array_equal(data["values"], table[:, 1:], equal_nan=True)
-        assert np.array_equal(data["time"], table[:, 0])
+    for kind in ("npz", "mat"):
+        time, columns, values = read_table(tmp_path / kind / f"timeseries.{kind}")
+        assert ["time", *columns] == header
+        assert np.array_equal(values, table[:, 1:], equal_nan=True)
+        assert np.array_equal(time, table[:, 0])
+    mat = loadmat(tmp_path / "mat" / "timeseries.mat")  # MATLAB's view: structs
+    assert mat["time"].shape == (len(table), 1)
+    assert np.array_equal(mat["leader"]["x"][0, 0][:, 0], table[:, header.index("leader.x")])
+    capsys.readouterr()
+    for a, b in (("npz", "csv"), ("mat", "npz")):
+        assert cli.main(["compare-results", str(tmp_path / a / f"timeseries.{a}"),
+                         str(tmp_path / b / f"timeseries.{b}"), "--atol", "0"]) == 0
+    assert "within the band" in capsys.readouterr().out
+
+
+def test_mat_names_are_matlab_identifiers(tmp_path) -> None:
+    from scipy.io import loadmat
+
+    from cosim_formation.results import read_table
+    from cosim_formation.results.mat import is_identifier, write_mat
+
+    columns = ["leader.x", "time.x", "f-1.v[0]", "lone", "9lives.q", "leader.x_"]
+    values = np.arange(12.0).reshape(2, 6)
+    path = write_mat(tmp_path / "t.mat", time=np.array([0.0, 0.1]), columns=columns,
+                     values=values)
+    data = loadmat(path, simplify_cells=True)
+    names = [k for k in data if not k.startswith("__")]
+    assert all(is_identifier(n) for n in names)
+    assert all(is_identifier(f) for n in names if isinstance(data[n], dict) for f in data[n])
+    _, back, table = read_table(path)
+    assert back == columns and np.array_equal(table, values)
+
+
+def test_octave_loads_the_mat_file(tmp_path) -> None:
+    import shutil
+    import subprocess
+
+    from cosim_formation.results.mat import write_mat
+
+    if shutil.which("octave") is None:
+        pytest.skip("no Octave (Debian: apt-get install octave); scipy.io.loadmat reads it "
+                    "in the test above")
+    write_mat(tmp_path / "t.mat", time=np.array([0.0, 0.5]), columns=["leader.x", "f1.u1"],
+              values=np.array([[1.0, 2.0], [3.25, 4.0]]))
+    done = subprocess.run(["octave", "--no-gui", "--quiet", "--eval",
+                           "d = load('t.mat'); printf('%g %g %s\\n', d.leader.x(2), "
+                           "d.f1.u1(1), d.columns{2});"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert "3.25 2 f1.u1" in done.stdout, done.stdout + done.stderr
+
+
+def test_report_draws_a_results_folder_again(linear_fmu, write, tmp_path, capsys) -> None:
+    """No command redrew the figures or the page from a results folder."""
+    from cosim_formation.report.figures import FIGURES
+
+    path = write(base_scenario(linear_fmu, stop_time=1.0))
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--no-progress", "--no-figures", "--out", str(out),
+                     "--results", "npz"]) == 0
+    series = (out / "timeseries.npz").read_bytes()
+    assert cli.main(["report", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert set(FIGURES) <= names and (out / "timeseries.npz").read_bytes() == series
+    page = (out / "report.html").read_text()
+    assert page.count("<img") == len(FIGURES) and "What was flown" in page
+    (out / "scenario.toml").unlink()
+    assert cli.main(["report", str(out)]) == 2
+    assert "no scenario.toml" in capsys.readouterr().err
 
 
 def test_run_refuses_bad_digits_before_flying(linear_fmu, write, tmp_path, capsys) -> None:

@@ -12,10 +12,8 @@ from cosim_formation.control import design_leader, linear_model
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario import load_scenario
 from cosim_formation.scenario.builder import design
-from cosim_formation.scenario.kinds import signal_names
 from cosim_formation.scenario.loader import key_name
-
-LEADER_SIGNALS, FOLLOWER_SIGNALS = signal_names("leader"), signal_names("follower")
+from role_signals import FOLLOWER_SIGNALS, LEADER_SIGNALS
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -147,7 +145,7 @@ def test_every_problem_is_listed_at_once(write, linear_fmu):
 
 
 def test_unreadable_and_invalid_files(write, tmp_path):
-    with pytest.raises(ScenarioError, match="cannot read the file"):
+    with pytest.raises(ScenarioError, match=r"no such file .*no shipped scenario"):
         load_scenario(tmp_path / "absent.toml")
     with pytest.raises(ScenarioError, match="not valid TOML"):
         load_scenario(write("vehicles = [\n"))

@@ -17,7 +17,8 @@ import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from cosim_formation.control import design_follower, design_leader, linear_model
-from cosim_formation.scenario import fly, load_scenario
+from cosim_formation.scenario import load_scenario
+from cosim_formation.scenario.flying import fly
 
 H = 0.01
 STOP = 5.0

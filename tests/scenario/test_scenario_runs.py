@@ -11,7 +11,8 @@ from scenario_files import base_scenario
 from cosim_formation import cli
 from cosim_formation.atomic import MARKER
 from cosim_formation.report import FIGURES, formation_error
-from cosim_formation.scenario import fly, load_scenario, run_scenario
+from cosim_formation.scenario import load_scenario, run_scenario
+from cosim_formation.scenario.flying import fly
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -61,8 +62,27 @@ def test_table1_perturbations_followers_return_to_their_separations(linear_fmu, 
     assert summary["complete"] is True
     assert summary["links"]["links"]["leader->follower1"]["states"]["down"] > 0
     assert summary["links"]["receivers"]["follower1<-leader"]["states"]["relayed_steps"] > 0
-    assert summary["followers"]["follower2"]["final_error_norm"] == pytest.approx(0.0105,
-                                                                                  abs=1e-3)
+    for f in ("follower1", "follower2"):
+        final, band = committed_final_error(f)
+        assert summary["followers"][f]["final_error_norm"] == pytest.approx(final, rel=0,
+                                                                            abs=band)
+
+
+def committed_final_error(follower):
+    """|p_F - p_L - d| at 100 s from the committed Table 1 end state, and its band (m).
+
+    Each of the six positions may move by the end-state band of tests/reference/bands.json
+    (d is exact), so the norm of the three differences by at most 2 sqrt(3) times it; the
+    summary rounds to 10 significant digits: half a unit of the tenth more.
+    """
+    reference = Path(__file__).resolve().parents[1] / "reference"
+    end = json.loads((reference / "table1_end_state.json").read_text(encoding="utf-8"))
+    bands = json.loads((reference / "bands.json").read_text(encoding="utf-8"))
+    error = [end[f"{follower}.{a}"] - end[f"leader.{a}"] - end[f"{follower}.d_{a}"]
+             for a in "xyz"]
+    final = float(np.linalg.norm(error))
+    rounding = 0.5 * 10.0 ** (np.floor(np.log10(final)) - 9)
+    return final, 2 * np.sqrt(3) * bands["end_state"]["band"] + rounding
 
 
 def test_same_scenario_and_seed_give_byte_identical_timeseries(linear_fmu, write, tmp_path):
@@ -91,7 +111,8 @@ def test_run_writes_timeseries_summary_and_figures(linear_fmu, write, tmp_path, 
     assert cli.main(["run", str(write(data)), "--out", str(out), "--no-progress"]) == 0
     assert "results in" in capsys.readouterr().out
     names = sorted(p.name for p in out.iterdir())
-    assert names == sorted(["timeseries.csv", "summary.json", "report.html", MARKER, *FIGURES])
+    assert names == sorted(["timeseries.csv", "summary.json", "report.html", "scenario.toml",
+                            MARKER, *FIGURES])
     header = (out / "timeseries.csv").read_text().splitlines()[0]
     assert header == "time,leader.x,follower1.y,follower1.age_states"
     table = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)

@@ -77,12 +77,20 @@ def test_certificates_need_a_tls_address(certificates, write_campaign, tmp_path,
 
 
 def test_local_workers_are_started_ignoring_ctrl_c():
+    import signal
     import sys
 
     from cosim_formation.sweep.execute import _children_ignore_sigint
 
     code = "import signal; print(signal.getsignal(signal.SIGINT) == signal.SIG_IGN)"
-    with _children_ignore_sigint():
-        inside = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    after = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    # Ctrl-C handled here as in a terminal, whatever this process was started with (a
+    # shell without job control starts its background commands ignoring it)
+    started = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with _children_ignore_sigint():
+            inside = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                                    text=True)
+        after = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    finally:
+        signal.signal(signal.SIGINT, started)
     assert inside.stdout.strip() == "True" and after.stdout.strip() == "False"

@@ -9,11 +9,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
+from typing import Any
 
 from cosim_formation.accuracy.convergence import (
     figure,
@@ -22,6 +20,8 @@ from cosim_formation.accuracy.convergence import (
     table_text,
 )
 from cosim_formation.accuracy.reference import PLANTS
+from cosim_formation.atomic import check_output, staged_folder
+from cosim_formation.atomic import identity as output_identity
 from cosim_formation.errors import ScenarioError
 from cosim_formation.master.simulation import ALGORITHMS
 from cosim_formation.scenario.loader import load_scenario
@@ -32,7 +32,8 @@ FILES = ("convergence.csv", "convergence.json", "convergence.png")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``convergence``."""
-    parser.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    parser.add_argument("scenario", help="scenario file (TOML), or the name of a shipped "
+                        "one, e.g. paper-table1")
     parser.add_argument("--steps", type=float, nargs="+", required=True, metavar="H",
                         help="macro steps in s (at least two; each divides every link "
                              "delay and is a multiple of the finest), e.g. 0.02 0.01 0.005")
@@ -51,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
                         help="folder to search for plant FMUs (repeatable; default: ./fmus "
                              "and, in a clone, its fmus/)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace --out even when it holds another study (the same "
+                             "command replaces its own without it)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,14 +65,19 @@ def run(args: argparse.Namespace) -> int:
     if not args.target > 0.0:
         raise ScenarioError(f"--target: must be a positive length in m, got {args.target}")
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
+    args.scenario = loaded.path
+    out = args.out if args.out is not None else Path("results") / (
+        args.scenario.stem + "-convergence")
+    identity = output_identity("convergence", loaded.path, {
+        "--steps": args.steps, "--algorithm": args.algorithm, "--stop-time": args.stop_time,
+        "--reference-plant": args.reference_plant})
+    check_output(out, folder=True, identity=identity, force=args.force)
     check_plants(loaded)
     study = run_study(loaded, steps=args.steps, algorithms=args.algorithm,
                       plant=args.reference_plant, stop_time=args.stop_time)
     data = study.to_json()
     data["target"] = {a: step_for(study, a, target=args.target) for a in study.orders}
-    out = args.out if args.out is not None else Path("results") / (
-        args.scenario.stem + "-convergence")
-    _write(out, study, data)
+    _write(out, study, data, identity=identity)
     lines = [f"{args.scenario}: {study.plant} reference, {study.stop_time:g} s; "
              f"results in {out}"]
     for r in study.rows:
@@ -86,17 +95,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write(out: Path, study, data: dict) -> None:
-    """Stage the three files, then move them into ``out``."""
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
-    try:
+def _write(out: Path, study: Any, data: dict[str, Any], *,
+           identity: dict[str, Any] | None = None) -> None:
+    """Write the three files into a staged folder that replaces ``out`` whole."""
+    with staged_folder(out, identity=identity) as stage:
         (stage / FILES[0]).write_text(table_text(study), encoding="utf-8")
         (stage / FILES[1]).write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
         figure(study, stage / FILES[2])
-        out.mkdir(exist_ok=True)
-        for name in FILES:
-            os.replace(stage / name, out / name)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)

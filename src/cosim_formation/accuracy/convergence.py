@@ -28,8 +28,8 @@ import numpy as np
 
 from cosim_formation.accuracy.reference import PLANTS, ContinuousLoop, Solution
 from cosim_formation.errors import ScenarioError
+from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.loader import LoadedScenario
-from cosim_formation.scenario.run import fly
 from cosim_formation.scenario.variants import (
     THEORETICAL_ORDER,
     positions,

@@ -39,8 +39,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from cosim_formation.accuracy.source_times import NONE, LinkTimes, Piecewise, source_times
-from cosim_formation.blocks.disturbance import disturbance_functions
-from cosim_formation.blocks.timefunctions import TIME_EPS, function_from_terms
+from cosim_formation.blocks.sources.disturbance import disturbance_functions
+from cosim_formation.blocks.sources.timefunctions import TIME_EPS, function_from_terms
 from cosim_formation.blocks.units import POSITION_INDEX
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario.builder import design

@@ -1,21 +1,34 @@
-"""Python blocks of the formation diagram (paper Fig. 3).
+"""The blocks of the formation diagram (paper Fig. 3), one folder or module per kind.
 
 Command generator, formation geometry, the leader's and the followers' controllers,
-input and output disturbances, the communication channel and the motor mixer of eq. (22).
-Each follows the block protocol of :mod:`cosim_formation.master.block`.
+input and output disturbances, the communication channel, the motor mixer of eq. (22),
+the delay-compensation prediction and the measurement noise. Each follows the block
+protocol of :mod:`cosim_formation.master.block`; a kind with a C core keeps its Python
+(the reference), its C and its core's configuration in one folder (``mixer/``,
+``channel/``, ``sources/``, ``prediction/``, ``noise/``; the controllers, whose C forms
+are linear maps, in ``controllers/``).
 """
 
 from cosim_formation.blocks.channel import Channel, Link, Stream, delay_steps
-from cosim_formation.blocks.command import CommandGenerator, CommandStream, Constant
 from cosim_formation.blocks.controllers import (
     FollowerController,
     FollowerControllers,
     LeaderController,
 )
-from cosim_formation.blocks.disturbance import InputDisturbance, OutputDisturbance
-from cosim_formation.blocks.formation import FormationGeometry
 from cosim_formation.blocks.mixer import MotorMixer, mix
-from cosim_formation.blocks.timefunctions import Ramp, Sine, Step, TimeFunction, Waypoints
+from cosim_formation.blocks.sources import (
+    CommandGenerator,
+    CommandStream,
+    Constant,
+    FormationGeometry,
+    InputDisturbance,
+    OutputDisturbance,
+    Ramp,
+    Sine,
+    Step,
+    TimeFunction,
+    Waypoints,
+)
 
 __all__ = [
     "Channel",

@@ -12,10 +12,13 @@ STATE_UNITS: tuple[str, ...] = (
 INPUT_UNITS: tuple[str, ...] = ("N", "rad/s2", "rad/s2", "rad/s2")
 #: Units of the performance outputs ``x y z``.
 OUTPUT_UNITS: tuple[str, ...] = ("m", "m", "m")
+#: Units of the command stream ``[r (m), dr/dt (m/s)]`` (delay compensation).
+COMMAND_STREAM_UNITS: tuple[str, ...] = ("m", "m", "m", "m/s", "m/s", "m/s")
 #: Index of x, y, z in the state vector.
 POSITION_INDEX: tuple[int, ...] = tuple(STATE_NAMES.index(n) for n in OUTPUT_NAMES)
 
 __all__ = [
+    "COMMAND_STREAM_UNITS",
     "INPUT_NAMES",
     "INPUT_UNITS",
     "OUTPUT_NAMES",

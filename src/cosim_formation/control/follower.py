@@ -20,6 +20,11 @@ separation d it reads
 
 The leader block of A~ cannot be moved by U; the pair is stabilisable because A_L is
 Hurwitz.
+
+python-control's ``lqr`` (scipy's ``solve_continuous_are``) gives P; a Newton step with
+residuals computed in twice the working precision then takes it to the last bit
+(:func:`cosim_formation.control.riccati.refine_riccati`), so that K no longer depends on
+the BLAS kernel the CPU runs (``docs/reproducibility.md``).
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from cosim_formation.control.leader import LeaderDesign
 from cosim_formation.control.models import LinearModel
 from cosim_formation.control.paper import PAPER_Q, PAPER_R
 from cosim_formation.control.properties import is_hurwitz, uncontrollable_unstable_modes
+from cosim_formation.control.riccati import refine_riccati
 from cosim_formation.errors import ControlDesignError
 
 
@@ -84,7 +90,8 @@ class FollowerDesign:
     Q, R : numpy.ndarray
         LQR weights, shapes (N, N) and (m, m).
     P : numpy.ndarray
-        Stabilising solution of the Riccati equation (15), shape (N, N).
+        Stabilising solution of the Riccati equation (15), shape (N, N), refined by
+        Newton steps (:func:`cosim_formation.control.riccati.refine_riccati`).
     K : numpy.ndarray
         LQR-PI gain ``R^-1 B~^T P``, shape (m, N).
     E : numpy.ndarray
@@ -195,6 +202,13 @@ def design_follower(
         On a wrong size of Q or R, R not positive definite, a pair (A~, B~) that is not
         stabilisable, or a Riccati equation without a stabilising solution.
 
+    Notes
+    -----
+    P is python-control's ``lqr`` solution followed by
+    :func:`~cosim_formation.control.riccati.refine_riccati`: Newton steps whose residuals
+    are computed in twice the working precision, so that P and K are the same to the last
+    bit whichever BLAS kernel the CPU runs (measured: ``docs/reproducibility.md``).
+
     """
     aug = augment(follower, leader)
     Q = _checks.weight("Q", Q, aug.size, definite=False)
@@ -210,10 +224,11 @@ def design_follower(
         K, P, _ = ct.lqr(aug.A, aug.B, Q, R)
     except (ValueError, np.linalg.LinAlgError, ct.ControlArgument) as exc:
         raise ControlDesignError(f"LQR on (A~, B~, Q, R) failed: {exc}") from exc
-    K, P = np.asarray(K), np.asarray(P)
-    if not is_hurwitz(aug.A - aug.B @ K):
+    if not is_hurwitz(aug.A - aug.B @ np.asarray(K)):
         raise ControlDesignError(
             "A~ - B~ K: the Riccati solution is not stabilising (is (Q, A~) detectable?)")
+    refined = refine_riccati(aug.A, aug.B, Q, R, P)
+    K, P = refined.K, refined.P
     for array in (K, P, Q, R):
         array.setflags(write=False)
     return FollowerDesign(model=follower, leader=leader, augmented=aug, Q=Q, R=R, P=P,

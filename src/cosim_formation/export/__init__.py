@@ -1,8 +1,8 @@
 """Modelica -> FMU export: front end, C code generation, FMI shell, packaging, validation.
 
 :func:`build_fmus` and :func:`plant_models` are imported on first use (PEP 562): the
-block FMUs' and the channel core's modules (which the compiled step loop reads) do not
-pay for the Modelica front end and CasADi's code generation.
+block FMUs' builder (:mod:`~cosim_formation.export.block_fmu`, which an SSP package
+uses) does not pay for the Modelica front end and CasADi's code generation.
 """
 
 from __future__ import annotations

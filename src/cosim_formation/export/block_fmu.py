@@ -1,13 +1,16 @@
-"""FMI 2.0 and 3.0 Co-Simulation FMUs of discrete blocks with hand-written C model cores.
+"""FMI 2.0 and 3.0 Co-Simulation FMUs of blocks with a C core.
 
-A discrete block (the channel, the motor mixer, the prediction block) is a C model core
-that implements ``c/block_core.h`` behind one generic FMI 2.0 interface
-(``c/block_fmi2.c``) and one FMI 3.0 interface (``c/block_fmi3.c``), both on the logging,
-checks and instances of ``c/shell_common.c`` (compiled for a discrete block by
-``c/block_shell.c``). This module writes what differs per FMU: the generated
-``block_config.h`` (sizes, value-reference layout, names, start values), the model
-description of either version and, for FMI 3.0, ``sources/buildDescription.xml``; it
-compiles, validates with fmpy and zips the FMU whole or not at all.
+A block kind with a C core (the channel, the motor mixer, the sources, the prediction
+block, the measurement noise; see :mod:`cosim_formation.native.core`) implements
+``native/block_core.h``; here
+that core goes behind one generic FMI 2.0 interface (``c/block_fmi2.c``) and one FMI 3.0
+interface (``c/block_fmi3.c``), both on the logging, checks and instances of
+``c/shell_common.c`` (compiled for a discrete block by ``c/block_shell.c``). This module
+writes what differs per FMU: the generated ``block_config.h`` (sizes, value-reference
+layout, names, start values), the model description of either version and, for FMI 3.0,
+``sources/buildDescription.xml``; it compiles, validates with fmpy and zips the FMU whole
+or not at all. :func:`build_block_fmu_of` builds the FMU of a block of a diagram with the
+block's own values as the FMU's defaults.
 
 Value references: Reals (FMI 3.0 ``Float64``) from 0 in the order of the variables, laid
 out parameters, then inputs, then outputs; Integers (``Int32``) from 0 in FMI 2.0 and from
@@ -17,110 +20,27 @@ variable ``time`` last.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import tempfile
-import uuid
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from cosim_formation.errors import ExportError
 from cosim_formation.export.package import build_description_element, finish_fmu, new_sources
+from cosim_formation.native.core import CoreSpec, Variable, config_text, token_of, with_starts
 
 #: The C files beside this module.
 C_DIR = Path(__file__).parent / "c"
 #: What every discrete block's FMU carries besides its model core.
-SHELL_FILES = ("block_core.h", "block_shell.h", "block_shell.c", "shell_common.h",
-               "shell_common.c", "shell_phases.h")
+SHELL_FILES = ("block_shell.h", "block_shell.c", "shell_common.h", "shell_common.c",
+               "shell_phases.h")
 #: The FMI interface per version, and the header it shares with the ODE models' shell.
 INTERFACES = {2: ("block_fmi2.c", "fmi2_common.h"), 3: ("block_fmi3.c", "fmi3_common.h")}
 #: C files in ``sources/`` that are included, not compiled on their own.
 INCLUDED_ONLY = ("shell_common.c",)
-
-
-@dataclass(frozen=True)
-class Variable:
-    """One scalar variable of a block FMU.
-
-    Attributes
-    ----------
-    name : str
-        Structured name, e.g. ``U[1]``.
-    kind : {"Real", "Integer"}
-        FMI 2.0 type (FMI 3.0: ``Float64``, ``Int32``).
-    reference : int
-        Value reference within its kind (see the module docstring for FMI 3.0).
-    causality : {"parameter", "input", "output"}
-    start : float or int or None
-        Start value (None for outputs).
-    unit : str or None
-    description : str
-
-    """
-
-    name: str
-    kind: str
-    reference: int
-    causality: str
-    start: float | int | None
-    unit: str | None = None
-    description: str = ""
-
-
-@dataclass(frozen=True)
-class BlockSpec:
-    """What one discrete block's FMU is made of.
-
-    Attributes
-    ----------
-    identifier : str
-        Model identifier (name of the binary).
-    description : str
-        The model description's ``description``.
-    variables : tuple of Variable
-        Reals in reference order (parameters, inputs, outputs), then Integers.
-    core_files : tuple of str
-        The model core's files in :data:`C_DIR` (``.c`` ones are compiled).
-    feedthrough : bool
-        Outputs depend on the inputs of the same instant.
-    dependencies : mapping of str to tuple of str
-        Output name -> the inputs it depends on directly (empty: none).
-    config : str
-        Block-specific C text appended to ``block_config.h``.
-    extra_headers : mapping of str to str
-        Further generated files in ``sources/`` (name -> text).
-    step_size : str or None
-        The name of the parameter whose start value is the ``DefaultExperiment``'s step.
-
-    """
-
-    identifier: str
-    description: str
-    variables: tuple[Variable, ...]
-    core_files: tuple[str, ...]
-    feedthrough: bool
-    dependencies: Mapping[str, tuple[str, ...]]
-    config: str = ""
-    extra_headers: Mapping[str, str] = field(default_factory=dict)
-    step_size: str | None = None
-
-    @property
-    def reals(self) -> list[Variable]:
-        """The Real variables, in reference order."""
-        return [v for v in self.variables if v.kind == "Real"]
-
-    @property
-    def integers(self) -> list[Variable]:
-        """The Integer variables, in reference order."""
-        return [v for v in self.variables if v.kind == "Integer"]
-
-    def first(self, causality: str) -> int:
-        """Reference of the first Real of ``causality`` (the next one's if none)."""
-        order = ("parameter", "input", "output")
-        before = order[: order.index(causality)]
-        return sum(1 for v in self.reals if v.causality in before)
 
 
 def check_fmi_version(fmi_version: object) -> int:
@@ -130,84 +50,9 @@ def check_fmi_version(fmi_version: object) -> int:
     return int(fmi_version)
 
 
-def with_starts(spec: BlockSpec, start: Mapping[str, float | int] | None, *, what: str
-                ) -> BlockSpec:
-    """``spec`` with the given parameter or input start values.
-
-    Raises
-    ------
-    ExportError
-        A name that is no parameter or input of the FMU, or a value that is not a number.
-
-    """
-    if not start:
-        return spec
-    settable = {v.name: v for v in spec.variables if v.causality != "output"}
-    unknown = sorted(set(start) - set(settable))
-    if unknown:
-        raise ExportError(f"{what}: no parameter or input named {unknown[:5]}")
-    out = []
-    for v in spec.variables:
-        if v.name in start:
-            value = start[v.name]
-            try:
-                v = replace(v, start=int(value) if v.kind == "Integer" else float(value))
-            except (TypeError, ValueError) as error:
-                raise ExportError(f"{what}: start value of {v.name!r} must be a number, "
-                                  f"got {value!r}") from error
-        out.append(v)
-    return replace(spec, variables=tuple(out))
-
-
-def _c_double(x: float) -> str:
-    if math.isinf(x):
-        return "HUGE_VAL" if x > 0 else "-HUGE_VAL"
-    if math.isnan(x):
-        return "NAN"
-    return repr(float(x))
-
-
-def _c_array(ctype: str, name: str, items: Sequence[object]) -> str:
-    body = ", ".join(str(x) for x in items) if items else "0"
-    return f"static const {ctype} {name}[{max(1, len(items))}] = {{{body}}};\n"
-
-
-def _c_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def config_header(spec: BlockSpec, token: str) -> str:
-    """The generated ``block_config.h``: token, sizes, layout, names, start values."""
-    reals = spec.reals
-    lines = [
-        f"/* Generated by cosim_formation.export.block_fmu: {spec.identifier}. */",
-        "#ifndef COSIM_BLOCK_CONFIG_H", "#define COSIM_BLOCK_CONFIG_H", "#include <math.h>",
-        f"#define BLOCK_TOKEN {_c_string(token)}",
-        f"#define BLOCK_N_REAL {len(reals)}", f"#define BLOCK_N_INTEGER {len(spec.integers)}",
-        f"#define BLOCK_VR_INPUT {spec.first('input')}",
-        f"#define BLOCK_VR_OUTPUT {spec.first('output')}",
-        f"#define BLOCK_FEEDTHROUGH {int(spec.feedthrough)}", "",
-    ]
-    text = "\n".join(lines)
-    text += _c_array("char *const", "BLOCK_REAL_NAMES", [_c_string(v.name) for v in reals])
-    text += _c_array("double", "BLOCK_REAL_START",
-                     [_c_double(float(v.start or 0.0)) for v in reals])
-    return text + spec.config + "\n#endif\n"
-
-
-def source_files(spec: BlockSpec, fmi_version: int) -> tuple[str, ...]:
-    """The C files of :data:`C_DIR` the FMU of ``spec`` carries in ``sources/``."""
-    return (*SHELL_FILES, *INTERFACES[fmi_version], *spec.core_files)
-
-
-def token_of(spec: BlockSpec, fmi_version: int) -> str:
-    """GUID / instantiation token: changes with the variables, the C sources, the version."""
-    digest = hashlib.sha256(repr((fmi_version, spec.identifier, spec.variables,
-                                  sorted(spec.dependencies.items()), spec.config,
-                                  sorted(spec.extra_headers.items()))).encode())
-    for name in source_files(spec, fmi_version):
-        digest.update((C_DIR / name).read_bytes())
-    return "{" + str(uuid.UUID(digest.hexdigest()[:32])) + "}"
+def shell_files(fmi_version: int) -> tuple[Path, ...]:
+    """The FMI interface's C files a block FMU of ``fmi_version`` carries in ``sources/``."""
+    return tuple(C_DIR / name for name in (*SHELL_FILES, *INTERFACES[fmi_version]))
 
 
 def _xml_number(value: float | int) -> str:
@@ -222,11 +67,14 @@ def _serialize(root: ET.Element) -> bytes:
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
 
 
-def _default_experiment(root: ET.Element, spec: BlockSpec) -> None:
-    if spec.step_size is None:
-        return
-    step = next(v.start for v in spec.variables if v.name == spec.step_size)
-    ET.SubElement(root, "DefaultExperiment", {"startTime": "0", "stepSize": repr(step)})
+def _default_experiment(root: ET.Element, spec: CoreSpec) -> None:
+    attrs: dict[str, str] = {}
+    if spec.step_size is not None:
+        step = next(v.start for v in spec.variables if v.name == spec.step_size)
+        attrs["stepSize"] = repr(step)
+    attrs.update((name, repr(float(value))) for name, value in spec.experiment)
+    if attrs:
+        ET.SubElement(root, "DefaultExperiment", {"startTime": "0", **attrs})
 
 
 def _variability(v: Variable) -> dict[str, str]:
@@ -237,12 +85,12 @@ def _variability(v: Variable) -> dict[str, str]:
     return {"variability": "discrete", "initial": "calculated"}
 
 
-def model_description2(spec: BlockSpec, *, token: str, sources: list[str]) -> bytes:
+def model_description2(spec: CoreSpec, *, token: str, sources: list[str]) -> bytes:
     """The FMI 2.0 ``modelDescription.xml`` of a block FMU."""
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": spec.identifier, "guid": token,
         "description": spec.description, "generationTool": "cosim-formation block FMU",
-        "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
+        "variableNamingConvention": spec.naming, "numberOfEventIndicators": "0"})
     cs = ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": spec.identifier, "canHandleVariableCommunicationStepSize": "true",
         "canBeInstantiatedOnlyOncePerProcess": "false",
@@ -281,7 +129,7 @@ def model_description2(spec: BlockSpec, *, token: str, sources: list[str]) -> by
     return _serialize(root)
 
 
-def references3(spec: BlockSpec) -> dict[str, int]:
+def references3(spec: CoreSpec) -> dict[str, int]:
     """FMI 3.0 value reference of every variable, and of ``time``."""
     n_real = len(spec.reals)
     refs = {v.name: v.reference + (n_real if v.kind == "Integer" else 0)
@@ -290,12 +138,12 @@ def references3(spec: BlockSpec) -> dict[str, int]:
     return refs
 
 
-def model_description3(spec: BlockSpec, *, token: str) -> bytes:
+def model_description3(spec: CoreSpec, *, token: str) -> bytes:
     """The FMI 3.0 ``modelDescription.xml`` of a block FMU (Co-Simulation)."""
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "3.0", "modelName": spec.identifier, "instantiationToken": token,
         "description": spec.description, "generationTool": "cosim-formation block FMU",
-        "variableNamingConvention": "structured"})
+        "variableNamingConvention": spec.naming})
     ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": spec.identifier, "canHandleVariableCommunicationStepSize": "true",
         "canGetAndSetFMUState": "false", "canSerializeFMUState": "false",
@@ -328,20 +176,20 @@ def model_description3(spec: BlockSpec, *, token: str) -> bytes:
     return _serialize(root)
 
 
-def build_description3(spec: BlockSpec, *, sources: list[str]) -> bytes:
+def build_description3(spec: CoreSpec, *, sources: list[str]) -> bytes:
     """``sources/buildDescription.xml`` of an FMI 3.0 block FMU: the C files, C99."""
     return _serialize(build_description_element(spec.identifier, sources=sources))
 
 
-def build_block_fmu(spec: BlockSpec, target: Path | str, *, fmi_version: int = 2,
+def build_block_fmu(spec: CoreSpec, target: Path | str, *, fmi_version: int = 2,
                     start: Mapping[str, float | int] | None = None,
                     identifier: str | None = None, what: str | None = None) -> Path:
     """Compile, describe, validate and zip the FMU of ``spec`` into ``target``.
 
     Parameters
     ----------
-    spec : BlockSpec
-        The block's variables (with their default starts), C core and dependencies.
+    spec : CoreSpec
+        The core's variables (with their default starts), C files and dependencies.
     target : Path or str
         The ``.fmu`` to write; replaced only once the new one is whole and valid.
     fmi_version : {2, 3}
@@ -351,8 +199,7 @@ def build_block_fmu(spec: BlockSpec, target: Path | str, *, fmi_version: int = 2
     identifier : str, optional
         Model identifier (the name of the binary); that of ``spec`` by default.
     what : str, optional
-        Names the FMU in the messages about ``start`` (e.g. ``"mixer FMU"``); the
-        identifier by default.
+        Names the FMU in the messages about ``start``; the identifier by default.
 
     Returns
     -------
@@ -369,17 +216,22 @@ def build_block_fmu(spec: BlockSpec, target: Path | str, *, fmi_version: int = 2
     spec = with_starts(spec, start, what=what or spec.identifier)
     if identifier is not None and identifier != spec.identifier:
         spec = replace(spec, identifier=identifier)
+    if not spec.identifier.isidentifier() or not spec.identifier.isascii():
+        raise ExportError(f"block FMU: identifier {spec.identifier!r} is not a C identifier")
     version = check_fmi_version(fmi_version)
-    token = token_of(spec, version)
+    shell = shell_files(version)
+    token = token_of(spec, version, files=shell)
     target = Path(target)
-    files = source_files(spec, version)
-    c_files = sorted(n for n in files if n.endswith(".c") and n not in INCLUDED_ONLY)
+    files = [*spec.files, *shell]
+    # the core, the C files beside it and the interface; a core's headers (which may be
+    # C files it includes) are not compiled on their own
+    compiled = [spec.core, *spec.support, *shell]
+    c_files = sorted({p.name for p in compiled
+                      if p.suffix == ".c" and p.name not in INCLUDED_ONLY})
     with tempfile.TemporaryDirectory(prefix="cosim-block-") as tmp:
         content = Path(tmp) / spec.identifier
-        sources = new_sources(content, c_dir=C_DIR, names=files, fmi_version=version)
-        (sources / "block_config.h").write_text(config_header(spec, token))
-        for name, text in spec.extra_headers.items():
-            (sources / name).write_text(text)
+        sources = new_sources(content, files=files, fmi_version=version)
+        (sources / "block_config.h").write_text(config_text(spec, token))
         if version == 2:
             (content / "modelDescription.xml").write_bytes(
                 model_description2(spec, token=token, sources=c_files))
@@ -391,3 +243,36 @@ def build_block_fmu(spec: BlockSpec, target: Path | str, *, fmi_version: int = 2
         finish_fmu(content, target, identifier=spec.identifier, c_files=c_files,
                    fmi_version=version, model=label, what=f"FMU {label}")
     return target
+
+
+def build_block_fmu_of(block: Any, target: Path | str, *, step: float, fmi_version: int = 2,
+                       identifier: str | None = None) -> Path:
+    """The FMU of a block with a C core, with the block's own values as its defaults.
+
+    Parameters
+    ----------
+    block : Block
+        A block whose kind has a core (:meth:`~cosim_formation.master.block.Block.
+        core_form`).
+    target : Path or str
+        The ``.fmu`` to write.
+    step : float
+        The base step h, s.
+    fmi_version : {2, 3}
+        FMI 2.0 or 3.0 Co-Simulation.
+    identifier : str, optional
+        Model identifier; the core's by default.
+
+    Raises
+    ------
+    ExportError
+        A block without a core, or what :func:`build_block_fmu` raises.
+
+    """
+    form = block.core_form(step=step)
+    if form is None:
+        raise ExportError(f"block {block.name!r}: a {type(block).__name__} has no C core "
+                          "to build an FMU of")
+    return build_block_fmu(form.spec, target, fmi_version=fmi_version,
+                           start=dict(form.parameters), identifier=identifier,
+                           what=f"block {block.name!r}")

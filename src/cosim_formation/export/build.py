@@ -13,7 +13,7 @@ binaries folder name: :class:`FMIVersion` holds those differences.
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +24,7 @@ from cosim_formation.export.frontend import (
     ParsedLibrary,
     flatten_model,
     parse_library,
+    with_parameter_values,
 )
 from cosim_formation.export.manifest import write_manifest
 from cosim_formation.export.model_description import (
@@ -201,18 +202,68 @@ def build_fmus(
 
 
 def build_fmu(library: ParsedLibrary, model_name: str, *, out_dir: Path,
-              tools: ToolVersions, version: FMIVersion = FMI_VERSIONS[2]) -> Path:
-    """Export one model to ``out_dir/<identifier>.fmu``; see :func:`build_fmus`."""
+              tools: ToolVersions, version: FMIVersion = FMI_VERSIONS[2],
+              start: Mapping[str, float] | None = None, target: Path | None = None) -> Path:
+    """Export one model to ``out_dir/<identifier>.fmu``; see :func:`build_fmus`.
+
+    Parameters
+    ----------
+    library : ParsedLibrary
+        The parsed Modelica library.
+    model_name : str
+        Full class name of the model.
+    out_dir : Path
+        Folder of the FMU.
+    tools : ToolVersions
+        Written into ``generationTool`` and part of the GUID.
+    version : FMIVersion
+        FMI 2.0 or 3.0.
+    start : mapping of str to float, optional
+        Other default values of the model's parameters
+        (:func:`~cosim_formation.export.frontend.with_parameter_values`): compiled in and
+        the model description's start values.
+    target : Path, optional
+        The ``.fmu`` to write instead of ``out_dir/<identifier>.fmu``.
+
+    """
     model = flatten_model(library, model_name)
+    if start:
+        model = with_parameter_values(model, start)
+    return write_model_fmu(model, target or out_dir / f"{model.identifier}.fmu", tools=tools,
+                           version=version)
+
+
+def write_model_fmu(model: FlatModel, target: Path, *, tools: ToolVersions,
+                    version: FMIVersion = FMI_VERSIONS[2]) -> Path:
+    """Generate, compile, describe, validate and zip the FMU of a flattened model.
+
+    Parameters
+    ----------
+    model : FlatModel
+        The model, with its parameters' default values.
+    target : Path
+        The ``.fmu`` to write; replaced only once the new one is whole and valid.
+    tools : ToolVersions
+        Written into ``generationTool`` and part of the GUID.
+    version : FMIVersion
+        FMI 2.0 or 3.0.
+
+    Raises
+    ------
+    ExportError
+        A compiler failure or an FMU fmpy finds invalid; ``target`` is then untouched.
+
+    """
+    model_name = model.name
     identity = version.identity(model, tools)
     with tempfile.TemporaryDirectory(prefix="cosim-fmu-") as tmp:
         content = Path(tmp) / model.identifier
         shell = (version.shell, version.common, *CORE_FILES)
-        sources = new_sources(content, c_dir=SHELL_DIR, names=shell, fmi_version=version.number)
+        sources = new_sources(content, files=[SHELL_DIR / n for n in shell],
+                              fmi_version=version.number)
         c_files = sorted([n for n in shell if n.endswith(".c")]
                          + write_model_code(model, sources, guid=identity))
         version.describe(model, content, c_files, identity, tools)
-        target = out_dir / f"{model.identifier}.fmu"
         finish_fmu(content, target, identifier=model.identifier, c_files=c_files,
                    fmi_version=version.number, model=model_name,
                    what=f"model {model_name}: the {version.label} FMU")

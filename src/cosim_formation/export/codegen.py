@@ -86,8 +86,15 @@ class Layout:
         return self.vr_ya + self.nya
 
 
-def casadi_functions(model: FlatModel) -> list[ca.Function]:
-    """The four CasADi functions of a model, named ``<id>_derivatives`` etc.
+def casadi_functions(model: FlatModel, *, prefix: str = "") -> list[ca.Function]:
+    """The four CasADi functions of a model, named ``<prefix><id>_derivatives`` etc.
+
+    Parameters
+    ----------
+    model : FlatModel
+        The model.
+    prefix : str
+        Put before every function's name (a unit of a library with several models).
 
     Returns
     -------
@@ -96,7 +103,7 @@ def casadi_functions(model: FlatModel) -> list[ca.Function]:
         start(p) -> x0 (n_x); jacobian(x, u, p) -> dense d[dx; ya]/d[x; u].
 
     """
-    ident = model.identifier
+    ident = prefix + model.identifier
     x, u, p = model.x, model.u, model.p
     f = ca.densify(model.derivatives)
     ya = ca.densify(model.algebraic_output_values)
@@ -109,7 +116,8 @@ def casadi_functions(model: FlatModel) -> list[ca.Function]:
     ]
 
 
-def write_model_code(model: FlatModel, folder: Path, *, guid: str) -> list[str]:
+def write_model_code(model: FlatModel, folder: Path, *, guid: str, prefix: str = ""
+                     ) -> list[str]:
     """Write the model's C files into ``folder``.
 
     Parameters
@@ -120,21 +128,29 @@ def write_model_code(model: FlatModel, folder: Path, *, guid: str) -> list[str]:
         Existing folder (the FMU's ``sources/``).
     guid : str
         The FMU's GUID, compiled into the binary and checked at instantiation.
+    prefix : str
+        Put before every file's name and the CasADi functions' names, so that the code
+        of several models lives in one folder and one library (the glue's ``model_*``
+        functions are then renamed by the unit that includes it).
 
     Returns
     -------
     list of str
-        Names of the C files written that must be compiled.
+        Names of the C files written that must be compiled (with a prefix: the CasADi
+        file; the glue ``<prefix>model_glue.c`` is included by the model's unit).
 
     """
-    functions = casadi_functions(model)
-    casadi_name = f"{model.identifier}_casadi"
+    functions = casadi_functions(model, prefix=prefix)
+    casadi_name = f"{prefix}{model.identifier}_casadi"
     generator = ca.CodeGenerator(f"{casadi_name}.c", {"with_header": True})
     for fn in functions:
         generator.add(fn)
     generator.generate(str(folder) + "/")
-    (folder / "model_glue.c").write_text(_glue_code(functions, casadi_name), encoding="utf-8")
-    (folder / "model_defs.h").write_text(_defs_header(model, guid), encoding="utf-8")
+    (folder / f"{prefix}model_glue.c").write_text(_glue_code(functions, casadi_name),
+                                                   encoding="utf-8")
+    (folder / f"{prefix}model_defs.h").write_text(_defs_header(model, guid), encoding="utf-8")
+    if prefix:
+        return [f"{casadi_name}.c"]
     return [f"{casadi_name}.c", "model_glue.c"]
 
 

@@ -13,8 +13,10 @@ file and, where the parser knows it, the line.
 from __future__ import annotations
 
 import logging
+import math
 import re
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -224,6 +226,57 @@ def flatten_model(library: ParsedLibrary, model_name: str) -> FlatModel:
         raise ExportError(f"{where}: no such class; classes found include {known}")
     pymoca_model, flat_class = _run_pymoca(library, model_name, where)
     return _explicit_model(pymoca_model, flat_class, model_name, source or Path(), where)
+
+
+def with_parameter_values(model: FlatModel, values: Mapping[str, float], *,
+                          what: str | None = None) -> FlatModel:
+    """``model`` with other default values of its parameters.
+
+    Everything made of the model follows: the generated C's start values (states whose
+    start is computed from the parameters too), the model description's start values and
+    the GUID / instantiation token.
+
+    Parameters
+    ----------
+    model : FlatModel
+        The flattened model.
+    values : mapping of str to float
+        Parameter name -> its new default (in the parameter's unit).
+    what : str, optional
+        Names the model in the messages; ``model <name>`` by default.
+
+    Raises
+    ------
+    ExportError
+        A name that is no parameter of the model (listing those it has), a value that is
+        not a finite number, or one outside the parameter's ``min`` / ``max``.
+
+    """
+    where = what or f"model {model.name}"
+    by_name = {p.name: p for p in model.parameters}
+    unknown = sorted(set(values) - set(by_name))
+    if unknown:
+        raise ExportError(f"{where}: no parameter named {unknown[:5]} (parameters: "
+                          f"{[p.name for p in model.parameters]})")
+    changed = []
+    for parameter in model.parameters:
+        if parameter.name not in values:
+            changed.append(parameter)
+            continue
+        raw = values[parameter.name]
+        try:
+            value = float(raw)
+        except (TypeError, ValueError):
+            value = math.nan
+        if not math.isfinite(value):
+            raise ExportError(f"{where}: parameter {parameter.name} must be a finite number, "
+                              f"got {raw!r}")
+        low, high = parameter.min, parameter.max
+        if (low is not None and value < low) or (high is not None and value > high):
+            raise ExportError(f"{where}: parameter {parameter.name} = {value!r} is outside "
+                              f"[{low}, {high}]")
+        changed.append(replace(parameter, value=value))
+    return replace(model, parameters=tuple(changed))
 
 
 def _run_pymoca(library: ParsedLibrary, model_name: str, where: str) -> tuple[object, object]:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Sequence
@@ -31,28 +30,10 @@ from cosim_formation.fmu.platform import (
     shared_library_suffix,
 )
 from cosim_formation.fmu.validation import validation_problems
+from cosim_formation.native.toolchain import FMU_FLAGS, compile_shared
 
 #: Timestamp of every archive entry (the earliest a zip file can hold).
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
-#: ``-ffp-contract=off``: no fused multiply-add, so an FMU's bits do not depend on the
-#: compiler's default (clang fuses within expressions, GCC outside ISO mode)
-_C_FLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden",
-            "-Wall", "-Wno-unused-function", "-Wno-unused-variable")
-
-
-def compiler() -> str:
-    """The C compiler to use: ``$CC``, else ``gcc``, else ``cc``.
-
-    Raises
-    ------
-    ExportError
-        When none is found.
-
-    """
-    for candidate in (os.environ.get("CC"), "gcc", "cc"):
-        if candidate and shutil.which(candidate):
-            return candidate
-    raise ExportError("no C compiler found: install gcc or set CC")
 
 
 def compile_binary(sources_dir: Path, c_files: list[str], output: Path, *, model: str) -> None:
@@ -60,19 +41,13 @@ def compile_binary(sources_dir: Path, c_files: list[str], output: Path, *, model
 
     Raises
     ------
-    ExportError
-        The compiler failed; the message names the model and has the compiler's output.
+    CompileError
+        The compiler failed (an :class:`~cosim_formation.errors.ExportError`); the
+        message names the model and has the compiler's output.
 
     """
-    output.parent.mkdir(parents=True, exist_ok=True)
-    command = [compiler(), *_C_FLAGS, "-I", str(sources_dir), "-o", str(output),
-               *[str(sources_dir / name) for name in c_files], "-lm"]
-    result = subprocess.run(command, capture_output=True, text=True, check=False)
-    if result.returncode != 0:
-        raise ExportError(
-            f"model {model}: the C compiler failed (exit {result.returncode}):\n"
-            f"{result.stderr.strip()}"
-        )
+    compile_shared([sources_dir / name for name in c_files], output, include=[sources_dir],
+                   flags=FMU_FLAGS, what=f"model {model}")
 
 
 def write_fmu_atomically(content_dir: Path, target: Path) -> None:
@@ -96,18 +71,15 @@ def write_fmu_atomically(content_dir: Path, target: Path) -> None:
             archive.writestr(info, path.read_bytes())
 
 
-def new_sources(content_dir: Path, *, c_dir: Path, names: Sequence[str],
-                fmi_version: int) -> Path:
-    """Create ``content_dir/sources`` with the files ``names`` of ``c_dir`` and the headers.
+def new_sources(content_dir: Path, *, files: Sequence[Path], fmi_version: int) -> Path:
+    """Create ``content_dir/sources`` with the C ``files`` and the standard's headers.
 
     Parameters
     ----------
     content_dir : Path
         The FMU's folder (created if missing).
-    c_dir : Path
-        Where the C files ``names`` are.
-    names : sequence of str
-        The C files to copy into ``sources/``.
+    files : sequence of Path
+        The C files to copy into ``sources/`` (side by side, by name).
     fmi_version : {2, 3}
         Which standard's C headers to copy beside them.
 
@@ -116,11 +88,23 @@ def new_sources(content_dir: Path, *, c_dir: Path, names: Sequence[str],
     Path
         The ``sources`` folder.
 
+    Raises
+    ------
+    ExportError
+        Two different files of the same name.
+
     """
     sources = content_dir / "sources"
     sources.mkdir(parents=True)
-    for name in names:
-        shutil.copyfile(c_dir / name, sources / name)
+    seen: dict[str, Path] = {}
+    for path in files:
+        if path.name in seen:
+            if seen[path.name] != path:
+                raise ExportError(f"two C files named {path.name!r}: {seen[path.name]} and "
+                                  f"{path}")
+            continue
+        seen[path.name] = path
+        shutil.copyfile(path, sources / path.name)
     for name in FMI2_HEADERS if fmi_version == 2 else FMI3_HEADERS:
         shutil.copyfile(fmi_header_dir() / name, sources / name)
     return sources

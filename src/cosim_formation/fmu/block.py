@@ -28,8 +28,10 @@ the status, the time and the FMU's last log messages. A ``discard`` from ``doSte
 could not complete the step) is an error too: the master has a fixed step and does not
 retry; the message gives the FMU's last successful time when it reports one. An FMU that
 asks to end the simulation (FMI 2.0: ``discard`` and ``fmi2Terminated``; FMI 3.0:
-``terminateSimulation``) ends the run at that communication point, as a complete run
-(:class:`~cosim_formation.master.block.EndRun`).
+``terminateSimulation``) ends the run, as a complete run
+(:class:`~cosim_formation.master.block.EndRun`): with the row of that step when the FMU
+reached its end (FMI 2.0: its last successful time is t + h; FMI 3.0: no early return), at
+that communication point otherwise.
 """
 
 from __future__ import annotations
@@ -57,11 +59,19 @@ from cosim_formation.fmu.description import (
     variable_unit,
     variables_by_name,
 )
+from cosim_formation.fmu.isolation import Isolation, choose
+from cosim_formation.fmu.isolation.choice import check_mode, check_timeout
 from cosim_formation.fmu.log import FMULog
-from cosim_formation.fmu.slave import DISCARD, Slave, make_slave, status_label
+from cosim_formation.fmu.slave import DISCARD, Slave, status_label
+from cosim_formation.fmu.slave_factory import make_slave
+from cosim_formation.loop.kernels import FmuKernel, Kernel, Slots
 from cosim_formation.master.block import Block, Port
+from cosim_formation.master.forms import FmuComponent, FmuForm
+from cosim_formation.policy import default_policy, fallback
 
 PortSpec = Sequence[str] | Mapping[str, str | Sequence[str]] | None
+#: the compiled loop's codes of the FMI call that failed (loop/fmu_calls.c)
+_CF_SET, _CF_GET, _CF_STEP, _CF_TERMINATE = 1, 2, 3, 4
 #: (port name, variables, shape, dtype)
 Group = tuple[str, list[ModelVariable], tuple[int, ...], str]
 
@@ -96,6 +106,15 @@ class FMUBlock(Block):
     solver : str
         The integrator of a Model Exchange FMU (see
         :data:`~cosim_formation.fmu.model_exchange.SOLVERS`).
+    isolation : {"process", "none"}, optional
+        Run the FMU in a host process of its own, or in this one
+        (:mod:`cosim_formation.fmu.isolation`); by default the run's execution policy
+        decides (:attr:`~cosim_formation.policy.ExecutionPolicy.isolation`: the FMUs this
+        package did not build are isolated).
+    call_timeout : float, optional
+        The time limit of one FMI call of the isolated FMU, s: a call that takes longer
+        kills its host and fails. Refused for an FMU that runs in this process, where it
+        cannot be enforced. Default: the policy's (60 s).
 
     """
 
@@ -112,8 +131,16 @@ class FMUBlock(Block):
         log: FMULog | None = None,
         interface: str | None = None,
         solver: str = "LSODA",
+        isolation: str | None = None,
+        call_timeout: float | None = None,
     ) -> None:
         self.path = Path(path)
+        check_mode(isolation, where=f"block {name!r}")
+        check_timeout(call_timeout, where=f"block {name!r}")
+        if isolation == "none" and call_timeout is not None:
+            raise FMUError(f"block {name!r}: call_timeout {call_timeout:g} s cannot be "
+                           "enforced for an FMU that runs in this process (isolation = none)")
+        self.isolation, self.call_timeout = isolation, call_timeout
         md = load_description(self.path)
         self.interface = choose_interface(md, interface, path=self.path)
         self.solver = solver
@@ -146,7 +173,9 @@ class FMUBlock(Block):
             self._unzip, md.guid, md.fmiVersion, self.interface, solver, name, id(self.log))
         self._cleanup = weakref.finalize(self, release)
         self._slave: Slave | None = None
-        self.stepper_spec: dict[str, Any] | None = None
+        self._kernel: FmuKernel | None = None
+        self._isolated: Isolation | None = None
+        self._isolation_reason = ""
 
     # --- construction helpers ---------------------------------------------------------
     def _groups(self, block: str, spec: PortSpec, causalities: tuple[str, ...],
@@ -228,22 +257,50 @@ class FMUBlock(Block):
     def initialize(self, t0: float) -> None:
         """Instantiate, set the start values and initialise the FMU at ``t0`` (s)."""
         self.terminate()
+        self._isolated = self._choose_isolation()
         slave = self._reset_parked(t0)
         if slave is None:
             slave = make_slave(block=self.name, description=self.description,
                                unzip_dir=self._unzip, log=self.log,
-                               interface=self.interface, solver=self.solver)
+                               interface=self.interface, solver=self.solver,
+                               isolation=self._isolated)
             self._slave = slave
             slave.instantiate()
         self._slave = slave
         slave.initialize(t0=t0, tolerance=self.tolerance, values=self._start)
         self._install_fast_path(slave)
 
+    def _choose_isolation(self) -> Isolation | None:
+        """The isolation of the FMU in this run: the block's, else its policy's rule."""
+        run = self.policy or default_policy()
+        isolated, reason, unable = choose(self.description, asked=self.isolation,
+                                          rule=run.isolation)
+        if unable is not None:
+            if self.isolation == "process":
+                raise FMUError(f"block {self.name!r}: cannot be isolated: {unable}")
+            fallback(f"FMUs run in this process: {unable}")
+        if not isolated and self.call_timeout is not None:
+            raise FMUError(f"block {self.name!r}: call_timeout {self.call_timeout:g} s cannot "
+                           f"be enforced: the FMU runs in this process ({reason}); give "
+                           "isolation = process")
+        self._isolation_reason = reason
+        if not isolated:
+            return None
+        timeout = run.call_timeout if self.call_timeout is None else self.call_timeout
+        return Isolation(fmu=self.path.name, call_timeout=float(timeout))
+
+    @property
+    def _key(self) -> tuple | None:
+        """The reuse key of this run's instance (the isolation is part of it)."""
+        if self._reuse_key is None:
+            return None
+        return (*self._reuse_key, self._isolated)
+
     def _reset_parked(self, t0: float) -> Slave | None:
         """A parked instance of this FMU, reset (see :mod:`cosim_formation.fmu.reuse`)."""
-        if self._reuse_key is None or not reuse.active():
+        if self._key is None or not reuse.active():
             return None
-        slave = reuse.take(self._reuse_key)
+        slave = reuse.take(self._key)
         if slave is None:
             return None
         try:
@@ -258,14 +315,14 @@ class FMUBlock(Block):
         slave, self._slave = self._slave, None
         self.__dict__.pop("output", None)
         self.__dict__.pop("update", None)
-        self.stepper_spec = None
+        self._kernel = None
         if slave is None:
             return
         parked = False
         try:
             slave.terminate(self.t0)
-            parked = slave.worst < DISCARD and self._reuse_key is not None \
-                and reuse.park(self._reuse_key, slave)
+            key = self._key
+            parked = slave.worst < DISCARD and key is not None and reuse.park(key, slave)
         finally:
             if not parked:
                 slave.free()
@@ -403,12 +460,64 @@ class FMUBlock(Block):
         # instance attributes shadowing the methods, removed again by terminate()
         self.__dict__["output"] = output_typed if typed else output
         self.__dict__["update"] = update_typed if typed else update
-        # --- hook of cosim_formation.fmu.stepper (one C call per phase for all FMUs) ---
-        # what a C loop needs to do output() and update() as above; None: not drivable
-        self.stepper_spec = None if (feed or typed or not call.native) else {
-            "version": 3 if len(step_args) == 8 else 2, "call": call, "slave": slave,
-            "functions": (set_fn, get_fn, step_fn), "names": (set_name, get_name),
-            "inputs": [_run_spec(a) for a in ins], "outputs": [_run_spec(a) for a in outs]}
+        # the compiled loop's form of output() and update() above (None: not drivable)
+        version = 3 if len(step_args) == 8 else 2
+
+        def loop_failed(function: int, status: int, t: float, h: float, last: float,
+                        early: bool) -> NoReturn:
+            if function in (_CF_SET, _CF_GET):
+                fail(set_name if function == _CF_SET else get_name, status, t)
+            tc.value, hc.value = t, h  # what the plain call would have left in its args
+            if version == 3:  # and in its flags
+                slave.set_last_successful(last, early_return=early)
+                terminate_flag.value = function == _CF_TERMINATE
+            failed(call, status, t)
+            raise FMUError(f"block {self.name!r}: {call.name} failed at t = {t}")
+
+        self._kernel = None if (typed or not call.native) else FmuKernel(
+            version=version, instance=int(step_args[0].value),
+            functions=(set_fn, get_fn, step_fn),
+            inputs=[_run_spec(a) for a in ins], outputs=[_run_spec(a) for a in outs],
+            feedthrough=feed, fail=loop_failed,
+            post=None if slave.host is None else slave.host.step_post)
+
+    def kernels(self, slots: Slots, *, step: float) -> list[Kernel] | None:
+        """The FMU's own functions, called by the compiled loop (None: not drivable)."""
+        return None if self._kernel is None else [self._kernel]
+
+    def fmu_form(self, *, step: float) -> FmuForm | None:
+        """The FMU itself: its ports its variables, its start values (None: arrays)."""
+        groups = [*self._in_groups, *self._out_groups]
+        if any(len(variables) != int(np.prod(shape, dtype=int)) for _, variables, shape, _
+               in groups) or any(isinstance(v, list) for _, v in self._start):
+            return None  # an array variable is no scalar connection of a package
+        name = self.name
+        return FmuForm(
+            components=(FmuComponent(name, self.path,
+                                     {v.name: value for v, value in self._start}),),
+            inputs={port: tuple(((name, v.name),) for v in variables)
+                    for port, variables, _, _ in self._in_groups},
+            outputs={port: tuple((name, v.name) for v in variables)
+                     for port, variables, _, _ in self._out_groups})
+
+    def details(self) -> dict[str, Any]:
+        """Where the FMU ran: ``isolation`` (``process`` or ``none``) and why, the limit.
+
+        ``isolation_reason`` says why (asked for, the policy's rule and the FMU's
+        ``generationTool``); ``call_timeout`` (s) only for an isolated FMU. Read after
+        :meth:`initialize`.
+        """
+        if not self._isolation_reason:
+            return {}
+        entry: dict[str, Any] = {"isolation": "process" if self._isolated else "none",
+                                 "isolation_reason": self._isolation_reason}
+        if self._isolated is not None:
+            entry["call_timeout"] = self._isolated.call_timeout
+        return entry
+
+    def host_pid(self) -> int:
+        """The process id of the isolated FMU's host (0: in this process, or not started)."""
+        return 0 if self._slave is None else self._slave.host_pid()
 
     def _fail(self, function: str, status: int, t: float) -> NoReturn:
         slave = self._slave

@@ -1,4 +1,4 @@
-"""``cosim-formation fmu info|validate|simulate PATH``: any FMI 2.0 / 3.0 FMU.
+"""``cosim-formation fmu info|validate|simulate|plant-map PATH``: any FMI 2.0 / 3.0 FMU.
 
 Co-Simulation FMUs are stepped by the FMU; a Model Exchange FMU (FMI 2.0 or 3.0) is integrated
 inside its block (``--interface me``, chosen by itself when the FMU has only that one).
@@ -18,10 +18,20 @@ inside its block (``--interface me``, chosen by itself when the FMU has only tha
   (``--input-mode hold``, the default: sample and hold, the first row before it starts) or
   linearly interpolated between the rows around t_k (``--input-mode linear``; held
   beyond the ends; integer and boolean inputs are always held).
+- ``plant-map`` writes a ready plant map for the FMU (TOML,
+  :mod:`cosim_formation.fmu.map_skeleton`): its own names and the units it leaves out,
+  for ``run --plant-map``.
+
+PATH is looked for as a scenario's plant is (:func:`cosim_formation.resources.find_fmu`):
+relative to the working folder, a bare file name also in ``./fmus``.
 
 Errors: an FMU that cannot be read, loaded, instantiated or initialised, or is of no
-supported kind, exits 2 with one line; a run that fails part way exits 1. Messages name the
-FMU file, the FMI function and the time and quote the FMU's last log messages. The FMU's
+supported kind, exits 2 with one line; a run that fails part way exits 1 after writing
+the rows computed up to the failure. Messages name the FMU file, the FMI function and the
+time and quote the FMU's last log messages. ``--isolation process`` runs the FMU in a host
+process of its own (the default for an FMU this package did not build): a crash, an exit
+or a call longer than ``--call-timeout`` fails the run that way instead of ending this
+process (see :mod:`cosim_formation.fmu.isolation`). The FMU's
 log goes to stderr (``--log-file`` for a file), never to stdout; ``--log-level`` chooses
 what is written (``off``, ``error``, ``warning`` by default, ``info`` with the FMU's debug
 logging on).
@@ -49,6 +59,7 @@ from cosim_formation.fmu.description import (
     variable_unit,
     variables_by_name,
 )
+from cosim_formation.fmu.isolation import MODES
 from cosim_formation.fmu.log import LEVELS, configure
 from cosim_formation.fmu.model_exchange import SOLVERS
 from cosim_formation.limits import MAX_STEPS, MAX_TIME, MIN_STEP
@@ -56,6 +67,7 @@ from cosim_formation.master import Block, Diagram, Master, Port, Recorder, Resul
 from cosim_formation.master.block import EndRun
 from cosim_formation.master.simulation import BlockFailedError
 from cosim_formation.options import number
+from cosim_formation.policy import MAX_CALL_TIMEOUT
 
 #: ``validate``: default largest number of steps
 VALIDATE_MAX_STEPS = 1000
@@ -105,7 +117,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                           "else cs)")
     sim.add_argument("--solver", choices=SOLVERS, default="LSODA",
                      help="integrator of a Model Exchange FMU (default LSODA)")
-    for p in (info, val, sim):
+    sim.add_argument("--isolation", choices=MODES, default=None,
+                     help="'process': the FMU in a host process of its own (a crash or "
+                          "a hang fails the run, the rows up to it are written), 'none': in "
+                          "this process; default: $COSIM_FORMATION_ISOLATION, else a host "
+                          "process for FMUs cosim-formation did not build")
+    sim.add_argument("--call-timeout", type=number(0.0, MAX_CALL_TIMEOUT, low_open=True),
+                     default=None, metavar="S",
+                     help="time limit of one FMI call of an isolated FMU, s (default 60); "
+                          "refused for an FMU in this process")
+    pmap = sub.add_parser("plant-map", help="write a ready plant map for the FMU (TOML)",
+                          description="Write a plant map (docs/fmus.md) for an FMU with its "
+                          "own names or no units: each plant-interface variable on the FMU's "
+                          "variable of that name, else the closest one; the units it leaves "
+                          "out declared. Check the entries marked '#', then give it to "
+                          "run --plant-map.")
+    pmap.add_argument("path", type=Path, metavar="PATH", help=path_help)
+    pmap.add_argument("--out", type=Path, metavar="FILE",
+                      help="TOML file to write (default stdout)")
+    pmap.add_argument("--force", action="store_true",
+                      help="replace --out even when it holds something else")
+    sim.add_argument("--force", action="store_true",
+                     help="replace --out even when it holds something else (the same "
+                          "simulation replaces its own CSV without it)")
+    for p in (info, val, sim, pmap):
         p.add_argument("--log-level", choices=list(LEVELS), default="warning",
                        help="FMU log messages written (default warning)")
         p.add_argument("--log-file", type=Path, metavar="FILE",
@@ -126,25 +161,73 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _dispatch(args: argparse.Namespace) -> int:
+    from cosim_formation.resources import find_fmu, missing_fmu
+
+    found = find_fmu(args.path)  # as --plant and a scenario's plant are looked for
+    if found is None:
+        raise FMUError(missing_fmu(args.path))
+    args.path = found
     if args.fmu_command == "info":
         return _info(args.path)
     if args.fmu_command == "validate":
         return _validate(args.path, max_steps=args.max_steps, wall_time=args.wall_time)
+    if args.fmu_command == "plant-map":
+        return _plant_map(args.path, out=args.out, force=args.force)
     start_time, stop_time, step = _experiment(args.path, args.start_time, args.stop_time,
                                               args.step)
+    if args.out is not None:
+        from cosim_formation.atomic import check_output
+
+        check_output(args.out, folder=False)  # before the simulation: "cannot write ..."
     if (stop_time - start_time) / step > MAX_STEPS:
         raise FMUError(f"{args.path.name}: {stop_time - start_time:g} s in steps of {step:g} s "
                        f"is more than {MAX_STEPS} steps (allowed: at most {MAX_STEPS})")
-    result = simulate_alone(args.path, start_time=start_time, stop_time=stop_time, step=step,
-                            start=_parse_starts(args.start), input_csv=args.input,
-                            input_mode=args.input_mode, interface=args.interface,
-                            solver=args.solver)
-    if args.out is None:
-        result.write_csv_to(sys.stdout)
-    else:
-        result.write_csv(args.out)
+    try:
+        result = simulate_alone(args.path, start_time=start_time, stop_time=stop_time,
+                                step=step, start=_parse_starts(args.start),
+                                input_csv=args.input, input_mode=args.input_mode,
+                                interface=args.interface, solver=args.solver,
+                                isolation=args.isolation, call_timeout=args.call_timeout)
+    except BlockFailedError as exc:  # the rows up to the failure are written all the same
+        partial = exc.result
+        where = "stdout" if args.out is None else str(args.out)
+        _write(partial, args.out, force=args.force)
+        last = f"up to t = {partial.time[-1]:.10g} s" if len(partial) else "none"
+        raise SimulationError(f"{exc}; the rows computed ({len(partial)}, {last}) are in "
+                              f"{where}") from exc
+    _write(result, args.out, force=args.force)
     if result.ended:
         print(f"{args.path.name}: {result.ended}", file=sys.stderr)
+    return 0
+
+
+def _write(result: Result, out: Path | None, *, force: bool) -> None:
+    """Write the rows to stdout or, whole, to ``out`` (refusing a file another wrote)."""
+    if out is None:
+        result.write_csv_to(sys.stdout)
+        return
+    from cosim_formation.atomic import replacing_file
+
+    with replacing_file(out, force=force) as staging:
+        result.write_csv(staging)
+
+
+def _plant_map(path: Path, *, out: Path | None, force: bool) -> int:
+    """Print or write the ready plant map of an FMU."""
+    from cosim_formation.fmu.map_skeleton import skeleton
+
+    text = skeleton(load_description(path), source=str(path))
+    if out is None:
+        sys.stdout.write(text)
+        return 0
+    from cosim_formation.atomic import check_output, replacing_file
+
+    check_output(out, folder=False)
+    with replacing_file(out, force=force) as staging:
+        staging.write_text(text, encoding="utf-8")
+    print(f"{out}: plant map for {path.name}; check the entries marked '#', then: "
+          f"cosim-formation run SCENARIO --plant VEHICLE={path} --plant-map VEHICLE={out}",
+          file=sys.stderr)
     return 0
 
 
@@ -301,7 +384,8 @@ class _WallClock(Block):
 def simulate_alone(path: Path, *, stop_time: float, step: float, start: Mapping[str, object],
                    input_csv: Path | None, start_time: float = 0.0, input_mode: str = "hold",
                    wall_time: float | None = None, interface: str | None = None,
-                   solver: str = "LSODA") -> Result:
+                   solver: str = "LSODA", isolation: str | None = None,
+                   call_timeout: float | None = None) -> Result:
     """Run one FMU in the master; columns are named after the FMU's outputs.
 
     Parameters
@@ -322,6 +406,11 @@ def simulate_alone(path: Path, *, stop_time: float, step: float, start: Mapping[
         The FMU's interface (default: its only one, else Co-Simulation).
     solver : str
         The integrator of a Model Exchange FMU.
+    isolation : {"process", "none"}, optional
+        The FMU in a host process of its own, or in this one (default: the environment's
+        policy: isolated unless this package built it).
+    call_timeout : float, optional
+        The time limit of one FMI call of the isolated FMU, s.
 
     Returns
     -------
@@ -332,8 +421,9 @@ def simulate_alone(path: Path, *, stop_time: float, step: float, start: Mapping[
     ------
     FMUError
         The FMU cannot be read, loaded, instantiated or initialised (exit 2).
-    SimulationError
-        The run failed part way (exit 1).
+    BlockFailedError
+        The run failed part way (exit 1); its ``result`` holds the rows up to the failure,
+        named as the returned result's.
 
     """
     diagram = Diagram()
@@ -341,7 +431,8 @@ def simulate_alone(path: Path, *, stop_time: float, step: float, start: Mapping[
     if input_csv is not None:
         names, times, values = _read_inputs(input_csv)
     block = FMUBlock(port_name(path.stem), path, inputs=names if input_csv else [],
-                     start=start, interface=interface, solver=solver)
+                     start=start, interface=interface, solver=solver, isolation=isolation,
+                     call_timeout=call_timeout)
     try:
         diagram.add(block)
         if input_csv is not None:
@@ -354,15 +445,15 @@ def simulate_alone(path: Path, *, stop_time: float, step: float, start: Mapping[
             diagram.add(_WallClock(wall_time))
         recorded = [f"{block.name}.{p}" for p in block.outputs]
         master = Master(diagram, step=step, recorder=Recorder(recorded))
-        result = _run(master, path, start_time, stop_time)
+        rename = {f"{block.name}.{port_name(v.name)}": v.name
+                  for _, vs, _, _ in block._out_groups for v in vs}
+        return _renamed(_run(master, path, start_time, stop_time, rename), rename)
     finally:
         block.close()
-    rename = {f"{block.name}.{port_name(v.name)}": v.name
-              for _, vs, _, _ in block._out_groups for v in vs}
-    return _renamed(result, rename)
 
 
-def _run(master: Master, path: Path, start_time: float, stop_time: float) -> Result:
+def _run(master: Master, path: Path, start_time: float, stop_time: float,
+         rename: dict[str, str]) -> Result:
     try:
         return master.run(stop_time, start_time=start_time)
     except BlockFailedError as exc:
@@ -370,8 +461,10 @@ def _run(master: Master, path: Path, start_time: float, stop_time: float) -> Res
         if exc.phase == "initialize" and isinstance(cause, FMUError):
             raise FMUError(f"{path.name}: {cause}") from exc
         message = str(cause) if cause is not None else str(exc)
-        raise SimulationError(f"{path.name}: the run failed at t = {exc.time:.10g} s: "
-                              f"{message}") from exc
+        raise BlockFailedError(f"{path.name}: the run failed at t = {exc.time:.10g} s: "
+                               f"{message}", result=_renamed(exc.result, rename),
+                               block=exc.block, phase=exc.phase, time=exc.time,
+                               step=exc.step) from exc
 
 
 def _renamed(result: Result, rename: dict[str, str]) -> Result:

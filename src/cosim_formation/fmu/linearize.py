@@ -19,7 +19,6 @@ import os
 import shutil
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from ctypes import POINTER
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -31,6 +30,8 @@ from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import FMUError
 from cosim_formation.fmu.description import REAL_TYPES, variables_by_name
+from cosim_formation.fmu.isolation import Host, HostFailure, Isolation, by_policy, proxy_folder
+from cosim_formation.fmu.linearization import Linearization
 from cosim_formation.fmu.plant import INPUTS, OUTPUTS, WIND
 from cosim_formation.fmu.plant_map import PlantMap
 
@@ -38,39 +39,6 @@ Method = Literal["auto", "directional", "finite-differences"]
 
 #: Relative step of the central differences (the step is this times max(1, |value|)).
 FD_STEP = 1e-6
-
-
-@dataclass(frozen=True)
-class Linearization:
-    """An FMU's linearisation ``d(dx) = A dx + B du``, ``dy = C dx + D du`` at a point.
-
-    Attributes
-    ----------
-    A, B, C, D : numpy.ndarray
-        Shapes (n, n), (n, m), (p, n), (p, m), in the FMU's SI units.
-    state_names, input_names, output_names : tuple of str
-        Names of the n states, m inputs and p outputs.
-    x0, u0, y0 : numpy.ndarray
-        The operating point: states (n,), inputs (m,), outputs (p,).
-    dx0 : numpy.ndarray
-        The state derivatives there (n,); zero at an equilibrium.
-    method : str
-        ``"directional"`` or ``"finite-differences"``: how the matrices were obtained.
-
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    state_names: tuple[str, ...]
-    input_names: tuple[str, ...]
-    output_names: tuple[str, ...]
-    x0: np.ndarray
-    u0: np.ndarray
-    y0: np.ndarray
-    dx0: np.ndarray
-    method: str
 
 
 def linearize_fmu(
@@ -120,7 +88,10 @@ def linearize_fmu(
     use = "directional" if method != "finite-differences" and provides else "finite-differences"
     unzip = fmpy.extract(str(path))
     try:
-        with _ModelInstance(md, unzip, name=path.stem) as model:
+        isolation = by_policy(md, path)  # an FMU of another tool: in a host process
+        folder = unzip if isolation is None else proxy_folder(
+            unzip, md, "me", timeout=isolation.call_timeout)
+        with _ModelInstance(md, folder, name=path.stem, isolation=isolation) as model:
             model.initialize(start_vars)
             return model.linearize(in_vars, out_vars, method=use)
     finally:
@@ -231,9 +202,11 @@ def _variable(md: ModelDescription, variables: Mapping[str, ModelVariable], name
 class _ModelInstance:
     """One Model Exchange instance, every call checked, freed on exit."""
 
-    def __init__(self, md: ModelDescription, unzip: str, *, name: str) -> None:
+    def __init__(self, md: ModelDescription, unzip: str, *, name: str,
+                 isolation: Isolation | None = None) -> None:
         self.md = md
         self.name = name
+        self.isolation = isolation
         self.fmu = FMU2Model(guid=md.guid, unzipDirectory=unzip,
                              modelIdentifier=md.modelExchange.modelIdentifier,
                              instanceName=name)
@@ -258,9 +231,20 @@ class _ModelInstance:
         try:
             return method(*args)
         except FMICallException as exc:
+            gone = self._host_failure()
+            if gone is not None and self.isolation is not None:
+                said = gone.sentence(self.isolation.fmu, 0.0, self.isolation.call_timeout)
+                raise FMUError(f"{self.name}: {said}") from exc
             raise FMUError(f"{self.name}: {exc.function} returned status {exc.status}") from exc
         except Exception as exc:  # fmpy raises bare exceptions (library, instantiation)
             raise FMUError(f"{self.name}: {function} failed: {exc}") from exc
+
+    def _host_failure(self) -> HostFailure | None:
+        """Why the host of an isolated FMU went away (None: in process, or alive)."""
+        component = getattr(self.fmu, "component", None)
+        if component is None or self.isolation is None:
+            return None
+        return Host(self.fmu.dll).failure(component)
 
     def initialize(self, start: Sequence[tuple[ModelVariable, float]]) -> None:
         """Set up, set the start values, initialise, settle events, continuous-time mode."""

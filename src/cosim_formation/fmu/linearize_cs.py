@@ -37,10 +37,12 @@ from cosim_formation.fmu.description import (
     settable,
     variables_by_name,
 )
-from cosim_formation.fmu.linearize import Linearization
+from cosim_formation.fmu.isolation import by_policy
+from cosim_formation.fmu.linearization import Linearization
 from cosim_formation.fmu.plant import check_plant_interface, fmu_start_values
 from cosim_formation.fmu.plant_map import INPUTS, OUTPUTS, WIND, PlantMap
-from cosim_formation.fmu.slave import Slave, make_slave
+from cosim_formation.fmu.slave import Slave
+from cosim_formation.fmu.slave_factory import make_slave
 
 #: the short step over which derivatives are measured, s
 STEP = 1e-3
@@ -103,7 +105,8 @@ def linearize_plant_cs(path: str | os.PathLike[str], *,
     inputs = [on(n) for n in INPUTS]
     routes = {on(n): _route(n, variables, path, mapping) for n in OUTPUTS}
     unzip = fmpy.extract(str(path))
-    slave = make_slave(block=path.stem.replace(".", "_"), description=md, unzip_dir=unzip)
+    slave = make_slave(block=path.stem.replace(".", "_"), description=md, unzip_dir=unzip,
+                       isolation=by_policy(md, path))
     try:
         slave.instantiate()
         return _measure(slave, variables, base, routes, states, inputs)

@@ -21,7 +21,8 @@ Events, as the FMI 2.0 standard describes them for an importer:
 at each event: enter event mode, ``fmi2NewDiscreteStates`` (``fmi3UpdateDiscreteStates``)
 until no new discrete states are needed (at most :data:`MAX_EVENT_ITERATIONS`; event
 iteration), then enter continuous-time mode, and the states are read again. An FMU that asks to
-terminate in an event ends the run there (:class:`~cosim_formation.master.block.EndRun`).
+terminate in an event ends the run (:class:`~cosim_formation.master.block.EndRun`): after
+the step when the event is at its end (t + h), else at t_k.
 
 The block sees the same fast-path interface as for Co-Simulation: ``step_call``
 gives a callable with the do-step's calling convention (its ``time`` and ``step`` hold the
@@ -40,6 +41,7 @@ from fmpy.model_description import ModelDescription, ModelVariable
 from scipy import integrate
 
 from cosim_formation.errors import FMUError
+from cosim_formation.fmu.isolation import Isolation
 from cosim_formation.fmu.log import FMULog
 from cosim_formation.fmu.slave import Slave, Slave2, Slave3, StepCall
 
@@ -74,8 +76,10 @@ class _Integrated(Slave):
     _derivatives = "getDerivatives"
 
     def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str,
-                 log: FMULog | None = None, solver: str = "LSODA") -> None:
-        super().__init__(block=block, description=description, unzip_dir=unzip_dir, log=log)
+                 log: FMULog | None = None, solver: str = "LSODA",
+                 isolation: Isolation | None = None) -> None:
+        super().__init__(block=block, description=description, unzip_dir=unzip_dir, log=log,
+                         isolation=isolation)
         if solver not in SOLVERS:
             raise FMUError(f"block {self.block!r}: solver {solver!r}; expected one of "
                            f"{list(SOLVERS)}")
@@ -171,7 +175,7 @@ class _Integrated(Slave):
             if event or timed:
                 x = self._handle_event(t, x)
         self._set(t1 if not self._terminate_requested else t, x)
-        self.time = t1
+        self.time = t if self._terminate_requested else t1
 
     def _integrate(self, t: float, x: np.ndarray,
                    stop: float) -> tuple[float, np.ndarray, bool]:
@@ -244,6 +248,10 @@ class _Integrated(Slave):
 
     def _last_successful_time(self, call: StepCall) -> float | None:
         return self.time
+
+    def _step_completed(self, call: StepCall, last: float | None, end: float) -> bool:
+        """Ended in an event at the end of the step (a time event at t + h)."""
+        return Slave._step_completed(self, call, last, end)
 
 
 class MESlave2(_Integrated, Slave2):

@@ -33,7 +33,7 @@ __all__ = ["INPUTS", "OUTPUTS", "PARAMETERS", "WIND", "MappedPlantBlock", "Plant
            "check_plant_interface", "fmu_start_values", "plant_block"]
 
 def check_plant_interface(md: ModelDescription, *, where: str,
-                          mapping: PlantMap | None = None) -> bool:
+                          mapping: PlantMap | None = None, source: str = "") -> bool:
     """Check the plant interface; return whether the FMU has all three wind inputs.
 
     Parameters
@@ -44,12 +44,18 @@ def check_plant_interface(md: ModelDescription, *, where: str,
         Name used in the message (block or file).
     mapping : PlantMap, optional
         The FMU's own names, units and conventions (checked as strictly: each mapped
-        variable must exist with the causality, a real type and the unit expected).
+        variable must exist with the causality, a real type and the unit expected; an
+        entry's ``unit`` declares the unit of a variable the FMU leaves without one,
+        ``unit = ""`` the interface's own).
+    source : str
+        The FMU file, for the command in the message.
 
     Raises
     ------
     PlantInterfaceError
-        Listing every missing or wrong name, and what the FMU offers.
+        Listing every missing or wrong name and what the FMU offers, then the plant-map
+        options and the map entries that would make this FMU a plant
+        (:func:`cosim_formation.fmu.map_skeleton.skeleton`).
 
     """
     mapping = mapping or PlantMap()
@@ -60,7 +66,7 @@ def check_plant_interface(md: ModelDescription, *, where: str,
         entry = mapping.entry(name)
         fmu_name = entry.name
         label = repr(name) if fmu_name == name else f"{fmu_name!r} (mapped to {name!r})"
-        want = entry.unit if entry.unit is not None else unit
+        want = entry.unit if entry.unit else unit
         var = variables.get(fmu_name)
         if var is None:
             problems.append(f"missing {causality} {label}")
@@ -69,8 +75,10 @@ def check_plant_interface(md: ModelDescription, *, where: str,
             problems.append(f"{label} is a {var.causality}, expected {causality}")
         elif var.type not in REAL_TYPES:
             problems.append(f"{label} is {var.type}, expected a real")
-        elif want is not None and variable_unit(var) != want:
-            problems.append(f"{label} has unit {variable_unit(var)!r}, expected {want!r}")
+        elif want is not None and _unit(variable_unit(var), entry.unit, unit) != want:
+            have = variable_unit(var)
+            problems.append(f"{label} has unit {have!r}, expected {want!r}" if have else
+                            f"{label} declares no unit, expected {want!r}")
         return True
 
     for name, unit in INPUTS.items():
@@ -87,12 +95,33 @@ def check_plant_interface(md: ModelDescription, *, where: str,
         def offered(causality: str) -> list[str]:
             return [v.name for v in md.modelVariables if v.causality == causality]
 
+        from cosim_formation.fmu.map_skeleton import skeleton
+
+        command = f"cosim-formation fmu plant-map {source or 'FMU'} --out map.toml"
         raise PlantInterfaceError(
             f"{where}: {md.modelName} does not offer the plant interface: "
             f"{'; '.join(problems)}. It offers inputs {offered('input')}, outputs "
-            f"{offered('output')}, parameters {offered('parameter')}"
+            f"{offered('output')}, parameters {offered('parameter')}.\n"
+            "A plant map makes it one (its names; a 'unit' for a variable the FMU declares "
+            "none for): --plant-map VEHICLE=map.toml (with --plant), or a plant_map table "
+            "in the vehicle's [[vehicles]] (docs/fmus.md); "
+            f"'{command}' writes this one, check the entries marked '#':\n"
+            + skeleton(md, source=source, complete=False).rstrip()
         )
     return len(winds) == len(WIND)
+
+
+def _unit(declared: str | None, mapped: str | None, interface: str | None) -> str | None:
+    """The unit of an FMU variable: its own; when it has none, the map's declaration.
+
+    ``unit = "..."`` in a map entry declares the unit of a variable the FMU leaves without
+    one (``unit = ""``: the interface's own); a unit the FMU declares must match it.
+    """
+    if declared:
+        return declared
+    if mapped is None:
+        return None
+    return mapped or interface
 
 
 def fmu_start_values(start: Mapping[str, Any] | None, mapping: PlantMap) -> dict[str, Any]:
@@ -141,6 +170,11 @@ class PlantBlock(FMUBlock):
         gains and offsets).
     interface : {"cs", "me"}, optional
         The FMU's interface (default: its only one, else Co-Simulation).
+    isolation : {"process", "none"}, optional
+        In a host process of its own, or in this one (default: the run's policy decides;
+        see :class:`~cosim_formation.fmu.block.FMUBlock`).
+    call_timeout : float, optional
+        The time limit of one FMI call of an isolated plant, s.
 
     """
 
@@ -156,6 +190,8 @@ class PlantBlock(FMUBlock):
         period: int = 1,
         mapping: PlantMap | None = None,
         interface: str | None = None,
+        isolation: str | None = None,
+        call_timeout: float | None = None,
     ) -> None:
         mapping = mapping or PlantMap()
         if not mapping.identity:
@@ -177,7 +213,8 @@ class PlantBlock(FMUBlock):
             inputs, outputs = in_names, [on(n) for n in OUTPUTS]
         super().__init__(name, path, inputs=inputs, outputs=outputs,
                          start=fmu_start_values(start, mapping), tolerance=tolerance,
-                         period=period, interface=interface)
+                         period=period, interface=interface, isolation=isolation,
+                         call_timeout=call_timeout)
 
 
 class MappedPlantBlock(Block):
@@ -189,7 +226,7 @@ class MappedPlantBlock(Block):
 
     Parameters
     ----------
-    name, path, start, tolerance, period, interface
+    name, path, start, tolerance, period, interface, isolation, call_timeout
         As :class:`PlantBlock` (``start`` by interface name).
     mapping : PlantMap
         The mapping.
@@ -203,7 +240,8 @@ class MappedPlantBlock(Block):
     def __init__(self, name: str, path: str | os.PathLike[str], *, mapping: PlantMap,
                  vector: bool = True, wind: bool = False,
                  start: Mapping[str, Any] | None = None, tolerance: float | None = None,
-                 period: int = 1, interface: str | None = None) -> None:
+                 period: int = 1, interface: str | None = None,
+                 isolation: str | None = None, call_timeout: float | None = None) -> None:
         if not vector or wind:
             raise PlantInterfaceError(f"block {name!r}: a mapped plant has vector ports U, X "
                                       "and no wind ports")
@@ -212,7 +250,8 @@ class MappedPlantBlock(Block):
         self.inner = FMUBlock(name, path, inputs={"U": [on(n) for n in INPUTS]},
                               outputs={"X": [on(n) for n in OUTPUTS]},
                               start=fmu_start_values(start, mapping), tolerance=tolerance,
-                              period=period, interface=interface)
+                              period=period, interface=interface, isolation=isolation,
+                              call_timeout=call_timeout)
         # U carries the interface's units, which leave u2..u4 open: any unit
         super().__init__(name, inputs=[Port("U", (4,), None)],
                          outputs=[Port("X", (12,), tuple(OUTPUTS.values()))], period=period)
@@ -231,8 +270,13 @@ class MappedPlantBlock(Block):
         self._u, self._x = self.u["U"], self.y["X"]
 
     def initialize(self, t0: float) -> None:
-        """Initialise the FMU at ``t0`` (s)."""
+        """Initialise the FMU at ``t0`` (s), under the run's policy."""
+        self.inner.policy = self.policy
         self.inner.start(t0)
+
+    def details(self) -> dict[str, Any]:
+        """Where the FMU ran (see :meth:`FMUBlock.details`)."""
+        return self.inner.details()
 
     def output(self, t: float) -> None:
         """The interface states from the FMU's outputs."""

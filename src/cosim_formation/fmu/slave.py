@@ -3,7 +3,8 @@
 Everything that differs between FMI 2.0 and FMI 3.0 lives here, in :class:`Slave2` and
 :class:`Slave3`; the blocks (:class:`~cosim_formation.fmu.block.FMUBlock`) only talk to the
 :class:`Slave` interface, as libcosim keeps its v2 and v3 slaves behind one interface.
-:func:`make_slave` picks the class from the model description.
+:func:`~cosim_formation.fmu.slave_factory.make_slave` picks the class from the model
+description (and the Model Exchange slaves of :mod:`cosim_formation.fmu.model_exchange`).
 
 The interface
 -------------
@@ -26,7 +27,9 @@ State: :meth:`Slave.get_state` / :meth:`Slave.set_state` move a serialised FMU s
 Termination: :meth:`Slave.step_failed` turns the status of a do-step into the error, or
 into :class:`~cosim_formation.master.block.EndRun` when the FMU asked to end the simulation
 (FMI 2.0: ``discard`` with ``fmi2GetBooleanStatus(fmi2Terminated)`` true; FMI 3.0: the
-``terminateSimulation`` flag of ``fmi3DoStep``).
+``terminateSimulation`` flag of ``fmi3DoStep``), ``completed`` when the FMU reached the end
+of the step first (FMI 2.0: ``fmi2LastSuccessfulTime`` is t + h; FMI 3.0: it did not
+return early), so that the master records that step, as fmpy does.
 
 What a fast path needs (Python or C)
 ------------------------------------
@@ -65,12 +68,15 @@ from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import ModelDescription, ModelVariable
 
-from cosim_formation.errors import FMUError
+from cosim_formation.errors import EndRun, FMUError
 from cosim_formation.fmu.description import model_identifier
+from cosim_formation.fmu.isolation import Host, HostFailure, Isolation, proxy_folder
 from cosim_formation.fmu.log import FMULog, default_log
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 DISCARD, ERROR, FATAL = 2, 3, 4
+#: relative tolerance for a do-step that ended the simulation to have reached t + h
+END_TOLERANCE = 1e-9
 #: fmi2StatusKind values
 _FMI2_LAST_SUCCESSFUL_TIME, _FMI2_TERMINATED = 2, 3
 
@@ -143,11 +149,14 @@ class Slave:
     _methods: ClassVar[dict[str, str]] = {}
 
     def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str,
-                 log: FMULog | None = None) -> None:
+                 log: FMULog | None = None, isolation: Isolation | None = None) -> None:
         self.block = block
         self.md = description
         self.unzip_dir = unzip_dir
         self.log = default_log() if log is None else log
+        #: None: the FMU runs in this process; else in a host process of its own
+        self.isolation = isolation
+        self.host: Host | None = None
         self.fmu: FMU2Slave | FMU3Slave | None = None
         self.instantiated = False
         self.initialized = False
@@ -155,13 +164,38 @@ class Slave:
 
     # --- errors -----------------------------------------------------------------------
     def error(self, function: str, status: int, t: float, detail: str = "") -> FMUError:
-        """Record ``status`` and build the error for a failed call."""
+        """Record ``status`` and build the error for a failed call.
+
+        For an isolated FMU whose host process went away, the error says so instead: the
+        FMU, the FMI function, the signal (exit status, time limit) and the time.
+        """
         self.worst = max(self.worst, status)
+        gone = self._host_failure()
+        if gone is not None:
+            assert self.isolation is not None
+            said = gone.sentence(self.isolation.fmu, t, self.isolation.call_timeout)
+            return FMUError(f"block {self.block!r}: {said}{self.log.tail()}")
         extra = f"; {detail}" if detail else ""
         return FMUError(
             f"block {self.block!r}: {function} returned status {status_label(status)} "
             f"at t = {t:.10g} s{extra}{self.log.tail()}"
         )
+
+    def _host_failure(self, *, instantiating: bool = False) -> HostFailure | None:
+        """Why an isolated FMU's host went away (None: in process, or alive)."""
+        if self.host is None:
+            return None
+        if instantiating:
+            return self.host.failure(None)
+        fmu = self.fmu
+        component = getattr(fmu, "component", None) if fmu is not None else None
+        return None if component is None else self.host.failure(component)
+
+    def host_pid(self) -> int:
+        """The process id of an isolated FMU's host (0: in this process, or none)."""
+        fmu = self.fmu
+        component = getattr(fmu, "component", None) if fmu is not None else None
+        return 0 if self.host is None or component is None else self.host.pid(component)
 
     def _live(self) -> Any:
         """The fmpy instance (an untyped object), or FMUError before instantiate/after free."""
@@ -184,17 +218,33 @@ class Slave:
 
     # --- life cycle -------------------------------------------------------------------
     def instantiate(self) -> None:
-        """Load the library and instantiate (FMUError on failure)."""
+        """Load the library and instantiate (FMUError on failure).
+
+        An isolated FMU is loaded through its proxy FMU (:mod:`cosim_formation.fmu.isolation`),
+        whose instance starts the host process.
+        """
         cls = self._fmu_class()
+        folder = self.unzip_dir
+        if self.isolation is not None:
+            folder = proxy_folder(self.unzip_dir, self.md, self.interface,
+                                  timeout=self.isolation.call_timeout)
         try:
-            self.fmu = cls(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+            self.fmu = cls(guid=self.md.guid, unzipDirectory=folder,
                            modelIdentifier=model_identifier(self.md, self.interface),
                            instanceName=self.block)
         except Exception as exc:  # fmpy raises bare exceptions for a missing library
             raise FMUError(f"block {self.block!r}: cannot load the FMU's library: {exc}") from exc
+        if self.isolation is not None:
+            self.host = Host(self._live().dll)
+            self.host.next_timeout(self.isolation.call_timeout)
         try:
             self._instantiate()
         except Exception as exc:
+            gone = self._host_failure(instantiating=True)
+            if gone is not None and self.isolation is not None:
+                said = gone.sentence(self.isolation.fmu, 0.0, self.isolation.call_timeout)
+                raise FMUError(f"block {self.block!r}: {self.prefix}Instantiate failed: "
+                               f"{said}{self.log.tail()}") from exc
             raise FMUError(
                 f"block {self.block!r}: {self.prefix}Instantiate failed (returned NULL; "
                 f"a wrong GUID or missing resources?){self.log.tail()}"
@@ -343,22 +393,36 @@ class Slave:
         if status > 1 or call.terminate.value:
             self.step_failed(call, status, t)
 
+    def set_last_successful(self, time: float, *, early_return: bool = False) -> None:
+        """Keep what a do-step made outside :attr:`step_call`'s args report.
+
+        The compiled loop calls the FMU's do-step itself; FMI 3.0 reports the last
+        successful time and an early return through output arguments of that call, which
+        this stores for :meth:`step_failed`.
+        """
+
     def step_failed(self, call: StepCall, status: int, t: float) -> None:
         """Raise what a do-step from ``t`` with ``status`` (> 1, or terminate set) means.
+
+        ``call.time`` and ``call.step`` hold the step's communication point and size.
 
         Raises
         ------
         EndRun
-            When the FMU asked to end the simulation.
+            When the FMU asked to end the simulation; ``completed`` when it reached the
+            end of the step (t + h) first (see :meth:`_step_completed`).
         FMUError
             Otherwise, with the last successful time when the FMU reports one.
 
         """
-        from cosim_formation.master.block import EndRun
-
         if self._terminated(call, status, t):
             self.worst = max(self.worst, min(status, DISCARD))
             last = self._last_successful_time(call)
+            end = t + float(call.step.value)
+            if self._step_completed(call, last, end):
+                raise EndRun(f"block {self.block!r}: the FMU ended the simulation at "
+                             f"t = {end:.10g} s, at the end of its step from t = {t:.10g} s",
+                             time=t, completed=True)
             when = f" (FMU time {last:.10g} s)" if last is not None else ""
             raise EndRun(f"block {self.block!r}: the FMU asked to end the simulation at "
                          f"t = {t:.10g} s{when}", time=t)
@@ -369,6 +433,14 @@ class Slave:
             detail = (f"the FMU could not complete the step{when}; the master's step is "
                       "fixed, so the run stops")
         raise self.error(call.name, status, t, detail)
+
+    def _step_completed(self, call: StepCall, last: float | None, end: float) -> bool:
+        """True when a do-step that asked to end the simulation reached ``end`` (s) first.
+
+        By default when its last successful time is ``end`` (within 1e-9 relative) or
+        later: FMI 2.0's ``fmi2LastSuccessfulTime``, as fmpy samples the step there.
+        """
+        return last is not None and last >= end - END_TOLERANCE * max(1.0, abs(end))
 
     def _terminated(self, call: StepCall, status: int, t: float) -> bool:
         raise NotImplementedError
@@ -531,6 +603,7 @@ class Slave3(Slave):
         tc, hc = ctypes.c_double(), ctypes.c_double()
         event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
         self._last_time = ctypes.c_double()
+        self._early = early
         args = (self.component(), tc, hc, ctypes.c_bool(True), ctypes.byref(event),
                 ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(self._last_time))
         return StepCall(self.raw("fmi3DoStep"), "fmi3DoStep", args, tc, hc, terminate)
@@ -540,6 +613,17 @@ class Slave3(Slave):
 
     def _last_successful_time(self, call: StepCall) -> float | None:
         return float(self._last_time.value)
+
+    def set_last_successful(self, time: float, *,  # noqa: D102 - the base's
+                            early_return: bool = False) -> None:
+        self._last_time.value = time
+        self._early.value = early_return
+
+    def _step_completed(self, call: StepCall, last: float | None, end: float) -> bool:
+        """FMI 3.0: unless the FMU returned early, before ``end`` (fmpy samples ``end``)."""
+        if not self._early.value:
+            return True
+        return super()._step_completed(call, last, end)
 
 
 #: FMI 2.0 instance name -> the log its messages go to
@@ -592,23 +676,3 @@ def fmpy_free() -> object:
     from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE
 
     return fmi2CallbackFreeMemoryTYPE(free)
-
-
-def make_slave(*, block: str, description: ModelDescription, unzip_dir: str,
-               log: FMULog | None = None, interface: str = "cs",
-               solver: str = "LSODA") -> Slave:
-    """The slave for ``description`` and ``interface`` (``"cs"`` or ``"me"``).
-
-    Co-Simulation: :class:`Slave2` or :class:`Slave3`; Model Exchange:
-    :class:`~cosim_formation.fmu.model_exchange.MESlave2` or ``MESlave3``, integrated with
-    ``solver``.
-    """
-    v3 = description.fmiVersion.startswith("3")
-    if interface == "me":
-        from cosim_formation.fmu.model_exchange import MESlave2, MESlave3
-
-        me = MESlave3 if v3 else MESlave2
-        return me(block=block, description=description, unzip_dir=unzip_dir, log=log,
-                  solver=solver)
-    cls = Slave3 if v3 else Slave2
-    return cls(block=block, description=description, unzip_dir=unzip_dir, log=log)

@@ -1,25 +1,24 @@
-"""The compiled loop's C library: its source put together, compiled once, and its structs.
+"""The compiled loop's C library: the loop, the FMI calls and a diagram's block cores.
 
-The source is ``fmu/stepper/stepper.c`` (the FMU calls), then, when the diagram has a
-channel, the channel FMU's core with that channel's generated configuration, then
-``loop.c``: one self-contained C file, written into the cache folder under the SHA-256 of
-its text and compiled by :func:`cosim_formation.native.load` (gcc at first use; None
-without a compiler). The ctypes structures here mirror ``loop.c``'s.
+:func:`build` puts together ``loop.c`` (which includes ``fmu_calls.c``) and one unit per
+distinct block core configuration (:func:`cosim_formation.native.core.unit_source`: the
+core's file with its generated configuration, its symbols renamed by a prefix), with the
+C files the cores share, and has the toolchain compile it once
+(:func:`cosim_formation.native.library`, cached by the hash of every text). The ctypes
+structures here mirror ``loop.c``'s.
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
-from cosim_formation import native
-from cosim_formation.cachedir import cache_dir
-from cosim_formation.fmu.stepper import SOURCE as STEPPER_SOURCE
+from cosim_formation.errors import CompileError
+from cosim_formation.native import library
+from cosim_formation.native.core import CoreSpec, config_text, unit_source
 
-LOOP_SOURCE = Path(__file__).with_name("loop.c")
+LOOP_SOURCES = (Path(__file__).with_name("loop.c"), Path(__file__).with_name("fmu_calls.c"))
 
 #: every pointer of the structures: an address (int), as numpy gives them
 _ptr = ctypes.c_void_p
@@ -36,23 +35,20 @@ class Linear(ctypes.Structure):
     """``cl_linear``: rows of terms (CSR) for the outputs and the state update."""
 
     _fields_ = [("n_y", ctypes.c_int), ("y_dst", _ptr), ("y_start", _ptr),
-                ("y_src", ctypes.c_void_p), ("y_src2", ctypes.c_void_p),
-                ("y_coef", _ptr), ("y_column", _ptr),
+                ("y_src", ctypes.c_void_p), ("y_coef", _ptr),
                 ("n_x", ctypes.c_int), ("x", _ptr), ("x_next", _ptr),
                 ("x_start", _ptr), ("x_src", ctypes.c_void_p), ("x_coef", _ptr),
                 ("euler", ctypes.c_int)]
 
 
-class Mixer(ctypes.Structure):
-    """``cl_mixer``: eq. (22)."""
+class Core(ctypes.Structure):
+    """``cl_core``: a started block core and where its inputs and outputs are."""
 
-    _fields_ = [("u", ctypes.c_int * 4), ("pwm", ctypes.c_int * 4), ("hover", ctypes.c_double)]
-
-
-class Source(ctypes.Structure):
-    """``cl_source``: buffer entries written from columns of the time table."""
-
-    _fields_ = [("n", ctypes.c_int), ("dst", _ptr), ("column", _ptr)]
+    _fields_ = [("core", ctypes.c_void_p), ("real", ctypes.c_void_p),
+                ("evaluate", ctypes.c_void_p), ("advance", ctypes.c_void_p),
+                ("feedthrough", ctypes.c_int),
+                ("n_in", ctypes.c_int), ("in_buf", _ptr), ("in_vr", _ptr),
+                ("n_out", ctypes.c_int), ("out_buf", _ptr), ("out_vr", _ptr)]
 
 
 class Context(ctypes.Structure):
@@ -62,87 +58,76 @@ class Context(ctypes.Structure):
         ("buf", _ptr), ("t0", ctypes.c_double), ("h", ctypes.c_double),
         ("k", ctypes.c_int64), ("k_last", ctypes.c_int64), ("stage", ctypes.c_int),
         ("op", ctypes.c_int),
-        ("n_out", ctypes.c_int), ("n_upd", ctypes.c_int),
+        ("n_out", ctypes.c_int), ("n_upd", ctypes.c_int), ("n_post", ctypes.c_int),
         ("out", _ptr), ("upd", _ptr),
-        ("units", ctypes.c_void_p), ("linear", _ptr),
-        ("mixer", _ptr), ("source", _ptr),
-        ("table", _ptr), ("k_table", ctypes.c_int64), ("table_rows", ctypes.c_int64),
-        ("channel", ctypes.c_void_p), ("ch_n_in", ctypes.c_int), ("ch_n_out", ctypes.c_int),
-        ("ch_in_buf", _ptr), ("ch_in_vr", _ptr), ("ch_out_buf", _ptr),
-        ("ch_out_vr", _ptr), ("ch_counts", _ptr), ("ch_relayed", _ptr),
-        ("ch_last_k", ctypes.c_int64),
+        ("units", ctypes.c_void_p), ("linear", _ptr), ("core", _ptr),
+        ("n_watch", ctypes.c_int), ("watch", _ptr), ("watch_period", _ptr),
         ("limits", _ptr), ("n_buf", ctypes.c_int64),
         ("n_obs", ctypes.c_int), ("obs_period", _ptr),
         ("rec_every", ctypes.c_int64), ("rec_n", ctypes.c_int), ("rec_index", _ptr),
         ("rec_row", _ptr), ("rec_free", ctypes.c_int64), ("rec_written", ctypes.c_int64),
         ("failed_unit", ctypes.c_size_t), ("failed_function", ctypes.c_int),
-        ("status", ctypes.c_int), ("flagged", ctypes.c_int64), ("message", _ptr),
+        ("status", ctypes.c_int), ("failed_core", ctypes.c_int),
+        ("flagged", ctypes.c_int64), ("message", ctypes.c_char_p),
     ]
 
 
-def source_text(channel_core: str | None) -> str:
-    """The loop's whole C source, with the channel core's text when there is one."""
-    parts = [STEPPER_SOURCE.read_text(encoding="utf-8")]
-    if channel_core is not None:
-        parts.append(channel_core)
-    parts.append(LOOP_SOURCE.read_text(encoding="utf-8"))
-    return "\n".join(parts)
+def unit_key(spec: CoreSpec) -> tuple[str, str]:
+    """What makes two configurations of a core one unit: its file and generated text."""
+    return str(spec.core), config_text(spec, "")
 
 
-_loaded: dict[str | None, ctypes.CDLL | None] = {}
+def sources(specs: Sequence[CoreSpec]) -> tuple[dict[str, str], list[str], list[str]]:
+    """The library's files, the units compiled, and the prefix of each of ``specs``.
 
+    Raises
+    ------
+    CompileError
+        Two different C files of the same name (they are written side by side).
 
-def load(channel_core: str | None) -> ctypes.CDLL | None:
-    """The compiled library of the loop (with ``channel_core``'s text), or None.
-
-    Loaded once per process and channel core (a folder that cannot be written, or no
-    compiler, gives None, for this process).
     """
-    if channel_core not in _loaded:
-        _loaded[channel_core] = _load(channel_core)
-    return _loaded[channel_core]
+    files: dict[str, str] = {}
+    origin: dict[str, Path] = {}
+    units = [LOOP_SOURCES[0].name]
+
+    def add(path: Path) -> None:
+        if path.name in origin and origin[path.name] != path:
+            raise CompileError(f"compiled loop: two C files named {path.name!r}: "
+                               f"{origin[path.name]} and {path}")
+        origin[path.name] = path
+        files[path.name] = path.read_text(encoding="utf-8")
+
+    for path in LOOP_SOURCES:
+        add(path)
+    prefixes: dict[tuple[str, str], str] = {}
+    for spec in specs:
+        key = unit_key(spec)
+        if key not in prefixes:
+            prefixes[key] = prefix = f"u{len(prefixes)}_"
+            files[f"{prefix}unit.c"] = unit_source(spec, prefix)
+            units.append(f"{prefix}unit.c")
+            for path in spec.files:
+                add(path)
+            for path in spec.support:
+                if path.suffix == ".c" and path.name not in units:
+                    units.append(path.name)
+    return files, units, [prefixes[unit_key(s)] for s in specs]
 
 
-def _load(channel_core: str | None) -> ctypes.CDLL | None:
-    try:
-        text = source_text(channel_core)
-    except OSError:  # an installation without the C sources: the plain loop
-        return None
-    tag = hashlib.sha256(text.encode()).hexdigest()[:16]
-    folder = cache_dir()
-    base = Path(tempfile.mkdtemp(prefix="cosim-loop-")) if folder is None \
-        else folder / "native" / "sources"
-    path = base / f"cosim_loop_{tag}.c"
-    try:
-        if not path.is_file():  # written whole (processes may race for it), then renamed
-            base.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".c", dir=base)
-            with os.fdopen(fd, "w", encoding="utf-8") as handle:
-                handle.write(text)
-            os.replace(tmp, path)
-    except OSError:
-        return None
-    lib = native.load(path)
-    if lib is not None and lib.cl_run.argtypes is None:
+def build(specs: Sequence[CoreSpec]) -> tuple[ctypes.CDLL, list[str]]:
+    """The library of the loop with the cores of ``specs``, and each one's prefix.
+
+    Raises
+    ------
+    CompileError
+        No compiler, or a failed compilation.
+
+    """
+    files, units, prefixes = sources(specs)
+    lib = library("cosim_loop", files, units=units)
+    if lib.cl_run.argtypes is None:
         lib.cl_run.argtypes = [ctypes.POINTER(Context), ctypes.c_int64]
         lib.cl_run.restype = ctypes.c_int
-        if hasattr(lib, "cl_channel_new"):
-            lib.cl_channel_new.restype = ctypes.c_void_p
-            lib.cl_channel_free.argtypes = [ctypes.c_void_p]
-            lib.cl_channel_real.restype = ctypes.c_void_p
-            lib.cl_channel_real.argtypes = [ctypes.c_void_p]
-            lib.cl_channel_integer.restype = ctypes.c_void_p
-            lib.cl_channel_integer.argtypes = [ctypes.c_void_p]
-            lib.cl_channel_start.restype = ctypes.c_void_p
-            lib.cl_channel_start.argtypes = [ctypes.c_void_p, ctypes.c_double]
-            lib.cl_channel_length.restype = ctypes.c_int
-            lib.cl_channel_length.argtypes = [ctypes.c_void_p, ctypes.c_int]
-            lib.cl_channel_copy.restype = None
-            lib.cl_channel_copy.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int,
-                                            ctypes.c_int] + [ctypes.c_void_p] * 6
-            lib.cl_channel_use_ring.restype = None
-            lib.cl_channel_use_ring.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p,
-                                                ctypes.c_void_p, ctypes.c_int]
-            lib.cl_channel_rng.restype = None
-            lib.cl_channel_rng.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    return lib
+        lib.cf_get.restype = ctypes.c_int
+        lib.cf_step.restype = ctypes.c_int
+    return lib, prefixes

@@ -1,23 +1,35 @@
 /* The compiled step loop (cosim_formation.loop): many master steps per call.
  *
- * Appended to the FMU stepping helper (fmu/stepper/stepper.c: cf_unit, cf_get, cf_step)
- * and, when the diagram has a channel, to the channel FMU's model core (channel_core.c
- * with the diagram's channel_config.h), into one self-contained C file.
+ * One library per set of block cores: this file, the FMI calls (fmu_calls.c: cf_unit,
+ * cf_get, cf_step) and every block core of the diagram, each core compiled in a unit of
+ * its own with its symbols renamed by a prefix (cosim_formation.native.core); the loop
+ * reaches a core through the pointers of its cl_core.
+ *
+ * The ops of a phase are the blocks' C forms: OP_FMU an FMU unit (its FMI functions),
+ * OP_LINEAR a linear map over the buffer (the controllers), OP_CORE a block core (the
+ * block-core ABI of native/block_core.h: inputs into its variables, block_evaluate /
+ * block_advance, outputs out of them), OP_PYTHON a block called from Python.
  *
  * A step k, at t = t0 + k h, is the master's Jacobi step, in stages:
  *   OUTPUT  the output ops due at k, in the master's feedthrough order;
  *   CHECK   every signal finite and |x_i| <= bound_i (the finite check and the envelope);
- *   PYOBS   return to Python when an observer kept in Python is due at k;
+ *   PYOBS   the observers whose step is a block core (watchers: advanced at t, as their
+ *           step reads the signals), then return to Python when an observer kept in
+ *           Python is due at k;
  *   RECORD  one row of the recorded signals, when due;
  *   UPDATE  the update ops due at k (inputs held at t_k), then k + 1.
  * cl_run returns at the first stage that needs Python (c->k, c->stage say where it is) and
  * resumes from there: it never repeats or skips a stage. Within a phase, an op of a block
  * without a kernel (OP_PYTHON) returns CL_PYTHON with c->op at it: Python calls the block
- * and advances c->op, and the phase goes on from the next op.
+ * and advances c->op, and the phase goes on from the next op. A failed FMU call returns
+ * CL_FMU with c->op at its op too, so that a doStep that ended the run after completing
+ * its step lets the step go on (Python advances c->op and sets k_last to k + 1).
  */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+
+#include "fmu_calls.c"
 
 /* the sums are taken in the order written: no reassociation (never -ffast-math) and no
  * fused multiply-add (a*b + c rounded twice, as numpy does), whatever the target */
@@ -30,29 +42,27 @@
 enum { CL_OUTPUT = 0, CL_CHECK = 1, CL_PYOBS = 2, CL_RECORD = 3, CL_UPDATE = 4 };
 enum {
     CL_DONE = 0,      /* the last step's observers and row are done: the run is over */
-    CL_CHUNK = 1,     /* k reached k_end: Python refills the time table */
+    CL_CHUNK = 1,     /* k reached k_end (Python asked to get back there) */
     CL_PAUSE = 2,     /* Python observers due at k (outputs done, checks passed) */
     CL_FLAG = 3,      /* the check found a signal not finite or out of bounds at k */
     CL_ROWS = 4,      /* the recorder's chunk is full */
     CL_FMU = 5,       /* an FMU call failed (c->failed_unit, c->failed_function, c->status) */
-    CL_CHANNEL = 6,   /* the channel core failed (c->message) */
+    CL_CORE = 6,      /* a block core failed (c->failed_core, c->message) */
     CL_PYTHON = 7     /* a block without a kernel is due: Python calls it (op c->op) */
 };
-enum { OP_FMU = 1, OP_SOURCE = 2, OP_LINEAR = 3, OP_MIXER = 4, OP_CHANNEL = 5, OP_PYTHON = 6 };
+enum { OP_FMU = 1, OP_LINEAR = 2, OP_CORE = 3, OP_PYTHON = 4 };
 
 typedef struct {
     int kind, index, period;
     double h;               /* the block's own step (period * h), update ops */
 } cl_op;
 
-typedef struct {            /* y = C x + D u (+ table column); x' = A x + B u, or x + h B u */
+typedef struct {            /* y = C x + D u; x' = A x + B u, or x + h B u */
     int n_y;
     const int *y_dst;       /* buffer index of each output */
     const int *y_start;     /* terms of output i: y_start[i] .. y_start[i + 1] - 1 */
     const double *const *y_src; /* term operand: a buffer entry or a state entry */
-    const double *const *y_src2; /* NULL, or each term's second factor (products) */
     const double *y_coef;
-    const int *y_column;    /* time-table column added to output i, or -1 */
     int n_x;
     double *x, *x_next;     /* the state (the block's own array) and scratch */
     const int *x_start;
@@ -61,15 +71,20 @@ typedef struct {            /* y = C x + D u (+ table column); x' = A x + B u, o
     int euler;              /* 1: x_i += (sum of terms) * h */
 } cl_linear;
 
-typedef struct {            /* paper eq. (22), in MotorMixer.output's order */
-    int u[4], pwm[4];
-    double hover;
-} cl_mixer;
+typedef const char *(*cl_evaluate_t)(void *core);
+typedef const char *(*cl_advance_t)(void *core, double t, double step);
 
-typedef struct {            /* buffer[dst[j]] = table[row][column[j]] */
-    int n;
-    const int *dst, *column;
-} cl_source;
+typedef struct {            /* a block core (block_core.h), an instance started by Python */
+    void *core;
+    double *real;           /* block_reals(core): its variables by value reference */
+    cl_evaluate_t evaluate;
+    cl_advance_t advance;
+    int feedthrough;        /* evaluate the outputs of the inputs of the same step */
+    int n_in;
+    const int *in_buf, *in_vr;   /* buffer index and variable of each input element */
+    int n_out;
+    const int *out_buf, *out_vr; /* and of each output element */
+} cl_core;
 
 typedef struct {
     double *buf;
@@ -78,19 +93,14 @@ typedef struct {
     int stage;
     int op;                 /* the next op of the phase (after a block called in Python) */
     int n_out, n_upd;
+    int n_post;             /* units whose steps are posted first (isolated FMUs) */
     const cl_op *out, *upd;
     cf_unit *units;
     const cl_linear *linear;
-    const cl_mixer *mixer;
-    const cl_source *source;
-    const double *table;    /* time table: column j, step k at table[j * rows + k - k_table] */
-    int64_t k_table;
-    int64_t table_rows;
-    void *channel;          /* ChannelCore*, or NULL */
-    int ch_n_in, ch_n_out;
-    const int *ch_in_buf, *ch_in_vr, *ch_out_buf, *ch_out_vr;
-    int64_t *ch_counts, *ch_relayed;
-    int64_t ch_last_k;      /* the last step the channel was advanced from (-1: none) */
+    const cl_core *core;
+    int n_watch;
+    const cl_core *watch;   /* the watchers' cores (advanced in PYOBS) */
+    const int64_t *watch_period;
     const int64_t *limits;  /* per buffer entry, or NULL: no check (see check()) */
     int64_t n_buf;
     int n_obs;
@@ -102,80 +112,10 @@ typedef struct {
     int64_t rec_free, rec_written;
     size_t failed_unit;
     int failed_function, status;
+    int failed_core;        /* the cl_core that failed (-1 - i: watcher i), with its message */
     int64_t flagged;        /* the buffer entry the check flagged */
     const char *message;
 } cl_ctx;
-
-#ifdef CL_CHANNEL_CORE
-/* The channel kernel: update (send from the inputs at k, deliver at k + m), then the
- * outputs at k + m are in the core's variables (written by the output op). */
-static int channel_update(cl_ctx *c, int64_t k, int64_t m) {
-    ChannelCore *core = (ChannelCore *)c->channel;
-    double *real = ch_real(core);
-    int64_t q;
-    ChCounters counters;
-    int i;
-    for (i = 0; i < c->ch_n_in; i++) real[c->ch_in_vr[i]] = c->buf[c->ch_in_buf[i]];
-    counters.counts = c->ch_counts;
-    counters.relayed = c->ch_relayed;
-    /* the core's own step, counting as the Python channel does (channel_core.h) */
-    for (q = 0; q < m; q++) update(core, k + q, &counters);
-    c->ch_last_k = k + m - 1;
-    output(core, k + m);
-    return 0;
-}
-
-static void channel_output(cl_ctx *c) {
-    const double *real = ch_real((ChannelCore *)c->channel);
-    int i;
-    for (i = 0; i < c->ch_n_out; i++) c->buf[c->ch_out_buf[i]] = real[c->ch_out_vr[i]];
-}
-
-/* The state of stream j, copied into arrays laid out as the Python channel's group of
- * streams (size g values per origin, stream j at columns offset .. offset + size - 1):
- * held (n, nt, g), rvalue (L, n_relayed, g), samples (nt, L, g); and each unless NULL:
- * stamp, via, accept (n, nt); L = cl_channel_length(core, j). The ring's flags and stamps
- * are not copied: the core steps the arrays given by cl_channel_use_ring. */
-int cl_channel_length(void *core, int j) { return ((ChannelCore *)core)->stream[j].length; }
-
-void cl_channel_copy(void *core, int j, int g, int offset, double *held, int64_t *stamp,
-                     int64_t *via, int64_t *accept, double *rvalue, double *samples) {
-    const ChStream *s = &((ChannelCore *)core)->stream[j];
-    size_t nt = (size_t)CH_N_NODES * CH_N_TRACKED, L = (size_t)s->length;
-    size_t a, size = (size_t)s->size;
-    size_t values = L * (size_t)((ChannelCore *)core)->n_relayed;
-    for (a = 0; a < nt; a++)
-        memcpy(held + a * (size_t)g + (size_t)offset, s->held + a * size, size * sizeof(double));
-    for (a = 0; a < values; a++)
-        memcpy(rvalue + a * (size_t)g + (size_t)offset, s->rvalue + a * size,
-               size * sizeof(double));
-    for (a = 0; a < (size_t)CH_N_TRACKED * L; a++)
-        memcpy(samples + a * (size_t)g + (size_t)offset, s->samples + a * size,
-               size * sizeof(double));
-    if (stamp != NULL) memcpy(stamp, s->stamp, nt * sizeof(int64_t));
-    if (via != NULL) memcpy(via, s->via, nt * sizeof(int64_t));
-    if (accept != NULL) memcpy(accept, s->accept, nt * sizeof(int64_t));
-}
-
-void cl_channel_use_ring(void *core, int j, unsigned char *ok, int64_t *rstamp, int length) {
-    ch_use_ring((ChannelCore *)core, j, ok, rstamp, length);
-}
-
-/* The loss generator: state (high, low 64 bits), increment (high, low). */
-void cl_channel_rng(void *core, uint64_t *out) {
-    const ch_pcg64 *rng = &((ChannelCore *)core)->rng;
-    out[0] = rng->state.hi; out[1] = rng->state.lo; out[2] = rng->inc.hi; out[3] = rng->inc.lo;
-}
-
-void *cl_channel_new(void) { return ch_new(); }
-void cl_channel_free(void *core) { ch_free((ChannelCore *)core); }
-double *cl_channel_real(void *core) { return ch_real((ChannelCore *)core); }
-int *cl_channel_integer(void *core) { return ch_integer((ChannelCore *)core); }
-const char *cl_channel_start(void *core, double t0) { return ch_start((ChannelCore *)core, t0); }
-#else
-static int channel_update(cl_ctx *c, int64_t k, int64_t m) { (void)c; (void)k; (void)m; return 1; }
-static void channel_output(cl_ctx *c) { (void)c; }
-#endif
 
 static double term_sum(const double *const *src, const double *coef, int start, int stop) {
     /* in the order of the terms, from the first one (no 0.0 + first: keeps -0.0) */
@@ -187,26 +127,10 @@ static double term_sum(const double *const *src, const double *coef, int start, 
     return s;
 }
 
-static double product_sum(const double *const *src, const double *const *src2,
-                          const double *coef, int start, int stop) {
-    /* terms (coef * a) * b, in order, from the first one */
-    double s;
+static void linear_output(cl_ctx *c, const cl_linear *l) {
     int i;
-    if (start >= stop) return 0.0;
-    s = coef[start] * *src[start] * *src2[start];
-    for (i = start + 1; i < stop; i++) s += coef[i] * *src[i] * *src2[i];
-    return s;
-}
-
-static void linear_output(cl_ctx *c, const cl_linear *l, const double *row) {
-    int i;
-    for (i = 0; i < l->n_y; i++) {
-        double y = l->y_src2 == NULL
-            ? term_sum(l->y_src, l->y_coef, l->y_start[i], l->y_start[i + 1])
-            : product_sum(l->y_src, l->y_src2, l->y_coef, l->y_start[i], l->y_start[i + 1]);
-        if (l->y_column[i] >= 0) y += row[(int64_t)l->y_column[i] * c->table_rows];
-        c->buf[l->y_dst[i]] = y;
-    }
+    for (i = 0; i < l->n_y; i++)
+        c->buf[l->y_dst[i]] = term_sum(l->y_src, l->y_coef, l->y_start[i], l->y_start[i + 1]);
 }
 
 static void linear_update(const cl_linear *l, double h) {
@@ -219,13 +143,47 @@ static void linear_update(const cl_linear *l, double h) {
         for (i = 0; i < l->n_x; i++) l->x[i] = l->x_next[i];
 }
 
-static void mixer_output(double *buf, const cl_mixer *m) {
-    double u0 = buf[m->u[0]], u1 = buf[m->u[1]], u2 = buf[m->u[2]], u3 = buf[m->u[3]];
-    double h = m->hover;
-    buf[m->pwm[0]] = ((u0 + u2) + u1) + h;
-    buf[m->pwm[1]] = (u0 + (-u1 - u3)) + h;
-    buf[m->pwm[2]] = ((u0 - u2) + u1) + h;
-    buf[m->pwm[3]] = (u0 + (u3 - u1)) + h;
+static void core_inputs(cl_ctx *c, const cl_core *b) {
+    int i;
+    for (i = 0; i < b->n_in; i++) b->real[b->in_vr[i]] = c->buf[b->in_buf[i]];
+}
+
+static int core_output(cl_ctx *c, int index) {
+    const cl_core *b = &c->core[index];
+    int i;
+    if (b->feedthrough) {
+        core_inputs(c, b);
+        if ((c->message = b->evaluate(b->core)) != NULL) {
+            c->failed_core = index;
+            return CL_CORE;
+        }
+    }
+    for (i = 0; i < b->n_out; i++) c->buf[b->out_buf[i]] = b->real[b->out_vr[i]];
+    return 0;
+}
+
+static int core_update(cl_ctx *c, int index, double t, double h) {
+    const cl_core *b = &c->core[index];
+    core_inputs(c, b);  /* the inputs held at t (Jacobi) */
+    if ((c->message = b->advance(b->core, t, h)) != NULL) {
+        c->failed_core = index;
+        return CL_CORE;
+    }
+    return 0;
+}
+
+static int watchers(cl_ctx *c, int64_t k, double t) {
+    int i;
+    for (i = 0; i < c->n_watch; i++) {
+        const cl_core *b = &c->watch[i];
+        if (k % c->watch_period[i]) continue;
+        core_inputs(c, b);
+        if ((c->message = b->advance(b->core, t, c->h)) != NULL) {
+            c->failed_core = -1 - i;
+            return CL_CORE;
+        }
+    }
+    return 0;
 }
 
 static int fmu_get(cl_ctx *c, int i) {
@@ -243,30 +201,19 @@ static int fmu_step(cl_ctx *c, int i, double t, double h) {
 }
 
 static int outputs(cl_ctx *c, int64_t k) {
-    const double *row = c->table + (k - c->k_table);  /* column j at row[j * table_rows] */
-    int n;
+    int n, s;
     for (n = c->op; n < c->n_out; n++) {
         const cl_op *op = &c->out[n];
         if (op->period > 1 && k % op->period) continue;
         switch (op->kind) {
         case OP_FMU:
-            if (fmu_get(c, op->index)) return CL_FMU;
+            if (fmu_get(c, op->index)) { c->op = n; return CL_FMU; }
             break;
-        case OP_SOURCE: {
-            const cl_source *s = &c->source[op->index];
-            int j;
-            for (j = 0; j < s->n; j++)
-                c->buf[s->dst[j]] = row[(int64_t)s->column[j] * c->table_rows];
-            break;
-        }
         case OP_LINEAR:
-            linear_output(c, &c->linear[op->index], row);
+            linear_output(c, &c->linear[op->index]);
             break;
-        case OP_MIXER:
-            mixer_output(c->buf, &c->mixer[op->index]);
-            break;
-        case OP_CHANNEL:
-            channel_output(c);
+        case OP_CORE:
+            if ((s = core_output(c, op->index)) != 0) { c->op = n; return s; }
             break;
         case OP_PYTHON:
             c->op = n;
@@ -278,19 +225,26 @@ static int outputs(cl_ctx *c, int64_t k) {
 }
 
 static int updates(cl_ctx *c, int64_t k, double t) {
-    int n;
+    int n, s;
+    if (c->op == 0 && c->n_post) {  /* the phase starts: isolated FMUs' steps, at once */
+        for (n = 0; n < c->n_upd; n++) {
+            const cl_op *op = &c->upd[n];
+            if (op->kind != OP_FMU || (op->period > 1 && k % op->period)) continue;
+            cf_post(&c->units[op->index], t, op->h);
+        }
+    }
     for (n = c->op; n < c->n_upd; n++) {
         const cl_op *op = &c->upd[n];
         if (op->period > 1 && k % op->period) continue;
         switch (op->kind) {
         case OP_FMU:
-            if (fmu_step(c, op->index, t, op->h)) return CL_FMU;
+            if (fmu_step(c, op->index, t, op->h)) { c->op = n; return CL_FMU; }
             break;
         case OP_LINEAR:
             linear_update(&c->linear[op->index], op->h);
             break;
-        case OP_CHANNEL:
-            if (channel_update(c, k, op->period)) return CL_CHANNEL;
+        case OP_CORE:
+            if ((s = core_update(c, op->index, t, op->h)) != 0) { c->op = n; return s; }
             break;
         case OP_PYTHON:
             c->op = n;
@@ -339,6 +293,7 @@ int cl_run(cl_ctx *c, int64_t k_end) {
             c->stage = CL_PYOBS;
             /* fall through */
         case CL_PYOBS:
+            if ((s = watchers(c, k, t)) != 0) return s;
             c->stage = CL_RECORD;
             for (i = 0; i < c->n_obs; i++)
                 if (k % c->obs_period[i] == 0) return CL_PAUSE;

@@ -1,55 +1,62 @@
 """Runs a diagram's steps in the compiled loop, returning to Python only when needed.
 
-:class:`CompiledLoop` is built from a started master (blocks initialised, observers
-started). Its :meth:`~CompiledLoop.run` calls ``cl_run`` for chunks of :data:`CHUNK`
-steps, refilling the time table (the sources' values for those steps) between chunks, and
-handles what the C loop hands back:
+A :class:`CompiledLoop` is built from a started master (blocks initialised, observers
+started) and each block's kernels (:mod:`cosim_formation.loop.kernels`; None: the block is
+called from Python in its place). Its :meth:`~CompiledLoop.run` starts the block cores,
+calls ``cl_run`` and handles what the C loop hands back:
 
 - an observer kept in Python due at step k (wall-time budget, progress bar): called with
-  (k, t) as the master calls it, between the check and the recorder;
+  (k, t) as the master calls it, between the check and the recorder (an observer whose
+  step is a block core, a *watcher*, is advanced in C instead, and its ``finish`` hook
+  hands its result back when the run ends);
 - the check flagged a signal (not finite, or out of the envelope) at step k: every
   observer due at k is called in Python in the master's order (the check raises its own
   message, the rows recorded so far are kept);
 - the recorder's chunk is full: a new one is taken;
-- an FMU call failed: the block's own error (the stepping helper's ``Group._raise``:
-  the same message, status, time, and ``EndRun`` when the FMU asked to end the run).
+- a block without a kernel is due: its ``output`` or ``update`` is called;
+- an FMU call failed: the block's own error (its kernel's ``fail``: the same message,
+  status and time as the plain path, and ``EndRun`` when the FMU asked to end the run;
+  an ``EndRun`` of a block that completed its step lets the loop complete the step and
+  record the next row before it ends, as the plain loop does);
+- a block core failed: a SimulationError with the core's message.
 
-:attr:`CompiledLoop.reached`, :attr:`~CompiledLoop.culprit` and
-:attr:`~CompiledLoop.phase` tell the master where it stopped, for its error message.
+The loop knows nothing of the master's classes: it reads ``buffer``, ``step``,
+``observers`` and ``recorder`` of the object it is given. :attr:`CompiledLoop.reached`,
+:attr:`~CompiledLoop.culprit` and :attr:`~CompiledLoop.phase` tell the master where it
+stopped, for its error message.
 """
 
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from cosim_formation.errors import SimulationError
-from cosim_formation.fmu.stepper import Group
+from cosim_formation.errors import EndRun, SimulationError
 from cosim_formation.loop import library as lib_c
-from cosim_formation.loop.channel import ChannelCore, ChannelKernel
-from cosim_formation.loop.kernels import (
-    Column,
-    FmuKernel,
-    LinearKernel,
-    MixerKernel,
-    Row,
-    SourceKernel,
-)
-from cosim_formation.master.block import Block
-from cosim_formation.master.observers import Observer
+from cosim_formation.loop.cores import CoreInstance
+from cosim_formation.loop.kernels import CoreKernel, FmuKernel, Kernel, LinearKernel, Row
 
-#: most steps per call of the C loop (the time table holds this many rows) ...
-CHUNK = 16384
-#: ... and at most this many numbers in the time table (16 MB)
-TABLE_SIZE = 1 << 21
-OP_FMU, OP_SOURCE, OP_LINEAR, OP_MIXER, OP_CHANNEL, OP_PYTHON = 1, 2, 3, 4, 5, 6
-DONE, CHUNK_END, PAUSE, FLAG, ROWS, FMU, CHANNEL, PYTHON = range(8)
+OP_FMU, OP_LINEAR, OP_CORE, OP_PYTHON = 1, 2, 3, 4
+DONE, CHUNK_END, PAUSE, FLAG, ROWS, FMU, CORE, PYTHON = range(8)
 STAGE_OUTPUT, STAGE_UPDATE = 0, 4
-_CF_TERMINATE = 4
+
+
+class _Run(ctypes.Structure):
+    _fields_ = [("vr", ctypes.c_void_p), ("n", ctypes.c_size_t), ("values", ctypes.c_void_p),
+                ("count", ctypes.c_size_t)]
+
+
+class _Unit(ctypes.Structure):
+    _fields_ = [("version", ctypes.c_int), ("instance", ctypes.c_void_p),
+                ("set", ctypes.c_void_p), ("get", ctypes.c_void_p), ("step", ctypes.c_void_p),
+                ("inputs", ctypes.POINTER(_Run)), ("n_inputs", ctypes.c_size_t),
+                ("outputs", ctypes.POINTER(_Run)), ("n_outputs", ctypes.c_size_t),
+                ("last_successful", ctypes.c_double), ("early_return", ctypes.c_int),
+                ("feedthrough", ctypes.c_int), ("post", ctypes.c_void_p),
+                ("posted", ctypes.c_int)]
 
 
 def _ints(values: Sequence[int]) -> np.ndarray:
@@ -58,6 +65,13 @@ def _ints(values: Sequence[int]) -> np.ndarray:
 
 def _ptr(array: np.ndarray) -> int:
     return int(array.ctypes.data)
+
+
+def _address(fn: Any) -> int:
+    address = ctypes.cast(fn, ctypes.c_void_p).value
+    if address is None:
+        raise SimulationError("compiled loop: a null FMI function pointer")
+    return address
 
 
 def limits(bounds: np.ndarray) -> np.ndarray:
@@ -79,43 +93,50 @@ class CompiledLoop:
     Parameters
     ----------
     lib : ctypes.CDLL
-        The loop's library.
-    master : Master
-        The started master (buffer, step, observers, recorder).
-    steps : list of (Block, list of kernels or None)
+        The loop's library, with the cores of the kernels.
+    prefixes : list of str
+        The prefix of each core kernel's core in ``lib``, in the order of the steps.
+    master : object
+        The started master: ``buffer``, ``step``, ``observers``, ``recorder``.
+    steps : list of (Block, list of Kernel or None)
         Every block in the master's order with its kernels (None: called from Python).
-    channel : ChannelKernel or None
-        The diagram's channel.
-    checks : list of Observer
-        The finite checks (and envelopes) the loop does in C.
+    bounds : ndarray or None
+        The bound of every buffer entry the loop checks in C (None: no check).
     python : list of Observer
         The observers called from Python at their period.
+    watchers : list of (Observer, CoreKernel)
+        The observers whose step runs in C; their cores' prefixes follow the steps' in
+        ``prefixes``.
 
     """
 
-    def __init__(self, lib: ctypes.CDLL, master: Any, steps: list[tuple[Any, list | None]],
-                 channel: ChannelKernel | None, checks: list[Observer],
-                 python: list[Observer]) -> None:
+    def __init__(self, lib: ctypes.CDLL, prefixes: list[str], master: Any,
+                 steps: list[tuple[Any, list[Kernel] | None]], bounds: np.ndarray | None,
+                 python: list[Any], watchers: list[tuple[Any, CoreKernel]] | None = None
+                 ) -> None:
         self.lib, self.master = lib, master
         self.reached: tuple[int, float] = (0, 0.0)
         self.culprit: Any = None
         self.phase = "output"
         self._keep: list[Any] = []
-        self._one = np.ones(1)  # the second factor of a term that is not a product
-        self._columns: list[Column] = []
         self.python = python
-        self.observers = list(master.observers)
+        self._watchers = list(watchers or [])
         self.recorder = master.recorder
-        self._core: ChannelCore | None = None
+        self._prefixes = list(prefixes)
+        self._cores: list[tuple[Any, CoreKernel]] = []
+        self._live: list[tuple[CoreInstance, CoreKernel]] = []
+        self._watching: dict[int, tuple[CoreInstance, CoreKernel]] = {}
         c = self.ctx = lib_c.Context()
         buf = master.buffer
         c.buf, c.h, c.n_buf = _ptr(buf), master.step, buf.size
-        outs, upds = self._ops(steps, channel)
+        outs, upds = self._ops(steps)
         c.n_out, c.out = len(outs), self._array(lib_c.Op, outs)
         c.n_upd, c.upd = len(upds), self._array(lib_c.Op, upds)
-        self._bounds(checks)
+        self._watch_table = (lib_c.Core * max(1, len(self._watchers)))()
+        c.n_watch, c.watch = len(self._watchers), ctypes.addressof(self._watch_table)
+        c.watch_period = self._keep_int64([o.period for o, _ in self._watchers])
+        self._limits(bounds)
         self._observers(python)
-        self.channel = channel
 
     # --- set-up -----------------------------------------------------------------------
     def _array(self, ctype: Any, items: list) -> int:
@@ -128,54 +149,38 @@ class CompiledLoop:
         self._keep.append(array)
         return _ptr(array)
 
+    def _keep_int64(self, values: Sequence[int]) -> Any:
+        array = np.asarray(list(values) or [1], dtype=np.int64)
+        self._keep.append(array)
+        return _ptr(array)
+
     def _keep_doubles(self, values: Sequence[float]) -> Any:
         array = np.ascontiguousarray(np.asarray(list(values) or [0.0], dtype=float))
         self._keep.append(array)
         return _ptr(array)
 
-    def _column(self, column: Column | None) -> int:
-        if column is None:
-            return -1
-        self._columns.append(column)
-        return len(self._columns) - 1
-
-    def _rows(self, rows: list[Row], state: np.ndarray | None
-              ) -> tuple[Any, int, int | None, Any]:
-        """CSR of the terms: starts, addresses of operands and second factors, coefficients.
-
-        The second factors' addresses are None when no term is a product.
-        """
+    def _rows(self, rows: list[Row], state: np.ndarray | None) -> tuple[Any, int, Any]:
+        """CSR of the terms: starts, addresses of the operands, coefficients."""
         start = [0]
         for row in rows:
             start.append(start[-1] + len(row))
         terms = [t for row in rows for t in row]
-        if state is None and any(o < 0 for t in terms for o in t[1:]):
+        if state is None and any(o < 0 for _, o in terms):
             raise SimulationError("compiled loop: a kernel reads a state it does not have")
         if state is not None and (state.dtype != np.float64 or not state.flags.c_contiguous):
             raise SimulationError("compiled loop: a state is not contiguous float64")
         buf = self.master.buffer.ctypes.data
         at = 0 if state is None else state.ctypes.data
-
-        def address(o: int) -> int:
-            return buf + 8 * o if o >= 0 else at + 8 * (-1 - o)
-
-        first = np.asarray([address(t[1]) for t in terms] or [0], dtype=np.uintp)
+        first = np.asarray([buf + 8 * o if o >= 0 else at + 8 * (-1 - o) for _, o in terms]
+                           or [0], dtype=np.uintp)
         self._keep.append(first)
-        second = None
-        if any(len(t) > 2 for t in terms):
-            second_array = np.asarray([address(t[2]) if len(t) > 2 else self._one.ctypes.data
-                                       for t in terms], dtype=np.uintp)
-            self._keep.append(second_array)
-            second = second_array.ctypes.data
-        return (self._keep_ints(start), first.ctypes.data, second,
-                self._keep_doubles([t[0] for t in terms]))
+        return (self._keep_ints(start), first.ctypes.data,
+                self._keep_doubles([coef for coef, _ in terms]))
 
     def _linear(self, k: LinearKernel) -> lib_c.Linear:
         item = lib_c.Linear()
         item.n_y, item.y_dst = len(k.y_dst), self._keep_ints(k.y_dst)
-        item.y_start, item.y_src, item.y_src2, item.y_coef = self._rows(k.y_rows, k.state)
-        columns = k.y_columns or [None] * len(k.y_dst)
-        item.y_column = self._keep_ints([self._column(c) for c in columns])
+        item.y_start, item.y_src, item.y_coef = self._rows(k.y_rows, k.state)
         n_x = 0 if k.state is None else k.state.size
         item.n_x = n_x
         if k.state is not None:
@@ -183,27 +188,38 @@ class CompiledLoop:
             scratch = np.zeros(n_x)
             self._keep.append(scratch)
             item.x_next = _ptr(scratch)
-        item.x_start, item.x_src, products, item.x_coef = self._rows(k.x_rows, k.state)
-        if products is not None:
-            raise SimulationError("compiled loop: a state update with products of signals")
+        item.x_start, item.x_src, item.x_coef = self._rows(k.x_rows, k.state)
         item.euler = int(k.euler)
         return item
 
-    def _ops(self, steps: list[tuple[Any, list | None]], channel: ChannelKernel | None
-             ) -> tuple[list, list]:
+    def _unit(self, k: FmuKernel, unit: _Unit) -> None:
+        runs = []
+        for items in (k.inputs, k.outputs):
+            array = (_Run * max(1, len(items)))()
+            for run, (vrs, n, address, count) in zip(array, items, strict=False):
+                run.vr, run.n, run.values, run.count = ctypes.addressof(vrs), n, address, count
+            runs.append(array)
+        self._keep += runs
+        unit.version, unit.instance = k.version, k.instance
+        unit.set, unit.get, unit.step = (_address(f) for f in k.functions)
+        unit.inputs, unit.n_inputs = ctypes.cast(runs[0], ctypes.POINTER(_Run)), len(k.inputs)
+        unit.outputs = ctypes.cast(runs[1], ctypes.POINTER(_Run))
+        unit.n_outputs = len(k.outputs)
+        unit.feedthrough = int(k.feedthrough)
+        unit.post = None if k.post is None else _address(k.post)
+
+    def _ops(self, steps: list[tuple[Any, list[Kernel] | None]]) -> tuple[list, list]:
         h = self.master.step
         outs: list[lib_c.Op] = []
         upds: list[lib_c.Op] = []
-        fmus: list[Any] = []
+        self._fmus: list[tuple[Any, FmuKernel]] = []
         linears: list[lib_c.Linear] = []
-        mixers: list[lib_c.Mixer] = []
-        sources: list[lib_c.Source] = []
         self._py_out: dict[int, tuple[Any, Any]] = {}
         self._py_upd: dict[int, tuple[Any, Any, float]] = {}
         for block, kernels in steps:
             p = block.period
             if kernels is None:  # no kernel: the loop hands the block's calls to Python
-                if type(block).output is not Block.output:
+                if block.emits:
                     self._py_out[len(outs)] = (block, block.output)
                     outs.append(lib_c.Op(OP_PYTHON, 0, p, 0.0))
                 if block.stateful:
@@ -212,47 +228,39 @@ class CompiledLoop:
                 continue
             for k in kernels:
                 if isinstance(k, FmuKernel):
-                    outs.append(lib_c.Op(OP_FMU, len(fmus), p, 0.0))
-                    upds.append(lib_c.Op(OP_FMU, len(fmus), p, p * h))
-                    fmus.append(block)
-                elif isinstance(k, ChannelKernel):
-                    outs.append(lib_c.Op(OP_CHANNEL, 0, p, 0.0))
-                    upds.append(lib_c.Op(OP_CHANNEL, 0, p, p * h))
+                    outs.append(lib_c.Op(OP_FMU, len(self._fmus), p, 0.0))
+                    upds.append(lib_c.Op(OP_FMU, len(self._fmus), p, p * h))
+                    self._fmus.append((block, k))
                 elif isinstance(k, LinearKernel):
                     outs.append(lib_c.Op(OP_LINEAR, len(linears), p, 0.0))
                     if k.state is not None:
                         upds.append(lib_c.Op(OP_LINEAR, len(linears), p, p * h))
                     linears.append(self._linear(k))
-                elif isinstance(k, MixerKernel):
-                    outs.append(lib_c.Op(OP_MIXER, len(mixers), p, 0.0))
-                    mixers.append(lib_c.Mixer((ctypes.c_int * 4)(*k.u), (ctypes.c_int * 4)(*k.pwm),
-                                          k.hover))
-                elif isinstance(k, SourceKernel):
-                    outs.append(lib_c.Op(OP_SOURCE, len(sources), p, 0.0))
-                    sources.append(lib_c.Source(len(k.dst), self._keep_ints(k.dst), self._keep_ints(
-                        [self._column(col) for col in k.columns])))
+                else:
+                    outs.append(lib_c.Op(OP_CORE, len(self._cores), p, 0.0))
+                    if k.update:
+                        upds.append(lib_c.Op(OP_CORE, len(self._cores), p, p * h))
+                    self._cores.append((block, k))
         c = self.ctx
-        self.group = Group(self.lib, fmus) if fmus else None
-        c.units = ctypes.addressof(self.group._units) if self.group else None
+        self._upd_h = [op.h for op in upds]
+        self._units = (_Unit * max(1, len(self._fmus)))()
+        for unit, (_, k) in zip(self._units, self._fmus, strict=False):
+            self._unit(k, unit)
+        c.units = ctypes.addressof(self._units) if self._fmus else None
+        c.n_post = sum(k.post is not None for _, k in self._fmus)  # 0: no posting pass
         c.linear = self._array(lib_c.Linear, linears)
-        c.mixer = self._array(lib_c.Mixer, mixers)
-        c.source = self._array(lib_c.Source, sources)
-        self._chunk = max(256, min(CHUNK, TABLE_SIZE // max(1, len(self._columns))))
-        self._table = np.zeros((0, 0))
+        self._core_table = (lib_c.Core * max(1, len(self._cores)))()
+        c.core = ctypes.addressof(self._core_table)
         return outs, upds
 
-    def _bounds(self, checks: list[Observer]) -> None:
-        c = self.ctx
-        if not checks:
-            c.limits = None
+    def _limits(self, bounds: np.ndarray | None) -> None:
+        if bounds is None:
+            self.ctx.limits = None
             return
-        bounds = np.full(self.master.buffer.shape, np.inf)
-        for check in checks:
-            bounds = np.minimum(bounds, check.bounds)  # type: ignore[attr-defined]
-        self._limits = limits(bounds)
-        c.limits = _ptr(self._limits)
+        self._limit_array = limits(bounds)
+        self.ctx.limits = _ptr(self._limit_array)
 
-    def _observers(self, python: list[Observer]) -> None:
+    def _observers(self, python: list[Any]) -> None:
         c = self.ctx
         periods = np.asarray([o.period for o in python] or [1], dtype=np.int64)
         self._keep.append(periods)
@@ -263,41 +271,52 @@ class CompiledLoop:
         c.rec_every = rec.period
         c.rec_n, c.rec_index = index.size, _ptr(index)
 
-    def _start_channel(self, t0: float) -> None:
-        c = self.ctx
-        kernel = self.channel
-        if kernel is None:
-            c.channel = None
-            return
-        self._core = core = ChannelCore(self.lib, kernel, t0)
-        # until the run ends the loop holds the channel's state (the block gets it back
-        # then): the initial held samples and rings are not kept twice (counters stay)
-        state = kernel.block.state
-        kernel.block.state = dataclasses.replace(state, held=[], stamp=[], via=[], rings=[],
-                                                 samples=[], accept_from=[])
-        c.channel = core.handle
-        c.ch_n_in, c.ch_in_buf = len(kernel.in_buf), self._keep_ints(kernel.in_buf)
-        c.ch_in_vr = self._keep_ints(kernel.in_vr)
-        c.ch_n_out, c.ch_out_buf = len(kernel.out_buf), self._keep_ints(kernel.out_buf)
-        c.ch_out_vr = self._keep_ints(kernel.out_vr)
-        c.ch_counts, c.ch_relayed = _ptr(core.counts), _ptr(core.relayed)
-        c.ch_last_k = -1
+    def _start_cores(self, t0: float) -> None:
+        """A new instance of every core, its parameters set, started at ``t0``."""
+        cores = [(self._core_table, i, block, k) for i, (block, k) in enumerate(self._cores)]
+        cores += [(self._watch_table, i, observer, k)
+                  for i, (observer, k) in enumerate(self._watchers)]
+        prefixes = iter(self._prefixes)
+        for table, i, owner, k in cores:
+            self.culprit, self.phase = owner, "initialize"
+            core = CoreInstance(self.lib, next(prefixes), k.spec, k.block)
+            self._live.append((core, k))
+            core.set(k.parameters)
+            if k.prepare is not None:
+                k.prepare(core)
+            core.start(t0)
+            self._fill(table[i], core, k)
+            if table is self._watch_table:
+                self._watching[id(owner)] = (core, k)
+        self.culprit, self.phase = None, "output"
+
+    def _fill(self, item: Any, core: CoreInstance, k: CoreKernel) -> None:
+        """The ``cl_core`` of a started instance."""
+        item.core, item.real = core.pointer, core.real_address
+        item.evaluate = core.address("block_evaluate")
+        item.advance = core.address("block_advance")
+        item.feedthrough = int(k.spec.feedthrough)
+        item.n_in, item.in_buf, item.in_vr = len(k.in_buf), self._keep_ints(k.in_buf), \
+            self._keep_ints(k.in_vr)
+        item.n_out, item.out_buf, item.out_vr = len(k.out_buf), \
+            self._keep_ints(k.out_buf), self._keep_ints(k.out_vr)
+
+    def _stop_cores(self) -> None:
+        """Each core's ``finish`` hook, then free it (every one, also after an error)."""
+        problems = []
+        for core, k in self._live:
+            try:
+                if k.finish is not None and core.started:
+                    k.finish(core)
+            except Exception as exc:  # free the others first
+                problems.append(f"block {k.block!r}: {exc}")
+            finally:
+                core.free()
+        self._live, self._watching = [], {}
+        if problems:
+            raise SimulationError("; ".join(problems))
 
     # --- run --------------------------------------------------------------------------
-    def _fill(self, k: int, t0: float, n: int) -> int:
-        """The sources' values for the steps k, k+1, ... (at most to n); the chunk's end."""
-        rows = min(self._chunk, n + 1 - k)
-        if self._table.shape[1] < rows:  # one column per time function, a row per step
-            self._table = np.zeros((max(1, len(self._columns)), rows))
-            self.ctx.table = _ptr(self._table)
-            self.ctx.table_rows = rows
-        steps = np.arange(k, k + rows, dtype=np.int64)
-        t = t0 + steps * self.master.step  # t0 + k*h, as the plain loop's times
-        for j, column in enumerate(self._columns):
-            self._table[j, :rows] = column(t)
-        self.ctx.k_table = k
-        return k + rows
-
     def _sync_rows(self) -> None:
         row, free = self.recorder.reserve()
         self.ctx.rec_row = row
@@ -312,15 +331,13 @@ class CompiledLoop:
         c = self.ctx
         c.t0, c.k, c.k_last, c.stage, c.op = t0, 0, n, STAGE_OUTPUT, 0
         h = self.master.step
+        self._ending: EndRun | None = None
         try:
-            self._start_channel(t0)
-            k_end = 0
+            self._start_cores(t0)
             while True:
-                if c.stage == STAGE_OUTPUT and c.k >= k_end:
-                    k_end = self._fill(c.k, t0, n)
                 if c.rec_every:
                     self._sync_rows()
-                code = self.lib.cl_run(ctypes.byref(c), k_end)
+                code = self.lib.cl_run(ctypes.byref(c), n + 1)
                 if c.rec_every:
                     self.recorder.advance(c.rec_written)
                     c.rec_written = 0
@@ -328,28 +345,40 @@ class CompiledLoop:
                 t = t0 + k * h
                 self.reached = (k, t)
                 if code == DONE:
+                    if self._ending is not None:
+                        raise self._ending
                     return
                 if code in (CHUNK_END, ROWS):
                     continue
                 if code == PAUSE:
                     self._observe(self.python, k, t)
                 elif code == FLAG:
-                    self._observe(self.observers, k, t)
+                    self._observe_flagged(k, t)
                     c.stage = STAGE_UPDATE
                 elif code == PYTHON:
-                    self._python_block(t)
+                    self._step_or_end(self._python_block, t)
                 elif code == FMU:
-                    self._fmu_failed(k, t)
+                    self._step_or_end(self._fmu_failed, t)
                 else:
-                    self.culprit, self.phase = self.channel.block if self.channel else None, \
-                        "update"
-                    raise SimulationError("the channel core failed")
+                    self._core_failed(t)
         finally:
-            if self._core is not None and self.channel is not None:
-                # the channel block's state is the core's (snapshots, statistics)
-                self.channel.block.state = self._core.state(int(c.ch_last_k))
-                self._core.close()
-                self._core = None
+            self._stop_cores()
+
+    def _step_or_end(self, call: Any, t: float) -> None:
+        """Make a Python call of the loop (a block's call, an FMU's failure).
+
+        An update that ended the run after completing its step lets the step go on: the
+        next op, then one more row (``k_last`` = k + 1), then the loop raises it.
+        """
+        try:
+            call(t)
+        except EndRun as end:
+            c = self.ctx
+            if not end.completed or c.stage != STAGE_UPDATE:
+                raise
+            self._ending = self._ending or end
+            c.k_last = c.k + 1
+            c.op += 1
 
     def _python_block(self, t: float) -> None:
         """Call the due block that has no kernel, then go on with the next op."""
@@ -364,20 +393,50 @@ class CompiledLoop:
             update(t, hh)
         c.op += 1
 
-    def _observe(self, observers: list[Observer], k: int, t: float) -> None:
+    def _observe(self, observers: list[Any], k: int, t: float) -> None:
         self.culprit, self.phase = None, "observe"
         for observer in observers:
             if observer.period and k % observer.period == 0:
                 observer.step(k, t)
         self.phase = "output"
 
-    def _fmu_failed(self, k: int, t: float) -> None:
-        c, group = self.ctx, self.group
-        assert group is not None
+    def _observe_flagged(self, k: int, t: float) -> None:
+        """Every observer due at k in the master's order, a watcher's core from Python."""
+        self.culprit, self.phase = None, "observe"
+        buf = self.master.buffer
+        for observer in self.master.observers:
+            if not observer.period or k % observer.period:
+                continue
+            watched = self._watching.get(id(observer))
+            if watched is None:
+                observer.step(k, t)
+                continue
+            core, kernel = watched
+            core.reals[kernel.in_vr] = buf[kernel.in_buf]
+            core.advance(t, self.master.step)
+        self.phase = "output"
+
+    def _fmu_failed(self, t: float) -> None:
+        c = self.ctx
         i = int(c.failed_unit)
-        self.culprit = group.blocks[i]
+        self.culprit, kernel = self._fmus[i]
         self.phase = "output" if c.stage == STAGE_OUTPUT else "update"
-        group._failed.value, group._function.value = i, c.failed_function
-        code = -1 - c.status if c.failed_function == _CF_TERMINATE else c.status
-        group._raise(code, t)
+        unit = self._units[i]
+        h = self._upd_h[c.op] if c.stage == STAGE_UPDATE else 0.0
+        kernel.fail(int(c.failed_function), int(c.status), t, h,
+                    float(unit.last_successful), bool(unit.early_return))
         raise SimulationError(f"block {self.culprit.name!r}: an FMU call failed at t = {t}")
+
+    def _core_failed(self, t: float) -> None:
+        c = self.ctx
+        index = int(c.failed_core)
+        message = (c.message or b"").decode(errors="replace")
+        if index < 0:  # a watcher: an observer, no block
+            self.culprit, self.phase = None, "observe"
+            observer, _ = self._watchers[-1 - index]
+            raise SimulationError(f"observer {type(observer).__name__}: its core failed at "
+                                  f"t = {t:.10g} s: {message}")
+        self.culprit, _ = self._cores[index]
+        self.phase = "output" if c.stage == STAGE_OUTPUT else "update"
+        raise SimulationError(f"block {self.culprit.name!r}: its core failed at t = {t:.10g}"
+                              f" s: {message}")

@@ -51,8 +51,11 @@ Contract of each phase:
   at the next :meth:`Block.output`. Because no update writes a signal, all stateful blocks
   (FMUs and Python alike) see the same inputs at t_k: they are stepped together (Jacobi).
 - A block may end the run early, as complete, by raising :class:`EndRun` from
-  :meth:`Block.update` at t_k (an FMU that asks to terminate the simulation): the rows end
-  at t_k, every block is terminated normally and the result says who ended it, when, why.
+  :meth:`Block.update` at t_k (an FMU that asks to terminate the simulation): when it
+  completed its step (``completed``), the master completes the step (the other updates
+  at t_k) and records t_{k+1}, the step in which the block ended the run; otherwise the
+  rows end at t_k. Every block is terminated normally and the result says who ended it,
+  when, why.
 - A block is *stateful* when its class overrides :meth:`Block.update`; the master calls
   update only on those. A block with no feedthrough input that is stateful (an FMU plant, a
   unit delay, an integrator) breaks an algebraic loop.
@@ -67,6 +70,21 @@ instead stepped one after another in the diagram's order, ``update(t_k)`` then
 own ``output(t_k)``. The master says which promise holds in :attr:`Block.held_inputs`
 (True under Jacobi): a block that reuses in ``update(t_k)`` what it read in
 ``output(t_k)`` must do so only when it is True.
+
+Other forms
+-----------
+The class is the block's one definition: its ``output`` and ``update`` are the reference
+(the plain path). What else a kind offers is declared here, typed, and found by these
+methods, never by looking for attributes:
+
+- :meth:`Block.core_form`: the kind's C core (the same file as its FMU's) with this
+  block's parameter values; from it :meth:`Block.kernels` derives the compiled loop's
+  kernel and :meth:`Block.fmu_form` the block's FMU instance;
+- :meth:`Block.kernels`: the block's C forms for the compiled loop, when they are not a
+  core (a linear map, an FMU's functions);
+- :meth:`Block.fmu_form`: the block as FMU instances, when it is not a core (an FMU file,
+  a Modelica model);
+- :meth:`Block.details`: what a run's provenance records of the block (its seed).
 
 State
 -----
@@ -97,6 +115,10 @@ from typing import Any
 import numpy as np
 
 from cosim_formation.errors import DiagramError
+from cosim_formation.errors import EndRun as EndRun  # the protocol's request, re-exported
+from cosim_formation.loop.kernels import Kernel, Slots, core_kernel
+from cosim_formation.master.forms import CoreForm, FmuForm, core_fmu_form
+from cosim_formation.policy import ExecutionPolicy
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -106,24 +128,6 @@ DIMENSIONLESS = "1"
 #: the dtypes a port may have; "str" and "bytes" are held in numpy ``object`` arrays
 DTYPES = ("float64", "float32", "int8", "uint8", "int16", "uint16", "int32", "uint32",
           "int64", "uint64", "bool", "str", "bytes")
-
-
-class EndRun(Exception):  # noqa: N818 - a request, not an error
-    """Raised by a block in :meth:`Block.update` at t_k to end the run there, as complete.
-
-    Parameters
-    ----------
-    reason : str
-        Who ended the run and why (goes into the result and the run's summary).
-    time : float
-        The communication point t_k, s.
-
-    """
-
-    def __init__(self, reason: str, *, time: float) -> None:
-        super().__init__(reason)
-        self.reason = reason
-        self.time = time
 
 
 def empty_signal(shape: tuple[int, ...], dtype: str) -> np.ndarray:
@@ -257,6 +261,8 @@ class Block:
         self.period = int(period)
         #: True when no input changes between output(t_k) and update(t_k) (set by the master)
         self.held_inputs = True
+        #: the execution policy of the run (set by the master; None: the environment's)
+        self.policy: ExecutionPolicy | None = None
         self.u: Mapping[str, np.ndarray] = MappingProxyType({})
         self.y: Mapping[str, np.ndarray] = MappingProxyType({})
         self.t0 = 0.0
@@ -268,6 +274,11 @@ class Block:
     def stateful(self) -> bool:
         """True when the class overrides :meth:`update`; the master then calls it."""
         return type(self).update is not Block.update
+
+    @property
+    def emits(self) -> bool:
+        """True when the class overrides :meth:`output`; the master then calls it."""
+        return type(self).output is not Block.output
 
     # --- wiring -----------------------------------------------------------------------
     def bind(self, inputs: Mapping[str, np.ndarray], outputs: Mapping[str, np.ndarray]) -> None:
@@ -321,6 +332,60 @@ class Block:
         """Return the state to what it was right after the last :meth:`initialize`."""
         self.initialize(self.t0)
 
+    # --- other forms (see "Other forms" in the module docstring) ---------------------
+    def core_form(self, *, step: float) -> CoreForm | None:
+        """The kind's C core with this block's values, or None when the kind has none.
+
+        Parameters
+        ----------
+        step : float
+            The master's base step h, s.
+
+        """
+        return None
+
+    def kernels(self, slots: Slots, *, step: float) -> Sequence[Kernel] | None:
+        """The block's C forms for the compiled loop, or None (it is called from Python).
+
+        Called after :meth:`initialize`. By default the kernel of :meth:`core_form`.
+
+        Parameters
+        ----------
+        slots : Slots
+            The buffer indices of the block's ports.
+        step : float
+            The master's base step h, s.
+
+        """
+        form = self.core_form(step=step)
+        if form is None:
+            return None
+        return [core_kernel(self.name, form.spec, form.parameters,
+                            inputs=list(self.inputs.values()),
+                            outputs=list(self.outputs.values()), slots=slots,
+                            update=form.update, prepare=form.prepare, finish=form.finish)]
+
+    def fmu_form(self, *, step: float) -> FmuForm | None:
+        """The block as FMU instances, or None when it has no FMU form.
+
+        By default the one instance of :meth:`core_form`'s core.
+
+        Parameters
+        ----------
+        step : float
+            The base step h, s.
+
+        """
+        form = self.core_form(step=step)
+        if form is None:
+            return None
+        return core_fmu_form(self.name, form, inputs=list(self.inputs.values()),
+                             outputs=list(self.outputs.values()))
+
+    def details(self) -> dict[str, Any]:
+        """What a run's provenance records of this block besides its path (e.g. a seed)."""
+        return {}
+
 
 def _root(array: np.ndarray) -> np.ndarray:
     """The array that owns the memory of a view (follows ``.base``)."""
@@ -332,10 +397,11 @@ def _root(array: np.ndarray) -> np.ndarray:
 def stack_views(views: Sequence[np.ndarray], *, width: int | None = None) -> np.ndarray | None:
     """One ``(len(views), size)`` view over equally spaced slots of the same buffer.
 
-    A bank block that serves many vehicles reads (or writes) one array instead of a port
-    per vehicle when the master laid the ports out at equal distances, which it does for the
-    outputs of one block declared one after another (see "Signal storage"), and for the
-    outputs of blocks of the same kind added one after another.
+    A block that serves many vehicles (the followers' controllers) reads (or writes) one
+    array instead of a port per vehicle when the master laid the ports out at equal
+    distances, which it does for the outputs of one block declared one after another (see
+    "Signal storage"), and for the outputs of blocks of the same kind added one after
+    another.
 
     Parameters
     ----------

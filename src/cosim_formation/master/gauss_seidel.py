@@ -19,8 +19,9 @@ update, and its feedthrough inputs are by then all at t_{k+1} (the order is chec
 every recorded row holds the outputs of one time. A block of period p > 1 updates at its
 place in the sweep of the steps k with k % p == 0 (over p*h) and writes its outputs in the
 sweep that ends at its next due step. A block that raises
-:class:`~cosim_formation.master.block.EndRun` in its update at t_k ends the run there, as
-under Jacobi: the rows up to t_k are the result (the blocks stepped before it in that
+:class:`~cosim_formation.master.block.EndRun` in its update at t_k ends the run, as under
+Jacobi: after completing its step (``completed``) the sweep goes on and t_{k+1} is the last
+row; otherwise the rows up to t_k are the result (the blocks stepped before it in that
 sweep have advanced, but t_{k+1} is not recorded).
 
 Jacobi (:mod:`cosim_formation.master.simulation`) reads every input at t_k; the two
@@ -33,6 +34,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from cosim_formation.errors import EndRun
 from cosim_formation.master.block import Block
 
 
@@ -123,6 +125,7 @@ def run_sweeps(plan: list[list[Call]], *, t0: float, h: float, n: int,
         t = t0 + k * h
         t1 = t0 + (k + 1) * h
         where.k, where.time = k, t
+        ending: EndRun | None = None
         for call in plan[k % period]:
             where.call = call
             if call.span is None:
@@ -130,7 +133,14 @@ def run_sweeps(plan: list[list[Call]], *, t0: float, h: float, n: int,
                 call.function(t1)
             else:
                 where.k, where.time = k, t
-                call.function(t, call.span)
+                try:
+                    call.function(t, call.span)
+                except EndRun as end:
+                    if not end.completed:
+                        raise
+                    ending = ending or end  # the sweep goes on, its row is recorded
         where.call = None
         where.k, where.time = k + 1, t1
         after_sweep(k + 1)
+        if ending is not None:
+            raise ending

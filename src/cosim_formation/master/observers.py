@@ -10,8 +10,11 @@ An observer has no ports and never writes a signal. The master calls
 
 An observer stops a run by raising from ``step``: the master then fails the run like a
 block failure (:class:`~cosim_formation.master.simulation.BlockFailedError`, with the
-rows recorded so far). The :class:`~cosim_formation.master.recorder.Recorder`, the
-:class:`FiniteCheck`, a progress bar and the scenario's flight envelope are observers.
+rows recorded so far). An observer that only reads signals and keeps a result (the flight
+metrics) may offer its ``step`` as a block core for the compiled loop
+(:meth:`Observer.kernel`); its ``step`` stays the plain loop's reference. The
+:class:`~cosim_formation.master.recorder.Recorder`, the :class:`FiniteCheck`, a progress
+bar and the scenario's flight envelope are observers.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from cosim_formation.errors import SimulationError
+from cosim_formation.loop.kernels import CoreKernel
 
 
 class Master(Protocol):
@@ -65,6 +69,15 @@ class Observer:
 
     def stop(self, k: int, t: float, error: BaseException | None) -> None:
         """Called once at the end; ``k``, ``t`` are the last step reached."""
+
+    def kernel(self, master: Master) -> CoreKernel | None:
+        """:meth:`step` as a block core for the compiled loop, or None (called in Python).
+
+        Called after :meth:`start`. The core's ``block_advance(t, h)`` does what ``step``
+        does at t, reading its inputs (buffer entries); it raises nothing (an observer in
+        C cannot stop a run), and its ``finish`` hook hands the result back.
+        """
+        return None
 
 
 class OutOfBoundsError(SimulationError):

@@ -13,16 +13,21 @@ looked up or copied per step). A run then follows the block protocol of
   no update writes a signal, so FMUs and Python blocks all see t_k values);
 - a block of period p is due at the steps k with k % p == 0 and holds its outputs between;
 - a block that raises :class:`~cosim_formation.master.block.EndRun` in its update at t_k
-  ends the run there as complete (rows up to t_k; ``Result.ended`` says who, when, why);
+  ends the run as complete (``Result.ended`` says who, when, why): when it completed its
+  step (``EndRun.completed``, an FMU that reached t_k + h and then asked to end the
+  simulation) the other updates at t_k are made and the row at t_{k+1} is recorded, the
+  last; otherwise the rows end at t_k;
 - every block that was started is terminated, also after an error; a failure raises
   :class:`~cosim_formation.errors.SimulationError` naming the block, the phase and the time,
   with the rows recorded until then in its ``result``.
 
 The schedule (which calls are due at k) is precomputed for one hyper-period
 L = lcm(periods), so the hot loop only walks prebuilt lists of bound methods. When the
-blocks offer C kernels, a Jacobi run takes the compiled step loop instead
-(:mod:`cosim_formation.loop`: the same step in C; ``COSIM_FORMATION_LOOP=off`` keeps this
-one, its reference); :attr:`Master.compiled` says which ran.
+execution policy's engine is ``"compiled"`` (the default, :mod:`cosim_formation.policy`)
+and the blocks offer C forms, a Jacobi run takes the compiled step loop instead
+(:mod:`cosim_formation.loop`, chosen by :mod:`cosim_formation.master.engine`: the same
+step in C; the engine ``"plain"`` keeps this one, its reference); :attr:`Master.provenance`
+says which ran, block by block, and why.
 
 That is the default algorithm, ``"jacobi"``. With ``algorithm="gauss-seidel"`` the blocks
 advance one after another in the diagram's order instead, each seeing the outputs already
@@ -39,11 +44,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from cosim_formation.errors import BlockFailedError, DiagramError, SimulationError
+from cosim_formation.loop import CompiledLoop
+from cosim_formation.master import engine
 from cosim_formation.master.block import Block, EndRun, empty_signal
 from cosim_formation.master.diagram import Diagram, Endpoint
 from cosim_formation.master.gauss_seidel import SweepPosition, run_sweeps, sweeps
 from cosim_formation.master.observers import FiniteCheck, Observer
 from cosim_formation.master.recorder import Recorder, Result
+from cosim_formation.policy import ExecutionPolicy, default_policy
 
 #: largest hyper-period (lcm of the block periods, in base steps) the schedule accepts
 MAX_HYPERPERIOD = 100_000
@@ -76,6 +84,9 @@ class Master:
         ``"gauss-seidel"``: the blocks advance in the diagram's order (the order they were
         added), each with the outputs of those before it already at t_{k+1}; the diagram
         check refuses an order in which a block comes before one of its feedthrough sources.
+    policy : ExecutionPolicy, optional
+        Which loop steps the run (default: the environment's,
+        :func:`cosim_formation.policy.default_policy`).
 
     """
 
@@ -88,10 +99,12 @@ class Master:
         observers: Sequence[Observer] = (),
         check_finite: bool = False,
         algorithm: str = "jacobi",
+        policy: ExecutionPolicy | None = None,
     ) -> None:
         if algorithm not in ALGORITHMS:
             raise DiagramError(f"master: algorithm {algorithm!r} is not one of {ALGORITHMS}")
         self.algorithm = algorithm
+        self.policy = default_policy() if policy is None else policy
         h = float(step)
         if not (math.isfinite(h) and h > 0.0):
             raise DiagramError(
@@ -102,17 +115,23 @@ class Master:
         self.blocks: tuple[Block, ...] = self.wiring.blocks
         for block in self.blocks:
             block.held_inputs = algorithm == "jacobi"
+            block.policy = self.policy  # e.g. which FMUs run in a host process
         self.recorder = Recorder() if recorder is None else recorder
         self.observers: tuple[Observer, ...] = (
             *((FiniteCheck(),) if check_finite else ()), *observers, self.recorder)
         self.buffer, self.slots = self._bind()
         self.output_names = [f"{b.name}.{p}" for b in self.blocks for p in b.outputs]
-        #: True when the last run stepped in the compiled loop (:mod:`cosim_formation.loop`)
-        self.compiled = False
+        #: what computed the last run, block by block (:mod:`cosim_formation.master.engine`)
+        self.provenance = engine.Provenance(asked=self.policy.engine)
         #: wall time of the last run's phases, s: ``start`` (blocks initialised, observers
         #: started, the loop prepared), ``steps`` (the steps), ``stop`` (terminated)
         self.timings: dict[str, float] = {}
         self._hyperperiod()
+
+    @property
+    def compiled(self) -> bool:
+        """True when the last run stepped in the compiled loop (:mod:`cosim_formation.loop`)."""
+        return self.provenance.engine == "compiled"
 
     # --- set-up -----------------------------------------------------------------------
     def _bind(self) -> tuple[np.ndarray, dict[str, tuple[int, tuple[int, ...]]]]:
@@ -166,7 +185,7 @@ class Master:
         block may install faster callables for them in :meth:`Block.initialize`.
         """
         period = self._hyperperiod()
-        emitting = [b for b in self.blocks if type(b).output is not Block.output]
+        emitting = [b for b in self.blocks if b.emits]
         stateful = [b for b in self.blocks if b.stateful]
         outs, upds, out_owner, upd_owner = [], [], [], []
         for r in range(period):
@@ -176,16 +195,6 @@ class Master:
             upds.append([(b.update, b.period * self.step) for b in due_upd])
             out_owner.append(due_out)
             upd_owner.append(due_upd)
-        if self.algorithm != "jacobi":  # the fast paths below rely on held inputs
-            return outs, upds, out_owner, upd_owner
-        if any(getattr(b, "bank_key", None) is not None for b in self.blocks):
-            from cosim_formation.master.banks import fuse_banks  # array blocks, by size
-
-            outs, out_owner = fuse_banks(outs, out_owner, self.wiring)
-        if any(getattr(b, "stepper_spec", None) is not None for b in self.blocks):
-            from cosim_formation.fmu.stepper import fuse  # FMUs: one C call per phase
-
-            return fuse(outs, upds, out_owner, upd_owner)
         return outs, upds, out_owner, upd_owner
 
     def _steps_to(self, start_time: float, stop_time: float) -> int:
@@ -242,8 +251,7 @@ class Master:
                     observer.start(self, t0, n)
                 except Exception as exc:
                     raise _failure(None, "observe", t0, 0, exc, recorder) from exc
-            loop = self._compiled() if self.algorithm == "jacobi" else None
-            self.compiled = loop is not None
+            loop, self.provenance = engine.choose(self)
             self.timings["start"] = time.perf_counter() - clock
             if loop is not None:
                 self._compiled_loop(loop, n, t0, recorder)
@@ -262,8 +270,8 @@ class Master:
                                 - self.timings["steps"])
         if problems:
             raise SimulationError("; ".join(problems))
-        if self.ended is not None:
-            return recorder.result(ended=self.ended.reason, end_time=self.ended.time)
+        if self.ended is not None:  # the last row is the time the run ended at
+            return recorder.result(ended=self.ended.reason, end_time=self._reached[1])
         return recorder.result()
 
     def _loop(self, t0: float, n: int, recorder: Recorder) -> None:
@@ -276,6 +284,7 @@ class Master:
         t = t0
         phase = "output"
         f = None
+        ending: EndRun | None = None  # a block ended the run after completing its step
         try:
             for k in range(n + 1):
                 t = t0 + k * h
@@ -289,11 +298,17 @@ class Master:
                 for f, every in some:
                     if k % every == 0:
                         f(k, t)
-                if k == n:
+                if k == n or ending is not None:
                     break
                 phase = "update"
                 for f, hh in upds[r]:
-                    f(t, hh)
+                    try:
+                        f(t, hh)
+                    except EndRun as end:
+                        if not end.completed:
+                            raise
+                        ending = ending or end  # the step goes on, its row is recorded
+            self.ended = ending
         except EndRun as end:
             self.ended = end
         except Exception as exc:
@@ -302,23 +317,17 @@ class Master:
             raise _failure(block, phase, t, k, exc, recorder) from exc
         self._reached = (k, t)
 
-    def _compiled(self) -> object | None:
-        """The compiled step loop of this run, or None (:mod:`cosim_formation.loop`)."""
-        from cosim_formation.loop import enabled, prepare
-
-        return prepare(self) if enabled() else None
-
-    def _compiled_loop(self, loop: object, n: int, t0: float, recorder: Recorder) -> None:
+    def _compiled_loop(self, loop: CompiledLoop, n: int, t0: float, recorder: Recorder
+                       ) -> None:
         """Run the steps in the compiled loop; fail, or end, as :meth:`_loop` does."""
         try:
-            loop.run(t0, n)  # type: ignore[attr-defined]
+            loop.run(t0, n)
         except EndRun as end:
             self.ended = end
         except Exception as exc:
-            k, t = self._reached = loop.reached  # type: ignore[attr-defined]
-            raise _failure(loop.culprit, loop.phase, t, k, exc,  # type: ignore[attr-defined]
-                           recorder) from exc
-        self._reached = loop.reached  # type: ignore[attr-defined]
+            k, t = self._reached = loop.reached
+            raise _failure(loop.culprit, loop.phase, t, k, exc, recorder) from exc
+        self._reached = loop.reached
 
     def _sweep_loop(self, t0: float, n: int, recorder: Recorder) -> None:
         """Gauss-Seidel: outputs at t_0 as in Jacobi, then one sweep per step."""
@@ -344,7 +353,7 @@ class Master:
             f = None
             after_sweep(0)
             run_sweeps(plan, t0=t0, h=h, n=n, after_sweep=after_sweep, where=where)
-        except EndRun as end:  # rows up to t_k, as under Jacobi
+        except EndRun as end:  # rows up to t_k, or t_{k+1} after a completed step, as Jacobi
             self.ended = end
             self._reached = (where.k, where.time)
         except Exception as exc:
@@ -422,8 +431,9 @@ def simulate(
     start_time: float = 0.0,
     recorder: Recorder | None = None,
     algorithm: str = "jacobi",
+    policy: ExecutionPolicy | None = None,
 ) -> Result:
     """Check ``diagram``, run it from ``start_time`` to ``stop_time`` (s) and return the result."""
-    return Master(diagram, step=step, recorder=recorder, algorithm=algorithm).run(
-        stop_time, start_time=start_time)
+    return Master(diagram, step=step, recorder=recorder, algorithm=algorithm,
+                  policy=policy).run(stop_time, start_time=start_time)
 

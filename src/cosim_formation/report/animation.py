@@ -15,15 +15,16 @@ Link states:
   channel's packets;
 - **up**: otherwise (grey).
 
-The file is a GIF written by matplotlib's Pillow writer, and also an MP4 when ffmpeg is
-installed. Cost: one Agg drawing per frame and file (100 frames by default);
-:func:`animate` returns what it wrote with the seconds it took, which ``run --animate``
-prints.
+The file is a GIF written by Pillow, and also an MP4 when ffmpeg is installed. Cost: the
+still parts (axes, ticks, the 3-D panes, the colour bar, the legend) are drawn once; each
+frame restores that background and draws only what moves (the links, the vehicles, the
+labels, the clock), once for every file (100 frames by default). :func:`animate` returns
+what it wrote with the seconds it took, which ``run --animate`` prints
+(``bench/bench_animation.py`` measures Table 1).
 """
 
 from __future__ import annotations
 
-import contextlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -199,6 +200,12 @@ class _Scene:
                                  label=rec.leader))
         style.outside_legend(self.fig, handles)
 
+    @property
+    def moving(self) -> list[Any]:
+        """The artists a frame moves (drawn over the still background, in this order)."""
+        return [self.lines2, self.leader2, self.fol2, *self.labels, self.clock,
+                self.lines3, self.leader3, self.fol3]
+
     def draw(self, k: int) -> None:
         """Move every artist to the record's step ``k``."""
         p = self.p[k]
@@ -228,6 +235,62 @@ class _Scene:
         self.clock.set_text(f"t = {self.record.time[k]:.2f} s")
 
 
+class _Frames:
+    """Draws the frames of a scene: the still background once, then what moves."""
+
+    def __init__(self, scene: _Scene) -> None:
+        self.scene = scene
+        fig = scene.fig
+        fig.set_dpi(DPI)
+        self.canvas = FigureCanvasAgg(fig)
+        for artist in scene.moving:
+            artist.set_animated(True)  # left out of the full drawing
+        self.canvas.draw()
+        self.background = self.canvas.copy_from_bbox(fig.bbox)
+
+    def frame(self, k: int) -> np.ndarray:
+        """The RGBA pixels of the frame at the record's step ``k``, (height, width, 4)."""
+        scene = self.scene
+        scene.draw(k)
+        self.canvas.restore_region(self.background)
+        renderer = self.canvas.get_renderer()
+        for artist in scene.moving:
+            projection = getattr(artist, "do_3d_projection", None)
+            if projection is not None:
+                projection()  # what Axes3D.draw does for its collections first
+            artist.draw(renderer)
+        return np.asarray(self.canvas.buffer_rgba()).copy()
+
+
+class _Mp4:
+    """An ffmpeg process that encodes raw RGBA frames to H.264."""
+
+    def __init__(self, path: Path, *, size: tuple[int, int], fps: int) -> None:
+        import subprocess
+
+        from matplotlib import rcParams
+
+        width, height = size
+        self.path = path
+        self.process = subprocess.Popen(
+            [rcParams["animation.ffmpeg_path"], "-y", "-loglevel", "error", "-f", "rawvideo",
+             "-vcodec", "rawvideo", "-s", f"{width}x{height}", "-pix_fmt", "rgba", "-r",
+             str(fps), "-i", "pipe:", "-vcodec", "h264", "-pix_fmt", "yuv420p", str(path)],
+            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+    def add(self, pixels: np.ndarray) -> None:
+        """Encode one frame."""
+        assert self.process.stdin is not None
+        self.process.stdin.write(pixels.tobytes())
+
+    def close(self) -> None:
+        """Finish the file; raise when ffmpeg failed."""
+        _, err = self.process.communicate()
+        if self.process.returncode != 0:
+            raise RuntimeError(f"ffmpeg failed on {self.path.name}: "
+                               f"{err.decode(errors='replace').strip()}")
+
+
 def animate(record: FlightRecord, links: Sequence[LinkSchedule], folder: Path, *,
             frames: int = 100, fps: int = 10, mp4: bool | None = None) -> Written:
     """Write ``animation.gif`` (and ``animation.mp4``) of a flight into ``folder``.
@@ -253,6 +316,8 @@ def animate(record: FlightRecord, links: Sequence[LinkSchedule], folder: Path, *
         The files, the number of frames and the seconds it took.
 
     """
+    from PIL import Image
+
     start = time.perf_counter()
     folder = Path(folder)
     steps = frame_steps(record, frames)
@@ -260,16 +325,27 @@ def animate(record: FlightRecord, links: Sequence[LinkSchedule], folder: Path, *
     scene.draw(int(steps[0]))
     scene.fig.draw_without_rendering()
     scene.fig.set_layout_engine("none")  # laid out once: every frame keeps the same axes
-    writers: list[tuple[Path, animation.AbstractMovieWriter]] = [
-        (folder / GIF, animation.PillowWriter(fps=fps))]
+    drawn = _Frames(scene)
+    files = [folder / GIF]
+    movie = None
     if mp4 if mp4 is not None else animation.writers.is_available("ffmpeg"):
-        writers.append((folder / MP4, animation.FFMpegWriter(fps=fps)))
-    with contextlib.ExitStack() as stack:
-        for path, writer in writers:
-            stack.enter_context(writer.saving(scene.fig, path, dpi=DPI))
-        for k in steps:  # one draw per frame and file (FuncAnimation draws more often)
-            scene.draw(int(k))
-            for _, writer in writers:
-                writer.grab_frame()
-    return Written(files=[path for path, _ in writers], frames=len(steps),
-                   seconds=time.perf_counter() - start)
+        width, height = drawn.canvas.get_width_height()
+        movie = _Mp4(folder / MP4, size=(width, height), fps=fps)
+        files.append(movie.path)
+    images: list[Any] = []
+    palette = None
+    try:
+        for k in steps:  # one drawing of what moves per frame, for both files
+            pixels = drawn.frame(int(k))
+            image = Image.fromarray(pixels[:, :, :3], "RGB")
+            if palette is None:  # one palette for every frame, from the first
+                palette = image.quantize(256, method=Image.Quantize.MEDIANCUT)
+            images.append(image.quantize(palette=palette, dither=Image.Dither.NONE))
+            if movie is not None:
+                movie.add(pixels)
+    finally:
+        if movie is not None:
+            movie.close()
+    images[0].save(folder / GIF, save_all=True, append_images=images[1:],
+                   duration=round(1000 / fps), loop=0)
+    return Written(files=files, frames=len(steps), seconds=time.perf_counter() - start)

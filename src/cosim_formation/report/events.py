@@ -1,11 +1,12 @@
 """The events of a flight that the figures mark: switches, links, relays, disturbances.
 
 Most events come from the scenario (geometry switches, link down windows, input and output
-disturbances). When the relay takes over is not in the scenario: it is read from the
-record. While a follower's direct link from the leader is down, nothing reaches it on that
-link (a packet whose arrival falls in a down window is dropped too), so the first step at
-which the age of its leader data grows by less than the time step is the step at which a
-newer sample came in through a relay.
+disturbances). When the relay takes over is not in the scenario: the flight metrics find
+it at every step (:class:`~cosim_formation.metrics.FlightMetrics`). While a follower's
+direct link from the leader is down, nothing reaches it on that link (a packet whose
+arrival falls in a down window is dropped too), so the first step at which the age of its
+leader data grows by less than the time step is the step at which a newer sample came in
+through a relay.
 """
 
 from __future__ import annotations
@@ -14,8 +15,6 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
-
-import numpy as np
 
 from cosim_formation.report.record import FlightRecord
 
@@ -96,15 +95,15 @@ def scenario_events(sc: Any) -> list[Event]:
     return sorted(events, key=lambda e: (e.start, KINDS.index(e.kind)))
 
 
-def relay_events(record: FlightRecord, down: Iterable[Event]) -> list[Event]:
-    """When each follower's leader data first comes through a relay in a down window.
+def relay_events(relay: Iterable[dict[str, Any]]) -> list[Event]:
+    """The instants the relay took over, from the flight metrics.
 
     Parameters
     ----------
-    record : FlightRecord
-        The run (``age_outputs`` of the followers).
-    down : iterable of Event
-        The ``link down`` events; those of a link from the leader to a follower count.
+    relay : iterable of dict
+        Per down window of a link from the leader: ``follower`` and ``time`` (s, None when
+        nothing came through a relay), as summary.json's ``relay_takeover``
+        (:class:`~cosim_formation.metrics.FlightMetrics`, from every step).
 
     Returns
     -------
@@ -112,32 +111,18 @@ def relay_events(record: FlightRecord, down: Iterable[Event]) -> list[Event]:
         One ``relay takes over`` instant per down window in which relayed data arrived.
 
     """
-    events = []
-    t = record.time
-    for e in down:
-        if e.kind != "link down" or len(e.vehicles) != 2 or e.vehicles[0] != record.leader:
-            continue
-        follower = e.vehicles[1]
-        key = f"{follower}.age_outputs"
-        if key not in record.signals or len(t) < 2:
-            continue
-        age = record.signals[key]
-        end = math.inf if e.end is None else e.end
-        inside = (t[1:] > e.start + 1e-9) & (t[1:] < end - 1e-9)
-        fresher = np.flatnonzero(inside & (age[1:] < age[:-1] + np.diff(t) - 1e-9))
-        if len(fresher):
-            events.append(Event("relay takes over", float(t[fresher[0] + 1]), None,
-                                f"{follower}: relayed leader data", (follower,)))
-    return events
+    return [Event("relay takes over", float(r["time"]), None,
+                  f"{r['follower']}: relayed leader data", (r["follower"],))
+            for r in relay if r["time"] is not None]
 
 
-def flight_events(sc: Any, record: FlightRecord) -> list[Event]:
+def flight_events(sc: Any, record: FlightRecord, relay: Iterable[dict[str, Any]] = ()
+                  ) -> list[Event]:
     """Every event of a flight: :func:`scenario_events` and :func:`relay_events`.
 
     Events after the last recorded time are left out (a run that stopped early).
     """
-    events = scenario_events(sc)
-    events += relay_events(record, events)
+    events = scenario_events(sc) + relay_events(relay)
     last = float(record.time[-1]) if len(record) else -math.inf
     return sorted((e for e in events if e.start <= last + 1e-9),
                   key=lambda e: (e.start, KINDS.index(e.kind)))

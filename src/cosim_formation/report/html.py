@@ -121,6 +121,10 @@ def _run_table(summary: dict[str, Any]) -> str:
     if md:
         rows.append((f"closest approach ({' - '.join(md['pair'])}, t = {md['time']:g} s)",
                      md["distance"], "m"))
+    for r in summary.get("relay_takeover") or []:
+        start, end = r["down"]
+        rows.append((f"relay takes over for {r['follower']} (leader link down {start:g} to "
+                     f"{end:g} s)", "none" if r["time"] is None else r["time"], "s"))
     out = table(("quantity", "value", "unit"), [(a, b, c) for a, b, c in rows], left=1)
     if summary.get("error"):
         out += f'<p class="note">stopped: {esc(summary["error"])}</p>'
@@ -163,6 +167,28 @@ def _link_tables(links: dict[str, Any] | None) -> str:
         definitions(COUNTERS_EXPLAINED)
 
 
+def _provenance(summary: dict[str, Any]) -> str:
+    """What the run was: the command, the options that changed it, the version, the FMUs."""
+    prov = summary.get("provenance") or {}
+    engine = prov.get("engine") or {}
+    rows = [("command", prov.get("command") or "(flown from Python)"),
+            ("package version", f"cosim-formation {prov.get('package_version', '?')}"),
+            ("scenario file", (prov.get("scenario") or {}).get("path", summary["scenario"])),
+            ("step loop", f"{engine.get('ran', '?')} (asked: {engine.get('asked', '?')})"
+                          + (f": {engine['reason']}" if engine.get("reason") else ""))]
+    overrides = prov.get("overrides") or {}
+    rows += [(f"override {option}", ", ".join(map(str, value)) if isinstance(value, list)
+              else str(value)) for option, value in overrides.items()]
+    if not overrides:
+        rows.append(("overrides", "none: the scenario file as it is"))
+    out = table(("what", "value"), rows, left=2)
+    fmus = [(vehicle, f["name"], f["sha256"], f["path"])
+            for vehicle, f in (prov.get("fmus") or {}).items()]
+    if fmus:
+        out += table(("vehicle", "plant FMU", "SHA-256", "path"), fmus, left=4)
+    return out
+
+
 def run_page(summary: dict[str, Any], *, scenario_text: str, title: str, description: str,
              figures: Sequence[Path], animation: Path | None = None, note: str = "") -> str:
     """The page of one run.
@@ -172,7 +198,8 @@ def run_page(summary: dict[str, Any], *, scenario_text: str, title: str, descrip
     summary : dict
         The content of summary.json.
     scenario_text : str
-        The scenario file as written.
+        The scenario as flown (every option applied: the results folder's
+        ``scenario.toml``).
     title, description : str
         The scenario's title and description.
     figures : sequence of Path
@@ -187,7 +214,9 @@ def run_page(summary: dict[str, Any], *, scenario_text: str, title: str, descrip
     intro += f"<p>Scenario file: <code>{esc(summary['scenario'])}</code></p>"
     if note:
         intro += f'<p class="note">{esc(note)}</p>'
-    sections = [("Run", _run_table(summary)),
+    if summary.get("settle_note"):
+        intro += f'<p class="note">{esc(summary["settle_note"])}</p>'
+    sections = [("Run", _run_table(summary)), ("What was flown", _provenance(summary)),
                 ("Followers", _follower_table(summary)),
                 ("Links", _link_tables(summary.get("links")))]
     if animation is not None:
@@ -195,7 +224,7 @@ def run_page(summary: dict[str, Any], *, scenario_text: str, title: str, descrip
                                                         "3-D; links by state")))
     if figures:
         sections.append(("Figures", "".join(figure(p) for p in figures)))
-    sections.append(("Scenario", f"<pre>{esc(scenario_text)}</pre>"))
+    sections.append(("Scenario as flown (scenario.toml)", f"<pre>{esc(scenario_text)}</pre>"))
     return page(title or "Formation flight", sections, intro=intro)
 
 

@@ -5,8 +5,9 @@ about 0.4 microseconds a number: for Table 1 (950,000 numbers) longer than the r
 stepping. :func:`csv17_text` writes the same characters, byte for byte, from a small C
 formatter (``format17.c``, compiled at first use by :mod:`cosim_formation.native`) whose
 digits come from exact integer arithmetic (see its header). It returns None when the
-formatter cannot be compiled here, or when ``COSIM_FORMATION_CSV_FORMATTER=off``; the
-callers then keep ``numpy.savetxt``, the tested reference.
+execution policy asks for numpy's (:mod:`cosim_formation.policy`: ``csv = "numpy"``), or
+when the formatter cannot be compiled here (said once on stderr); the callers then keep
+``numpy.savetxt``, the tested reference.
 """
 
 from __future__ import annotations
@@ -20,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim_formation import native
+from cosim_formation import policy
+from cosim_formation.errors import CompileError
+from cosim_formation.native import library
 
-#: environment variable: "off" keeps numpy.savetxt
-ENV = "COSIM_FORMATION_CSV_FORMATTER"
 #: bytes one number may take, its separator included ("-1.2345678901234567e-308,")
 WIDTH = 25
 #: numbers formatted per C call (bounds the text buffer to about 6 MB)
@@ -33,29 +34,58 @@ THREADS = min(2, os.cpu_count() or 1)
 _SOURCE = Path(__file__).with_name("format17.c")
 
 
-def _library() -> ctypes.CDLL | None:
-    if os.environ.get(ENV, "").strip().lower() in ("off", "0"):
-        return None
-    lib = native.load(_SOURCE)
-    if lib is not None:  # the same library object each time: setting the types is cheap
-        lib.cf_format_rows.restype = ctypes.c_long
-        lib.cf_format_rows.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long,
-                                       ctypes.c_void_p]
-    return lib
+def _load(execution: policy.ExecutionPolicy | None) -> tuple[ctypes.CDLL | None, str | None]:
+    """The C formatter's library (None: numpy.savetxt writes) and why not, if it was asked."""
+    chosen = policy.default_policy() if execution is None else execution
+    if chosen.csv == "numpy":
+        return None, None
+    try:
+        lib = library("format17", {_SOURCE.name: _SOURCE.read_text(encoding="utf-8")})
+    except (CompileError, OSError) as exc:
+        reason = f"the C CSV formatter is not used (numpy.savetxt writes): {exc}"
+        policy.fallback(reason)
+        return None, reason
+    # the same library object each time: setting the types is cheap
+    lib.cf_format_rows.restype = ctypes.c_long
+    lib.cf_format_rows.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long,
+                                   ctypes.c_void_p]
+    return lib, None
 
 
-def available() -> bool:
-    """Tell whether the C formatter is used here."""
-    return _library() is not None
+def _library(execution: policy.ExecutionPolicy | None = None) -> ctypes.CDLL | None:
+    return _load(execution)[0]
 
 
-def csv17_chunks(table: np.ndarray) -> Iterator[str] | None:
+def formatter(execution: policy.ExecutionPolicy | None = None) -> dict[str, str | None]:
+    """Which formatter writes a 17-digit CSV under ``execution`` (default: the env's policy).
+
+    Returns
+    -------
+    dict
+        ``asked`` (the policy's ``csv``: ``"c"`` or ``"numpy"``), ``ran`` (the one that
+        writes) and ``reason`` (why that is not the one asked for; None when it is).
+
+    """
+    chosen = policy.default_policy() if execution is None else execution
+    lib, reason = _load(chosen)
+    return {"asked": chosen.csv, "ran": "numpy" if lib is None else "c", "reason": reason}
+
+
+def available(execution: policy.ExecutionPolicy | None = None) -> bool:
+    """Tell whether the C formatter is used here (by ``execution``, default the env's)."""
+    return _library(execution) is not None
+
+
+def csv17_chunks(table: np.ndarray, *, execution: policy.ExecutionPolicy | None = None
+                 ) -> Iterator[str] | None:
     """The rows of ``table`` as CSV lines, as ``'%.17g'`` formats each number, in chunks.
 
     Parameters
     ----------
     table : ndarray, shape (n_rows, n_columns)
         The numbers (converted to C-contiguous float64).
+    execution : ExecutionPolicy, optional
+        Which formatter (default: the environment's policy).
 
     Returns
     -------
@@ -64,7 +94,7 @@ def csv17_chunks(table: np.ndarray) -> Iterator[str] | None:
         a newline; None when the C formatter is not available (see the module docstring).
 
     """
-    lib = _library()
+    lib = _library(execution)
     if lib is None:
         return None
     data = np.ascontiguousarray(table, dtype=np.float64)

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim_formation.atomic import check_output, staged_folder
+from cosim_formation.atomic import identity as output_identity
 from cosim_formation.control import LinearModel, linear_model
 from cosim_formation.control.analysis import (
     PAPER_TRANSFER,
@@ -30,6 +31,7 @@ from cosim_formation.control.paper import PAPER_FOLLOWER_MASS, PAPER_LEADER_MASS
 from cosim_formation.control.plot import plot_sigma
 from cosim_formation.control.report import format_report, write_json
 from cosim_formation.errors import ScenarioError
+from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import DesignModels, leader_poles, weights
 from cosim_formation.scenario.loader import read_toml, scenario_from_data, validate_table
 from cosim_formation.scenario.schema import Design, Scenario
@@ -44,13 +46,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         The sub-command's parser.
 
     """
-    parser.add_argument("scenario", nargs="?", type=Path, default=None,
-                        help="scenario file whose [design] table changes the paper's design "
-                             "(method, leader_method, leader_poles, Q, R, leader_mass, "
-                             "follower_mass, g, compensation)")
+    parser.add_argument("scenario", nargs="?", default=None,
+                        help="scenario file, or the name of a shipped one (paper-table1), "
+                             "whose [design] table changes the paper's design (method, "
+                             "leader_method, leader_poles, Q, R, leader_mass, follower_mass, "
+                             "g, compensation); default: the paper's design")
     parser.add_argument("--out", type=Path, default=Path("results/analysis"),
                         help="folder for analysis.json and sigma.png "
                              "(default: %(default)s)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace --out even when it holds the analysis of another "
+                             "scenario (the same command replaces its own without it)")
 
 
 def design_arguments(path: Path) -> dict[str, Any]:
@@ -132,14 +138,18 @@ def run(args: argparse.Namespace) -> int:
         On an ill-posed design.
 
     """
-    check_output(args.out, folder=True)
+    if args.scenario is not None:
+        args.scenario = resolve_scenario(args.scenario)
+    identity = output_identity("analyze", "the paper's design" if args.scenario is None
+                               else args.scenario)
+    check_output(args.out, folder=True, identity=identity, force=args.force)
     kwargs = design_arguments(args.scenario) if args.scenario is not None else {}
     mode = kwargs.pop("compensation", "none")
     result = analyze(**kwargs)
     data = result.to_dict()
     data["source"] = str(args.scenario) if args.scenario is not None else "paper"
     data["compensation"] = {"mode": mode, **compensation_summary(result.follower)}
-    with staged_folder(args.out) as stage:
+    with staged_folder(args.out, identity=identity) as stage:
         write_json(stage / "analysis.json", data)
         plot_sigma(stage / "sigma.png", open_loop=open_loop_transfer(result.follower),
                    closed_loop=closed_loop_transfers(result.follower)[PAPER_TRANSFER],

@@ -41,11 +41,10 @@ from cosim_formation.blocks import (
     Link,
     Stream,
 )
-from cosim_formation.blocks.command import COMMAND_STREAM_UNITS
-from cosim_formation.blocks.formation import formation_schedule
 from cosim_formation.blocks.prediction import PREDICTING_MODES, LeaderPrediction
-from cosim_formation.blocks.timefunctions import function_from_terms
-from cosim_formation.blocks.units import OUTPUT_UNITS, STATE_UNITS
+from cosim_formation.blocks.sources import formation_schedule
+from cosim_formation.blocks.sources.timefunctions import function_from_terms
+from cosim_formation.blocks.units import COMMAND_STREAM_UNITS, OUTPUT_UNITS, STATE_UNITS
 from cosim_formation.control import (
     FollowerDesign,
     LeaderDesign,
@@ -55,6 +54,7 @@ from cosim_formation.control import (
 from cosim_formation.control.compensation import LeaderPredictor
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block, Diagram
+from cosim_formation.policy import ExecutionPolicy, default_policy
 from cosim_formation.scenario import schema
 from cosim_formation.scenario.design_cache import cached_design
 from cosim_formation.scenario.design_models import DesignModels, leader_poles, weights
@@ -159,8 +159,16 @@ def _compute_design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, Fol
     return leader, followers
 
 
-def build(loaded: LoadedScenario) -> Flight:
+def build(loaded: LoadedScenario, *, policy: ExecutionPolicy | None = None) -> Flight:
     """Build the diagram of a loaded scenario.
+
+    Parameters
+    ----------
+    loaded : LoadedScenario
+        The scenario.
+    policy : ExecutionPolicy, optional
+        The run's policy (:func:`run_policy` of the scenario; default: the environment's
+        with the scenario's ``[simulation] isolation`` and ``call_timeout``).
 
     Returns
     -------
@@ -210,7 +218,8 @@ def build(loaded: LoadedScenario) -> Flight:
             add(LeaderPrediction(PREDICTION.format(mode=mode), mode=mode, followers=users,
                                  predictor=predictor))
     ctx = BuildContext(scenario=sc, path=loaded.path, plants=loaded.plants,
-                       leader_design=leader_design, follower_designs=follower_designs)
+                       leader_design=leader_design, follower_designs=follower_designs,
+                       policy=run_policy(loaded, policy))
     signals: dict[str, tuple[str, int | None]] = {}
     for i, vehicle in enumerate(sc.vehicles):
         _vehicle(ctx, i, vehicle, add, diagram, signals)
@@ -222,12 +231,26 @@ def build(loaded: LoadedScenario) -> Flight:
                   blocks=blocks)
 
 
+def run_policy(loaded: LoadedScenario, policy: ExecutionPolicy | None = None
+               ) -> ExecutionPolicy:
+    """The policy a scenario flies with.
+
+    ``policy`` (default: the environment's) with the scenario's ``[simulation] isolation``
+    and ``call_timeout`` where it gives them.
+    """
+    sim = loaded.scenario.simulation
+    base = default_policy() if policy is None else policy
+    return base.with_isolation(sim.isolation, call_timeout=sim.call_timeout)
+
+
 def _vehicle(ctx: BuildContext, i: int, vehicle: schema.Vehicle,
              add: Callable[[Block, int], Block], diagram: Diagram,
              signals: dict[str, tuple[str, int | None]]) -> None:
     """Add the blocks of every registered kind for one vehicle, wire them, name signals."""
     ports = ctx.ports(vehicle)
     for k in KINDS:
+        if not k.present(ctx.scenario, vehicle):
+            continue
         block = k.build(ctx, i, vehicle)
         if block is not None:
             add(block, k.layout)
@@ -238,8 +261,9 @@ def _vehicle(ctx: BuildContext, i: int, vehicle: schema.Vehicle,
                 signals[f"{vehicle.name}.{s.name}"] = (s.port.format(**ports), s.index)
     v = vehicle.name
     if any(link.sender == v for link in ctx.scenario.links):
-        diagram.connect(f"{v}__out.x_out", f"{CHANNEL}.{v}__states")
-        diagram.connect(f"{v}__out.y_out", f"{CHANNEL}.{v}__outputs")
+        state, position = ctx.measured(vehicle)
+        diagram.connect(state, f"{CHANNEL}.{v}__states")
+        diagram.connect(position, f"{CHANNEL}.{v}__outputs")
 
 
 def _channel(loaded: LoadedScenario, *, sends_command: bool = False) -> Channel:

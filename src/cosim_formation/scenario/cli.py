@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
+from typing import Any
 
 from cosim_formation.atomic import check_output, output_lock
+from cosim_formation.atomic import identity as output_identity
 from cosim_formation.errors import SimulationError
-from cosim_formation.options import show_progress
+from cosim_formation.limits import MAX_TIME
+from cosim_formation.options import number, show_progress
+from cosim_formation.policy import ENGINES, ISOLATIONS, MAX_CALL_TIMEOUT, default_policy
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.loader import load_scenario
@@ -19,9 +24,18 @@ from cosim_formation.scenario.swap import (
     parse_plant_maps,
     parse_plant_options,
     with_design,
+    with_isolation,
     with_plants,
-    with_stop_time,
+    with_timing,
 )
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The command line that gave ``args``, as a shell would take it.
+
+    :func:`cosim_formation.cli.main` leaves the arguments in ``args._argv``.
+    """
+    return shlex.join(["cosim-formation", *getattr(args, "_argv", [])])
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,6 +62,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stop-time", type=float, default=None, metavar="S",
                         help="fly only up to this time, s (default: the scenario's "
                              "[simulation] stop_time)")
+    parser.add_argument("--settle-time", type=number(0.0, MAX_TIME), default=None,
+                        metavar="S",
+                        help="start the formation-error statistics here, s (default: the "
+                             "scenario's [report] settle_time, else 20 s or the end of a "
+                             "shorter flight)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the results in --out even when they are of another "
+                             "scenario or other options (the same command replaces its own "
+                             "without it)")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (one is shown only when stderr is a terminal)")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
@@ -59,24 +82,60 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also fly at half the step and write each vehicle's estimated "
                              "position error in summary.json (the link delays must be whole "
                              "numbers of steps)")
-    parser.add_argument("--results", choices=["csv", "npz"], default="csv",
-                        help="time series as timeseries.csv (default) or as an exact, "
-                             "smaller and faster binary timeseries.npz (numpy.load)")
+    parser.add_argument("--results", choices=["csv", "npz", "mat"], default="csv",
+                        help="time series as timeseries.csv (default), as an exact, "
+                             "smaller and faster binary timeseries.npz (numpy.load), or as "
+                             "timeseries.mat for MATLAB and Octave (one struct per vehicle: "
+                             "leader.x)")
     parser.add_argument("--digits", type=int, default=17, metavar="N",
                         help="significant digits of timeseries.csv, 1-17 (default 17: "
                              "float64 read back exactly)")
+    parser.add_argument("--isolation", choices=ISOLATIONS, default=None,
+                        help="which plant FMUs run in a host process of their own, where a "
+                             "crash or a hang fails the run instead of ending this one: "
+                             "'foreign' (those cosim-formation did not build), 'all', "
+                             "'none'; a vehicle's own isolation key wins (default: the "
+                             "scenario's [simulation] isolation, else "
+                             "$COSIM_FORMATION_ISOLATION, else foreign)")
+    parser.add_argument("--call-timeout", type=number(0.0, MAX_CALL_TIMEOUT, low_open=True),
+                        default=None, metavar="S",
+                        help="time limit of one FMI call of an isolated plant, s: past it "
+                             "the plant's host is killed and the run fails (default: the "
+                             "scenario's [simulation] call_timeout, else 60); a vehicle's "
+                             "own call_timeout wins")
+    parser.add_argument("--engine", choices=ENGINES, default=None,
+                        help="step loop: 'compiled' (C forms of the blocks) or 'plain' (every "
+                             "block's Python, the reference); default: "
+                             "$COSIM_FORMATION_ENGINE, else compiled. summary.json's "
+                             "provenance says which ran, block by block")
+
+
+def overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """Option -> value of each option of ``run`` that changes what is flown."""
+    given = {"--plant": args.plant, "--plant-map": args.plant_map,
+             "--stop-time": args.stop_time, "--settle-time": args.settle_time,
+             "--design": args.design, "--isolation": args.isolation,
+             "--call-timeout": args.call_timeout}
+    return {k: v for k, v in given.items() if v not in (None, [])}
+
+
+def identity(scenario: Path, options: dict[str, Any]) -> dict[str, Any]:
+    """What ``run`` writes into its folder: the scenario file and the options that change it."""
+    return output_identity("run", scenario, options)
 
 
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
-    args.scenario = resolve_scenario(args.scenario)
+    given, args.scenario = args.scenario, resolve_scenario(args.scenario)
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
-    check_output(out, folder=True)
-    loaded = with_plants(load_scenario(args.scenario, fmu_dirs=args.fmu_dir),
+    changes = overrides(args)
+    ident = identity(args.scenario, changes)
+    check_output(out, folder=True, identity=ident, force=args.force)
+    loaded = with_plants(load_scenario(given, fmu_dirs=args.fmu_dir),
                          parse_plant_options(args.plant), fmu_dirs=args.fmu_dir,
                          maps=parse_plant_maps(args.plant_map))
-    if args.stop_time is not None:
-        loaded = with_stop_time(loaded, args.stop_time)
+    loaded = with_timing(loaded, stop_time=args.stop_time, settle_time=args.settle_time)
+    loaded = with_isolation(loaded, args.isolation, args.call_timeout)
     if args.design is not None:
         loaded = with_design(loaded, args.design)
     check_resources(loaded, out)
@@ -95,7 +154,9 @@ def run(args: argparse.Namespace) -> int:
                                progress=show_progress(no_progress=args.no_progress),
                                figures=not args.no_figures, animate=args.animate,
                                results=args.results,
-                               digits=args.digits, estimate_error=args.estimate_error)
+                               digits=args.digits, estimate_error=args.estimate_error,
+                               policy=default_policy().with_engine(args.engine),
+                               command=command_line(args), overrides=changes, identity=ident)
     summary = outcome.summary
     if not outcome.complete:
         raise SimulationError(
@@ -119,6 +180,12 @@ def run(args: argparse.Namespace) -> int:
         md = summary["min_distance"]
         lines.append(f"  closest approach: {md['distance']:.4g} m ({' - '.join(md['pair'])}, "
                      f"t = {md['time']:g} s)")
+    for r in summary.get("relay_takeover") or []:
+        when = "never" if r["time"] is None else f"at {r['time']:g} s"
+        lines.append(f"  relay takes over for {r['follower']}: {when} (leader link down "
+                     f"{r['down'][0]:g} to {r['down'][1]:g} s)")
+    if summary.get("settle_note"):
+        lines.append(f"  note: {summary['settle_note']}")
     if outcome.animation_seconds is not None:
         lines.append(f"  animation written in {outcome.animation_seconds:.3g} s")
     lines.append(f"  report: {Path(out) / 'report.html'}")

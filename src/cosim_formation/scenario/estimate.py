@@ -20,8 +20,8 @@ import numpy as np
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.report.record import FlightRecord
+from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.loader import LoadedScenario
-from cosim_formation.scenario.run import fly
 from cosim_formation.scenario.variants import THEORETICAL_ORDER, positions, variant
 
 _POSITIONS = ("plant_x", "plant_y", "plant_z")

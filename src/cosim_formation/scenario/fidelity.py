@@ -101,7 +101,8 @@ def swapped(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[str]]
 
 
 def run_study(cases: Mapping[str, LoadedScenario], *, out_dir: str | os.PathLike[str],
-              figures: bool = False, progress: bool = False) -> Study:
+              figures: bool = False, progress: bool = False,
+              identity: Mapping[str, Any] | None = None) -> Study:
     """Fly each case into ``out_dir/<label>`` and compare them.
 
     Parameters
@@ -115,6 +116,8 @@ def run_study(cases: Mapping[str, LoadedScenario], *, out_dir: str | os.PathLike
         Also write each run's own figures.
     progress : bool
         Show a progress bar per run.
+    identity : mapping, optional
+        What the folder holds, for its marker (another study is then not replaced).
 
     Returns
     -------
@@ -123,7 +126,7 @@ def run_study(cases: Mapping[str, LoadedScenario], *, out_dir: str | os.PathLike
 
     """
     out = Path(os.path.abspath(out_dir))
-    with staged_folder(out) as stage:  # the whole study folder, exchanged at the end
+    with staged_folder(out, identity=identity) as stage:  # exchanged whole at the end
         outcomes = {label: run_scenario(case, out_dir=stage / label, figures=figures,
                                         progress=progress)
                     for label, case in cases.items()}

@@ -7,7 +7,9 @@ import sys
 from pathlib import Path
 
 from cosim_formation.atomic import check_output, output_lock
+from cosim_formation.atomic import identity as output_identity
 from cosim_formation.errors import SimulationError
+from cosim_formation.options import show_progress
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.fidelity import PLANTS, run_study, swapped
@@ -35,14 +37,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "and, in a clone, its fmus/)")
     parser.add_argument("--figures", action="store_true",
                         help="also write each run's own figures")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (one is shown only when stderr is a terminal)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace --out even when it holds another study (the same "
+                             "command replaces its own without it)")
 
 
 def run(args: argparse.Namespace) -> int:
     """Check every plant, fly the scenario on each, write the comparison."""
     args.scenario = resolve_scenario(args.scenario)
     out = args.out if args.out is not None else Path("results") / f"{args.scenario.stem}-fidelity"
-    check_output(out, folder=True)
+    identity = output_identity("fidelity", args.scenario, {
+        "--plant": args.plant, "--plant-map": args.plant_map, "--design": args.design})
+    check_output(out, folder=True, identity=identity, force=args.force)
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
     if args.design is not None:
         loaded = with_design(loaded, args.design)
@@ -53,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
         check_resources(case, out)
     with output_lock(out):
         study = run_study(cases, out_dir=out, figures=args.figures,
-                          progress=not args.no_progress)
+                          progress=show_progress(no_progress=args.no_progress),
+                          identity=identity)
     s = study.summary
     lines = [f"{args.scenario}: {len(cases)} plants, design {s['design']!r}; results in {out}"]
     for label, plant in s["plants"].items():

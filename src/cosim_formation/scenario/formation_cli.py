@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cosim_formation.atomic import check_output, output_lock
+from cosim_formation.atomic import check_output, output_lock, replacing_file
 from cosim_formation.errors import ScenarioError
 from cosim_formation.limits import MAX_FOLLOWERS, MAX_LINKS, MAX_TIME, MIN_STEP
 from cosim_formation.options import number, whole
@@ -41,6 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=whole(0, 2**63 - 1), default=0,
                         help="seed of the random generators ([simulation] seed; default 0)")
     parser.add_argument("--out", type=Path, required=True, help="scenario file to write")
+    parser.add_argument("--force", action="store_true",
+                        help="replace --out even when it holds something else (the same "
+                             "command replaces its own file without it)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,8 +59,8 @@ def run(args: argparse.Namespace) -> int:
         spacing=args.spacing, delay=args.delay, relay=args.relay, plant=args.plant,
         stop_time=args.stop_time, step=args.step, seed=args.seed)
     validate(data, source=str(args.out))
-    with output_lock(args.out):
-        write_scenario(data, args.out)
+    with output_lock(args.out), replacing_file(args.out, force=args.force) as staging:
+        write_scenario(data, staging)
     sys.stdout.write(f"{args.out}: {args.shape} formation of {args.followers} followers, "
                      f"{len(data['links'])} {args.topology} links\n")
     return 0

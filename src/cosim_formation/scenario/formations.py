@@ -24,8 +24,10 @@ leader climbs to 1 m and moves along x at ``speed`` m/s.
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -206,14 +208,25 @@ def formation_scenario(
 def write_scenario(data: Mapping[str, Any], path: str | os.PathLike[str]) -> Path:
     """Write a scenario (the dict of :func:`formation_scenario`) as a TOML file.
 
-    Top-level scalars come first, then tables; a list of tables is written as an array of
-    tables, any other list or table inline. The file is written whole or not at all.
+    The text of :func:`scenario_text`; the file is written whole or not at all.
 
     Returns
     -------
     Path
         The file written.
 
+    """
+    path = Path(path)
+    with atomic_open(path, "w") as handle:
+        handle.write(scenario_text(data))
+    return path
+
+
+def scenario_text(data: Mapping[str, Any]) -> str:
+    """A scenario (parsed-TOML data, no None in it) as TOML text.
+
+    Top-level scalars come first, then tables; a list of tables is written as an array of
+    tables, any other list or table inline. Floats are written exactly (``repr``).
     """
     lines: list[str] = []
     tables = {k: v for k, v in data.items() if isinstance(v, Mapping | list)
@@ -224,13 +237,11 @@ def write_scenario(data: Mapping[str, Any], path: str | os.PathLike[str]) -> Pat
     for key, value in tables.items():
         if isinstance(value, list):
             for item in value:
-                lines += ["", f"[[{key}]]", *(f"{k} = {_value(v)}" for k, v in item.items())]
+                lines += ["", f"[[{key}]]",
+                          *(f"{_key(k)} = {_value(v)}" for k, v in item.items())]
         else:
-            lines += ["", f"[{key}]", *(f"{k} = {_value(v)}" for k, v in value.items())]
-    path = Path(path)
-    with atomic_open(path, "w") as handle:
-        handle.write("\n".join(lines) + "\n")
-    return path
+            lines += ["", f"[{key}]", *(f"{_key(k)} = {_value(v)}" for k, v in value.items())]
+    return "\n".join(lines) + "\n"
 
 
 def _inline_list(value: Any) -> bool:
@@ -243,11 +254,17 @@ def _value(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, int | float):
         return repr(float(value)) if isinstance(value, float) else str(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, str):  # JSON's escapes are TOML's (newlines, quotes, controls)
+        return json.dumps(value, ensure_ascii=False)
     if isinstance(value, Mapping):
-        return "{ " + ", ".join(f"{k} = {_value(v)}" for k, v in value.items()) + " }"
+        return "{ " + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + " }"
     return "[" + ", ".join(_value(v) for v in value) + "]"
+
+
+def _key(key: Any) -> str:
+    """A bare key when it may be one, else a quoted key."""
+    text = str(key)
+    return text if re.fullmatch(r"[A-Za-z0-9_-]+", text) else json.dumps(text)
 
 
 def _check(value: str, allowed: tuple[str, ...], key: str) -> None:

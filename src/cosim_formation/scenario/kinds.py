@@ -1,13 +1,25 @@
 """The kinds of per-vehicle blocks of a scenario's diagram, in one registry.
 
 A :class:`BlockKind` says everything the scenario package needs about one kind of block
-that every vehicle ``v`` has (named ``{v}__{kind}``): how to build it, where its inputs
-come from, which named signals it offers to ``timeseries.csv`` and ``[simulation]
-record``, its memory-layout group, and what an SSP package of the formation cannot carry
-of it. The builder (:mod:`cosim_formation.scenario.builder`), the record check of the
-loader, the columns of the run (:mod:`cosim_formation.scenario.run`) and the SSP check
-(:mod:`cosim_formation.ssp.expressible`) all read :data:`KINDS`; adding a kind is one
-:func:`register` call (see CONTRIBUTING.md).
+that a vehicle ``v`` has (named ``{v}__{kind}``): whether the vehicle has one, how to build
+it, where its inputs come from, which named signals it offers to ``timeseries.csv`` and
+``[simulation] record``, whether it measures the vehicle (its outputs are then what the
+controller and the channel see), its memory-layout group, and what an SSP package of the
+formation cannot carry of it. The builder (:mod:`cosim_formation.scenario.builder`), the
+record check of the loader, the columns of the run (:mod:`cosim_formation.scenario.run`)
+and the SSP check (:mod:`cosim_formation.ssp.expressible`) all read :data:`KINDS`; adding
+a kind is one :func:`register` call (see CONTRIBUTING.md). What the block is besides its
+Python (its C core for the compiled loop, its FMU for a package) the block class declares
+itself (:meth:`~cosim_formation.master.block.Block.core_form`).
+
+Measurement
+-----------
+What the vehicle's controller and the channel read of a vehicle is its *measured* state
+(12,) and position (3,): ports of the last kind, in registry order, that measures the
+vehicle (:attr:`BlockKind.measures`) and that the vehicle has. The output disturbance
+measures every vehicle (the disturbed state); a kind registered after it that measures
+(the measurement noise) reads the measurement before it
+(:meth:`BuildContext.measured` with ``before``) and becomes the vehicle's measurement.
 
 Memory layout
 -------------
@@ -27,7 +39,8 @@ vehicle to the next) must not share a group with one a bank reads.
 The built-in kinds, in the order of the columns: ``out`` (output disturbance: the
 disturbed states and positions), ``plant`` (the FMU), ``in`` (input disturbance),
 ``mixer`` (motor PWM, eq. 22), ``ctrl`` (the leader's controller; the followers' are one
-bank block). Their layout groups are plant, out, ctrl, in, mixer.
+bank block), ``noise`` (measurement noise, for the vehicles of ``[[noise]]``: the measured
+positions). Their layout groups are plant, out, ctrl, in, mixer, noise.
 """
 
 from __future__ import annotations
@@ -44,11 +57,13 @@ from cosim_formation.blocks import (
     MotorMixer,
     OutputDisturbance,
 )
-from cosim_formation.blocks.disturbance import disturbance_functions
+from cosim_formation.blocks.noise import MeasurementNoise
+from cosim_formation.blocks.sources.disturbance import disturbance_functions
 from cosim_formation.blocks.units import INPUT_NAMES, STATE_NAMES
 from cosim_formation.control import FollowerDesign, LeaderDesign
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.master import Block
+from cosim_formation.policy import ExecutionPolicy
 from cosim_formation.scenario import schema
 
 #: names of the formation-level blocks
@@ -101,6 +116,8 @@ class BuildContext:
         Each vehicle's plant FMU.
     leader_design : LeaderDesign
     follower_designs : dict of str to FollowerDesign
+    policy : ExecutionPolicy
+        The run's execution policy (which plant FMUs run in a host process).
 
     """
 
@@ -109,6 +126,25 @@ class BuildContext:
     plants: dict[str, Path]
     leader_design: LeaderDesign
     follower_designs: dict[str, FollowerDesign]
+    policy: ExecutionPolicy = field(default_factory=ExecutionPolicy)
+
+    def measured(self, vehicle: schema.Vehicle, *, before: str | None = None
+                 ) -> tuple[str, str]:
+        """The ``block.port`` of the vehicle's measured state (12,) and position (3,).
+
+        Those of the last kind that measures the vehicle and that it has; with
+        ``before``, the last one registered before the kind of that name.
+        """
+        found: tuple[str, str] | None = None
+        for k in KINDS:
+            if k.name == before:
+                break
+            if k.measures is not None and k.present(self.scenario, vehicle):
+                found = (f"{vehicle.name}__{k.name}.{k.measures[0]}",
+                         f"{vehicle.name}__{k.name}.{k.measures[1]}")
+        if found is None:
+            raise ScenarioError(f"vehicle {vehicle.name!r}: no registered kind measures it")
+        return found
 
     def ports(self, vehicle: schema.Vehicle) -> dict[str, str]:
         """The values of the port templates of :class:`Signal` for ``vehicle``."""
@@ -119,6 +155,10 @@ class BuildContext:
 
 def _no_inputs(ctx: BuildContext, vehicle: schema.Vehicle) -> list[tuple[str, str]]:
     return []
+
+
+def _every_vehicle(scenario: schema.Scenario, vehicle: schema.Vehicle) -> bool:
+    return True
 
 
 @dataclass(frozen=True)
@@ -143,6 +183,12 @@ class BlockKind:
         ``ssp_problems(scenario)`` -> what of the kind an SSP package cannot reproduce,
         one ``"key: why"`` line each; None: the package has no such blocks, so any
         scenario is refused while the kind is registered.
+    present : callable
+        ``present(scenario, vehicle)`` -> whether the vehicle has a block of this kind
+        (default: every vehicle); its signals are the columns of those that have one.
+    measures : (str, str) or None
+        The output ports of the vehicle's measured state (12,) and position (3,) when the
+        block measures the vehicle (see "Measurement" in the module docstring).
 
     """
 
@@ -152,6 +198,8 @@ class BlockKind:
     inputs: Callable[[BuildContext, schema.Vehicle], list[tuple[str, str]]] = _no_inputs
     signals: tuple[Signal, ...] = ()
     ssp_problems: Callable[[schema.Scenario], list[str]] | None = field(default=None)
+    present: Callable[[schema.Scenario, schema.Vehicle], bool] = _every_vehicle
+    measures: tuple[str, str] | None = None
 
 
 #: the registered kinds, in column order
@@ -199,31 +247,33 @@ def kind(name: str) -> BlockKind:
     raise KeyError(name)
 
 
-def signal_names(role: str, *, predicted: bool = False) -> tuple[str, ...]:
-    """The signal names of a vehicle of ``role``, in column order.
+def signal_names(scenario: schema.Scenario, vehicle: schema.Vehicle) -> tuple[str, ...]:
+    """The signal names of ``vehicle``, in column order.
 
-    ``predicted``: the vehicle is a follower with delay compensation, whose leader
-    prediction (``leader_pred_x/y/z``, :data:`~cosim_formation.scenario.schema.
-    PREDICTION_SIGNALS`) follows its kinds' signals.
+    The signals of its role of every kind the vehicle has; a follower with delay
+    compensation has its leader prediction (``leader_pred_x/y/z``,
+    :data:`~cosim_formation.scenario.schema.PREDICTION_SIGNALS`) after them.
     """
-    names = tuple(s.name for k in KINDS for s in k.signals if role in s.roles)
-    return (*names, *schema.PREDICTION_SIGNALS) if predicted else names
+    names = tuple(s.name for k in KINDS if k.present(scenario, vehicle)
+                  for s in k.signals if vehicle.role in s.roles)
+    if vehicle.role == "follower" and scenario.compensation(vehicle.name) != "none":
+        return (*names, *schema.PREDICTION_SIGNALS)
+    return names
 
 
 def record_problems(scenario: schema.Scenario) -> list[str]:
     """The ``[simulation] record`` entries that name no vehicle or no signal, one line each."""
     if scenario.simulation.record is None:
         return []
-    roles = {v.name: v.role for v in scenario.vehicles}
+    vehicles = {v.name: v for v in scenario.vehicles}
     problems = []
     for i, name in enumerate(scenario.simulation.record):
         vehicle, _, signal = name.partition(".")
-        if vehicle not in roles:
+        if vehicle not in vehicles:
             problems.append(f"simulation.record[{i}]: {name!r} names no vehicle "
-                            f"(allowed: vehicle.signal with vehicles {list(roles)})")
+                            f"(allowed: vehicle.signal with vehicles {list(vehicles)})")
             continue
-        allowed = signal_names(roles[vehicle], predicted=roles[vehicle] == "follower"
-                               and scenario.compensation(vehicle) != "none")
+        allowed = signal_names(scenario, vehicles[vehicle])
         if signal not in allowed:
             problems.append(f"simulation.record[{i}]: {vehicle!r} has no signal "
                             f"{signal!r} (allowed: {', '.join(allowed)})")
@@ -232,16 +282,31 @@ def record_problems(scenario: schema.Scenario) -> list[str]:
 
 # --- the built-in kinds ---------------------------------------------------------------
 def _plant(ctx: BuildContext, i: int, vehicle: schema.Vehicle) -> Block:
+    from cosim_formation.fmu.description import load_description
+    from cosim_formation.fmu.isolation import decide
     from cosim_formation.fmu.plant import plant_block  # fmpy is imported only when built
 
     x0, y0, z0 = vehicle.position
     start = {"m": vehicle.mass, "g": ctx.scenario.design.g, "x0": x0, "y0": y0, "z0": z0,
              **vehicle.parameters}
+    path = ctx.plants[vehicle.name]
+    if vehicle.call_timeout is not None:
+        try:
+            isolated, why = decide(load_description(path), asked=vehicle.isolation,
+                                   rule=ctx.policy.isolation)
+        except CosimError as exc:
+            raise ScenarioError(f"{ctx.path}: vehicles[{i}].plant: {exc}") from exc
+        if not isolated:
+            raise ScenarioError(
+                f"{ctx.path}: vehicles[{i}].call_timeout: the plant runs in this process "
+                f"({why}), where a time limit cannot be enforced; add isolation = "
+                '"process" or leave call_timeout out')
     try:
-        # ports U (u1..u4) and X (the paper's state order); the plant interface is checked
-        return plant_block(f"{vehicle.name}__plant", ctx.plants[vehicle.name], vector=True,
-                           start=start, tolerance=vehicle.tolerance,
-                           mapping=vehicle.mapping())
+        # ports U (u1..u4) and X (the paper's state order); the plant interface is checked;
+        # the run's policy (from [simulation] isolation) isolates it unless the vehicle says
+        return plant_block(f"{vehicle.name}__plant", path, vector=True, start=start,
+                           tolerance=vehicle.tolerance, mapping=vehicle.mapping(),
+                           isolation=vehicle.isolation, call_timeout=vehicle.call_timeout)
     except CosimError as exc:
         raise ScenarioError(f"{ctx.path}: vehicles[{i}].plant: {exc}") from exc
 
@@ -270,7 +335,7 @@ def _ctrl_inputs(ctx: BuildContext, vehicle: schema.Vehicle) -> list[tuple[str, 
             # otherwise the builder routes the leader's data through the prediction block
             wires += [(f"{CHANNEL}.{v}__{leader}__states", f"{ctrl}xl"),
                       (f"{CHANNEL}.{v}__{leader}__outputs", f"{ctrl}yl")]
-    return [*wires, (f"{v}__out.x_out", f"{ctrl}x")]
+    return [*wires, (ctx.measured(vehicle)[0], f"{ctrl}x")]
 
 
 def _no_ssp_problems(sc: schema.Scenario) -> list[str]:
@@ -285,7 +350,8 @@ register(BlockKind(
         axes=disturbance_functions(ctx.scenario.disturbances.output, vehicle.name, 3)),
     inputs=lambda ctx, vehicle: [(f"{vehicle.name}__plant.X", f"{vehicle.name}__out.x_in")],
     signals=tuple(Signal(name, "{v}__out.x_out", j) for j, name in enumerate(STATE_NAMES)),
-    ssp_problems=_no_ssp_problems))  # the package carries disturbance FMUs
+    ssp_problems=_no_ssp_problems,  # the package carries disturbance FMUs
+    measures=("x_out", "y_out")))
 register(BlockKind(
     name="plant", layout=0, build=_plant,
     inputs=lambda ctx, vehicle: [(f"{vehicle.name}__in.u_out", f"{vehicle.name}__plant.U")],
@@ -319,3 +385,21 @@ register(BlockKind(
                ("follower",)),
     ),
     ssp_problems=_no_ssp_problems))  # the SSP package carries the controllers
+
+
+def _noise(ctx: BuildContext, i: int, vehicle: schema.Vehicle) -> Block:
+    noise = ctx.scenario.noise_of(vehicle.name)
+    assert noise is not None  # present() said so
+    seed = ctx.scenario.simulation.seed if noise.seed is None else noise.seed
+    return MeasurementNoise(f"{vehicle.name}__noise", sigma=noise.sigma, bias=noise.bias,
+                            seed=seed, stream=i)
+
+
+register(BlockKind(
+    name="noise", layout=5, build=_noise,
+    inputs=lambda ctx, vehicle: [(ctx.measured(vehicle, before="noise")[0],
+                                  f"{vehicle.name}__noise.x_in")],
+    signals=tuple(Signal(f"measured_{a}", "{v}__noise.y_out", j) for j, a in enumerate(_XYZ)),
+    ssp_problems=_no_ssp_problems,  # the package carries the noise FMU
+    present=lambda sc, vehicle: sc.noise_of(vehicle.name) is not None,
+    measures=("x_out", "y_out")))

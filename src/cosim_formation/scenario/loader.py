@@ -21,6 +21,15 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
+from cosim_formation.resources import (
+    CAMPAIGN,
+    file_kind,
+    find_fmu,
+    missing_fmu,
+    resolve_scenario,
+    suggest,
+)
+from cosim_formation.resources import default_fmu_dirs as default_fmu_dirs
 from cosim_formation.scenario.kinds import record_problems
 from cosim_formation.scenario.schema import Scenario
 
@@ -61,12 +70,67 @@ class LoadedScenario:
     scenario: Scenario
     plants: dict[str, Path] = field(default_factory=dict)
 
+    def with_changes(self, changes: Mapping[str, Any] | None = None, /,
+                     **tables: Any) -> LoadedScenario:
+        """A new scenario with some values changed, validated whole (this one is kept).
 
-def default_fmu_dirs() -> list[Path]:
-    """``./fmus``, and the ``fmus/`` folder of the source tree when run from a clone."""
-    from cosim_formation.resources import source_fmu_dir
+        Parameters
+        ----------
+        changes : mapping of str to Any, optional
+            Key path -> new value, the key paths of a campaign
+            (:mod:`cosim_formation.scenario.keypath`): ``"simulation.stop_time"``,
+            ``"vehicles[follower1].mass"``, ``"links[*].loss"``.
+        **tables
+            Top-level key -> value: a table (dict) is merged into the scenario's table
+            (``simulation={"stop_time": 40.0}``), anything else replaces the key
+            (``title="short"``).
 
-    return [Path.cwd() / "fmus", *source_fmu_dir()]
+        Returns
+        -------
+        LoadedScenario
+            The changed scenario; its plant FMUs found again (a changed ``plant`` as the
+            loader finds one, relative to this scenario's folder).
+
+        Raises
+        ------
+        ScenarioError
+            A key path that names nothing, or a changed scenario that is invalid: every
+            problem, each with its key.
+
+        """
+        words = [*(f"{k} = {v!r}" for k, v in (changes or {}).items()),
+                 *(f"{k}=..." for k in tables)]
+        return changed(self, changes or {}, tables,
+                       source=f"{self.path} with {', '.join(words) or 'no change'}")
+
+
+def flown_data(loaded: LoadedScenario) -> dict[str, Any]:
+    """The scenario as it flies, as parsed-TOML data: each plant by its resolved path."""
+    data = loaded.scenario.model_dump(mode="python", exclude_none=True)
+    for vehicle in data["vehicles"]:
+        if vehicle["name"] in loaded.plants:
+            vehicle["plant"] = str(loaded.plants[vehicle["name"]])
+    return data
+
+
+def changed(loaded: LoadedScenario, changes: Mapping[str, Any], tables: Mapping[str, Any],
+            *, source: str, fmu_dirs: Sequence[str | os.PathLike[str]] | None = None
+            ) -> LoadedScenario:
+    """:meth:`LoadedScenario.with_changes` with the name the messages give it (``source``)."""
+    from cosim_formation.scenario import keypath
+
+    data = flown_data(loaded)  # the plants found already stay found
+    for key, value in tables.items():
+        if isinstance(value, Mapping) and isinstance(data.get(key), dict):
+            data[key] = {**data[key], **value}
+        else:
+            data[key] = value
+    for key, value in changes.items():
+        try:
+            keypath.assign(data, key, value)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{source}: {exc}") from None
+    return scenario_from_data(data, path=loaded.path, source=source, fmu_dirs=fmu_dirs)
 
 
 def read_toml(path: Path) -> dict[str, Any]:
@@ -95,12 +159,13 @@ def read_toml(path: Path) -> dict[str, Any]:
 
 def load_scenario(path: str | os.PathLike[str], *,
                   fmu_dirs: Sequence[str | os.PathLike[str]] | None = None) -> LoadedScenario:
-    """Read, validate and resolve a scenario file.
+    """Read, validate and resolve a scenario file, given as a path or a shipped name.
 
     Parameters
     ----------
-    path : path-like
-        The TOML scenario file.
+    path : str or path-like
+        The TOML scenario file, or the name of a shipped scenario (``"paper-table1"``;
+        :func:`cosim_formation.resources.resolve_scenario`, as every command does).
     fmu_dirs : sequence of path-like, optional
         Folders searched for plant FMUs after the scenario's own folder;
         :func:`default_fmu_dirs` when omitted.
@@ -112,11 +177,17 @@ def load_scenario(path: str | os.PathLike[str], *,
     Raises
     ------
     ScenarioError
-        Listing every problem, each with the file, the key and what is allowed.
+        Listing every problem, each with the file, the key and what is allowed; a
+        campaign file is refused with the command that flies it.
 
     """
-    path = Path(path)
-    return scenario_from_data(read_toml(path), path=path, source=str(path), fmu_dirs=fmu_dirs)
+    given = os.fspath(path)
+    path = resolve_scenario(path)
+    data = read_toml(path)
+    if file_kind(data) == CAMPAIGN:
+        raise ScenarioError(f"{path}: this is a campaign (it has 'base' and parameters), not "
+                            f"a scenario: use 'cosim-formation sweep {given}'")
+    return scenario_from_data(data, path=path, source=str(path), fmu_dirs=fmu_dirs)
 
 
 def scenario_from_data(data: Any, *, path: Path, source: str,
@@ -147,10 +218,8 @@ def scenario_from_data(data: Any, *, path: Path, source: str,
     for i, vehicle in enumerate(scenario.vehicles):
         found = find_plant(vehicle.plant, base=path.parent, fmu_dirs=dirs)
         if found is None:
-            places = [str(path.parent), *map(str, dirs)]
-            problems.append(f"vehicles[{i}].plant: no FMU file {vehicle.plant!r} "
-                            f"(looked in {places}; build ours with "
-                            "'cosim-formation build-fmus --out fmus')")
+            problems.append(missing_fmu(vehicle.plant, folder=path.parent, fmu_dirs=dirs,
+                                        what=f"vehicles[{i}].plant"))
         else:
             plants[vehicle.name] = found
     if problems:
@@ -161,19 +230,11 @@ def scenario_from_data(data: Any, *, path: Path, source: str,
 def find_plant(name: str, *, base: Path, fmu_dirs: Sequence[Path]) -> Path | None:
     """Find an FMU file; None when there is none.
 
-    It is looked for as given (absolute, or relative to ``base``), then by its file name
-    in each of ``fmu_dirs``.
+    As every command looks (:func:`cosim_formation.resources.fmu_candidates`): absolute,
+    or relative to ``base`` (the scenario's folder), then to the working folder; a bare
+    file name then also in each of ``fmu_dirs``.
     """
-    given = Path(name)
-    candidates = [given] if given.is_absolute() else [base / given]
-    candidates += [Path(d) / given.name for d in fmu_dirs]
-    for candidate in candidates:
-        try:
-            if candidate.is_file():
-                return candidate.resolve()
-        except OSError:
-            continue
-    return None
+    return find_fmu(name, folder=base, fmu_dirs=fmu_dirs)
 
 
 def validate(data: Any, *, source: str) -> Scenario:
@@ -296,7 +357,7 @@ def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
     if kind == "extra_forbidden":
         allowed = _allowed_keys(loc[:-1])
         where = f" (allowed: {', '.join(allowed)})" if allowed else ""
-        return f"unknown key{where}"
+        return f"unknown key{suggest(str(loc[-1]), allowed) if loc else ''}{where}"
     if kind in _EXPECTED:
         return f"{_EXPECTED[kind]}, found {_found(err.get('input'))}"
     if kind == "string_pattern_mismatch":
@@ -313,9 +374,17 @@ def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
         "List should have", "expected a list with").replace(
         "expected greater", "expected a value greater").replace(
         "expected less", "expected a value less")
-    if "input" in err and kind != "literal_error":
-        return f"{message}, found {_found(err['input'])}"
+    if "input" in err:
+        found = _found(err["input"])
+        close = suggest(str(err["input"]), _literals(message)) if kind == "literal_error" \
+            else ""
+        return f"{message}, found {found}{close}"
     return message
+
+
+def _literals(message: str) -> list[str]:
+    """The allowed values a pydantic literal error lists (``'a', 'b' or 'c'``)."""
+    return re.findall(r"'([^']*)'", message)
 
 
 def _unwrap(tp: Any) -> list[Any]:

@@ -53,7 +53,7 @@ def estimate(loaded: LoadedScenario) -> Estimate:
     """Rows x columns of a run, in memory and in timeseries.csv."""
     sc = loaded.scenario
     rows = sc.steps // sc.simulation.record_every + 1
-    memory_columns = sum(len(kinds.signal_names(v.role)) for v in sc.vehicles)
+    memory_columns = sum(len(kinds.signal_names(sc, v)) for v in sc.vehicles)
     if sc.simulation.record is not None:
         csv_columns = 1 + len(set(sc.simulation.record))
     else:

@@ -1,12 +1,16 @@
 """Fly a loaded scenario and write its results.
 
-:func:`fly` builds the diagram, runs the master (stopping on a non-finite signal) and
-returns the record; a run that fails part way returns what was recorded up to the
-failure, marked incomplete. :func:`run_scenario` also writes, into the output folder,
+:func:`~cosim_formation.scenario.flying.fly` (importable from here as well) builds the
+diagram, runs the master (stopping on a non-finite signal) and returns the record; a run
+that fails part way returns what was recorded up to the failure, marked incomplete.
+:func:`run_scenario` flies it and writes, into the output folder,
 
 - ``timeseries.csv``: ``time`` then ``vehicle.signal`` columns (17 significant digits;
   other precisions, or ``timeseries.npz``, by option: :mod:`cosim_formation.results`);
-- ``summary.json``: see :mod:`cosim_formation.report.summary`;
+- ``summary.json``: see :mod:`cosim_formation.report.summary`; its ``provenance`` says
+  what the run was (:mod:`cosim_formation.scenario.provenance`);
+- ``scenario.toml``: the scenario as flown, every option applied, which ``run`` flies
+  again to the same time series;
 - the figures of :mod:`cosim_formation.report.figures`;
 - on request, ``animation.gif`` (and ``.mp4``) of :mod:`cosim_formation.report.animation`;
 - ``report.html``: the page of :mod:`cosim_formation.report.html` (the scenario, the
@@ -21,7 +25,7 @@ from __future__ import annotations
 
 import json
 import os
-import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,17 +33,17 @@ from typing import Any
 import numpy as np
 
 from cosim_formation.atomic import staged_folder
-from cosim_formation.errors import SimulationError
-from cosim_formation.master import Master, Recorder, Result
-from cosim_formation.master.observers import Observer, ProgressBar, WallTimeBudget
+from cosim_formation.policy import ExecutionPolicy
 from cosim_formation.report.events import Event, flight_events
 from cosim_formation.report.html import write_run_page
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import missing_metrics, summarize
 from cosim_formation.scenario import kinds
-from cosim_formation.scenario.builder import Flight, build
-from cosim_formation.scenario.envelope import FlightEnvelope
-from cosim_formation.scenario.loader import LoadedScenario
+from cosim_formation.scenario.builder import Flight
+from cosim_formation.scenario.flying import Flown, fly_run
+from cosim_formation.scenario.flying import observers_for as observers_for
+from cosim_formation.scenario.loader import LoadedScenario, load_scenario
+from cosim_formation.scenario.provenance import FLOWN, flown_text, run_provenance
 
 TIMESERIES = "timeseries.csv"
 SUMMARY = "summary.json"
@@ -81,106 +85,8 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
         return list(dict.fromkeys(sc.simulation.record))
     names = []
     for v in sc.vehicles:
-        names += [f"{v.name}.{s}" for s in kinds.signal_names(
-            v.role, predicted=v.role == "follower" and sc.compensation(v.name) != "none")]
+        names += [f"{v.name}.{s}" for s in kinds.signal_names(sc, v)]
     return names
-
-
-def _record(result: Result, flight: Flight, roles: dict[str, str]) -> FlightRecord:
-    signals = {}
-    for name, (port, index) in flight.signals.items():
-        values = result[port]
-        signals[name] = np.ascontiguousarray(values if index is None else values[:, index])
-    return FlightRecord(time=result.time, roles=roles, signals=signals)
-
-
-@dataclass(frozen=True)
-class Flown:
-    """One flight of a scenario (see :func:`fly_run`).
-
-    Attributes
-    ----------
-    record : FlightRecord
-        The recorded signals (up to the failure for an incomplete run).
-    flight : Flight
-        The built diagram (its channel holds the link counters).
-    wall_time : float
-        Seconds the stepping took.
-    error : str or None
-        None for a complete run, else why it stopped.
-    steps : int
-        Steps flown (the step of the failure for an incomplete run).
-
-    """
-
-    record: FlightRecord
-    flight: Flight
-    wall_time: float
-    error: str | None
-    steps: int
-
-
-def observers_for(loaded: LoadedScenario, flight: Flight) -> list[Observer]:
-    """The flight envelope, and the wall-time budget when ``[simulation] wall_time`` is set."""
-    sim = loaded.scenario.simulation
-    observers: list[Observer] = [FlightEnvelope(
-        sim.envelope, flight.signals, [v.name for v in loaded.scenario.vehicles])]
-    if sim.wall_time is not None:
-        observers.append(WallTimeBudget(sim.wall_time))
-    return observers
-
-
-def fly_run(loaded: LoadedScenario, *, progress: bool = False) -> Flown:
-    """Build and run a scenario inside its flight envelope.
-
-    Parameters
-    ----------
-    loaded : LoadedScenario
-        The scenario.
-    progress : bool
-        Show a progress bar (tqdm, on stderr).
-
-    Returns
-    -------
-    Flown
-
-    """
-    sc = loaded.scenario
-    flight = build(loaded)
-    h, stop = sc.simulation.step, sc.simulation.stop_time
-    observers = observers_for(loaded, flight)
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=sc.steps, unit="step", desc=loaded.path.stem, leave=False)
-        observers.append(ProgressBar(bar, period=max(1, sc.steps // 200)))
-    recorder = Recorder(flight.recorded_ports, every=sc.simulation.record_every)
-    master = Master(flight.diagram, step=h, recorder=recorder, observers=observers,
-                    algorithm=sc.simulation.algorithm)
-    error = None
-    steps = sc.steps
-    start = time.perf_counter()
-    try:
-        result = master.run(stop)
-        flight.ended = result.ended
-        if result.end_time is not None:
-            steps = round((result.end_time - 0.0) / h)
-    except SimulationError as exc:
-        result = getattr(exc, "result", None) or master.recorder.result(complete=False)
-        error = str(exc)
-        steps = int(getattr(exc, "step", 0))
-    finally:
-        wall = time.perf_counter() - start
-    roles: dict[str, str] = {v.name: v.role for v in sc.vehicles}
-    return Flown(record=_record(result, flight, roles), flight=flight, wall_time=wall,
-                 error=error, steps=steps)
-
-
-def fly(loaded: LoadedScenario, *, progress: bool = False) -> tuple[FlightRecord, Flight,
-                                                                     float, str | None]:
-    """:func:`fly_run` as a tuple ``(record, flight, wall_time, error)``."""
-    flown = fly_run(loaded, progress=progress)
-    return flown.record, flown.flight, flown.wall_time, flown.error
 
 
 def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
@@ -188,10 +94,11 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
     sc = loaded.scenario
     flight = flown.flight
     settle = sc.settle_time
-    if flight.ended is not None and len(flown.record):  # ended early by a block: complete
-        settle = min(settle, float(flown.record.time[-1]))
+    reached = flown.metrics["time_reached"]
+    if flight.ended is not None and reached is not None:  # ended early by a block: complete
+        settle = min(settle, reached)
     summary = summarize(
-        flown.record, settle_time=settle,
+        flown.record, metrics=flown.metrics, settle_time=settle,
         channel=None if flight.channel is None else flight.channel.statistics(),
         wall_time=flown.wall_time, complete=flown.error is None, error=flown.error,
         scenario=str(loaded.path), stop_time=sc.simulation.stop_time, steps=flown.steps)
@@ -199,10 +106,56 @@ def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:
         metrics["compensation"] = sc.compensation(f)
     if flight.ended is not None:  # complete, but ended early by a block (an FMU's request)
         summary["ended_early"] = flight.ended
+    summary["provenance"] = flown.provenance
+    summary["settle_note"] = settle_note(flown.metrics, settle)
     missing = missing_metrics(summary) if summary["complete"] else []
     if missing:
         summary.update(complete=False, error=f"metrics that are not finite: {missing}")
     return summary
+
+
+#: fewer steps than this after the settle time: the summary says so
+MIN_SETTLE_STEPS = 50
+
+
+def settle_note(metrics: dict[str, Any], settle_time: float) -> str | None:
+    """Why the statistics after the settle time mean little (None: they are fine).
+
+    Parameters
+    ----------
+    metrics : dict
+        The flight's metrics (:meth:`FlightMetrics.result`): ``settled_samples``, the steps
+        flown from the settle time on (every step, whatever was recorded), and
+        ``time_reached``, the last step flown, s.
+    settle_time : float
+        Where the statistics start, s.
+
+    Returns
+    -------
+    str or None
+        The note when the window holds fewer than :data:`MIN_SETTLE_STEPS` steps (a flight
+        that ends at or just after its settle time): how many, and how to get more.
+
+    """
+    end = metrics.get("time_reached")
+    steps = int(metrics.get("settled_samples", 0))
+    if end is None or steps >= MIN_SETTLE_STEPS:
+        return None
+    return (f"the statistics after the settle time (t = {settle_time:g} to {end:g} s) rest "
+            f"on {steps} step{'s' if steps != 1 else ''}, too few to mean much "
+            f"(fewer than {MIN_SETTLE_STEPS}): start them earlier (--settle-time, "
+            "[report] settle_time) or fly longer")
+
+
+def csv_provenance(digits: int, execution: ExecutionPolicy | None) -> dict[str, Any]:
+    """How timeseries.csv is formatted: ``asked``, ``ran`` (``c`` or ``numpy``), ``reason``."""
+    from cosim_formation.results.csv17 import formatter
+
+    described: dict[str, Any] = dict(formatter(execution))
+    if digits != 17 and described["ran"] == "c":
+        described.update(ran="numpy", reason=f"{digits} digits: numpy.savetxt writes fewer "
+                         "than 17 digits")
+    return described
 
 
 def master_description(loaded: LoadedScenario, flight: Flight) -> dict[str, Any]:
@@ -215,24 +168,28 @@ def master_description(loaded: LoadedScenario, flight: Flight) -> dict[str, Any]
 
 
 def write_timeseries(record: FlightRecord, names: list[str], path: Path, *,
-                     format: str = "csv", digits: int = 17) -> Path:
+                     format: str = "csv", digits: int = 17,
+                     execution: ExecutionPolicy | None = None) -> Path:
     """Write ``time`` and the named signals (whole or not at all).
 
     ``format`` and ``digits``: see :mod:`cosim_formation.results` (the default, a CSV at 17
-    significant digits, round-trips float64).
+    significant digits, round-trips float64); ``execution``: the policy whose ``csv``
+    chooses the 17-digit formatter (default: the environment's).
     """
     values = np.column_stack([record.signals[n] for n in names]) if len(record) and names \
         else np.empty((len(record), len(names)))
     from cosim_formation.results import write_table  # 17 digits: formatted in C if it can
 
     return write_table(path, time=record.time, columns=names, values=values, format=format,
-                       digits=digits)
+                       digits=digits, execution=execution)
 
 
 def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
                  progress: bool = False, figures: bool = True, animate: bool = False,
-                 results: str = "csv", digits: int = 17, estimate_error: bool = False
-                 ) -> Outcome:
+                 results: str = "csv", digits: int = 17, estimate_error: bool = False,
+                 policy: ExecutionPolicy | None = None, command: str | None = None,
+                 overrides: Mapping[str, Any] | None = None,
+                 identity: Mapping[str, Any] | None = None) -> Outcome:
     """Fly a scenario and write timeseries.csv, summary.json and the figures.
 
     Parameters
@@ -247,15 +204,25 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         Also draw the figures.
     animate : bool
         Also write the animation (see :mod:`cosim_formation.report.animation`).
-    results : {"csv", "npz"}
-        Format of the time series: ``timeseries.csv`` or ``timeseries.npz``
-        (:mod:`cosim_formation.results`).
+    results : {"csv", "npz", "mat"}
+        Format of the time series: ``timeseries.csv``, ``timeseries.npz`` or
+        ``timeseries.mat`` (:mod:`cosim_formation.results`).
     digits : int
         Significant digits of the CSV (17, the default, round-trips float64).
     estimate_error : bool
         Also fly the scenario at h/2 and put the estimated position error of every
         vehicle in summary.json (``error_estimate``, see
         :mod:`cosim_formation.scenario.estimate`; None for an incomplete run).
+    policy : ExecutionPolicy, optional
+        Which loop steps the run (default: the environment's); summary.json's
+        ``provenance`` says what ran.
+    command : str, optional
+        The command line, for the provenance (None: flown from Python).
+    overrides : mapping, optional
+        Option -> value of each option that changed the scenario, for the provenance.
+    identity : mapping, optional
+        What the folder holds, for its marker (:func:`cosim_formation.atomic.check_output`
+        refuses to replace another command's results).
 
     Returns
     -------
@@ -264,9 +231,13 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         are written all the same.
 
     """
-    flown = fly_run(loaded, progress=progress)
+    flown = fly_run(loaded, progress=progress, policy=policy)
     record = flown.record
     summary = summary_of(loaded, flown)
+    summary["provenance"] = run_provenance(loaded, summary["provenance"], command=command,
+                                           overrides=overrides)
+    if results == "csv":
+        summary["provenance"]["csv"] = csv_provenance(digits, policy)
     error = summary["error"] if not summary["complete"] else None
     summary["master"] = master_description(loaded, flown.flight)
     if estimate_error:
@@ -275,10 +246,11 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
         summary["error_estimate"] = estimate(loaded, record) if error is None else None
     note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
     sc = loaded.scenario
-    extra = _Extras(note=note if figures else None, events=flight_events(sc, record),
+    events = flight_events(sc, record, flown.metrics["relay"])
+    extra = _Extras(note=note if figures else None, events=events,
                     animate=animate, loaded=loaded)
     files = _write_all(Path(out_dir), record, signal_names(loaded), summary, extra,
-                       results=results, digits=digits)
+                       results=results, digits=digits, identity=identity, execution=policy)
     return Outcome(record=record, summary=summary, complete=error is None, error=error,
                    files=files, animation_seconds=extra.animation_seconds)
 
@@ -293,10 +265,10 @@ class _Extras:
     loaded: LoadedScenario
     animation_seconds: float | None = None
 
-    def page(self, folder: Path, summary: dict[str, Any], staged: list[Path]) -> Path:
-        """Write report.html from the staged figures and animation."""
+    def page(self, folder: Path, summary: dict[str, Any], staged: list[Path], *,
+             text: str) -> Path:
+        """Write report.html from the staged figures and animation (``text``: as flown)."""
         sc, path = self.loaded.scenario, self.loaded.path
-        text = path.read_text(encoding="utf-8") if path.is_file() else ""
         return write_run_page(
             folder, summary, scenario_text=text, title=sc.title or path.stem,
             description=sc.description, figures=[p for p in staged if p.suffix == ".png"],
@@ -305,12 +277,17 @@ class _Extras:
 
 
 def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
-               extra: _Extras, *, results: str = "csv", digits: int = 17) -> list[Path]:
+               extra: _Extras, *, results: str = "csv", digits: int = 17,
+               identity: Mapping[str, Any] | None = None,
+               execution: ExecutionPolicy | None = None) -> list[Path]:
     """Stage every file, then exchange the staging folder with ``out``."""
     series = TIMESERIES if results == "csv" else f"timeseries.{results}"
-    with staged_folder(out) as stage:
+    with staged_folder(out, identity=identity) as stage:
         staged = [write_timeseries(record, names, stage / series, format=results,
-                                   digits=digits)]
+                                   digits=digits, execution=execution)]
+        flown, text = stage / FLOWN, flown_text(extra.loaded)
+        flown.write_text(text, encoding="utf-8")
+        staged.append(flown)
         if extra.note is not None:
             from cosim_formation.report.figures import write_figures  # matplotlib: to draw
 
@@ -321,9 +298,51 @@ def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[
             written = animate(record, schedules(extra.loaded.scenario), stage)
             staged += written.files
             extra.animation_seconds = written.seconds
-        staged.append(extra.page(stage, summary, staged))
+        staged.append(extra.page(stage, summary, staged, text=text))
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)
     out = Path(os.path.abspath(out))
     return [out / path.name for path in staged]
+
+
+def fly(scenario: LoadedScenario | str | os.PathLike[str], *,
+        out: str | os.PathLike[str] | None = None, figures: bool = False,
+        progress: bool = False, results: str = "csv",
+        policy: ExecutionPolicy | None = None) -> Outcome:
+    """Fly a scenario from Python: its record and summary (and its files, with ``out``).
+
+    Parameters
+    ----------
+    scenario : LoadedScenario, str or path-like
+        A loaded scenario (:func:`~cosim_formation.scenario.load_scenario`, changed with
+        ``with_changes``), a scenario file or the name of a shipped one.
+    out : path-like, optional
+        Also write the results folder there, as ``run`` does (None: nothing is written).
+    figures : bool
+        With ``out``: also draw the figures.
+    progress : bool
+        Show a progress bar.
+    results : {"csv", "npz", "mat"}
+        With ``out``: the format of the time series.
+    policy : ExecutionPolicy, optional
+        Which loop steps it (default: the environment's).
+
+    Returns
+    -------
+    Outcome
+        ``record`` (:class:`~cosim_formation.report.record.FlightRecord`: ``time`` (n,) s,
+        ``get(vehicle, signal)`` (n,)), ``summary`` (the content of summary.json),
+        ``complete``, ``error`` and ``files`` (empty without ``out``).
+
+    """
+    loaded = scenario if isinstance(scenario, LoadedScenario) else load_scenario(scenario)
+    if out is not None:
+        return run_scenario(loaded, out_dir=out, progress=progress, figures=figures,
+                            results=results, policy=policy)
+    flown = fly_run(loaded, progress=progress, policy=policy)
+    summary = summary_of(loaded, flown)
+    summary["provenance"] = run_provenance(loaded, summary["provenance"])
+    error = summary["error"] if not summary["complete"] else None
+    return Outcome(record=flown.record, summary=summary, complete=error is None, error=error,
+                   files=[])

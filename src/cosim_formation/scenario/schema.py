@@ -6,9 +6,12 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
 
 - ``[[vehicles]]``: ``name``, ``role`` (``"leader"`` / ``"follower"``), ``plant`` (an FMU
   file), ``mass`` (kg), ``position`` (initial x, y, z, m), optional ``parameters`` (start
-  values of other FMU variables), ``tolerance`` (the FMU's integrator tolerance) and
+  values of other FMU variables), ``tolerance`` (the FMU's integrator tolerance),
   ``plant_map`` (the plant's own names, gains and offsets:
-  :mod:`cosim_formation.fmu.plant_map`);
+  :mod:`cosim_formation.fmu.plant_map`), ``isolation`` (``"process"``: the plant FMU in a
+  host process of its own, ``"none"``: in this process; the ``[simulation] isolation``
+  rule when omitted) and ``call_timeout`` (s: the time limit of one FMI call of an
+  isolated plant; refused for a plant in this process);
 - ``[command]``: ``x``, ``y``, ``z``: lists of terms added together, each a table with
   ``kind`` = ``"step"`` (value, start, duration), ``"ramp"`` (slope, start, stop),
   ``"sine"`` (amplitude, omega, phase, bias, start) or ``"waypoints"`` (times, points);
@@ -18,6 +21,10 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   optional ``duration``) and ``[[disturbances.output]]`` (``vehicle``, ``value`` on x, y, z
   in m, ``start``, optional ``duration``); a start or duration is one number or one per
   channel / axis;
+- ``[[noise]]``: ``vehicle``, ``sigma`` (standard deviation of the measured x, y, z, m),
+  ``bias`` (m; zero when omitted), ``seed`` (the ``[simulation] seed`` when omitted):
+  seeded Gaussian white noise and a bias on what the vehicle's controller and the channel
+  see of its position (:mod:`cosim_formation.blocks.noise`); none when omitted;
 - ``[[links]]``: ``sender``, ``receiver``, ``delay_states``, ``delay_outputs`` (s),
   ``down`` (windows ``{start, end}``; no end: down to the end), ``loss`` (probability),
   ``rate`` (Hz; every step when omitted); ``[channel]``: ``relay``
@@ -33,13 +40,16 @@ throughout: m, s, kg, N, rad/s^2, m/s, Hz. The tables (see ``scenarios/*.toml``)
   (``vehicle.signal`` names for timeseries.csv, those of the registered block kinds of
   :mod:`cosim_formation.scenario.kinds`, checked by the loader; all when omitted), ``record_every``
   (record the steps k with k % N == 0; 1 when omitted: every step; the summary's metrics
-  are computed from the recorded rows, so a decimated run's RMS, maximum and final error
-  are those of its samples, and its last row is the last recorded step);
+  are computed from every step flown, whatever is recorded);
   ``envelope`` (``[simulation.envelope]``: ``position`` m, ``speed`` m/s, ``attitude`` rad,
   ``inputs``; see :class:`Envelope`), ``wall_time`` (s; a budget, none when omitted),
   ``algorithm`` (``"jacobi"``, the default: every block advances with its inputs at t_k;
   ``"gauss-seidel"``: the blocks advance one after another in the diagram's order, see
-  docs/accuracy.md);
+  docs/accuracy.md), ``isolation`` (which plant FMUs without their own ``isolation`` run
+  in a host process: ``"foreign"``, those this package did not build, ``"all"``,
+  ``"none"``; the environment's ``COSIM_FORMATION_ISOLATION``, else ``"foreign"``, when
+  omitted) and ``call_timeout`` (s, the default time limit of one FMI call of an
+  isolated plant; 60 when omitted);
 - ``[report]``: ``settle_time`` (s; the formation error statistics start there).
 """
 
@@ -78,9 +88,22 @@ class _Table(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False,
                               frozen=True, defer_build=True)
 
+    def __setattr__(self, name: str, value: Any) -> None:
+        """A scenario is never changed in place: say how to make a changed one."""
+        from cosim_formation.errors import ScenarioError
+
+        raise ScenarioError(
+            f"{type(self).__name__}.{name}: a scenario cannot be changed in place; "
+            "loaded.with_changes({'table.key': value}) returns a changed one, validated "
+            "(docs/python.md)")
+
 
 #: delay compensation modes (see cosim_formation.control.compensation)
 Compensation = Literal["none", "velocity", "model"]
+#: where one plant FMU runs (cosim_formation.fmu.isolation)
+Isolation = Literal["process", "none"]
+#: which plant FMUs run in a host process (cosim_formation.policy.ISOLATIONS)
+IsolationRule = Literal["foreign", "all", "none"]
 #: signals of a follower that compensates the delay: the leader's position it predicts
 PREDICTION_SIGNALS = ("leader_pred_x", "leader_pred_y", "leader_pred_z")
 
@@ -98,6 +121,8 @@ class Vehicle(_Table):
     tolerance: Annotated[float, Field(gt=0.0, le=1.0)] | None = None
     compensation: Compensation | None = None
     plant_map: dict[str, Any] | None = None
+    isolation: Isolation | None = None
+    call_timeout: Positive | None = None
 
     @model_validator(mode="after")
     def _plant_map(self) -> Vehicle:
@@ -105,6 +130,13 @@ class Vehicle(_Table):
             from cosim_formation.fmu.plant_map import PlantMap  # no fmpy import
 
             PlantMap.from_table(self.plant_map, where="plant_map")
+        return self
+
+    @model_validator(mode="after")
+    def _timeout_needs_a_host(self) -> Vehicle:
+        if self.isolation == "none" and self.call_timeout is not None:
+            raise ValueError("call_timeout cannot be enforced for a plant that runs in this "
+                             'process (isolation = "none"); leave one of them out')
         return self
 
     def mapping(self) -> Any:
@@ -230,6 +262,16 @@ class Disturbances(_Table):
     output: list[OutputDisturbance] = Field(default_factory=list)
 
 
+class Noise(_Table):
+    """Measurement noise of one vehicle: Gaussian white noise and a bias on x, y, z (m)."""
+
+    vehicle: Name
+    sigma: Annotated[list[Annotated[float, Field(ge=0.0, le=MAX_VALUE)]],
+                     Field(min_length=3, max_length=3)]
+    bias: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    seed: Annotated[int, Field(ge=0, lt=2**63)] | None = None
+
+
 # --- communication --------------------------------------------------------------------
 class Window(_Table):
     """A time window [start, end) in s; no end: until the end of the run."""
@@ -348,6 +390,8 @@ class Simulation(_Table):
     envelope: Envelope = Field(default_factory=Envelope)
     wall_time: Annotated[float, Field(gt=0.0, le=MAX_TIME)] | None = None
     algorithm: Literal["jacobi", "gauss-seidel"] = "jacobi"
+    isolation: IsolationRule | None = None
+    call_timeout: Positive | None = None
 
 
 class Report(_Table):
@@ -370,6 +414,7 @@ class Scenario(_Table):
     command: Command = Field(default_factory=Command)
     formation: Formation = Field(default_factory=Formation)
     disturbances: Disturbances = Field(default_factory=Disturbances)
+    noise: list[Noise] = Field(default_factory=list)
     links: list[LinkSpec] = Field(default_factory=list)
     channel: ChannelOptions = Field(default_factory=ChannelOptions)
     design: Design = Field(default_factory=Design)
@@ -466,7 +511,20 @@ class Scenario(_Table):
                     problems.append(f"disturbances.{kind}[{i}].vehicle: unknown vehicle "
                                     f"{item.vehicle!r} (vehicles: "
                                     f"{[v.name for v in self.vehicles]})")
+        seen: set[str] = set()
+        for i, item in enumerate(self.noise):
+            if not self._known(item.vehicle):
+                problems.append(f"noise[{i}].vehicle: unknown vehicle {item.vehicle!r} "
+                                f"(vehicles: {[v.name for v in self.vehicles]})")
+            elif item.vehicle in seen:
+                problems.append(f"noise[{i}].vehicle: {item.vehicle!r} has noise twice (one "
+                                "[[noise]] table per vehicle)")
+            seen.add(item.vehicle)
         return problems
+
+    def noise_of(self, name: str) -> Noise | None:
+        """The measurement noise of vehicle ``name`` (None: none)."""
+        return next((n for n in self.noise if n.vehicle == name), None)
 
     def _link_problems(self) -> list[str]:
         problems = []

@@ -13,9 +13,10 @@ import dataclasses
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from cosim_formation.errors import CosimError, ScenarioError
+from cosim_formation.resources import missing_fmu, suggest
 from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs, find_plant
 
 if TYPE_CHECKING:
@@ -89,8 +90,9 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
     loaded : LoadedScenario
         The scenario.
     plants : mapping of str to path-like
-        Vehicle name -> FMU file, looked up as given (relative to the working folder),
-        then by its file name in ``fmu_dirs``.
+        Vehicle name -> FMU file, looked for as every command looks
+        (:func:`cosim_formation.resources.fmu_candidates`): relative to the scenario's
+        folder, then to the working folder; a bare file name also in ``fmu_dirs``.
     fmu_dirs : sequence of path-like, optional
         :func:`~cosim_formation.scenario.loader.default_fmu_dirs` when omitted.
     maps : mapping of str to dict, optional
@@ -115,12 +117,12 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
     for name, path in plants.items():
         if name not in names:
             problems.append(f"--plant {name}={path}: no vehicle {name!r} in "
-                            f"{loaded.path} (vehicles: {names})")
+                            f"{loaded.path}{suggest(name, names)} (vehicles: {names})")
             continue
-        resolved = find_plant(os.fspath(path), base=Path.cwd(), fmu_dirs=dirs)
+        resolved = find_plant(os.fspath(path), base=loaded.path.parent, fmu_dirs=dirs)
         if resolved is None:
-            problems.append(f"--plant {name}={path}: no FMU file {os.fspath(path)!r} "
-                            f"(looked in {[str(Path.cwd()), *map(str, dirs)]})")
+            problems.append(missing_fmu(path, folder=loaded.path.parent, fmu_dirs=dirs,
+                                        what=f"--plant {name}={path}"))
             continue
         found[name] = resolved
     maps = dict(maps or {})
@@ -153,20 +155,63 @@ def with_design(loaded: LoadedScenario, method: str) -> LoadedScenario:
     return dataclasses.replace(loaded, scenario=sc.model_copy(update={"design": design}))
 
 
-def with_stop_time(loaded: LoadedScenario, stop_time: float) -> LoadedScenario:
-    """The scenario flown only up to ``stop_time`` (s), validated again as a whole.
+def with_timing(loaded: LoadedScenario, *, stop_time: float | None = None,
+                settle_time: float | None = None) -> LoadedScenario:
+    """The scenario flown up to ``stop_time`` and/or with its statistics from ``settle_time``.
+
+    Both in s; None keeps the scenario's. The result is validated again as a whole.
 
     Raises
     ------
     ScenarioError
-        The shortened scenario is invalid (e.g. not a whole number of steps).
+        The changed scenario is invalid (not a whole number of steps, a settle time
+        after the end: the message then names ``--settle-time``).
 
     """
+    try:
+        return _with_options(loaded, {
+            "--stop-time": ("simulation.stop_time", stop_time),
+            "--settle-time": ("report.settle_time", settle_time)})
+    except ScenarioError as exc:
+        if "report.settle_time" in str(exc) and settle_time is None:
+            raise ScenarioError(f"{exc} (the statistics start at report.settle_time: give "
+                                "--settle-time S, at most the stop time, to start them "
+                                "earlier)") from None
+        raise
+
+
+def with_isolation(loaded: LoadedScenario, isolation: str | None,
+                   call_timeout: float | None) -> LoadedScenario:
+    """The scenario with another ``[simulation] isolation`` and ``call_timeout`` (None: kept).
+
+    Raises
+    ------
+    ScenarioError
+        The changed scenario is invalid.
+
+    """
+    return _with_options(loaded, {"--isolation": ("simulation.isolation", isolation),
+                                  "--call-timeout": ("simulation.call_timeout", call_timeout)})
+
+
+def _with_options(loaded: LoadedScenario, options: dict[str, tuple[str, Any]]
+                  ) -> LoadedScenario:
+    """The scenario with each option's key set to its value (None: kept), validated again.
+
+    ``options``: option -> (key path, value); the messages name the options given.
+    """
+    from cosim_formation.scenario import keypath
     from cosim_formation.scenario.loader import validate
 
+    given = {option: kv for option, kv in options.items() if kv[1] is not None}
+    if not given:
+        return loaded
     data = loaded.scenario.model_dump(mode="python", exclude_none=True)
-    data["simulation"]["stop_time"] = float(stop_time)
-    scenario = validate(data, source=f"{loaded.path} with --stop-time {stop_time:g}")
+    for key, value in given.values():
+        keypath.assign(data, key, float(value) if isinstance(value, int | float) else value)
+    words = " ".join(f"{o} {v:g}" if isinstance(v, int | float) else f"{o} {v}"
+                     for o, (_, v) in given.items())
+    scenario = validate(data, source=f"{loaded.path} with {words}")
     return dataclasses.replace(loaded, scenario=scenario)
 
 
@@ -191,7 +236,7 @@ def check_plants(loaded: LoadedScenario) -> None:
         where = f"vehicles[{i}].plant: vehicle {vehicle.name!r}: plant {str(path)!r}"
         try:
             md = load_description(path)
-            check_plant_interface(md, where=where, mapping=vehicle.mapping())
+            check_plant_interface(md, where=where, mapping=vehicle.mapping(), source=str(path))
         except CosimError as exc:
             problems.append(str(exc) if str(exc).startswith(where) else f"{where}: {exc}")
             continue

@@ -49,6 +49,9 @@ def variant(loaded: LoadedScenario, *, step: float, algorithm: str,
     data["simulation"].update(step=float(step), stop_time=stop, algorithm=algorithm,
                               record=[f"{v.name}.{s}" for v in sc.vehicles
                                       for s in _POSITIONS], record_every=1)
+    settle = (data.get("report") or {}).get("settle_time")
+    if settle is not None and settle > stop:  # positions are compared, not statistics
+        data["report"]["settle_time"] = stop
     scenario = validate(data, source=f"{loaded.path} at step {step} s")
     return LoadedScenario(path=loaded.path, scenario=scenario, plants=dict(loaded.plants))
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosim_formation.blocks.channel import Link, Stream
-from cosim_formation.export.channel_fmu import ChannelTopology, start_values
+from cosim_formation.blocks.channel.spec import ChannelTopology, channel_spec, start_values
 from cosim_formation.ssp.system import Component, Connection, SystemSpec, timed_system
 
 AXES = ("x", "y", "z")
@@ -66,8 +66,8 @@ def channel_example_system(*, sender: Path, receiver: Path,
     receiver : Path
         An FMU with Real inputs ``yl_x, yl_y, yl_z``.
     channel : callable
-        ``channel("channel", topology=...)`` -> the channel FMU
-        (:class:`cosim_formation.ssp.blocks.BlockFmus`).
+        ``channel(spec, values)`` -> the FMU of a core's configuration with those values
+        as its defaults, here the channel's (:class:`cosim_formation.ssp.blocks.BlockFmus`).
     step, stop_time : float
         s.
     link : ExampleLink
@@ -83,7 +83,7 @@ def channel_example_system(*, sender: Path, receiver: Path,
     components = (
         Component("sender", Path(sender), step,
                   {"m": 1.0, **{f"u{j + 1}": u for j, u in enumerate(inputs)}}),
-        Component("channel", channel("channel", topology=TOPOLOGY), step, values),
+        Component("channel", channel(channel_spec(TOPOLOGY), values), step, values),
         Component("receiver", Path(receiver), step, {}),
     )
     connections = tuple(

@@ -8,8 +8,10 @@ from pathlib import Path
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``compare-results``."""
-    parser.add_argument("result", type=Path, help="CSV to check (first column time)")
-    parser.add_argument("reference", type=Path, help="reference CSV (first column time)")
+    parser.add_argument("result", type=Path, help="result to check: a CSV (first column "
+                        "time) or a run's timeseries.csv, .npz or .mat")
+    parser.add_argument("reference", type=Path, help="reference result, in any of those "
+                        "formats")
     parser.add_argument("--rtol", type=float, default=0.0, help="relative band (default 0)")
     parser.add_argument("--atol", type=float, default=1e-9,
                         help="absolute band (default 1e-9)")

@@ -13,7 +13,6 @@ for every compared column; the answer names the worst column, its time and its e
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -53,7 +52,10 @@ class ResultTable:
 
 
 def read_result_csv(path: str | os.PathLike[str]) -> ResultTable:
-    """Read a result CSV in the cross-check form.
+    """Read a result CSV in the cross-check form (or a run's ``.npz`` or ``.mat``).
+
+    :func:`cosim_formation.results.read_table` reads it, as it reads every file
+    ``run --results csv|npz|mat`` writes.
 
     Raises
     ------
@@ -62,38 +64,10 @@ def read_result_csv(path: str | os.PathLike[str]) -> ResultTable:
         that is not a number, or times that decrease; the message names the file and line.
 
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ResultFileError(f"no result file {str(path)!r}")
-    try:
-        with path.open(newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle, skipinitialspace=True))
-    except UnicodeDecodeError as exc:
-        raise ResultFileError(f"{path}: not a UTF-8 text file ({exc.reason} at byte "
-                              f"{exc.start})") from exc
-    except csv.Error as exc:
-        raise ResultFileError(f"{path}: not a CSV file: {exc}") from exc
-    if not rows:
-        raise ResultFileError(f"{path}: empty file; expected a header starting with 'time'")
-    header = [name.strip() for name in rows[0]]
-    if header[0] != "time":
-        raise ResultFileError(f"{path}, line 1: the first column must be 'time', "
-                              f"found {header[0]!r}")
-    data = np.empty((len(rows) - 1, len(header)))
-    for line, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise ResultFileError(f"{path}, line {line}: {len(row)} values for "
-                                  f"{len(header)} columns")
-        try:
-            data[line - 2] = [float(v) for v in row]
-        except ValueError:
-            raise ResultFileError(f"{path}, line {line}: a value is not a number: "
-                                  f"{row}") from None
-    if np.any(np.diff(data[:, 0]) < 0):
-        bad = int(np.argmax(np.diff(data[:, 0]) < 0)) + 3
-        raise ResultFileError(f"{path}, line {bad}: time decreases")
-    return ResultTable(time=data[:, 0].copy(), names=tuple(header[1:]),
-                       values=data[:, 1:].copy())
+    from cosim_formation.results import read_table
+
+    time, names, values = read_table(path)
+    return ResultTable(time=time, names=tuple(names), values=values)
 
 
 def write_result_csv(path: str | os.PathLike[str], time: np.ndarray,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -14,15 +13,20 @@ if TYPE_CHECKING:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``export-ssp``."""
-    parser.add_argument("scenario", type=Path, help="scenario file (TOML)")
+    parser.add_argument("scenario", help="scenario file (TOML), or the name of a shipped "
+                        "one, e.g. ssp-formation")
     parser.add_argument("--out", type=Path, metavar="FILE.ssp",
                         help="SSP file to write (default: <scenario name>.ssp here)")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
                         help="folder to search for plant FMUs (repeatable; default: ./fmus "
                              "and the source tree's fmus/)")
     parser.add_argument("--controllers", type=Path, metavar="DIR",
-                        help="folder with the controller FMUs (default: ./fmus/controllers, "
-                        "then the source tree's; built from the Modelica sources if absent)")
+                        help="carry the controller FMUs of this folder as they are, their "
+                        "gains only in the .ssv files (default: built from the Modelica "
+                        "library with each controller's gains as its defaults)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace --out even when it holds something else (the same "
+                             "command replaces its own package without it)")
     parser.add_argument("--check", action="store_true",
                         help="then fly the package with our master and the scenario itself, "
                         "and print the largest difference over every signal the package has")
@@ -30,44 +34,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write the SSP file and say what it holds; with ``--check``, compare the flights."""
-    from cosim_formation.atomic import check_output, output_lock
+    from cosim_formation.atomic import check_output, output_lock, replacing_file
+    from cosim_formation.blocks.controllers import CONTROLLER_MODELS
     from cosim_formation.errors import ExportError
+    from cosim_formation.resources import resolve_scenario
     from cosim_formation.scenario import load_scenario
-    from cosim_formation.ssp.blocks import BlockFmus
-    from cosim_formation.ssp.controllers import (
-        build_controllers,
-        default_controller_dirs,
-        find_controllers,
-    )
+    from cosim_formation.ssp.controllers import find_controllers
     from cosim_formation.ssp.expressible import check_expressible
+    from cosim_formation.ssp.fmus import PackageFmus
     from cosim_formation.ssp.package import write_ssp
-    from cosim_formation.ssp.system import CONTROLLER_MODELS, formation_system
+    from cosim_formation.ssp.system import formation_system
 
+    args.scenario = resolve_scenario(args.scenario)
     out = args.out or Path(f"{args.scenario.stem}.ssp")
     check_output(out, folder=False)
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
     check_expressible(loaded)  # before any FMU is built
-    blocks = BlockFmus()
+    controllers = None
+    if args.controllers is not None:
+        controllers = find_controllers([args.controllers])
+        if controllers is None:
+            raise ExportError(f"--controllers {args.controllers}: needs "
+                              f"{[f'{m}.fmu' for m in CONTROLLER_MODELS]} "
+                              "(cosim-formation build-fmus --package Controllers)")
+    fmus = PackageFmus(controllers=controllers)
     try:
-        with output_lock(out), tempfile.TemporaryDirectory(prefix="ssp-controllers-") as tmp:
-            if args.controllers is not None:
-                controllers = find_controllers([args.controllers])
-                if controllers is None:
-                    raise ExportError(f"--controllers {args.controllers}: needs "
-                                      f"{[f'{m}.fmu' for m in CONTROLLER_MODELS]} "
-                                      "(cosim-formation build-fmus --package Controllers)")
-            else:
-                controllers = find_controllers(default_controller_dirs()) or \
-                    build_controllers(tmp)
-            system = formation_system(loaded, controllers=controllers, blocks=blocks)
-            write_ssp(system, out)
+        with output_lock(out):
+            system = formation_system(loaded, fmus=fmus)
+            with replacing_file(out, force=args.force) as staging:
+                write_ssp(system, staging)
     finally:
-        blocks.close()
+        fmus.close()
     print(f"{out}: {len(system.components)} FMU instances, {len(system.connections)} "
           f"connections; step size hints {system.step} s, base step {system.base_step:.10g} s "
           f"({system.sub_steps} per step; largest feedthrough depth "
           f"{max(system.depths.values(), default=0)}), "
           f"stop time {system.stop_time} s")
+    note = fmus.note()
+    print(note if note is not None else "every FMU carries its component's values as its "
+          "own defaults (and the .ssv files repeat them)")
     if args.check:
         print(_check(loaded, out, system))
     return 0
@@ -76,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
 def _check(loaded: LoadedScenario, path: Path, system: SystemSpec) -> str:
     """Fly the package and the scenario with our master; describe the largest difference."""
     from cosim_formation.errors import SimulationError
-    from cosim_formation.scenario import fly
+    from cosim_formation.scenario.flying import fly
     from cosim_formation.ssp.compare import largest_difference
     from cosim_formation.ssp.loader import fly_ssp
 

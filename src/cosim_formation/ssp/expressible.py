@@ -3,8 +3,8 @@
 The package of :mod:`cosim_formation.ssp.system` holds every block of the scenario's
 diagram as an FMU: plants, controllers, the channel (every link: delays in whole steps,
 down windows, seeded loss, rates, relay), the command generator, the formation geometry
-with its switches, the disturbances, the mixer, the command stream and the prediction
-blocks of delay compensation.
+with its switches, the disturbances, the mixer, the measurement noise, the command stream
+and the prediction blocks of delay compensation.
 What it refuses, each naming its key:
 
 - ``vehicles[i].tolerance``: SSP cannot pass an integrator tolerance to an FMU's setup;

@@ -114,8 +114,15 @@ def write_xml(tree: ET.ElementTree, path: Path) -> Path:
 
 
 def _connector_kinds(system: SystemSpec) -> dict[str, dict[str, str]]:
+    """Every connected variable, and every output that is a signal of the flight.
+
+    A tool records a system's connectors: the signals (the mixer's PWM values, say) are
+    connectors even where nothing reads them.
+    """
     kinds: dict[str, dict[str, str]] = {}
     for conn in system.connections:
         kinds.setdefault(conn.start[0], {})[conn.start[1]] = "output"
         kinds.setdefault(conn.end[0], {})[conn.end[1]] = "input"
+    for component, variable in system.signals.values():
+        kinds.setdefault(component, {}).setdefault(variable, "output")
     return kinds

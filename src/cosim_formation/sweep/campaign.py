@@ -14,6 +14,7 @@ import copy
 import hashlib
 import json
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
+from cosim_formation.resources import suggest
 from cosim_formation.scenario import schema as scenario_schema
 from cosim_formation.scenario.loader import key_name, load_scenario, read_toml, validate
 from cosim_formation.sweep import keypath
@@ -83,8 +85,9 @@ def load_campaign(path: str | os.PathLike[str], *,
 
     Parameters
     ----------
-    path : path-like
-        The campaign TOML file.
+    path : str or path-like
+        The campaign TOML file, or the name of a shipped one
+        (``"campaigns/delay-loss-limit"``).
     fmu_dirs : sequence of path-like, optional
         Folders searched for plant FMUs after the base scenario's folder.
 
@@ -98,8 +101,14 @@ def load_campaign(path: str | os.PathLike[str], *,
         Listing every problem, each with the file and the key.
 
     """
-    path = Path(path)
+    from cosim_formation.resources import SCENARIO, file_kind, resolve_scenario
+
+    given = os.fspath(path)
+    path = resolve_scenario(path)
     data = read_toml(path)
+    if file_kind(data) == SCENARIO:
+        raise ScenarioError(f"{path}: this is a scenario (it has [[vehicles]]), not a "
+                            f"campaign: use 'cosim-formation run {given}'")
     try:
         campaign = Campaign.model_validate(data)
     except ValidationError as exc:
@@ -201,7 +210,8 @@ def _messages(exc: ValidationError) -> list[str]:
         loc = loc[:cut]
         text = _message(err)
         if err["type"] == "extra_forbidden":
-            text += f" (allowed: {', '.join(_allowed(tuple(err['loc'])))})"
+            allowed = _allowed(tuple(err["loc"]))
+            text += f"{suggest(str(err['loc'][-1]), allowed)} (allowed: {', '.join(allowed)})"
         line = f"{key_name(loc)}: {text}" if loc else text
         for part in line.split("\n"):
             if part not in problems:
@@ -237,4 +247,7 @@ def _message(err: Mapping[str, Any]) -> str:
         ctx = err.get("ctx", {})
         return f"kind = {ctx.get('tag')!r} is not allowed (allowed: {ctx.get('expected_tags')})"
     message = str(err["msg"]).replace("Input should be", "expected")
-    return f"{message}, found {found}" if kind != "literal_error" else message
+    if kind == "literal_error":
+        return f"{message}, found {found}" + suggest(str(err.get("input")),
+                                                      re.findall(r"'([^']*)'", message))
+    return f"{message}, found {found}"

@@ -65,8 +65,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     tls.add_argument("--tls-key", type=Path, default=None, metavar="PEM",
                      help="this client's private key (default: none)")
     parser.add_argument("--max-runs", type=_count, default=None,
-                        help="fly at most this many of the missing runs, then stop (default: "
-                             "all of them)")
+                        help="fly at most this many of the missing runs, spread over the "
+                             "grid, then stop (default: all of them)")
+    parser.add_argument("--fly", type=_count, default=None, metavar="N",
+                        help="fly run N again, as 'run' flies a scenario, into "
+                             "DIR/run-NNNNNN/ (its time series, figures and report); "
+                             "default: fly the campaign")
+    parser.add_argument("--force", action="store_true",
+                        help="start again in a folder holding another campaign's runs or "
+                             "other files (default: refused)")
+    parser.add_argument("--retry-failed", action="store_true",
+                        help="also fly again the recorded runs that failed (status failed "
+                             "or error: a diverged run, an FMU that crashed or hung, a lost "
+                             "worker); by default a recorded run is never flown again")
     parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
                         help="folder to search for plant FMUs (repeatable; default: ./fmus "
                              "and, in a clone, its fmus/)")
@@ -76,17 +87,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the campaign, fly its missing runs, write the table and the report."""
-    args.campaign = resolve_scenario(args.campaign)
+    given, args.campaign = args.campaign, resolve_scenario(args.campaign)
     out = args.out if args.out is not None else Path("results") / "sweeps" / \
         args.campaign.stem
-    check_output(out, folder=True, replace=False)
+    check_output(out, folder=True, replace=False)  # a campaign's folder is written into
     security = tls_security(ca=args.tls_ca, cert=args.tls_cert, key=args.tls_key)
     check_security(args.scheduler, security)
-    loaded = load_campaign(args.campaign, fmu_dirs=args.fmu_dir)
+    loaded = load_campaign(given, fmu_dirs=args.fmu_dir)
+    if args.fly is not None:
+        return _fly(args, loaded, out)
     result = run_campaign(loaded, out_dir=out, workers=args.workers,
                           scheduler=args.scheduler,
                           progress=show_progress(no_progress=args.no_progress),
-                          max_runs=args.max_runs, security=security)
+                          max_runs=args.max_runs, security=security,
+                          retry_failed=args.retry_failed, force=args.force)
     lines = [f"{args.campaign}: {result.executed} runs flown, {result.skipped} already "
              f"recorded, {len(result.records)} of {result.total} in {result.table}"]
     if result.failed:
@@ -98,4 +112,29 @@ def run(args: argparse.Namespace) -> int:
     if not result.complete and args.max_runs is None:
         raise CosimError(f"{args.campaign}: {result.total - len(result.records)} runs are "
                          "missing; run the same command again to fly them")
+    return 0
+
+
+def _fly(args: argparse.Namespace, loaded: Any, out: Path) -> int:
+    """``--fly N``: one run again, with its figures."""
+    from cosim_formation.errors import SimulationError
+    from cosim_formation.scenario.cli import command_line
+    from cosim_formation.sweep.fly import fly_again
+
+    outcome, folder, values = fly_again(
+        loaded, args.fly, out_dir=out, progress=show_progress(no_progress=args.no_progress),
+        force=args.force, command=command_line(args))
+    summary = outcome.summary
+    shown = ", ".join(f"{k} = {v}" for k, v in values.items())
+    lines = [f"{args.campaign}: run {args.fly} ({shown or 'no parameters'}) flown again: "
+             f"{summary['steps']} steps; results in {folder}"]
+    for name, metrics in summary["followers"].items():
+        if metrics["max_after_settle"] is not None:
+            lines.append(f"  {name}: max formation error after {summary['settle_time']:g} s "
+                         f"{metrics['max_after_settle']:.4g} m")
+    lines.append(f"  report: {folder / 'report.html'}")
+    sys.stdout.write("\n".join(lines) + "\n")
+    if not outcome.complete:
+        raise SimulationError(f"{args.campaign}: run {args.fly} stopped at t = "
+                              f"{summary['time_reached']} s: {outcome.error}")
     return 0

@@ -5,9 +5,11 @@ each) by default, to a running Dask scheduler when its address is given, or are 
 after another in this process when ``workers`` is 0. Each finished run is written to
 ``DIR/runs/`` as soon as it comes back (see :mod:`cosim_formation.sweep.store`), so an
 interrupted campaign, started again with the same command, flies the missing runs only.
-A run that fails, or whose worker dies, is recorded with its error and the campaign goes
-on. At the end the table ``DIR/runs.csv`` and the report are written from the recorded
-runs.
+A run that fails (an FMU that crashes or hangs in its host process is such a run), or
+whose worker dies, is recorded with its error and the campaign goes on; started again,
+the campaign does not fly it again unless asked (``retry_failed``: the runs whose status
+is ``failed`` or ``error``). At the end the table ``DIR/runs.csv`` and the report are
+written from the recorded runs.
 
 Only a few runs are handed to the scheduler at a time (``2 x workers``, at least 4), so
 a campaign of any size needs little memory, and an interruption loses at most those.
@@ -33,6 +35,8 @@ from cosim_formation.sweep.worker import execute_run, execute_run_on_worker
 
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT = 20.0
+#: the statuses of the recorded runs that ``retry_failed`` flies again
+RETRIED = ("failed", "error")
 
 
 @dataclass(frozen=True)
@@ -170,7 +174,8 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
                  progress: bool = False, max_runs: int | None = None,
                  report: bool = True, client: Any = None,
                  on_record: Callable[[dict[str, Any]], None] | None = None,
-                 security: Any = None) -> CampaignResult:
+                 security: Any = None, retry_failed: bool = False,
+                 force: bool = False) -> CampaignResult:
     """Fly the campaign's missing runs, then write the table and the report.
 
     Parameters
@@ -188,7 +193,8 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
     progress : bool
         Show a progress bar of the runs (tqdm, on stderr).
     max_runs : int, optional
-        Fly at most this many of the missing runs in this call.
+        Fly at most this many of the missing runs in this call, spread over the grid
+        (:func:`cosim_formation.sweep.sampling.run_order`).
     report : bool
         Write the report (figures, percentiles) besides the table.
     client : distributed.Client, optional
@@ -197,6 +203,11 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
         Called with each run's record once it is written.
     security : distributed.security.Security, optional
         TLS certificates and keys for a ``tls://`` scheduler.
+    retry_failed : bool
+        Also fly again the recorded runs whose status is one of :data:`RETRIED` (their
+        record is replaced); by default a recorded run is never flown again.
+    force : bool
+        Start again in a folder holding another campaign's runs (removed) or other files.
 
     Returns
     -------
@@ -206,9 +217,13 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
     out = Path(out_dir)
     campaign = loaded.campaign
     total = campaign.total_runs
-    store = RunStore(out, fingerprint=loaded.fingerprint, source=str(loaded.path))
+    store = RunStore(out, fingerprint=loaded.fingerprint, source=str(loaded.path),
+                     force=force)
     done = store.finished(total)
-    missing = [i for i in range(total) if i not in done]
+    if retry_failed:
+        done = {i: r for i, r in done.items() if r.get("status") not in RETRIED}
+    # spread over the grid: the first runs flown (and --max-runs) cover it, not one cell
+    missing = [i for i in sampling.run_order(campaign) if i not in done]
     if max_runs is not None:
         missing = missing[:max_runs]
     bar = _progress_bar(progress, total=total, initial=len(done),

@@ -59,6 +59,8 @@ class Axis:
         Each run's value (NaN for a value that is not a number).
     centers : list of float or None
         Numeric position of each category (None for categories that are not numbers).
+    unit : str
+        The parameter's unit (``"-"``: none).
 
     """
 
@@ -67,6 +69,12 @@ class Axis:
     index: np.ndarray
     values: np.ndarray
     centers: list[float] | None
+    unit: str = "-"
+
+    @property
+    def label(self) -> str:
+        """``name [unit]``, for an axis or a table heading."""
+        return f"{self.name} [{self.unit}]" if self.name else ""
 
 
 def _number(value: Any) -> float:
@@ -75,23 +83,23 @@ def _number(value: Any) -> float:
     return float(value)
 
 
-def make_axis(name: str, raw: list[Any]) -> Axis:
+def make_axis(name: str, raw: list[Any], unit: str = "-") -> Axis:
     """Categories of a parameter over the runs (by value, or in equal-width bins)."""
     values = np.array([_number(v) for v in raw])
     if len(raw) and not np.isnan(values).any():
         distinct = sorted(set(values.tolist()))
         if len(distinct) <= MAX_CATEGORIES:
             index = np.array([distinct.index(v) for v in values.tolist()], dtype=int)
-            return Axis(name, [f"{v:g}" for v in distinct], index, values, distinct)
+            return Axis(name, [f"{v:g}" for v in distinct], index, values, distinct, unit)
         edges = np.linspace(values.min(), values.max(), BINS + 1)
         index = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, BINS - 1)
         labels = [f"{a:.3g}-{b:.3g}" for a, b in itertools.pairwise(edges)]
         centers = [float((a + b) / 2) for a, b in itertools.pairwise(edges)]
-        return Axis(name, labels, index, values, centers)
+        return Axis(name, labels, index, values, centers, unit)
     texts = [json.dumps(v) if not isinstance(v, str) else v for v in raw]
     distinct_texts = list(dict.fromkeys(texts))
     index = np.array([distinct_texts.index(t) for t in texts], dtype=int)
-    return Axis(name, distinct_texts, index, values, None)
+    return Axis(name, distinct_texts, index, values, None, unit)
 
 
 def _metric_names(records: list[dict[str, Any]]) -> list[str]:
@@ -131,7 +139,9 @@ def _axes(records: list[dict[str, Any]], loaded: LoadedCampaign) -> list[Axis]:
             break
         if column not in names:
             names.append(column)
-    return [make_axis(n, [r["parameters"].get(n) for r in records]) for n in names]
+    units = campaign.units
+    return [make_axis(n, [r["parameters"].get(n) for r in records], units.get(n, "-"))
+            for n in names]
 
 
 def beyond_table(records: list[dict[str, Any]], axes: list[Axis], *, metric: str,
@@ -166,7 +176,7 @@ def beyond_table(records: list[dict[str, Any]], axes: list[Axis], *, metric: str
             if runs[row, col]:
                 best = x_label
         tolerated[label] = best
-    return {"x": x.labels, "y": y.labels, "x_name": x.name, "y_name": y.name,
+    return {"x": x.labels, "y": y.labels, "x_name": x.label, "y_name": y.label,
             "runs": runs.tolist(), "beyond": beyond.tolist(), "failed": fails.tolist(),
             "tolerated": tolerated}
 
@@ -186,6 +196,7 @@ def summarize_campaign(records: list[dict[str, Any]], loaded: LoadedCampaign
         "metric": campaign.report.metric, "limit": campaign.report.limit,
         "percentiles": percentiles(records),
         "errors": sorted({r["error"].splitlines()[0] for r in records if r["error"]})[:20],
+        "units": {**campaign.units, campaign.report.metric: metric_unit(campaign.report.metric)},
     }
     axes = _axes(records, loaded)
     if campaign.report.limit is not None and n:
@@ -239,15 +250,16 @@ def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path,
                        label=f"limit {limit:g} {metric_unit(metric)}")
         if axis.centers is None or not np.array_equal(x, axis.values):
             ax.set_xticks(range(len(axis.labels)), axis.labels, rotation=30)
-        ax.set_xlabel(axis.name)
+        ax.set_xlabel(axis.label)
         ax.set_ylabel(f"{metric} [{metric_unit(metric)}]")
         ax.set_ylim(bottom=0.0, top=top * 1.04)
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8)
+        if failed.any() or limit is not None:  # a legend only for what has a label
+            ax.legend(loc="upper left", fontsize=8)
         if other is not None:
             bar = fig.colorbar(points, ax=ax, ticks=range(len(other.labels)))
             bar.ax.set_yticklabels(other.labels)
-            bar.set_label(other.name)
+            bar.set_label(other.label)
     fig.suptitle(title, fontsize=11)
     return _save(fig, path)
 

@@ -107,6 +107,49 @@ def spec(loaded: LoadedCampaign, index: int) -> RunSpec:
     return RunSpec(index=index, values=values, scenario_seed=seed, scenario=data)
 
 
+#: up to this many grid points, the order spreads them by farthest-point selection
+SPREAD_POINTS = 4096
+
+
+def point_order(sizes: list[int]) -> list[int]:
+    """The grid points in an order whose every beginning spreads over the grid.
+
+    Each next point is the one farthest from those chosen (the grid's axes scaled to
+    [0, 1]; ties to the lowest index), from the first point on; a grid of more than
+    :data:`SPREAD_POINTS` points is taken in bit-reversed order instead. So the first few
+    runs of a campaign, as ``--max-runs`` flies them, cover the grid's corners and middle
+    rather than one cell.
+    """
+    total = int(np.prod(sizes)) if sizes else 1
+    if total <= 1:
+        return list(range(total))
+    if total > SPREAD_POINTS:
+        bits = (total - 1).bit_length()
+        reversed_ = [int(f"{i:0{bits}b}"[::-1], 2) for i in range(1 << bits)]
+        return [i for i in reversed_ if i < total]
+    grid = np.stack(np.unravel_index(np.arange(total), sizes), axis=1).astype(float)
+    grid /= np.maximum(np.array(sizes, dtype=float) - 1.0, 1.0)
+    chosen = [0]
+    nearest = np.linalg.norm(grid - grid[0], axis=1)
+    nearest[0] = -1.0
+    for _ in range(total - 1):
+        k = int(np.argmax(nearest))
+        chosen.append(k)
+        nearest = np.minimum(nearest, np.linalg.norm(grid - grid[k], axis=1))
+        nearest[chosen] = -1.0
+    return chosen
+
+
+def run_order(campaign: Campaign) -> list[int]:
+    """Every run index, the order the runs are flown in: spread over the grid first.
+
+    The first repetition of every grid point (in :func:`point_order`), then the second,
+    and so on: ``--max-runs N`` flies N different grid points when the grid has N.
+    """
+    points = point_order([len(p.values) for p in campaign.grid])
+    return [point * campaign.runs + rep for rep in range(campaign.runs) for point in points]
+
+
 def specs(loaded: LoadedCampaign, indices: list[int] | None = None) -> Iterator[RunSpec]:
     """The runs (all, or the given indices), made one at a time."""
     for index in range(loaded.campaign.total_runs) if indices is None else indices:

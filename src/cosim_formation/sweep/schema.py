@@ -13,7 +13,9 @@ A campaign file (see ``scenarios/campaigns/*.toml``) has the keys
 - ``[set]``: key path -> value, applied to every run (e.g. a shorter ``simulation.stop_time``);
 - ``[[parameters]]``: ``key`` (a key path, or a list of key paths that all take the same
   value; see :mod:`cosim_formation.sweep.keypath`), optional ``name`` (its column in the
-  table; the first key path by default) and ``kind``:
+  table; the first key path by default), optional ``unit`` (shown on the report's axes
+  and tables; by default the unit of the key, :func:`cosim_formation.scenario.keypath.unit`:
+  ``links[*].delay_states`` is in s) and ``kind``:
 
   - ``"grid"``: ``values`` (every run of the grid point takes one of them; the grid is the
     Cartesian product of all grid parameters, the first one varying slowest);
@@ -59,6 +61,7 @@ class _Table(BaseModel):
 class _Parameter(_Table):
     key: Text | Annotated[list[Text], Field(min_length=1)]
     name: Text | None = None
+    unit: Text | None = None
 
     @property
     def keys(self) -> list[str]:
@@ -69,6 +72,18 @@ class _Parameter(_Table):
     def column(self) -> str:
         """Its column in the table."""
         return self.name or self.keys[0]
+
+    @property
+    def axis_unit(self) -> str:
+        """Its unit: ``unit``, else the one its first key path names, else ``"-"``."""
+        from cosim_formation.scenario.keypath import unit
+
+        if self.unit is not None:
+            return self.unit
+        try:
+            return unit(self.keys[0]) or "-"
+        except ValueError:  # not a key path: the campaign loader says so
+            return "-"
 
 
 class GridParameter(_Parameter):
@@ -166,6 +181,11 @@ class Campaign(_Table):
     def columns(self) -> list[str]:
         """The parameter columns, in file order."""
         return [p.column for p in self.parameters]
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Parameter column -> its unit (``"-"``: none), in file order."""
+        return {p.column: p.axis_unit for p in self.parameters}
 
     @model_validator(mode="after")
     def _consistent(self) -> Campaign:

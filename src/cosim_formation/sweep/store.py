@@ -53,32 +53,53 @@ class RunStore:
         The campaign's fingerprint; a folder holding another campaign's runs is refused.
     source : str
         The campaign file, for messages.
+    force : bool
+        Start again in a folder holding another campaign's runs (they are removed).
 
     Raises
     ------
     ScenarioError
-        When ``out_dir`` holds the runs of another campaign.
+        When ``out_dir`` holds the runs of another campaign, or files that are not a
+        campaign's (without ``force``).
 
     """
 
-    def __init__(self, out_dir: Path, *, fingerprint: str, source: str) -> None:
+    def __init__(self, out_dir: Path, *, fingerprint: str, source: str,
+                 force: bool = False) -> None:
         self.out = Path(out_dir)
         self.runs = self.out / RUNS
-        self.runs.mkdir(parents=True, exist_ok=True)
         marker = self.out / CAMPAIGN
+        found: str | None = None
+        # besides a campaign's files: runs flown again (--fly), locks and staging folders
+        foreign = sorted(p.name for p in self.out.iterdir()
+                         if not p.name.startswith((".", "run-"))) if self.out.is_dir() else []
+        if not marker.is_file() and foreign and not force:
+            names = foreign[:5]
+            raise ScenarioError(
+                f"{self.out}: holds files that are not a campaign's runs ({', '.join(names)}"
+                f"{', ...' if len(names) == 5 else ''}; no {CAMPAIGN}); give another --out "
+                "folder, or --force to use it all the same")
         if marker.is_file():
             try:
-                found = json.loads(marker.read_text(encoding="utf-8")).get("fingerprint")
+                held = json.loads(marker.read_text(encoding="utf-8"))
+                found = held.get("fingerprint")
             except (OSError, ValueError, AttributeError):
-                found = None
-            if found != fingerprint:
+                held, found = {}, None
+            if found != fingerprint and not force:
                 raise ScenarioError(
-                    f"{self.out}: holds the runs of another campaign (or of another version "
-                    f"of {source}); give another --out folder, or delete this one to start "
-                    "again")
-        else:
+                    f"{self.out}: holds the runs of another campaign "
+                    f"({held.get('campaign', '?') if isinstance(held, dict) else '?'}, or "
+                    f"another version of {source}); give another --out folder, or --force "
+                    "to remove them and start again")
+            if found != fingerprint:  # forced: the other campaign's runs go
+                for old in self.runs.glob("*.json") if self.runs.is_dir() else []:
+                    old.unlink()
+                found = None
+        if not marker.is_file() or found is None:
+            self.out.mkdir(parents=True, exist_ok=True)
             write_atomic(marker, json.dumps({"campaign": source, "fingerprint": fingerprint},
                                             indent=2) + "\n")
+        self.runs.mkdir(parents=True, exist_ok=True)
 
     def path(self, index: int) -> Path:
         """The file of run ``index``."""

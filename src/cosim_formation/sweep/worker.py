@@ -28,8 +28,9 @@ import numpy as np
 
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.fmu import reuse
+from cosim_formation.scenario.flying import fly_run
 from cosim_formation.scenario.loader import scenario_from_data
-from cosim_formation.scenario.run import fly_run, summary_of
+from cosim_formation.scenario.run import summary_of
 from cosim_formation.sweep.sampling import RunSpec
 
 

@@ -5,8 +5,12 @@ polynomials of degree 2 in time, the positions of degree 4), so the FMU flies li
 LinearHover FMU. pythonfmu's variables declare no unit; ``Unit`` adds the ``unit``
 attribute of the plant interface to the XML it writes. Nor does pythonfmu declare output
 dependencies (FMI 2.0 then means: every output depends on every input); ``to_xml``
-declares ``dependencies=""``, as the outputs are states.
+declares ``dependencies=""``, as the outputs are states. From ``crash_at`` on (never by
+default) its do_step reads memory at address 0 and crashes its process, as an FMU with a
+null dereference does.
 """
+
+import ctypes
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
@@ -37,6 +41,7 @@ class ForeignHover(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.m, self.g, self.x0, self.y0, self.z0 = 0.64, 9.81, 0.0, 0.0, 0.0
+        self.crash_at = 1e300
         self.u1 = self.u2 = self.u3 = self.u4 = 0.0
         for name in ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta",
                      "phi", "dphi"):
@@ -44,6 +49,8 @@ class ForeignHover(Fmi2Slave):
         for name in ("m", "g", "x0", "y0", "z0"):
             self.register_variable(Unit(name, UNITS[name], causality=Fmi2Causality.parameter,
                                         variability=Fmi2Variability.tunable))
+        self.register_variable(Unit("crash_at", "s", causality=Fmi2Causality.parameter,
+                                    variability=Fmi2Variability.tunable))
         for name in ("u1", "u2", "u3", "u4"):
             self.register_variable(Unit(name, UNITS[name], causality=Fmi2Causality.input))
         for name in ("x", "vx", "y", "vy", "z", "vz", "psi", "dpsi", "theta", "dtheta",
@@ -60,6 +67,8 @@ class ForeignHover(Fmi2Slave):
         self.x, self.y, self.z = self.x0, self.y0, self.z0
 
     def do_step(self, current_time, step_size):
+        if current_time + step_size > self.crash_at + 1e-12:
+            ctypes.string_at(0)  # a null dereference: SIGSEGV
         h, g = step_size, self.g
         # attitude: double integrators of u2 (yaw), u3 (pitch), u4 (roll)
         psi, theta, phi = self.psi, self.theta, self.phi

@@ -9,17 +9,18 @@ Modules, each with one job (none reaches into another's private attributes):
 - :mod:`~cosim_formation.blocks.channel.state`: everything that changes while it runs, one
   dataclass whose copy is the snapshot;
 - :mod:`~cosim_formation.blocks.channel.routing`: least-delay routes;
-- :mod:`~cosim_formation.blocks.channel.exact`: the exact stepper (the reference);
-- :mod:`~cosim_formation.blocks.channel.steady`: the steady fast path, bit for bit the
-  exact stepper's results;
-- :mod:`~cosim_formation.blocks.channel.lossy`: the block fast path for lossy links, bit
-  for bit the exact stepper's results;
-- :mod:`~cosim_formation.blocks.channel.block`: the :class:`Channel` block over them.
+- :mod:`~cosim_formation.blocks.channel.exact`: the exact stepper (the reference, the
+  plain path);
+- :mod:`~cosim_formation.blocks.channel.block`: the :class:`Channel` block over them;
+- ``channel_core.c``: the channel once in C (``native/block_core.h``), bit for bit the
+  exact stepper, compiled into the compiled step loop and into the channel FMU;
+  :mod:`~cosim_formation.blocks.channel.spec` its configuration and values,
+  :mod:`~cosim_formation.blocks.channel.kernel` its hooks in the compiled loop.
 
 The model is written down in ``docs/channel.md``.
 """
 
-from cosim_formation.blocks.channel.block import Channel
+from cosim_formation.blocks.channel.block import Channel, from_channel
 from cosim_formation.blocks.channel.layout import RELAY_POLICIES, ChannelLayout
 from cosim_formation.blocks.channel.links import Link, LinkSchedule, Stream, delay_steps
 from cosim_formation.blocks.channel.routing import least_delay_predecessors
@@ -36,5 +37,6 @@ __all__ = [
     "Ring",
     "Stream",
     "delay_steps",
+    "from_channel",
     "least_delay_predecessors",
 ]

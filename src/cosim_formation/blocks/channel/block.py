@@ -62,14 +62,16 @@ from typing import Any
 
 import numpy as np
 
+from cosim_formation.blocks.channel import kernel
 from cosim_formation.blocks.channel.exact import ExactStepper
 from cosim_formation.blocks.channel.layout import ChannelLayout, channel_layout
 from cosim_formation.blocks.channel.links import Link, Stream
-from cosim_formation.blocks.channel.lossy import LossyPath, enabled
 from cosim_formation.blocks.channel.ports import PortViews, port_views
+from cosim_formation.blocks.channel.spec import ChannelTopology, channel_spec, start_values
 from cosim_formation.blocks.channel.state import COUNTERS, ChannelState
-from cosim_formation.blocks.channel.steady import SteadyPath
+from cosim_formation.loop.kernels import CoreHandle
 from cosim_formation.master.block import Block, Port
+from cosim_formation.master.forms import CoreForm
 
 
 class Channel(Block):
@@ -95,26 +97,13 @@ class Channel(Block):
         Seed of the loss generator.
     relay : {"newest", "shortest", "none"}
         Relay policy (see the module docstring).
-    steady : bool
-        Take the steady-state fast path (:mod:`cosim_formation.blocks.channel.steady`)
-        when no link loses packets and every link sends at every step; the results are
-        the same bit for bit.
-    lossy : bool
-        Take the block fast path (:mod:`cosim_formation.blocks.channel.lossy`) when some
-        link loses packets and every link sends at every step (unless
-        ``COSIM_FORMATION_CHANNEL_BLOCKS=off``); the results are the same bit for bit.
 
     Attributes
     ----------
     layout : ChannelLayout
         The fixed structure (indices, groups of streams, link schedule).
     state : ChannelState
-        The run-time state; up to date except while on the fast path (use
-        :meth:`get_state`).
-    steady_path : SteadyPath or None
-        The fast path, when this channel can take it.
-    lossy_path : LossyPath or None
-        The fast path with loss, when this channel can take it.
+        The run-time state (while the compiled loop runs the core, the core holds it).
 
     Raises
     ------
@@ -135,8 +124,6 @@ class Channel(Block):
         step: float,
         seed: int = 0,
         relay: str = "newest",
-        steady: bool = True,
-        lossy: bool = True,
     ) -> None:
         layout = channel_layout(name, vehicles=vehicles, streams=streams, links=links,
                                 taps=taps, initial=initial, step=step, relay=relay)
@@ -148,10 +135,6 @@ class Channel(Block):
                                        for v in layout.senders for s in layout.streams],
                          outputs=_outputs(layout))
         self._exact = ExactStepper(layout)
-        fast = steady and bool(layout.taps) and layout.every_step and not layout.loss.any()
-        self.steady_path = SteadyPath(layout) if fast else None
-        blocks = LossyPath(layout) if lossy and enabled() and layout.loss.any() else None
-        self.lossy_path = blocks if blocks is not None and blocks.usable else None
         self._ports: PortViews | None = None
         self.initialize(0.0)
 
@@ -159,27 +142,32 @@ class Channel(Block):
     def initialize(self, t0: float) -> None:
         """Hold the initial values (stamped t0), empty the rings, reseed, zero the counts."""
         self.state = ChannelState.initial(self.layout, seed=self.seed)
-        if self.steady_path is not None:
-            self.steady_path.reset()
-        if self.lossy_path is not None:
-            self.lossy_path.reset()
 
     def on_bind(self) -> None:
         """Cache the views of the inputs and outputs (one array per group and kind)."""
         self._ports = port_views(self.name, self.layout, self.u, self.y)
 
-    def _settle(self) -> ChannelState:
-        """The state brought up to date when on the fast path."""
-        if self.steady_path is not None:
-            self.steady_path.leave(self.state)
-        if self.lossy_path is not None:
-            self.lossy_path.leave(self.state)
-        return self.state
+    def core_form(self, *, step: float) -> CoreForm | None:
+        """The channel's core with this channel's topology and values (None: no taps)."""
+        if not self.taps or self.period != 1:
+            return None
+        topology, values = from_channel(self)
+        def prepare(core: CoreHandle) -> None:
+            self.state = kernel.prepare(core, self.layout, self.state)
+
+        def finish(core: CoreHandle) -> None:
+            self.state = kernel.state_of(core, self.layout, self.state, t0=self.t0)
+
+        return CoreForm(channel_spec(topology), values, prepare=prepare, finish=finish)
+
+    def details(self) -> dict[str, Any]:
+        """The seed of the loss generator."""
+        return {"seed": self.seed}
 
     @property
     def held(self) -> list[np.ndarray]:
         """Per stream: the held samples, shape (n_vehicles, n_tracked_origins, size)."""
-        state = self._settle()
+        state = self.state
         out: list[np.ndarray] = [np.empty(0)] * len(self.streams)
         for g, held in zip(self.layout.groups, state.held, strict=True):
             for j, cols in zip(g.streams, g.columns, strict=True):
@@ -196,56 +184,21 @@ class Channel(Block):
 
     def output(self, t: float) -> None:
         """Write the held samples of every tap and their ages at ``t``."""
-        if not self.taps:
-            return
-        k = self._step_of(t)
-        steady = self.steady_path
-        if steady is not None and steady.active:
-            steady.output(k)
-            return
-        lossy = self.lossy_path
-        if lossy is not None and lossy.active:
-            if lossy.output(k):
-                return
-            lossy.leave(self.state)
-        self._exact.output(self.state, self._bound(), k)
+        if self.taps:
+            self._exact.output(self.state, self._bound(), self._step_of(t))
 
     def update(self, t: float, h: float) -> None:
         """Send the packets of step k, then deliver those that arrive at step k + 1."""
-        k = self._step_of(t)
-        steady = self.steady_path
-        if steady is not None and steady.active:
-            if steady.takes(k):
-                steady.push(k)
-                return
-            steady.leave(self.state)
-        ports = self._bound()
-        lossy = self.lossy_path
-        if lossy is not None:
-            if lossy.takes(k):
-                lossy.push(k)
-                return
-            lossy.leave(self.state)
-            if lossy.enter(self.state, ports, k, t0=self.t0):
-                lossy.push(k)
-                return
-        self._exact.update(self.state, ports, k, t0=self.t0)
-        if steady is not None:
-            steady.record(self.state, ports, k)
-            steady.watch(self.state, ports, k, t0=self.t0)
+        self._exact.update(self.state, self._bound(), self._step_of(t), t0=self.t0)
 
     # --- state ------------------------------------------------------------------------
     def get_state(self) -> ChannelState:
         """Return an independent copy of the state (held samples, rings, generator, counts)."""
-        return self._settle().copy()
+        return self.state.copy()
 
     def set_state(self, state: ChannelState) -> None:
         """Restore a snapshot from :meth:`get_state`."""
         self.state = state.copy()
-        if self.steady_path is not None:
-            self.steady_path.reset()
-        if self.lossy_path is not None:
-            self.lossy_path.reset()
 
     # --- statistics -------------------------------------------------------------------
     def statistics(self) -> dict[str, Any]:
@@ -261,7 +214,7 @@ class Channel(Block):
             ``delay_steps``: ``"sender->receiver"`` -> stream -> delay in base steps.
 
         """
-        state = self._settle()
+        state = self.state
         names = [s.name for s in self.streams]
         links = {
             link.label: {s: {c: int(state.counts[i, j, n]) for n, c in enumerate(COUNTERS)}
@@ -287,3 +240,32 @@ def _outputs(layout: ChannelLayout) -> list[Port]:
         outputs += [Port(f"{r}__{o}__{streams[j].name}_age", (), "s")
                     for r, o in taps for j in g.streams]
     return outputs
+
+
+def from_channel(channel: Channel) -> tuple[ChannelTopology, dict[str, float | int]]:
+    """The topology and parameter values of the FMU that is this Python channel.
+
+    Parameters
+    ----------
+    channel : Channel
+        A channel block as built, or right after its ``initialize`` (its held samples
+        are then the initial values, which become the FMU's).
+
+    Returns
+    -------
+    topology : ChannelTopology
+        With as many down windows per link as the link with the most has (at least 1).
+    start : dict of str to float or int
+        :func:`start_values` of the block's links, initial values, step, seed and relay.
+
+    """
+    topology = ChannelTopology(
+        vehicles=channel.vehicles, streams=channel.streams,
+        links=tuple((k.sender, k.receiver) for k in channel.links), taps=channel.taps,
+        windows=max([1, *[len(k.down) for k in channel.links]]))
+    index = {v: i for i, v in enumerate(channel.vehicles)}
+    held = channel.held
+    initial = {o: {st.name: held[j][index[o], t] for j, st in enumerate(channel.streams)}
+               for t, o in enumerate(topology.tracked)}
+    return topology, start_values(topology, links=channel.links, initial=initial,
+                                  step=channel.h, seed=channel.seed, relay=channel.relay)

@@ -1,8 +1,8 @@
 """The exact stepper: one step of sending and delivery on a :class:`ChannelState`.
 
 This is the reference path: every step runs a fixed number of numpy operations over all
-links, for any link states, loss and send rates. The steady fast path
-(:mod:`cosim_formation.blocks.channel.steady`) is checked against it.
+links, for any link states, loss and send rates. The channel's C core
+(``channel_core.c``, the compiled loop's and the FMU's) is checked against it.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """The fixed structure of a channel: node and link indices, groups of streams, taps.
 
 A :class:`ChannelLayout` is computed once from the channel's description and never
-changes while it runs; the exact stepper and the steady fast path read it, neither
-writes it. What changes lives in :class:`~cosim_formation.blocks.channel.state.ChannelState`.
+changes while it runs; the exact stepper reads it and never writes it. What changes
+lives in :class:`~cosim_formation.blocks.channel.state.ChannelState`.
 """
 
 from __future__ import annotations

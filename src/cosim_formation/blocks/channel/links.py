@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim_formation.blocks.timefunctions import TIME_EPS, active
+from cosim_formation.blocks.sources.timefunctions import TIME_EPS, active
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,9 @@
 /*
- * FMI 2.0 Co-Simulation interface of a discrete block (block_core.h): the channel, the
- * motor mixer, the prediction block. A thin shell: the life cycle, variables and step
- * are in block_shell.c, the logging and checks in shell_common.c, what it shares with the
- * ODE models' FMI 2.0 shell in fmi2_common.h; here the FMI 2.0 types and signatures. The
- * parameters are read when initialization ends.
+ * FMI 2.0 Co-Simulation interface of a discrete block (block_core.h): any block kind's
+ * core (the channel, mixer, sources, prediction, noise). A thin shell: the life cycle,
+ * variables and step are in block_shell.c, the logging and checks in shell_common.c, what
+ * it shares with the ODE models' FMI 2.0 shell in fmi2_common.h; here the FMI 2.0 types
+ * and signatures. The parameters are read when initialization ends.
  */
 #include <stdlib.h>
 

@@ -1,8 +1,8 @@
 /*
- * FMI 3.0 Co-Simulation interface of a discrete block (block_core.h): the channel, the
- * motor mixer, the prediction block. A thin shell like block_fmi2.c: the life cycle,
- * variables and step are in block_shell.c, the logging and checks in shell_common.c, what
- * it shares with the ODE models' FMI 3.0 shell in fmi3_common.h.
+ * FMI 3.0 Co-Simulation interface of a discrete block (block_core.h): any block kind's
+ * core (the channel, mixer, sources, prediction, noise). A thin shell like block_fmi2.c:
+ * the life cycle, variables and step are in block_shell.c, the logging and checks in
+ * shell_common.c, what it shares with the ODE models' FMI 3.0 shell in fmi3_common.h.
  *
  * Value references: the Float64 variables are the block's Reals [0, BLOCK_N_REAL), the
  * Int32 variables its Integers shifted by BLOCK_N_REAL, and the independent variable

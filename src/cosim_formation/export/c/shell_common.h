@@ -21,6 +21,18 @@
 
 #ifdef SHELL_BLOCK_CORE
 #include "block_core.h"
+#include "shell_phases.h"
+/* What the shell keeps of a discrete block's instance. */
+typedef struct {
+    BlockCore *block; /* NULL only while out of memory */
+    int phase;        /* a Phase */
+    int dirty;        /* an input changed since the outputs were evaluated */
+    double t0, time;  /* start time and current communication point, s */
+} ShellCore;
+
+/* Back to the start values (a new block core), phase instantiated; 0 ok. */
+int block_shell_reset(ShellCore *core);
+void block_shell_release(ShellCore *core);
 #define SHELL_TOKEN BLOCK_TOKEN
 #define SHELL_PHASE(s) ((s)->core.phase)
 #else

@@ -1,0 +1,265 @@
+/* The channel between a proxy FMU (proxy*.c, loaded by the master) and the host process
+ * of an isolated FMU (host.c): one shared memory area (Linux).
+ *
+ * The shared memory holds a header, a data area (a request, then its reply, in the same
+ * bytes) and a log area (the FMU's messages, written by the host as they come). A round
+ * trip: the proxy writes the request, publishes req = n; the host waits for it, answers
+ * into the data area and publishes rep = n. Each side may first spin on the other's
+ * counter for a while, yielding its core between two looks (spin; none by default: on a
+ * machine with fewer cores than busy processes it gains little, see docs/performance.md),
+ * then sleeps on it (a futex),
+ * saying so in its *_waiting flag; the side that publishes wakes the other only when it
+ * sleeps (both the flag and the counter are sequentially consistent: one of the two sides
+ * always sees the other's store). A sleeping side wakes every few milliseconds to see
+ * whether the other is still there: the proxy asks waitpid() about the host, the host
+ * looks whether its parent changed.
+ *
+ * A request or reply larger than the data area goes in pieces (REQ_CHUNK ... REQ_CALL;
+ * KIND_MORE ... KIND_DONE); a log area that fills during a call is handed over
+ * (KIND_LOG, answered by REQ_CONTINUE) and the call goes on. REQ_PING is an empty round
+ * trip (to measure one).
+ *
+ * Messages are flat: 32-bit and 64-bit integers, doubles and strings (a 32-bit length,
+ * 0xffffffff for NULL, then the bytes and a NUL) in the machine's own byte order, both
+ * ends being the same machine. A request starts with the float inputs the proxy kept
+ * (count, value references, values: set before the call), then the calls it kept (count,
+ * then each one's id and arguments: made before the call, the first failing one's status
+ * is the reply's), then the function's id and its arguments; a reply starts with the FMI
+ * status.
+ */
+#ifndef COSIM_CHANNEL_H
+#define COSIM_CHANNEL_H
+
+#include <errno.h>
+#include <sched.h>
+#include <linux/futex.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/syscall.h>
+#include <sys/types.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define CH_MAGIC 0x31484343u
+#define CH_DATA_CAP (1u << 20)   /* bytes of the data area */
+#define CH_LOG_CAP (1u << 16)    /* bytes of the log area */
+#define CH_NULL 0xffffffffu      /* the length of a NULL string */
+
+enum { REQ_CALL = 1, REQ_CHUNK = 2, REQ_MORE = 3, REQ_CONTINUE = 4, REQ_PING = 5 };
+enum { KIND_DONE = 0, KIND_LOG = 1, KIND_MORE = 2 };
+enum { CH_OK = 0, CH_EOF = 1, CH_TIMEOUT = 2 };
+
+/* the functions a request names (FMI 2.0 and 3.0; the host calls the FMU's own) */
+enum {
+    F2_Instantiate = 10, F2_FreeInstance, F2_SetDebugLogging, F2_SetupExperiment,
+    F2_EnterInitializationMode, F2_ExitInitializationMode, F2_Terminate, F2_Reset,
+    F2_GetReal, F2_GetInteger, F2_GetBoolean, F2_GetString,
+    F2_SetReal, F2_SetInteger, F2_SetBoolean, F2_SetString,
+    F2_GetFMUstate, F2_SetFMUstate, F2_FreeFMUstate, F2_SerializedFMUstateSize,
+    F2_SerializeFMUstate, F2_DeSerializeFMUstate, F2_GetDirectionalDerivative,
+    F2_EnterEventMode, F2_NewDiscreteStates, F2_EnterContinuousTimeMode,
+    F2_CompletedIntegratorStep, F2_SetTime, F2_SetContinuousStates, F2_GetDerivatives,
+    F2_GetEventIndicators, F2_GetContinuousStates, F2_GetNominalsOfContinuousStates,
+    F2_SetRealInputDerivatives, F2_GetRealOutputDerivatives, F2_DoStep, F2_CancelStep,
+    F2_GetStatus, F2_GetRealStatus, F2_GetIntegerStatus, F2_GetBooleanStatus,
+    F2_GetStringStatus,
+    F3_InstantiateCoSimulation = 100, F3_InstantiateModelExchange, F3_FreeInstance,
+    F3_SetDebugLogging, F3_EnterInitializationMode, F3_ExitInitializationMode,
+    F3_EnterEventMode, F3_Terminate, F3_Reset,
+    /* typed getters and setters: F3_Get + type, F3_Set + type (types below) */
+    F3_Get = 120, F3_Set = 140,
+    F3_GetString = 160, F3_SetString, F3_GetBinary, F3_SetBinary, F3_GetClock, F3_SetClock,
+    F3_GetNumberOfVariableDependencies, F3_GetVariableDependencies,
+    F3_GetFMUState, F3_SetFMUState, F3_FreeFMUState, F3_SerializedFMUStateSize,
+    F3_SerializeFMUState, F3_DeserializeFMUState, F3_GetDirectionalDerivative,
+    F3_GetAdjointDerivative, F3_EnterConfigurationMode, F3_ExitConfigurationMode,
+    F3_GetIntervalDecimal, F3_GetIntervalFraction, F3_GetShiftDecimal, F3_GetShiftFraction,
+    F3_SetIntervalDecimal, F3_SetIntervalFraction, F3_SetShiftDecimal, F3_SetShiftFraction,
+    F3_EvaluateDiscreteStates, F3_UpdateDiscreteStates, F3_EnterContinuousTimeMode,
+    F3_CompletedIntegratorStep, F3_SetTime, F3_SetContinuousStates,
+    F3_GetContinuousStateDerivatives, F3_GetEventIndicators, F3_GetContinuousStates,
+    F3_GetNominalsOfContinuousStates, F3_GetNumberOfEventIndicators,
+    F3_GetNumberOfContinuousStates, F3_EnterStepMode, F3_GetOutputDerivatives, F3_DoStep,
+    F3_ActivateModelPartition
+};
+
+/* the FMI 3.0 value types of the typed getters and setters, and their sizes */
+enum { T_FLOAT32, T_FLOAT64, T_INT8, T_UINT8, T_INT16, T_UINT16, T_INT32, T_UINT32,
+       T_INT64, T_UINT64, T_BOOLEAN, T_TYPES };
+static const size_t TYPE_SIZE[T_TYPES] = {4, 8, 1, 1, 2, 2, 4, 4, 8, 8, 1};
+
+typedef struct {
+    uint32_t magic, data_cap, log_cap, pad0;
+    uint32_t req, rep;                  /* the counters of requests and replies (futexes) */
+    uint32_t host_waiting, proxy_waiting;
+    uint32_t req_kind, req_len;         /* REQ_*, bytes in the data area */
+    uint32_t rep_kind, rep_len;         /* KIND_*, bytes in the data area */
+    uint32_t log_len;                   /* bytes of log records in the log area */
+    uint32_t pad1;
+    uint64_t pad2[3];
+} ch_head;
+
+#define CH_DATA(h) ((unsigned char *)(h) + sizeof(ch_head))
+#define CH_LOGS(h) (CH_DATA(h) + (h)->data_cap)
+#define CH_SIZE (sizeof(ch_head) + CH_DATA_CAP + CH_LOG_CAP)
+
+/* --- a growable message ------------------------------------------------------------- */
+typedef struct {
+    unsigned char *p;
+    size_t len, cap, at;  /* bytes written, allocated; the read position */
+    int bad;              /* a read past the end, or out of memory */
+} ch_buf;
+
+static int buf_reserve(ch_buf *b, size_t more) {
+    if (b->len + more <= b->cap) return 0;
+    size_t cap = b->cap ? b->cap : 256;
+    while (cap < b->len + more) cap *= 2;
+    unsigned char *p = realloc(b->p, cap);
+    if (!p) { b->bad = 1; return -1; }
+    b->p = p;
+    b->cap = cap;
+    return 0;
+}
+static void buf_reset(ch_buf *b) { b->len = 0; b->at = 0; b->bad = 0; }
+static void buf_free(ch_buf *b) { free(b->p); b->p = NULL; b->len = b->cap = b->at = 0; }
+static void put(ch_buf *b, const void *v, size_t n) {
+    if (n == 0 || buf_reserve(b, n)) return;
+    memcpy(b->p + b->len, v, n);
+    b->len += n;
+}
+static void put_u32(ch_buf *b, uint32_t v) { put(b, &v, 4); }
+static void put_i32(ch_buf *b, int32_t v) { put(b, &v, 4); }
+static void put_u64(ch_buf *b, uint64_t v) { put(b, &v, 8); }
+static void put_f64(ch_buf *b, double v) { put(b, &v, 8); }
+static void put_str(ch_buf *b, const char *s) {
+    if (!s) { put_u32(b, CH_NULL); return; }
+    size_t n = strlen(s);
+    put_u32(b, (uint32_t)n);
+    put(b, s, n + 1);
+}
+static const void *take(ch_buf *b, size_t n) {
+    if (b->bad || b->at + n > b->len) { b->bad = 1; return NULL; }
+    const void *p = b->p + b->at;
+    b->at += n;
+    return p;
+}
+static uint32_t get_u32(ch_buf *b) { uint32_t v = 0; const void *p = take(b, 4); if (p) memcpy(&v, p, 4); return v; }
+static int32_t get_i32(ch_buf *b) { int32_t v = 0; const void *p = take(b, 4); if (p) memcpy(&v, p, 4); return v; }
+static uint64_t get_u64(ch_buf *b) { uint64_t v = 0; const void *p = take(b, 8); if (p) memcpy(&v, p, 8); return v; }
+static double get_f64(ch_buf *b) { double v = 0; const void *p = take(b, 8); if (p) memcpy(&v, p, 8); return v; }
+static const char *get_str(ch_buf *b) {
+    uint32_t n = get_u32(b);
+    if (n == CH_NULL) return NULL;
+    const char *s = take(b, (size_t)n + 1);
+    return s && s[n] == '\0' ? s : NULL;
+}
+/* copy n bytes out (into out, when not NULL) */
+static void get_into(ch_buf *b, void *out, size_t n) {
+    const void *p = take(b, n);
+    if (p && out && n) memcpy(out, p, n);
+}
+
+/* --- waiting and waking ---------------------------------------------------------------- */
+static double ch_now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+#define CH_SLICE 0.02      /* s between two looks of the proxy at whether its host is there */
+#define CH_HOST_SLICE 0.25  /* s between two looks of the host at whether its proxy is there */
+
+/* publish *seq = value; wake the peer when it sleeps */
+static void ch_post(uint32_t *seq, uint32_t value, uint32_t *peer_waiting) {
+    __atomic_store_n(seq, value, __ATOMIC_SEQ_CST);
+    if (__atomic_load_n(peer_waiting, __ATOMIC_SEQ_CST))
+        syscall(SYS_futex, seq, FUTEX_WAKE, 1, NULL, NULL, 0);
+}
+
+/* whether the other side is gone: the host (pid > 0, its wait status in *wstatus), or
+ * the host's parent, the proxy's process (pid < 0: -(its process id)) */
+static int ch_gone(pid_t pid, int *wstatus) {
+    if (pid > 0) {
+        pid_t r = waitpid(pid, wstatus, WNOHANG);
+        if (r == pid) return 1;
+        /* reaped by another part of the program, or SIGCHLD ignored: is it there? */
+        return r < 0 && errno == ECHILD && kill(pid, 0) != 0;
+    }
+    return getppid() != -pid;
+}
+
+/* wait until *seq == value: spin for `spin` s (yielding the core: the other side may be
+ * waiting for it), then sleep on the futex. CH_OK; CH_EOF
+ * when the other side is gone (ch_gone); CH_TIMEOUT after `timeout` s (< 0: never). */
+static int ch_wait(uint32_t *seq, uint32_t value, uint32_t *waiting, double spin,
+                   double timeout, pid_t pid, int *wstatus) {
+    if (__atomic_load_n(seq, __ATOMIC_ACQUIRE) == value) return CH_OK;
+    double start = ch_now();
+    if (spin > 0) {
+        for (unsigned i = 1;; i++) {
+            if (__atomic_load_n(seq, __ATOMIC_ACQUIRE) == value) return CH_OK;
+            if ((i & 7u) == 0 && ch_now() - start >= spin) break;
+            sched_yield();
+        }
+    }
+    for (;;) {
+        double slice = pid > 0 ? CH_SLICE : CH_HOST_SLICE;
+        __atomic_store_n(waiting, 1, __ATOMIC_SEQ_CST);
+        uint32_t seen = __atomic_load_n(seq, __ATOMIC_SEQ_CST);
+        if (seen == value) {
+            __atomic_store_n(waiting, 0, __ATOMIC_SEQ_CST);
+            return CH_OK;
+        }
+        if (timeout >= 0) {
+            double left = timeout - (ch_now() - start);
+            if (left <= 0) {
+                __atomic_store_n(waiting, 0, __ATOMIC_SEQ_CST);
+                return CH_TIMEOUT;
+            }
+            if (left < slice) slice = left;
+        }
+        struct timespec ts;
+        ts.tv_sec = (time_t)slice;
+        ts.tv_nsec = (long)((slice - (double)ts.tv_sec) * 1e9);
+        long r = syscall(SYS_futex, seq, FUTEX_WAIT, seen, &ts, NULL, 0);
+        int slept = r == -1 && errno == ETIMEDOUT;
+        __atomic_store_n(waiting, 0, __ATOMIC_SEQ_CST);
+        if (__atomic_load_n(seq, __ATOMIC_SEQ_CST) == value) return CH_OK;
+        if (slept && ch_gone(pid, wstatus))
+            return __atomic_load_n(seq, __ATOMIC_SEQ_CST) == value ? CH_OK : CH_EOF;
+    }
+}
+
+/* a log record in the log area: status, then the lengths of the instance name, the
+ * category and the message, then the three texts, each with a NUL */
+typedef struct {
+    int32_t status;
+    uint32_t name_len, category_len, message_len;
+} ch_log;
+
+/* the value references of a configuration line ("12 13 40"), in order (NULL: no memory;
+ * the count is how many were read) */
+static inline uint32_t *vr_list(const char *v, size_t *count) {
+    size_t k = 0, room = 16;
+    uint32_t *list = malloc(room * 4);
+    char *end;
+    while (list) {
+        unsigned long vr = strtoul(v, &end, 10);
+        if (end == v) break;
+        if (k == room) {
+            uint32_t *more = realloc(list, (room *= 2) * 4);
+            if (!more) break;
+            list = more;
+        }
+        list[k++] = (uint32_t)vr;
+        v = end;
+    }
+    *count = k;
+    return list;
+}
+
+#endif

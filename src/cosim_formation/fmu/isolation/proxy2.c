@@ -1,0 +1,389 @@
+/* The FMI 2.0 proxy: every function of the FMI 2.0 interface, forwarded to the host
+ * process of the isolated FMU (proxy.h, host.c).
+ *
+ * One round trip per step: fmi2SetReal on inputs is kept here and sent with the next
+ * call; fmi2DoStep returns the float outputs with its status, and fmi2GetReal of them is
+ * served from that copy until a call may have changed them (an output that depends on
+ * an input is fetched again once an input was set). fmi2GetTypesPlatform and
+ * fmi2GetVersion answer here. When the host is gone every call returns fmi2Error
+ * (cosim_proxy_failure says why), and fmi2FreeInstance frees what is left here.
+ */
+#include <stdarg.h>
+
+#include "proxy.h"
+
+typedef void (*logger2_t)(void *, const char *, int, const char *, const char *, ...);
+typedef struct {
+    logger2_t logger;
+    void *allocate, *release, *step_finished;
+    void *env;
+} callbacks2;
+typedef struct {
+    int need, terminate, nominals, values, defined;
+    double next;
+} event_info2;
+
+#define P ((proxy *)c)
+#define ALIVE do { if (!c || P->dead) return 3; } while (0)
+#define SEND(name) do { if (transport(P, name)) return 3; } while (0)
+#define B (&P->req)
+#define R (&P->rep)
+
+static void deliver2(proxy *p, int status, const char *name, const char *category,
+                     const char *message) {
+    ((logger2_t)p->logger)(p->env, name, status, category, "%s", message);
+}
+
+EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
+EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+
+static void say(proxy *p, const char *name, const char *what) {
+    char text[400];
+    if (!p->logger) return;
+    snprintf(text, sizeof text, "%s: %s", what, p->fail_text);
+    ((logger2_t)p->logger)(p->env, name, 3, "error", "%s", text);
+}
+
+EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const char *res,
+                             const callbacks2 *functions, int visible, int logging) {
+    (void)res;  /* the host passes the isolated FMU's own resources */
+    last_kind = 0;
+    last_text[0] = 0;
+    proxy *p = new_proxy(2);
+    if (!p) return NULL;
+    if (functions) {
+        p->logger = (void *)functions->logger;
+        p->env = functions->env;
+    }
+    p->deliver = deliver2;
+    p->name = name ? strdup(name) : NULL;
+    if (p->dead) {
+        say(p, name, "fmi2Instantiate");
+        free_proxy(p);
+        return NULL;
+    }
+    begin(p, F2_Instantiate, 0);
+    put_str(&p->req, name);
+    put_i32(&p->req, type);
+    put_str(&p->req, guid);
+    put_i32(&p->req, visible);
+    put_i32(&p->req, logging);
+    if (transport(p, "fmi2Instantiate") || status_of(p) != 0) {
+        if (p->dead) say(p, name, "fmi2Instantiate: the host process failed");
+        free_proxy(p);
+        return NULL;
+    }
+    return p;
+}
+
+EXPORT void fmi2FreeInstance(void *c) { close_proxy(c, F2_FreeInstance, "fmi2FreeInstance"); }
+
+EXPORT int fmi2SetDebugLogging(void *c, int on, size_t n, const char *const categories[]) {
+    ALIVE;
+    begin(P, F2_SetDebugLogging, 1);
+    put_i32(B, on);
+    put_u32(B, (uint32_t)n);
+    for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
+    SEND("fmi2SetDebugLogging");
+    return status_of(P);
+}
+
+EXPORT int fmi2SetupExperiment(void *c, int tol_defined, double tol, double start,
+                               int stop_defined, double stop) {
+    ALIVE;
+    begin(P, F2_SetupExperiment, 0);
+    put_i32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
+    put_i32(B, stop_defined); put_f64(B, stop);
+    SEND("fmi2SetupExperiment");
+    return status_of(P);
+}
+
+static int plain(void *c, uint32_t id, const char *name) {
+    ALIVE;
+    begin(P, id, 0);
+    SEND(name);
+    return status_of(P);
+}
+
+EXPORT int fmi2EnterInitializationMode(void *c) {
+    return plain(c, F2_EnterInitializationMode, "fmi2EnterInitializationMode");
+}
+EXPORT int fmi2ExitInitializationMode(void *c) {
+    ALIVE;
+    begin(P, F2_ExitInitializationMode, 0);
+    SEND("fmi2ExitInitializationMode");
+    int s = status_of(P);
+    take_fill(P);
+    return s;
+}
+EXPORT int fmi2Terminate(void *c) { return plain(c, F2_Terminate, "fmi2Terminate"); }
+EXPORT int fmi2Reset(void *c) { return plain(c, F2_Reset, "fmi2Reset"); }
+
+static int get_values(void *c, uint32_t id, const char *name, const unsigned vr[], size_t n,
+                      void *values, size_t size) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u32(B, (uint32_t)n);
+    put(B, vr, n * 4);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, values, n * size);
+    return R->bad ? 3 : s;
+}
+
+static int set_values(void *c, uint32_t id, const char *name, const unsigned vr[], size_t n,
+                      const void *values, size_t size) {
+    ALIVE;
+    begin(P, id, 0);
+    put_u32(B, (uint32_t)n);
+    put(B, vr, n * 4);
+    put(B, values, n * size);
+    SEND(name);
+    return status_of(P);
+}
+
+EXPORT int fmi2GetReal(void *c, const unsigned vr[], size_t n, double values[]) {
+    ALIVE;
+    if (from_cache(P, vr, n, values)) return 0;
+    return get_values(c, F2_GetReal, "fmi2GetReal", vr, n, values, 8);
+}
+EXPORT int fmi2GetInteger(void *c, const unsigned vr[], size_t n, int values[]) {
+    return get_values(c, F2_GetInteger, "fmi2GetInteger", vr, n, values, 4);
+}
+EXPORT int fmi2GetBoolean(void *c, const unsigned vr[], size_t n, int values[]) {
+    return get_values(c, F2_GetBoolean, "fmi2GetBoolean", vr, n, values, 4);
+}
+EXPORT int fmi2GetString(void *c, const unsigned vr[], size_t n, const char *values[]) {
+    ALIVE;
+    begin(P, F2_GetString, 1);
+    put_u32(B, (uint32_t)n);
+    put(B, vr, n * 4);
+    SEND("fmi2GetString");
+    int s = status_of(P);
+    for (size_t i = 0; i < n; i++) values[i] = get_str(R);  /* valid until the next call */
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi2SetReal(void *c, const unsigned vr[], size_t n, const double values[]) {
+    ALIVE;
+    if (keep_inputs(P, vr, n, values)) return 0;
+    return set_values(c, F2_SetReal, "fmi2SetReal", vr, n, values, 8);
+}
+EXPORT int fmi2SetInteger(void *c, const unsigned vr[], size_t n, const int values[]) {
+    return set_values(c, F2_SetInteger, "fmi2SetInteger", vr, n, values, 4);
+}
+EXPORT int fmi2SetBoolean(void *c, const unsigned vr[], size_t n, const int values[]) {
+    return set_values(c, F2_SetBoolean, "fmi2SetBoolean", vr, n, values, 4);
+}
+EXPORT int fmi2SetString(void *c, const unsigned vr[], size_t n, const char *const values[]) {
+    ALIVE;
+    begin(P, F2_SetString, 0);
+    put_u32(B, (uint32_t)n);
+    put(B, vr, n * 4);
+    for (size_t i = 0; i < n; i++) put_str(B, values[i]);
+    SEND("fmi2SetString");
+    return status_of(P);
+}
+
+/* FMU states are the host's pointers, handed back and forth as they are */
+static int state_call(void *c, uint32_t id, const char *name, void **state, int keeps) {
+    ALIVE;
+    begin(P, id, keeps);
+    put_u64(B, (uint64_t)(uintptr_t)*state);
+    SEND(name);
+    int s = status_of(P);
+    uint64_t v = get_u64(R);
+    if (!R->bad) *state = (void *)(uintptr_t)v;
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi2GetFMUstate(void *c, void **state) {
+    return state_call(c, F2_GetFMUstate, "fmi2GetFMUstate", state, 1);
+}
+EXPORT int fmi2FreeFMUstate(void *c, void **state) {
+    return state_call(c, F2_FreeFMUstate, "fmi2FreeFMUstate", state, 1);
+}
+EXPORT int fmi2SetFMUstate(void *c, void *state) {
+    ALIVE;
+    begin(P, F2_SetFMUstate, 0);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    SEND("fmi2SetFMUstate");
+    return status_of(P);
+}
+EXPORT int fmi2SerializedFMUstateSize(void *c, void *state, size_t *size) {
+    ALIVE;
+    begin(P, F2_SerializedFMUstateSize, 1);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    SEND("fmi2SerializedFMUstateSize");
+    int s = status_of(P);
+    *size = (size_t)get_u64(R);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi2SerializeFMUstate(void *c, void *state, char bytes[], size_t size) {
+    ALIVE;
+    begin(P, F2_SerializeFMUstate, 1);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    put_u64(B, size);
+    SEND("fmi2SerializeFMUstate");
+    int s = status_of(P);
+    get_into(R, bytes, size);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi2DeSerializeFMUstate(void *c, const char bytes[], size_t size, void **state) {
+    ALIVE;
+    begin(P, F2_DeSerializeFMUstate, 1);
+    put_u64(B, size);
+    put(B, bytes, size);
+    SEND("fmi2DeSerializeFMUstate");
+    int s = status_of(P);
+    uint64_t v = get_u64(R);
+    if (!R->bad) *state = (void *)(uintptr_t)v;
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi2GetDirectionalDerivative(void *c, const unsigned unknown[], size_t nu,
+                                        const unsigned known[], size_t nk,
+                                        const double dv_known[], double dv_unknown[]) {
+    ALIVE;
+    begin(P, F2_GetDirectionalDerivative, 1);
+    put_u32(B, (uint32_t)nu); put(B, unknown, nu * 4);
+    put_u32(B, (uint32_t)nk); put(B, known, nk * 4);
+    put(B, dv_known, nk * 8);
+    SEND("fmi2GetDirectionalDerivative");
+    int s = status_of(P);
+    get_into(R, dv_unknown, nu * 8);
+    return R->bad ? 3 : s;
+}
+
+/* --- Model Exchange ----------------------------------------------------------------------- */
+EXPORT int fmi2EnterEventMode(void *c) { return plain(c, F2_EnterEventMode, "fmi2EnterEventMode"); }
+EXPORT int fmi2NewDiscreteStates(void *c, event_info2 *info) {
+    ALIVE;
+    begin(P, F2_NewDiscreteStates, 0);
+    SEND("fmi2NewDiscreteStates");
+    int s = status_of(P);
+    info->need = get_i32(R); info->terminate = get_i32(R); info->nominals = get_i32(R);
+    info->values = get_i32(R); info->defined = get_i32(R); info->next = get_f64(R);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi2EnterContinuousTimeMode(void *c) {
+    return plain(c, F2_EnterContinuousTimeMode, "fmi2EnterContinuousTimeMode");
+}
+EXPORT int fmi2CompletedIntegratorStep(void *c, int no_set, int *enter, int *terminate) {
+    ALIVE;
+    begin(P, F2_CompletedIntegratorStep, 0);
+    put_i32(B, no_set);
+    SEND("fmi2CompletedIntegratorStep");
+    int s = status_of(P);
+    int e = get_i32(R), t = get_i32(R);
+    if (enter) *enter = e;
+    if (terminate) *terminate = t;
+    return R->bad ? 3 : s;
+}
+/* kept for the next call (which reports their status) */
+EXPORT int fmi2SetTime(void *c, double time) {
+    ALIVE;
+    put_f64(keep_call(P, F2_SetTime), time);
+    return 0;
+}
+EXPORT int fmi2SetContinuousStates(void *c, const double x[], size_t n) {
+    ALIVE;
+    ch_buf *b = keep_call(P, F2_SetContinuousStates);
+    put_u32(b, (uint32_t)n);
+    put(b, x, n * 8);
+    return 0;
+}
+static int get_array(void *c, uint32_t id, const char *name, double x[], size_t n) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u32(B, (uint32_t)n);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, x, n * 8);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi2GetDerivatives(void *c, double dx[], size_t n) {
+    return get_array(c, F2_GetDerivatives, "fmi2GetDerivatives", dx, n);
+}
+EXPORT int fmi2GetEventIndicators(void *c, double z[], size_t n) {
+    return get_array(c, F2_GetEventIndicators, "fmi2GetEventIndicators", z, n);
+}
+EXPORT int fmi2GetContinuousStates(void *c, double x[], size_t n) {
+    return get_array(c, F2_GetContinuousStates, "fmi2GetContinuousStates", x, n);
+}
+EXPORT int fmi2GetNominalsOfContinuousStates(void *c, double x[], size_t n) {
+    return get_array(c, F2_GetNominalsOfContinuousStates, "fmi2GetNominalsOfContinuousStates",
+                     x, n);
+}
+
+/* --- Co-Simulation -------------------------------------------------------------------------- */
+EXPORT int fmi2SetRealInputDerivatives(void *c, const unsigned vr[], size_t n, const int order[],
+                                       const double values[]) {
+    ALIVE;
+    begin(P, F2_SetRealInputDerivatives, 0);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, order, n * 4); put(B, values, n * 8);
+    SEND("fmi2SetRealInputDerivatives");
+    return status_of(P);
+}
+EXPORT int fmi2GetRealOutputDerivatives(void *c, const unsigned vr[], size_t n,
+                                        const int order[], double values[]) {
+    ALIVE;
+    begin(P, F2_GetRealOutputDerivatives, 1);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, order, n * 4);
+    SEND("fmi2GetRealOutputDerivatives");
+    int s = status_of(P);
+    get_into(R, values, n * 8);
+    return R->bad ? 3 : s;
+}
+static void step_request(void *c, double t, double h, int no_set) {
+    begin(P, F2_DoStep, 0);
+    put_f64(B, t); put_f64(B, h); put_i32(B, no_set);
+}
+EXPORT int cosim_proxy_step_post(void *c, double t, double h) {
+    if (!c || P->dead || P->flight) return -1;
+    step_request(c, t, h, 1);
+    return post_flight(P, "fmi2DoStep", t, h);
+}
+EXPORT int fmi2DoStep(void *c, double t, double h, int no_set) {
+    ALIVE;
+    if (no_set && in_flight(P, t, h)) {
+        if (finish_flight(P)) return 3;
+    } else {
+        step_request(c, t, h, no_set);
+        SEND("fmi2DoStep");
+    }
+    int s = status_of(P);
+    take_fill(P);
+    return s;
+}
+EXPORT int fmi2CancelStep(void *c) { return plain(c, F2_CancelStep, "fmi2CancelStep"); }
+
+static int status_call(void *c, uint32_t id, const char *name, int kind) {
+    ALIVE;
+    begin(P, id, 1);
+    put_i32(B, kind);
+    SEND(name);
+    return status_of(P);
+}
+EXPORT int fmi2GetStatus(void *c, int kind, int *value) {
+    int s = status_call(c, F2_GetStatus, "fmi2GetStatus", kind);
+    if (c && !P->dead) *value = get_i32(R);
+    return s;
+}
+EXPORT int fmi2GetRealStatus(void *c, int kind, double *value) {
+    int s = status_call(c, F2_GetRealStatus, "fmi2GetRealStatus", kind);
+    if (c && !P->dead) *value = get_f64(R);
+    return s;
+}
+EXPORT int fmi2GetIntegerStatus(void *c, int kind, int *value) {
+    int s = status_call(c, F2_GetIntegerStatus, "fmi2GetIntegerStatus", kind);
+    if (c && !P->dead) *value = get_i32(R);
+    return s;
+}
+EXPORT int fmi2GetBooleanStatus(void *c, int kind, int *value) {
+    int s = status_call(c, F2_GetBooleanStatus, "fmi2GetBooleanStatus", kind);
+    if (c && !P->dead) *value = get_i32(R);
+    return s;
+}
+EXPORT int fmi2GetStringStatus(void *c, int kind, const char **value) {
+    int s = status_call(c, F2_GetStringStatus, "fmi2GetStringStatus", kind);
+    if (c && !P->dead) *value = get_str(R);
+    return s;
+}

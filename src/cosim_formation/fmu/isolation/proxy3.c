@@ -1,0 +1,583 @@
+/* The FMI 3.0 proxy: every function of the FMI 3.0 interface, forwarded to the host
+ * process of the isolated FMU (proxy.h, host.c).
+ *
+ * As the FMI 2.0 proxy: fmi3SetFloat64 on scalar inputs is kept and sent with the next
+ * call, fmi3DoStep returns the float outputs with its status and fmi3GetFloat64 of them
+ * is served from that copy. fmi3GetVersion answers here. Not forwarded: the importer's
+ * intermediate-update callback (the host passes none; early return is then the FMU's own
+ * choice) and Scheduled Execution (fmi3InstantiateScheduledExecution returns NULL).
+ */
+#include <stdbool.h>
+
+#include "proxy.h"
+
+typedef void (*log3_t)(void *, int, const char *, const char *);
+
+#define P ((proxy *)c)
+#define ALIVE do { if (!c || P->dead) return 3; } while (0)
+#define SEND(name) do { if (transport(P, name)) return 3; } while (0)
+#define B (&P->req)
+#define R (&P->rep)
+
+static void deliver3(proxy *p, int status, const char *name, const char *category,
+                     const char *message) {
+    (void)name;
+    ((log3_t)p->logger)(p->env, status, category, message);
+}
+
+EXPORT const char *fmi3GetVersion(void) { return "3.0"; }
+
+static void say(proxy *p, const char *what) {
+    char text[400];
+    if (!p->logger) return;
+    snprintf(text, sizeof text, "%s: %s", what, p->fail_text);
+    ((log3_t)p->logger)(p->env, 3, "error", text);
+}
+
+static void *instantiate(uint32_t id, const char *function, const char *name,
+                         const char *token, bool visible, bool logging, int cs,
+                         bool event_mode, bool early, const uint32_t required[],
+                         size_t n_required, void *env, log3_t log) {
+    last_kind = 0;
+    last_text[0] = 0;
+    proxy *p = new_proxy(3);
+    if (!p) return NULL;
+    p->logger = (void *)log;
+    p->env = env;
+    p->deliver = deliver3;
+    p->name = name ? strdup(name) : NULL;
+    if (p->dead) {
+        say(p, function);
+        free_proxy(p);
+        return NULL;
+    }
+    begin(p, id, 0);
+    put_str(&p->req, name);
+    put_str(&p->req, token);
+    put_u32(&p->req, visible);
+    put_u32(&p->req, logging);
+    if (cs) {
+        put_u32(&p->req, event_mode);
+        put_u32(&p->req, early);
+        put_u32(&p->req, (uint32_t)n_required);
+        put(&p->req, required, n_required * 4);
+    }
+    if (transport(p, function) || status_of(p) != 0) {
+        if (p->dead) say(p, "the host process failed");
+        free_proxy(p);
+        return NULL;
+    }
+    return p;
+}
+
+EXPORT void *fmi3InstantiateCoSimulation(const char *name, const char *token, const char *res,
+                                         bool visible, bool logging, bool event_mode,
+                                         bool early, const uint32_t required[],
+                                         size_t n_required, void *env, log3_t log,
+                                         void *intermediate_update) {
+    (void)res;
+    (void)intermediate_update;
+    return instantiate(F3_InstantiateCoSimulation, "fmi3InstantiateCoSimulation", name, token,
+                       visible, logging, 1, event_mode, early, required, n_required, env, log);
+}
+
+EXPORT void *fmi3InstantiateModelExchange(const char *name, const char *token,
+                                          const char *res, bool visible, bool logging,
+                                          void *env, log3_t log) {
+    (void)res;
+    return instantiate(F3_InstantiateModelExchange, "fmi3InstantiateModelExchange", name,
+                       token, visible, logging, 0, false, false, NULL, 0, env, log);
+}
+
+EXPORT void *fmi3InstantiateScheduledExecution(const char *name, const char *token,
+                                               const char *res, bool visible, bool logging,
+                                               void *env, log3_t log, void *clock_update,
+                                               void *lock, void *unlock) {
+    (void)res; (void)visible; (void)logging; (void)clock_update; (void)lock; (void)unlock;
+    (void)token;
+    if (log) log(env, 3, "error", "an isolated FMU offers no Scheduled Execution");
+    (void)name;
+    return NULL;
+}
+
+EXPORT void fmi3FreeInstance(void *c) { close_proxy(c, F3_FreeInstance, "fmi3FreeInstance"); }
+
+EXPORT int fmi3SetDebugLogging(void *c, bool on, size_t n, const char *const categories[]) {
+    ALIVE;
+    begin(P, F3_SetDebugLogging, 1);
+    put_u32(B, on);
+    put_u32(B, (uint32_t)n);
+    for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
+    SEND("fmi3SetDebugLogging");
+    return status_of(P);
+}
+
+EXPORT int fmi3EnterInitializationMode(void *c, bool tol_defined, double tol, double start,
+                                       bool stop_defined, double stop) {
+    ALIVE;
+    begin(P, F3_EnterInitializationMode, 0);
+    put_u32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
+    put_u32(B, stop_defined); put_f64(B, stop);
+    SEND("fmi3EnterInitializationMode");
+    return status_of(P);
+}
+
+static int plain(void *c, uint32_t id, const char *name, int keeps) {
+    ALIVE;
+    begin(P, id, keeps);
+    SEND(name);
+    return status_of(P);
+}
+
+EXPORT int fmi3ExitInitializationMode(void *c) {
+    ALIVE;
+    begin(P, F3_ExitInitializationMode, 0);
+    SEND("fmi3ExitInitializationMode");
+    int s = status_of(P);
+    take_fill(P);
+    return s;
+}
+EXPORT int fmi3EnterEventMode(void *c) { return plain(c, F3_EnterEventMode, "fmi3EnterEventMode", 0); }
+EXPORT int fmi3Terminate(void *c) { return plain(c, F3_Terminate, "fmi3Terminate", 0); }
+EXPORT int fmi3Reset(void *c) { return plain(c, F3_Reset, "fmi3Reset", 0); }
+EXPORT int fmi3EnterConfigurationMode(void *c) {
+    return plain(c, F3_EnterConfigurationMode, "fmi3EnterConfigurationMode", 0);
+}
+EXPORT int fmi3ExitConfigurationMode(void *c) {
+    return plain(c, F3_ExitConfigurationMode, "fmi3ExitConfigurationMode", 0);
+}
+EXPORT int fmi3EvaluateDiscreteStates(void *c) {
+    return plain(c, F3_EvaluateDiscreteStates, "fmi3EvaluateDiscreteStates", 0);
+}
+EXPORT int fmi3EnterContinuousTimeMode(void *c) {
+    return plain(c, F3_EnterContinuousTimeMode, "fmi3EnterContinuousTimeMode", 0);
+}
+EXPORT int fmi3EnterStepMode(void *c) { return plain(c, F3_EnterStepMode, "fmi3EnterStepMode", 0); }
+
+/* --- typed values --------------------------------------------------------------------------- */
+static int get_typed(void *c, int type, const char *name, const uint32_t vr[], size_t nvr,
+                     void *values, size_t count) {
+    ALIVE;
+    begin(P, (uint32_t)(F3_Get + type), 1);
+    put_u32(B, (uint32_t)nvr);
+    put(B, vr, nvr * 4);
+    put_u64(B, count);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, values, count * TYPE_SIZE[type]);
+    return R->bad ? 3 : s;
+}
+
+static int set_typed(void *c, int type, const char *name, const uint32_t vr[], size_t nvr,
+                     const void *values, size_t count) {
+    ALIVE;
+    begin(P, (uint32_t)(F3_Set + type), 0);
+    put_u32(B, (uint32_t)nvr);
+    put(B, vr, nvr * 4);
+    put_u64(B, count);
+    put(B, values, count * TYPE_SIZE[type]);
+    SEND(name);
+    return status_of(P);
+}
+
+#define TYPED(NAME, CTYPE, TYPE)                                                                \
+    EXPORT int fmi3Get##NAME(void *c, const uint32_t vr[], size_t nvr, CTYPE values[],         \
+                             size_t count) {                                                    \
+        return get_typed(c, TYPE, "fmi3Get" #NAME, vr, nvr, values, count);                     \
+    }                                                                                           \
+    EXPORT int fmi3Set##NAME(void *c, const uint32_t vr[], size_t nvr, const CTYPE values[],   \
+                             size_t count) {                                                    \
+        return set_typed(c, TYPE, "fmi3Set" #NAME, vr, nvr, values, count);                     \
+    }
+
+TYPED(Float32, float, T_FLOAT32)
+TYPED(Int8, int8_t, T_INT8)
+TYPED(UInt8, uint8_t, T_UINT8)
+TYPED(Int16, int16_t, T_INT16)
+TYPED(UInt16, uint16_t, T_UINT16)
+TYPED(Int32, int32_t, T_INT32)
+TYPED(UInt32, uint32_t, T_UINT32)
+TYPED(Int64, int64_t, T_INT64)
+TYPED(UInt64, uint64_t, T_UINT64)
+TYPED(Boolean, bool, T_BOOLEAN)
+
+EXPORT int fmi3GetFloat64(void *c, const uint32_t vr[], size_t nvr, double values[],
+                          size_t count) {
+    ALIVE;
+    if (count == nvr && from_cache(P, vr, nvr, values)) return 0;
+    return get_typed(c, T_FLOAT64, "fmi3GetFloat64", vr, nvr, values, count);
+}
+EXPORT int fmi3SetFloat64(void *c, const uint32_t vr[], size_t nvr, const double values[],
+                          size_t count) {
+    ALIVE;
+    if (count == nvr && keep_inputs(P, vr, nvr, values)) return 0;
+    return set_typed(c, T_FLOAT64, "fmi3SetFloat64", vr, nvr, values, count);
+}
+
+EXPORT int fmi3GetString(void *c, const uint32_t vr[], size_t nvr, const char *values[],
+                         size_t count) {
+    ALIVE;
+    begin(P, F3_GetString, 1);
+    put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
+    SEND("fmi3GetString");
+    int s = status_of(P);
+    for (size_t i = 0; i < count; i++) values[i] = get_str(R);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3SetString(void *c, const uint32_t vr[], size_t nvr, const char *const values[],
+                         size_t count) {
+    ALIVE;
+    begin(P, F3_SetString, 0);
+    put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
+    for (size_t i = 0; i < count; i++) put_str(B, values[i]);
+    SEND("fmi3SetString");
+    return status_of(P);
+}
+EXPORT int fmi3GetBinary(void *c, const uint32_t vr[], size_t nvr, size_t sizes[],
+                         const uint8_t *values[], size_t count) {
+    ALIVE;
+    begin(P, F3_GetBinary, 1);
+    put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
+    SEND("fmi3GetBinary");
+    int s = status_of(P);
+    for (size_t i = 0; i < count; i++) {
+        sizes[i] = (size_t)get_u64(R);
+        values[i] = take(R, sizes[i]);  /* valid until the next call */
+    }
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3SetBinary(void *c, const uint32_t vr[], size_t nvr, const size_t sizes[],
+                         const uint8_t *const values[], size_t count) {
+    ALIVE;
+    begin(P, F3_SetBinary, 0);
+    put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
+    for (size_t i = 0; i < count; i++) {
+        put_u64(B, sizes[i]);
+        put(B, values[i], sizes[i]);
+    }
+    SEND("fmi3SetBinary");
+    return status_of(P);
+}
+EXPORT int fmi3GetClock(void *c, const uint32_t vr[], size_t nvr, bool values[]) {
+    ALIVE;
+    begin(P, F3_GetClock, 1);
+    put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4);
+    SEND("fmi3GetClock");
+    int s = status_of(P);
+    get_into(R, values, nvr);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3SetClock(void *c, const uint32_t vr[], size_t nvr, const bool values[]) {
+    ALIVE;
+    begin(P, F3_SetClock, 0);
+    put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put(B, values, nvr);
+    SEND("fmi3SetClock");
+    return status_of(P);
+}
+
+/* --- dependencies, state, derivatives --------------------------------------------------------- */
+EXPORT int fmi3GetNumberOfVariableDependencies(void *c, uint32_t vr, size_t *n) {
+    ALIVE;
+    begin(P, F3_GetNumberOfVariableDependencies, 1);
+    put_u32(B, vr);
+    SEND("fmi3GetNumberOfVariableDependencies");
+    int s = status_of(P);
+    *n = (size_t)get_u64(R);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetVariableDependencies(void *c, uint32_t dependent, size_t element_dependent[],
+                                       uint32_t independents[], size_t element_independent[],
+                                       int kinds[], size_t n) {
+    ALIVE;
+    begin(P, F3_GetVariableDependencies, 1);
+    put_u32(B, dependent);
+    put_u64(B, n);
+    SEND("fmi3GetVariableDependencies");
+    int s = status_of(P);
+    for (size_t i = 0; i < n; i++) element_dependent[i] = (size_t)get_u64(R);
+    get_into(R, independents, n * 4);
+    for (size_t i = 0; i < n; i++) element_independent[i] = (size_t)get_u64(R);
+    get_into(R, kinds, n * 4);
+    return R->bad ? 3 : s;
+}
+static int state_call(void *c, uint32_t id, const char *name, void **state) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u64(B, (uint64_t)(uintptr_t)*state);
+    SEND(name);
+    int s = status_of(P);
+    uint64_t v = get_u64(R);
+    if (!R->bad) *state = (void *)(uintptr_t)v;
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetFMUState(void *c, void **state) {
+    return state_call(c, F3_GetFMUState, "fmi3GetFMUState", state);
+}
+EXPORT int fmi3FreeFMUState(void *c, void **state) {
+    return state_call(c, F3_FreeFMUState, "fmi3FreeFMUState", state);
+}
+EXPORT int fmi3SetFMUState(void *c, void *state) {
+    ALIVE;
+    begin(P, F3_SetFMUState, 0);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    SEND("fmi3SetFMUState");
+    return status_of(P);
+}
+EXPORT int fmi3SerializedFMUStateSize(void *c, void *state, size_t *size) {
+    ALIVE;
+    begin(P, F3_SerializedFMUStateSize, 1);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    SEND("fmi3SerializedFMUStateSize");
+    int s = status_of(P);
+    *size = (size_t)get_u64(R);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3SerializeFMUState(void *c, void *state, uint8_t bytes[], size_t size) {
+    ALIVE;
+    begin(P, F3_SerializeFMUState, 1);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    put_u64(B, size);
+    SEND("fmi3SerializeFMUState");
+    int s = status_of(P);
+    get_into(R, bytes, size);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3DeserializeFMUState(void *c, const uint8_t bytes[], size_t size, void **state) {
+    ALIVE;
+    begin(P, F3_DeserializeFMUState, 1);
+    put_u64(B, size);
+    put(B, bytes, size);
+    SEND("fmi3DeserializeFMUState");
+    int s = status_of(P);
+    uint64_t v = get_u64(R);
+    if (!R->bad) *state = (void *)(uintptr_t)v;
+    return R->bad ? 3 : s;
+}
+static int derivative(void *c, uint32_t id, const char *name, const uint32_t unknowns[],
+                      size_t nu, const uint32_t knowns[], size_t nk, const double seed[],
+                      size_t nseed, double sensitivity[], size_t nsens) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u32(B, (uint32_t)nu); put(B, unknowns, nu * 4);
+    put_u32(B, (uint32_t)nk); put(B, knowns, nk * 4);
+    put_u64(B, nseed); put(B, seed, nseed * 8);
+    put_u64(B, nsens);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, sensitivity, nsens * 8);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetDirectionalDerivative(void *c, const uint32_t unknowns[], size_t nu,
+                                        const uint32_t knowns[], size_t nk,
+                                        const double seed[], size_t nseed,
+                                        double sensitivity[], size_t nsens) {
+    return derivative(c, F3_GetDirectionalDerivative, "fmi3GetDirectionalDerivative", unknowns,
+                      nu, knowns, nk, seed, nseed, sensitivity, nsens);
+}
+EXPORT int fmi3GetAdjointDerivative(void *c, const uint32_t unknowns[], size_t nu,
+                                    const uint32_t knowns[], size_t nk, const double seed[],
+                                    size_t nseed, double sensitivity[], size_t nsens) {
+    return derivative(c, F3_GetAdjointDerivative, "fmi3GetAdjointDerivative", unknowns, nu,
+                      knowns, nk, seed, nseed, sensitivity, nsens);
+}
+
+/* --- clocks ------------------------------------------------------------------------------------ */
+EXPORT int fmi3GetIntervalDecimal(void *c, const uint32_t vr[], size_t n, double intervals[],
+                                  int qualifiers[]) {
+    ALIVE;
+    begin(P, F3_GetIntervalDecimal, 1);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
+    SEND("fmi3GetIntervalDecimal");
+    int s = status_of(P);
+    get_into(R, intervals, n * 8);
+    get_into(R, qualifiers, n * 4);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetIntervalFraction(void *c, const uint32_t vr[], size_t n, uint64_t counters[],
+                                   uint64_t resolutions[], int qualifiers[]) {
+    ALIVE;
+    begin(P, F3_GetIntervalFraction, 1);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
+    SEND("fmi3GetIntervalFraction");
+    int s = status_of(P);
+    get_into(R, counters, n * 8);
+    get_into(R, resolutions, n * 8);
+    get_into(R, qualifiers, n * 4);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetShiftDecimal(void *c, const uint32_t vr[], size_t n, double shifts[]) {
+    ALIVE;
+    begin(P, F3_GetShiftDecimal, 1);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
+    SEND("fmi3GetShiftDecimal");
+    int s = status_of(P);
+    get_into(R, shifts, n * 8);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetShiftFraction(void *c, const uint32_t vr[], size_t n, uint64_t counters[],
+                                uint64_t resolutions[]) {
+    ALIVE;
+    begin(P, F3_GetShiftFraction, 1);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
+    SEND("fmi3GetShiftFraction");
+    int s = status_of(P);
+    get_into(R, counters, n * 8);
+    get_into(R, resolutions, n * 8);
+    return R->bad ? 3 : s;
+}
+static int set_decimal(void *c, uint32_t id, const char *name, const uint32_t vr[], size_t n,
+                       const double v[]) {
+    ALIVE;
+    begin(P, id, 0);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, v, n * 8);
+    SEND(name);
+    return status_of(P);
+}
+static int set_fraction(void *c, uint32_t id, const char *name, const uint32_t vr[], size_t n,
+                        const uint64_t a[], const uint64_t b[]) {
+    ALIVE;
+    begin(P, id, 0);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, a, n * 8); put(B, b, n * 8);
+    SEND(name);
+    return status_of(P);
+}
+EXPORT int fmi3SetIntervalDecimal(void *c, const uint32_t vr[], size_t n, const double v[]) {
+    return set_decimal(c, F3_SetIntervalDecimal, "fmi3SetIntervalDecimal", vr, n, v);
+}
+EXPORT int fmi3SetShiftDecimal(void *c, const uint32_t vr[], size_t n, const double v[]) {
+    return set_decimal(c, F3_SetShiftDecimal, "fmi3SetShiftDecimal", vr, n, v);
+}
+EXPORT int fmi3SetIntervalFraction(void *c, const uint32_t vr[], size_t n, const uint64_t a[],
+                                   const uint64_t b[]) {
+    return set_fraction(c, F3_SetIntervalFraction, "fmi3SetIntervalFraction", vr, n, a, b);
+}
+EXPORT int fmi3SetShiftFraction(void *c, const uint32_t vr[], size_t n, const uint64_t a[],
+                                const uint64_t b[]) {
+    return set_fraction(c, F3_SetShiftFraction, "fmi3SetShiftFraction", vr, n, a, b);
+}
+EXPORT int fmi3ActivateModelPartition(void *c, uint32_t clock, double when) {
+    ALIVE;
+    begin(P, F3_ActivateModelPartition, 0);
+    put_u32(B, clock); put_f64(B, when);
+    SEND("fmi3ActivateModelPartition");
+    return status_of(P);
+}
+
+/* --- events and Model Exchange ------------------------------------------------------------------ */
+EXPORT int fmi3UpdateDiscreteStates(void *c, bool *need, bool *terminate, bool *nominals,
+                                    bool *values, bool *defined, double *next) {
+    ALIVE;
+    begin(P, F3_UpdateDiscreteStates, 0);
+    SEND("fmi3UpdateDiscreteStates");
+    int s = status_of(P);
+    bool a = get_u32(R), b = get_u32(R), d = get_u32(R), e = get_u32(R), f = get_u32(R);
+    double g = get_f64(R);
+    if (need) *need = a;
+    if (terminate) *terminate = b;
+    if (nominals) *nominals = d;
+    if (values) *values = e;
+    if (defined) *defined = f;
+    if (next) *next = g;
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3CompletedIntegratorStep(void *c, bool no_set, bool *enter, bool *terminate) {
+    ALIVE;
+    begin(P, F3_CompletedIntegratorStep, 0);
+    put_u32(B, no_set);
+    SEND("fmi3CompletedIntegratorStep");
+    int s = status_of(P);
+    bool e = get_u32(R), t = get_u32(R);
+    if (enter) *enter = e;
+    if (terminate) *terminate = t;
+    return R->bad ? 3 : s;
+}
+/* kept for the next call (which reports their status) */
+EXPORT int fmi3SetTime(void *c, double time) {
+    ALIVE;
+    put_f64(keep_call(P, F3_SetTime), time);
+    return 0;
+}
+EXPORT int fmi3SetContinuousStates(void *c, const double x[], size_t n) {
+    ALIVE;
+    ch_buf *b = keep_call(P, F3_SetContinuousStates);
+    put_u64(b, n);
+    put(b, x, n * 8);
+    return 0;
+}
+static int get_array(void *c, uint32_t id, const char *name, double x[], size_t n) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u64(B, n);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, x, n * 8);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetContinuousStateDerivatives(void *c, double dx[], size_t n) {
+    return get_array(c, F3_GetContinuousStateDerivatives, "fmi3GetContinuousStateDerivatives",
+                     dx, n);
+}
+EXPORT int fmi3GetEventIndicators(void *c, double z[], size_t n) {
+    return get_array(c, F3_GetEventIndicators, "fmi3GetEventIndicators", z, n);
+}
+EXPORT int fmi3GetContinuousStates(void *c, double x[], size_t n) {
+    return get_array(c, F3_GetContinuousStates, "fmi3GetContinuousStates", x, n);
+}
+EXPORT int fmi3GetNominalsOfContinuousStates(void *c, double x[], size_t n) {
+    return get_array(c, F3_GetNominalsOfContinuousStates, "fmi3GetNominalsOfContinuousStates",
+                     x, n);
+}
+static int count_call(void *c, uint32_t id, const char *name, size_t *n) {
+    ALIVE;
+    begin(P, id, 1);
+    SEND(name);
+    int s = status_of(P);
+    *n = (size_t)get_u64(R);
+    return R->bad ? 3 : s;
+}
+EXPORT int fmi3GetNumberOfEventIndicators(void *c, size_t *n) {
+    return count_call(c, F3_GetNumberOfEventIndicators, "fmi3GetNumberOfEventIndicators", n);
+}
+EXPORT int fmi3GetNumberOfContinuousStates(void *c, size_t *n) {
+    return count_call(c, F3_GetNumberOfContinuousStates, "fmi3GetNumberOfContinuousStates", n);
+}
+
+/* --- Co-Simulation ------------------------------------------------------------------------------- */
+EXPORT int fmi3GetOutputDerivatives(void *c, const uint32_t vr[], size_t nvr,
+                                    const int32_t orders[], double values[], size_t count) {
+    ALIVE;
+    begin(P, F3_GetOutputDerivatives, 1);
+    put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put(B, orders, nvr * 4); put_u64(B, count);
+    SEND("fmi3GetOutputDerivatives");
+    int s = status_of(P);
+    get_into(R, values, count * 8);
+    return R->bad ? 3 : s;
+}
+static void step_request(void *c, double t, double h, bool no_set) {
+    begin(P, F3_DoStep, 0);
+    put_f64(B, t); put_f64(B, h); put_u32(B, no_set);
+}
+EXPORT int cosim_proxy_step_post(void *c, double t, double h) {
+    if (!c || P->dead || P->flight) return -1;
+    step_request(c, t, h, true);
+    return post_flight(P, "fmi3DoStep", t, h);
+}
+EXPORT int fmi3DoStep(void *c, double t, double h, bool no_set, bool *event, bool *terminate,
+                      bool *early, double *last) {
+    ALIVE;
+    if (no_set && in_flight(P, t, h)) {
+        if (finish_flight(P)) return 3;
+    } else {
+        step_request(c, t, h, no_set);
+        SEND("fmi3DoStep");
+    }
+    int s = status_of(P);
+    bool a = get_u32(R), b = get_u32(R), d = get_u32(R);
+    double l = get_f64(R);
+    if (event) *event = a;
+    if (terminate) *terminate = b;
+    if (early) *early = d;
+    if (last) *last = l;
+    take_fill(P);
+    return R->bad ? 3 : s;
+}

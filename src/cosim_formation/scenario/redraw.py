@@ -1,0 +1,134 @@
+"""Redraw the figures and report.html of a results folder from what it holds.
+
+A results folder of ``run`` holds its time series (``timeseries.csv``, ``.npz`` or
+``.mat``), ``summary.json`` and ``scenario.toml`` (the scenario as flown):
+:func:`redraw` reads them back, draws the figures (and, on request, the animation) again
+and writes the page, without flying anything. The numbers are the summary's, computed
+from every step when the run flew; they are not computed again from the time series,
+which may hold only some steps (``record_every``, ``record``). The folder is replaced
+whole, as ``run`` replaces it (:func:`cosim_formation.atomic.staged_folder`): its other
+files are kept, its marker says the same run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim_formation.atomic import MARKER, check_output, read_identity, staged_folder
+from cosim_formation.errors import ResultFileError
+from cosim_formation.report.events import flight_events
+from cosim_formation.report.figures import FIGURES
+from cosim_formation.report.html import REPORT
+from cosim_formation.report.record import FlightRecord
+from cosim_formation.results import FORMATS, read_table
+from cosim_formation.scenario.loader import LoadedScenario, read_toml, validate
+from cosim_formation.scenario.provenance import FLOWN
+
+#: the files a redraw writes again (the others are kept as they are)
+DRAWN = (*FIGURES, REPORT, "animation.gif", "animation.mp4")
+
+
+def series_file(folder: Path) -> Path:
+    """The time series of a results folder (``timeseries.csv``, ``.npz`` or ``.mat``).
+
+    Raises
+    ------
+    ResultFileError
+        None there (naming the folder and the names looked for).
+
+    """
+    names = [f"timeseries{suffix}" for suffix in FORMATS.values()]
+    found = [folder / n for n in names if (folder / n).is_file()]
+    if not found:
+        raise ResultFileError(f"{folder}: no time series ({', '.join(names)}); is it the "
+                              "results folder of 'cosim-formation run'?")
+    return found[0]
+
+
+def read_results(folder: str | os.PathLike[str]
+                 ) -> tuple[LoadedScenario, FlightRecord, dict[str, Any]]:
+    """The scenario as flown, the record and the summary of a results folder.
+
+    Raises
+    ------
+    ResultFileError
+        A file is missing (``scenario.toml`` is written since this version: an older
+        folder is flown again) or does not hold what ``run`` writes.
+
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ResultFileError(f"{folder}: no such results folder")
+    flown = folder / FLOWN
+    summary_path = folder / "summary.json"
+    for path, why in ((summary_path, "the run's summary"),
+                      (flown, "the scenario as flown; results of an earlier version lack it: "
+                              "fly the scenario again")):
+        if not path.is_file():
+            raise ResultFileError(f"{folder}: no {path.name} ({why})")
+    scenario = validate(read_toml(flown), source=str(flown))
+    loaded = LoadedScenario(path=flown, scenario=scenario)
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise ResultFileError(f"{summary_path}: not JSON: {exc}") from exc
+    time, columns, values = read_table(series_file(folder))
+    signals = {name: np.ascontiguousarray(values[:, j]) for j, name in enumerate(columns)}
+    record = FlightRecord(time=time, roles={v.name: v.role for v in scenario.vehicles},
+                          signals=signals)
+    return loaded, record, summary
+
+
+def redraw(folder: str | os.PathLike[str], *, animate: bool = False) -> list[Path]:
+    """Draw the figures (and the animation) and write report.html again; the paths written.
+
+    Raises
+    ------
+    ResultFileError
+        See :func:`read_results`; or the time series lacks a signal the figures draw (a
+        run with a ``record`` list), named.
+
+    """
+    from cosim_formation.report.figures import write_figures
+    from cosim_formation.report.html import write_run_page
+
+    out = Path(folder)
+    loaded, record, summary = read_results(out)
+    check_output(out, folder=True)
+    sc = loaded.scenario
+    note = "" if summary.get("complete", True) else \
+        f"incomplete: stopped at t = {summary.get('time_reached')} s"
+    with staged_folder(out, identity=read_identity(out)) as stage:
+        for path in out.iterdir():  # what is not drawn is kept as it is
+            if path.name in DRAWN or path.name == MARKER or not path.is_file():
+                continue
+            try:
+                os.link(path, stage / path.name)
+            except OSError:
+                shutil.copy2(path, stage / path.name)
+        try:
+            # the relay's instants are the run's, from every step: the record may hold
+            # only some of them (record_every), so they are read from the summary
+            events = flight_events(sc, record, summary.get("relay_takeover") or [])
+            staged = write_figures(record, stage, note=note, events=events)
+        except KeyError as exc:
+            raise ResultFileError(f"{out}: the time series lacks {exc}, which the figures "
+                                  "draw (the run recorded a [simulation] record list): "
+                                  "fly it again without one") from None
+        if animate:
+            from cosim_formation.report.animation import animate as write_animation
+            from cosim_formation.report.animation import schedules
+
+            staged += write_animation(record, schedules(sc), stage).files
+        staged.append(write_run_page(
+            stage, summary, scenario_text=(out / FLOWN).read_text(encoding="utf-8"),
+            title=sc.title or out.name,
+            description=sc.description, figures=[p for p in staged if p.suffix == ".png"],
+            animation=next((p for p in staged if p.suffix == ".gif"), None), note=note))
+    return [out / p.name for p in staged]
