@@ -50,7 +50,6 @@ import resource
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -177,11 +176,12 @@ def run_child(kind: str, src: Path, env: dict, **kw: object) -> dict:
 
 
 def reference_tree(commit: str, into: Path, git: Path) -> Path:
-    archive = into / "ref.tar"
-    with archive.open("wb") as handle:
-        subprocess.run(["git", "-C", str(git), "archive", commit], stdout=handle, check=True)
-    with tarfile.open(archive) as tar:
-        tar.extractall(into / "ref", filter="data")
+    # git's own archive of this repository, unpacked by tar: no member filter is needed
+    # (and tarfile's ``filter`` exists only from Python 3.11.4 on)
+    (into / "ref").mkdir()
+    archive = subprocess.run(["git", "-C", str(git), "archive", commit],
+                             capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(into / "ref")], input=archive, check=True)
     return into / "ref" / "src"
 
 

@@ -116,3 +116,17 @@ def test_every_field_of_the_designs_is_stored(write, linear_fmu, cache) -> None:
     design_cache._flatten(followers["follower1"], "F.", arrays)
     design(loaded)
     assert len(list((cache / "designs").glob("*.npz"))) == 1
+
+
+def test_the_key_has_the_versions_importlib_metadata_gives(monkeypatch, tmp_path) -> None:
+    """The versions in the key are importlib.metadata's, installed or absent, by any name."""
+    from importlib import metadata
+
+    for name in (*design_cache._LIBRARIES, "fmpy", "PyYAML", "typing-extensions"):
+        assert design_cache._version(name) == metadata.version(name), name
+    assert design_cache._version("no-such-distribution-here") == "absent"
+    (tmp_path / "Made_Up-2.5.dist-info").mkdir()
+    (tmp_path / "Made_Up-2.5.dist-info" / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: made-up\nVersion: 2.5\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert design_cache._version("made.up") == metadata.version("made.up") == "2.5"

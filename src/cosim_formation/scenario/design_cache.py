@@ -37,10 +37,11 @@ import functools
 import hashlib
 import json
 import os
+import re
+import sys
 import tempfile
 import typing
 from collections.abc import Callable
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -59,13 +60,47 @@ Designs = tuple[Any, dict[str, Any]]
 
 @functools.cache
 def _versions() -> dict[str, str]:
-    out = {}
-    for name in _LIBRARIES:
+    return {name: _version(name) for name in _LIBRARIES}
+
+
+def _version(name: str) -> str:
+    """The installed version of the distribution *name*, as ``importlib.metadata`` gives it.
+
+    Read from the name of its ``NAME-VERSION.dist-info`` folder in the first entry of
+    ``sys.path`` that holds one, the entry ``importlib.metadata`` takes it from; where that
+    is not one plain folder (an egg, a zip), ``importlib.metadata`` itself answers. The
+    folder is read first because importing ``importlib.metadata`` (its e-mail parser) and
+    looking four names up costs about 20 ms, a twentieth of a run whose design is cached.
+
+    Parameters
+    ----------
+    name : str
+        Distribution name (``"scipy"``, ``"cosim-formation"``).
+
+    Returns
+    -------
+    str
+        Its version, or ``"absent"`` when it is not installed.
+
+    """
+    stem = re.sub(r"[-_.]+", "_", name).lower() + "-"
+    for entry in sys.path:
         try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "absent"
-    return out
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        found = [n for n in names if n.lower().startswith(stem) and n.endswith(".dist-info")]
+        if len(found) == 1:
+            return found[0][len(stem):-len(".dist-info")]
+        if found or any(n.lower().startswith(stem) and n.endswith(".egg-info")
+                        for n in names):
+            break
+    from importlib import metadata
+
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return "absent"
 
 
 @functools.cache
