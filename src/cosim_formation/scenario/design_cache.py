@@ -69,8 +69,9 @@ def _version(name: str) -> str:
     Read from the name of its ``NAME-VERSION.dist-info`` folder in the first entry of
     ``sys.path`` that holds one, the entry ``importlib.metadata`` takes it from; where that
     is not one plain folder (an egg, a zip), ``importlib.metadata`` itself answers. The
-    folder is read first because importing ``importlib.metadata`` (its e-mail parser) and
-    looking four names up costs about 20 ms, a twentieth of a run whose design is cached.
+    folder is read first because ``importlib.metadata`` reads every distribution's metadata
+    to find one: four names cost 6 to 8 ms that way and under 2 ms from the folder names, on
+    every run (the run of a cached design takes about half a second).
 
     Parameters
     ----------
