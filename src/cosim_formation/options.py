@@ -11,6 +11,7 @@ import argparse
 import math
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 
 def number(low: float, high: float, *, low_open: bool = False) -> Callable[[str], float]:
@@ -60,3 +61,14 @@ def show_progress(*, no_progress: bool) -> bool:
         return sys.stderr.isatty()
     except (AttributeError, ValueError):  # replaced or closed stderr
         return False
+
+
+def add_fmu_dir(parser: argparse.ArgumentParser) -> None:
+    """Add ``--fmu-dir``, the folders a command searches for plant FMUs by file name.
+
+    Repeatable; without it the command searches ``./fmus`` and, in a clone, its ``fmus/``
+    (:func:`cosim_formation.resources.default_fmu_dirs`).
+    """
+    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
+                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
+                             "and, in a clone, its fmus/)")

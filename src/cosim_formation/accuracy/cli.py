@@ -24,6 +24,7 @@ from cosim_formation.atomic import check_output, staged_folder
 from cosim_formation.atomic import identity as output_identity
 from cosim_formation.errors import ScenarioError
 from cosim_formation.master.simulation import ALGORITHMS
+from cosim_formation.options import add_fmu_dir
 from cosim_formation.scenario.loader import load_scenario
 from cosim_formation.scenario.swap import check_plants
 
@@ -49,9 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(default: 0.001)")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: results/<scenario name>-convergence)")
-    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
-                             "and, in a clone, its fmus/)")
+    add_fmu_dir(parser)
     parser.add_argument("--force", action="store_true",
                         help="replace --out even when it holds another study (the same "
                              "command replaces its own without it)")

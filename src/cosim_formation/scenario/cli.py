@@ -12,7 +12,7 @@ from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.atomic import identity as output_identity
 from cosim_formation.errors import SimulationError
 from cosim_formation.limits import MAX_TIME
-from cosim_formation.options import number, show_progress
+from cosim_formation.options import add_fmu_dir, number, show_progress
 from cosim_formation.policy import ENGINES, ISOLATIONS, MAX_CALL_TIMEOUT, default_policy
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import METHODS
@@ -44,9 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "one, e.g. paper-table1 ('cosim-formation scenarios' lists them)")
     parser.add_argument("--out", type=Path, default=None,
                         help="output folder (default: results/<scenario name>)")
-    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
-                             "and, in a clone, its fmus/)")
+    add_fmu_dir(parser)
     parser.add_argument("--plant", action="append", default=[], metavar="VEHICLE=PATH",
                         help="fly VEHICLE on the plant FMU at PATH (repeatable; any FMU "
                              "that offers the plant interface; default: the scenario's "

@@ -9,7 +9,7 @@ from pathlib import Path
 from cosim_formation.atomic import check_output, output_lock
 from cosim_formation.atomic import identity as output_identity
 from cosim_formation.errors import SimulationError
-from cosim_formation.options import show_progress
+from cosim_formation.options import add_fmu_dir, show_progress
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import METHODS
 from cosim_formation.scenario.fidelity import PLANTS, run_study, swapped
@@ -32,9 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "offsets (see docs/fmus.md; default: none)")
     parser.add_argument("--design", choices=METHODS, default=None,
                         help="design method (default: the scenario's [design] method)")
-    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
-                             "and, in a clone, its fmus/)")
+    add_fmu_dir(parser)
     parser.add_argument("--figures", action="store_true",
                         help="also write each run's own figures")
     parser.add_argument("--no-progress", action="store_true",

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from cosim_formation.options import add_fmu_dir
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``export-fmu``."""
@@ -13,9 +15,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="FMI 2.0 or 3.0 Co-Simulation (default: 2)")
     parser.add_argument("--out", type=Path, metavar="FILE.fmu",
                         help="FMU file to write (default: <scenario name>.fmu here)")
-    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
-                             "and the source tree's fmus/)")
+    add_fmu_dir(parser)
     parser.add_argument("--force", action="store_true",
                         help="replace --out even when it holds something else (the same "
                              "command replaces its own FMU without it)")

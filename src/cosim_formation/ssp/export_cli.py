@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from cosim_formation.options import add_fmu_dir
+
 if TYPE_CHECKING:
     from cosim_formation.scenario.loader import LoadedScenario
     from cosim_formation.ssp.system import SystemSpec
@@ -17,9 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "one, e.g. ssp-formation")
     parser.add_argument("--out", type=Path, metavar="FILE.ssp",
                         help="SSP file to write (default: <scenario name>.ssp here)")
-    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
-                             "and the source tree's fmus/)")
+    add_fmu_dir(parser)
     parser.add_argument("--controllers", type=Path, metavar="DIR",
                         help="carry the controller FMUs of this folder as they are, their "
                         "gains only in the .ssv files (default: built from the Modelica "

@@ -9,7 +9,7 @@ from typing import Any
 
 from cosim_formation.atomic import check_output
 from cosim_formation.errors import CosimError
-from cosim_formation.options import show_progress
+from cosim_formation.options import add_fmu_dir, show_progress
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.sweep.campaign import load_campaign
 from cosim_formation.sweep.execute import check_security, run_campaign
@@ -78,9 +78,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also fly again the recorded runs that failed (status failed "
                              "or error: a diverged run, an FMU that crashed or hung, a lost "
                              "worker); by default a recorded run is never flown again")
-    parser.add_argument("--fmu-dir", type=Path, action="append", default=None,
-                        help="folder to search for plant FMUs (repeatable; default: ./fmus "
-                             "and, in a clone, its fmus/)")
+    add_fmu_dir(parser)
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (one is shown only when stderr is a terminal)")
 
