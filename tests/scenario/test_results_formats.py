@@ -157,3 +157,19 @@ def test_run_refuses_bad_digits_before_flying(linear_fmu, write, tmp_path, capsy
     err = capsys.readouterr().err
     assert "--digits" in err and "1 to 17" in err and str(path) in err
     assert not out.exists()
+
+
+def test_report_keeps_the_runs_animation_and_title(linear_fmu, write, tmp_path) -> None:
+    """`report RESULTS` without --animate deleted the run's animation, and gave an
+    untitled scenario another title than the run's page."""
+    path = write(base_scenario(linear_fmu, stop_time=1.0), name="untitled.toml")
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--no-progress", "--animate", "--out", str(out)]) == 0
+    gif = (out / "animation.gif").read_bytes()
+    page = (out / "report.html").read_text()
+    assert cli.main(["report", str(out)]) == 0
+    again = (out / "report.html").read_text()
+    assert (out / "animation.gif").read_bytes() == gif
+    assert "<title>untitled</title>" in page and "<title>untitled</title>" in again
+    assert again.count("<img") == page.count("<img") and page.count("image/gif") == 1
+    assert again.count("image/gif") == 1

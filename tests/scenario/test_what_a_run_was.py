@@ -110,3 +110,15 @@ def test_short_flights_take_a_settle_time_and_say_when_the_window_is_short(
     assert "on 1 step," in summary["settle_note"] and "note: the statistics" in out
     assert _run(str(scenario), "--settle-time", "0.1", "--out", str(tmp_path / "c")) == 0
     assert json.loads((tmp_path / "c" / "summary.json").read_text())["settle_note"] is None
+
+
+def test_fly_from_python_gives_the_summary_run_writes(scenario, tmp_path):
+    """fly()'s summary, said to be summary.json's content, lacked the master's algorithm."""
+    from cosim_formation.scenario.run import fly
+
+    out = tmp_path / "out"
+    assert _run(str(scenario), "--out", str(out)) == 0
+    written = json.loads((out / "summary.json").read_text())
+    summary = fly(str(scenario)).summary
+    assert summary["master"] == written["master"] == {"algorithm": "jacobi", "step": 0.01}
+    assert summary["provenance"]["fmus"] == written["provenance"]["fmus"]

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.atomic import MARKER, check_output, read_identity, staged_folder
+from cosim_formation.atomic import MARKER, read_identity, staged_folder
 from cosim_formation.errors import ResultFileError
 from cosim_formation.report.events import flight_events
 from cosim_formation.report.figures import FIGURES
@@ -30,8 +30,8 @@ from cosim_formation.results import FORMATS, read_table
 from cosim_formation.scenario.loader import LoadedScenario, read_toml, validate
 from cosim_formation.scenario.provenance import FLOWN
 
-#: the files a redraw writes again (the others are kept as they are)
-DRAWN = (*FIGURES, REPORT, "animation.gif", "animation.mp4")
+#: the animation's files, drawn again only on request (else kept as they are)
+ANIMATION = ("animation.gif", "animation.mp4")
 
 
 def series_file(folder: Path) -> Path:
@@ -88,6 +88,8 @@ def read_results(folder: str | os.PathLike[str]
 def redraw(folder: str | os.PathLike[str], *, animate: bool = False) -> list[Path]:
     """Draw the figures (and the animation) and write report.html again; the paths written.
 
+    Without ``animate`` an animation the folder holds is kept, and shown on the page.
+
     Raises
     ------
     ResultFileError
@@ -95,40 +97,30 @@ def redraw(folder: str | os.PathLike[str], *, animate: bool = False) -> list[Pat
         run with a ``record`` list), named.
 
     """
-    from cosim_formation.report.figures import write_figures
-    from cosim_formation.report.html import write_run_page
+    from cosim_formation.scenario.run import Drawing, draw_run, incomplete_note
 
     out = Path(folder)
     loaded, record, summary = read_results(out)
-    check_output(out, folder=True)
     sc = loaded.scenario
-    note = "" if summary.get("complete", True) else \
-        f"incomplete: stopped at t = {summary.get('time_reached')} s"
+    title = sc.title or Path(str(summary.get("scenario", out.name))).stem
+    # the relay's instants are the run's, from every step: the record may hold only some
+    # of them (record_every), so they are read from the summary
+    drawing = Drawing(note=incomplete_note(summary), animate=animate, title=title,
+                      events=flight_events(sc, record, summary.get("relay_takeover") or []))
+    drawn = (*FIGURES, REPORT, *(ANIMATION if animate else ()))
     with staged_folder(out, identity=read_identity(out)) as stage:
         for path in out.iterdir():  # what is not drawn is kept as it is
-            if path.name in DRAWN or path.name == MARKER or not path.is_file():
+            if path.name in drawn or path.name == MARKER or not path.is_file():
                 continue
             try:
                 os.link(path, stage / path.name)
             except OSError:
                 shutil.copy2(path, stage / path.name)
         try:
-            # the relay's instants are the run's, from every step: the record may hold
-            # only some of them (record_every), so they are read from the summary
-            events = flight_events(sc, record, summary.get("relay_takeover") or [])
-            staged = write_figures(record, stage, note=note, events=events)
+            staged, _ = draw_run(stage, record, loaded, summary, drawing,
+                                 text=(out / FLOWN).read_text(encoding="utf-8"))
         except KeyError as exc:
             raise ResultFileError(f"{out}: the time series lacks {exc}, which the figures "
                                   "draw (the run recorded a [simulation] record list): "
                                   "fly it again without one") from None
-        if animate:
-            from cosim_formation.report.animation import animate as write_animation
-            from cosim_formation.report.animation import schedules
-
-            staged += write_animation(record, schedules(sc), stage).files
-        staged.append(write_run_page(
-            stage, summary, scenario_text=(out / FLOWN).read_text(encoding="utf-8"),
-            title=sc.title or out.name,
-            description=sc.description, figures=[p for p in staged if p.suffix == ".png"],
-            animation=next((p for p in staged if p.suffix == ".gif"), None), note=note))
     return [out / p.name for p in staged]

@@ -233,77 +233,121 @@ def run_scenario(loaded: LoadedScenario, *, out_dir: str | os.PathLike[str],
     """
     flown = fly_run(loaded, progress=progress, policy=policy)
     record = flown.record
-    summary = summary_of(loaded, flown)
-    summary["provenance"] = run_provenance(loaded, summary["provenance"], command=command,
-                                           overrides=overrides)
+    summary = flight_summary(loaded, flown, command=command, overrides=overrides)
     if results == "csv":
         summary["provenance"]["csv"] = csv_provenance(digits, policy)
     error = summary["error"] if not summary["complete"] else None
-    summary["master"] = master_description(loaded, flown.flight)
     if estimate_error:
         from cosim_formation.scenario.estimate import estimate_error as estimate
 
         summary["error_estimate"] = estimate(loaded, record) if error is None else None
-    note = "" if error is None else f"incomplete: stopped at t = {summary['time_reached']} s"
-    sc = loaded.scenario
-    events = flight_events(sc, record, flown.metrics["relay"])
-    extra = _Extras(note=note if figures else None, events=events,
-                    animate=animate, loaded=loaded)
-    files = _write_all(Path(out_dir), record, signal_names(loaded), summary, extra,
-                       results=results, digits=digits, identity=identity, execution=policy)
+    drawing = Drawing(note=incomplete_note(summary) if figures else None,
+                      events=flight_events(loaded.scenario, record, flown.metrics["relay"]),
+                      animate=animate, title=loaded.scenario.title or loaded.path.stem)
+    files, seconds = _write_all(Path(out_dir), record, loaded, summary, drawing,
+                                results=results, digits=digits, identity=identity,
+                                execution=policy)
     return Outcome(record=record, summary=summary, complete=error is None, error=error,
-                   files=files, animation_seconds=extra.animation_seconds)
+                   files=files, animation_seconds=seconds)
 
 
-@dataclass
-class _Extras:
-    """What is drawn beside the data: figures (note None: none), the animation."""
+def flight_summary(loaded: LoadedScenario, flown: Flown, *, command: str | None = None,
+                   overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """summary.json of a flight: its numbers, its provenance and the master's algorithm."""
+    summary = summary_of(loaded, flown)
+    summary["provenance"] = run_provenance(loaded, summary["provenance"], command=command,
+                                           overrides=overrides)
+    summary["master"] = master_description(loaded, flown.flight)
+    return summary
+
+
+def incomplete_note(summary: Mapping[str, Any]) -> str:
+    """The figures' note of a run that stopped part way ("" for a complete one)."""
+    if summary.get("complete", True):
+        return ""
+    return f"incomplete: stopped at t = {summary.get('time_reached')} s"
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """What is drawn beside a run's data, by :func:`draw_run`.
+
+    Attributes
+    ----------
+    note : str or None
+        The figures' note (:func:`incomplete_note`); None: no figures.
+    events : list of Event
+        The instants the figures mark.
+    animate : bool
+        Also write the animation.
+    title : str
+        The page's title.
+
+    """
 
     note: str | None
     events: list[Event]
     animate: bool
-    loaded: LoadedScenario
-    animation_seconds: float | None = None
-
-    def page(self, folder: Path, summary: dict[str, Any], staged: list[Path], *,
-             text: str) -> Path:
-        """Write report.html from the staged figures and animation (``text``: as flown)."""
-        sc, path = self.loaded.scenario, self.loaded.path
-        return write_run_page(
-            folder, summary, scenario_text=text, title=sc.title or path.stem,
-            description=sc.description, figures=[p for p in staged if p.suffix == ".png"],
-            animation=next((p for p in staged if p.suffix == ".gif"), None),
-            note=self.note or "")
+    title: str
 
 
-def _write_all(out: Path, record: FlightRecord, names: list[str], summary: dict[str, Any],
-               extra: _Extras, *, results: str = "csv", digits: int = 17,
-               identity: Mapping[str, Any] | None = None,
-               execution: ExecutionPolicy | None = None) -> list[Path]:
+def draw_run(stage: Path, record: FlightRecord, loaded: LoadedScenario,
+             summary: dict[str, Any], drawing: Drawing, *, text: str
+             ) -> tuple[list[Path], float | None]:
+    """Draw the figures, the animation and report.html of a run into ``stage``.
+
+    The page shows the figures drawn and the animation drawn, else an ``animation.gif``
+    already in ``stage`` (a redraw keeps the run's). ``text`` is the scenario as flown.
+
+    Returns
+    -------
+    list of Path
+        The files written, report.html last.
+    float or None
+        Seconds the animation took (None: none drawn).
+
+    """
+    staged: list[Path] = []
+    if drawing.note is not None:
+        from cosim_formation.report.figures import write_figures  # matplotlib: to draw
+
+        staged += write_figures(record, stage, note=drawing.note, events=drawing.events)
+    seconds = None
+    if drawing.animate:
+        from cosim_formation.report.animation import animate, schedules
+
+        written = animate(record, schedules(loaded.scenario), stage)
+        staged += written.files
+        seconds = written.seconds
+    kept = stage / "animation.gif"
+    gif = next((p for p in staged if p.suffix == ".gif"), kept if kept.is_file() else None)
+    sc = loaded.scenario
+    staged.append(write_run_page(
+        stage, summary, scenario_text=text, title=drawing.title, description=sc.description,
+        figures=[p for p in staged if p.suffix == ".png"], animation=gif,
+        note=drawing.note or ""))
+    return staged, seconds
+
+
+def _write_all(out: Path, record: FlightRecord, loaded: LoadedScenario,
+               summary: dict[str, Any], drawing: Drawing, *, results: str = "csv",
+               digits: int = 17, identity: Mapping[str, Any] | None = None,
+               execution: ExecutionPolicy | None = None) -> tuple[list[Path], float | None]:
     """Stage every file, then exchange the staging folder with ``out``."""
     series = TIMESERIES if results == "csv" else f"timeseries.{results}"
     with staged_folder(out, identity=identity) as stage:
-        staged = [write_timeseries(record, names, stage / series, format=results,
-                                   digits=digits, execution=execution)]
-        flown, text = stage / FLOWN, flown_text(extra.loaded)
+        staged = [write_timeseries(record, signal_names(loaded), stage / series,
+                                   format=results, digits=digits, execution=execution)]
+        flown, text = stage / FLOWN, flown_text(loaded)
         flown.write_text(text, encoding="utf-8")
         staged.append(flown)
-        if extra.note is not None:
-            from cosim_formation.report.figures import write_figures  # matplotlib: to draw
-
-            staged += write_figures(record, stage, note=extra.note, events=extra.events)
-        if extra.animate:
-            from cosim_formation.report.animation import animate, schedules
-
-            written = animate(record, schedules(extra.loaded.scenario), stage)
-            staged += written.files
-            extra.animation_seconds = written.seconds
-        staged.append(extra.page(stage, summary, staged, text=text))
+        drawn, seconds = draw_run(stage, record, loaded, summary, drawing, text=text)
+        staged += drawn
         summary_path = stage / SUMMARY
         summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
         staged.append(summary_path)
     out = Path(os.path.abspath(out))
-    return [out / path.name for path in staged]
+    return [out / path.name for path in staged], seconds
 
 
 def fly(scenario: LoadedScenario | str | os.PathLike[str], *,
@@ -341,8 +385,7 @@ def fly(scenario: LoadedScenario | str | os.PathLike[str], *,
         return run_scenario(loaded, out_dir=out, progress=progress, figures=figures,
                             results=results, policy=policy)
     flown = fly_run(loaded, progress=progress, policy=policy)
-    summary = summary_of(loaded, flown)
-    summary["provenance"] = run_provenance(loaded, summary["provenance"])
+    summary = flight_summary(loaded, flown)
     error = summary["error"] if not summary["complete"] else None
     return Outcome(record=flown.record, summary=summary, complete=error is None, error=error,
                    files=[])
