@@ -162,3 +162,21 @@ def test_a_hint_that_is_not_a_whole_number_of_base_steps_is_refused(exported):
     odd = replace(plant, step_size_hint=0.0075)
     with pytest.raises(SspError, match=r"'leader__plant': step size hint 0.0075 s is not a whole"):
         system.period(odd)
+
+
+def test_a_plant_built_with_other_defaults_keeps_them_in_the_package(package_fmus,
+                                                                     modelica_fmus):
+    """A plant FMU of ours with a non-library default (here c_drag) was rebuilt for the
+    package from the component's values alone, so the parameter fell back to the library's
+    default: the package flew another plant than the master."""
+    from cosim_formation.master.forms import FmuComponent
+
+    model = "QuadcopterFormation.Plants.LinearHover"
+    library = modelica_fmus.defaults_of(modelica_fmus(model))
+    other = modelica_fmus(model, {"c_drag": library["c_drag"] + 0.25})
+    assert modelica_fmus.model_of(other) == model
+    built = package_fmus(FmuComponent("follower1__plant", other, {"m": 0.7}))
+    defaults = modelica_fmus.defaults_of(built)
+    assert defaults["c_drag"] == library["c_drag"] + 0.25 and defaults["m"] == 0.7
+    assert {k: v for k, v in defaults.items() if k not in ("c_drag", "m")} == \
+        {k: v for k, v in library.items() if k not in ("c_drag", "m")}

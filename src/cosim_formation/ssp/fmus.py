@@ -77,7 +77,10 @@ class PackageFmus:
 
         md = load_description(str(path))
         names = {p.name for p in self.modelica.flat(model).parameters}
-        start = {n: float(v) for n, v in values.items() if n in names}
+        # the FMU's own defaults where the component sets nothing (a plant built with
+        # other defaults than the library's keeps them, as the master flies it)
+        start = {n: float(v) for n, v in {**self.modelica.defaults_of(path), **values}.items()
+                 if n in names}
         return self.modelica(model, start, fmi_version=int(str(md.fmiVersion)[0]), what=what)
 
     def _carry(self, name: str, path: Path) -> Path:
