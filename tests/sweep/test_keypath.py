@@ -1,7 +1,7 @@
 import pytest
 
 from cosim_formation.errors import ScenarioError
-from cosim_formation.sweep import keypath
+from cosim_formation.scenario import keypath
 
 
 def scenario():

@@ -13,7 +13,7 @@ binaries folder name: :class:`FMIVersion` holds those differences.
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,7 +24,6 @@ from cosim_formation.export.frontend import (
     ParsedLibrary,
     flatten_model,
     parse_library,
-    with_parameter_values,
 )
 from cosim_formation.export.manifest import write_manifest
 from cosim_formation.export.model_description import (
@@ -202,34 +201,13 @@ def build_fmus(
 
 
 def build_fmu(library: ParsedLibrary, model_name: str, *, out_dir: Path,
-              tools: ToolVersions, version: FMIVersion = FMI_VERSIONS[2],
-              start: Mapping[str, float] | None = None, target: Path | None = None) -> Path:
+              tools: ToolVersions, version: FMIVersion = FMI_VERSIONS[2]) -> Path:
     """Export one model to ``out_dir/<identifier>.fmu``; see :func:`build_fmus`.
 
-    Parameters
-    ----------
-    library : ParsedLibrary
-        The parsed Modelica library.
-    model_name : str
-        Full class name of the model.
-    out_dir : Path
-        Folder of the FMU.
-    tools : ToolVersions
-        Written into ``generationTool`` and part of the GUID.
-    version : FMIVersion
-        FMI 2.0 or 3.0.
-    start : mapping of str to float, optional
-        Other default values of the model's parameters
-        (:func:`~cosim_formation.export.frontend.with_parameter_values`): compiled in and
-        the model description's start values.
-    target : Path, optional
-        The ``.fmu`` to write instead of ``out_dir/<identifier>.fmu``.
-
+    Other parameter defaults: :class:`~cosim_formation.export.modelica_fmus.ModelicaFmus`.
     """
     model = flatten_model(library, model_name)
-    if start:
-        model = with_parameter_values(model, start)
-    return write_model_fmu(model, target or out_dir / f"{model.identifier}.fmu", tools=tools,
+    return write_model_fmu(model, out_dir / f"{model.identifier}.fmu", tools=tools,
                            version=version)
 
 

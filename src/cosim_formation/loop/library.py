@@ -128,6 +128,4 @@ def build(specs: Sequence[CoreSpec]) -> tuple[ctypes.CDLL, list[str]]:
     if lib.cl_run.argtypes is None:
         lib.cl_run.argtypes = [ctypes.POINTER(Context), ctypes.c_int64]
         lib.cl_run.restype = ctypes.c_int
-        lib.cf_get.restype = ctypes.c_int
-        lib.cf_step.restype = ctypes.c_int
     return lib, prefixes

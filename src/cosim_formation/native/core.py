@@ -35,6 +35,8 @@ ABI = ("block_new", "block_free", "block_reals", "block_integers", "block_start"
        "block_evaluate", "block_advance")
 #: What every core is compiled with besides its own files.
 ABI_FILES = (C_DIR / "block_core.h",)
+#: the PCG64 generator the seeded cores share (numpy's bits): its source and header
+PCG64 = (C_DIR / "pcg64.c", C_DIR / "pcg64.h")
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 :func:`load_campaign` reads and checks a campaign file (``scenarios/campaigns/*.toml``);
 :func:`run_campaign` flies its missing runs on a local Dask cluster, a running scheduler,
 or in this process, records each run in the output folder and writes the table
-``runs.csv`` and the report. Key paths (:mod:`~cosim_formation.sweep.keypath`) address
+``runs.csv`` and the report. Key paths (:mod:`~cosim_formation.scenario.keypath`) address
 the scenario values a campaign varies.
 """
 

@@ -24,9 +24,9 @@ from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.resources import suggest
+from cosim_formation.scenario import keypath
 from cosim_formation.scenario import schema as scenario_schema
 from cosim_formation.scenario.loader import key_name, load_scenario, read_toml, validate
-from cosim_formation.sweep import keypath
 from cosim_formation.sweep.schema import (
     FOLLOWER_METRICS,
     METRICS,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.sweep import keypath
+from cosim_formation.scenario import keypath
 from cosim_formation.sweep.campaign import LoadedCampaign
 from cosim_formation.sweep.schema import (
     Campaign,

@@ -12,7 +12,7 @@ A campaign file (see ``scenarios/campaigns/*.toml``) has the keys
   default, so that link losses differ between runs);
 - ``[set]``: key path -> value, applied to every run (e.g. a shorter ``simulation.stop_time``);
 - ``[[parameters]]``: ``key`` (a key path, or a list of key paths that all take the same
-  value; see :mod:`cosim_formation.sweep.keypath`), optional ``name`` (its column in the
+  value; see :mod:`cosim_formation.scenario.keypath`), optional ``name`` (its column in the
   table; the first key path by default), optional ``unit`` (shown on the report's axes
   and tables; by default the unit of the key, :func:`cosim_formation.scenario.keypath.unit`:
   ``links[*].delay_states`` is in s) and ``kind``:

@@ -123,31 +123,3 @@ class LinkSchedule:
             mask[self.link[on]] = True
             self._cache[key] = mask
         return mask
-
-    def interval_end(self, step: int, key: int, *, t0: float, h: float) -> int:
-        """First step j > ``step`` whose time t0 + j h lies outside interval ``key``.
-
-        Parameters
-        ----------
-        step : int
-            A step whose time lies in interval ``key``.
-        key : int
-            An interval index from :meth:`interval`.
-        t0, h : float
-            Start time and base step, s.
-
-        Returns
-        -------
-        int
-            A huge number (2**62) when interval ``key`` never ends.
-
-        """
-        thresholds = self.thresholds
-        if key >= len(thresholds):
-            return 1 << 62
-        j = max(step + 1, int((thresholds[key] - t0) / h) - 1)
-        while self.interval(t0 + j * h) == key:
-            j += 1
-        while j - 1 > step and self.interval(t0 + (j - 1) * h) != key:
-            j -= 1
-        return j

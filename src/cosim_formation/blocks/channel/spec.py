@@ -36,11 +36,17 @@ import numpy as np
 from cosim_formation.blocks.channel.layout import RELAY_POLICIES
 from cosim_formation.blocks.channel.links import Link, Stream
 from cosim_formation.errors import ExportError
-from cosim_formation.native.core import C_DIR, CoreSpec, Variable, c_array, c_string, seed_parts
+from cosim_formation.native.core import (
+    PCG64,
+    CoreSpec,
+    Variable,
+    c_array,
+    c_string,
+    seed_parts,
+)
 
 #: The core's C file, beside this module; numpy's generator in C, shared with other cores
 CORE = Path(__file__).with_name("channel_core.c")
-PCG64 = (C_DIR / "pcg64.c", C_DIR / "pcg64.h")
 #: The functions the core offers the compiled loop besides the ABI (kernel.py)
 EXPORTS = ("ch_use_ring", "ch_count_into", "ch_stream_length", "ch_copy_stream",
            "ch_rng_state", "ch_last_step")

@@ -27,11 +27,10 @@ from cosim_formation.blocks.units import OUTPUT_NAMES, OUTPUT_UNITS, POSITION_IN
 from cosim_formation.errors import BlockParameterError
 from cosim_formation.master.block import Block, Port
 from cosim_formation.master.forms import CoreForm
-from cosim_formation.native.core import C_DIR, SEED_LIMIT, CoreSpec, Variable, seed_parts
+from cosim_formation.native.core import PCG64, SEED_LIMIT, CoreSpec, Variable, seed_parts
 
 #: the core's C file, beside this module, and numpy's generator in C
 CORE = Path(__file__).with_name("noise_core.c")
-PCG64 = (C_DIR / "pcg64.c", C_DIR / "pcg64.h")
 #: 2 pi as the double the C core has
 TWO_PI = 2.0 * math.pi
 #: largest stream number (an FMU's Integer parameter)

@@ -139,7 +139,7 @@ class LeaderPrediction(Block):
         return CoreForm(prediction_spec(layout),
                         prediction_parameters(layout, predictor=self.predictor), update=False)
 
-    def kernels(self, slots: Slots, *, step: float) -> list[Kernel] | None:
+    def kernels(self, slots: Slots, *, step: float) -> Sequence[Kernel] | None:
         """The core in the compiled loop for ``"velocity"`` (the same bits as the Python).
 
         ``"model"`` stays in Python: its matrix products are BLAS's, summed in another
@@ -147,8 +147,7 @@ class LeaderPrediction(Block):
         """
         if self.mode == "model":
             return None
-        kernels = super().kernels(slots, step=step)
-        return None if kernels is None else list(kernels)
+        return super().kernels(slots, step=step)
 
     def _scatter(self, out_x: np.ndarray, out_y: np.ndarray) -> None:
         if self._views is not None:

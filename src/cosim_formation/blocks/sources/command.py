@@ -133,7 +133,6 @@ class Constant(Block):
     def __init__(self, name: str, *, value: Sequence[float] | np.ndarray,
                  unit: str | tuple[str, ...] | None) -> None:
         self.value = np.array(value, dtype=float).reshape(-1)
-        self.unit = unit
         super().__init__(name, outputs=[Port("y", self.value.shape, unit)])
 
     def output(self, t: float) -> None:
