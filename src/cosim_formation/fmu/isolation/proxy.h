@@ -54,7 +54,6 @@ enum { FAIL_NONE = 0, FAIL_SIGNAL = 1, FAIL_EXIT = 2, FAIL_TIMEOUT = 3, FAIL_STA
 
 typedef struct proxy proxy;
 struct proxy {
-    int version;
     pid_t pid;
     ch_head *sh;
     uint32_t seq;
@@ -87,7 +86,6 @@ struct proxy {
     /* the importer's log callback (FMI 2.0: its callbacks; FMI 3.0: logMessage, env) */
     void (*deliver)(proxy *, int, const char *, const char *, const char *);
     void *logger, *env;
-    char *name;
 };
 
 static __thread double next_timeout;  /* the limit of the next instance's calls (0: its config's) */
@@ -474,7 +472,6 @@ static proxy *new_proxy(int version) {
     char path[4096];
     proxy *p = calloc(1, sizeof *p);
     if (!p) return NULL;
-    p->version = version;
     p->wstatus = -1;
     p->current = version == 2 ? "fmi2Instantiate" : "fmi3Instantiate";
     if (config_path(path, sizeof path) || read_config(p, path)) {
@@ -498,7 +495,7 @@ static void free_proxy(proxy *p) {
     buf_free(&p->rep);
     buf_free(&p->later);
     free(p->pend_vr); free(p->pend_v); free(p->host); free(p->in_vr); free(p->out_vr);
-    free(p->out_feed); free(p->cache); free(p->name);
+    free(p->out_feed); free(p->cache);
     free(p);
 }
 
@@ -510,6 +507,94 @@ static void close_proxy(proxy *p, uint32_t id, const char *function) {
         p->freed = transport(p, function) == 0;
     }
     free_proxy(p);
+}
+
+/* --- the calls of the same shape in FMI 2.0 and 3.0 (proxy2.c, proxy3.c) ------------------ */
+#define P ((proxy *)c)
+#define ALIVE do { if (!c || P->dead) return 3; } while (0)
+#define SEND(name) do { if (transport(P, name)) return 3; } while (0)
+#define B (&P->req)
+#define R (&P->rep)
+
+/* the failure of instantiating, to the FMU's logger (the instance does not exist) */
+static void say(proxy *p, const char *name, const char *what) {
+    char text[400];
+    if (!p->logger) return;
+    snprintf(text, sizeof text, "%s: %s", what, p->fail_text);
+    p->deliver(p, 3, name, "error", text);
+}
+
+/* a call with no arguments and no results but its status */
+static int plain(void *c, uint32_t id, const char *name) {
+    ALIVE;
+    begin(P, id, 0);
+    SEND(name);
+    return status_of(P);
+}
+
+/* ExitInitializationMode: the reply brings the outputs' first values */
+static int exit_initialization(void *c, uint32_t id, const char *name) {
+    ALIVE;
+    begin(P, id, 0);
+    SEND(name);
+    int s = status_of(P);
+    take_fill(P);
+    return s;
+}
+
+/* FMU states are the host's pointers, handed back and forth as they are: Get and Free */
+static int state_call(void *c, uint32_t id, const char *name, void **state) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u64(B, (uint64_t)(uintptr_t)*state);
+    SEND(name);
+    int s = status_of(P);
+    uint64_t v = get_u64(R);
+    if (!R->bad) *state = (void *)(uintptr_t)v;
+    return R->bad ? 3 : s;
+}
+
+static int set_state(void *c, uint32_t id, const char *name, void *state) {
+    ALIVE;
+    begin(P, id, 0);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    SEND(name);
+    return status_of(P);
+}
+
+static int state_size(void *c, uint32_t id, const char *name, void *state, size_t *size) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    SEND(name);
+    int s = status_of(P);
+    *size = (size_t)get_u64(R);
+    return R->bad ? 3 : s;
+}
+
+static int serialize(void *c, uint32_t id, const char *name, void *state, void *bytes,
+                     size_t size) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u64(B, (uint64_t)(uintptr_t)state);
+    put_u64(B, size);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, bytes, size);
+    return R->bad ? 3 : s;
+}
+
+static int deserialize(void *c, uint32_t id, const char *name, const void *bytes, size_t size,
+                       void **state) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u64(B, size);
+    put(B, bytes, size);
+    SEND(name);
+    int s = status_of(P);
+    uint64_t v = get_u64(R);
+    if (!R->bad) *state = (void *)(uintptr_t)v;
+    return R->bad ? 3 : s;
 }
 
 /* --- what the master may ask -------------------------------------------------------------- */

@@ -23,12 +23,6 @@ typedef struct {
     double next;
 } event_info2;
 
-#define P ((proxy *)c)
-#define ALIVE do { if (!c || P->dead) return 3; } while (0)
-#define SEND(name) do { if (transport(P, name)) return 3; } while (0)
-#define B (&P->req)
-#define R (&P->rep)
-
 static void deliver2(proxy *p, int status, const char *name, const char *category,
                      const char *message) {
     ((logger2_t)p->logger)(p->env, name, status, category, "%s", message);
@@ -36,13 +30,6 @@ static void deliver2(proxy *p, int status, const char *name, const char *categor
 
 EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
 EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
-
-static void say(proxy *p, const char *name, const char *what) {
-    char text[400];
-    if (!p->logger) return;
-    snprintf(text, sizeof text, "%s: %s", what, p->fail_text);
-    ((logger2_t)p->logger)(p->env, name, 3, "error", "%s", text);
-}
 
 EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const char *res,
                              const callbacks2 *functions, int visible, int logging) {
@@ -56,7 +43,6 @@ EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const
         p->env = functions->env;
     }
     p->deliver = deliver2;
-    p->name = name ? strdup(name) : NULL;
     if (p->dead) {
         say(p, name, "fmi2Instantiate");
         free_proxy(p);
@@ -98,23 +84,11 @@ EXPORT int fmi2SetupExperiment(void *c, int tol_defined, double tol, double star
     return status_of(P);
 }
 
-static int plain(void *c, uint32_t id, const char *name) {
-    ALIVE;
-    begin(P, id, 0);
-    SEND(name);
-    return status_of(P);
-}
-
 EXPORT int fmi2EnterInitializationMode(void *c) {
     return plain(c, F2_EnterInitializationMode, "fmi2EnterInitializationMode");
 }
 EXPORT int fmi2ExitInitializationMode(void *c) {
-    ALIVE;
-    begin(P, F2_ExitInitializationMode, 0);
-    SEND("fmi2ExitInitializationMode");
-    int s = status_of(P);
-    take_fill(P);
-    return s;
+    return exit_initialization(c, F2_ExitInitializationMode, "fmi2ExitInitializationMode");
 }
 EXPORT int fmi2Terminate(void *c) { return plain(c, F2_Terminate, "fmi2Terminate"); }
 EXPORT int fmi2Reset(void *c) { return plain(c, F2_Reset, "fmi2Reset"); }
@@ -184,59 +158,24 @@ EXPORT int fmi2SetString(void *c, const unsigned vr[], size_t n, const char *con
     return status_of(P);
 }
 
-/* FMU states are the host's pointers, handed back and forth as they are */
-static int state_call(void *c, uint32_t id, const char *name, void **state, int keeps) {
-    ALIVE;
-    begin(P, id, keeps);
-    put_u64(B, (uint64_t)(uintptr_t)*state);
-    SEND(name);
-    int s = status_of(P);
-    uint64_t v = get_u64(R);
-    if (!R->bad) *state = (void *)(uintptr_t)v;
-    return R->bad ? 3 : s;
-}
 EXPORT int fmi2GetFMUstate(void *c, void **state) {
-    return state_call(c, F2_GetFMUstate, "fmi2GetFMUstate", state, 1);
+    return state_call(c, F2_GetFMUstate, "fmi2GetFMUstate", state);
 }
 EXPORT int fmi2FreeFMUstate(void *c, void **state) {
-    return state_call(c, F2_FreeFMUstate, "fmi2FreeFMUstate", state, 1);
+    return state_call(c, F2_FreeFMUstate, "fmi2FreeFMUstate", state);
 }
 EXPORT int fmi2SetFMUstate(void *c, void *state) {
-    ALIVE;
-    begin(P, F2_SetFMUstate, 0);
-    put_u64(B, (uint64_t)(uintptr_t)state);
-    SEND("fmi2SetFMUstate");
-    return status_of(P);
+    return set_state(c, F2_SetFMUstate, "fmi2SetFMUstate", state);
 }
 EXPORT int fmi2SerializedFMUstateSize(void *c, void *state, size_t *size) {
-    ALIVE;
-    begin(P, F2_SerializedFMUstateSize, 1);
-    put_u64(B, (uint64_t)(uintptr_t)state);
-    SEND("fmi2SerializedFMUstateSize");
-    int s = status_of(P);
-    *size = (size_t)get_u64(R);
-    return R->bad ? 3 : s;
+    return state_size(c, F2_SerializedFMUstateSize, "fmi2SerializedFMUstateSize", state, size);
 }
 EXPORT int fmi2SerializeFMUstate(void *c, void *state, char bytes[], size_t size) {
-    ALIVE;
-    begin(P, F2_SerializeFMUstate, 1);
-    put_u64(B, (uint64_t)(uintptr_t)state);
-    put_u64(B, size);
-    SEND("fmi2SerializeFMUstate");
-    int s = status_of(P);
-    get_into(R, bytes, size);
-    return R->bad ? 3 : s;
+    return serialize(c, F2_SerializeFMUstate, "fmi2SerializeFMUstate", state, bytes, size);
 }
 EXPORT int fmi2DeSerializeFMUstate(void *c, const char bytes[], size_t size, void **state) {
-    ALIVE;
-    begin(P, F2_DeSerializeFMUstate, 1);
-    put_u64(B, size);
-    put(B, bytes, size);
-    SEND("fmi2DeSerializeFMUstate");
-    int s = status_of(P);
-    uint64_t v = get_u64(R);
-    if (!R->bad) *state = (void *)(uintptr_t)v;
-    return R->bad ? 3 : s;
+    return deserialize(c, F2_DeSerializeFMUstate, "fmi2DeSerializeFMUstate", bytes, size,
+                       state);
 }
 EXPORT int fmi2GetDirectionalDerivative(void *c, const unsigned unknown[], size_t nu,
                                         const unsigned known[], size_t nk,

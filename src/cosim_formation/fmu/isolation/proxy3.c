@@ -13,12 +13,6 @@
 
 typedef void (*log3_t)(void *, int, const char *, const char *);
 
-#define P ((proxy *)c)
-#define ALIVE do { if (!c || P->dead) return 3; } while (0)
-#define SEND(name) do { if (transport(P, name)) return 3; } while (0)
-#define B (&P->req)
-#define R (&P->rep)
-
 static void deliver3(proxy *p, int status, const char *name, const char *category,
                      const char *message) {
     (void)name;
@@ -26,13 +20,6 @@ static void deliver3(proxy *p, int status, const char *name, const char *categor
 }
 
 EXPORT const char *fmi3GetVersion(void) { return "3.0"; }
-
-static void say(proxy *p, const char *what) {
-    char text[400];
-    if (!p->logger) return;
-    snprintf(text, sizeof text, "%s: %s", what, p->fail_text);
-    ((log3_t)p->logger)(p->env, 3, "error", text);
-}
 
 static void *instantiate(uint32_t id, const char *function, const char *name,
                          const char *token, bool visible, bool logging, int cs,
@@ -45,9 +32,8 @@ static void *instantiate(uint32_t id, const char *function, const char *name,
     p->logger = (void *)log;
     p->env = env;
     p->deliver = deliver3;
-    p->name = name ? strdup(name) : NULL;
     if (p->dead) {
-        say(p, function);
+        say(p, name, function);
         free_proxy(p);
         return NULL;
     }
@@ -63,7 +49,7 @@ static void *instantiate(uint32_t id, const char *function, const char *name,
         put(&p->req, required, n_required * 4);
     }
     if (transport(p, function) || status_of(p) != 0) {
-        if (p->dead) say(p, "the host process failed");
+        if (p->dead) say(p, name, "the host process failed");
         free_proxy(p);
         return NULL;
     }
@@ -122,37 +108,25 @@ EXPORT int fmi3EnterInitializationMode(void *c, bool tol_defined, double tol, do
     return status_of(P);
 }
 
-static int plain(void *c, uint32_t id, const char *name, int keeps) {
-    ALIVE;
-    begin(P, id, keeps);
-    SEND(name);
-    return status_of(P);
-}
-
 EXPORT int fmi3ExitInitializationMode(void *c) {
-    ALIVE;
-    begin(P, F3_ExitInitializationMode, 0);
-    SEND("fmi3ExitInitializationMode");
-    int s = status_of(P);
-    take_fill(P);
-    return s;
+    return exit_initialization(c, F3_ExitInitializationMode, "fmi3ExitInitializationMode");
 }
-EXPORT int fmi3EnterEventMode(void *c) { return plain(c, F3_EnterEventMode, "fmi3EnterEventMode", 0); }
-EXPORT int fmi3Terminate(void *c) { return plain(c, F3_Terminate, "fmi3Terminate", 0); }
-EXPORT int fmi3Reset(void *c) { return plain(c, F3_Reset, "fmi3Reset", 0); }
+EXPORT int fmi3EnterEventMode(void *c) { return plain(c, F3_EnterEventMode, "fmi3EnterEventMode"); }
+EXPORT int fmi3Terminate(void *c) { return plain(c, F3_Terminate, "fmi3Terminate"); }
+EXPORT int fmi3Reset(void *c) { return plain(c, F3_Reset, "fmi3Reset"); }
 EXPORT int fmi3EnterConfigurationMode(void *c) {
-    return plain(c, F3_EnterConfigurationMode, "fmi3EnterConfigurationMode", 0);
+    return plain(c, F3_EnterConfigurationMode, "fmi3EnterConfigurationMode");
 }
 EXPORT int fmi3ExitConfigurationMode(void *c) {
-    return plain(c, F3_ExitConfigurationMode, "fmi3ExitConfigurationMode", 0);
+    return plain(c, F3_ExitConfigurationMode, "fmi3ExitConfigurationMode");
 }
 EXPORT int fmi3EvaluateDiscreteStates(void *c) {
-    return plain(c, F3_EvaluateDiscreteStates, "fmi3EvaluateDiscreteStates", 0);
+    return plain(c, F3_EvaluateDiscreteStates, "fmi3EvaluateDiscreteStates");
 }
 EXPORT int fmi3EnterContinuousTimeMode(void *c) {
-    return plain(c, F3_EnterContinuousTimeMode, "fmi3EnterContinuousTimeMode", 0);
+    return plain(c, F3_EnterContinuousTimeMode, "fmi3EnterContinuousTimeMode");
 }
-EXPORT int fmi3EnterStepMode(void *c) { return plain(c, F3_EnterStepMode, "fmi3EnterStepMode", 0); }
+EXPORT int fmi3EnterStepMode(void *c) { return plain(c, F3_EnterStepMode, "fmi3EnterStepMode"); }
 
 /* --- typed values --------------------------------------------------------------------------- */
 static int get_typed(void *c, int type, const char *name, const uint32_t vr[], size_t nvr,
@@ -300,16 +274,6 @@ EXPORT int fmi3GetVariableDependencies(void *c, uint32_t dependent, size_t eleme
     get_into(R, kinds, n * 4);
     return R->bad ? 3 : s;
 }
-static int state_call(void *c, uint32_t id, const char *name, void **state) {
-    ALIVE;
-    begin(P, id, 1);
-    put_u64(B, (uint64_t)(uintptr_t)*state);
-    SEND(name);
-    int s = status_of(P);
-    uint64_t v = get_u64(R);
-    if (!R->bad) *state = (void *)(uintptr_t)v;
-    return R->bad ? 3 : s;
-}
 EXPORT int fmi3GetFMUState(void *c, void **state) {
     return state_call(c, F3_GetFMUState, "fmi3GetFMUState", state);
 }
@@ -317,41 +281,17 @@ EXPORT int fmi3FreeFMUState(void *c, void **state) {
     return state_call(c, F3_FreeFMUState, "fmi3FreeFMUState", state);
 }
 EXPORT int fmi3SetFMUState(void *c, void *state) {
-    ALIVE;
-    begin(P, F3_SetFMUState, 0);
-    put_u64(B, (uint64_t)(uintptr_t)state);
-    SEND("fmi3SetFMUState");
-    return status_of(P);
+    return set_state(c, F3_SetFMUState, "fmi3SetFMUState", state);
 }
 EXPORT int fmi3SerializedFMUStateSize(void *c, void *state, size_t *size) {
-    ALIVE;
-    begin(P, F3_SerializedFMUStateSize, 1);
-    put_u64(B, (uint64_t)(uintptr_t)state);
-    SEND("fmi3SerializedFMUStateSize");
-    int s = status_of(P);
-    *size = (size_t)get_u64(R);
-    return R->bad ? 3 : s;
+    return state_size(c, F3_SerializedFMUStateSize, "fmi3SerializedFMUStateSize", state, size);
 }
 EXPORT int fmi3SerializeFMUState(void *c, void *state, uint8_t bytes[], size_t size) {
-    ALIVE;
-    begin(P, F3_SerializeFMUState, 1);
-    put_u64(B, (uint64_t)(uintptr_t)state);
-    put_u64(B, size);
-    SEND("fmi3SerializeFMUState");
-    int s = status_of(P);
-    get_into(R, bytes, size);
-    return R->bad ? 3 : s;
+    return serialize(c, F3_SerializeFMUState, "fmi3SerializeFMUState", state, bytes, size);
 }
 EXPORT int fmi3DeserializeFMUState(void *c, const uint8_t bytes[], size_t size, void **state) {
-    ALIVE;
-    begin(P, F3_DeserializeFMUState, 1);
-    put_u64(B, size);
-    put(B, bytes, size);
-    SEND("fmi3DeserializeFMUState");
-    int s = status_of(P);
-    uint64_t v = get_u64(R);
-    if (!R->bad) *state = (void *)(uintptr_t)v;
-    return R->bad ? 3 : s;
+    return deserialize(c, F3_DeserializeFMUState, "fmi3DeserializeFMUState", bytes, size,
+                       state);
 }
 static int derivative(void *c, uint32_t id, const char *name, const uint32_t unknowns[],
                       size_t nu, const uint32_t knowns[], size_t nk, const double seed[],
