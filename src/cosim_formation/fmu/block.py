@@ -159,8 +159,6 @@ class FMUBlock(Block):
             period=period,
         )
         self._in_groups, self._out_groups = in_groups, out_groups
-        self._in_vars = [v for _, vs, _, _ in in_groups for v in vs]
-        self._out_vars = [v for _, vs, _, _ in out_groups for v in vs]
         self._start = self._start_values(self._given)
         self.tolerance = tolerance
         self.log = log

@@ -7,7 +7,6 @@ not supported), or no binary for this platform.
 
 from __future__ import annotations
 
-import math
 import os
 import re
 import zipfile
@@ -173,11 +172,6 @@ def variable_shape(var: ModelVariable, variables: Mapping[str, ModelVariable],
         value = (start or {}).get(param.name, param.start)
         shape.append(int(value))
     return tuple(shape)
-
-
-def variable_size(shape: tuple[int, ...]) -> int:
-    """Number of scalar values of a variable of ``shape``."""
-    return math.prod(shape)
 
 
 def variable_unit(var: ModelVariable) -> str | None:
