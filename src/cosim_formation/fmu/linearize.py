@@ -29,7 +29,7 @@ from fmpy.fmi2 import FMU2Model, fmi2Real
 from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import FMUError
-from cosim_formation.fmu.description import REAL_TYPES, variables_by_name
+from cosim_formation.fmu.description import REAL_TYPES, load_description, variables_by_name
 from cosim_formation.fmu.isolation import Host, HostFailure, Isolation, by_policy, proxy_folder
 from cosim_formation.fmu.linearization import Linearization
 from cosim_formation.fmu.plant import INPUTS, OUTPUTS, WIND
@@ -136,7 +136,7 @@ def linearize_plant(
     from cosim_formation.fmu.plant import fmu_start_values
 
     mapping = mapping or PlantMap()
-    md = _plant_description(Path(path))
+    md = load_description(path)
     if md.modelExchange is None:
         from cosim_formation.fmu.linearize_cs import linearize_plant_cs
 
@@ -167,12 +167,6 @@ def on_interface(lin: Linearization, mapping: PlantMap) -> Linearization:
         lin, B=lin.B / gu, C=gy[:, None] * lin.C, D=gy[:, None] * lin.D / gu,
         input_names=tuple(INPUTS), output_names=tuple(OUTPUTS),
         u0=gu * lin.u0 + ou, y0=gy * lin.y0 + oy)
-
-
-def _plant_description(path: Path) -> ModelDescription:
-    from cosim_formation.fmu.description import load_description
-
-    return load_description(path)
 
 
 def _model_exchange_description(path: Path) -> ModelDescription:
