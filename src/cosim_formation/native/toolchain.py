@@ -120,16 +120,6 @@ def compile_shared(sources: Sequence[Path], output: Path, *, include: Sequence[P
                       link=("-shared",))
 
 
-def compile_program(sources: Sequence[Path], output: Path, *, include: Sequence[Path] = (),
-                    flags: Sequence[str] = (), libs: Sequence[str] = (), what: str) -> None:
-    """Compile C files as :func:`compile_shared` does, linked into the executable ``output``.
-
-    The parameters and errors are :func:`compile_shared`'s (``output``: the program).
-    """
-    _compile_and_link(sources, output, include=include, flags=flags, libs=libs, what=what,
-                      link=())
-
-
 def _compile_and_link(sources: Sequence[Path], output: Path, *, include: Sequence[Path],
                       flags: Sequence[str], libs: Sequence[str], what: str,
                       link: Sequence[str]) -> None:
@@ -338,10 +328,6 @@ def _build(files: Mapping[str, str], units: Sequence[str], target: Path, *,
         for file_name, text in files.items():
             (folder / file_name).write_text(text, encoding="utf-8")
         out = folder / target.name
-        sources = [folder / u for u in units]
-        if program:
-            compile_program(sources, out, include=[folder], flags=flags, libs=libs,
-                            what=what)
-        else:
-            compile_shared(sources, out, include=[folder], flags=flags, libs=libs, what=what)
+        _compile_and_link([folder / u for u in units], out, include=[folder], flags=flags,
+                          libs=libs, what=what, link=() if program else ("-shared",))
         os.replace(out, target)  # whole, or not at all
