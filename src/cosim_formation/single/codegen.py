@@ -228,20 +228,13 @@ def tables(form: ScenarioForm, prefixes: list[str]) -> str:
     parts += [f"SC_UNIT_FUNCTIONS({p})\n" for p in prefixes]
     units = ", ".join(f"SC_UNIT({p})" for p in prefixes) or "{0}"
     parts.append(f"static const sc_unit sc_units[{max(1, len(prefixes))}] = {{{units}}};\n")
-    entries = []
-    for i, use in enumerate(form.cores):
-        text, entry = _core_tables(i, use)
-        parts.append(text)
-        entries.append(entry)
-    parts.append(f"static const sc_core_def sc_cores[{max(1, len(entries))}] = {{\n"
-                 + ("\n".join(entries) or "    {0}") + "\n};\n")
-    entries = []
-    for i, linear in enumerate(form.linears):
-        text, entry = _linear_tables(i, linear)
-        parts.append(text)
-        entries.append(entry)
-    parts.append(f"static const sc_linear_def sc_linear[{max(1, len(entries))}] = {{\n"
-                 + ("\n".join(entries) or "    {0}") + "\n};\n")
+    for ctype, name, made in (
+            ("sc_core_def", "sc_cores", [_core_tables(i, u) for i, u in enumerate(form.cores)]),
+            ("sc_linear_def", "sc_linear",
+             [_linear_tables(i, u) for i, u in enumerate(form.linears)])):
+        parts += [text for text, _ in made]  # each one's arrays, then the table of them
+        entries = "\n".join(entry for _, entry in made) or "    {0}"
+        parts.append(f"static const {ctype} {name}[{max(1, len(made))}] = {{\n{entries}\n}};\n")
     parts.append(_ops("sc_out_ops", form.out_ops, form.step, update=False))
     parts.append(_ops("sc_upd_ops", form.upd_ops, form.step, update=True))
     kinds = {"core": "SC_CORE_REAL", "integer": "SC_CORE_INTEGER", "gain": "SC_GAIN"}
