@@ -257,8 +257,7 @@ class _Integrated(Slave):
 class MESlave2(_Integrated, Slave2):
     """An FMI 2.0 Model Exchange instance integrated between communication points."""
 
-    def _fmu_class(self) -> type:
-        return FMU2Model
+    _fmu_type = FMU2Model
 
     def _update_discrete_states(self, t: float) -> tuple:
         return self._call(t, "newDiscreteStates")
@@ -268,9 +267,7 @@ class MESlave3(_Integrated, Slave3):
     """An FMI 3.0 Model Exchange instance integrated between communication points."""
 
     _derivatives = "getContinuousStateDerivatives"
-
-    def _fmu_class(self) -> type:
-        return FMU3Model
+    _fmu_type = FMU3Model
 
     def _update_discrete_states(self, t: float) -> tuple:
         return self._call(t, "updateDiscreteStates")

@@ -147,6 +147,8 @@ class Slave:
     #: "cs" (Co-Simulation) or "me" (Model Exchange, integrated by the slave)
     interface = "cs"
     _methods: ClassVar[dict[str, str]] = {}
+    #: fmpy's class of the instance
+    _fmu_type: ClassVar[type]
 
     def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str,
                  log: FMULog | None = None, isolation: Isolation | None = None) -> None:
@@ -223,7 +225,7 @@ class Slave:
         An isolated FMU is loaded through its proxy FMU (:mod:`cosim_formation.fmu.isolation`),
         whose instance starts the host process.
         """
-        cls = self._fmu_class()
+        cls = self._fmu_type
         folder = self.unzip_dir
         if self.isolation is not None:
             folder = proxy_folder(self.unzip_dir, self.md, self.interface,
@@ -296,6 +298,17 @@ class Slave:
             raise FMUError(f"block {self.block!r}: FMI {self.md.fmiVersion} values of type "
                            f"{fmi_type} cannot be read or written")
         return suffix
+
+    def _checked(self, action: str, fmi_type: str, t: float) -> Callable[..., Any]:
+        """The fmpy ``action`` (``get``/``set``) of ``fmi_type``; its failure the error at ``t``."""
+        method = getattr(self.fmu, action + self._method(fmi_type))
+
+        def checked(*args: object) -> Any:
+            try:
+                return method(*args)
+            except FMICallException as exc:
+                raise self.error(exc.function, exc.status, t) from exc
+        return checked
 
     def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[], list]:
@@ -448,9 +461,6 @@ class Slave:
     def _last_successful_time(self, call: StepCall) -> float | None:
         raise NotImplementedError
 
-    def _fmu_class(self) -> type:
-        raise NotImplementedError
-
     def _instantiate(self) -> None:
         raise NotImplementedError
 
@@ -464,9 +474,7 @@ class Slave2(Slave):
     _state_methods = ("getFMUstate", "serializeFMUstate", "deSerializeFMUstate",
                       "setFMUstate", "freeFMUstate")
     _float_names = ("fmi2SetReal", "fmi2GetReal")
-
-    def _fmu_class(self) -> type:
-        return FMU2Slave
+    _fmu_type = FMU2Slave
 
     def _instantiate(self) -> None:
         _FMI2_LOGS[self.block] = self.log
@@ -486,34 +494,21 @@ class Slave2(Slave):
     def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[], list]:
         """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
-        method = getattr(self.fmu, "get" + self._method(fmi_type))
+        method = self._checked("get", fmi_type, t)
         vrs = list(vrs)
-        text = fmi_type == "String"
-
-        def get() -> list:
-            try:
-                values = method(vrs)
-                if text:  # fmpy gives FMI 2.0 strings as bytes
-                    return [b.decode("utf-8", "replace") if b is not None else "" for b in values]
-                return list(values)
-            except FMICallException as exc:
-                raise self.error(exc.function, exc.status, t) from exc
-        return get
+        if fmi_type == "String":  # fmpy gives FMI 2.0 strings as bytes
+            return lambda: [b.decode("utf-8", "replace") if b is not None else ""
+                            for b in method(vrs)]
+        return lambda: list(method(vrs))
 
     def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[Sequence[object]], None]:
         """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
-        method = getattr(self.fmu, "set" + self._method(fmi_type))
+        method = self._checked("set", fmi_type, t)
         vrs = list(vrs)
-        boolean = fmi_type == "Boolean"
-
-        def put(values: Sequence[object]) -> None:
-            items = [int(bool(v)) for v in values] if boolean else list(values)
-            try:
-                method(vrs, items)
-            except FMICallException as exc:
-                raise self.error(exc.function, exc.status, t) from exc
-        return put
+        if fmi_type == "Boolean":
+            return lambda values: method(vrs, [int(bool(v)) for v in values])
+        return lambda values: method(vrs, list(values))
 
     def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
         vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
@@ -549,9 +544,7 @@ class Slave3(Slave):
     _state_methods = ("getFMUState", "serializeFMUState", "deserializeFMUState",
                       "setFMUState", "freeFMUState")
     _float_names = ("fmi3SetFloat64", "fmi3GetFloat64")
-
-    def _fmu_class(self) -> type:
-        return FMU3Slave
+    _fmu_type = FMU3Slave
 
     def _instantiate(self) -> None:
         def log_message(env: object, status: int, category: bytes, message: bytes) -> None:
@@ -570,28 +563,16 @@ class Slave3(Slave):
     def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[], list]:
         """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
-        method = getattr(self.fmu, "get" + self._method(fmi_type))
+        method = self._checked("get", fmi_type, t)
         vrs = list(vrs)
-
-        def get() -> list:
-            try:
-                return list(method(vrs, n))
-            except FMICallException as exc:
-                raise self.error(exc.function, exc.status, t) from exc
-        return get
+        return lambda: list(method(vrs, n))
 
     def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[Sequence[object]], None]:
         """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
-        method = getattr(self.fmu, "set" + self._method(fmi_type))
+        method = self._checked("set", fmi_type, t)
         vrs = list(vrs)
-
-        def put(values: Sequence[object]) -> None:
-            try:
-                method(vrs, list(values))
-            except FMICallException as exc:
-                raise self.error(exc.function, exc.status, t) from exc
-        return put
+        return lambda values: method(vrs, list(values))
 
     def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
         vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
