@@ -249,6 +249,48 @@ static void *load(void) {
     return lib;
 }
 
+/* the FMU state calls, of one shape in both versions; `op` is the call's place after
+ * Get(FMUstate): Get, Set, Free, SerializedSize, Serialize, Deserialize */
+static int state_call(int id, int op) {
+    void *c = H.instance, *state = NULL;
+    size_t size = 0;
+    int s;
+    switch (op) {
+    case 0: case 2:  /* Get, Free */
+        state = (void *)(uintptr_t)get_u64(IN);
+        s = FN(id, int (*)(void *, void **))(c, &state);
+        break;
+    case 1:  /* Set */
+        return FN(id, int (*)(void *, void *))(c, (void *)(uintptr_t)get_u64(IN));
+    case 3:  /* SerializedSize */
+        s = FN(id, int (*)(void *, void *, size_t *))(c, (void *)(uintptr_t)get_u64(IN), &size);
+        put_i32(OUT, s);
+        put_u64(OUT, size);
+        return -1;
+    case 4: {  /* Serialize */
+        state = (void *)(uintptr_t)get_u64(IN);
+        size = (size_t)get_u64(IN);
+        uint8_t *bytes = calloc(size ? size : 1, 1);
+        s = FN(id, int (*)(void *, void *, uint8_t *, size_t))(c, state, bytes, size);
+        put_i32(OUT, s);
+        put(OUT, bytes, size);
+        free(bytes);
+        return -1;
+    }
+    case 5: {  /* Deserialize */
+        size = (size_t)get_u64(IN);
+        const uint8_t *bytes = take(IN, size);
+        s = FN(id, int (*)(void *, const uint8_t *, size_t, void **))(c, bytes, size, &state);
+        break;
+    }
+    default:
+        return 3;
+    }
+    put_i32(OUT, s);  /* Get, Free, Deserialize: the state */
+    put_u64(OUT, (uint64_t)(uintptr_t)state);
+    return -1;
+}
+
 static int call2(int id) {
     uint32_t n, m;
     const uint32_t *vr, *vk;
@@ -334,41 +376,9 @@ static int call2(int id) {
         free(v);
         return s;
     }
-    case F2_GetFMUstate: case F2_FreeFMUstate: {
-        void *state = (void *)(uintptr_t)get_u64(IN);
-        s = FN(id, int (*)(void *, void **))(c, &state);
-        put_i32(OUT, s);
-        put_u64(OUT, (uint64_t)(uintptr_t)state);
-        return -1;
-    }
-    case F2_SetFMUstate:
-        return FN(id, int (*)(void *, void *))(c, (void *)(uintptr_t)get_u64(IN));
-    case F2_SerializedFMUstateSize: {
-        size_t size = 0;
-        s = FN(id, int (*)(void *, void *, size_t *))(c, (void *)(uintptr_t)get_u64(IN), &size);
-        put_i32(OUT, s);
-        put_u64(OUT, size);
-        return -1;
-    }
-    case F2_SerializeFMUstate: {
-        void *state = (void *)(uintptr_t)get_u64(IN);
-        size_t size = (size_t)get_u64(IN);
-        char *bytes = calloc(size ? size : 1, 1);
-        s = FN(id, int (*)(void *, void *, char *, size_t))(c, state, bytes, size);
-        put_i32(OUT, s);
-        put(OUT, bytes, size);
-        free(bytes);
-        return -1;
-    }
-    case F2_DeSerializeFMUstate: {
-        size_t size = (size_t)get_u64(IN);
-        const char *bytes = take(IN, size);
-        void *state = NULL;
-        s = FN(id, int (*)(void *, const char *, size_t, void **))(c, bytes, size, &state);
-        put_i32(OUT, s);
-        put_u64(OUT, (uint64_t)(uintptr_t)state);
-        return -1;
-    }
+    case F2_GetFMUstate: case F2_SetFMUstate: case F2_FreeFMUstate:
+    case F2_SerializedFMUstateSize: case F2_SerializeFMUstate: case F2_DeSerializeFMUstate:
+        return state_call(id, id - F2_GetFMUstate);
     case F2_GetDirectionalDerivative: {
         vr = vrs(&n);
         vk = vrs(&m);
@@ -645,41 +655,9 @@ static int call3(int id) {
         free(ed); free(ei); free(ind); free(kinds);
         return -1;
     }
-    case F3_GetFMUState: case F3_FreeFMUState: {
-        void *state = (void *)(uintptr_t)get_u64(IN);
-        s = FN(id, int (*)(void *, void **))(c, &state);
-        put_i32(OUT, s);
-        put_u64(OUT, (uint64_t)(uintptr_t)state);
-        return -1;
-    }
-    case F3_SetFMUState:
-        return FN(id, int (*)(void *, void *))(c, (void *)(uintptr_t)get_u64(IN));
-    case F3_SerializedFMUStateSize: {
-        size_t size = 0;
-        s = FN(id, int (*)(void *, void *, size_t *))(c, (void *)(uintptr_t)get_u64(IN), &size);
-        put_i32(OUT, s);
-        put_u64(OUT, size);
-        return -1;
-    }
-    case F3_SerializeFMUState: {
-        void *state = (void *)(uintptr_t)get_u64(IN);
-        size_t size = (size_t)get_u64(IN);
-        uint8_t *bytes = calloc(size ? size : 1, 1);
-        s = FN(id, int (*)(void *, void *, uint8_t *, size_t))(c, state, bytes, size);
-        put_i32(OUT, s);
-        put(OUT, bytes, size);
-        free(bytes);
-        return -1;
-    }
-    case F3_DeserializeFMUState: {
-        size_t size = (size_t)get_u64(IN);
-        const uint8_t *bytes = take(IN, size);
-        void *state = NULL;
-        s = FN(id, int (*)(void *, const uint8_t *, size_t, void **))(c, bytes, size, &state);
-        put_i32(OUT, s);
-        put_u64(OUT, (uint64_t)(uintptr_t)state);
-        return -1;
-    }
+    case F3_GetFMUState: case F3_SetFMUState: case F3_FreeFMUState:
+    case F3_SerializedFMUStateSize: case F3_SerializeFMUState: case F3_DeserializeFMUState:
+        return state_call(id, id - F3_GetFMUState);
     case F3_GetDirectionalDerivative: case F3_GetAdjointDerivative: {
         vr = vrs(&n);
         vk = vrs(&m);
@@ -695,47 +673,32 @@ static int call3(int id) {
         free(sens);
         return -1;
     }
-    case F3_GetIntervalDecimal: {
-        vr = vrs(&n);
-        double *v = calloc(n ? n : 1, 8);
-        int32_t *q = calloc(n ? n : 1, 4);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, double *, int32_t *))(c, vr, n, v, q);
-        put_i32(OUT, s);
-        put(OUT, v, (size_t)n * 8);
-        put(OUT, q, (size_t)n * 4);
-        free(v); free(q);
-        return -1;
-    }
-    case F3_GetIntervalFraction: {
-        vr = vrs(&n);
-        uint64_t *a = calloc(n ? n : 1, 8), *b = calloc(n ? n : 1, 8);
-        int32_t *q = calloc(n ? n : 1, 4);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, uint64_t *, uint64_t *, int32_t *))(
-            c, vr, n, a, b, q);
-        put_i32(OUT, s);
-        put(OUT, a, (size_t)n * 8);
-        put(OUT, b, (size_t)n * 8);
-        put(OUT, q, (size_t)n * 4);
-        free(a); free(b); free(q);
-        return -1;
-    }
-    case F3_GetShiftDecimal: {
-        vr = vrs(&n);
-        double *v = calloc(n ? n : 1, 8);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, double *))(c, vr, n, v);
-        put_i32(OUT, s);
-        put(OUT, v, (size_t)n * 8);
-        free(v);
-        return -1;
-    }
+    case F3_GetIntervalDecimal: case F3_GetIntervalFraction: case F3_GetShiftDecimal:
     case F3_GetShiftFraction: {
+        /* n values (decimals or counters), the resolutions of a fraction, the qualifiers
+         * of an interval */
+        int fraction = id == F3_GetIntervalFraction || id == F3_GetShiftFraction;
+        int interval = id == F3_GetIntervalDecimal || id == F3_GetIntervalFraction;
         vr = vrs(&n);
-        uint64_t *a = calloc(n ? n : 1, 8), *b = calloc(n ? n : 1, 8);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, uint64_t *, uint64_t *))(c, vr, n, a, b);
+        void *v = calloc(n ? n : 1, 8);
+        uint64_t *b = calloc(n ? n : 1, 8);
+        int32_t *q = calloc(n ? n : 1, 4);
+        if (id == F3_GetIntervalDecimal)
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, void *, int32_t *))(
+                c, vr, n, v, q);
+        else if (id == F3_GetIntervalFraction)
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, void *, uint64_t *, int32_t *))(
+                c, vr, n, v, b, q);
+        else if (id == F3_GetShiftDecimal)
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, void *))(c, vr, n, v);
+        else
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, void *, uint64_t *))(
+                c, vr, n, v, b);
         put_i32(OUT, s);
-        put(OUT, a, (size_t)n * 8);
-        put(OUT, b, (size_t)n * 8);
-        free(a); free(b);
+        put(OUT, v, (size_t)n * 8);
+        if (fraction) put(OUT, b, (size_t)n * 8);
+        if (interval) put(OUT, q, (size_t)n * 4);
+        free(v); free(b); free(q);
         return -1;
     }
     case F3_SetIntervalDecimal: case F3_SetShiftDecimal: {

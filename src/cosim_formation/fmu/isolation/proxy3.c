@@ -322,48 +322,39 @@ EXPORT int fmi3GetAdjointDerivative(void *c, const uint32_t unknowns[], size_t n
 }
 
 /* --- clocks ------------------------------------------------------------------------------------ */
+/* the four getters of intervals and shifts: n values (decimals or counters), then the
+ * resolutions of a fraction, then the qualifiers of an interval */
+static int get_clock(void *c, uint32_t id, const char *name, const uint32_t vr[], size_t n,
+                     void *values, uint64_t resolutions[], int qualifiers[]) {
+    ALIVE;
+    begin(P, id, 1);
+    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, values, n * 8);
+    if (id == F3_GetIntervalFraction || id == F3_GetShiftFraction)
+        get_into(R, resolutions, n * 8);
+    if (id == F3_GetIntervalDecimal || id == F3_GetIntervalFraction)
+        get_into(R, qualifiers, n * 4);
+    return R->bad ? 3 : s;
+}
 EXPORT int fmi3GetIntervalDecimal(void *c, const uint32_t vr[], size_t n, double intervals[],
                                   int qualifiers[]) {
-    ALIVE;
-    begin(P, F3_GetIntervalDecimal, 1);
-    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
-    SEND("fmi3GetIntervalDecimal");
-    int s = status_of(P);
-    get_into(R, intervals, n * 8);
-    get_into(R, qualifiers, n * 4);
-    return R->bad ? 3 : s;
+    return get_clock(c, F3_GetIntervalDecimal, "fmi3GetIntervalDecimal", vr, n, intervals,
+                     NULL, qualifiers);
 }
 EXPORT int fmi3GetIntervalFraction(void *c, const uint32_t vr[], size_t n, uint64_t counters[],
                                    uint64_t resolutions[], int qualifiers[]) {
-    ALIVE;
-    begin(P, F3_GetIntervalFraction, 1);
-    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
-    SEND("fmi3GetIntervalFraction");
-    int s = status_of(P);
-    get_into(R, counters, n * 8);
-    get_into(R, resolutions, n * 8);
-    get_into(R, qualifiers, n * 4);
-    return R->bad ? 3 : s;
+    return get_clock(c, F3_GetIntervalFraction, "fmi3GetIntervalFraction", vr, n, counters,
+                     resolutions, qualifiers);
 }
 EXPORT int fmi3GetShiftDecimal(void *c, const uint32_t vr[], size_t n, double shifts[]) {
-    ALIVE;
-    begin(P, F3_GetShiftDecimal, 1);
-    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
-    SEND("fmi3GetShiftDecimal");
-    int s = status_of(P);
-    get_into(R, shifts, n * 8);
-    return R->bad ? 3 : s;
+    return get_clock(c, F3_GetShiftDecimal, "fmi3GetShiftDecimal", vr, n, shifts, NULL, NULL);
 }
 EXPORT int fmi3GetShiftFraction(void *c, const uint32_t vr[], size_t n, uint64_t counters[],
                                 uint64_t resolutions[]) {
-    ALIVE;
-    begin(P, F3_GetShiftFraction, 1);
-    put_u32(B, (uint32_t)n); put(B, vr, n * 4);
-    SEND("fmi3GetShiftFraction");
-    int s = status_of(P);
-    get_into(R, counters, n * 8);
-    get_into(R, resolutions, n * 8);
-    return R->bad ? 3 : s;
+    return get_clock(c, F3_GetShiftFraction, "fmi3GetShiftFraction", vr, n, counters,
+                     resolutions, NULL);
 }
 static int set_decimal(void *c, uint32_t id, const char *name, const uint32_t vr[], size_t n,
                        const double v[]) {
