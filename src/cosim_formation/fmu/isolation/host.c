@@ -235,18 +235,24 @@ static const char **strings(size_t n) {
     return s;
 }
 
-static int missing(int id) {
-    (void)id;
-    return 3;
-}
-
-static void *load(void) {
-    void *lib = dlopen(H.library, RTLD_NOW | RTLD_LOCAL);
-    if (!lib && H.preload) {
+/* load the FMU's binary and bind its functions: 0, or 3 with why in the log (`none`: it
+ * lacks the instantiate function `id`) */
+static int load(const char *name, int id, const char *none) {
+    H.lib = dlopen(H.library, RTLD_NOW | RTLD_LOCAL);
+    if (!H.lib && H.preload) {
         /* e.g. pythonfmu's binary, which expects the interpreter's symbols in the process */
-        if (dlopen(H.preload, RTLD_NOW | RTLD_GLOBAL)) lib = dlopen(H.library, RTLD_NOW | RTLD_LOCAL);
+        if (dlopen(H.preload, RTLD_NOW | RTLD_GLOBAL)) H.lib = dlopen(H.library, RTLD_NOW | RTLD_LOCAL);
     }
-    return lib;
+    if (!H.lib) {
+        add_log(3, name, "error", dlerror());
+        return 3;
+    }
+    bind_functions();
+    if (!H.fn[id]) {
+        add_log(3, name, "error", none);
+        return 3;
+    }
+    return 0;
 }
 
 /* the FMU state calls, of one shape in both versions; `op` is the call's place after
@@ -291,28 +297,34 @@ static int state_call(int id, int op) {
     return -1;
 }
 
+/* the Model Exchange calls of both versions that move `count` doubles: set them
+ * (SetContinuousStates, `set`), or read them back (the states, their derivatives and
+ * nominals, the event indicators) */
+static int doubles_call(int id, size_t count, int set) {
+    if (set)
+        return FN(id, int (*)(void *, const double *, size_t))(H.instance, take(IN, count * 8),
+                                                               count);
+    double *x = calloc(count ? count : 1, 8);
+    int s = FN(id, int (*)(void *, double *, size_t))(H.instance, x, count);
+    put_i32(OUT, s);
+    put(OUT, x, count * 8);
+    free(x);
+    return -1;
+}
+
 static int call2(int id) {
     uint32_t n, m;
     const uint32_t *vr, *vk;
     int s;
     void *c = H.instance;
-    if (id != F2_Instantiate && !H.fn[id]) return missing(id);
+    if (id != F2_Instantiate && !H.fn[id]) return 3;  /* the FMU lacks the function */
     switch (id) {
     case F2_Instantiate: {
         const char *name = get_str(IN);
         int type = get_i32(IN);
         const char *guid = get_str(IN);
         int visible = get_i32(IN), logging = get_i32(IN);
-        H.lib = load();
-        if (!H.lib) {
-            add_log(3, name, "error", dlerror());
-            return 3;
-        }
-        bind_functions();
-        if (!H.fn[F2_Instantiate]) {
-            add_log(3, name, "error", "the FMU's binary has no fmi2Instantiate");
-            return 3;
-        }
+        if (load(name, F2_Instantiate, "the FMU's binary has no fmi2Instantiate")) return 3;
         H.instance = FN(F2_Instantiate, void *(*)(const char *, int, const char *, const char *,
                                                  const callbacks2 *, int, int))(
             name, type, guid, H.resources, &CALLBACKS2, visible, logging);
@@ -409,21 +421,11 @@ static int call2(int id) {
     }
     case F2_SetTime:
         return FN(id, int (*)(void *, double))(c, get_f64(IN));
-    case F2_SetContinuousStates: {
-        n = get_u32(IN);
-        const double *x = take(IN, (size_t)n * 8);
-        return FN(id, int (*)(void *, const double *, size_t))(c, x, n);
-    }
+    case F2_SetContinuousStates:
+        return doubles_call(id, get_u32(IN), 1);
     case F2_GetDerivatives: case F2_GetEventIndicators: case F2_GetContinuousStates:
-    case F2_GetNominalsOfContinuousStates: {
-        n = get_u32(IN);
-        double *x = calloc(n ? n : 1, 8);
-        s = FN(id, int (*)(void *, double *, size_t))(c, x, n);
-        put_i32(OUT, s);
-        put(OUT, x, (size_t)n * 8);
-        free(x);
-        return -1;
-    }
+    case F2_GetNominalsOfContinuousStates:
+        return doubles_call(id, get_u32(IN), 0);
     case F2_SetRealInputDerivatives: {
         vr = vrs(&n);
         const int32_t *order = take(IN, (size_t)n * 4);
@@ -484,7 +486,7 @@ static int call3(int id) {
     int s;
     void *c = H.instance;
     if (id != F3_InstantiateCoSimulation && id != F3_InstantiateModelExchange && !H.fn[id])
-        return missing(id);
+        return 3;
     if (id >= F3_Get && id < F3_Get + T_TYPES) {
         size_t size = TYPE_SIZE[id - F3_Get];
         vr = vrs(&n);
@@ -516,16 +518,7 @@ static int call3(int id) {
             required = vrs(&n);
         }
         instance_name = name ? strdup(name) : NULL;
-        H.lib = load();
-        if (!H.lib) {
-            add_log(3, name, "error", dlerror());
-            return 3;
-        }
-        bind_functions();
-        if (!H.fn[id]) {
-            add_log(3, name, "error", "the FMU's binary has no such instantiate function");
-            return 3;
-        }
+        if (load(name, id, "the FMU's binary has no such instantiate function")) return 3;
         if (id == F3_InstantiateCoSimulation)
             H.instance = FN(id, void *(*)(const char *, const char *, const char *, bool, bool,
                                           bool, bool, const uint32_t *, size_t, void *, void *,
@@ -732,21 +725,11 @@ static int call3(int id) {
     }
     case F3_SetTime:
         return FN(id, int (*)(void *, double))(c, get_f64(IN));
-    case F3_SetContinuousStates: {
-        size_t count = (size_t)get_u64(IN);
-        const double *x = take(IN, count * 8);
-        return FN(id, int (*)(void *, const double *, size_t))(c, x, count);
-    }
+    case F3_SetContinuousStates:
+        return doubles_call(id, (size_t)get_u64(IN), 1);
     case F3_GetContinuousStateDerivatives: case F3_GetEventIndicators:
-    case F3_GetContinuousStates: case F3_GetNominalsOfContinuousStates: {
-        size_t count = (size_t)get_u64(IN);
-        double *x = calloc(count ? count : 1, 8);
-        s = FN(id, int (*)(void *, double *, size_t))(c, x, count);
-        put_i32(OUT, s);
-        put(OUT, x, count * 8);
-        free(x);
-        return -1;
-    }
+    case F3_GetContinuousStates: case F3_GetNominalsOfContinuousStates:
+        return doubles_call(id, (size_t)get_u64(IN), 0);
     case F3_GetNumberOfEventIndicators: case F3_GetNumberOfContinuousStates: {
         size_t count = 0;
         s = FN(id, int (*)(void *, size_t *))(c, &count);
