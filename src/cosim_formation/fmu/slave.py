@@ -189,14 +189,12 @@ class Slave:
             return None
         if instantiating:
             return self.host.failure(None)
-        fmu = self.fmu
-        component = getattr(fmu, "component", None) if fmu is not None else None
+        component = getattr(self.fmu, "component", None)
         return None if component is None else self.host.failure(component)
 
     def host_pid(self) -> int:
         """The process id of an isolated FMU's host (0: in this process, or none)."""
-        fmu = self.fmu
-        component = getattr(fmu, "component", None) if fmu is not None else None
+        component = getattr(self.fmu, "component", None)
         return 0 if self.host is None or component is None else self.host.pid(component)
 
     def _live(self) -> Any:

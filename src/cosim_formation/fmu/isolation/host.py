@@ -80,25 +80,21 @@ class Host:
     """
 
     def __init__(self, dll: Any) -> None:
-        self._failure = dll.cosim_proxy_failure
-        self._failure.restype = ctypes.c_int
-        self._failure.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int),
-                                  ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p,
-                                  ctypes.c_size_t]
-        self._next = dll.cosim_proxy_next_timeout
-        self._next.restype = None
-        self._next.argtypes = [ctypes.c_double]
-        self._pid = dll.cosim_proxy_pid
-        self._pid.restype = ctypes.c_long
-        self._pid.argtypes = [ctypes.c_void_p]
-        self._ping = dll.cosim_proxy_ping
-        self._ping.restype = ctypes.c_double
-        self._ping.argtypes = [ctypes.c_void_p, ctypes.c_long]
+        def bound(name: str, restype: Any, *argtypes: Any) -> Any:
+            function = getattr(dll, name)
+            function.restype, function.argtypes = restype, list(argtypes)
+            return function
+
+        self._failure = bound("cosim_proxy_failure", ctypes.c_int, ctypes.c_void_p,
+                              ctypes.POINTER(ctypes.c_int), ctypes.c_char_p, ctypes.c_size_t,
+                              ctypes.c_char_p, ctypes.c_size_t)
+        self._next = bound("cosim_proxy_next_timeout", None, ctypes.c_double)
+        self._pid = bound("cosim_proxy_pid", ctypes.c_long, ctypes.c_void_p)
+        self._ping = bound("cosim_proxy_ping", ctypes.c_double, ctypes.c_void_p, ctypes.c_long)
         #: ``int post(instance, t, h)``: post a doStep, take its reply with the next doStep
         #: (for the compiled loop, which calls it from C)
-        self.step_post = dll.cosim_proxy_step_post
-        self.step_post.restype = ctypes.c_int
-        self.step_post.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
+        self.step_post = bound("cosim_proxy_step_post", ctypes.c_int, ctypes.c_void_p,
+                               ctypes.c_double, ctypes.c_double)
 
     def next_timeout(self, seconds: float) -> None:
         """The time limit of one call of the next instance this thread makes, s."""
