@@ -477,8 +477,7 @@ class Slave2(Slave):
     def _instantiate(self) -> None:
         _FMI2_LOGS[self.block] = self.log
         self._callbacks = _fmi2_callbacks()  # the FMU keeps a pointer to it
-        callbacks = self._callbacks
-        self._live().instantiate(callbacks=callbacks, loggingOn=self.log.debug)
+        self._live().instantiate(callbacks=self._callbacks, loggingOn=self.log.debug)
 
     def initialize(self, *, t0: float, tolerance: float | None,
                    values: Sequence[tuple[ModelVariable, object]]) -> None:

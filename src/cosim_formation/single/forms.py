@@ -310,23 +310,16 @@ def _plant(form: ScenarioForm, units: dict[object, int], block: Any, slots: Slot
                           "cannot be compiled into the scenario FMU")
     names = variable_names(model)
     vr = {n: i for i, n in enumerate(names)}
-    in_buf: list[int] = []
-    in_vr: list[int] = []
-    for port, elements in fmu.inputs.items():
-        for index, sinks in zip(slots(port), elements, strict=True):
-            for _, variable in sinks:
-                in_buf.append(index)
-                in_vr.append(vr[variable])
-    out_buf: list[int] = []
-    out_vr: list[int] = []
-    for port, sources in fmu.outputs.items():
-        for index, (_, variable) in zip(slots(port), sources, strict=True):
-            out_buf.append(index)
-            out_vr.append(vr[variable])
+    # (buffer index, value reference) of each input sink and each output element
+    ins = [(index, vr[variable]) for port, elements in fmu.inputs.items()
+           for index, sinks in zip(slots(port), elements, strict=True) for _, variable in sinks]
+    outs = [(index, vr[variable]) for port, sources in fmu.outputs.items()
+            for index, (_, variable) in zip(slots(port), sources, strict=True)]
     unit = _unit(form, units, ("plant", model.name), Unit(model=model))
     index = len(form.cores)
     use = CoreUse(block=block.name, unit=unit, feedthrough=bool(block.feedthrough),
-                  update=True, in_buf=in_buf, in_vr=in_vr, out_buf=out_buf, out_vr=out_vr)
+                  update=True, in_buf=[i for i, _ in ins], in_vr=[v for _, v in ins],
+                  out_buf=[i for i, _ in outs], out_vr=[v for _, v in outs])
     given = dict(component.parameters)
     parameters = {p.name: p for p in model.parameters}
     tolerance = block.tolerance if block.tolerance is not None else DEFAULT_TOLERANCE

@@ -326,8 +326,6 @@ const char *block_start(BlockCore *core, double t0) {
     c->buf = core->buf;
     c->t0 = t0;
     c->h = SC_H;
-    c->k = 0;
-    c->k_last = 0;
     c->stage = CL_OUTPUT;
     c->n_out = SC_N_OUT_OPS;
     c->n_upd = SC_N_UPD_OPS;
