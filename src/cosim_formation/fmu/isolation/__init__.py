@@ -36,8 +36,7 @@ from cosim_formation.fmu.isolation.host import Host, HostFailure
 from cosim_formation.policy import ExecutionPolicy, default_policy, fallback
 
 __all__ = ["CALL_TIMEOUT", "MODES", "Host", "HostFailure", "Isolation", "by_policy", "choose",
-           "decide",
-           "own", "prepare", "proxy_folder"]
+           "decide", "own", "prepare", "proxy_folder"]
 
 
 @dataclass(frozen=True)
