@@ -90,12 +90,6 @@ class _Integrated(Slave):
         self.time = 0.0
         self.next_event: float | None = None
 
-    def can_save_state(self) -> bool:
-        """True when the FMU can get, set and serialise its state."""
-        me = self.md.modelExchange
-        return bool(getattr(me, "canGetAndSetFMUstate", False)
-                    and getattr(me, "canSerializeFMUstate", False))
-
     # --- life cycle -------------------------------------------------------------------
     def initialize(self, *, t0: float, tolerance: float | None,
                    values: Sequence[tuple[ModelVariable, object]]) -> None:

@@ -69,7 +69,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import EndRun, FMUError
-from cosim_formation.fmu.description import model_identifier
+from cosim_formation.fmu.description import INTERFACES, model_identifier
 from cosim_formation.fmu.isolation import Host, HostFailure, Isolation, proxy_folder
 from cosim_formation.fmu.log import FMULog, default_log
 
@@ -320,10 +320,10 @@ class Slave:
 
     # --- state ------------------------------------------------------------------------
     def can_save_state(self) -> bool:
-        """True when the FMU can get, set and serialise its state."""
-        cs = self.md.coSimulation
-        return bool(getattr(cs, "canGetAndSetFMUstate", False)
-                    and getattr(cs, "canSerializeFMUstate", False))
+        """True when the FMU can get, set and serialise its state (by its interface's element)."""
+        element = getattr(self.md, INTERFACES[self.interface])
+        return bool(getattr(element, "canGetAndSetFMUstate", False)
+                    and getattr(element, "canSerializeFMUstate", False))
 
     #: fmpy's names of get, serialise, deserialise, set and free FMU state (the spelling
     #: differs between the versions: FMUstate / FMUState)
