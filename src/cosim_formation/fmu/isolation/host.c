@@ -182,9 +182,7 @@ typedef struct {
     void *logger, *allocate, *release, *step_finished, *env;
 } callbacks2;
 
-static void *calloc2(size_t n, size_t size) { return calloc(n, size); }
-static void free2(void *p) { free(p); }
-static callbacks2 CALLBACKS2 = {(void *)logger2, (void *)calloc2, (void *)free2, NULL, NULL};
+static callbacks2 CALLBACKS2 = {(void *)logger2, (void *)calloc, (void *)free, NULL, NULL};
 
 /* --- calls ---------------------------------------------------------------------------- */
 #define IN (&H.in)
