@@ -273,43 +273,64 @@ def _unknown(parent: ET.Element, index: int, dependencies: list[int]) -> None:
 
 
 def _model_structure(root: ET.Element, model: FlatModel) -> None:
-    layout = Layout.of(model)
+    outputs, derivatives, initial = structure_unknowns(model, base=1)
     structure = ET.SubElement(root, "ModelStructure")
+    element = ET.SubElement(structure, "Outputs")
+    for index, deps in outputs:
+        _unknown(element, index, deps)
+    if derivatives:  # the schema wants no empty Derivatives element
+        element = ET.SubElement(structure, "Derivatives")
+        for index, deps in derivatives:
+            _unknown(element, index, deps)
+    element = ET.SubElement(structure, "InitialUnknowns")
+    for index, deps in initial:
+        _unknown(element, index, deps)
+
+
+Unknowns = list[tuple[int, list[int]]]
+
+
+def structure_unknowns(model: FlatModel, *, base: int) -> tuple[Unknowns, Unknowns, Unknowns]:
+    """The ``ModelStructure``'s unknowns with their dependencies, FMI 2.0 and 3.0 alike.
+
+    Parameters
+    ----------
+    model : FlatModel
+        The model.
+    base : int
+        Added to a value reference to name a variable: 1 for FMI 2.0 (the index in
+        ``ModelVariables``), 0 for FMI 3.0 (the value reference itself).
+
+    Returns
+    -------
+    outputs, derivatives, initial : list of (int, list of int)
+        Each unknown and the sorted variables it depends on: the outputs sorted, the
+        derivatives in state order, and the initial unknowns (calculated states,
+        derivatives and algebraic outputs, as functions of the knowns at initialisation:
+        states with an exact start, inputs and parameters) sorted.
+
+    """
+    layout = Layout.of(model)
     x_u = ca.vertcat(model.x, model.u)
-    x_u_index = [layout.vr_x + i + 1 for i in range(layout.nx)]
-    x_u_index += [layout.vr_u + i + 1 for i in range(layout.nu)]
-
-    outputs = ET.SubElement(structure, "Outputs")
-    output_rows = _output_unknowns(model, layout)
-    ya_deps = dependencies_of(model.algebraic_output_values, x_u, x_u_index)
-    for kind, k, index in output_rows:
-        _unknown(outputs, index, [index] if kind == "state" else ya_deps[k])
-
-    if layout.nx:  # the schema wants no empty Derivatives element
-        derivatives = ET.SubElement(structure, "Derivatives")
-        dx_deps = dependencies_of(model.derivatives, x_u, x_u_index)
-        for i in range(layout.nx):
-            _unknown(derivatives, layout.vr_dx + i + 1, dx_deps[i])
-
-    _initial_unknowns(structure, model, layout)
-
-
-def _output_unknowns(model: FlatModel, layout: Layout) -> list[tuple[str, int, int]]:
-    """(kind, position, index) of each output, sorted by index."""
-    rows = []
+    x_u_index = [base + layout.vr_x + i for i in range(layout.nx)]
+    x_u_index += [base + layout.vr_u + i for i in range(layout.nu)]
     state_names = [s.name for s in model.states]
     alg_names = [v.name for v in model.algebraic_outputs]
+    ya_deps = dependencies_of(model.algebraic_output_values, x_u, x_u_index)
+    outputs = []
     for name in model.outputs:
         if name in state_names:
-            k = state_names.index(name)
-            rows.append(("state", k, layout.vr_x + k + 1))
+            index = base + layout.vr_x + state_names.index(name)
+            outputs.append((index, [index]))
         else:
             k = alg_names.index(name)
-            rows.append(("algebraic", k, layout.vr_ya + k + 1))
-    return sorted(rows, key=lambda r: r[2])
+            outputs.append((base + layout.vr_ya + k, ya_deps[k]))
+    dx_deps = dependencies_of(model.derivatives, x_u, x_u_index)
+    derivatives = [(base + layout.vr_dx + i, dx_deps[i]) for i in range(layout.nx)]
+    return sorted(outputs), derivatives, _initial_unknowns(model, layout, base)
 
 
-def _initial_unknowns(structure: ET.Element, model: FlatModel, layout: Layout) -> None:
+def _initial_unknowns(model: FlatModel, layout: Layout, base: int) -> Unknowns:
     """Calculated states, derivatives and algebraic outputs, as functions of the knowns.
 
     Knowns at initialisation: states with an exact start, inputs and parameters.
@@ -317,9 +338,9 @@ def _initial_unknowns(structure: ET.Element, model: FlatModel, layout: Layout) -
     calculated = model.start_is_calculated()
     exact = [i for i in range(layout.nx) if not calculated[i]]
     knowns = ca.vertcat(*[model.x[i] for i in exact], model.u, model.p)
-    known_index = [layout.vr_x + i + 1 for i in exact]
-    known_index += [layout.vr_u + i + 1 for i in range(layout.nu)]
-    known_index += [layout.vr_p + i + 1 for i in range(layout.np)]
+    known_index = [base + layout.vr_x + i for i in exact]
+    known_index += [base + layout.vr_u + i for i in range(layout.nu)]
+    known_index += [base + layout.vr_p + i for i in range(layout.np)]
     # Calculated states take their start from the parameters.
     x_init = ca.vertcat(*[model.start[i] if calculated[i] else model.x[i]
                           for i in range(layout.nx)])
@@ -327,16 +348,12 @@ def _initial_unknowns(structure: ET.Element, model: FlatModel, layout: Layout) -
     def at_start(expr: ca.SX) -> ca.SX:
         return ca.substitute(expr, model.x, x_init) if layout.nx else expr
 
-    entries: list[tuple[int, list[int]]] = []
     start_deps = dependencies_of(model.start, knowns, known_index)
-    for i in range(layout.nx):
-        if calculated[i]:
-            entries.append((layout.vr_x + i + 1, start_deps[i]))
+    entries = [(base + layout.vr_x + i, start_deps[i]) for i in range(layout.nx)
+               if calculated[i]]
     for i, deps in enumerate(dependencies_of(at_start(model.derivatives), knowns, known_index)):
-        entries.append((layout.vr_dx + i + 1, deps))
+        entries.append((base + layout.vr_dx + i, deps))
     ya = at_start(model.algebraic_output_values)
     for i, deps in enumerate(dependencies_of(ya, knowns, known_index)):
-        entries.append((layout.vr_ya + i + 1, deps))
-    initial = ET.SubElement(structure, "InitialUnknowns")
-    for index, deps in sorted(entries):
-        _unknown(initial, index, deps)
+        entries.append((base + layout.vr_ya + i, deps))
+    return sorted(entries)

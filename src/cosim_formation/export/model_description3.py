@@ -15,8 +15,6 @@ import hashlib
 import uuid
 import xml.etree.ElementTree as ET
 
-import casadi as ca
-
 from cosim_formation.export.codegen import DEFAULT_TOLERANCE, Layout, start_values
 from cosim_formation.export.frontend import FlatModel
 from cosim_formation.export.model_description import (
@@ -24,10 +22,10 @@ from cosim_formation.export.model_description import (
     derivative_unit,
     log_categories_and_experiment,
     model_guid,
+    structure_unknowns,
     unit_definitions,
     units_used,
 )
-from cosim_formation.export.model_description import dependencies_of as dependencies
 from cosim_formation.export.package import build_description_element
 
 _XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
@@ -70,7 +68,6 @@ def build_description_xml(model: FlatModel, *, sources: list[str]) -> bytes:
 
     """
     return _serialize(build_description_element(model.identifier, sources=sources))
-
 
 
 def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions) -> bytes:
@@ -183,54 +180,9 @@ def _unknown(parent: ET.Element, tag: str, vr: int, deps: list[int]) -> None:
 
 
 def _model_structure(root: ET.Element, model: FlatModel) -> None:
-    layout = Layout.of(model)
+    outputs, derivatives, initial = structure_unknowns(model, base=0)
     structure = ET.SubElement(root, "ModelStructure")
-    x_u = ca.vertcat(model.x, model.u)
-    x_u_vr = [layout.vr_x + i for i in range(layout.nx)]
-    x_u_vr += [layout.vr_u + i for i in range(layout.nu)]
-    state_names = [s.name for s in model.states]
-    alg_names = [v.name for v in model.algebraic_outputs]
-    ya_deps = dependencies(model.algebraic_output_values, x_u, x_u_vr)
-    outputs = []
-    for name in model.outputs:
-        if name in state_names:
-            vr = layout.vr_x + state_names.index(name)
-            outputs.append((vr, [vr]))
-        else:
-            k = alg_names.index(name)
-            outputs.append((layout.vr_ya + k, ya_deps[k]))
-    for vr, deps in sorted(outputs):
-        _unknown(structure, "Output", vr, deps)
-    dx_deps = dependencies(model.derivatives, x_u, x_u_vr)
-    for i in range(layout.nx):
-        _unknown(structure, "ContinuousStateDerivative", layout.vr_dx + i, dx_deps[i])
-    for vr, deps in _initial_unknowns(model, layout):
-        _unknown(structure, "InitialUnknown", vr, deps)
-
-
-def _initial_unknowns(model: FlatModel, layout: Layout) -> list[tuple[int, list[int]]]:
-    """Calculated states, derivatives and algebraic outputs, as functions of the knowns.
-
-    Knowns at initialisation: states with an exact start, inputs and parameters.
-    """
-    calculated = model.start_is_calculated()
-    exact = [i for i in range(layout.nx) if not calculated[i]]
-    knowns = ca.vertcat(*[model.x[i] for i in exact], model.u, model.p)
-    known_vr = [layout.vr_x + i for i in exact]
-    known_vr += [layout.vr_u + i for i in range(layout.nu)]
-    known_vr += [layout.vr_p + i for i in range(layout.np)]
-    x_init = ca.vertcat(*[model.start[i] if calculated[i] else model.x[i]
-                          for i in range(layout.nx)])
-
-    def at_start(expr: ca.SX) -> ca.SX:
-        return ca.substitute(expr, model.x, x_init) if layout.nx else expr
-
-    entries: list[tuple[int, list[int]]] = []
-    start_deps = dependencies(model.start, knowns, known_vr)
-    entries += [(layout.vr_x + i, start_deps[i]) for i in range(layout.nx) if calculated[i]]
-    for i, deps in enumerate(dependencies(at_start(model.derivatives), knowns, known_vr)):
-        entries.append((layout.vr_dx + i, deps))
-    ya = at_start(model.algebraic_output_values)
-    for i, deps in enumerate(dependencies(ya, knowns, known_vr)):
-        entries.append((layout.vr_ya + i, deps))
-    return sorted(entries)
+    for tag, unknowns in (("Output", outputs), ("ContinuousStateDerivative", derivatives),
+                          ("InitialUnknown", initial)):
+        for vr, deps in unknowns:
+            _unknown(structure, tag, vr, deps)
