@@ -324,13 +324,6 @@ def _locate(message: str, source: Path | None) -> int | None:
     return None
 
 
-def _describe(flat_class: object, name: str) -> tuple[str, str]:
-    symbol = flat_class.symbols.get(name)  # type: ignore[attr-defined]
-    if symbol is None:
-        return "", ""
-    return str(symbol.comment or ""), ""
-
-
 def _explicit_model(
     model: Any, flat_class: Any, model_name: str, source: Path, where: str
 ) -> FlatModel:
@@ -374,7 +367,7 @@ def _explicit_model(
     z_value = solution[len(mx_dx) :]
 
     states = tuple(_variable(v, flat_class) for v in m.states)
-    inputs = tuple(_input(v, flat_class, where) for v in m.inputs)
+    inputs = tuple(_input(v, flat_class) for v in m.inputs)
     parameters = tuple(_parameter(v, flat_class, where) for v in m.parameters)
     start = _start_values(m, mx_p, p, where)
 
@@ -486,34 +479,28 @@ def _substitute_known(expr: ca.SX, unknowns: ca.SX, values: dict[int, ca.SX]) ->
     )
 
 
-def _attr(v: Any, name: str) -> Any:
-    value = getattr(v, name, None)
-    return value
-
-
 def _number(value: Any) -> float | None:
     if isinstance(value, ca.MX | ca.SX | ca.DM):
         if value.is_constant():
             return float(ca.DM(value)) if isinstance(value, ca.DM) else float(ca.evalf(value))
         return None
-    if value is None:
-        return None
     try:
-        number = float(value)
+        return float(value)  # None too is no number (TypeError)
     except (TypeError, ValueError):
         return None
-    return number
 
 
 def _variable(v: Any, flat_class: Any) -> Variable:
     name = v.symbol.name()
-    description, _ = _describe(flat_class, name)
-    return Variable(name=name, unit=str(_attr(v, "unit") or ""), description=description)
+    symbol = flat_class.symbols.get(name)
+    description = "" if symbol is None else str(symbol.comment or "")
+    return Variable(name=name, unit=str(getattr(v, "unit", None) or ""),
+                    description=description)
 
 
-def _input(v: Any, flat_class: Any, where: str) -> Input:
+def _input(v: Any, flat_class: Any) -> Input:
     base = _variable(v, flat_class)
-    start = _number(_attr(v, "start"))
+    start = _number(getattr(v, "start", None))
     if start is None or start != start:
         start = 0.0
     return Input(name=base.name, unit=base.unit, description=base.description, start=start)
@@ -521,13 +508,13 @@ def _input(v: Any, flat_class: Any, where: str) -> Input:
 
 def _parameter(v: Any, flat_class: Any, where: str) -> Parameter:
     base = _variable(v, flat_class)
-    value = _number(_attr(v, "value"))
+    value = _number(getattr(v, "value", None))
     if value is None or value != value:
         raise ExportError(
             f"{where}: parameter {base.name} needs a numeric default value "
             "(values computed from other parameters are not supported)"
         )
-    low, high = _number(_attr(v, "min")), _number(_attr(v, "max"))
+    low, high = _number(getattr(v, "min", None)), _number(getattr(v, "max", None))
     return Parameter(
         name=base.name,
         unit=base.unit,
@@ -541,7 +528,7 @@ def _parameter(v: Any, flat_class: Any, where: str) -> Parameter:
 def _start_values(m: Any, mx_p: list, p: ca.SX, where: str) -> ca.SX:
     starts = []
     for v in m.states:
-        start = _attr(v, "start")
+        start = getattr(v, "start", None)
         number = _number(start)
         if number is not None:
             starts.append(ca.SX(number if number == number else 0.0))
