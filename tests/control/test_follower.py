@@ -7,7 +7,6 @@ from cosim_formation.control.follower import (
     design_follower,
     follower_control,
     riccati_residual,
-    tracking_error_rate,
 )
 from cosim_formation.control.leader import design_leader, leader_control
 from cosim_formation.control.models import LinearModel, linear_model
@@ -79,7 +78,7 @@ def test_follower_keeps_the_separation(design, leader, follower_model):
         x_l, x_f, e_y = s[:12], s[12:24], s[24:]
         u_l = leader_control(leader, x=x_l, r=r)
         u_f = follower_control(design, e_y=e_y, x_f=x_f, x_l=x_l, separation=d)
-        de = tracking_error_rate(follower_model.C @ x_f, leader.C @ x_l, d)
+        de = follower_model.C @ x_f - leader.C @ x_l - d  # de_y/dt = Y_F - Y_L - d
         return np.concatenate([A_l @ x_l + B_l @ u_l, A_f @ x_f + B_f @ u_f, de])
 
     start = np.zeros(27)

@@ -16,7 +16,6 @@ from cosim_formation.ssp.crosscheck import (
     ResultTable,
     compare_results,
     read_result_csv,
-    write_result_csv,
 )
 
 STEP = 0.01
@@ -125,6 +124,13 @@ def test_errors_name_the_problem(tmp_path):
         compare_results(table([0.0, 2.0], a=[0.0, 1.0]), one)
     with pytest.raises(ResultFileError, match="no column 'c'"):
         compare_results(one, one, columns=["c"])
+
+
+def write_result_csv(path, time, columns):
+    """``time`` and ``columns`` (name -> values) in the cross-check form, names quoted."""
+    header = ",".join(f'"{name}"' for name in ("time", *columns))
+    np.savetxt(path, np.column_stack([time, *columns.values()]), delimiter=",",
+               header=header, comments="", fmt="%.17g")
 
 
 def test_compare_results_command(tmp_path, capsys):

@@ -14,7 +14,7 @@ from cosim_formation.cli import main
 from cosim_formation.errors import CosimError
 from cosim_formation.scenario.formations import write_scenario
 from cosim_formation.scenario.loader import validate
-from cosim_formation.ssp.expressible import constant_command, ssp_problems
+from cosim_formation.ssp.expressible import ssp_problems
 from cosim_formation.ssp.loader import SspError, read_ssp
 
 REPO = Path(__file__).resolve().parents[2]
@@ -29,10 +29,9 @@ def _problems(data: dict) -> list[str]:
     return ssp_problems(validate(data, source="test.toml"))
 
 
-def test_the_ssp_scenario_fits_and_its_command_is_the_steps():
+def test_the_ssp_scenario_fits():
     scenario = validate(_base(), source="test.toml")
     assert ssp_problems(scenario) == []
-    assert constant_command(scenario) == (0.4, 0.1, 0.4)
 
 
 MAP = REPO / "tests" / "fmu" / "models" / "aero2-map.toml"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from scenario_files import base_scenario
@@ -98,7 +100,10 @@ def test_mat_names_are_matlab_identifiers(tmp_path) -> None:
     from scipy.io import loadmat
 
     from cosim_formation.results import read_table
-    from cosim_formation.results.mat import is_identifier, write_mat
+    from cosim_formation.results.mat import MAX_NAME, write_mat
+
+    def is_identifier(name: str) -> bool:  # what MATLAB accepts as a variable or field name
+        return bool(re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", name)) and len(name) <= MAX_NAME
 
     columns = ["leader.x", "time.x", "f-1.v[0]", "lone", "9lives.q", "leader.x_"]
     values = np.arange(12.0).reshape(2, 6)

@@ -64,11 +64,6 @@ class Piecewise:
         i = max(0, int(np.searchsorted(self.start, t, side="right")) - 1)
         return float(self.left[i] + self.slope[i] * (t - self.start[i]))
 
-    def right_end(self, i: int) -> float:
-        """Left limit of segment i at its end."""
-        stop = self.start[i + 1] if i + 1 < len(self.start) else self.t_end
-        return float(self.left[i] + self.slope[i] * (stop - self.start[i]))
-
     def segments(self) -> list[tuple[float, float, float, float]]:
         """``(start, stop, left value, slope)`` of each segment."""
         stops = [*self.start[1:], self.t_end]

@@ -292,21 +292,3 @@ def follower_control(
     return -(np.asarray(e_y, dtype=float) @ design.K_I.T
              + shifted @ design.K_XF.T
              + np.asarray(x_l, dtype=float) @ design.K_XL.T)
-
-
-def tracking_error_rate(y_f: np.ndarray, y_l: np.ndarray, separation: np.ndarray
-                        ) -> np.ndarray:
-    """Right-hand side of the integrator state: ``de_y/dt = Y_F - Y_L - d``.
-
-    Parameters
-    ----------
-    y_f, y_l, separation : numpy.ndarray
-        Follower and leader positions and the desired separation, m, shape (..., p).
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (..., p), m.
-
-    """
-    return np.asarray(y_f, dtype=float) - np.asarray(y_l, dtype=float) - separation

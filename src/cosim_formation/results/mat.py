@@ -31,7 +31,6 @@ from cosim_formation.errors import ResultFileError
 MAX_NAME = 63
 #: variables of the file besides the vehicles' structs
 RESERVED = ("time", "columns", "fields")
-_IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 
 def identifier(name: str) -> str:
@@ -40,11 +39,6 @@ def identifier(name: str) -> str:
     if not text[0].isalpha():
         text = "x" + text
     return text[:MAX_NAME]
-
-
-def is_identifier(name: str) -> bool:
-    """Whether MATLAB accepts ``name`` as a variable or field name."""
-    return bool(_IDENTIFIER.match(name)) and len(name) <= MAX_NAME
 
 
 def _place(column: str, taken: dict[str, dict[str, Any] | None]) -> tuple[str, str | None]:

@@ -17,7 +17,6 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -68,30 +67,6 @@ def read_result_csv(path: str | os.PathLike[str]) -> ResultTable:
 
     time, names, values = read_table(path)
     return ResultTable(time=time, names=tuple(names), values=values)
-
-
-def write_result_csv(path: str | os.PathLike[str], time: np.ndarray,
-                     columns: Mapping[str, np.ndarray]) -> Path:
-    """Write ``time`` and ``columns`` in the cross-check form (names quoted, 17 digits).
-
-    Parameters
-    ----------
-    path : path-like
-        The file to write.
-    time : ndarray, shape (n,)
-        Times, s.
-    columns : mapping of str to ndarray of shape (n,)
-        Column name -> values.
-
-    """
-    path = Path(path)
-    table = np.column_stack([np.asarray(time, dtype=float),
-                             *[np.asarray(v, dtype=float) for v in columns.values()]])
-    with path.open("w", newline="", encoding="utf-8") as handle:
-        handle.write(",".join(f'"{name}"' for name in ("time", *columns)) + "\n")
-        for row in table:
-            handle.write(",".join(f"{v:.17g}" for v in row) + "\n")
-    return path
 
 
 @dataclass(frozen=True)

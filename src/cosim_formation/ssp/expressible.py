@@ -65,12 +65,6 @@ def check_expressible(loaded: LoadedScenario) -> None:
                             + "\n".join(f"  {p}" for p in problems))
 
 
-def constant_command(scenario: schema.Scenario) -> tuple[float, float, float]:
-    """The leader's command (m), for a scenario whose command terms are steps from t = 0."""
-    x, y, z = (sum(term.value for term in getattr(scenario.command, axis)) for axis in "xyz")
-    return x, y, z
-
-
 def _vehicle_problems(sc: schema.Scenario) -> list[str]:
     problems = []
     for i, v in enumerate(sc.vehicles):

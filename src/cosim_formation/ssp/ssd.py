@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
-from pathlib import Path
 
 from cosim_formation.ssp.system import SystemSpec
 
@@ -105,12 +104,6 @@ def _double(value: float) -> str:
     if math.isinf(value):
         return "INF" if value > 0 else "-INF"
     return repr(value)
-
-
-def write_xml(tree: ET.ElementTree, path: Path) -> Path:
-    """Write an XML tree as UTF-8 with a declaration."""
-    tree.write(path, encoding="UTF-8", xml_declaration=True)
-    return path
 
 
 def _connector_kinds(system: SystemSpec) -> dict[str, dict[str, str]]:
