@@ -81,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
 def _check(loaded: LoadedScenario, path: Path, system: SystemSpec) -> str:
     """Fly the package and the scenario with our master; describe the largest difference."""
     from cosim_formation.errors import SimulationError
+    from cosim_formation.fmu.description import port_name
     from cosim_formation.scenario.flying import fly
     from cosim_formation.ssp.compare import largest_difference
     from cosim_formation.ssp.loader import fly_ssp
@@ -90,13 +91,7 @@ def _check(loaded: LoadedScenario, path: Path, system: SystemSpec) -> str:
         raise SimulationError(f"the scenario's flight failed: {error}")
     result = fly_ssp(path, every=system.sub_steps)
     worst = largest_difference(system, record,
-                               lambda comp, var: result[f"{comp}.{_port(var)}"])
+                               lambda comp, var: result[f"{comp}.{port_name(var)}"])
     return (f"our master, {path.name} against the scenario: largest difference "
             f"{worst.error:.3g} ({worst.signal} at t = {worst.time:.10g} s) over "
             f"{len(system.signals)} signals, {len(record)} steps")
-
-
-def _port(variable: str) -> str:
-    from cosim_formation.fmu.description import port_name
-
-    return port_name(variable)

@@ -31,7 +31,8 @@ from cosim_formation.errors import SspError
 from cosim_formation.fmu.ssd import SsdElement, read_system_structure
 from cosim_formation.master import Diagram, Master, Recorder, Result
 from cosim_formation.ssp.package import SSD_NAME
-from cosim_formation.ssp.ssd import NAMESPACES, OSP_TYPE
+from cosim_formation.ssp.ssd import OSP_TYPE
+from cosim_formation.ssp.ssd import qname as _q
 
 #: relative tolerance of "a whole number of base steps"
 WHOLE_STEPS = 1e-9
@@ -119,6 +120,7 @@ class SspSystem:
 
         """
         from cosim_formation.fmu import FMUBlock  # fmpy's FMU layer, only when flying
+        from cosim_formation.fmu.description import port_name
 
         folder = Path(folder)
         with zipfile.ZipFile(self.path) as zf:
@@ -135,14 +137,8 @@ class SspSystem:
             diagram.add(FMUBlock(comp.name, folder / comp.source, inputs=inputs,
                                  start=comp.parameters, period=self.period(comp)))
         for (a, x), (b, u) in self.connections:
-            diagram.connect(f"{a}.{_port(x)}", f"{b}.{_port(u)}")
+            diagram.connect(f"{a}.{port_name(x)}", f"{b}.{port_name(u)}")
         return diagram
-
-
-def _port(variable: str) -> str:
-    from cosim_formation.fmu.description import port_name
-
-    return port_name(variable)
 
 
 def read_ssp(path: str | os.PathLike[str]) -> SspSystem:
@@ -238,10 +234,6 @@ def fly_ssp(path: str | os.PathLike[str], *, stop_time: float | None = None,
                     block.close()
     finally:
         shutil.rmtree(folder, ignore_errors=True)
-
-
-def _q(prefix: str, tag: str) -> str:
-    return f"{{{NAMESPACES[prefix]}}}{tag}"
 
 
 def _step_size_hints(root: ET.Element) -> dict[str, float | None]:

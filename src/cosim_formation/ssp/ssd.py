@@ -30,7 +30,8 @@ for _prefix, _uri in NAMESPACES.items():
     ET.register_namespace(_prefix, _uri)
 
 
-def _q(prefix: str, tag: str) -> str:
+def qname(prefix: str, tag: str) -> str:
+    """``tag`` in the namespace of ``prefix`` (a key of :data:`NAMESPACES`), ``{uri}tag``."""
     return f"{{{NAMESPACES[prefix]}}}{tag}"
 
 
@@ -45,38 +46,38 @@ def ssd_tree(system: SystemSpec, *, resources: Mapping[str, str]) -> ET.ElementT
         Component name -> its FMU's path inside the package (``resources/...``).
 
     """
-    root = ET.Element(_q("ssd", "SystemStructureDescription"),
+    root = ET.Element(qname("ssd", "SystemStructureDescription"),
                       {"name": system.name, "version": "1.0"})
-    sys_el = ET.SubElement(root, _q("ssd", "System"),
+    sys_el = ET.SubElement(root, qname("ssd", "System"),
                            {"name": system.name, "description": system.description})
-    elements = ET.SubElement(sys_el, _q("ssd", "Elements"))
+    elements = ET.SubElement(sys_el, qname("ssd", "Elements"))
     kinds = _connector_kinds(system)
     for comp in system.components:
-        el = ET.SubElement(elements, _q("ssd", "Component"),
+        el = ET.SubElement(elements, qname("ssd", "Component"),
                            {"name": comp.name, "source": resources[comp.name]})
-        connectors = ET.SubElement(el, _q("ssd", "Connectors"))
+        connectors = ET.SubElement(el, qname("ssd", "Connectors"))
         for variable, kind in kinds.get(comp.name, {}).items():
-            c = ET.SubElement(connectors, _q("ssd", "Connector"),
+            c = ET.SubElement(connectors, qname("ssd", "Connector"),
                               {"name": variable, "kind": kind})
-            ET.SubElement(c, _q("ssc", "Real"))
+            ET.SubElement(c, qname("ssc", "Real"))
         if comp.parameters:
-            bindings = ET.SubElement(el, _q("ssd", "ParameterBindings"))
-            ET.SubElement(bindings, _q("ssd", "ParameterBinding"),
+            bindings = ET.SubElement(el, qname("ssd", "ParameterBindings"))
+            ET.SubElement(bindings, qname("ssd", "ParameterBinding"),
                           {"source": f"ssv/{comp.name}.ssv"})
-        annotations = ET.SubElement(el, _q("ssd", "Annotations"))
-        annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP_TYPE})
-        ET.SubElement(annotation, _q("osp", "StepSizeHint"), {"value": repr(comp.step)})
-    connections = ET.SubElement(sys_el, _q("ssd", "Connections"))
+        annotations = ET.SubElement(el, qname("ssd", "Annotations"))
+        annotation = ET.SubElement(annotations, qname("ssc", "Annotation"), {"type": OSP_TYPE})
+        ET.SubElement(annotation, qname("osp", "StepSizeHint"), {"value": repr(comp.step)})
+    connections = ET.SubElement(sys_el, qname("ssd", "Connections"))
     for conn in system.connections:
-        ET.SubElement(connections, _q("ssd", "Connection"), {
+        ET.SubElement(connections, qname("ssd", "Connection"), {
             "startElement": conn.start[0], "startConnector": conn.start[1],
             "endElement": conn.end[0], "endConnector": conn.end[1]})
-    experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
+    experiment = ET.SubElement(root, qname("ssd", "DefaultExperiment"),
                                {"startTime": "0", "stopTime": repr(system.stop_time)})
-    annotations = ET.SubElement(experiment, _q("ssd", "Annotations"))
-    annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP_TYPE})
-    algorithm = ET.SubElement(annotation, _q("osp", "Algorithm"))
-    ET.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"),
+    annotations = ET.SubElement(experiment, qname("ssd", "Annotations"))
+    annotation = ET.SubElement(annotations, qname("ssc", "Annotation"), {"type": OSP_TYPE})
+    algorithm = ET.SubElement(annotation, qname("osp", "Algorithm"))
+    ET.SubElement(algorithm, qname("osp", "FixedStepAlgorithm"),
                   {"baseStepSize": repr(system.base_step)})
     ET.indent(root)
     return ET.ElementTree(root)
@@ -88,14 +89,14 @@ def ssv_tree(parameters: Mapping[str, float | int], *,
 
     Reals are written with 17 digits, infinities as ``INF`` / ``-INF`` (xs:double).
     """
-    root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": name})
-    params = ET.SubElement(root, _q("ssv", "Parameters"))
+    root = ET.Element(qname("ssv", "ParameterSet"), {"version": "1.0", "name": name})
+    params = ET.SubElement(root, qname("ssv", "Parameters"))
     for variable, value in parameters.items():
-        p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": variable})
+        p = ET.SubElement(params, qname("ssv", "Parameter"), {"name": variable})
         if isinstance(value, int) and not isinstance(value, bool):
-            ET.SubElement(p, _q("ssv", "Integer"), {"value": str(value)})
+            ET.SubElement(p, qname("ssv", "Integer"), {"value": str(value)})
         else:
-            ET.SubElement(p, _q("ssv", "Real"), {"value": _double(float(value))})
+            ET.SubElement(p, qname("ssv", "Real"), {"value": _double(float(value))})
     ET.indent(root)
     return ET.ElementTree(root)
 
