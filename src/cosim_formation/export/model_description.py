@@ -15,7 +15,7 @@ from __future__ import annotations
 import hashlib
 import uuid
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import casadi as ca
@@ -199,61 +199,84 @@ def log_categories_and_experiment(root: ET.Element) -> None:
     })
 
 
-def _real(parent: ET.Element, attrs: dict[str, str], real_attrs: dict[str, str]) -> None:
-    variable = ET.SubElement(parent, "ScalarVariable", attrs)
-    ET.SubElement(variable, "Real", real_attrs)
+#: the order of the attributes of a variable's ``Real`` element
+REAL_ORDER = ("unit", "min", "max", "start", "derivative")
 
 
 def _model_variables(root: ET.Element, model: FlatModel) -> None:
+    variables = ET.SubElement(root, "ModelVariables")
+    for attrs, typed in model_variables(model, base=1, setup="fmi2SetupExperiment"):
+        variable = ET.SubElement(variables, "ScalarVariable", attrs)
+        ET.SubElement(variable, "Real", {k: typed[k] for k in REAL_ORDER if k in typed})
+
+
+def _unit(unit: str) -> dict[str, str]:
+    return {"unit": unit} if unit else {}
+
+
+def model_variables(model: FlatModel, *, base: int, setup: str
+                    ) -> Iterator[tuple[dict[str, str], dict[str, str]]]:
+    """The model's variables in value-reference order, FMI 2.0 and 3.0 alike.
+
+    Parameters
+    ----------
+    model : FlatModel
+        The model.
+    base : int
+        Added to a value reference to name a variable (a derivative's state): 1 for FMI
+        2.0 (the index in ``ModelVariables``), 0 for FMI 3.0 (the value reference itself).
+    setup : str
+        The FMI function whose tolerance takes the place of the ``tolerance`` parameter.
+
+    Yields
+    ------
+    attrs : dict of str to str
+        The variable's name, value reference, description, causality, variability and
+        initial, in this order.
+    typed : dict of str to str
+        Those of its unit, min, max, start and derivative it has (each version puts them
+        in its own order).
+
+    """
     layout = Layout.of(model)
     starts = start_values(model)
     calculated = model.start_is_calculated()
-    variables = ET.SubElement(root, "ModelVariables")
     for i, state in enumerate(model.states):
         vr = layout.vr_x + i
         causality = "output" if state.name in model.outputs else "local"
-        attrs = {"name": state.name, "valueReference": str(vr), "description": state.description,
-                 "causality": causality, "variability": "continuous"}
-        real = {"unit": state.unit} if state.unit else {}
-        if calculated[i]:
-            attrs["initial"] = "calculated"
-        else:
-            attrs["initial"] = "exact"
-            real["start"] = repr(starts[vr])
-        _real(variables, attrs, real)
+        typed = _unit(state.unit)
+        if not calculated[i]:
+            typed["start"] = repr(starts[vr])
+        yield ({"name": state.name, "valueReference": str(vr), "description": state.description,
+                "causality": causality, "variability": "continuous",
+                "initial": "calculated" if calculated[i] else "exact"}, typed)
     for i, state in enumerate(model.states):
-        unit = derivative_unit(state.unit)
-        _real(variables, {"name": f"der({state.name})", "valueReference": str(layout.vr_dx + i),
-                          "description": f"Time derivative of {state.name}",
-                          "causality": "local", "variability": "continuous",
-                          "initial": "calculated"},
-              {"unit": unit, "derivative": str(layout.vr_x + i + 1)})
+        yield ({"name": f"der({state.name})", "valueReference": str(layout.vr_dx + i),
+                "description": f"Time derivative of {state.name}", "causality": "local",
+                "variability": "continuous", "initial": "calculated"},
+               {"unit": derivative_unit(state.unit), "derivative": str(base + layout.vr_x + i)})
     for i, var in enumerate(model.inputs):
-        _real(variables, {"name": var.name, "valueReference": str(layout.vr_u + i),
-                          "description": var.description, "causality": "input",
-                          "variability": "continuous"},
-              {**({"unit": var.unit} if var.unit else {}), "start": repr(var.start)})
+        yield ({"name": var.name, "valueReference": str(layout.vr_u + i),
+                "description": var.description, "causality": "input",
+                "variability": "continuous"}, {**_unit(var.unit), "start": repr(var.start)})
     for i, par in enumerate(model.parameters):
-        real = {"unit": par.unit} if par.unit else {}
+        typed = {**_unit(par.unit), "start": repr(par.value)}
         if par.min is not None:
-            real["min"] = repr(par.min)
+            typed["min"] = repr(par.min)
         if par.max is not None:
-            real["max"] = repr(par.max)
-        real["start"] = repr(par.value)
-        _real(variables, {"name": par.name, "valueReference": str(layout.vr_p + i),
-                          "description": par.description, "causality": "parameter",
-                          "variability": "fixed", "initial": "exact"}, real)
-    _real(variables, {"name": "tolerance", "valueReference": str(layout.vr_tol),
-                      "description": "Relative and absolute tolerance of the embedded "
-                      "Dormand-Prince 5(4) integrator (Co-Simulation); a tolerance given to "
-                      "fmi2SetupExperiment takes its place",
-                      "causality": "parameter", "variability": "fixed", "initial": "exact"},
-          {"unit": "1", "min": "0.0", "start": repr(DEFAULT_TOLERANCE)})
+            typed["max"] = repr(par.max)
+        yield ({"name": par.name, "valueReference": str(layout.vr_p + i),
+                "description": par.description, "causality": "parameter",
+                "variability": "fixed", "initial": "exact"}, typed)
+    yield ({"name": "tolerance", "valueReference": str(layout.vr_tol),
+            "description": "Relative and absolute tolerance of the embedded Dormand-Prince "
+            f"5(4) integrator (Co-Simulation); a tolerance given to {setup} takes its place",
+            "causality": "parameter", "variability": "fixed", "initial": "exact"},
+           {"unit": "1", "min": "0.0", "start": repr(DEFAULT_TOLERANCE)})
     for i, output in enumerate(model.algebraic_outputs):
-        _real(variables, {"name": output.name, "valueReference": str(layout.vr_ya + i),
-                          "description": output.description, "causality": "output",
-                          "variability": "continuous", "initial": "calculated"},
-              {"unit": output.unit} if output.unit else {})
+        yield ({"name": output.name, "valueReference": str(layout.vr_ya + i),
+                "description": output.description, "causality": "output",
+                "variability": "continuous", "initial": "calculated"}, _unit(output.unit))
 
 
 def dependencies_of(expr: ca.SX, knowns: ca.SX, indices: list[int]) -> list[list[int]]:

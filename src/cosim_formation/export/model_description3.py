@@ -15,13 +15,13 @@ import hashlib
 import uuid
 import xml.etree.ElementTree as ET
 
-from cosim_formation.export.codegen import DEFAULT_TOLERANCE, Layout, start_values
+from cosim_formation.export.codegen import Layout
 from cosim_formation.export.frontend import FlatModel
 from cosim_formation.export.model_description import (
     ToolVersions,
-    derivative_unit,
     log_categories_and_experiment,
     model_guid,
+    model_variables,
     structure_unknowns,
     unit_definitions,
     units_used,
@@ -113,65 +113,19 @@ def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions)
     return _serialize(root)
 
 
-def _float64(parent: ET.Element, attrs: dict[str, str]) -> None:
-    ET.SubElement(parent, "Float64", attrs)
+#: the order of the attributes of a ``Float64`` variable after its own
+FLOAT64_ORDER = ("start", "unit", "min", "max", "derivative")
 
 
 def _model_variables(root: ET.Element, model: FlatModel) -> None:
-    layout = Layout.of(model)
-    starts = start_values(model)
-    calculated = model.start_is_calculated()
     variables = ET.SubElement(root, "ModelVariables")
-    _float64(variables, {"name": "time", "valueReference": str(time_value_reference(model)),
-                         "description": "Simulation time", "causality": "independent",
-                         "variability": "continuous", "unit": "s"})
-    for i, state in enumerate(model.states):
-        vr = layout.vr_x + i
-        causality = "output" if state.name in model.outputs else "local"
-        attrs = {"name": state.name, "valueReference": str(vr), "description": state.description,
-                 "causality": causality, "variability": "continuous"}
-        if calculated[i]:
-            attrs["initial"] = "calculated"
-        else:
-            attrs["initial"] = "exact"
-            attrs["start"] = repr(starts[vr])
-        if state.unit:
-            attrs["unit"] = state.unit
-        _float64(variables, attrs)
-    for i, state in enumerate(model.states):
-        _float64(variables, {"name": f"der({state.name})",
-                             "valueReference": str(layout.vr_dx + i),
-                             "description": f"Time derivative of {state.name}",
-                             "causality": "local", "variability": "continuous",
-                             "initial": "calculated", "unit": derivative_unit(state.unit),
-                             "derivative": str(layout.vr_x + i)})
-    for i, var in enumerate(model.inputs):
-        _float64(variables, {"name": var.name, "valueReference": str(layout.vr_u + i),
-                             "description": var.description, "causality": "input",
-                             "variability": "continuous", "start": repr(var.start),
-                             **({"unit": var.unit} if var.unit else {})})
-    for i, par in enumerate(model.parameters):
-        attrs = {"name": par.name, "valueReference": str(layout.vr_p + i),
-                 "description": par.description, "causality": "parameter",
-                 "variability": "fixed", "initial": "exact", "start": repr(par.value)}
-        if par.unit:
-            attrs["unit"] = par.unit
-        if par.min is not None:
-            attrs["min"] = repr(par.min)
-        if par.max is not None:
-            attrs["max"] = repr(par.max)
-        _float64(variables, attrs)
-    _float64(variables, {"name": "tolerance", "valueReference": str(layout.vr_tol),
-                         "description": "Relative and absolute tolerance of the embedded "
-                         "Dormand-Prince 5(4) integrator (Co-Simulation); a tolerance given "
-                         "to fmi3EnterInitializationMode takes its place",
-                         "causality": "parameter", "variability": "fixed", "initial": "exact",
-                         "start": repr(DEFAULT_TOLERANCE), "unit": "1", "min": "0.0"})
-    for i, output in enumerate(model.algebraic_outputs):
-        _float64(variables, {"name": output.name, "valueReference": str(layout.vr_ya + i),
-                             "description": output.description, "causality": "output",
-                             "variability": "continuous", "initial": "calculated",
-                             **({"unit": output.unit} if output.unit else {})})
+    ET.SubElement(variables, "Float64", {
+        "name": "time", "valueReference": str(time_value_reference(model)),
+        "description": "Simulation time", "causality": "independent",
+        "variability": "continuous", "unit": "s"})
+    for attrs, typed in model_variables(model, base=0, setup="fmi3EnterInitializationMode"):
+        ET.SubElement(variables, "Float64",
+                      {**attrs, **{k: typed[k] for k in FLOAT64_ORDER if k in typed}})
 
 
 def _unknown(parent: ET.Element, tag: str, vr: int, deps: list[int]) -> None:
