@@ -85,6 +85,16 @@ def _variability(v: Variable) -> dict[str, str]:
     return {"variability": "discrete", "initial": "calculated"}
 
 
+def _variable(v: Variable, reference: int) -> tuple[dict[str, str], dict[str, str]]:
+    """A variable's own attributes, and those of its type (start, unit)."""
+    attrs = {"name": v.name, "valueReference": str(reference), "description": v.description,
+             "causality": v.causality, **_variability(v)}
+    typed = {} if v.start is None else {"start": _xml_number(v.start)}
+    if v.unit:
+        typed["unit"] = v.unit
+    return attrs, typed
+
+
 def model_description2(spec: CoreSpec, *, token: str, sources: list[str]) -> bytes:
     """The FMI 2.0 ``modelDescription.xml`` of a block FMU."""
     root = ET.Element("fmiModelDescription", {
@@ -108,15 +118,8 @@ def model_description2(spec: CoreSpec, *, token: str, sources: list[str]) -> byt
     variables = ET.SubElement(root, "ModelVariables")
     index = {v.name: i for i, v in enumerate(spec.variables, start=1)}
     for v in spec.variables:
-        element = ET.SubElement(variables, "ScalarVariable", {
-            "name": v.name, "valueReference": str(v.reference), "description": v.description,
-            "causality": v.causality, **_variability(v)})
-        typed: dict[str, str] = {}
-        if v.start is not None:
-            typed["start"] = _xml_number(v.start)
-        if v.unit:
-            typed["unit"] = v.unit
-        ET.SubElement(element, v.kind, typed)
+        attrs, typed = _variable(v, v.reference)
+        ET.SubElement(ET.SubElement(variables, "ScalarVariable", attrs), v.kind, typed)
     structure = ET.SubElement(root, "ModelStructure")
     outputs = ET.SubElement(structure, "Outputs")
     initial = ET.SubElement(structure, "InitialUnknowns")
@@ -158,13 +161,8 @@ def model_description3(spec: CoreSpec, *, token: str) -> bytes:
         "name": "time", "valueReference": str(refs["time"]), "causality": "independent",
         "variability": "continuous", "description": "Simulation time", "unit": "s"})
     for v in (*spec.reals, *spec.integers):
-        attrs = {"name": v.name, "valueReference": str(refs[v.name]),
-                 "description": v.description, "causality": v.causality, **_variability(v)}
-        if v.start is not None:
-            attrs["start"] = _xml_number(v.start)
-        if v.unit:
-            attrs["unit"] = v.unit
-        ET.SubElement(variables, "Float64" if v.kind == "Real" else "Int32", attrs)
+        attrs, typed = _variable(v, refs[v.name])
+        ET.SubElement(variables, "Float64" if v.kind == "Real" else "Int32", {**attrs, **typed})
     structure = ET.SubElement(root, "ModelStructure")
     outputs = [v for v in spec.reals if v.causality == "output"]
     for v in outputs:
