@@ -131,8 +131,7 @@ def through_link(sender: Piecewise, *, delay: float, up: Sequence[tuple[float, f
 
 
 def _left_limit(f: Piecewise, t: float) -> float:
-    i = int(np.searchsorted(f.start, t, side="left")) - 1
-    i = max(0, i)
+    i = max(0, int(np.searchsorted(f.start, t, side="left")) - 1)
     return float(f.left[i] + f.slope[i] * (t - f.start[i]))
 
 

@@ -50,7 +50,6 @@ DPI = 80
 #: link state -> colour, line style, width
 LINK_STYLE = {"up": ("#9e9e9e", "-", 0.8), "down": ("#d62728", "--", 1.2),
               "relayed": ("#2ca02c", "-", 2.2)}
-STATES = tuple(LINK_STYLE)
 
 
 @dataclass(frozen=True)
@@ -97,15 +96,9 @@ def link_states(record: FlightRecord, links: Sequence[LinkSchedule], k: int) -> 
     t = float(record.time[k])
     direct = {link.receiver: link for link in links if link.sender == record.leader}
     relayed_into = {r for r, link in direct.items() if _fresher_than_direct(record, link, k)}
-    states = []
-    for link in links:
-        if link.is_down(t):
-            states.append("down")
-        elif link.sender != record.leader and link.receiver in relayed_into:
-            states.append("relayed")
-        else:
-            states.append("up")
-    return states
+    return ["down" if link.is_down(t)
+            else "relayed" if link.sender != record.leader and link.receiver in relayed_into
+            else "up" for link in links]
 
 
 def _fresher_than_direct(record: FlightRecord, link: LinkSchedule, k: int) -> bool:

@@ -61,13 +61,12 @@ def fidelity_figure(records: Mapping[str, FlightRecord], path: str | Path, *,
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     ax = axes["diff"]
-    plant = ("plant_x", "plant_y", "plant_z")
     for label, record in records.items():
         if label == reference:
             continue
         n = min(len(record), len(ref))
         for j, vehicle in enumerate(ref.vehicles):
-            delta = record.stack(vehicle, plant)[:n] - ref.stack(vehicle, plant)[:n]
+            delta = record.true_positions(vehicle)[:n] - ref.true_positions(vehicle)[:n]
             ax.semilogy(ref.time[:n], np.maximum(np.linalg.norm(delta, axis=1), FLOOR),
                         color=colors[label], ls=_VEHICLE_STYLES[j % len(_VEHICLE_STYLES)],
                         lw=1.0, label=f"{vehicle}: {label} - {reference}")

@@ -179,7 +179,6 @@ def bands(ax: Axes, t: np.ndarray, values: np.ndarray, *, color: str, label: str
             Line2D([], [], color=color, lw=1.0, label=f"{label}: median")]
 
 
-
 def bin_max(values: np.ndarray, columns: int = 800) -> np.ndarray:
     """Largest value of each of at most ``columns`` consecutive bins along the last axis.
 

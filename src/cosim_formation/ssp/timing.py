@@ -45,12 +45,8 @@ def has_feedthrough(fmu: str | Path) -> bool:
     inputs = {v.name for v in description.modelVariables if v.causality == "input"}
     if not inputs:
         return False
-    for unknown in description.outputs:
-        if unknown.dependencies is None:
-            return True
-        if inputs & {d.name for d in unknown.dependencies}:
-            return True
-    return False
+    return any(unknown.dependencies is None or inputs & {d.name for d in unknown.dependencies}
+               for unknown in description.outputs)
 
 
 def feedthrough_depths(feedthrough: Mapping[str, bool],
