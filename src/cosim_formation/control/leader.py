@@ -236,8 +236,7 @@ def _closed_loop(model: LinearModel, K: np.ndarray, *, desired: np.ndarray | Non
     if not is_hurwitz(A_cl):
         raise ControlDesignError(
             "leader A - B K_L: expected a Hurwitz matrix, found eigenvalues with Re >= 0")
-    for array in (K, A_cl):
-        array.setflags(write=False)
     B_r = model.B @ K @ E
-    B_r.setflags(write=False)
+    for array in (K, A_cl, B_r):
+        array.setflags(write=False)
     return LeaderDesign(model=model, K=K, A_cl=A_cl, B_r=B_r, E=E, desired_poles=desired)

@@ -37,6 +37,7 @@ from cosim_formation.export.model_description3 import (
     model_description3_xml,
 )
 from cosim_formation.export.package import finish_fmu, new_sources
+from cosim_formation.resources import modelica_dir as default_modelica_dir
 
 #: The package whose models ``build-fmus`` exports by default.
 PLANTS_PACKAGE = "QuadcopterFormation.Plants"
@@ -98,13 +99,6 @@ FMI_VERSIONS = {
     3: FMIVersion(3, "FMI 3.0", "fmi3_shell.c", "fmi3_common.h",
                   instantiation_token, _describe3),
 }
-
-
-def default_modelica_dir() -> Path:
-    """``./modelica``, else the source tree's, else the copy an installed wheel carries."""
-    from cosim_formation.resources import modelica_dir
-
-    return modelica_dir()
 
 
 def plant_models(library: ParsedLibrary, package: str = PLANTS_PACKAGE) -> list[str]:

@@ -362,7 +362,8 @@ def _explicit_model(
             f"{where}: {residual.numel()} equations for {unknowns.numel()} unknowns "
             f"({len(mx_dx)} derivatives, {len(mx_z)} algebraic variables)"
         )
-    solution = _solve_linear(residual, unknowns, where, names=_unknown_names(m))
+    names = [v.symbol.name() for v in [*m.der_states, *m.alg_states]]
+    solution = _solve_linear(residual, unknowns, where, names=names)
     dx_value = solution[: len(mx_dx)]
     z_value = solution[len(mx_dx) :]
 
@@ -404,10 +405,6 @@ def _explicit_model(
 
 def _vec(symbols: list) -> ca.MX:
     return ca.vertcat(*symbols) if symbols else ca.MX(0, 1)
-
-
-def _unknown_names(m: Any) -> list[str]:
-    return [v.symbol.name() for v in m.der_states] + [v.symbol.name() for v in m.alg_states]
 
 
 def _solve_linear(residual: ca.SX, unknowns: ca.SX, where: str, *, names: list[str]) -> ca.SX:
