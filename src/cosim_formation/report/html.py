@@ -254,11 +254,9 @@ def fidelity_page(summary: dict[str, Any], *, figure_path: Path | None,
         The plant labels; each run's own page is ``<label>/report.html``.
 
     """
-    rows = []
-    for label, p in summary["plants"].items():
-        for f, m in p["followers"].items():
-            rows.append((label, f, m["rms_after_settle"], m["max_after_settle"],
-                         m["final_error_norm"], p["complete"], p["wall_time"]))
+    rows = [(label, f, m["rms_after_settle"], m["max_after_settle"], m["final_error_norm"],
+             p["complete"], p["wall_time"])
+            for label, p in summary["plants"].items() for f, m in p["followers"].items()]
     plants = table(("plant", "follower", "RMS |e| after settle [m]",
                     "max |e| after settle [m]", "final |e| [m]", "complete", "wall time [s]"),
                    rows, left=2)

@@ -98,9 +98,8 @@ def missing_metrics(summary: dict[str, Any]) -> list[str]:
     """The follower metrics of ``summary`` that are None (not finite), as ``follower.key``."""
     missing = []
     for follower, metrics in summary["followers"].items():
-        for key in ("rms_after_settle", "max_after_settle", "final_error_norm"):
-            if metrics[key] is None:
-                missing.append(f"{follower}.{key}")
+        missing += [f"{follower}.{key}" for key in ("rms_after_settle", "max_after_settle",
+                                                    "final_error_norm") if metrics[key] is None]
         missing += [f"{follower}.final_error[{i}]"
                     for i, v in enumerate(metrics["final_error"]) if v is None]
     return missing

@@ -66,12 +66,9 @@ def check_expressible(loaded: LoadedScenario) -> None:
 
 
 def _vehicle_problems(sc: schema.Scenario) -> list[str]:
-    problems = []
-    for i, v in enumerate(sc.vehicles):
-        if v.plant_map is not None:
-            problems.append(f"vehicles[{i}].plant_map: the package wires the plant by the "
-                            "plant interface's names (u1..u4, x..dphi); leave the map out")
-    return problems
+    return [f"vehicles[{i}].plant_map: the package wires the plant by the plant interface's "
+            "names (u1..u4, x..dphi); leave the map out"
+            for i, v in enumerate(sc.vehicles) if v.plant_map is not None]
 
 
 def _algorithm_problems(sc: schema.Scenario) -> list[str]:
