@@ -8,9 +8,22 @@ from pathlib import Path
 import pytest
 
 from cosim_formation.export import build_fmus
-from cosim_formation.export.manifest import read_manifest_checksums, summarize
+from cosim_formation.export.manifest import summarize
 
 REPO = Path(__file__).resolve().parents[2]
+
+
+def read_manifest_checksums(path):
+    """Checksums per FMU file name from a README.md that build-fmus wrote."""
+    result = {}
+    current = None
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if line.startswith("## "):
+            current = result.setdefault(line[3:].strip(), {})
+        elif current is not None and line.startswith("- sha256 "):
+            what, _, value = line[len("- sha256 "):].partition(": ")
+            current[what] = value.strip("`")
+    return result
 
 
 def contents(path):

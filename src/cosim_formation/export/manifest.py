@@ -111,16 +111,3 @@ def write_manifest(folder: Path) -> Path:
     target = Path(folder) / MANIFEST_NAME
     write_text_atomically(target, manifest_text(summaries))
     return target
-
-
-def read_manifest_checksums(path: Path) -> dict[str, dict[str, str]]:
-    """Checksums per FMU file name from a README.md written by :func:`write_manifest`."""
-    result: dict[str, dict[str, str]] = {}
-    current = None
-    for line in Path(path).read_text(encoding="utf-8").splitlines():
-        if line.startswith("## "):
-            current = result.setdefault(line[3:].strip(), {})
-        elif current is not None and line.startswith("- sha256 "):
-            what, _, value = line[len("- sha256 "):].partition(": ")
-            current[what] = value.strip("`")
-    return result
