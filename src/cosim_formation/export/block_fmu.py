@@ -174,11 +174,6 @@ def model_description3(spec: CoreSpec, *, token: str) -> bytes:
     return _serialize(root)
 
 
-def build_description3(spec: CoreSpec, *, sources: list[str]) -> bytes:
-    """``sources/buildDescription.xml`` of an FMI 3.0 block FMU: the C files, C99."""
-    return _serialize(build_description_element(spec.identifier, sources=sources))
-
-
 def build_block_fmu(spec: CoreSpec, target: Path | str, *, fmi_version: int = 2,
                     start: Mapping[str, float | int] | None = None,
                     identifier: str | None = None, what: str | None = None) -> Path:
@@ -236,7 +231,7 @@ def build_block_fmu(spec: CoreSpec, target: Path | str, *, fmi_version: int = 2,
         else:
             (content / "modelDescription.xml").write_bytes(model_description3(spec, token=token))
             (sources / "buildDescription.xml").write_bytes(
-                build_description3(spec, sources=c_files))
+                _serialize(build_description_element(spec.identifier, sources=c_files)))
         label = f"{spec.identifier} (FMI {version}.0)"
         finish_fmu(content, target, identifier=spec.identifier, c_files=c_files,
                    fmi_version=version, model=label, what=f"FMU {label}")

@@ -328,9 +328,7 @@ def structure_unknowns(model: FlatModel, *, base: int) -> tuple[Unknowns, Unknow
     -------
     outputs, derivatives, initial : list of (int, list of int)
         Each unknown and the sorted variables it depends on: the outputs sorted, the
-        derivatives in state order, and the initial unknowns (calculated states,
-        derivatives and algebraic outputs, as functions of the knowns at initialisation:
-        states with an exact start, inputs and parameters) sorted.
+        derivatives in state order, the initial unknowns (:func:`_initial_unknowns`) sorted.
 
     """
     layout = Layout.of(model)
