@@ -26,6 +26,7 @@ from cosim_formation.export.frontend import FlatModel
 from cosim_formation.export.units import BASE_UNITS, base_unit_exponents
 
 DEFAULT_STOP_TIME = 10.0
+XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
 DEFAULT_STEP_SIZE = 0.01
 
 
@@ -113,9 +114,13 @@ def model_description_xml(
     log_categories_and_experiment(root)
     _model_variables(root, model)
     _model_structure(root, model)
+    return serialize(root)
+
+
+def serialize(root: ET.Element) -> bytes:
+    """``root`` indented by two spaces as UTF-8 XML with a declaration (FMI 2.0 and 3.0)."""
     ET.indent(root, space="  ")
-    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8",
-                                                                    xml_declaration=False) + b"\n"
+    return XML_DECLARATION + ET.tostring(root, encoding="utf-8") + b"\n"
 
 
 def _interfaces(root: ET.Element, model: FlatModel, sources: list[str]) -> None:

@@ -22,13 +22,12 @@ from cosim_formation.export.model_description import (
     log_categories_and_experiment,
     model_guid,
     model_variables,
+    serialize,
     structure_unknowns,
     unit_definitions,
     units_used,
 )
 from cosim_formation.export.package import build_description_element
-
-_XML_DECLARATION = b'<?xml version="1.0" encoding="UTF-8"?>\n'
 
 
 def time_value_reference(model: FlatModel) -> int:
@@ -44,11 +43,6 @@ def instantiation_token(model: FlatModel, tools: ToolVersions) -> str:
     """
     digest = hashlib.sha256(("FMI 3.0 " + model_guid(model, tools)).encode()).digest()
     return "{" + str(uuid.UUID(bytes=digest[:16], version=5)) + "}"
-
-
-def _serialize(root: ET.Element) -> bytes:
-    ET.indent(root, space="  ")
-    return _XML_DECLARATION + ET.tostring(root, encoding="utf-8") + b"\n"
 
 
 def build_description_xml(model: FlatModel, *, sources: list[str]) -> bytes:
@@ -67,7 +61,7 @@ def build_description_xml(model: FlatModel, *, sources: list[str]) -> bytes:
         UTF-8 XML.
 
     """
-    return _serialize(build_description_element(model.identifier, sources=sources))
+    return serialize(build_description_element(model.identifier, sources=sources))
 
 
 def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions) -> bytes:
@@ -110,7 +104,7 @@ def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions)
     log_categories_and_experiment(root)
     _model_variables(root, model)
     _model_structure(root, model)
-    return _serialize(root)
+    return serialize(root)
 
 
 #: the order of the attributes of a ``Float64`` variable after its own
