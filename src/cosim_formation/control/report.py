@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +35,7 @@ def format_report(data: dict[str, Any]) -> str:
             appendix["pole_error_max"], appendix["pole_error_max_relative"],
             "yes" if appendix["hurwitz"] else "NO"),
         "  ||G_L||_inf = {:.4f} ({:+.2f} dB) at {:.4f} rad/s   (r -> Y_L)".format(
-            leader["G_L_hinf_norm"], _db(leader["G_L_hinf_norm"]),
+            leader["G_L_hinf_norm"], 20.0 * math.log10(leader["G_L_hinf_norm"]),
             leader["G_L_peak_frequency"]),
         "",
         "Follower (LQR-PI, m = {:g} kg)".format(follower["mass"]),
@@ -108,9 +109,3 @@ def write_json(path: str | Path, data: dict[str, Any]) -> Path:
 
 def _poles(pairs: list[list[float]]) -> str:
     return ", ".join(f"{re:.4f}{im:+.4f}j" for re, im in pairs)
-
-
-def _db(value: float) -> float:
-    import math
-
-    return 20.0 * math.log10(value)
