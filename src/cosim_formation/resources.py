@@ -27,20 +27,19 @@ SOURCE_TREE = _PACKAGE.parents[1]
 PACKAGED = _PACKAGE / "data"
 
 
-def _first(candidates: list[Path]) -> Path | None:
-    return next((c for c in candidates if c.is_dir()), None)
+def _first(candidates: list[Path]) -> Path:
+    """The first of ``candidates`` that is a folder, else the last one."""
+    return next((c for c in candidates if c.is_dir()), candidates[-1])
 
 
 def modelica_dir() -> Path:
     """``./modelica`` when it exists, else the source tree's, else the installed copy."""
-    found = _first([Path.cwd() / "modelica", SOURCE_TREE / "modelica", PACKAGED / "modelica"])
-    return found if found is not None else PACKAGED / "modelica"
+    return _first([Path.cwd() / "modelica", SOURCE_TREE / "modelica", PACKAGED / "modelica"])
 
 
 def scenarios_dir() -> Path:
     """The shipped scenarios: the source tree's ``scenarios/``, else the installed copy."""
-    found = _first([SOURCE_TREE / "scenarios", PACKAGED / "scenarios"])
-    return found if found is not None else PACKAGED / "scenarios"
+    return _first([SOURCE_TREE / "scenarios", PACKAGED / "scenarios"])
 
 
 def source_fmu_dir() -> list[Path]:
