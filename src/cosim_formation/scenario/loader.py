@@ -13,6 +13,7 @@ import re
 import tomllib
 import types
 import typing
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -151,9 +152,7 @@ def read_toml(path: Path) -> dict[str, Any]:
                             f"{exc.start})") from exc
     try:
         return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
-    except (RecursionError, ValueError) as exc:
+    except (RecursionError, ValueError) as exc:  # tomllib.TOMLDecodeError is a ValueError
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
 
 
@@ -216,7 +215,7 @@ def scenario_from_data(data: Any, *, path: Path, source: str,
     dirs = default_fmu_dirs() if fmu_dirs is None else [Path(d) for d in fmu_dirs]
     plants, problems = {}, []
     for i, vehicle in enumerate(scenario.vehicles):
-        found = find_plant(vehicle.plant, base=path.parent, fmu_dirs=dirs)
+        found = find_fmu(vehicle.plant, folder=path.parent, fmu_dirs=dirs)
         if found is None:
             problems.append(missing_fmu(vehicle.plant, folder=path.parent, fmu_dirs=dirs,
                                         what=f"vehicles[{i}].plant"))
@@ -225,16 +224,6 @@ def scenario_from_data(data: Any, *, path: Path, source: str,
     if problems:
         raise _error(source, problems)
     return LoadedScenario(path=path, scenario=scenario, plants=plants)
-
-
-def find_plant(name: str, *, base: Path, fmu_dirs: Sequence[Path]) -> Path | None:
-    """Find an FMU file; None when there is none.
-
-    As every command looks (:func:`cosim_formation.resources.fmu_candidates`): absolute,
-    or relative to ``base`` (the scenario's folder), then to the working folder; a bare
-    file name then also in each of ``fmu_dirs``.
-    """
-    return find_fmu(name, folder=base, fmu_dirs=fmu_dirs)
 
 
 def validate(data: Any, *, source: str) -> Scenario:
@@ -291,13 +280,9 @@ def _error(source: str, problems: list[str]) -> ScenarioError:
     lines = [f"  {source}: {p}" for p in problems[:SHOWN_PROBLEMS]]
     rest = problems[SHOWN_PROBLEMS:]
     if rest:
-        kinds: dict[str, int] = {}
-        for problem in rest:
-            kind = re.sub(r"\[\d+\]", "[*]", problem.split(":", 1)[0])
-            kinds[kind] = kinds.get(kind, 0) + 1
+        kinds = Counter(re.sub(r"\[\d+\]", "[*]", p.split(":", 1)[0]) for p in rest)
         lines.append(f"  ... and {len(rest)} more: " + ", ".join(
-            f"{count} on {kind}" for kind, count in sorted(kinds.items(),
-                                                             key=lambda kv: -kv[1])))
+            f"{count} on {kind}" for kind, count in kinds.most_common()))
     return ScenarioError(f"{source}: {len(problems)} problems:\n" + "\n".join(lines))
 
 

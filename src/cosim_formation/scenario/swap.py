@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cosim_formation.errors import CosimError, ScenarioError
-from cosim_formation.resources import missing_fmu, suggest
-from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs, find_plant
+from cosim_formation.resources import find_fmu, missing_fmu, suggest
+from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs
 
 if TYPE_CHECKING:
     from fmpy.model_description import ModelDescription
@@ -119,7 +119,7 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
             problems.append(f"--plant {name}={path}: no vehicle {name!r} in "
                             f"{loaded.path}{suggest(name, names)} (vehicles: {names})")
             continue
-        resolved = find_plant(os.fspath(path), base=loaded.path.parent, fmu_dirs=dirs)
+        resolved = find_fmu(path, folder=loaded.path.parent, fmu_dirs=dirs)
         if resolved is None:
             problems.append(missing_fmu(path, folder=loaded.path.parent, fmu_dirs=dirs,
                                         what=f"--plant {name}={path}"))
