@@ -111,11 +111,7 @@ class Flight:
     @property
     def recorded_ports(self) -> list[str]:
         """The ``block.port`` names to record, each once, in signal order."""
-        ports: list[str] = []
-        for port, _ in self.signals.values():
-            if port not in ports:
-                ports.append(port)
-        return ports
+        return list(dict.fromkeys(port for port, _ in self.signals.values()))
 
 
 def design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, FollowerDesign]]:

@@ -117,17 +117,12 @@ def overrides(args: argparse.Namespace) -> dict[str, Any]:
     return {k: v for k, v in given.items() if v not in (None, [])}
 
 
-def identity(scenario: Path, options: dict[str, Any]) -> dict[str, Any]:
-    """What ``run`` writes into its folder: the scenario file and the options that change it."""
-    return output_identity("run", scenario, options)
-
-
 def run(args: argparse.Namespace) -> int:
     """Load, fly and write; raise SimulationError after writing a run that stopped early."""
     given, args.scenario = args.scenario, resolve_scenario(args.scenario)
     out = args.out if args.out is not None else Path("results") / args.scenario.stem
     changes = overrides(args)
-    ident = identity(args.scenario, changes)
+    ident = output_identity("run", args.scenario, changes)
     check_output(out, folder=True, identity=ident, force=args.force)
     loaded = with_plants(load_scenario(given, fmu_dirs=args.fmu_dir),
                          parse_plant_options(args.plant), fmu_dirs=args.fmu_dir,

@@ -113,10 +113,6 @@ def _source_hash() -> str:
     return digest.hexdigest()
 
 
-def _file_hash(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def design_key(loaded: Any) -> str:
     """The cache key of a loaded scenario's design (hex SHA-256; see the module docstring)."""
     sc = loaded.scenario
@@ -128,7 +124,7 @@ def design_key(loaded: Any) -> str:
         entry = {"name": v.name, "role": v.role, "mass": chosen or v.mass,
                  "parameters": dict(sorted(v.parameters.items()))}
         if from_plant:
-            entry["plant"] = _file_hash(loaded.plants[v.name])
+            entry["plant"] = hashlib.sha256(Path(loaded.plants[v.name]).read_bytes()).hexdigest()
         vehicles.append(entry)
     document = {"format": FORMAT, "versions": _versions(), "code": _source_hash(),
                 "design": d.model_dump(mode="json"), "vehicles": vehicles}

@@ -19,6 +19,7 @@ Every plant is checked against the plant interface before the first run.
 from __future__ import annotations
 
 import itertools
+import json
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -140,7 +141,8 @@ def run_study(cases: Mapping[str, LoadedScenario], *, out_dir: str | os.PathLike
 
         staged.append(write_text_atomically(stage / REPORT, fidelity_page(
             summary, figure_path=staged[-1], runs=list(outcomes))))
-        staged.append(write_text_atomically(stage / SUMMARY, _json(summary)))
+        staged.append(write_text_atomically(stage / SUMMARY,
+                                            json.dumps(summary, indent=2) + "\n"))
     files = [out / Path(f).relative_to(stage) for f in staged]
     return Study(outcomes=outcomes, summary=summary, files=files)
 
@@ -191,16 +193,9 @@ def difference(a: FlightRecord, b: FlightRecord) -> dict[str, Any]:
         k = int(np.argmax(norm))
         return {"max": float(f"{norm[k]:.10g}"), "time": float(f"{t[k]:.10g}")}
 
-    plant = ("plant_x", "plant_y", "plant_z")
     return {
-        "position": {v: peak(b.stack(v, plant)[:n] - a.stack(v, plant)[:n])
+        "position": {v: peak(b.true_positions(v)[:n] - a.true_positions(v)[:n])
                      for v in a.vehicles},
         "formation_error": {f: peak(formation_error(b, f)[:n] - formation_error(a, f)[:n])
                             for f in a.followers},
     }
-
-
-def _json(data: dict[str, Any]) -> str:
-    import json
-
-    return json.dumps(data, indent=2) + "\n"

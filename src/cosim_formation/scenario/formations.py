@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.atomic import atomic_open
+from cosim_formation.atomic import write_text_atomically
 from cosim_formation.errors import ScenarioError
 
 SHAPES = ("v", "line", "grid")
@@ -216,10 +216,7 @@ def write_scenario(data: Mapping[str, Any], path: str | os.PathLike[str]) -> Pat
         The file written.
 
     """
-    path = Path(path)
-    with atomic_open(path, "w") as handle:
-        handle.write(scenario_text(data))
-    return path
+    return write_text_atomically(path, scenario_text(data))
 
 
 def scenario_text(data: Mapping[str, Any]) -> str:

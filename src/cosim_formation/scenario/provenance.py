@@ -26,11 +26,8 @@ FLOWN = "scenario.toml"
 
 def sha256(path: str | os.PathLike[str]) -> str:
     """The SHA-256 of a file, hex."""
-    digest = hashlib.sha256()
     with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
+        return hashlib.file_digest(handle, "sha256").hexdigest()
 
 
 def flown_text(loaded: LoadedScenario) -> str:
@@ -42,10 +39,8 @@ def flown_text(loaded: LoadedScenario) -> str:
 
 def plant_fmus(loaded: LoadedScenario) -> dict[str, dict[str, str]]:
     """Vehicle -> ``{"name", "path", "sha256"}`` of its plant FMU."""
-    out = {}
-    for name, path in loaded.plants.items():
-        out[name] = {"name": Path(path).name, "path": str(path), "sha256": sha256(path)}
-    return out
+    return {name: {"name": Path(path).name, "path": str(path), "sha256": sha256(path)}
+            for name, path in loaded.plants.items()}
 
 
 def run_provenance(loaded: LoadedScenario, engine: Mapping[str, Any], *,

@@ -83,10 +83,7 @@ def signal_names(loaded: LoadedScenario) -> list[str]:
     sc = loaded.scenario
     if sc.simulation.record is not None:
         return list(dict.fromkeys(sc.simulation.record))
-    names = []
-    for v in sc.vehicles:
-        names += [f"{v.name}.{s}" for s in kinds.signal_names(sc, v)]
-    return names
+    return [f"{v.name}.{s}" for v in sc.vehicles for s in kinds.signal_names(sc, v)]
 
 
 def summary_of(loaded: LoadedScenario, flown: Flown) -> dict[str, Any]:

@@ -13,13 +13,12 @@ import numpy as np
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario.loader import LoadedScenario, validate
+from cosim_formation.scenario.schema import WHOLE_STEPS
 
 #: the theoretical order of the sampled loop against the continuous one: inputs held
 #: over each step (zero-order hold), forward (Jacobi) or backward (Gauss-Seidel) Euler
 #: for the follower integrators
 THEORETICAL_ORDER = 1.0
-#: relative tolerance of "a whole number of steps"
-WHOLE = 1e-9
 _POSITIONS = ("plant_x", "plant_y", "plant_z")
 
 
@@ -57,9 +56,9 @@ def variant(loaded: LoadedScenario, *, step: float, algorithm: str,
 
 
 def whole_steps(value: float, step: float) -> bool:
-    """Whether ``value`` is a whole number of ``step`` (relative tolerance :data:`WHOLE`)."""
+    """Whether ``value`` is a whole number of ``step`` (relative tolerance ``WHOLE_STEPS``)."""
     n = value / step
-    return abs(n - round(n)) <= WHOLE * max(1.0, n)
+    return abs(n - round(n)) <= WHOLE_STEPS * max(1.0, n)
 
 
 def positions(record: Any, vehicles: Sequence[str]) -> np.ndarray:
