@@ -24,6 +24,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -131,6 +132,13 @@ def _metric(records: list[dict[str, Any]], name: str) -> np.ndarray:
                      for r in records], dtype=float)
 
 
+def _beyond(records: list[dict[str, Any]], metric: str, limit: float
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Whether each run failed, and whether it is beyond the limit (above it, or failed)."""
+    failed = np.array([r["status"] != "ok" for r in records])
+    return failed, failed | ~(_metric(records, metric) <= limit)
+
+
 def _axes(records: list[dict[str, Any]], loaded: LoadedCampaign) -> list[Axis]:
     campaign = loaded.campaign
     names = [n for n in (campaign.report.x, campaign.report.y) if n is not None]
@@ -156,9 +164,7 @@ def beyond_table(records: list[dict[str, Any]], axes: list[Axis], *, metric: str
         which every run is within the limit, or None).
 
     """
-    values = _metric(records, metric)
-    failed = np.array([r["status"] != "ok" for r in records])
-    over = failed | ~(values <= limit)
+    failed, over = _beyond(records, metric, limit)
     x = axes[0]
     y = axes[1] if len(axes) > 1 else Axis("", [""], np.zeros(len(records), int),
                                            np.zeros(len(records)), None)
@@ -185,9 +191,7 @@ def summarize_campaign(records: list[dict[str, Any]], loaded: LoadedCampaign
                        ) -> dict[str, Any]:
     """The content of report.json."""
     campaign = loaded.campaign
-    statuses: dict[str, int] = {}
-    for r in records:
-        statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+    statuses = dict(Counter(r["status"] for r in records))
     n = len(records)
     out: dict[str, Any] = {
         "campaign": str(loaded.path), "title": campaign.title, "total_runs":
@@ -200,9 +204,7 @@ def summarize_campaign(records: list[dict[str, Any]], loaded: LoadedCampaign
     }
     axes = _axes(records, loaded)
     if campaign.report.limit is not None and n:
-        values = _metric(records, campaign.report.metric)
-        over = np.array([r["status"] != "ok" for r in records]) | \
-            ~(values <= campaign.report.limit)
+        _, over = _beyond(records, campaign.report.metric, campaign.report.limit)
         out["beyond_limit_rate"] = float(over.mean())
         if axes:
             out["beyond_limit"] = beyond_table(records, axes, metric=campaign.report.metric,

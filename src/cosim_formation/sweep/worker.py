@@ -32,6 +32,7 @@ from cosim_formation.scenario.flying import fly_run
 from cosim_formation.scenario.loader import scenario_from_data
 from cosim_formation.scenario.run import summary_of
 from cosim_formation.sweep.sampling import RunSpec
+from cosim_formation.sweep.schema import FOLLOWER_METRICS
 
 
 def _largest(values: list[float | None]) -> float | None:
@@ -52,11 +53,8 @@ def metrics(summary: dict[str, Any]) -> dict[str, Any]:
         "wall_time": summary.get("wall_time"),
     }
     for name, f in followers.items():
-        out[f"{name}.max_after_settle"] = f["max_after_settle"]
-        out[f"{name}.rms_after_settle"] = f["rms_after_settle"]
-        out[f"{name}.final_error_norm"] = f["final_error_norm"]
-        out[f"{name}.age_states_max"] = f["age_states"]["max"]
-        out[f"{name}.age_outputs_max"] = f["age_outputs"]["max"]
+        out.update({f"{name}.{k}": f[k] for k in FOLLOWER_METRICS[:3]})
+        out.update({f"{name}.{k}_max": f[k]["max"] for k in ("age_states", "age_outputs")})
     return out
 
 
