@@ -40,7 +40,8 @@ TableT = TypeVar("TableT", bound=BaseModel)
 _TAGS = frozenset({"step", "ramp", "sine", "waypoints"})
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _TYPE_WORDS = frozenset({"float", "int", "str", "bool", "list", "dict", "none", "tuple"})
-_EXPECTED = {
+#: pydantic's error type -> what was expected (the campaign loader says the same)
+EXPECTED = {
     "float_type": "expected a number", "float_parsing": "expected a number",
     "int_type": "expected a whole number", "int_from_float": "expected a whole number",
     "string_type": "expected a string", "list_type": "expected a list",
@@ -343,8 +344,8 @@ def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
         allowed = _allowed_keys(loc[:-1])
         where = f" (allowed: {', '.join(allowed)})" if allowed else ""
         return f"unknown key{suggest(str(loc[-1]), allowed) if loc else ''}{where}"
-    if kind in _EXPECTED:
-        return f"{_EXPECTED[kind]}, found {_found(err.get('input'))}"
+    if kind in EXPECTED:
+        return f"{EXPECTED[kind]}, found {_found(err.get('input'))}"
     if kind == "string_pattern_mismatch":
         return ("expected a name of letters and digits, starting with a letter (single '_' "
                 f"between parts allowed), found {_found(err.get('input'))}")

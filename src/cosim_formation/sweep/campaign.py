@@ -26,7 +26,7 @@ from cosim_formation.errors import ScenarioError
 from cosim_formation.resources import suggest
 from cosim_formation.scenario import keypath
 from cosim_formation.scenario import schema as scenario_schema
-from cosim_formation.scenario.loader import key_name, load_scenario, read_toml, validate
+from cosim_formation.scenario.loader import EXPECTED, key_name, load_scenario, read_toml, validate
 from cosim_formation.sweep.schema import (
     FOLLOWER_METRICS,
     METRICS,
@@ -38,15 +38,8 @@ from cosim_formation.sweep.schema import (
     UniformParameter,
 )
 
-_EXPECTED = {
-    "float_type": "expected a number", "int_type": "expected a whole number",
-    "int_from_float": "expected a whole number", "string_type": "expected a string",
-    "list_type": "expected a list", "dict_type": "expected a table",
-    "model_type": "expected a table", "model_attributes_type": "expected a table",
-    "bool_type": "expected true or false", "finite_number": "expected a finite number",
-    "union_tag_not_found": "expected a table with kind = 'grid', 'choice', 'uniform' or "
-                           "'normal'",
-}
+_EXPECTED = {**EXPECTED, "union_tag_not_found": "expected a table with kind = 'grid', "
+             "'choice', 'uniform' or 'normal'"}
 _TAGS = frozenset({"grid", "choice", "uniform", "normal"})
 
 
