@@ -126,10 +126,7 @@ class Vehicle(_Table):
 
     @model_validator(mode="after")
     def _plant_map(self) -> Vehicle:
-        if self.plant_map is not None:
-            from cosim_formation.fmu.plant_map import PlantMap  # no fmpy import
-
-            PlantMap.from_table(self.plant_map, where="plant_map")
+        self.mapping()  # a plant_map that is not a valid mapping raises here
         return self
 
     @model_validator(mode="after")
@@ -143,7 +140,7 @@ class Vehicle(_Table):
         """The vehicle's :class:`~cosim_formation.fmu.plant_map.PlantMap`, or None."""
         if self.plant_map is None:
             return None
-        from cosim_formation.fmu.plant_map import PlantMap
+        from cosim_formation.fmu.plant_map import PlantMap  # no fmpy import
 
         return PlantMap.from_table(self.plant_map, where="plant_map")
 
