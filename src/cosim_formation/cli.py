@@ -273,11 +273,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _restore_cwd(cwd: str) -> None:
     """Go back to ``cwd``: fmpy leaves an FMU's binary folder as cwd when loading fails."""
-    try:
+    with contextlib.suppress(OSError):  # OSError: the folder it left us in is gone
         if os.getcwd() == cwd:
             return
-    except OSError:  # the folder it left us in is gone
-        pass
     with contextlib.suppress(OSError):
         os.chdir(cwd)
 
@@ -358,12 +356,10 @@ def _interrupted(command: str, signal_name: str) -> int:
 
 def _quiet_pipe() -> int:
     """The reader of our output went away: stop quietly (no flush error at exit)."""
-    try:
+    with contextlib.suppress(OSError, ValueError):
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         os.close(devnull)
-    except (OSError, ValueError):
-        pass
     return EXIT_PIPE
 
 

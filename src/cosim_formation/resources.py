@@ -12,6 +12,7 @@ Shipped scenarios have names: the file name without ``.toml`` (``paper-table1``)
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import os
 import shutil
@@ -77,11 +78,9 @@ def find_fmu(given: str | os.PathLike[str], *, folder: Path | None = None,
              fmu_dirs: Iterable[Path] | None = None) -> Path | None:
     """The first of :func:`fmu_candidates` that is a file, resolved; None when none is."""
     for candidate in fmu_candidates(given, folder=folder, fmu_dirs=fmu_dirs):
-        try:
+        with contextlib.suppress(OSError):
             if candidate.is_file():
                 return candidate.resolve()
-        except OSError:
-            continue
     return None
 
 

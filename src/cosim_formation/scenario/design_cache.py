@@ -243,10 +243,9 @@ def cached_design(loaded: Any, compute: Callable[[], Designs], *,
         return compute()
     path = folder / "designs" / f"{design_key(loaded)}.npz"
     if path in _READ or path.is_file():
-        try:
+        # unreadable or of another layout: compute it again and replace it
+        with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
             return _load(path, leader_cls, follower_cls)
-        except (OSError, ValueError, KeyError, TypeError):
-            pass  # unreadable or of another layout: compute it again and replace it
     designs = compute()
     # a read-only or full cache folder only costs the time of the design
     with contextlib.suppress(OSError, TypeError):

@@ -10,6 +10,7 @@ the free physical pages) or the free disk space of the output's file system, nam
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import shutil
@@ -65,12 +66,10 @@ def estimate(loaded: LoadedScenario) -> Estimate:
 
 def available_memory() -> int | None:
     """Bytes of memory available to a new allocation, or None when unknown."""
-    try:
+    with contextlib.suppress(OSError, ValueError, IndexError):
         for line in Path("/proc/meminfo").read_text().splitlines():
             if line.startswith("MemAvailable:"):
                 return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
     try:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):
