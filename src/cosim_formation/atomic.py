@@ -266,8 +266,7 @@ def _what_is_in(path: Path) -> str:
 
 
 @contextmanager
-def replacing_file(path: str | os.PathLike[str], *, force: bool = False,
-                   option: str = "--out") -> Iterator[Path]:
+def replacing_file(path: str | os.PathLike[str], *, force: bool = False) -> Iterator[Path]:
     """Yield a temporary path for a new ``path``; move it there when the block succeeds.
 
     A ``path`` that exists is replaced only when it holds what was written now (the
@@ -280,7 +279,7 @@ def replacing_file(path: str | os.PathLike[str], *, force: bool = False,
         if target.is_file() and not force and not _same_content(temporary, target):
             raise OutputError(
                 f"{path}: already holds {_what_is_in(target)}, not what this command writes "
-                f"now; give --force to replace it, or another {option}")
+                "now; give --force to replace it, or another --out")
 
 
 # --- locks ----------------------------------------------------------------------------------
@@ -354,15 +353,13 @@ def _renameat2() -> Any | None:
     return function
 
 
-def exchange(new: Path, old: Path, *, atomic: bool = True) -> bool:
+def exchange(new: Path, old: Path) -> bool:
     """Put folder ``new`` at ``old``; afterwards ``new`` holds the old folder, if any.
 
     Parameters
     ----------
     new, old : Path
         Two paths in the same folder; ``new`` exists.
-    atomic : bool
-        Try ``renameat2(RENAME_EXCHANGE)`` first (False: the two renames only, for tests).
 
     Returns
     -------
@@ -374,7 +371,7 @@ def exchange(new: Path, old: Path, *, atomic: bool = True) -> bool:
     if not os.path.lexists(old):
         os.rename(new, old)
         return True
-    function = _renameat2() if atomic else None
+    function = _renameat2()
     if function is not None:
         result = function(_AT_FDCWD, os.fsencode(new), _AT_FDCWD, os.fsencode(old),
                           RENAME_EXCHANGE)

@@ -20,9 +20,9 @@ from cosim_formation.master import BlockFailedError, Master, Recorder
 from cosim_formation.master.observers import FiniteCheck, ProgressBar, WallTimeBudget
 from cosim_formation.policy import ENV as POLICY_ENV
 from cosim_formation.scenario.builder import build
+from cosim_formation.scenario.flying import observers_for
 from cosim_formation.scenario.formations import formation_scenario
 from cosim_formation.scenario.loader import scenario_from_data
-from cosim_formation.scenario.run import observers_for
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))

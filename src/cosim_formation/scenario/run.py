@@ -41,7 +41,6 @@ from cosim_formation.report.summary import missing_metrics, summarize
 from cosim_formation.scenario import kinds
 from cosim_formation.scenario.builder import Flight
 from cosim_formation.scenario.flying import Flown, fly_run
-from cosim_formation.scenario.flying import observers_for as observers_for
 from cosim_formation.scenario.loader import LoadedScenario, load_scenario
 from cosim_formation.scenario.provenance import FLOWN, flown_text, run_provenance
 
