@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.resources import find_fmu, missing_fmu, suggest
-from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs
+from cosim_formation.scenario import keypath
+from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs, validate
 
 if TYPE_CHECKING:
     from fmpy.model_description import ModelDescription
@@ -200,9 +201,6 @@ def _with_options(loaded: LoadedScenario, options: dict[str, tuple[str, Any]]
 
     ``options``: option -> (key path, value); the messages name the options given.
     """
-    from cosim_formation.scenario import keypath
-    from cosim_formation.scenario.loader import validate
-
     given = {option: kv for option, kv in options.items() if kv[1] is not None}
     if not given:
         return loaded

@@ -23,7 +23,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
-from cosim_formation.resources import suggest
+from cosim_formation.resources import SCENARIO, file_kind, resolve_scenario, suggest
 from cosim_formation.scenario import keypath
 from cosim_formation.scenario import schema as scenario_schema
 from cosim_formation.scenario.loader import EXPECTED, key_name, load_scenario, read_toml, validate
@@ -94,8 +94,6 @@ def load_campaign(path: str | os.PathLike[str], *,
         Listing every problem, each with the file and the key.
 
     """
-    from cosim_formation.resources import SCENARIO, file_kind, resolve_scenario
-
     given = os.fspath(path)
     path = resolve_scenario(path)
     data = read_toml(path)

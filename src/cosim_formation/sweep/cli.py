@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim_formation.atomic import check_output
-from cosim_formation.errors import CosimError
+from cosim_formation.errors import CosimError, SimulationError
 from cosim_formation.options import add_fmu_dir, show_progress
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.sweep.campaign import load_campaign
@@ -115,7 +115,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _fly(args: argparse.Namespace, loaded: Any, out: Path) -> int:
     """``--fly N``: one run again, with its figures."""
-    from cosim_formation.errors import SimulationError
     from cosim_formation.scenario.cli import command_line
     from cosim_formation.sweep.fly import fly_again
 
