@@ -362,15 +362,11 @@ def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
         "expected less", "expected a value less")
     if "input" in err:
         found = _found(err["input"])
-        close = suggest(str(err["input"]), _literals(message)) if kind == "literal_error" \
-            else ""
+        # a literal error lists the allowed values: 'a', 'b' or 'c'
+        close = suggest(str(err["input"]), re.findall(r"'([^']*)'", message)) \
+            if kind == "literal_error" else ""
         return f"{message}, found {found}{close}"
     return message
-
-
-def _literals(message: str) -> list[str]:
-    """The allowed values a pydantic literal error lists (``'a', 'b' or 'c'``)."""
-    return re.findall(r"'([^']*)'", message)
 
 
 def _unwrap(tp: Any) -> list[Any]:
