@@ -285,7 +285,7 @@ def _main(argv: Sequence[str] | None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     # known before anything is parsed: the error may come from a sub-command's import
     debug = DEBUG in args_list[:args_list.index("--") if "--" in args_list else None]
-    try:
+    try:  # argparse's SystemExit (--help, --version: 0; a wrong option: 2) is not caught
         parser, subparsers = _parser()
         # Parse the command name first (after the main parser's --debug), then let its
         # module add its own arguments.
@@ -308,8 +308,6 @@ def _main(argv: Sequence[str] | None) -> int:
         args = parser.parse_args(args_list)
         args._argv = list(args_list)  # the command line, for a run's provenance
         return int(module.run(args))
-    except SystemExit:  # argparse: --help, --version (0) or a wrong option (2)
-        raise
     except SimulationError as exc:  # the input was fine, the run failed part way
         return _say(f"{name}: run failed: {exc}", EXIT_FAILED)
     except CosimError as exc:

@@ -143,10 +143,8 @@ def dask_client(*, workers: int | None, scheduler: str | None,
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             raise CosimError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") \
                 from exc
-        try:
+        with contextlib.closing(client):
             yield client
-        finally:
-            client.close()
         return
     with _children_ignore_sigint():
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
