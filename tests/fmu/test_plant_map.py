@@ -107,15 +107,21 @@ def test_an_unmapped_or_wrongly_mapped_plant_is_refused_naming_the_variable(c_fm
         check_plant_interface(md, where="plant", mapping=PlantMap.from_table(table, where="m"))
 
 
-@pytest.mark.parametrize(("variables", "match"), [
-    ({"nope": {"name": "a"}}, "variables.nope: not a plant interface variable"),
-    ({"x": {"name": "a", "gain": 0.0}}, "gain must not be 0"),
-    ({"x": {"name": "a"}, "y": {"name": "a"}}, r"FMU variables \['a'\] are mapped twice"),
-    ({"x": {"gain": 2.0}}, "needs a 'name'"),
+@pytest.mark.parametrize(("plant_map", "match"), [
+    ({"variables": {"nope": {"name": "a"}}}, "variables.nope: not a plant interface variable"),
+    ({"variables": {"x": {"name": "a", "gain": 0.0}}}, "gain must not be 0"),
+    ({"variables": {"x": {"name": "a"}, "y": {"name": "a"}}},
+     r"FMU variables \['a'\] are mapped twice"),
+    ({"variables": {"x": {"gain": 2.0}}}, "needs a 'name'"),
+    ({"variables": 5}, "variables: expected a table of interface names, got 5"),
+    ({"variables": [1]}, r"variables: expected a table of interface names, got \[1\]"),
+    ({"absent": "wind_x"}, "absent: expected a list of wind input names"),
+    ({"absent": [1]}, "absent: expected a list of wind input names"),
+    ({"absent": ["x"]}, r"absent \['x'\]: only the wind inputs"),
 ])
-def test_a_bad_mapping_in_a_scenario_is_refused(c_fmus, tmp_path, variables, match):
+def test_a_bad_mapping_in_a_scenario_is_refused(c_fmus, tmp_path, plant_map, match):
     with pytest.raises(ScenarioError, match=match):
-        _scenario(tmp_path, c_fmus["Aero2"], plant_map={"variables": variables})
+        _scenario(tmp_path, c_fmus["Aero2"], plant_map=plant_map)
 
 
 def test_with_plants_needs_a_plant_for_each_map(c_fmus, plant_fmus, tmp_path):

@@ -88,15 +88,23 @@ class PlantMap:
         Raises
         ------
         PlantInterfaceError
-            An unknown key or interface name, a zero or non-finite gain, a name used twice.
+            An unknown key or interface name, a value of the wrong type, a zero or non-finite
+            gain, a name used twice.
 
         """
         unknown = sorted(set(table) - {"variables", "absent"})
         if unknown:
             raise PlantInterfaceError(f"{where}: unknown keys {unknown} (allowed: "
                                       "'variables', 'absent')")
+        variables, absent = table.get("variables", {}), table.get("absent", [])
+        if not isinstance(variables, Mapping):
+            raise PlantInterfaceError(f"{where}: variables: expected a table of interface "
+                                      f"names, got {variables!r}")
+        if not isinstance(absent, list | tuple) or not all(isinstance(a, str) for a in absent):
+            raise PlantInterfaceError(f"{where}: absent: expected a list of wind input names "
+                                      f"{list(WIND_NAMES)}, got {absent!r}")
         entries = {}
-        for key, spec in dict(table.get("variables", {})).items():
+        for key, spec in variables.items():
             if key not in known:
                 raise PlantInterfaceError(f"{where}: variables.{key}: not a plant interface "
                                           f"variable (known: {list(known)})")
@@ -105,12 +113,11 @@ class PlantMap:
         twice = sorted({n for n in names if names.count(n) > 1})
         if twice:
             raise PlantInterfaceError(f"{where}: FMU variables {twice} are mapped twice")
-        absent = tuple(table.get("absent", ()))
         wrong = [a for a in absent if a not in WIND_NAMES]
         if wrong:
             raise PlantInterfaceError(f"{where}: absent {wrong}: only the wind inputs "
                                       f"{list(WIND_NAMES)} may be absent")
-        return cls(entries=entries, absent=absent)
+        return cls(entries=entries, absent=tuple(absent))
 
 
 def _entry(spec: Any, *, where: str) -> MapEntry:
