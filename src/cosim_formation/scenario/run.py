@@ -1,8 +1,9 @@
 """Fly a loaded scenario and write its results.
 
-:func:`~cosim_formation.scenario.flying.fly` (importable from here as well) builds the
-diagram, runs the master (stopping on a non-finite signal) and returns the record; a run
-that fails part way returns what was recorded up to the failure, marked incomplete.
+:func:`~cosim_formation.scenario.flying.fly` builds the diagram, runs the master (stopping
+on a non-finite signal) and returns the record; a run that fails part way returns what was
+recorded up to the failure, marked incomplete. :func:`fly` here is the Python API's: a
+scenario, a file or a shipped name in, its record and summary out.
 :func:`run_scenario` flies it and writes, into the output folder,
 
 - ``timeseries.csv``: ``time`` then ``vehicle.signal`` columns (17 significant digits;
