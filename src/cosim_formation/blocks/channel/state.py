@@ -17,7 +17,7 @@ values only for the relayed pairs.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -125,25 +125,3 @@ class ChannelState:
         """An independent copy (the snapshot)."""
         return copy.deepcopy(self)
 
-    def same_as(self, other: ChannelState) -> bool:
-        """Tell whether two states are equal, array for array, generator state included."""
-        for f in fields(self):
-            a, b = getattr(self, f.name), getattr(other, f.name)
-            if f.name == "rng":
-                if a.bit_generator.state != b.bit_generator.state:
-                    return False
-            elif not _equal(a, b):
-                return False
-        return True
-
-
-def _equal(a: object, b: object) -> bool:
-    if isinstance(a, np.ndarray):
-        return isinstance(b, np.ndarray) and np.array_equal(a, b)
-    if isinstance(a, list):
-        return isinstance(b, list) and len(a) == len(b) and all(
-            _equal(x, y) for x, y in zip(a, b, strict=True))
-    if isinstance(a, Ring):
-        return isinstance(b, Ring) and all(_equal(getattr(a, f.name), getattr(b, f.name))
-                                           for f in fields(a))
-    return a == b
