@@ -141,12 +141,9 @@ def term_values(term: Term | None, slot: TermSlot) -> tuple[float, ...]:
         if slot.kind == "waypoints":
             return (*(float(i) for i in range(slot.knots)), *([0.0] * slot.knots))
         return _UNUSED[slot.kind]
-    if isinstance(term, Step):
-        return (term.value, term.start, math.inf if term.duration is None else term.duration)
-    if isinstance(term, Ramp):
-        return (term.slope, term.start, math.inf if term.stop is None else term.stop)
-    if isinstance(term, Sine):
-        return (term.amplitude, term.omega, term.phase, term.bias, term.start)
+    if not isinstance(term, Waypoints):  # None (duration, stop): never, +inf
+        return tuple(math.inf if (value := getattr(term, field_)) is None else value
+                     for field_ in TERM_FIELDS[slot.kind])
     times, points = list(term.times), list(term.points)
     last = times[-1]
     for i in range(1, slot.knots - len(term.times) + 1):  # hold the last point

@@ -256,6 +256,14 @@ class TimeFunction:
         return tuple(sorted(times))
 
 
+def _interval(thresholds: list[float], t: float) -> tuple[float, float]:
+    """The times [lo, hi) around ``t`` (s) between two of the sorted ``thresholds``."""
+    i = bisect.bisect_right(thresholds, t)
+    lo = thresholds[i - 1] if i else -math.inf
+    hi = thresholds[i] if i < len(thresholds) else math.inf
+    return lo, hi
+
+
 class HeldFunction:
     """``function.value_at(t)``, the same numbers, with its steps evaluated once per interval.
 
@@ -288,17 +296,10 @@ class HeldFunction:
         self.lo, self.hi = math.inf, -math.inf
         self.value = 0.0
 
-    def interval(self, t: float) -> tuple[float, float]:
-        """The times [lo, hi) around ``t`` (s) in which the steps do not switch."""
-        i = bisect.bisect_right(self.thresholds, t)
-        lo = self.thresholds[i - 1] if i else -math.inf
-        hi = self.thresholds[i] if i < len(self.thresholds) else math.inf
-        return lo, hi
-
     def __call__(self, t: float) -> float:
         """Value at time ``t`` (s), equal to ``function.value_at(t)``."""
         if not self.lo <= t < self.hi:
-            self.lo, self.hi = self.interval(t)
+            self.lo, self.hi = _interval(self.thresholds, t)
             self.value = self.head.value_at(t)
         total = self.value
         for term in self.tail:
@@ -338,9 +339,7 @@ class HeldVector:
         if self.constant:
             if self.lo <= t < self.hi:
                 return values
-            i = bisect.bisect_right(self.thresholds, t)
-            self.lo = self.thresholds[i - 1] if i else -math.inf
-            self.hi = self.thresholds[i] if i < len(self.thresholds) else math.inf
+            self.lo, self.hi = _interval(self.thresholds, t)
         for i, f in enumerate(self.functions):
             values[i] = f(t)
         return values
