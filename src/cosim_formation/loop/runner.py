@@ -59,10 +59,6 @@ class _Unit(ctypes.Structure):
                 ("posted", ctypes.c_int)]
 
 
-def _ints(values: Sequence[int]) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(list(values) or [0], dtype=np.intc))
-
-
 def _ptr(array: np.ndarray) -> int:
     return int(array.ctypes.data)
 
@@ -134,7 +130,7 @@ class CompiledLoop:
         c.n_upd, c.upd = len(upds), self._array(lib_c.Op, upds)
         self._watch_table = (lib_c.Core * max(1, len(self._watchers)))()
         c.n_watch, c.watch = len(self._watchers), ctypes.addressof(self._watch_table)
-        c.watch_period = self._keep_int64([o.period for o, _ in self._watchers])
+        c.watch_period = self._hold([o.period for o, _ in self._watchers], np.int64, 1)
         self._limits(bounds)
         self._observers(python)
 
@@ -144,18 +140,9 @@ class CompiledLoop:
         self._keep.append(array)
         return ctypes.addressof(array)
 
-    def _keep_ints(self, values: Sequence[int]) -> Any:
-        array = _ints(values)
-        self._keep.append(array)
-        return _ptr(array)
-
-    def _keep_int64(self, values: Sequence[int]) -> Any:
-        array = np.asarray(list(values) or [1], dtype=np.int64)
-        self._keep.append(array)
-        return _ptr(array)
-
-    def _keep_doubles(self, values: Sequence[float]) -> Any:
-        array = np.ascontiguousarray(np.asarray(list(values) or [0.0], dtype=float))
+    def _hold(self, values: Sequence[Any], dtype: Any = np.intc, empty: Any = 0) -> int:
+        """The address of ``values`` as a C array of ``dtype`` kept while the loop lives."""
+        array = np.ascontiguousarray(np.asarray(list(values) or [empty], dtype=dtype))
         self._keep.append(array)
         return _ptr(array)
 
@@ -171,23 +158,19 @@ class CompiledLoop:
             raise SimulationError("compiled loop: a state is not contiguous float64")
         buf = self.master.buffer.ctypes.data
         at = 0 if state is None else state.ctypes.data
-        first = np.asarray([buf + 8 * o if o >= 0 else at + 8 * (-1 - o) for _, o in terms]
-                           or [0], dtype=np.uintp)
-        self._keep.append(first)
-        return (self._keep_ints(start), first.ctypes.data,
-                self._keep_doubles([coef for coef, _ in terms]))
+        first = [buf + 8 * o if o >= 0 else at + 8 * (-1 - o) for _, o in terms]
+        return (self._hold(start), self._hold(first, np.uintp),
+                self._hold([coef for coef, _ in terms], float, 0.0))
 
     def _linear(self, k: LinearKernel) -> lib_c.Linear:
         item = lib_c.Linear()
-        item.n_y, item.y_dst = len(k.y_dst), self._keep_ints(k.y_dst)
+        item.n_y, item.y_dst = len(k.y_dst), self._hold(k.y_dst)
         item.y_start, item.y_src, item.y_coef = self._rows(k.y_rows, k.state)
         n_x = 0 if k.state is None else k.state.size
         item.n_x = n_x
         if k.state is not None:
             item.x = _ptr(k.state)
-            scratch = np.zeros(n_x)
-            self._keep.append(scratch)
-            item.x_next = _ptr(scratch)
+            item.x_next = self._hold([0.0] * n_x, float, 0.0)
         item.x_start, item.x_src, item.x_coef = self._rows(k.x_rows, k.state)
         item.euler = int(k.euler)
         return item
@@ -262,14 +245,10 @@ class CompiledLoop:
 
     def _observers(self, python: list[Any]) -> None:
         c = self.ctx
-        periods = np.asarray([o.period for o in python] or [1], dtype=np.int64)
-        self._keep.append(periods)
-        c.n_obs, c.obs_period = len(python), _ptr(periods)
+        c.n_obs, c.obs_period = len(python), self._hold([o.period for o in python], np.int64, 1)
         rec = self.recorder
-        index = np.ascontiguousarray(rec.index, dtype=np.int64)
-        self._keep.append(index)
         c.rec_every = rec.period
-        c.rec_n, c.rec_index = index.size, _ptr(index)
+        c.rec_n, c.rec_index = rec.index.size, self._hold(rec.index.tolist(), np.int64)
 
     def _start_cores(self, t0: float) -> None:
         """A new instance of every core, its parameters set, started at ``t0``."""
@@ -296,10 +275,10 @@ class CompiledLoop:
         item.evaluate = core.address("block_evaluate")
         item.advance = core.address("block_advance")
         item.feedthrough = int(k.spec.feedthrough)
-        item.n_in, item.in_buf, item.in_vr = len(k.in_buf), self._keep_ints(k.in_buf), \
-            self._keep_ints(k.in_vr)
-        item.n_out, item.out_buf, item.out_vr = len(k.out_buf), \
-            self._keep_ints(k.out_buf), self._keep_ints(k.out_vr)
+        item.n_in, item.in_buf, item.in_vr = len(k.in_buf), self._hold(k.in_buf), \
+            self._hold(k.in_vr)
+        item.n_out, item.out_buf, item.out_vr = len(k.out_buf), self._hold(k.out_buf), \
+            self._hold(k.out_vr)
 
     def _stop_cores(self) -> None:
         """Each core's ``finish`` hook, then free it (every one, also after an error)."""
