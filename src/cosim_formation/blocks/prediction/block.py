@@ -26,7 +26,7 @@ from cosim_formation.blocks.units import (
     STATE_UNITS,
 )
 from cosim_formation.control.compensation import LeaderPredictor
-from cosim_formation.errors import BlockParameterError
+from cosim_formation.errors import BlockParameterError, DiagramError
 from cosim_formation.loop.kernels import Kernel, Slots
 from cosim_formation.master.block import Block, Gather, Port, stack_views
 from cosim_formation.master.forms import CoreForm
@@ -89,17 +89,12 @@ class LeaderPrediction(Block):
         fs = self.followers
         ports = ("xl", "yl", "xl_age", "yl_age") + (("c",) if self.mode == "model" else ())
         self._in = {p: Gather([self.u[f"{f}__{p}"].reshape(-1) for f in fs]) for p in ports}
-        n = len(fs)
         xl = stack_views([self.y[f"{f}__xl_hat"] for f in fs])
         yl = stack_views([self.y[f"{f}__yl_hat"] for f in fs])
-        self._views = None
-        if xl is None or yl is None:  # not laid out as one array: write rows
-            self._views = ([self.y[f"{f}__xl_hat"] for f in fs],
-                           [self.y[f"{f}__yl_hat"] for f in fs])
-            xl, yl = np.empty((n, 12)), np.empty((n, 3))
-        self._xl: np.ndarray = xl
-        self._yl: np.ndarray = yl
-        self._shift = np.empty((n, 3))
+        if xl is None or yl is None:  # pragma: no cover - one block's outputs are side by side
+            raise DiagramError(f"block {self.name!r}: the outputs are not laid out in order")
+        self._xl, self._yl = xl, yl
+        self._shift = np.empty((len(fs), 3))
 
     def output(self, t: float) -> None:
         """Write every follower's estimate of the leader at ``t``."""
@@ -117,7 +112,6 @@ class LeaderPrediction(Block):
         else:
             self._predict(xl, self._in["c"](), xl_age[:, 0], out_x)
             np.take(out_x, self._positions, axis=1, out=out_y)
-        self._scatter(out_x, out_y)
 
     def _predict(self, xl: np.ndarray, c: np.ndarray, ages: np.ndarray, out: np.ndarray
                  ) -> None:
@@ -148,10 +142,3 @@ class LeaderPrediction(Block):
         if self.mode == "model":
             return None
         return super().kernels(slots, step=step)
-
-    def _scatter(self, out_x: np.ndarray, out_y: np.ndarray) -> None:
-        if self._views is not None:
-            for view, row in zip(self._views[0], out_x, strict=True):
-                view[...] = row
-            for view, row in zip(self._views[1], out_y, strict=True):
-                view[...] = row
