@@ -190,7 +190,6 @@ class Recorder(Observer):
         self._index = np.empty(0, dtype=np.intp)
         self._chunks: list[np.ndarray] = []
         self._rows = 0
-        self._chunk_rows = CHUNK_ROWS
         self._columns: tuple[str, ...] = ()
         self._ports: dict[str, tuple[int, tuple[int, ...]]] = {}
         self._t0 = 0.0
@@ -258,11 +257,10 @@ class Recorder(Observer):
         self._ports = ports
         self._t0, self._h = float(t0), float(h)
         self._rows = 0
-        self._chunk_rows = max(1, expected_rows or CHUNK_ROWS)
         self._runs = _copy_runs(buffer, self._index)
         # a few runs of adjacent signals: one memmove each; many: one gather (np.take)
         self._gather = len(self._runs) > GATHER_RUNS
-        self._new_chunk(self._chunk_rows)
+        self._new_chunk(max(1, expected_rows or CHUNK_ROWS))
         self.__dict__.pop("sample", None)
         if self._typed:
             self.sample = self._sample_typed  # type: ignore[method-assign]
@@ -301,13 +299,11 @@ class Recorder(Observer):
         if self._gather:
             np.take(self._buffer, self._index, out=self._chunk[self._rows_in_chunk],
                     mode="clip")
-            self._rows_in_chunk += 1
-            self._rows += 1
-            return
-        row = self._next_row
-        for src, dst, size in self._runs:
-            _memmove(row + dst, src, size)
-        self._next_row = row + self._row_bytes
+        else:
+            row = self._next_row
+            for src, dst, size in self._runs:
+                _memmove(row + dst, src, size)
+            self._next_row = row + self._row_bytes
         self._rows_in_chunk += 1
         self._rows += 1
 
