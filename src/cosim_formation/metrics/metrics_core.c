@@ -51,7 +51,6 @@
 struct BlockCore {
     double real[BLOCK_N_REAL];
     int integer[1];
-    int started;
     double last_age[MT_N_FOLLOWERS + 1]; /* the output age of the step before (NAN: none) */
     int order[MT_N_VEHICLES + 1];        /* the vehicles by x (kept from step to step) */
 };
@@ -89,7 +88,6 @@ static void reset(BlockCore *core) {
 const char *block_start(BlockCore *core, double t0) {
     (void)t0;
     reset(core);
-    core->started = 1;
     return NULL;
 }
 
@@ -148,10 +146,7 @@ const char *block_advance(BlockCore *core, double t, double step) {
     for (f = 0; f < MT_N_FOLLOWERS; f++) {
         double *m = core->real + BLOCK_VR_OUTPUT + MT_F_STRIDE * f, s = 0.0, norm;
         const double *pf = p + 3 * (f + 1);
-        for (e = 0; e < 3; e++) {
-            double err = (pf[e] - p[e]) - sep[3 * f + e];
-            m[F_FINAL + e] = err;
-        }
+        for (e = 0; e < 3; e++) m[F_FINAL + e] = (pf[e] - p[e]) - sep[3 * f + e];
         s = (m[F_FINAL] * m[F_FINAL] + m[F_FINAL + 1] * m[F_FINAL + 1])
             + m[F_FINAL + 2] * m[F_FINAL + 2];
         if (t >= settle - TIME_EPS) {
