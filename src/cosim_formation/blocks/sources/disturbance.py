@@ -93,10 +93,6 @@ class InputDisturbance(Block):
         return FmuForm(components=(), inputs={"u_in": ((),) * 4},
                        outputs={"u_out": tuple(Alias("u_in", i) for i in range(4))})
 
-    def values(self, t: np.ndarray) -> np.ndarray:
-        """The disturbance d at the times ``t`` (s), shape ``t.shape + (4,)``."""
-        return np.stack([f.values(t) for f in self.channels], axis=-1)
-
 
 class OutputDisturbance(Block):
     """Adds d(t) (m) to the positions of a state vector; gives the state and the positions.
@@ -151,10 +147,6 @@ class OutputDisturbance(Block):
         return FmuForm(components=(), inputs={"x_in": ((),) * 12},
                        outputs={"x_out": tuple(Alias("x_in", i) for i in range(12)),
                                 "y_out": tuple(Alias("x_in", i) for i in POSITION_INDEX)})
-
-    def values(self, t: np.ndarray) -> np.ndarray:
-        """The disturbance d at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
-        return np.stack([f.values(t) for f in self.axes], axis=-1)
 
 
 def disturbance_functions(items: Sequence[object], vehicle: str, n: int

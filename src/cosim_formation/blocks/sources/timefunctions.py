@@ -289,11 +289,7 @@ class HeldFunction:
         self.tail = terms[n:]
         self.thresholds = sorted({x - TIME_EPS for x in self.head.switch_times()})
         self.constant = not self.tail
-        self.forget()
-
-    def forget(self) -> None:
-        """Drop the kept value (the next call evaluates)."""
-        self.lo, self.hi = math.inf, -math.inf
+        self.lo, self.hi = math.inf, -math.inf  # nothing kept: the first call evaluates
         self.value = 0.0
 
     def __call__(self, t: float) -> float:
@@ -325,13 +321,7 @@ class HeldVector:
         self.constant = all(f.constant for f in self.functions)
         self.thresholds = sorted({x for f in self.functions for x in f.thresholds})
         self.values = np.zeros(len(self.functions))
-        self.forget()
-
-    def forget(self) -> None:
-        """Drop the kept values (the next call evaluates)."""
-        self.lo, self.hi = math.inf, -math.inf
-        for f in self.functions:
-            f.forget()
+        self.lo, self.hi = math.inf, -math.inf  # nothing kept: the first call evaluates
 
     def __call__(self, t: float) -> np.ndarray:
         """The values at ``t`` (s), shape (n,); the same array object at every call."""
