@@ -6,16 +6,6 @@
 
 static int active(double t, double start, double eps) { return t >= start - eps; }
 
-int tf_size(int kind, int knots) {
-    switch (kind) {
-    case TF_STEP: return 3;
-    case TF_RAMP: return 3;
-    case TF_SINE: return 5;
-    case TF_WAYPOINTS: return 2 * knots;
-    default: return 0;
-    }
-}
-
 double tf_interp(double x, const double *xp, const double *fp, int n) {
     int lo = 0, hi = n - 1;
     double slope, y;

@@ -20,8 +20,6 @@
 #define TF_SINE 3
 #define TF_WAYPOINTS 4
 
-/* Number of parameters of a term. */
-int tf_size(int kind, int knots);
 /* Value at t (Term.value_at). */
 double tf_value(int kind, const double *p, int knots, double t, double eps);
 /* Rate just after t (Term.rate_at), unit of the signal per s. */
