@@ -1,8 +1,8 @@
 /* The FMI calls of the compiled step loop (loop.c) for FMU instances (units).
  *
- * cf_get:  for every unit, every output run: GetReal / GetFloat64 into the master's buffer
+ * cf_get:  for a unit, every output run: GetReal / GetFloat64 into the master's buffer
  *          (a unit with direct feedthrough first sets its inputs, as the block does).
- * cf_step: for every unit, every input run:  SetReal / SetFloat64 from the buffer, then
+ * cf_step: for a unit, every input run:  SetReal / SetFloat64 from the buffer, then
  *          DoStep(t, h).
  * cf_post: for a unit whose FMU runs in a host process (its proxy offers `post`): its
  *          inputs, then the doStep posted without waiting (cosim_proxy_step_post); the
@@ -10,7 +10,7 @@
  *          time, and cf_step then takes the posted step's reply through DoStep itself.
  * A run is (value references, their count, address of adjacent doubles, value count). On the first
  * status worse than warning (or an FMI 3.0 terminateSimulation) the call stops and
- * reports which unit and which function failed; the caller raises the error.
+ * reports which function failed; the caller raises the error.
  */
 #include <stdbool.h>
 #include <stddef.h>
@@ -58,18 +58,15 @@ static int cf_set(cf_unit *u) {
     return 0;
 }
 
-int cf_get(cf_unit *units, size_t n, size_t *failed, int *function) {
-    for (size_t i = 0; i < n; i++) {
-        cf_unit *u = &units[i];
-        int s;
-        if (u->feedthrough && (s = cf_set(u)) != 0) { *failed = i; *function = CF_SET; return s; }
-        for (size_t r = 0; r < u->n_outputs; r++) {
-            const cf_run *run = &u->outputs[r];
-            s = u->version == 3
-                ? ((get3_t)u->get)(u->instance, run->vr, run->n, run->values, run->count)
-                : ((get2_t)u->get)(u->instance, run->vr, run->n, run->values);
-            if (s > 1) { *failed = i; *function = CF_GET; return s; }
-        }
+int cf_get(cf_unit *u, int *function) {
+    int s;
+    if (u->feedthrough && (s = cf_set(u)) != 0) { *function = CF_SET; return s; }
+    for (size_t r = 0; r < u->n_outputs; r++) {
+        const cf_run *run = &u->outputs[r];
+        s = u->version == 3
+            ? ((get3_t)u->get)(u->instance, run->vr, run->n, run->values, run->count)
+            : ((get2_t)u->get)(u->instance, run->vr, run->n, run->values);
+        if (s > 1) { *function = CF_GET; return s; }
     }
     return 0;
 }
@@ -82,23 +79,20 @@ static void cf_post(cf_unit *u, double t, double h) {
     u->posted = ((post_t)u->post)(u->instance, t, h) == 0;
 }
 
-int cf_step(cf_unit *units, size_t n, double t, double h, size_t *failed, int *function) {
-    for (size_t i = 0; i < n; i++) {
-        cf_unit *u = &units[i];
-        int s = 0;
-        if (u->posted) u->posted = 0;  /* the inputs went with the posted step */
-        else s = cf_set(u);
-        if (s) { *failed = i; *function = CF_SET; return s; }
-        if (u->version == 3) {
-            bool event = false, terminate = false, early = false;
-            s = ((step3_t)u->step)(u->instance, t, h, true, &event, &terminate, &early,
-                                   &u->last_successful);
-            u->early_return = early;
-            if (s <= 1 && terminate) { *failed = i; *function = CF_TERMINATE; return s; }
-        } else {
-            s = ((step2_t)u->step)(u->instance, t, h, 1);
-        }
-        if (s > 1) { *failed = i; *function = CF_STEP; return s; }
+int cf_step(cf_unit *u, double t, double h, int *function) {
+    int s = 0;
+    if (u->posted) u->posted = 0;  /* the inputs went with the posted step */
+    else s = cf_set(u);
+    if (s) { *function = CF_SET; return s; }
+    if (u->version == 3) {
+        bool event = false, terminate = false, early = false;
+        s = ((step3_t)u->step)(u->instance, t, h, true, &event, &terminate, &early,
+                               &u->last_successful);
+        u->early_return = early;
+        if (s <= 1 && terminate) { *function = CF_TERMINATE; return s; }
+    } else {
+        s = ((step2_t)u->step)(u->instance, t, h, 1);
     }
+    if (s > 1) { *function = CF_STEP; return s; }
     return 0;
 }

@@ -187,15 +187,13 @@ static int watchers(cl_ctx *c, int64_t k, double t) {
 }
 
 static int fmu_get(cl_ctx *c, int i) {
-    size_t failed = 0;
-    int function = 0, s = cf_get(&c->units[i], 1, &failed, &function);
+    int function = 0, s = cf_get(&c->units[i], &function);
     if (s) { c->failed_unit = (size_t)i; c->failed_function = function; c->status = s; }
     return s;
 }
 
 static int fmu_step(cl_ctx *c, int i, double t, double h) {
-    size_t failed = 0;
-    int function = 0, s = cf_step(&c->units[i], 1, t, h, &failed, &function);
+    int function = 0, s = cf_step(&c->units[i], t, h, &function);
     if (s || function) { c->failed_unit = (size_t)i; c->failed_function = function; c->status = s; }
     return s || function;
 }
