@@ -168,9 +168,7 @@ class Master:
         return buffer, slots
 
     def _hyperperiod(self) -> int:
-        period = 1
-        for block in self.blocks:
-            period = math.lcm(period, block.period)
+        period = math.lcm(*(block.period for block in self.blocks))
         if period > MAX_HYPERPERIOD:
             raise DiagramError(
                 f"master: the block periods {sorted({b.period for b in self.blocks})} have a "
