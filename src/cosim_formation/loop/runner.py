@@ -131,8 +131,11 @@ class CompiledLoop:
         self._watch_table = (lib_c.Core * max(1, len(self._watchers)))()
         c.n_watch, c.watch = len(self._watchers), ctypes.addressof(self._watch_table)
         c.watch_period = self._hold([o.period for o, _ in self._watchers], np.int64, 1)
-        self._limits(bounds)
-        self._observers(python)
+        c.limits = None if bounds is None else self._hold(limits(bounds).tolist(), np.int64)
+        c.n_obs, c.obs_period = len(python), self._hold([o.period for o in python], np.int64, 1)
+        c.rec_every = self.recorder.period
+        c.rec_n = self.recorder.index.size
+        c.rec_index = self._hold(self.recorder.index.tolist(), np.int64)
 
     # --- set-up -----------------------------------------------------------------------
     def _array(self, ctype: Any, items: list) -> int:
@@ -235,20 +238,6 @@ class CompiledLoop:
         self._core_table = (lib_c.Core * max(1, len(self._cores)))()
         c.core = ctypes.addressof(self._core_table)
         return outs, upds
-
-    def _limits(self, bounds: np.ndarray | None) -> None:
-        if bounds is None:
-            self.ctx.limits = None
-            return
-        self._limit_array = limits(bounds)
-        self.ctx.limits = _ptr(self._limit_array)
-
-    def _observers(self, python: list[Any]) -> None:
-        c = self.ctx
-        c.n_obs, c.obs_period = len(python), self._hold([o.period for o in python], np.int64, 1)
-        rec = self.recorder
-        c.rec_every = rec.period
-        c.rec_n, c.rec_index = rec.index.size, self._hold(rec.index.tolist(), np.int64)
 
     def _start_cores(self, t0: float) -> None:
         """A new instance of every core, its parameters set, started at ``t0``."""
