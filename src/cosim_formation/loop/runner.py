@@ -285,11 +285,6 @@ class CompiledLoop:
             raise SimulationError("; ".join(problems))
 
     # --- run --------------------------------------------------------------------------
-    def _sync_rows(self) -> None:
-        row, free = self.recorder.reserve()
-        self.ctx.rec_row = row
-        self.ctx.rec_free = free
-
     def run(self, t0: float, n: int) -> None:
         """Steps 0..n from ``t0`` (s): outputs, observers, rows and updates, as the master.
 
@@ -303,8 +298,8 @@ class CompiledLoop:
         try:
             self._start_cores(t0)
             while True:
-                if c.rec_every:
-                    self._sync_rows()
+                if c.rec_every:  # room for rows in the recorder's chunk
+                    c.rec_row, c.rec_free = self.recorder.reserve()
                 code = self.lib.cl_run(ctypes.byref(c), n + 1)
                 if c.rec_every:
                     self.recorder.advance(c.rec_written)
