@@ -129,7 +129,8 @@ def kernels_of(block: Any, master: Any) -> list[Kernel] | None:
     return None if made is None else list(made)
 
 
-def _plain(master: Any, provenance: Provenance, reason: str | None) -> None:
+def _plain(master: Any, provenance: Provenance, reason: str | None
+           ) -> tuple[None, Provenance]:
     provenance.engine, provenance.reason = "plain", reason
     for block in master.blocks:
         provenance.blocks[block.name] = {"path": "plain", **block.details()}
@@ -137,37 +138,32 @@ def _plain(master: Any, provenance: Provenance, reason: str | None) -> None:
         provenance.observers[type(observer).__name__] = {"path": "plain"}
     if reason is not None:
         policy.fallback(f"the plain loop runs: {reason}")
+    return None, provenance
 
 
 def choose(master: Any) -> tuple[CompiledLoop | None, Provenance]:
     """The compiled loop of a started master, or None, and the run's provenance."""
     provenance = Provenance(asked=master.policy.engine)
     if master.policy.engine == "plain":
-        _plain(master, provenance, None)
-        return None, provenance
+        return _plain(master, provenance, None)
     if master.algorithm != "jacobi":
-        _plain(master, provenance, f"the compiled loop steps Jacobi only, this run is "
-                                   f"{master.algorithm}")
-        return None, provenance
+        return _plain(master, provenance, f"the compiled loop steps Jacobi only, this run is "
+                                          f"{master.algorithm}")
     if master.recorder.records_typed:
-        _plain(master, provenance, "a recorded port is not float64")
-        return None, provenance
+        return _plain(master, provenance, "a recorded port is not float64")
     split = split_observers(master)
     if split is None:
-        _plain(master, provenance, "an observer in Python runs at every step")
-        return None, provenance
+        return _plain(master, provenance, "an observer in Python runs at every step")
     steps = [(block, kernels_of(block, master)) for block in master.blocks]
     python = [block for block, kernels in steps if kernels is None]
     if 2 * len(python) > len(steps):
-        _plain(master, provenance, f"{len(python)} of {len(steps)} blocks have no C form "
-                                   f"({_names(python)})")
-        return None, provenance
+        return _plain(master, provenance, f"{len(python)} of {len(steps)} blocks have no C "
+                                          f"form ({_names(python)})")
     try:
         loop = compile_loop(master, steps, bounds=split[0], python=split[1],
                             watchers=split[2])
     except CompileError as exc:
-        _plain(master, provenance, f"the compiled loop cannot be built here: {exc}")
-        return None, provenance
+        return _plain(master, provenance, f"the compiled loop cannot be built here: {exc}")
     provenance.engine = "compiled"
     for block, kernels in steps:
         entry: dict[str, Any] = {"path": "python"} if kernels is None else \
