@@ -121,30 +121,10 @@ def _send(layout: ChannelLayout, state: ChannelState, ports: PortViews, index: i
     if shortest:
         carry &= state.accept_from[index][layout.receiver] == sender[:, None]
     ring.stamp[slots, links] = np.where(carry, stamp[sender], -1)
-    ring.value[slots[layout.relayed_link], np.arange(len(layout.relayed_link))] = \
-        relayed_values(layout, held, carry)
-
-
-def relayed_values(layout: ChannelLayout, held: np.ndarray, carry: np.ndarray) -> np.ndarray:
-    """What the relayed pairs' packets carry: the senders' held samples, 0 if not carried.
-
-    Parameters
-    ----------
-    layout : ChannelLayout
-        The channel's layout.
-    held : ndarray, shape (..., n, nt, size)
-        Held samples (a leading axis of steps allowed).
-    carry : ndarray, shape (..., n_links, nt), bool
-        Which pairs carry their origin's sample.
-
-    Returns
-    -------
-    ndarray, shape (..., n_relayed, size)
-
-    """
-    links, origins = layout.relayed_link, layout.relayed_origin
-    values = held[..., layout.sender[links], origins, :]
-    return np.where(carry[..., links, origins, None], values, 0.0)
+    # the relayed pairs' packets carry their senders' held samples, 0 where not carried
+    pairs, origins = layout.relayed_link, layout.relayed_origin
+    ring.value[slots[pairs], np.arange(pairs.size)] = np.where(
+        carry[pairs, origins, None], held[sender[pairs], origins, :], 0.0)
 
 
 def carried_values(layout: ChannelLayout, state: ChannelState, index: int, slot: int,
