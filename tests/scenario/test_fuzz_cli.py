@@ -29,6 +29,9 @@ KEYPATHS = [
     ("links", 1, "rate"), ("links", 0, "loss"), ("command", "x", 0, "value"),
     ("design", "Q"), ("design", "R"), ("design", "g"), ("design", "follower_mass"),
     ("disturbances",), ("formation", "separation", "follower1"), ("title",),
+    # the one free-form table of the schema, checked by the plant interface
+    ("vehicles", 1, "plant_map"), ("vehicles", 1, "plant_map", "variables"),
+    ("vehicles", 1, "plant_map", "variables", "x"), ("vehicles", 1, "plant_map", "absent"),
 ]
 EXTREMES = [0, -1, 1, 0.5, 1e-310, 1e-20, 1e300, -1e300, 1e308, 10**7, 10**12, 2**63,
             "", "x", "followers", True, [], [0.1], [[1, 2], [3]], {}, {"kind": "step"},
