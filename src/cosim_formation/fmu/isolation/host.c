@@ -295,11 +295,12 @@ static int state_call(int id, int op) {
     return -1;
 }
 
-/* the Model Exchange calls of both versions that move `count` doubles: set them
- * (SetContinuousStates, `set`), or read them back (the states, their derivatives and
- * nominals, the event indicators) */
-static int doubles_call(int id, size_t count, int set) {
-    if (set)
+/* the Model Exchange calls of both versions that move a count (FMI 2.0: 32 bits, 3.0: 64)
+ * of doubles: set them (SetContinuousStates), or read them back (the states, their
+ * derivatives and nominals, the event indicators) */
+static int doubles_call(int id) {
+    size_t count = id < F3_InstantiateCoSimulation ? get_u32(IN) : (size_t)get_u64(IN);
+    if (id == F2_SetContinuousStates || id == F3_SetContinuousStates)
         return FN(id, int (*)(void *, const double *, size_t))(H.instance, take(IN, count * 8),
                                                                count);
     double *x = calloc(count ? count : 1, 8);
@@ -310,12 +311,36 @@ static int doubles_call(int id, size_t count, int set) {
     return -1;
 }
 
-static int call2(int id) {
+/* one FMI call, of the host's FMI version (the other's ids are refused): its status, or
+ * -1 when it wrote the reply */
+static int call(int id) {
     uint32_t n, m;
     const uint32_t *vr, *vk;
     int s;
     void *c = H.instance;
-    if (id != F2_Instantiate && !H.fn[id]) return 3;  /* the FMU lacks the function */
+    if ((id >= F3_InstantiateCoSimulation) != (H.version == 3)) return 3;
+    if (id != F2_Instantiate && id != F3_InstantiateCoSimulation &&
+        id != F3_InstantiateModelExchange && !H.fn[id])
+        return 3;  /* the FMU lacks the function */
+    if (id >= F3_Get && id < F3_Get + T_TYPES) {
+        size_t size = TYPE_SIZE[id - F3_Get];
+        vr = vrs(&n);
+        size_t count = (size_t)get_u64(IN);
+        void *v = calloc(count ? count : 1, size);
+        s = FN(id, int (*)(void *, const uint32_t *, size_t, void *, size_t))(c, vr, n, v, count);
+        put_i32(OUT, s);
+        put(OUT, v, count * size);
+        free(v);
+        return -1;
+    }
+    if (id >= F3_Set && id < F3_Set + T_TYPES) {
+        size_t size = TYPE_SIZE[id - F3_Set];
+        vr = vrs(&n);
+        size_t count = (size_t)get_u64(IN);
+        const void *v = take(IN, count * size);
+        return FN(id, int (*)(void *, const uint32_t *, size_t, const void *, size_t))(
+            c, vr, n, v, count);
+    }
     switch (id) {
     case F2_Instantiate: {
         const char *name = get_str(IN);
@@ -328,7 +353,7 @@ static int call2(int id) {
             name, type, guid, H.resources, &CALLBACKS2, visible, logging);
         return H.instance ? 0 : 3;
     }
-    case F2_FreeInstance:
+    case F2_FreeInstance: case F3_FreeInstance:
         FN(id, void (*)(void *))(c);
         H.instance = NULL;
         return 0;
@@ -347,13 +372,16 @@ static int call2(int id) {
         double stop = get_f64(IN);
         return FN(id, int (*)(void *, int, double, double, int, double))(c, td, tol, start, sd, stop);
     }
-    case F2_ExitInitializationMode:
+    case F2_ExitInitializationMode: case F3_ExitInitializationMode:
         s = FN(id, s_v)(c);
         put_i32(OUT, s);
         if (s <= 1) fill(); else put_u32(OUT, 0);
         return -1;  /* the reply is written */
     case F2_EnterInitializationMode: case F2_Terminate: case F2_Reset: case F2_EnterEventMode:
-    case F2_EnterContinuousTimeMode: case F2_CancelStep:
+    case F2_EnterContinuousTimeMode: case F2_CancelStep: case F3_EnterEventMode:
+    case F3_Terminate: case F3_Reset: case F3_EnterConfigurationMode:
+    case F3_ExitConfigurationMode: case F3_EvaluateDiscreteStates:
+    case F3_EnterContinuousTimeMode: case F3_EnterStepMode:
         return FN(id, s_v)(c);
     case F2_GetReal: case F2_GetInteger: case F2_GetBoolean: {
         vr = vrs(&n);
@@ -389,6 +417,9 @@ static int call2(int id) {
     case F2_GetFMUstate: case F2_SetFMUstate: case F2_FreeFMUstate:
     case F2_SerializedFMUstateSize: case F2_SerializeFMUstate: case F2_DeSerializeFMUstate:
         return state_call(id, id - F2_GetFMUstate);
+    case F3_GetFMUState: case F3_SetFMUState: case F3_FreeFMUState:
+    case F3_SerializedFMUStateSize: case F3_SerializeFMUState: case F3_DeserializeFMUState:
+        return state_call(id, id - F3_GetFMUState);
     case F2_GetDirectionalDerivative: {
         vr = vrs(&n);
         vk = vrs(&m);
@@ -417,13 +448,14 @@ static int call2(int id) {
         put_i32(OUT, terminate);
         return -1;
     }
-    case F2_SetTime:
+    case F2_SetTime: case F3_SetTime:
         return FN(id, int (*)(void *, double))(c, get_f64(IN));
-    case F2_SetContinuousStates:
-        return doubles_call(id, get_u32(IN), 1);
-    case F2_GetDerivatives: case F2_GetEventIndicators: case F2_GetContinuousStates:
-    case F2_GetNominalsOfContinuousStates:
-        return doubles_call(id, get_u32(IN), 0);
+    case F2_SetContinuousStates: case F2_GetDerivatives: case F2_GetEventIndicators:
+    case F2_GetContinuousStates: case F2_GetNominalsOfContinuousStates:
+    case F3_SetContinuousStates: case F3_GetContinuousStateDerivatives:
+    case F3_GetEventIndicators: case F3_GetContinuousStates:
+    case F3_GetNominalsOfContinuousStates:
+        return doubles_call(id);
     case F2_SetRealInputDerivatives: {
         vr = vrs(&n);
         const int32_t *order = take(IN, (size_t)n * 4);
@@ -473,38 +505,6 @@ static int call2(int id) {
         put_str(OUT, v);
         return -1;
     }
-    default:
-        return 3;
-    }
-}
-
-static int call3(int id) {
-    uint32_t n, m;
-    const uint32_t *vr, *vk;
-    int s;
-    void *c = H.instance;
-    if (id != F3_InstantiateCoSimulation && id != F3_InstantiateModelExchange && !H.fn[id])
-        return 3;
-    if (id >= F3_Get && id < F3_Get + T_TYPES) {
-        size_t size = TYPE_SIZE[id - F3_Get];
-        vr = vrs(&n);
-        size_t count = (size_t)get_u64(IN);
-        void *v = calloc(count ? count : 1, size);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, void *, size_t))(c, vr, n, v, count);
-        put_i32(OUT, s);
-        put(OUT, v, count * size);
-        free(v);
-        return -1;
-    }
-    if (id >= F3_Set && id < F3_Set + T_TYPES) {
-        size_t size = TYPE_SIZE[id - F3_Set];
-        vr = vrs(&n);
-        size_t count = (size_t)get_u64(IN);
-        const void *v = take(IN, count * size);
-        return FN(id, int (*)(void *, const uint32_t *, size_t, const void *, size_t))(
-            c, vr, n, v, count);
-    }
-    switch (id) {
     case F3_InstantiateCoSimulation: case F3_InstantiateModelExchange: {
         const char *name = get_str(IN), *token = get_str(IN);
         bool visible = get_u32(IN), logging = get_u32(IN), event_mode = false, early = false;
@@ -529,10 +529,6 @@ static int call3(int id) {
                 name, token, H.resources, visible, logging, NULL, (void *)logger3);
         return H.instance ? 0 : 3;
     }
-    case F3_FreeInstance:
-        FN(id, void (*)(void *))(c);
-        H.instance = NULL;
-        return 0;
     case F3_SetDebugLogging: {
         bool on = get_u32(IN);
         n = get_u32(IN);
@@ -548,15 +544,6 @@ static int call3(int id) {
         double stop = get_f64(IN);
         return FN(id, int (*)(void *, bool, double, double, bool, double))(c, td, tol, start, sd, stop);
     }
-    case F3_ExitInitializationMode:
-        s = FN(id, s_v)(c);
-        put_i32(OUT, s);
-        if (s <= 1) fill(); else put_u32(OUT, 0);
-        return -1;
-    case F3_EnterEventMode: case F3_Terminate: case F3_Reset: case F3_EnterConfigurationMode:
-    case F3_ExitConfigurationMode: case F3_EvaluateDiscreteStates:
-    case F3_EnterContinuousTimeMode: case F3_EnterStepMode:
-        return FN(id, s_v)(c);
     case F3_GetString: {
         vr = vrs(&n);
         size_t count = (size_t)get_u64(IN);
@@ -646,9 +633,6 @@ static int call3(int id) {
         free(ed); free(ei); free(ind); free(kinds);
         return -1;
     }
-    case F3_GetFMUState: case F3_SetFMUState: case F3_FreeFMUState:
-    case F3_SerializedFMUStateSize: case F3_SerializeFMUState: case F3_DeserializeFMUState:
-        return state_call(id, id - F3_GetFMUState);
     case F3_GetDirectionalDerivative: case F3_GetAdjointDerivative: {
         vr = vrs(&n);
         vk = vrs(&m);
@@ -721,13 +705,6 @@ static int call3(int id) {
         put_u32(OUT, terminate);
         return -1;
     }
-    case F3_SetTime:
-        return FN(id, int (*)(void *, double))(c, get_f64(IN));
-    case F3_SetContinuousStates:
-        return doubles_call(id, (size_t)get_u64(IN), 1);
-    case F3_GetContinuousStateDerivatives: case F3_GetEventIndicators:
-    case F3_GetContinuousStates: case F3_GetNominalsOfContinuousStates:
-        return doubles_call(id, (size_t)get_u64(IN), 0);
     case F3_GetNumberOfEventIndicators: case F3_GetNumberOfContinuousStates: {
         size_t count = 0;
         s = FN(id, int (*)(void *, size_t *))(c, &count);
@@ -802,12 +779,12 @@ static void serve(void) {
             int kept = (int)get_u32(&H.in);
             if (kept != F2_SetTime && kept != F2_SetContinuousStates && kept != F3_SetTime &&
                 kept != F3_SetContinuousStates) { s = 3; break; }
-            s = H.version == 2 ? call2(kept) : call3(kept);
+            s = call(kept);
         }
         int id = (int)get_u32(&H.in);
         int freed = id == F2_FreeInstance || id == F3_FreeInstance;
         if (s <= 1 && !H.in.bad) {
-            int r = H.version == 2 ? call2(id) : call3(id);
+            int r = call(id);
             if (r >= 0) put_i32(&H.out, r);
         } else {
             put_i32(&H.out, s > 1 ? s : 3);
