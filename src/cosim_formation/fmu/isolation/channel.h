@@ -53,39 +53,44 @@ enum { REQ_CALL = 1, REQ_CHUNK = 2, REQ_MORE = 3, REQ_CONTINUE = 4, REQ_PING = 5
 enum { KIND_DONE = 0, KIND_LOG = 1, KIND_MORE = 2 };
 enum { CH_OK = 0, CH_EOF = 1, CH_TIMEOUT = 2 };
 
-/* the functions a request names (FMI 2.0 and 3.0; the host calls the FMU's own) */
-enum {
-    F2_Instantiate = 10, F2_FreeInstance, F2_SetDebugLogging, F2_SetupExperiment,
-    F2_EnterInitializationMode, F2_ExitInitializationMode, F2_Terminate, F2_Reset,
-    F2_GetReal, F2_GetInteger, F2_GetBoolean, F2_GetString,
-    F2_SetReal, F2_SetInteger, F2_SetBoolean, F2_SetString,
-    F2_GetFMUstate, F2_SetFMUstate, F2_FreeFMUstate, F2_SerializedFMUstateSize,
-    F2_SerializeFMUstate, F2_DeSerializeFMUstate, F2_GetDirectionalDerivative,
-    F2_EnterEventMode, F2_NewDiscreteStates, F2_EnterContinuousTimeMode,
-    F2_CompletedIntegratorStep, F2_SetTime, F2_SetContinuousStates, F2_GetDerivatives,
-    F2_GetEventIndicators, F2_GetContinuousStates, F2_GetNominalsOfContinuousStates,
-    F2_SetRealInputDerivatives, F2_GetRealOutputDerivatives, F2_DoStep, F2_CancelStep,
-    F2_GetStatus, F2_GetRealStatus, F2_GetIntegerStatus, F2_GetBooleanStatus,
-    F2_GetStringStatus,
-    F3_InstantiateCoSimulation = 100, F3_InstantiateModelExchange, F3_FreeInstance,
-    F3_SetDebugLogging, F3_EnterInitializationMode, F3_ExitInitializationMode,
-    F3_EnterEventMode, F3_Terminate, F3_Reset,
-    /* typed getters and setters: F3_Get + type, F3_Set + type (types below) */
-    F3_Get = 120, F3_Set = 140,
-    F3_GetString = 160, F3_SetString, F3_GetBinary, F3_SetBinary, F3_GetClock, F3_SetClock,
-    F3_GetNumberOfVariableDependencies, F3_GetVariableDependencies,
-    F3_GetFMUState, F3_SetFMUState, F3_FreeFMUState, F3_SerializedFMUStateSize,
-    F3_SerializeFMUState, F3_DeserializeFMUState, F3_GetDirectionalDerivative,
-    F3_GetAdjointDerivative, F3_EnterConfigurationMode, F3_ExitConfigurationMode,
-    F3_GetIntervalDecimal, F3_GetIntervalFraction, F3_GetShiftDecimal, F3_GetShiftFraction,
-    F3_SetIntervalDecimal, F3_SetIntervalFraction, F3_SetShiftDecimal, F3_SetShiftFraction,
-    F3_EvaluateDiscreteStates, F3_UpdateDiscreteStates, F3_EnterContinuousTimeMode,
-    F3_CompletedIntegratorStep, F3_SetTime, F3_SetContinuousStates,
-    F3_GetContinuousStateDerivatives, F3_GetEventIndicators, F3_GetContinuousStates,
-    F3_GetNominalsOfContinuousStates, F3_GetNumberOfEventIndicators,
-    F3_GetNumberOfContinuousStates, F3_EnterStepMode, F3_GetOutputDerivatives, F3_DoStep,
-    F3_ActivateModelPartition
-};
+/* the functions a request names (FMI 2.0 and 3.0; the host calls the FMU's own): their
+ * names without "fmi2" / "fmi3", each list numbered from a start of its own */
+#define FMI2_FUNCTIONS(X)                                                                    \
+    X(Instantiate) X(FreeInstance) X(SetDebugLogging) X(SetupExperiment)                     \
+    X(EnterInitializationMode) X(ExitInitializationMode) X(Terminate) X(Reset)               \
+    X(GetReal) X(GetInteger) X(GetBoolean) X(GetString)                                      \
+    X(SetReal) X(SetInteger) X(SetBoolean) X(SetString)                                      \
+    X(GetFMUstate) X(SetFMUstate) X(FreeFMUstate) X(SerializedFMUstateSize)                  \
+    X(SerializeFMUstate) X(DeSerializeFMUstate) X(GetDirectionalDerivative)                  \
+    X(EnterEventMode) X(NewDiscreteStates) X(EnterContinuousTimeMode)                        \
+    X(CompletedIntegratorStep) X(SetTime) X(SetContinuousStates) X(GetDerivatives)           \
+    X(GetEventIndicators) X(GetContinuousStates) X(GetNominalsOfContinuousStates)            \
+    X(SetRealInputDerivatives) X(GetRealOutputDerivatives) X(DoStep) X(CancelStep)           \
+    X(GetStatus) X(GetRealStatus) X(GetIntegerStatus) X(GetBooleanStatus)                    \
+    X(GetStringStatus)
+#define FMI3_FUNCTIONS(X)                                                                    \
+    X(InstantiateCoSimulation) X(InstantiateModelExchange) X(FreeInstance)                   \
+    X(SetDebugLogging) X(EnterInitializationMode) X(ExitInitializationMode)                  \
+    X(EnterEventMode) X(Terminate) X(Reset)
+/* after the typed getters and setters: F3_Get + type, F3_Set + type (types below) */
+#define FMI3_MORE_FUNCTIONS(X)                                                               \
+    X(GetString) X(SetString) X(GetBinary) X(SetBinary) X(GetClock) X(SetClock)              \
+    X(GetNumberOfVariableDependencies) X(GetVariableDependencies)                            \
+    X(GetFMUState) X(SetFMUState) X(FreeFMUState) X(SerializedFMUStateSize)                  \
+    X(SerializeFMUState) X(DeserializeFMUState) X(GetDirectionalDerivative)                  \
+    X(GetAdjointDerivative) X(EnterConfigurationMode) X(ExitConfigurationMode)               \
+    X(GetIntervalDecimal) X(GetIntervalFraction) X(GetShiftDecimal) X(GetShiftFraction)      \
+    X(SetIntervalDecimal) X(SetIntervalFraction) X(SetShiftDecimal) X(SetShiftFraction)      \
+    X(EvaluateDiscreteStates) X(UpdateDiscreteStates) X(EnterContinuousTimeMode)             \
+    X(CompletedIntegratorStep) X(SetTime) X(SetContinuousStates)                             \
+    X(GetContinuousStateDerivatives) X(GetEventIndicators) X(GetContinuousStates)            \
+    X(GetNominalsOfContinuousStates) X(GetNumberOfEventIndicators)                           \
+    X(GetNumberOfContinuousStates) X(EnterStepMode) X(GetOutputDerivatives) X(DoStep)        \
+    X(ActivateModelPartition)
+#define F2_ID(name) F2_##name,
+#define F3_ID(name) F3_##name,
+enum { F2_START = 9, FMI2_FUNCTIONS(F2_ID) F3_START = 99, FMI3_FUNCTIONS(F3_ID)
+       F3_Get = 120, F3_Set = 140, F3_MORE_START = 159, FMI3_MORE_FUNCTIONS(F3_ID) };
 
 /* the FMI 3.0 value types of the typed getters and setters, and their sizes */
 enum { T_FLOAT32, T_FLOAT64, T_INT8, T_UINT8, T_INT16, T_UINT16, T_INT32, T_UINT32,

@@ -49,43 +49,14 @@ typedef struct {
 static host H;
 
 /* --- the FMU's functions ----------------------------------------------------------- */
-static const char *const NAMES2[] = {
-    "fmi2Instantiate", "fmi2FreeInstance", "fmi2SetDebugLogging", "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset",
-    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString",
-    "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString",
-    "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative",
-    "fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode",
-    "fmi2CompletedIntegratorStep", "fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetDerivatives",
-    "fmi2GetEventIndicators", "fmi2GetContinuousStates", "fmi2GetNominalsOfContinuousStates",
-    "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep",
-    "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus"};
-
+#define NAME2(name) "fmi2" #name,
+#define NAME3(name) "fmi3" #name,
+static const char *const NAMES2[] = {FMI2_FUNCTIONS(NAME2)};
+static const char *const NAMES3[] = {FMI3_FUNCTIONS(NAME3)};
+static const char *const NAMES3B[] = {FMI3_MORE_FUNCTIONS(NAME3)};
 static const char *const TYPES3[T_TYPES] = {
     "Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
     "UInt64", "Boolean"};
-
-static const char *const NAMES3[] = {
-    "fmi3InstantiateCoSimulation", "fmi3InstantiateModelExchange", "fmi3FreeInstance",
-    "fmi3SetDebugLogging", "fmi3EnterInitializationMode", "fmi3ExitInitializationMode",
-    "fmi3EnterEventMode", "fmi3Terminate", "fmi3Reset"};
-
-static const char *const NAMES3B[] = {
-    "fmi3GetString", "fmi3SetString", "fmi3GetBinary", "fmi3SetBinary", "fmi3GetClock",
-    "fmi3SetClock", "fmi3GetNumberOfVariableDependencies", "fmi3GetVariableDependencies",
-    "fmi3GetFMUState", "fmi3SetFMUState", "fmi3FreeFMUState", "fmi3SerializedFMUStateSize",
-    "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative", "fmi3EnterConfigurationMode", "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal", "fmi3GetIntervalFraction", "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction", "fmi3SetIntervalDecimal", "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal", "fmi3SetShiftFraction", "fmi3EvaluateDiscreteStates",
-    "fmi3UpdateDiscreteStates", "fmi3EnterContinuousTimeMode", "fmi3CompletedIntegratorStep",
-    "fmi3SetTime", "fmi3SetContinuousStates", "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators", "fmi3GetContinuousStates", "fmi3GetNominalsOfContinuousStates",
-    "fmi3GetNumberOfEventIndicators", "fmi3GetNumberOfContinuousStates", "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives", "fmi3DoStep", "fmi3ActivateModelPartition"};
 
 static void bind_functions(void) {
     char name[64];
