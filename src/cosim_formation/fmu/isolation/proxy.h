@@ -532,6 +532,10 @@ static int plain(void *c, uint32_t id, const char *name) {
     return status_of(P);
 }
 
+/* the FMI functions (fmi2 or fmi3, V) named NAME that have only that shape */
+#define PLAIN(V, NAME)                                                                       \
+    EXPORT int fmi##V##NAME(void *c) { return plain(c, F##V##_##NAME, "fmi" #V #NAME); }
+
 /* ExitInitializationMode: the reply brings the outputs' first values */
 static int exit_initialization(void *c, uint32_t id, const char *name) {
     ALIVE;
@@ -596,6 +600,47 @@ static int deserialize(void *c, uint32_t id, const char *name, const void *bytes
     if (!R->bad) *state = (void *)(uintptr_t)v;
     return R->bad ? 3 : s;
 }
+
+/* the FMU state functions of FMI version V, whose names spell the state STATE and
+ * deserialize DESERIALIZE, BYTE their bytes' type */
+#define STATE_FUNCTIONS(V, STATE, DESERIALIZE, BYTE)                                         \
+    EXPORT int fmi##V##Get##STATE(void *c, void **state) {                                   \
+        return state_call(c, F##V##_Get##STATE, "fmi" #V "Get" #STATE, state);               \
+    }                                                                                        \
+    EXPORT int fmi##V##Free##STATE(void *c, void **state) {                                  \
+        return state_call(c, F##V##_Free##STATE, "fmi" #V "Free" #STATE, state);             \
+    }                                                                                        \
+    EXPORT int fmi##V##Set##STATE(void *c, void *state) {                                    \
+        return set_state(c, F##V##_Set##STATE, "fmi" #V "Set" #STATE, state);                \
+    }                                                                                        \
+    EXPORT int fmi##V##Serialized##STATE##Size(void *c, void *state, size_t *size) {         \
+        return state_size(c, F##V##_Serialized##STATE##Size,                                 \
+                          "fmi" #V "Serialized" #STATE "Size", state, size);                 \
+    }                                                                                        \
+    EXPORT int fmi##V##Serialize##STATE(void *c, void *state, BYTE bytes[], size_t size) {   \
+        return serialize(c, F##V##_Serialize##STATE, "fmi" #V "Serialize" #STATE, state,    \
+                         bytes, size);                                                       \
+    }                                                                                        \
+    EXPORT int fmi##V##DESERIALIZE##STATE(void *c, const BYTE bytes[], size_t size,          \
+                                          void **state) {                                    \
+        return deserialize(c, F##V##_##DESERIALIZE##STATE, "fmi" #V #DESERIALIZE #STATE,    \
+                           bytes, size, state);                                              \
+    }
+
+/* the Model Exchange getters of n doubles (the count: FMI 2.0 32 bits, 3.0 64) */
+static int get_array(void *c, uint32_t id, const char *name, double x[], size_t n) {
+    ALIVE;
+    begin(P, id, 1);
+    if (id < F3_InstantiateCoSimulation) put_u32(B, (uint32_t)n); else put_u64(B, n);
+    SEND(name);
+    int s = status_of(P);
+    get_into(R, x, n * 8);
+    return R->bad ? 3 : s;
+}
+#define GET_ARRAY(V, NAME)                                                                   \
+    EXPORT int fmi##V##NAME(void *c, double x[], size_t n) {                                 \
+        return get_array(c, F##V##_##NAME, "fmi" #V #NAME, x, n);                            \
+    }
 
 /* --- what the master may ask -------------------------------------------------------------- */
 EXPORT int cosim_proxy_failure(void *instance, int *code, char *call, size_t ncall,

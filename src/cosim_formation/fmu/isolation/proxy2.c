@@ -84,14 +84,12 @@ EXPORT int fmi2SetupExperiment(void *c, int tol_defined, double tol, double star
     return status_of(P);
 }
 
-EXPORT int fmi2EnterInitializationMode(void *c) {
-    return plain(c, F2_EnterInitializationMode, "fmi2EnterInitializationMode");
-}
+PLAIN(2, EnterInitializationMode)
 EXPORT int fmi2ExitInitializationMode(void *c) {
     return exit_initialization(c, F2_ExitInitializationMode, "fmi2ExitInitializationMode");
 }
-EXPORT int fmi2Terminate(void *c) { return plain(c, F2_Terminate, "fmi2Terminate"); }
-EXPORT int fmi2Reset(void *c) { return plain(c, F2_Reset, "fmi2Reset"); }
+PLAIN(2, Terminate)
+PLAIN(2, Reset)
 
 static int get_values(void *c, uint32_t id, const char *name, const unsigned vr[], size_t n,
                       void *values, size_t size) {
@@ -158,25 +156,7 @@ EXPORT int fmi2SetString(void *c, const unsigned vr[], size_t n, const char *con
     return status_of(P);
 }
 
-EXPORT int fmi2GetFMUstate(void *c, void **state) {
-    return state_call(c, F2_GetFMUstate, "fmi2GetFMUstate", state);
-}
-EXPORT int fmi2FreeFMUstate(void *c, void **state) {
-    return state_call(c, F2_FreeFMUstate, "fmi2FreeFMUstate", state);
-}
-EXPORT int fmi2SetFMUstate(void *c, void *state) {
-    return set_state(c, F2_SetFMUstate, "fmi2SetFMUstate", state);
-}
-EXPORT int fmi2SerializedFMUstateSize(void *c, void *state, size_t *size) {
-    return state_size(c, F2_SerializedFMUstateSize, "fmi2SerializedFMUstateSize", state, size);
-}
-EXPORT int fmi2SerializeFMUstate(void *c, void *state, char bytes[], size_t size) {
-    return serialize(c, F2_SerializeFMUstate, "fmi2SerializeFMUstate", state, bytes, size);
-}
-EXPORT int fmi2DeSerializeFMUstate(void *c, const char bytes[], size_t size, void **state) {
-    return deserialize(c, F2_DeSerializeFMUstate, "fmi2DeSerializeFMUstate", bytes, size,
-                       state);
-}
+STATE_FUNCTIONS(2, FMUstate, DeSerialize, char)
 EXPORT int fmi2GetDirectionalDerivative(void *c, const unsigned unknown[], size_t nu,
                                         const unsigned known[], size_t nk,
                                         const double dv_known[], double dv_unknown[]) {
@@ -192,7 +172,7 @@ EXPORT int fmi2GetDirectionalDerivative(void *c, const unsigned unknown[], size_
 }
 
 /* --- Model Exchange ----------------------------------------------------------------------- */
-EXPORT int fmi2EnterEventMode(void *c) { return plain(c, F2_EnterEventMode, "fmi2EnterEventMode"); }
+PLAIN(2, EnterEventMode)
 EXPORT int fmi2NewDiscreteStates(void *c, event_info2 *info) {
     ALIVE;
     begin(P, F2_NewDiscreteStates, 0);
@@ -202,9 +182,7 @@ EXPORT int fmi2NewDiscreteStates(void *c, event_info2 *info) {
     info->values = get_i32(R); info->defined = get_i32(R); info->next = get_f64(R);
     return R->bad ? 3 : s;
 }
-EXPORT int fmi2EnterContinuousTimeMode(void *c) {
-    return plain(c, F2_EnterContinuousTimeMode, "fmi2EnterContinuousTimeMode");
-}
+PLAIN(2, EnterContinuousTimeMode)
 EXPORT int fmi2CompletedIntegratorStep(void *c, int no_set, int *enter, int *terminate) {
     ALIVE;
     begin(P, F2_CompletedIntegratorStep, 0);
@@ -229,28 +207,10 @@ EXPORT int fmi2SetContinuousStates(void *c, const double x[], size_t n) {
     put(b, x, n * 8);
     return 0;
 }
-static int get_array(void *c, uint32_t id, const char *name, double x[], size_t n) {
-    ALIVE;
-    begin(P, id, 1);
-    put_u32(B, (uint32_t)n);
-    SEND(name);
-    int s = status_of(P);
-    get_into(R, x, n * 8);
-    return R->bad ? 3 : s;
-}
-EXPORT int fmi2GetDerivatives(void *c, double dx[], size_t n) {
-    return get_array(c, F2_GetDerivatives, "fmi2GetDerivatives", dx, n);
-}
-EXPORT int fmi2GetEventIndicators(void *c, double z[], size_t n) {
-    return get_array(c, F2_GetEventIndicators, "fmi2GetEventIndicators", z, n);
-}
-EXPORT int fmi2GetContinuousStates(void *c, double x[], size_t n) {
-    return get_array(c, F2_GetContinuousStates, "fmi2GetContinuousStates", x, n);
-}
-EXPORT int fmi2GetNominalsOfContinuousStates(void *c, double x[], size_t n) {
-    return get_array(c, F2_GetNominalsOfContinuousStates, "fmi2GetNominalsOfContinuousStates",
-                     x, n);
-}
+GET_ARRAY(2, GetDerivatives)
+GET_ARRAY(2, GetEventIndicators)
+GET_ARRAY(2, GetContinuousStates)
+GET_ARRAY(2, GetNominalsOfContinuousStates)
 
 /* --- Co-Simulation -------------------------------------------------------------------------- */
 EXPORT int fmi2SetRealInputDerivatives(void *c, const unsigned vr[], size_t n, const int order[],
@@ -292,7 +252,7 @@ EXPORT int fmi2DoStep(void *c, double t, double h, int no_set) {
     take_fill(P);
     return s;
 }
-EXPORT int fmi2CancelStep(void *c) { return plain(c, F2_CancelStep, "fmi2CancelStep"); }
+PLAIN(2, CancelStep)
 
 static int status_call(void *c, uint32_t id, const char *name, int kind) {
     ALIVE;
@@ -301,28 +261,15 @@ static int status_call(void *c, uint32_t id, const char *name, int kind) {
     SEND(name);
     return status_of(P);
 }
-EXPORT int fmi2GetStatus(void *c, int kind, int *value) {
-    int s = status_call(c, F2_GetStatus, "fmi2GetStatus", kind);
-    if (c && !P->dead) *value = get_i32(R);
-    return s;
-}
-EXPORT int fmi2GetRealStatus(void *c, int kind, double *value) {
-    int s = status_call(c, F2_GetRealStatus, "fmi2GetRealStatus", kind);
-    if (c && !P->dead) *value = get_f64(R);
-    return s;
-}
-EXPORT int fmi2GetIntegerStatus(void *c, int kind, int *value) {
-    int s = status_call(c, F2_GetIntegerStatus, "fmi2GetIntegerStatus", kind);
-    if (c && !P->dead) *value = get_i32(R);
-    return s;
-}
-EXPORT int fmi2GetBooleanStatus(void *c, int kind, int *value) {
-    int s = status_call(c, F2_GetBooleanStatus, "fmi2GetBooleanStatus", kind);
-    if (c && !P->dead) *value = get_i32(R);
-    return s;
-}
-EXPORT int fmi2GetStringStatus(void *c, int kind, const char **value) {
-    int s = status_call(c, F2_GetStringStatus, "fmi2GetStringStatus", kind);
-    if (c && !P->dead) *value = get_str(R);
-    return s;
-}
+/* fmi2Get<KIND>Status: the value, of C type TYPE, read by GET */
+#define STATUS(KIND, TYPE, GET)                                                              \
+    EXPORT int fmi2Get##KIND##Status(void *c, int kind, TYPE *value) {                       \
+        int s = status_call(c, F2_Get##KIND##Status, "fmi2Get" #KIND "Status", kind);        \
+        if (c && !P->dead) *value = GET(R);                                                  \
+        return s;                                                                            \
+    }
+STATUS(, int, get_i32)
+STATUS(Real, double, get_f64)
+STATUS(Integer, int, get_i32)
+STATUS(Boolean, int, get_i32)
+STATUS(String, const char *, get_str)

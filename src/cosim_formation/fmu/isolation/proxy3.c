@@ -111,22 +111,14 @@ EXPORT int fmi3EnterInitializationMode(void *c, bool tol_defined, double tol, do
 EXPORT int fmi3ExitInitializationMode(void *c) {
     return exit_initialization(c, F3_ExitInitializationMode, "fmi3ExitInitializationMode");
 }
-EXPORT int fmi3EnterEventMode(void *c) { return plain(c, F3_EnterEventMode, "fmi3EnterEventMode"); }
-EXPORT int fmi3Terminate(void *c) { return plain(c, F3_Terminate, "fmi3Terminate"); }
-EXPORT int fmi3Reset(void *c) { return plain(c, F3_Reset, "fmi3Reset"); }
-EXPORT int fmi3EnterConfigurationMode(void *c) {
-    return plain(c, F3_EnterConfigurationMode, "fmi3EnterConfigurationMode");
-}
-EXPORT int fmi3ExitConfigurationMode(void *c) {
-    return plain(c, F3_ExitConfigurationMode, "fmi3ExitConfigurationMode");
-}
-EXPORT int fmi3EvaluateDiscreteStates(void *c) {
-    return plain(c, F3_EvaluateDiscreteStates, "fmi3EvaluateDiscreteStates");
-}
-EXPORT int fmi3EnterContinuousTimeMode(void *c) {
-    return plain(c, F3_EnterContinuousTimeMode, "fmi3EnterContinuousTimeMode");
-}
-EXPORT int fmi3EnterStepMode(void *c) { return plain(c, F3_EnterStepMode, "fmi3EnterStepMode"); }
+PLAIN(3, EnterEventMode)
+PLAIN(3, Terminate)
+PLAIN(3, Reset)
+PLAIN(3, EnterConfigurationMode)
+PLAIN(3, ExitConfigurationMode)
+PLAIN(3, EvaluateDiscreteStates)
+PLAIN(3, EnterContinuousTimeMode)
+PLAIN(3, EnterStepMode)
 
 /* --- typed values --------------------------------------------------------------------------- */
 static int get_typed(void *c, int type, const char *name, const uint32_t vr[], size_t nvr,
@@ -274,25 +266,7 @@ EXPORT int fmi3GetVariableDependencies(void *c, uint32_t dependent, size_t eleme
     get_into(R, kinds, n * 4);
     return R->bad ? 3 : s;
 }
-EXPORT int fmi3GetFMUState(void *c, void **state) {
-    return state_call(c, F3_GetFMUState, "fmi3GetFMUState", state);
-}
-EXPORT int fmi3FreeFMUState(void *c, void **state) {
-    return state_call(c, F3_FreeFMUState, "fmi3FreeFMUState", state);
-}
-EXPORT int fmi3SetFMUState(void *c, void *state) {
-    return set_state(c, F3_SetFMUState, "fmi3SetFMUState", state);
-}
-EXPORT int fmi3SerializedFMUStateSize(void *c, void *state, size_t *size) {
-    return state_size(c, F3_SerializedFMUStateSize, "fmi3SerializedFMUStateSize", state, size);
-}
-EXPORT int fmi3SerializeFMUState(void *c, void *state, uint8_t bytes[], size_t size) {
-    return serialize(c, F3_SerializeFMUState, "fmi3SerializeFMUState", state, bytes, size);
-}
-EXPORT int fmi3DeserializeFMUState(void *c, const uint8_t bytes[], size_t size, void **state) {
-    return deserialize(c, F3_DeserializeFMUState, "fmi3DeserializeFMUState", bytes, size,
-                       state);
-}
+STATE_FUNCTIONS(3, FMUState, Deserialize, uint8_t)
 static int derivative(void *c, uint32_t id, const char *name, const uint32_t unknowns[],
                       size_t nu, const uint32_t knowns[], size_t nk, const double seed[],
                       size_t nseed, double sensitivity[], size_t nsens) {
@@ -435,29 +409,10 @@ EXPORT int fmi3SetContinuousStates(void *c, const double x[], size_t n) {
     put(b, x, n * 8);
     return 0;
 }
-static int get_array(void *c, uint32_t id, const char *name, double x[], size_t n) {
-    ALIVE;
-    begin(P, id, 1);
-    put_u64(B, n);
-    SEND(name);
-    int s = status_of(P);
-    get_into(R, x, n * 8);
-    return R->bad ? 3 : s;
-}
-EXPORT int fmi3GetContinuousStateDerivatives(void *c, double dx[], size_t n) {
-    return get_array(c, F3_GetContinuousStateDerivatives, "fmi3GetContinuousStateDerivatives",
-                     dx, n);
-}
-EXPORT int fmi3GetEventIndicators(void *c, double z[], size_t n) {
-    return get_array(c, F3_GetEventIndicators, "fmi3GetEventIndicators", z, n);
-}
-EXPORT int fmi3GetContinuousStates(void *c, double x[], size_t n) {
-    return get_array(c, F3_GetContinuousStates, "fmi3GetContinuousStates", x, n);
-}
-EXPORT int fmi3GetNominalsOfContinuousStates(void *c, double x[], size_t n) {
-    return get_array(c, F3_GetNominalsOfContinuousStates, "fmi3GetNominalsOfContinuousStates",
-                     x, n);
-}
+GET_ARRAY(3, GetContinuousStateDerivatives)
+GET_ARRAY(3, GetEventIndicators)
+GET_ARRAY(3, GetContinuousStates)
+GET_ARRAY(3, GetNominalsOfContinuousStates)
 static int count_call(void *c, uint32_t id, const char *name, size_t *n) {
     ALIVE;
     begin(P, id, 1);
