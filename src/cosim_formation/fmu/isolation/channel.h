@@ -92,10 +92,25 @@ enum { CH_OK = 0, CH_EOF = 1, CH_TIMEOUT = 2 };
 enum { F2_START = 9, FMI2_FUNCTIONS(F2_ID) F3_START = 99, FMI3_FUNCTIONS(F3_ID)
        F3_Get = 120, F3_Set = 140, F3_MORE_START = 159, FMI3_MORE_FUNCTIONS(F3_ID) };
 
-/* the FMI 3.0 value types of the typed getters and setters, and their sizes */
-enum { T_FLOAT32, T_FLOAT64, T_INT8, T_UINT8, T_INT16, T_UINT16, T_INT32, T_UINT32,
-       T_INT64, T_UINT64, T_BOOLEAN, T_TYPES };
-static const size_t TYPE_SIZE[T_TYPES] = {4, 8, 1, 1, 2, 2, 4, 4, 8, 8, 1};
+/* the FMI 3.0 value types of the typed getters and setters: name, id T_*, size */
+#define FMI3_TYPES(X)                                                                        \
+    X(Float32, FLOAT32, 4) X(Float64, FLOAT64, 8) X(Int8, INT8, 1) X(UInt8, UINT8, 1)        \
+    X(Int16, INT16, 2) X(UInt16, UINT16, 2) X(Int32, INT32, 4) X(UInt32, UINT32, 4)          \
+    X(Int64, INT64, 8) X(UInt64, UINT64, 8) X(Boolean, BOOLEAN, 1)
+#define T_ID(name, id, size) T_##id,
+#define T_SIZE(name, id, size) size,
+enum { FMI3_TYPES(T_ID) T_TYPES };
+static const size_t TYPE_SIZE[T_TYPES] = {FMI3_TYPES(T_SIZE)};
+
+/* the FMI name of each function id (NULL: none) */
+#define FN_COUNT (F3_ActivateModelPartition + 1)
+#define F2_NAME(name) [F2_##name] = "fmi2" #name,
+#define F3_NAME(name) [F3_##name] = "fmi3" #name,
+#define F3_TYPED_NAMES(name, id, size)                                                       \
+    [F3_Get + T_##id] = "fmi3Get" #name, [F3_Set + T_##id] = "fmi3Set" #name,
+static const char *const FN_NAMES[FN_COUNT] = {
+    FMI2_FUNCTIONS(F2_NAME) FMI3_FUNCTIONS(F3_NAME) FMI3_TYPES(F3_TYPED_NAMES)
+    FMI3_MORE_FUNCTIONS(F3_NAME)};
 
 typedef struct {
     uint32_t magic, data_cap, log_cap, pad0;

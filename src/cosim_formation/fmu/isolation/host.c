@@ -27,7 +27,6 @@
 #include "channel.h"
 
 #define HOST_SPIN 0.0  /* s of spinning for the next request before sleeping (config: host_spin) */
-#define FN_COUNT (F3_ActivateModelPartition + 1)
 
 typedef struct {
     ch_head *sh;
@@ -49,30 +48,9 @@ typedef struct {
 static host H;
 
 /* --- the FMU's functions ----------------------------------------------------------- */
-#define NAME2(name) "fmi2" #name,
-#define NAME3(name) "fmi3" #name,
-static const char *const NAMES2[] = {FMI2_FUNCTIONS(NAME2)};
-static const char *const NAMES3[] = {FMI3_FUNCTIONS(NAME3)};
-static const char *const NAMES3B[] = {FMI3_MORE_FUNCTIONS(NAME3)};
-static const char *const TYPES3[T_TYPES] = {
-    "Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
-    "UInt64", "Boolean"};
-
 static void bind_functions(void) {
-    char name[64];
-    size_t i;
-    for (i = 0; i < sizeof NAMES2 / sizeof *NAMES2; i++)
-        H.fn[F2_Instantiate + i] = dlsym(H.lib, NAMES2[i]);
-    for (i = 0; i < sizeof NAMES3 / sizeof *NAMES3; i++)
-        H.fn[F3_InstantiateCoSimulation + i] = dlsym(H.lib, NAMES3[i]);
-    for (i = 0; i < T_TYPES; i++) {
-        snprintf(name, sizeof name, "fmi3Get%s", TYPES3[i]);
-        H.fn[F3_Get + i] = dlsym(H.lib, name);
-        snprintf(name, sizeof name, "fmi3Set%s", TYPES3[i]);
-        H.fn[F3_Set + i] = dlsym(H.lib, name);
-    }
-    for (i = 0; i < sizeof NAMES3B / sizeof *NAMES3B; i++)
-        H.fn[F3_GetString + i] = dlsym(H.lib, NAMES3B[i]);
+    for (size_t i = 0; i < FN_COUNT; i++)
+        if (FN_NAMES[i]) H.fn[i] = dlsym(H.lib, FN_NAMES[i]);
 }
 
 /* --- the log: records into the shared log area, handed over when it is full ---------- */

@@ -67,6 +67,7 @@ struct proxy {
     int fail_kind, fail_code;
     char fail_call[48], fail_text[256];
     const char *current;  /* the FMI function being called */
+    const char *called;   /* the FMI function of the request begun last */
     ch_buf req, rep;
     /* the float inputs kept for the next call */
     uint32_t *pend_vr;
@@ -319,6 +320,7 @@ static ch_buf *begin(proxy *p, uint32_t id, int keeps) {
     p->n_later = 0;
     buf_reset(&p->later);
     put_u32(b, id);
+    p->called = FN_NAMES[id];
     if (!keeps) p->fresh = 0;
     return b;
 }
@@ -344,9 +346,9 @@ static int receive(proxy *p) {
 static int finish_flight(proxy *p);
 
 /* send the request, receive the reply into p->rep: 0, or -1 (the host is gone) */
-static int transport(proxy *p, const char *function) {
+static int transport(proxy *p) {
     if (p->flight) (void)finish_flight(p);  /* a step posted and never asked for */
-    p->current = function;
+    p->current = p->called;
     if (p->dead) return -1;
     if (p->req.bad) {
         set_failure(p, FAIL_START, 0, "out of memory for a request");
@@ -366,13 +368,13 @@ static int transport(proxy *p, const char *function) {
 
 /* post the request without waiting for its reply (a step of the compiled loop, so that
  * the hosts of one Jacobi step work at the same time): 0, or -1 (the host is gone) */
-static int post_flight(proxy *p, const char *function, double t, double h) {
-    p->current = function;
+static int post_flight(proxy *p, double t, double h) {
+    p->current = p->called;
     if (p->dead) return -1;
     p->flight_t = t;
     p->flight_h = h;
     if (p->req.bad || p->req.len > p->sh->data_cap) {  /* too long for one piece: now */
-        if (transport(p, function)) return -1;
+        if (transport(p)) return -1;
         p->flight = 2;
         return 0;
     }
@@ -500,11 +502,11 @@ static void free_proxy(proxy *p) {
 }
 
 /* free: the host frees the FMU's instance and exits */
-static void close_proxy(proxy *p, uint32_t id, const char *function) {
+static void close_proxy(proxy *p, uint32_t id) {
     if (!p) return;
     if (!p->dead) {
         begin(p, id, 0);
-        p->freed = transport(p, function) == 0;
+        p->freed = transport(p) == 0;
     }
     free_proxy(p);
 }
@@ -512,7 +514,7 @@ static void close_proxy(proxy *p, uint32_t id, const char *function) {
 /* --- the calls of the same shape in FMI 2.0 and 3.0 (proxy2.c, proxy3.c) ------------------ */
 #define P ((proxy *)c)
 #define ALIVE do { if (!c || P->dead) return 3; } while (0)
-#define SEND(name) do { if (transport(P, name)) return 3; } while (0)
+#define SEND do { if (transport(P)) return 3; } while (0)
 #define B (&P->req)
 #define R (&P->rep)
 
@@ -525,76 +527,74 @@ static void say(proxy *p, const char *name, const char *what) {
 }
 
 /* a call with no arguments and no results but its status */
-static int plain(void *c, uint32_t id, const char *name) {
+static int plain(void *c, uint32_t id) {
     ALIVE;
     begin(P, id, 0);
-    SEND(name);
+    SEND;
     return status_of(P);
 }
 
 /* the FMI functions (fmi2 or fmi3, V) named NAME that have only that shape */
 #define PLAIN(V, NAME)                                                                       \
-    EXPORT int fmi##V##NAME(void *c) { return plain(c, F##V##_##NAME, "fmi" #V #NAME); }
+    EXPORT int fmi##V##NAME(void *c) { return plain(c, F##V##_##NAME); }
 
 /* ExitInitializationMode: the reply brings the outputs' first values */
-static int exit_initialization(void *c, uint32_t id, const char *name) {
+static int exit_initialization(void *c, uint32_t id) {
     ALIVE;
     begin(P, id, 0);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     take_fill(P);
     return s;
 }
 
 /* FMU states are the host's pointers, handed back and forth as they are: Get and Free */
-static int state_call(void *c, uint32_t id, const char *name, void **state) {
+static int state_call(void *c, uint32_t id, void **state) {
     ALIVE;
     begin(P, id, 1);
     put_u64(B, (uint64_t)(uintptr_t)*state);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     uint64_t v = get_u64(R);
     if (!R->bad) *state = (void *)(uintptr_t)v;
     return R->bad ? 3 : s;
 }
 
-static int set_state(void *c, uint32_t id, const char *name, void *state) {
+static int set_state(void *c, uint32_t id, void *state) {
     ALIVE;
     begin(P, id, 0);
     put_u64(B, (uint64_t)(uintptr_t)state);
-    SEND(name);
+    SEND;
     return status_of(P);
 }
 
-static int state_size(void *c, uint32_t id, const char *name, void *state, size_t *size) {
+static int state_size(void *c, uint32_t id, void *state, size_t *size) {
     ALIVE;
     begin(P, id, 1);
     put_u64(B, (uint64_t)(uintptr_t)state);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     *size = (size_t)get_u64(R);
     return R->bad ? 3 : s;
 }
 
-static int serialize(void *c, uint32_t id, const char *name, void *state, void *bytes,
-                     size_t size) {
+static int serialize(void *c, uint32_t id, void *state, void *bytes, size_t size) {
     ALIVE;
     begin(P, id, 1);
     put_u64(B, (uint64_t)(uintptr_t)state);
     put_u64(B, size);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     get_into(R, bytes, size);
     return R->bad ? 3 : s;
 }
 
-static int deserialize(void *c, uint32_t id, const char *name, const void *bytes, size_t size,
-                       void **state) {
+static int deserialize(void *c, uint32_t id, const void *bytes, size_t size, void **state) {
     ALIVE;
     begin(P, id, 1);
     put_u64(B, size);
     put(B, bytes, size);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     uint64_t v = get_u64(R);
     if (!R->bad) *state = (void *)(uintptr_t)v;
@@ -605,41 +605,38 @@ static int deserialize(void *c, uint32_t id, const char *name, const void *bytes
  * deserialize DESERIALIZE, BYTE their bytes' type */
 #define STATE_FUNCTIONS(V, STATE, DESERIALIZE, BYTE)                                         \
     EXPORT int fmi##V##Get##STATE(void *c, void **state) {                                   \
-        return state_call(c, F##V##_Get##STATE, "fmi" #V "Get" #STATE, state);               \
+        return state_call(c, F##V##_Get##STATE, state);                                      \
     }                                                                                        \
     EXPORT int fmi##V##Free##STATE(void *c, void **state) {                                  \
-        return state_call(c, F##V##_Free##STATE, "fmi" #V "Free" #STATE, state);             \
+        return state_call(c, F##V##_Free##STATE, state);                                     \
     }                                                                                        \
     EXPORT int fmi##V##Set##STATE(void *c, void *state) {                                    \
-        return set_state(c, F##V##_Set##STATE, "fmi" #V "Set" #STATE, state);                \
+        return set_state(c, F##V##_Set##STATE, state);                                       \
     }                                                                                        \
     EXPORT int fmi##V##Serialized##STATE##Size(void *c, void *state, size_t *size) {         \
-        return state_size(c, F##V##_Serialized##STATE##Size,                                 \
-                          "fmi" #V "Serialized" #STATE "Size", state, size);                 \
+        return state_size(c, F##V##_Serialized##STATE##Size, state, size);                   \
     }                                                                                        \
     EXPORT int fmi##V##Serialize##STATE(void *c, void *state, BYTE bytes[], size_t size) {   \
-        return serialize(c, F##V##_Serialize##STATE, "fmi" #V "Serialize" #STATE, state,    \
-                         bytes, size);                                                       \
+        return serialize(c, F##V##_Serialize##STATE, state, bytes, size);                    \
     }                                                                                        \
     EXPORT int fmi##V##DESERIALIZE##STATE(void *c, const BYTE bytes[], size_t size,          \
                                           void **state) {                                    \
-        return deserialize(c, F##V##_##DESERIALIZE##STATE, "fmi" #V #DESERIALIZE #STATE,    \
-                           bytes, size, state);                                              \
+        return deserialize(c, F##V##_##DESERIALIZE##STATE, bytes, size, state);              \
     }
 
 /* the Model Exchange getters of n doubles (the count: FMI 2.0 32 bits, 3.0 64) */
-static int get_array(void *c, uint32_t id, const char *name, double x[], size_t n) {
+static int get_array(void *c, uint32_t id, double x[], size_t n) {
     ALIVE;
     begin(P, id, 1);
     if (id < F3_InstantiateCoSimulation) put_u32(B, (uint32_t)n); else put_u64(B, n);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     get_into(R, x, n * 8);
     return R->bad ? 3 : s;
 }
 #define GET_ARRAY(V, NAME)                                                                   \
     EXPORT int fmi##V##NAME(void *c, double x[], size_t n) {                                 \
-        return get_array(c, F##V##_##NAME, "fmi" #V #NAME, x, n);                            \
+        return get_array(c, F##V##_##NAME, x, n);                                            \
     }
 
 /* --- what the master may ask -------------------------------------------------------------- */

@@ -54,7 +54,7 @@ EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const
     put_str(&p->req, guid);
     put_i32(&p->req, visible);
     put_i32(&p->req, logging);
-    if (transport(p, "fmi2Instantiate") || status_of(p) != 0) {
+    if (transport(p) || status_of(p) != 0) {
         if (p->dead) say(p, name, "fmi2Instantiate: the host process failed");
         free_proxy(p);
         return NULL;
@@ -62,7 +62,7 @@ EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const
     return p;
 }
 
-EXPORT void fmi2FreeInstance(void *c) { close_proxy(c, F2_FreeInstance, "fmi2FreeInstance"); }
+EXPORT void fmi2FreeInstance(void *c) { close_proxy(c, F2_FreeInstance); }
 
 EXPORT int fmi2SetDebugLogging(void *c, int on, size_t n, const char *const categories[]) {
     ALIVE;
@@ -70,7 +70,7 @@ EXPORT int fmi2SetDebugLogging(void *c, int on, size_t n, const char *const cate
     put_i32(B, on);
     put_u32(B, (uint32_t)n);
     for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
-    SEND("fmi2SetDebugLogging");
+    SEND;
     return status_of(P);
 }
 
@@ -80,57 +80,57 @@ EXPORT int fmi2SetupExperiment(void *c, int tol_defined, double tol, double star
     begin(P, F2_SetupExperiment, 0);
     put_i32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
     put_i32(B, stop_defined); put_f64(B, stop);
-    SEND("fmi2SetupExperiment");
+    SEND;
     return status_of(P);
 }
 
 PLAIN(2, EnterInitializationMode)
 EXPORT int fmi2ExitInitializationMode(void *c) {
-    return exit_initialization(c, F2_ExitInitializationMode, "fmi2ExitInitializationMode");
+    return exit_initialization(c, F2_ExitInitializationMode);
 }
 PLAIN(2, Terminate)
 PLAIN(2, Reset)
 
-static int get_values(void *c, uint32_t id, const char *name, const unsigned vr[], size_t n,
-                      void *values, size_t size) {
+static int get_values(void *c, uint32_t id, const unsigned vr[], size_t n, void *values,
+                      size_t size) {
     ALIVE;
     begin(P, id, 1);
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     get_into(R, values, n * size);
     return R->bad ? 3 : s;
 }
 
-static int set_values(void *c, uint32_t id, const char *name, const unsigned vr[], size_t n,
-                      const void *values, size_t size) {
+static int set_values(void *c, uint32_t id, const unsigned vr[], size_t n, const void *values,
+                      size_t size) {
     ALIVE;
     begin(P, id, 0);
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
     put(B, values, n * size);
-    SEND(name);
+    SEND;
     return status_of(P);
 }
 
 EXPORT int fmi2GetReal(void *c, const unsigned vr[], size_t n, double values[]) {
     ALIVE;
     if (from_cache(P, vr, n, values)) return 0;
-    return get_values(c, F2_GetReal, "fmi2GetReal", vr, n, values, 8);
+    return get_values(c, F2_GetReal, vr, n, values, 8);
 }
 EXPORT int fmi2GetInteger(void *c, const unsigned vr[], size_t n, int values[]) {
-    return get_values(c, F2_GetInteger, "fmi2GetInteger", vr, n, values, 4);
+    return get_values(c, F2_GetInteger, vr, n, values, 4);
 }
 EXPORT int fmi2GetBoolean(void *c, const unsigned vr[], size_t n, int values[]) {
-    return get_values(c, F2_GetBoolean, "fmi2GetBoolean", vr, n, values, 4);
+    return get_values(c, F2_GetBoolean, vr, n, values, 4);
 }
 EXPORT int fmi2GetString(void *c, const unsigned vr[], size_t n, const char *values[]) {
     ALIVE;
     begin(P, F2_GetString, 1);
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
-    SEND("fmi2GetString");
+    SEND;
     int s = status_of(P);
     for (size_t i = 0; i < n; i++) values[i] = get_str(R);  /* valid until the next call */
     return R->bad ? 3 : s;
@@ -138,13 +138,13 @@ EXPORT int fmi2GetString(void *c, const unsigned vr[], size_t n, const char *val
 EXPORT int fmi2SetReal(void *c, const unsigned vr[], size_t n, const double values[]) {
     ALIVE;
     if (keep_inputs(P, vr, n, values)) return 0;
-    return set_values(c, F2_SetReal, "fmi2SetReal", vr, n, values, 8);
+    return set_values(c, F2_SetReal, vr, n, values, 8);
 }
 EXPORT int fmi2SetInteger(void *c, const unsigned vr[], size_t n, const int values[]) {
-    return set_values(c, F2_SetInteger, "fmi2SetInteger", vr, n, values, 4);
+    return set_values(c, F2_SetInteger, vr, n, values, 4);
 }
 EXPORT int fmi2SetBoolean(void *c, const unsigned vr[], size_t n, const int values[]) {
-    return set_values(c, F2_SetBoolean, "fmi2SetBoolean", vr, n, values, 4);
+    return set_values(c, F2_SetBoolean, vr, n, values, 4);
 }
 EXPORT int fmi2SetString(void *c, const unsigned vr[], size_t n, const char *const values[]) {
     ALIVE;
@@ -152,7 +152,7 @@ EXPORT int fmi2SetString(void *c, const unsigned vr[], size_t n, const char *con
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
     for (size_t i = 0; i < n; i++) put_str(B, values[i]);
-    SEND("fmi2SetString");
+    SEND;
     return status_of(P);
 }
 
@@ -165,7 +165,7 @@ EXPORT int fmi2GetDirectionalDerivative(void *c, const unsigned unknown[], size_
     put_u32(B, (uint32_t)nu); put(B, unknown, nu * 4);
     put_u32(B, (uint32_t)nk); put(B, known, nk * 4);
     put(B, dv_known, nk * 8);
-    SEND("fmi2GetDirectionalDerivative");
+    SEND;
     int s = status_of(P);
     get_into(R, dv_unknown, nu * 8);
     return R->bad ? 3 : s;
@@ -176,7 +176,7 @@ PLAIN(2, EnterEventMode)
 EXPORT int fmi2NewDiscreteStates(void *c, event_info2 *info) {
     ALIVE;
     begin(P, F2_NewDiscreteStates, 0);
-    SEND("fmi2NewDiscreteStates");
+    SEND;
     int s = status_of(P);
     info->need = get_i32(R); info->terminate = get_i32(R); info->nominals = get_i32(R);
     info->values = get_i32(R); info->defined = get_i32(R); info->next = get_f64(R);
@@ -187,7 +187,7 @@ EXPORT int fmi2CompletedIntegratorStep(void *c, int no_set, int *enter, int *ter
     ALIVE;
     begin(P, F2_CompletedIntegratorStep, 0);
     put_i32(B, no_set);
-    SEND("fmi2CompletedIntegratorStep");
+    SEND;
     int s = status_of(P);
     int e = get_i32(R), t = get_i32(R);
     if (enter) *enter = e;
@@ -218,7 +218,7 @@ EXPORT int fmi2SetRealInputDerivatives(void *c, const unsigned vr[], size_t n, c
     ALIVE;
     begin(P, F2_SetRealInputDerivatives, 0);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, order, n * 4); put(B, values, n * 8);
-    SEND("fmi2SetRealInputDerivatives");
+    SEND;
     return status_of(P);
 }
 EXPORT int fmi2GetRealOutputDerivatives(void *c, const unsigned vr[], size_t n,
@@ -226,7 +226,7 @@ EXPORT int fmi2GetRealOutputDerivatives(void *c, const unsigned vr[], size_t n,
     ALIVE;
     begin(P, F2_GetRealOutputDerivatives, 1);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, order, n * 4);
-    SEND("fmi2GetRealOutputDerivatives");
+    SEND;
     int s = status_of(P);
     get_into(R, values, n * 8);
     return R->bad ? 3 : s;
@@ -238,7 +238,7 @@ static void step_request(void *c, double t, double h, int no_set) {
 EXPORT int cosim_proxy_step_post(void *c, double t, double h) {
     if (!c || P->dead || P->flight) return -1;
     step_request(c, t, h, 1);
-    return post_flight(P, "fmi2DoStep", t, h);
+    return post_flight(P, t, h);
 }
 EXPORT int fmi2DoStep(void *c, double t, double h, int no_set) {
     ALIVE;
@@ -246,7 +246,7 @@ EXPORT int fmi2DoStep(void *c, double t, double h, int no_set) {
         if (finish_flight(P)) return 3;
     } else {
         step_request(c, t, h, no_set);
-        SEND("fmi2DoStep");
+        SEND;
     }
     int s = status_of(P);
     take_fill(P);
@@ -254,17 +254,17 @@ EXPORT int fmi2DoStep(void *c, double t, double h, int no_set) {
 }
 PLAIN(2, CancelStep)
 
-static int status_call(void *c, uint32_t id, const char *name, int kind) {
+static int status_call(void *c, uint32_t id, int kind) {
     ALIVE;
     begin(P, id, 1);
     put_i32(B, kind);
-    SEND(name);
+    SEND;
     return status_of(P);
 }
 /* fmi2Get<KIND>Status: the value, of C type TYPE, read by GET */
 #define STATUS(KIND, TYPE, GET)                                                              \
     EXPORT int fmi2Get##KIND##Status(void *c, int kind, TYPE *value) {                       \
-        int s = status_call(c, F2_Get##KIND##Status, "fmi2Get" #KIND "Status", kind);        \
+        int s = status_call(c, F2_Get##KIND##Status, kind);                                  \
         if (c && !P->dead) *value = GET(R);                                                  \
         return s;                                                                            \
     }

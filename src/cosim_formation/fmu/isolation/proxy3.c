@@ -21,10 +21,9 @@ static void deliver3(proxy *p, int status, const char *name, const char *categor
 
 EXPORT const char *fmi3GetVersion(void) { return "3.0"; }
 
-static void *instantiate(uint32_t id, const char *function, const char *name,
-                         const char *token, bool visible, bool logging, int cs,
-                         bool event_mode, bool early, const uint32_t required[],
-                         size_t n_required, void *env, log3_t log) {
+static void *instantiate(uint32_t id, const char *name, const char *token, bool visible,
+                         bool logging, int cs, bool event_mode, bool early,
+                         const uint32_t required[], size_t n_required, void *env, log3_t log) {
     last_kind = 0;
     last_text[0] = 0;
     proxy *p = new_proxy(3);
@@ -33,7 +32,7 @@ static void *instantiate(uint32_t id, const char *function, const char *name,
     p->env = env;
     p->deliver = deliver3;
     if (p->dead) {
-        say(p, name, function);
+        say(p, name, FN_NAMES[id]);
         free_proxy(p);
         return NULL;
     }
@@ -48,7 +47,7 @@ static void *instantiate(uint32_t id, const char *function, const char *name,
         put_u32(&p->req, (uint32_t)n_required);
         put(&p->req, required, n_required * 4);
     }
-    if (transport(p, function) || status_of(p) != 0) {
+    if (transport(p) || status_of(p) != 0) {
         if (p->dead) say(p, name, "the host process failed");
         free_proxy(p);
         return NULL;
@@ -63,16 +62,16 @@ EXPORT void *fmi3InstantiateCoSimulation(const char *name, const char *token, co
                                          void *intermediate_update) {
     (void)res;
     (void)intermediate_update;
-    return instantiate(F3_InstantiateCoSimulation, "fmi3InstantiateCoSimulation", name, token,
-                       visible, logging, 1, event_mode, early, required, n_required, env, log);
+    return instantiate(F3_InstantiateCoSimulation, name, token, visible, logging, 1, event_mode,
+                       early, required, n_required, env, log);
 }
 
 EXPORT void *fmi3InstantiateModelExchange(const char *name, const char *token,
                                           const char *res, bool visible, bool logging,
                                           void *env, log3_t log) {
     (void)res;
-    return instantiate(F3_InstantiateModelExchange, "fmi3InstantiateModelExchange", name,
-                       token, visible, logging, 0, false, false, NULL, 0, env, log);
+    return instantiate(F3_InstantiateModelExchange, name, token, visible, logging, 0, false, false,
+                       NULL, 0, env, log);
 }
 
 EXPORT void *fmi3InstantiateScheduledExecution(const char *name, const char *token,
@@ -86,7 +85,7 @@ EXPORT void *fmi3InstantiateScheduledExecution(const char *name, const char *tok
     return NULL;
 }
 
-EXPORT void fmi3FreeInstance(void *c) { close_proxy(c, F3_FreeInstance, "fmi3FreeInstance"); }
+EXPORT void fmi3FreeInstance(void *c) { close_proxy(c, F3_FreeInstance); }
 
 EXPORT int fmi3SetDebugLogging(void *c, bool on, size_t n, const char *const categories[]) {
     ALIVE;
@@ -94,7 +93,7 @@ EXPORT int fmi3SetDebugLogging(void *c, bool on, size_t n, const char *const cat
     put_u32(B, on);
     put_u32(B, (uint32_t)n);
     for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
-    SEND("fmi3SetDebugLogging");
+    SEND;
     return status_of(P);
 }
 
@@ -104,12 +103,12 @@ EXPORT int fmi3EnterInitializationMode(void *c, bool tol_defined, double tol, do
     begin(P, F3_EnterInitializationMode, 0);
     put_u32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
     put_u32(B, stop_defined); put_f64(B, stop);
-    SEND("fmi3EnterInitializationMode");
+    SEND;
     return status_of(P);
 }
 
 EXPORT int fmi3ExitInitializationMode(void *c) {
-    return exit_initialization(c, F3_ExitInitializationMode, "fmi3ExitInitializationMode");
+    return exit_initialization(c, F3_ExitInitializationMode);
 }
 PLAIN(3, EnterEventMode)
 PLAIN(3, Terminate)
@@ -121,39 +120,39 @@ PLAIN(3, EnterContinuousTimeMode)
 PLAIN(3, EnterStepMode)
 
 /* --- typed values --------------------------------------------------------------------------- */
-static int get_typed(void *c, int type, const char *name, const uint32_t vr[], size_t nvr,
-                     void *values, size_t count) {
+static int get_typed(void *c, int type, const uint32_t vr[], size_t nvr, void *values,
+                     size_t count) {
     ALIVE;
     begin(P, (uint32_t)(F3_Get + type), 1);
     put_u32(B, (uint32_t)nvr);
     put(B, vr, nvr * 4);
     put_u64(B, count);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     get_into(R, values, count * TYPE_SIZE[type]);
     return R->bad ? 3 : s;
 }
 
-static int set_typed(void *c, int type, const char *name, const uint32_t vr[], size_t nvr,
-                     const void *values, size_t count) {
+static int set_typed(void *c, int type, const uint32_t vr[], size_t nvr, const void *values,
+                     size_t count) {
     ALIVE;
     begin(P, (uint32_t)(F3_Set + type), 0);
     put_u32(B, (uint32_t)nvr);
     put(B, vr, nvr * 4);
     put_u64(B, count);
     put(B, values, count * TYPE_SIZE[type]);
-    SEND(name);
+    SEND;
     return status_of(P);
 }
 
 #define TYPED(NAME, CTYPE, TYPE)                                                                \
-    EXPORT int fmi3Get##NAME(void *c, const uint32_t vr[], size_t nvr, CTYPE values[],         \
+    EXPORT int fmi3Get##NAME(void *c, const uint32_t vr[], size_t nvr, CTYPE values[],          \
                              size_t count) {                                                    \
-        return get_typed(c, TYPE, "fmi3Get" #NAME, vr, nvr, values, count);                     \
+        return get_typed(c, TYPE, vr, nvr, values, count);                                      \
     }                                                                                           \
-    EXPORT int fmi3Set##NAME(void *c, const uint32_t vr[], size_t nvr, const CTYPE values[],   \
+    EXPORT int fmi3Set##NAME(void *c, const uint32_t vr[], size_t nvr, const CTYPE values[],    \
                              size_t count) {                                                    \
-        return set_typed(c, TYPE, "fmi3Set" #NAME, vr, nvr, values, count);                     \
+        return set_typed(c, TYPE, vr, nvr, values, count);                                      \
     }
 
 TYPED(Float32, float, T_FLOAT32)
@@ -167,17 +166,16 @@ TYPED(Int64, int64_t, T_INT64)
 TYPED(UInt64, uint64_t, T_UINT64)
 TYPED(Boolean, bool, T_BOOLEAN)
 
-EXPORT int fmi3GetFloat64(void *c, const uint32_t vr[], size_t nvr, double values[],
-                          size_t count) {
+EXPORT int fmi3GetFloat64(void *c, const uint32_t vr[], size_t nvr, double values[], size_t count) {
     ALIVE;
     if (count == nvr && from_cache(P, vr, nvr, values)) return 0;
-    return get_typed(c, T_FLOAT64, "fmi3GetFloat64", vr, nvr, values, count);
+    return get_typed(c, T_FLOAT64, vr, nvr, values, count);
 }
 EXPORT int fmi3SetFloat64(void *c, const uint32_t vr[], size_t nvr, const double values[],
                           size_t count) {
     ALIVE;
     if (count == nvr && keep_inputs(P, vr, nvr, values)) return 0;
-    return set_typed(c, T_FLOAT64, "fmi3SetFloat64", vr, nvr, values, count);
+    return set_typed(c, T_FLOAT64, vr, nvr, values, count);
 }
 
 EXPORT int fmi3GetString(void *c, const uint32_t vr[], size_t nvr, const char *values[],
@@ -185,7 +183,7 @@ EXPORT int fmi3GetString(void *c, const uint32_t vr[], size_t nvr, const char *v
     ALIVE;
     begin(P, F3_GetString, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
-    SEND("fmi3GetString");
+    SEND;
     int s = status_of(P);
     for (size_t i = 0; i < count; i++) values[i] = get_str(R);
     return R->bad ? 3 : s;
@@ -196,7 +194,7 @@ EXPORT int fmi3SetString(void *c, const uint32_t vr[], size_t nvr, const char *c
     begin(P, F3_SetString, 0);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
     for (size_t i = 0; i < count; i++) put_str(B, values[i]);
-    SEND("fmi3SetString");
+    SEND;
     return status_of(P);
 }
 EXPORT int fmi3GetBinary(void *c, const uint32_t vr[], size_t nvr, size_t sizes[],
@@ -204,7 +202,7 @@ EXPORT int fmi3GetBinary(void *c, const uint32_t vr[], size_t nvr, size_t sizes[
     ALIVE;
     begin(P, F3_GetBinary, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
-    SEND("fmi3GetBinary");
+    SEND;
     int s = status_of(P);
     for (size_t i = 0; i < count; i++) {
         sizes[i] = (size_t)get_u64(R);
@@ -221,14 +219,14 @@ EXPORT int fmi3SetBinary(void *c, const uint32_t vr[], size_t nvr, const size_t 
         put_u64(B, sizes[i]);
         put(B, values[i], sizes[i]);
     }
-    SEND("fmi3SetBinary");
+    SEND;
     return status_of(P);
 }
 EXPORT int fmi3GetClock(void *c, const uint32_t vr[], size_t nvr, bool values[]) {
     ALIVE;
     begin(P, F3_GetClock, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4);
-    SEND("fmi3GetClock");
+    SEND;
     int s = status_of(P);
     get_into(R, values, nvr);
     return R->bad ? 3 : s;
@@ -237,7 +235,7 @@ EXPORT int fmi3SetClock(void *c, const uint32_t vr[], size_t nvr, const bool val
     ALIVE;
     begin(P, F3_SetClock, 0);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put(B, values, nvr);
-    SEND("fmi3SetClock");
+    SEND;
     return status_of(P);
 }
 
@@ -246,7 +244,7 @@ EXPORT int fmi3GetNumberOfVariableDependencies(void *c, uint32_t vr, size_t *n) 
     ALIVE;
     begin(P, F3_GetNumberOfVariableDependencies, 1);
     put_u32(B, vr);
-    SEND("fmi3GetNumberOfVariableDependencies");
+    SEND;
     int s = status_of(P);
     *n = (size_t)get_u64(R);
     return R->bad ? 3 : s;
@@ -258,7 +256,7 @@ EXPORT int fmi3GetVariableDependencies(void *c, uint32_t dependent, size_t eleme
     begin(P, F3_GetVariableDependencies, 1);
     put_u32(B, dependent);
     put_u64(B, n);
-    SEND("fmi3GetVariableDependencies");
+    SEND;
     int s = status_of(P);
     for (size_t i = 0; i < n; i++) element_dependent[i] = (size_t)get_u64(R);
     get_into(R, independents, n * 4);
@@ -267,16 +265,16 @@ EXPORT int fmi3GetVariableDependencies(void *c, uint32_t dependent, size_t eleme
     return R->bad ? 3 : s;
 }
 STATE_FUNCTIONS(3, FMUState, Deserialize, uint8_t)
-static int derivative(void *c, uint32_t id, const char *name, const uint32_t unknowns[],
-                      size_t nu, const uint32_t knowns[], size_t nk, const double seed[],
-                      size_t nseed, double sensitivity[], size_t nsens) {
+static int derivative(void *c, uint32_t id, const uint32_t unknowns[], size_t nu,
+                      const uint32_t knowns[], size_t nk, const double seed[], size_t nseed,
+                      double sensitivity[], size_t nsens) {
     ALIVE;
     begin(P, id, 1);
     put_u32(B, (uint32_t)nu); put(B, unknowns, nu * 4);
     put_u32(B, (uint32_t)nk); put(B, knowns, nk * 4);
     put_u64(B, nseed); put(B, seed, nseed * 8);
     put_u64(B, nsens);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     get_into(R, sensitivity, nsens * 8);
     return R->bad ? 3 : s;
@@ -285,25 +283,25 @@ EXPORT int fmi3GetDirectionalDerivative(void *c, const uint32_t unknowns[], size
                                         const uint32_t knowns[], size_t nk,
                                         const double seed[], size_t nseed,
                                         double sensitivity[], size_t nsens) {
-    return derivative(c, F3_GetDirectionalDerivative, "fmi3GetDirectionalDerivative", unknowns,
-                      nu, knowns, nk, seed, nseed, sensitivity, nsens);
+    return derivative(c, F3_GetDirectionalDerivative, unknowns, nu, knowns, nk, seed, nseed,
+                      sensitivity, nsens);
 }
 EXPORT int fmi3GetAdjointDerivative(void *c, const uint32_t unknowns[], size_t nu,
                                     const uint32_t knowns[], size_t nk, const double seed[],
                                     size_t nseed, double sensitivity[], size_t nsens) {
-    return derivative(c, F3_GetAdjointDerivative, "fmi3GetAdjointDerivative", unknowns, nu,
-                      knowns, nk, seed, nseed, sensitivity, nsens);
+    return derivative(c, F3_GetAdjointDerivative, unknowns, nu, knowns, nk, seed, nseed,
+                      sensitivity, nsens);
 }
 
 /* --- clocks ------------------------------------------------------------------------------------ */
 /* the four getters of intervals and shifts: n values (decimals or counters), then the
  * resolutions of a fraction, then the qualifiers of an interval */
-static int get_clock(void *c, uint32_t id, const char *name, const uint32_t vr[], size_t n,
-                     void *values, uint64_t resolutions[], int qualifiers[]) {
+static int get_clock(void *c, uint32_t id, const uint32_t vr[], size_t n, void *values,
+                     uint64_t resolutions[], int qualifiers[]) {
     ALIVE;
     begin(P, id, 1);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     get_into(R, values, n * 8);
     if (id == F3_GetIntervalFraction || id == F3_GetShiftFraction)
@@ -314,57 +312,53 @@ static int get_clock(void *c, uint32_t id, const char *name, const uint32_t vr[]
 }
 EXPORT int fmi3GetIntervalDecimal(void *c, const uint32_t vr[], size_t n, double intervals[],
                                   int qualifiers[]) {
-    return get_clock(c, F3_GetIntervalDecimal, "fmi3GetIntervalDecimal", vr, n, intervals,
-                     NULL, qualifiers);
+    return get_clock(c, F3_GetIntervalDecimal, vr, n, intervals, NULL, qualifiers);
 }
 EXPORT int fmi3GetIntervalFraction(void *c, const uint32_t vr[], size_t n, uint64_t counters[],
                                    uint64_t resolutions[], int qualifiers[]) {
-    return get_clock(c, F3_GetIntervalFraction, "fmi3GetIntervalFraction", vr, n, counters,
-                     resolutions, qualifiers);
+    return get_clock(c, F3_GetIntervalFraction, vr, n, counters, resolutions, qualifiers);
 }
 EXPORT int fmi3GetShiftDecimal(void *c, const uint32_t vr[], size_t n, double shifts[]) {
-    return get_clock(c, F3_GetShiftDecimal, "fmi3GetShiftDecimal", vr, n, shifts, NULL, NULL);
+    return get_clock(c, F3_GetShiftDecimal, vr, n, shifts, NULL, NULL);
 }
 EXPORT int fmi3GetShiftFraction(void *c, const uint32_t vr[], size_t n, uint64_t counters[],
                                 uint64_t resolutions[]) {
-    return get_clock(c, F3_GetShiftFraction, "fmi3GetShiftFraction", vr, n, counters,
-                     resolutions, NULL);
+    return get_clock(c, F3_GetShiftFraction, vr, n, counters, resolutions, NULL);
 }
-static int set_decimal(void *c, uint32_t id, const char *name, const uint32_t vr[], size_t n,
-                       const double v[]) {
+static int set_decimal(void *c, uint32_t id, const uint32_t vr[], size_t n, const double v[]) {
     ALIVE;
     begin(P, id, 0);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, v, n * 8);
-    SEND(name);
+    SEND;
     return status_of(P);
 }
-static int set_fraction(void *c, uint32_t id, const char *name, const uint32_t vr[], size_t n,
-                        const uint64_t a[], const uint64_t b[]) {
+static int set_fraction(void *c, uint32_t id, const uint32_t vr[], size_t n, const uint64_t a[],
+                        const uint64_t b[]) {
     ALIVE;
     begin(P, id, 0);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, a, n * 8); put(B, b, n * 8);
-    SEND(name);
+    SEND;
     return status_of(P);
 }
 EXPORT int fmi3SetIntervalDecimal(void *c, const uint32_t vr[], size_t n, const double v[]) {
-    return set_decimal(c, F3_SetIntervalDecimal, "fmi3SetIntervalDecimal", vr, n, v);
+    return set_decimal(c, F3_SetIntervalDecimal, vr, n, v);
 }
 EXPORT int fmi3SetShiftDecimal(void *c, const uint32_t vr[], size_t n, const double v[]) {
-    return set_decimal(c, F3_SetShiftDecimal, "fmi3SetShiftDecimal", vr, n, v);
+    return set_decimal(c, F3_SetShiftDecimal, vr, n, v);
 }
 EXPORT int fmi3SetIntervalFraction(void *c, const uint32_t vr[], size_t n, const uint64_t a[],
                                    const uint64_t b[]) {
-    return set_fraction(c, F3_SetIntervalFraction, "fmi3SetIntervalFraction", vr, n, a, b);
+    return set_fraction(c, F3_SetIntervalFraction, vr, n, a, b);
 }
 EXPORT int fmi3SetShiftFraction(void *c, const uint32_t vr[], size_t n, const uint64_t a[],
                                 const uint64_t b[]) {
-    return set_fraction(c, F3_SetShiftFraction, "fmi3SetShiftFraction", vr, n, a, b);
+    return set_fraction(c, F3_SetShiftFraction, vr, n, a, b);
 }
 EXPORT int fmi3ActivateModelPartition(void *c, uint32_t clock, double when) {
     ALIVE;
     begin(P, F3_ActivateModelPartition, 0);
     put_u32(B, clock); put_f64(B, when);
-    SEND("fmi3ActivateModelPartition");
+    SEND;
     return status_of(P);
 }
 
@@ -373,7 +367,7 @@ EXPORT int fmi3UpdateDiscreteStates(void *c, bool *need, bool *terminate, bool *
                                     bool *values, bool *defined, double *next) {
     ALIVE;
     begin(P, F3_UpdateDiscreteStates, 0);
-    SEND("fmi3UpdateDiscreteStates");
+    SEND;
     int s = status_of(P);
     bool a = get_u32(R), b = get_u32(R), d = get_u32(R), e = get_u32(R), f = get_u32(R);
     double g = get_f64(R);
@@ -389,7 +383,7 @@ EXPORT int fmi3CompletedIntegratorStep(void *c, bool no_set, bool *enter, bool *
     ALIVE;
     begin(P, F3_CompletedIntegratorStep, 0);
     put_u32(B, no_set);
-    SEND("fmi3CompletedIntegratorStep");
+    SEND;
     int s = status_of(P);
     bool e = get_u32(R), t = get_u32(R);
     if (enter) *enter = e;
@@ -413,19 +407,19 @@ GET_ARRAY(3, GetContinuousStateDerivatives)
 GET_ARRAY(3, GetEventIndicators)
 GET_ARRAY(3, GetContinuousStates)
 GET_ARRAY(3, GetNominalsOfContinuousStates)
-static int count_call(void *c, uint32_t id, const char *name, size_t *n) {
+static int count_call(void *c, uint32_t id, size_t *n) {
     ALIVE;
     begin(P, id, 1);
-    SEND(name);
+    SEND;
     int s = status_of(P);
     *n = (size_t)get_u64(R);
     return R->bad ? 3 : s;
 }
 EXPORT int fmi3GetNumberOfEventIndicators(void *c, size_t *n) {
-    return count_call(c, F3_GetNumberOfEventIndicators, "fmi3GetNumberOfEventIndicators", n);
+    return count_call(c, F3_GetNumberOfEventIndicators, n);
 }
 EXPORT int fmi3GetNumberOfContinuousStates(void *c, size_t *n) {
-    return count_call(c, F3_GetNumberOfContinuousStates, "fmi3GetNumberOfContinuousStates", n);
+    return count_call(c, F3_GetNumberOfContinuousStates, n);
 }
 
 /* --- Co-Simulation ------------------------------------------------------------------------------- */
@@ -434,7 +428,7 @@ EXPORT int fmi3GetOutputDerivatives(void *c, const uint32_t vr[], size_t nvr,
     ALIVE;
     begin(P, F3_GetOutputDerivatives, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put(B, orders, nvr * 4); put_u64(B, count);
-    SEND("fmi3GetOutputDerivatives");
+    SEND;
     int s = status_of(P);
     get_into(R, values, count * 8);
     return R->bad ? 3 : s;
@@ -446,7 +440,7 @@ static void step_request(void *c, double t, double h, bool no_set) {
 EXPORT int cosim_proxy_step_post(void *c, double t, double h) {
     if (!c || P->dead || P->flight) return -1;
     step_request(c, t, h, true);
-    return post_flight(P, "fmi3DoStep", t, h);
+    return post_flight(P, t, h);
 }
 EXPORT int fmi3DoStep(void *c, double t, double h, bool no_set, bool *event, bool *terminate,
                       bool *early, double *last) {
@@ -455,7 +449,7 @@ EXPORT int fmi3DoStep(void *c, double t, double h, bool no_set, bool *event, boo
         if (finish_flight(P)) return 3;
     } else {
         step_request(c, t, h, no_set);
-        SEND("fmi3DoStep");
+        SEND;
     }
     int s = status_of(P);
     bool a = get_u32(R), b = get_u32(R), d = get_u32(R);
