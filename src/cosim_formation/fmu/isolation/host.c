@@ -202,6 +202,14 @@ static int load(const char *name, int id, const char *none) {
     return 0;
 }
 
+/* the reply of a call whose results are `n` bytes at `v`, which it frees: -1 (written) */
+static int reply_with(int s, void *v, size_t n) {
+    put_i32(OUT, s);
+    put(OUT, v, n);
+    free(v);
+    return -1;
+}
+
 /* the FMU state calls, of one shape in both versions; `op` is the call's place after
  * Get(FMUstate): Get, Set, Free, SerializedSize, Serialize, Deserialize */
 static int state_call(int id, int op) {
@@ -225,10 +233,7 @@ static int state_call(int id, int op) {
         size = (size_t)get_u64(IN);
         uint8_t *bytes = calloc(size ? size : 1, 1);
         s = FN(id, int (*)(void *, void *, uint8_t *, size_t))(c, state, bytes, size);
-        put_i32(OUT, s);
-        put(OUT, bytes, size);
-        free(bytes);
-        return -1;
+        return reply_with(s, bytes, size);
     }
     case 5: {  /* Deserialize */
         size = (size_t)get_u64(IN);
@@ -254,10 +259,7 @@ static int doubles_call(int id) {
                                                                count);
     double *x = calloc(count ? count : 1, 8);
     int s = FN(id, int (*)(void *, double *, size_t))(H.instance, x, count);
-    put_i32(OUT, s);
-    put(OUT, x, count * 8);
-    free(x);
-    return -1;
+    return reply_with(s, x, count * 8);
 }
 
 /* one FMI call, of the host's FMI version (the other's ids are refused): its status, or
@@ -277,10 +279,7 @@ static int call(int id) {
         size_t count = (size_t)get_u64(IN);
         void *v = calloc(count ? count : 1, size);
         s = FN(id, int (*)(void *, const uint32_t *, size_t, void *, size_t))(c, vr, n, v, count);
-        put_i32(OUT, s);
-        put(OUT, v, count * size);
-        free(v);
-        return -1;
+        return reply_with(s, v, count * size);
     }
     if (id >= F3_Set && id < F3_Set + T_TYPES) {
         size_t size = TYPE_SIZE[id - F3_Set];
@@ -337,10 +336,7 @@ static int call(int id) {
         size_t size = id == F2_GetReal ? 8 : 4;
         void *v = calloc(n ? n : 1, size);
         s = FN(id, int (*)(void *, const uint32_t *, size_t, void *))(c, vr, n, v);
-        put_i32(OUT, s);
-        put(OUT, v, n * size);
-        free(v);
-        return -1;
+        return reply_with(s, v, n * size);
     }
     case F2_GetString: {
         vr = vrs(&n);
@@ -376,10 +372,7 @@ static int call(int id) {
         double *du = calloc(n ? n : 1, 8);
         s = FN(id, int (*)(void *, const uint32_t *, size_t, const uint32_t *, size_t,
                            const double *, double *))(c, vr, n, vk, m, dk, du);
-        put_i32(OUT, s);
-        put(OUT, du, (size_t)n * 8);
-        free(du);
-        return -1;
+        return reply_with(s, du, (size_t)n * 8);
     }
     case F2_NewDiscreteStates: {
         struct { int need, terminate, nominals, values, defined; double next; } info = {0};
@@ -418,10 +411,7 @@ static int call(int id) {
         double *v = calloc(n ? n : 1, 8);
         s = FN(id, int (*)(void *, const uint32_t *, size_t, const int32_t *, double *))(
             c, vr, n, order, v);
-        put_i32(OUT, s);
-        put(OUT, v, (size_t)n * 8);
-        free(v);
-        return -1;
+        return reply_with(s, v, (size_t)n * 8);
     }
     case F2_DoStep: {
         double t = get_f64(IN), h = get_f64(IN);
@@ -548,10 +538,7 @@ static int call(int id) {
         vr = vrs(&n);
         bool *v = calloc(n ? n : 1, 1);
         s = FN(id, int (*)(void *, const uint32_t *, size_t, bool *))(c, vr, n, v);
-        put_i32(OUT, s);
-        put(OUT, v, n);
-        free(v);
-        return -1;
+        return reply_with(s, v, n);
     }
     case F3_SetClock: {
         vr = vrs(&n);
@@ -592,10 +579,7 @@ static int call(int id) {
         s = FN(id, int (*)(void *, const uint32_t *, size_t, const uint32_t *, size_t,
                            const double *, size_t, double *, size_t))(
             c, vr, n, vk, m, seed, nseed, sens, nsens);
-        put_i32(OUT, s);
-        put(OUT, sens, nsens * 8);
-        free(sens);
-        return -1;
+        return reply_with(s, sens, nsens * 8);
     }
     case F3_GetIntervalDecimal: case F3_GetIntervalFraction: case F3_GetShiftDecimal:
     case F3_GetShiftFraction: {
@@ -668,10 +652,7 @@ static int call(int id) {
         double *v = calloc(count ? count : 1, 8);
         s = FN(id, int (*)(void *, const uint32_t *, size_t, const int32_t *, double *, size_t))(
             c, vr, n, order, v, count);
-        put_i32(OUT, s);
-        put(OUT, v, count * 8);
-        free(v);
-        return -1;
+        return reply_with(s, v, count * 8);
     }
     case F3_DoStep: {
         double t = get_f64(IN), h = get_f64(IN);
