@@ -624,6 +624,17 @@ static int deserialize(void *c, uint32_t id, const void *bytes, size_t size, voi
         return deserialize(c, F##V##_##DESERIALIZE##STATE, bytes, size, state);              \
     }
 
+/* the doStep request of each version (proxy2.c, proxy3.c) */
+static void step_request(void *c, double t, double h, int no_set);
+
+/* a doStep from t over h, its reply into p->rep: the one of the step posted before
+ * (cosim_proxy_step_post) when it is of the same t and h; 0, or -1 (the host is gone) */
+static int do_step(void *c, double t, double h, int no_set) {
+    if (no_set && in_flight(P, t, h)) return finish_flight(P);
+    step_request(c, t, h, no_set);
+    return transport(P);
+}
+
 /* the Model Exchange getters of n doubles (the count: FMI 2.0 32 bits, 3.0 64) */
 static int get_array(void *c, uint32_t id, double x[], size_t n) {
     ALIVE;
@@ -655,6 +666,12 @@ EXPORT void cosim_proxy_next_timeout(double seconds) { next_timeout = seconds; }
 EXPORT long cosim_proxy_pid(void *instance) {
     proxy *p = instance;
     return p ? (long)p->pid : 0;
+}
+
+EXPORT int cosim_proxy_step_post(void *c, double t, double h) {
+    if (!c || P->dead || P->flight) return -1;
+    step_request(c, t, h, 1);
+    return post_flight(P, t, h);
 }
 
 EXPORT double cosim_proxy_ping(void *instance, long n) {

@@ -235,19 +235,9 @@ static void step_request(void *c, double t, double h, int no_set) {
     begin(P, F2_DoStep, 0);
     put_f64(B, t); put_f64(B, h); put_i32(B, no_set);
 }
-EXPORT int cosim_proxy_step_post(void *c, double t, double h) {
-    if (!c || P->dead || P->flight) return -1;
-    step_request(c, t, h, 1);
-    return post_flight(P, t, h);
-}
 EXPORT int fmi2DoStep(void *c, double t, double h, int no_set) {
     ALIVE;
-    if (no_set && in_flight(P, t, h)) {
-        if (finish_flight(P)) return 3;
-    } else {
-        step_request(c, t, h, no_set);
-        SEND;
-    }
+    if (do_step(c, t, h, no_set)) return 3;
     int s = status_of(P);
     take_fill(P);
     return s;

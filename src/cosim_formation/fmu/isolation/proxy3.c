@@ -433,24 +433,14 @@ EXPORT int fmi3GetOutputDerivatives(void *c, const uint32_t vr[], size_t nvr,
     get_into(R, values, count * 8);
     return R->bad ? 3 : s;
 }
-static void step_request(void *c, double t, double h, bool no_set) {
+static void step_request(void *c, double t, double h, int no_set) {
     begin(P, F3_DoStep, 0);
-    put_f64(B, t); put_f64(B, h); put_u32(B, no_set);
-}
-EXPORT int cosim_proxy_step_post(void *c, double t, double h) {
-    if (!c || P->dead || P->flight) return -1;
-    step_request(c, t, h, true);
-    return post_flight(P, t, h);
+    put_f64(B, t); put_f64(B, h); put_u32(B, (uint32_t)no_set);
 }
 EXPORT int fmi3DoStep(void *c, double t, double h, bool no_set, bool *event, bool *terminate,
                       bool *early, double *last) {
     ALIVE;
-    if (no_set && in_flight(P, t, h)) {
-        if (finish_flight(P)) return 3;
-    } else {
-        step_request(c, t, h, no_set);
-        SEND;
-    }
+    if (do_step(c, t, h, no_set)) return 3;
     int s = status_of(P);
     bool a = get_u32(R), b = get_u32(R), d = get_u32(R);
     double l = get_f64(R);
