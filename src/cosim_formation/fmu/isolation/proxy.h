@@ -624,6 +624,22 @@ static int deserialize(void *c, uint32_t id, const void *bytes, size_t size, voi
         return deserialize(c, F##V##_##DESERIALIZE##STATE, bytes, size, state);              \
     }
 
+/* fmiVSetTime and fmiVSetContinuousStates, kept for the next call (which reports their
+ * status); PUT_COUNT writes the count of states (FMI 2.0: 32 bits, 3.0: 64) */
+#define KEPT_CALLS(V, PUT_COUNT)                                                             \
+    EXPORT int fmi##V##SetTime(void *c, double time) {                                       \
+        ALIVE;                                                                               \
+        put_f64(keep_call(P, F##V##_SetTime), time);                                         \
+        return 0;                                                                            \
+    }                                                                                        \
+    EXPORT int fmi##V##SetContinuousStates(void *c, const double x[], size_t n) {            \
+        ALIVE;                                                                               \
+        ch_buf *b = keep_call(P, F##V##_SetContinuousStates);                                \
+        PUT_COUNT(b, n);                                                                     \
+        put(b, x, n * 8);                                                                    \
+        return 0;                                                                            \
+    }
+
 /* the doStep request of each version (proxy2.c, proxy3.c) */
 static void step_request(void *c, double t, double h, int no_set);
 

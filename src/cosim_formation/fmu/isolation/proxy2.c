@@ -194,19 +194,7 @@ EXPORT int fmi2CompletedIntegratorStep(void *c, int no_set, int *enter, int *ter
     if (terminate) *terminate = t;
     return R->bad ? 3 : s;
 }
-/* kept for the next call (which reports their status) */
-EXPORT int fmi2SetTime(void *c, double time) {
-    ALIVE;
-    put_f64(keep_call(P, F2_SetTime), time);
-    return 0;
-}
-EXPORT int fmi2SetContinuousStates(void *c, const double x[], size_t n) {
-    ALIVE;
-    ch_buf *b = keep_call(P, F2_SetContinuousStates);
-    put_u32(b, (uint32_t)n);
-    put(b, x, n * 8);
-    return 0;
-}
+KEPT_CALLS(2, put_u32)
 GET_ARRAY(2, GetDerivatives)
 GET_ARRAY(2, GetEventIndicators)
 GET_ARRAY(2, GetContinuousStates)

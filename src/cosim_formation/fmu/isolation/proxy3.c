@@ -390,19 +390,7 @@ EXPORT int fmi3CompletedIntegratorStep(void *c, bool no_set, bool *enter, bool *
     if (terminate) *terminate = t;
     return R->bad ? 3 : s;
 }
-/* kept for the next call (which reports their status) */
-EXPORT int fmi3SetTime(void *c, double time) {
-    ALIVE;
-    put_f64(keep_call(P, F3_SetTime), time);
-    return 0;
-}
-EXPORT int fmi3SetContinuousStates(void *c, const double x[], size_t n) {
-    ALIVE;
-    ch_buf *b = keep_call(P, F3_SetContinuousStates);
-    put_u64(b, n);
-    put(b, x, n * 8);
-    return 0;
-}
+KEPT_CALLS(3, put_u64)
 GET_ARRAY(3, GetContinuousStateDerivatives)
 GET_ARRAY(3, GetEventIndicators)
 GET_ARRAY(3, GetContinuousStates)
