@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim_formation.blocks.sources.timefunctions import TIME_EPS, active
+from cosim_formation.blocks.sources.timefunctions import TIME_EPS
 
 
 @dataclass(frozen=True)
@@ -57,10 +57,6 @@ class Link:
     def label(self) -> str:
         """``"sender->receiver"``."""
         return f"{self.sender}->{self.receiver}"
-
-    def is_down(self, t: float) -> bool:
-        """Tell whether the link is down at time ``t`` (s)."""
-        return any(active(t, a) and not active(t, b) for a, b in self.down)
 
 
 def delay_steps(delay: float, h: float) -> int:
