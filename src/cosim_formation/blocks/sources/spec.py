@@ -187,12 +187,13 @@ def _check_layouts(layouts: Sequence[Sequence[TermSlot]], n: int, block: str
     return checked
 
 
-def _functions_spec(layouts: Sequence[FunctionLayout], *, names: Sequence[str],
+def _functions_spec(layout: Sequence[Sequence[TermSlot]], block: str, *, names: Sequence[str],
                     units: Sequence[str | None], description: str, outputs: list[Variable],
                     inputs: Sequence[Variable] = (), add: bool = False,
                     targets: Sequence[int], rate_targets: Sequence[int] | None = None,
                     copy: Sequence[int] | None = None,
                     alias: Sequence[int] | None = None) -> SourceSpec:
+    layouts = _check_layouts(layout, len(names), block)
     params, tables = _term_parameters(layouts, names, units)
     ny = len(outputs)
     tables.update(SRC_TARGET=list(targets),
@@ -217,8 +218,7 @@ def _elements(name: str, units: Sequence[str | None], causality: str, descriptio
 
 def command_spec(layout: Sequence[Sequence[TermSlot]]) -> SourceSpec:
     """The command generator: ``r[1..3]`` from the functions x, y, z."""
-    layouts = _check_layouts(layout, 3, "command")
-    return _functions_spec(layouts, names=AXES, units=OUTPUT_UNITS,
+    return _functions_spec(layout, "command", names=AXES, units=OUTPUT_UNITS,
                            description="Command generator: r(t), a sum of steps, ramps, "
                            "sines and waypoints per axis",
                            outputs=_elements("r", OUTPUT_UNITS, "output", "command r"),
@@ -227,8 +227,7 @@ def command_spec(layout: Sequence[Sequence[TermSlot]]) -> SourceSpec:
 
 def command_stream_spec(layout: Sequence[Sequence[TermSlot]]) -> SourceSpec:
     """The command stream: ``c[1..6]`` = [r, dr/dt] from the functions x, y, z."""
-    layouts = _check_layouts(layout, 3, "command stream")
-    return _functions_spec(layouts, names=AXES, units=OUTPUT_UNITS,
+    return _functions_spec(layout, "command stream", names=AXES, units=OUTPUT_UNITS,
                            description="Command stream: [r(t), dr/dt(t)] for model-based "
                            "delay compensation",
                            outputs=_elements("c", COMMAND_STREAM_UNITS, "output",
@@ -238,9 +237,8 @@ def command_stream_spec(layout: Sequence[Sequence[TermSlot]]) -> SourceSpec:
 
 def input_disturbance_spec(layout: Sequence[Sequence[TermSlot]]) -> SourceSpec:
     """The input disturbance: ``u_out = u_in + d(t)``, functions u1..u4."""
-    layouts = _check_layouts(layout, 4, "input disturbance")
     return _functions_spec(
-        layouts, names=CHANNELS, units=INPUT_UNITS,
+        layout, "input disturbance", names=CHANNELS, units=INPUT_UNITS,
         description="Input disturbance: u_out = u_in + d(t) (direct feedthrough)",
         inputs=_elements("u_in", INPUT_UNITS, "input", "plant input from the controller"),
         outputs=_elements("u_out", INPUT_UNITS, "output", "disturbed plant input",
@@ -250,14 +248,13 @@ def input_disturbance_spec(layout: Sequence[Sequence[TermSlot]]) -> SourceSpec:
 
 def output_disturbance_spec(layout: Sequence[Sequence[TermSlot]]) -> SourceSpec:
     """The output disturbance: d(t) on x, y, z of the state; ``y_out`` the positions."""
-    layouts = _check_layouts(layout, 3, "output disturbance")
     n = len(STATE_UNITS)
     outputs = _elements("x_out", STATE_UNITS, "output", "disturbed state",
                         depends=range(n))
     outputs += _elements("y_out", OUTPUT_UNITS, "output", "disturbed position",
                          depends=POSITION_INDEX)
     return _functions_spec(
-        layouts, names=AXES, units=OUTPUT_UNITS,
+        layout, "output disturbance", names=AXES, units=OUTPUT_UNITS,
         description="Output disturbance: d(t) added to x, y, z of the state (direct "
         "feedthrough)",
         inputs=_elements("x_in", STATE_UNITS, "input", "plant state"), outputs=outputs,
