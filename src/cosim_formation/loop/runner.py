@@ -29,6 +29,7 @@ stopped, for its error message.
 from __future__ import annotations
 
 import ctypes
+import itertools
 from collections.abc import Sequence
 from typing import Any
 
@@ -151,9 +152,7 @@ class CompiledLoop:
 
     def _rows(self, rows: list[Row], state: np.ndarray | None) -> tuple[Any, int, Any]:
         """CSR of the terms: starts, addresses of the operands, coefficients."""
-        start = [0]
-        for row in rows:
-            start.append(start[-1] + len(row))
+        start = [0, *itertools.accumulate(len(row) for row in rows)]
         terms = [t for row in rows for t in row]
         if state is None and any(o < 0 for _, o in terms):
             raise SimulationError("compiled loop: a kernel reads a state it does not have")

@@ -352,10 +352,9 @@ class Recorder(Observer):
             values = np.empty((0, len(self._columns)))
         steps = np.arange(self._rows, dtype=float) * self.every
         time = self._t0 + steps * self._h
-        typed = {}
-        for rows, (name, array) in zip(self._typed_rows, self._typed, strict=True):
-            typed[name] = (np.stack(rows) if rows
-                           else np.empty((0, *array.shape), dtype=array.dtype))
+        typed = {name: np.stack(rows) if rows
+                 else np.empty((0, *array.shape), dtype=array.dtype)
+                 for rows, (name, array) in zip(self._typed_rows, self._typed, strict=True)}
         return Result(time=time, columns=self._columns, values=values,
                       ports=dict(self._ports), complete=complete, typed=typed,
                       order=self._order or tuple(self._ports), ended=ended,

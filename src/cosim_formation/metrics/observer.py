@@ -130,8 +130,7 @@ class FlightMetrics(Observer):
         acc = self.accumulators
         acc[...] = 0.0
         acc[F_STRIDE * n_f] = math.inf
-        acc[F_STRIDE * n_f + 1:F_STRIDE * n_f + 5] = math.nan
-        acc[F_STRIDE * n_f + 5:] = math.nan
+        acc[F_STRIDE * n_f + 1:] = math.nan  # closest pair and time, time reached, relays
         self._last_age = [math.nan] * n_f
 
     # --- the plain loop's reference -----------------------------------------------------
