@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.blocks.controllers.fmu import followers_form, leader_form
+from cosim_formation.blocks.controllers.fmu import followers_form, leader_form, named_gains
 from cosim_formation.blocks.units import INPUT_UNITS, OUTPUT_UNITS, POSITION_INDEX, STATE_UNITS
 from cosim_formation.control.follower import FollowerDesign
 from cosim_formation.control.leader import LeaderDesign
@@ -30,7 +30,6 @@ from cosim_formation.loop.kernels import (
     Row,
     Slots,
     dense_rows,
-    gain_names,
     gain_terms,
     kept_terms,
     side_by_side,
@@ -297,13 +296,6 @@ class FollowerControllers(Block):
     def set_state(self, state: Any) -> None:
         """Restore the integrators."""
         self.e_y[...] = np.array(state, dtype=float).reshape(len(self.followers), 3)
-
-
-def named_gains(name: str, gain: np.ndarray) -> dict[str, float]:
-    """``{"name[i,j]": gain[i-1, j-1]}`` (1-based), the gains of a kernel."""
-    values = np.asarray(gain, dtype=float)
-    return {n: float(values[i, j]) for i, row in enumerate(gain_names(name, values.shape))
-            for j, n in enumerate(row)}
 
 
 def follower_gains(prefix: str, K_I: np.ndarray, K_XF: np.ndarray, K_XL: np.ndarray

@@ -21,6 +21,7 @@ from cosim_formation.blocks.units import OUTPUT_NAMES, POSITION_INDEX, STATE_NAM
 from cosim_formation.control.follower import FollowerDesign
 from cosim_formation.control.leader import LeaderDesign
 from cosim_formation.errors import ExportError
+from cosim_formation.loop.kernels import gain_names
 from cosim_formation.master.forms import Element, FmuComponent, FmuForm, ModelicaModel
 
 #: Model identifiers (and FMU file stems) of the controller blocks.
@@ -47,9 +48,14 @@ def matrix_parameters(name: str, matrix: np.ndarray, *, shape: tuple[int, int]
         raise ExportError(f"gain {name}: expected shape {shape}, got {values.shape}")
     if not np.all(np.isfinite(values)):
         raise ExportError(f"gain {name}: has values that are not finite")
-    rows, cols = shape
-    return {f"{name}[{i + 1},{j + 1}]": float(values[i, j])
-            for i in range(rows) for j in range(cols)}
+    return named_gains(name, values)
+
+
+def named_gains(name: str, gain: np.ndarray) -> dict[str, float]:
+    """``{"name[i,j]": gain[i-1, j-1]}`` (1-based): a kernel's gains, an FMU's start values."""
+    values = np.asarray(gain, dtype=float)
+    return {n: float(values[i, j]) for i, row in enumerate(gain_names(name, values.shape))
+            for j, n in enumerate(row)}
 
 
 def leader_parameters(design: LeaderDesign) -> dict[str, float]:
