@@ -4,13 +4,12 @@ See :mod:`cosim_formation.master.block` for the protocol every block follows and
 :mod:`cosim_formation.master.simulation` for the stepping semantics.
 """
 
-from cosim_formation.master.block import DIMENSIONLESS, Block, Port
-from cosim_formation.master.diagram import Diagram, Endpoint, Wiring, parse_endpoint
-from cosim_formation.master.recorder import Recorder, Result, column_names
+from cosim_formation.master.block import Block, Port
+from cosim_formation.master.diagram import Diagram, Endpoint
+from cosim_formation.master.recorder import Recorder, Result
 from cosim_formation.master.simulation import BlockFailedError, Master, simulate
 
 __all__ = [
-    "DIMENSIONLESS",
     "Block",
     "BlockFailedError",
     "Diagram",
@@ -19,8 +18,5 @@ __all__ = [
     "Port",
     "Recorder",
     "Result",
-    "Wiring",
-    "column_names",
-    "parse_endpoint",
     "simulate",
 ]

@@ -6,6 +6,6 @@ step, so that the summary's numbers do not depend on what was recorded, nor on w
 ran.
 """
 
-from cosim_formation.metrics.observer import FlightMetrics, Window, metrics_spec
+from cosim_formation.metrics.observer import FlightMetrics, Window
 
-__all__ = ["FlightMetrics", "Window", "metrics_spec"]
+__all__ = ["FlightMetrics", "Window"]

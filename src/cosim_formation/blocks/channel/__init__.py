@@ -24,10 +24,9 @@ from cosim_formation.blocks.channel.block import Channel, from_channel
 from cosim_formation.blocks.channel.layout import RELAY_POLICIES, ChannelLayout
 from cosim_formation.blocks.channel.links import Link, LinkSchedule, Stream, delay_steps
 from cosim_formation.blocks.channel.routing import least_delay_predecessors
-from cosim_formation.blocks.channel.state import COUNTERS, ChannelState, Ring
+from cosim_formation.blocks.channel.state import ChannelState, Ring
 
 __all__ = [
-    "COUNTERS",
     "RELAY_POLICIES",
     "Channel",
     "ChannelLayout",

@@ -6,17 +6,12 @@
 """
 
 from cosim_formation.blocks.controllers.block import (
-    INTEGRAL_UNITS,
     FollowerController,
     FollowerControllers,
     LeaderController,
     gain_matrix,
 )
-from cosim_formation.blocks.controllers.fmu import (
-    CONTROLLER_MODELS,
-    follower_parameters,
-    leader_parameters,
-)
+from cosim_formation.blocks.controllers.fmu import CONTROLLER_MODELS
 
-__all__ = ["CONTROLLER_MODELS", "INTEGRAL_UNITS", "FollowerController", "FollowerControllers",
-           "LeaderController", "follower_parameters", "gain_matrix", "leader_parameters"]
+__all__ = ["CONTROLLER_MODELS", "FollowerController", "FollowerControllers", "LeaderController",
+           "gain_matrix"]

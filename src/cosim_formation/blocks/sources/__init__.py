@@ -14,20 +14,9 @@ at the same instant). One folder holds all that they are:
 """
 
 from cosim_formation.blocks.sources.command import CommandGenerator, CommandStream, Constant
-from cosim_formation.blocks.sources.disturbance import (
-    InputDisturbance,
-    OutputDisturbance,
-    disturbance_functions,
-)
+from cosim_formation.blocks.sources.disturbance import InputDisturbance, OutputDisturbance
 from cosim_formation.blocks.sources.formation import FormationGeometry, formation_schedule
-from cosim_formation.blocks.sources.timefunctions import (
-    Ramp,
-    Sine,
-    Step,
-    TimeFunction,
-    Waypoints,
-    function_from_terms,
-)
+from cosim_formation.blocks.sources.timefunctions import Ramp, Sine, Step, TimeFunction, Waypoints
 
 __all__ = [
     "CommandGenerator",
@@ -41,7 +30,5 @@ __all__ = [
     "Step",
     "TimeFunction",
     "Waypoints",
-    "disturbance_functions",
     "formation_schedule",
-    "function_from_terms",
 ]
