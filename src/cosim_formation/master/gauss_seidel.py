@@ -72,7 +72,7 @@ def sweeps(blocks: tuple[Block, ...], *, step: float, period: int) -> list[list[
         for b in blocks:
             if b.stateful and r % b.period == 0:
                 calls.append(Call(b.update, b.period * step, b))
-            if type(b).output is not Block.output and (r + 1) % b.period == 0:
+            if b.emits and (r + 1) % b.period == 0:
                 calls.append(Call(b.output, None, b))
         plan.append(calls)
     return plan

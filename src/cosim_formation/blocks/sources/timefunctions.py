@@ -282,9 +282,7 @@ class HeldFunction:
 
     def __init__(self, function: TimeFunction) -> None:
         terms = function.terms
-        n = 0
-        while n < len(terms) and isinstance(terms[n], Step):
-            n += 1
+        n = next((i for i, term in enumerate(terms) if not isinstance(term, Step)), len(terms))
         self.head = TimeFunction(terms[:n])
         self.tail = terms[n:]
         self.thresholds = sorted({x - TIME_EPS for x in self.head.switch_times()})
