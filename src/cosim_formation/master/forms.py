@@ -116,16 +116,10 @@ class FmuForm:
     connections: tuple[tuple[Element, Element], ...] = ()
 
 
-def by_names(component: str, ports: Sequence[PortLike]) -> dict[str, tuple[Element, ...]]:
-    """Each port's elements as the variables of the same names of ``component``."""
-    return {p.name: tuple((component, v) for v in variable_names(p)) for p in ports}
-
-
 def core_fmu_form(name: str, form: CoreForm, *, inputs: Sequence[PortLike],
                   outputs: Sequence[PortLike]) -> FmuForm:
     """The FMU form of block ``name`` with a core: one instance, ports = variables by name."""
-    feeds = by_names(name, inputs)
     return FmuForm(
         components=(FmuComponent(name, form.spec, dict(form.parameters)),),
-        inputs={port: tuple((e,) for e in elements) for port, elements in feeds.items()},
-        outputs=by_names(name, outputs))
+        inputs={p.name: tuple(((name, v),) for v in variable_names(p)) for p in inputs},
+        outputs={p.name: tuple((name, v) for v in variable_names(p)) for p in outputs})
