@@ -140,7 +140,7 @@ class FiniteCheck(Observer):
                                  scale * UNBOUNDED_WEIGHT)
         self._limit = scale * scale
         self._scaled = np.empty_like(self._buffer)
-        self._bounded = bool(np.any(np.isfinite(self._bounds)))
+        self._bounded = bool(bounded.any())
         if self.fast:
             self.step = self._fast_step()  # type: ignore[method-assign]
 
