@@ -98,6 +98,18 @@ class _Table(BaseModel):
             "(docs/python.md)")
 
 
+def ordered(later: str, earlier: str, *, word: str = "after") -> Any:
+    """A model validator: the key ``later`` must be above ``earlier`` when both are given."""
+
+    def check(table: Any) -> Any:
+        low, high = getattr(table, earlier), getattr(table, later)
+        if low is not None and high is not None and not high > low:
+            raise ValueError(f"{later} ({high}) must be {word} {earlier} ({low})")
+        return table
+
+    return model_validator(mode="after")(check)
+
+
 #: delay compensation modes (see cosim_formation.control.compensation)
 Compensation = Literal["none", "velocity", "model"]
 #: where one plant FMU runs (cosim_formation.fmu.isolation)
@@ -163,11 +175,7 @@ class RampTerm(_Table):
     start: NonNegative = 0.0
     stop: NonNegative | None = None
 
-    @model_validator(mode="after")
-    def _stop_after_start(self) -> RampTerm:
-        if self.stop is not None and self.stop <= self.start:
-            raise ValueError(f"stop ({self.stop}) must be after start ({self.start})")
-        return self
+    _stop_after_start = ordered("stop", "start")
 
 
 class SineTerm(_Table):
@@ -276,11 +284,7 @@ class Window(_Table):
     start: NonNegative
     end: Positive | None = None
 
-    @model_validator(mode="after")
-    def _ordered(self) -> Window:
-        if self.end is not None and self.end <= self.start:
-            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
-        return self
+    _ordered = ordered("end", "start")
 
 
 class LinkSpec(_Table):
@@ -480,8 +484,10 @@ class Scenario(_Table):
                      if v.role == "leader" and v.compensation is not None]
         return problems
 
-    def _known(self, name: str) -> bool:
-        return any(v.name == name for v in self.vehicles)
+    def _unknown(self, key: str, name: str) -> list[str]:
+        """The problem of ``key`` when no vehicle is called ``name`` (none when one is)."""
+        names = [v.name for v in self.vehicles]
+        return [] if name in names else [f"{key}: unknown vehicle {name!r} (vehicles: {names})"]
 
     def _formation_problems(self) -> list[str]:
         followers = {v.name for v in self.vehicles if v.role == "follower"}
@@ -490,30 +496,22 @@ class Scenario(_Table):
         if followers - given:
             problems.append(f"formation.separation: missing followers "
                             f"{sorted(followers - given)} (followers: {sorted(followers)})")
-        if given - followers:
-            problems.append(f"formation.separation: {sorted(given - followers)} are not "
-                            f"followers (allowed: {sorted(followers)})")
-        for i, switch in enumerate(self.formation.switches):
-            unknown = set(switch.separation) - followers
-            if unknown:
-                problems.append(f"formation.switches[{i}].separation: {sorted(unknown)} are "
-                                f"not followers (allowed: {sorted(followers)})")
-        return problems
+        tables = {"formation.separation": given, **{
+            f"formation.switches[{i}].separation": set(switch.separation)
+            for i, switch in enumerate(self.formation.switches)}}
+        return problems + [f"{key}: {sorted(names - followers)} are not followers (allowed: "
+                           f"{sorted(followers)})" for key, names in tables.items()
+                           if names - followers]
 
     def _disturbance_problems(self) -> list[str]:
-        problems = []
-        for kind in ("input", "output"):
-            for i, item in enumerate(getattr(self.disturbances, kind)):
-                if not self._known(item.vehicle):
-                    problems.append(f"disturbances.{kind}[{i}].vehicle: unknown vehicle "
-                                    f"{item.vehicle!r} (vehicles: "
-                                    f"{[v.name for v in self.vehicles]})")
+        problems = [p for kind in ("input", "output")
+                    for i, item in enumerate(getattr(self.disturbances, kind))
+                    for p in self._unknown(f"disturbances.{kind}[{i}].vehicle", item.vehicle)]
         seen: set[str] = set()
         for i, item in enumerate(self.noise):
-            if not self._known(item.vehicle):
-                problems.append(f"noise[{i}].vehicle: unknown vehicle {item.vehicle!r} "
-                                f"(vehicles: {[v.name for v in self.vehicles]})")
-            elif item.vehicle in seen:
+            unknown = self._unknown(f"noise[{i}].vehicle", item.vehicle)
+            problems += unknown
+            if not unknown and item.vehicle in seen:
                 problems.append(f"noise[{i}].vehicle: {item.vehicle!r} has noise twice (one "
                                 "[[noise]] table per vehicle)")
             seen.add(item.vehicle)
@@ -525,13 +523,10 @@ class Scenario(_Table):
 
     def _link_problems(self) -> list[str]:
         problems = []
-        names = [v.name for v in self.vehicles]
         seen = set()
         for i, link in enumerate(self.links):
-            for end in ("sender", "receiver"):
-                if not self._known(getattr(link, end)):
-                    problems.append(f"links[{i}].{end}: unknown vehicle "
-                                    f"{getattr(link, end)!r} (vehicles: {names})")
+            problems += [p for end in ("sender", "receiver")
+                         for p in self._unknown(f"links[{i}].{end}", getattr(link, end))]
             if link.sender == link.receiver:
                 problems.append(f"links[{i}]: sender and receiver are both {link.sender!r}")
             pair = (link.sender, link.receiver)

@@ -37,6 +37,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from cosim_formation.limits import MAX_VALUE
+from cosim_formation.scenario.schema import ordered
 
 #: largest number of runs of a campaign
 MAX_RUNS = 1_000_000
@@ -118,11 +119,7 @@ class UniformParameter(_Parameter):
     low: Finite
     high: Finite
 
-    @model_validator(mode="after")
-    def _ordered(self) -> UniformParameter:
-        if not self.high > self.low:
-            raise ValueError(f"high ({self.high}) must be greater than low ({self.low})")
-        return self
+    _ordered = ordered("high", "low", word="greater than")
 
 
 class NormalParameter(_Parameter):
@@ -134,11 +131,7 @@ class NormalParameter(_Parameter):
     low: Finite | None = None
     high: Finite | None = None
 
-    @model_validator(mode="after")
-    def _ordered(self) -> NormalParameter:
-        if self.low is not None and self.high is not None and not self.high > self.low:
-            raise ValueError(f"high ({self.high}) must be greater than low ({self.low})")
-        return self
+    _ordered = ordered("high", "low", word="greater than")
 
 
 Parameter = Annotated[GridParameter | ChoiceParameter | UniformParameter | NormalParameter,
