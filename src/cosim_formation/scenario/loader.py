@@ -223,7 +223,7 @@ def scenario_from_data(data: Any, *, path: Path, source: str,
         else:
             plants[vehicle.name] = found
     if problems:
-        raise _error(source, problems)
+        raise problems_error(source, problems)
     return LoadedScenario(path=path, scenario=scenario, plants=plants)
 
 
@@ -239,7 +239,7 @@ def validate(data: Any, *, source: str) -> Scenario:
     scenario = validate_table(Scenario, data, source=source)
     problems = record_problems(scenario)
     if problems:
-        raise _error(source, problems)
+        raise problems_error(source, problems)
     return scenario
 
 
@@ -268,18 +268,20 @@ def validate_table(model: type[TableT], data: Any, *, source: str,
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise _error(source, _messages(exc, at=at)) from None
+        raise problems_error(source, _messages(exc, at=at)) from None
 
 
 #: problems listed in full in one message; beyond, a count per kind of key
 SHOWN_PROBLEMS = 10
 
 
-def _error(source: str, problems: list[str]) -> ScenarioError:
+def problems_error(source: str, problems: list[str], *, shown: int | None = SHOWN_PROBLEMS
+                   ) -> ScenarioError:
+    """One error listing ``problems`` of ``source``: the first ``shown`` (None: all) in full."""
     if len(problems) == 1:
         return ScenarioError(f"{source}: {problems[0]}")
-    lines = [f"  {source}: {p}" for p in problems[:SHOWN_PROBLEMS]]
-    rest = problems[SHOWN_PROBLEMS:]
+    lines = [f"  {source}: {p}" for p in problems[:shown]]
+    rest = problems[shown:] if shown is not None else []
     if rest:
         kinds = Counter(re.sub(r"\[\d+\]", "[*]", p.split(":", 1)[0]) for p in rest)
         lines.append(f"  ... and {len(rest)} more: " + ", ".join(
@@ -331,7 +333,8 @@ def _messages(exc: ValidationError, *, at: tuple[str, ...] = ()) -> list[str]:
     return problems
 
 
-def _found(value: Any) -> str:
+def found_text(value: Any) -> str:
+    """``repr(value)``, cut to 60 characters, for the messages' ``found ...``."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -345,10 +348,10 @@ def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
         where = f" (allowed: {', '.join(allowed)})" if allowed else ""
         return f"unknown key{suggest(str(loc[-1]), allowed) if loc else ''}{where}"
     if kind in EXPECTED:
-        return f"{EXPECTED[kind]}, found {_found(err.get('input'))}"
+        return f"{EXPECTED[kind]}, found {found_text(err.get('input'))}"
     if kind == "string_pattern_mismatch":
         return ("expected a name of letters and digits, starting with a letter (single '_' "
-                f"between parts allowed), found {_found(err.get('input'))}")
+                f"between parts allowed), found {found_text(err.get('input'))}")
     message = str(err["msg"])
     if kind == "value_error":
         return message.removeprefix("Value error, ")
@@ -361,7 +364,7 @@ def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
         "expected greater", "expected a value greater").replace(
         "expected less", "expected a value less")
     if "input" in err:
-        found = _found(err["input"])
+        found = found_text(err["input"])
         # a literal error lists the allowed values: 'a', 'b' or 'c'
         close = suggest(str(err["input"]), re.findall(r"'([^']*)'", message)) \
             if kind == "literal_error" else ""

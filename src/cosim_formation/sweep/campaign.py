@@ -24,7 +24,7 @@ from pydantic import BaseModel, ValidationError
 
 from cosim_formation.errors import ScenarioError
 from cosim_formation.resources import SCENARIO, file_kind, resolve_scenario, suggest
-from cosim_formation.scenario import keypath
+from cosim_formation.scenario import keypath, loader
 from cosim_formation.scenario import schema as scenario_schema
 from cosim_formation.scenario.loader import EXPECTED, key_name, load_scenario, read_toml, validate
 from cosim_formation.sweep.schema import (
@@ -103,21 +103,21 @@ def load_campaign(path: str | os.PathLike[str], *,
     try:
         campaign = Campaign.model_validate(data)
     except ValidationError as exc:
-        raise _error(str(path), _messages(exc)) from None
+        raise loader.problems_error(str(path), _messages(exc), shown=None) from None
     base_path = (path.parent / campaign.base).resolve()
     if not base_path.is_file():
-        raise _error(str(path), [f"base: no scenario file {campaign.base!r} (looked for "
-                                 f"{base_path})"])
+        raise ScenarioError(f"{path}: base: no scenario file {campaign.base!r} (looked for "
+                            f"{base_path})")
     dirs = None if fmu_dirs is None else [Path(d) for d in fmu_dirs]
     load_scenario(base_path, fmu_dirs=dirs)
     base = read_toml(base_path)
     problems = _apply_set(base, campaign)
     if problems:
-        raise _error(str(path), problems)
+        raise loader.problems_error(str(path), problems, shown=None)
     validate(base, source=f"{path} (base {campaign.base} with [set] applied)")
     problems = _key_problems(base, campaign) + _metric_problems(base, campaign)
     if problems:
-        raise _error(str(path), problems)
+        raise loader.problems_error(str(path), problems, shown=None)
     text = json.dumps({"campaign": campaign.model_dump(mode="json"), "base": base},
                       sort_keys=True)
     fingerprint = hashlib.sha256(text.encode("utf-8")).hexdigest()
@@ -185,13 +185,6 @@ def _metric_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
             f"{', '.join(allowed)})"]
 
 
-def _error(source: str, problems: list[str]) -> ScenarioError:
-    if len(problems) == 1:
-        return ScenarioError(f"{source}: {problems[0]}")
-    lines = "\n".join(f"  {source}: {p}" for p in problems)
-    return ScenarioError(f"{source}: {len(problems)} problems:\n{lines}")
-
-
 def _messages(exc: ValidationError) -> list[str]:
     problems = []
     for err in exc.errors(include_url=False):
@@ -224,8 +217,7 @@ def _allowed(raw: tuple[Any, ...]) -> list[str]:
 
 def _message(err: Mapping[str, Any]) -> str:
     kind = err["type"]
-    found = repr(err.get("input"))
-    found = found if len(found) <= 60 else found[:57] + "..."
+    found = loader.found_text(err.get("input"))
     if kind == "missing":
         return "required key is missing"
     if kind == "extra_forbidden":
