@@ -22,9 +22,7 @@ from cosim_formation.errors import ScenarioError
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.scenario.flying import fly
 from cosim_formation.scenario.loader import LoadedScenario
-from cosim_formation.scenario.variants import THEORETICAL_ORDER, positions, variant
-
-_POSITIONS = ("plant_x", "plant_y", "plant_z")
+from cosim_formation.scenario.variants import POSITIONS, THEORETICAL_ORDER, positions, variant
 
 
 def check_estimable(loaded: LoadedScenario) -> None:
@@ -68,7 +66,7 @@ def estimate_error(loaded: LoadedScenario, record: FlightRecord) -> dict[str, An
     vehicles = [v.name for v in sc.vehicles]
     coarse = record
     if sc.simulation.record_every != 1 or any(
-            f"{v}.{s}" not in record.signals for v in vehicles for s in _POSITIONS):
+            f"{v}.{s}" not in record.signals for v in vehicles for s in POSITIONS):
         coarse, _, _, error = fly(variant(loaded, step=h, algorithm=algorithm))
         if error is not None:
             raise ScenarioError(f"--estimate-error: the flight at h = {h} s failed: {error}")

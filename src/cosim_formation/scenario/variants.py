@@ -19,7 +19,8 @@ from cosim_formation.scenario.schema import WHOLE_STEPS
 #: over each step (zero-order hold), forward (Jacobi) or backward (Gauss-Seidel) Euler
 #: for the follower integrators
 THEORETICAL_ORDER = 1.0
-_POSITIONS = ("plant_x", "plant_y", "plant_z")
+#: the recorded signals of a vehicle's plant position
+POSITIONS = ("plant_x", "plant_y", "plant_z")
 
 
 def variant(loaded: LoadedScenario, *, step: float, algorithm: str,
@@ -47,7 +48,7 @@ def variant(loaded: LoadedScenario, *, step: float, algorithm: str,
     data = sc.model_dump(mode="python")
     data["simulation"].update(step=float(step), stop_time=stop, algorithm=algorithm,
                               record=[f"{v.name}.{s}" for v in sc.vehicles
-                                      for s in _POSITIONS], record_every=1)
+                                      for s in POSITIONS], record_every=1)
     settle = (data.get("report") or {}).get("settle_time")
     if settle is not None and settle > stop:  # positions are compared, not statistics
         data["report"]["settle_time"] = stop
@@ -63,4 +64,4 @@ def whole_steps(value: float, step: float) -> bool:
 
 def positions(record: Any, vehicles: Sequence[str]) -> np.ndarray:
     """Plant positions of every vehicle, shape (n, len(vehicles), 3), m."""
-    return np.stack([record.stack(v, _POSITIONS) for v in vehicles], axis=1)
+    return np.stack([record.stack(v, POSITIONS) for v in vehicles], axis=1)
