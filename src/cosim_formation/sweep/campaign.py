@@ -40,7 +40,9 @@ from cosim_formation.sweep.schema import (
 
 _EXPECTED = {**EXPECTED, "union_tag_not_found": "expected a table with kind = 'grid', "
              "'choice', 'uniform' or 'normal'"}
-_TAGS = frozenset({"grid", "choice", "uniform", "normal"})
+#: each kind of parameter's table
+_KINDS: dict[str, type[BaseModel]] = {"grid": GridParameter, "choice": ChoiceParameter,
+                                      "uniform": UniformParameter, "normal": NormalParameter}
 
 
 @dataclass(frozen=True)
@@ -188,7 +190,7 @@ def _metric_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
 def _messages(exc: ValidationError) -> list[str]:
     problems = []
     for err in exc.errors(include_url=False):
-        loc = tuple(p for p in err["loc"] if p not in _TAGS)
+        loc = tuple(p for p in err["loc"] if p not in _KINDS)
         cut = next((n for n, p in enumerate(loc) if isinstance(p, str) and
                     not p.replace("_", "a").isalnum()), len(loc))
         loc = loc[:cut]
@@ -207,11 +209,8 @@ def _allowed(raw: tuple[Any, ...]) -> list[str]:
     """The keys allowed in the table that holds the unknown key at ``raw``."""
     if raw[0] == "report" and len(raw) == 2:
         return list(CampaignReport.model_fields)
-    if raw[0] == "parameters" and len(raw) == 4 and raw[2] in _TAGS:
-        models: dict[str, type[BaseModel]] = {
-            "grid": GridParameter, "choice": ChoiceParameter, "uniform": UniformParameter,
-            "normal": NormalParameter}
-        return list(models[raw[2]].model_fields)
+    if raw[0] == "parameters" and len(raw) == 4 and raw[2] in _KINDS:
+        return list(_KINDS[raw[2]].model_fields)
     return list(Campaign.model_fields)
 
 
