@@ -38,6 +38,8 @@ from cosim_formation.sweep.schema import FOLLOWER_METRICS, METRICS
 from cosim_formation.sweep.store import write_atomic
 
 PERCENTILES = (5, 25, 50, 75, 95, 100)
+#: the key of each percentile in report.json (the 100th is the maximum)
+PERCENTILE_KEYS = tuple("max" if p == 100 else f"p{p}" for p in PERCENTILES)
 MAX_CATEGORIES = 12
 BINS = 8
 DPI = 110
@@ -119,8 +121,7 @@ def percentiles(records: list[dict[str, Any]]) -> dict[str, dict[str, float | No
         values = np.array([r["metrics"].get(name) for r in ok
                            if r["metrics"].get(name) is not None], dtype=float)
         stats: dict[str, float | None] = {"n": float(len(values))}
-        for p in PERCENTILES:
-            key = "max" if p == 100 else f"p{p}"
+        for p, key in zip(PERCENTILES, PERCENTILE_KEYS, strict=True):
             stats[key] = float(np.percentile(values, p)) if len(values) else None
         stats["mean"] = float(values.mean()) if len(values) else None
         out[name] = stats
@@ -335,8 +336,7 @@ def _markdown(summary: dict[str, Any]) -> str:
                 if summary["failure_rate"] is not None else "."), "",
              "| metric | n | p5 | p25 | p50 | p75 | p95 | max |", "|---|" + "---|" * 7]
     for name, stats in summary["percentiles"].items():
-        cells = ["" if stats[k] is None else f"{stats[k]:.4g}"
-                 for k in ("p5", "p25", "p50", "p75", "p95", "max")]
+        cells = ["" if stats[k] is None else f"{stats[k]:.4g}" for k in PERCENTILE_KEYS]
         lines.append(f"| {name} | {int(stats['n'])} | " + " | ".join(cells) + " |")
     table = summary.get("beyond_limit")
     if table:
@@ -379,12 +379,11 @@ def _html(summary: dict[str, Any], figures: list[Path]) -> str:
              f"{summary['recorded_runs']} of {summary['total_runs']} runs recorded; failure "
              f"rate {html.number(summary['failure_rate'])} (runs whose status is not ok).</p>")
     rows = [(name, metric_unit(name), int(st["n"]),
-             *(st[k] for k in ("p5", "p25", "p50", "p75", "p95", "max", "mean")))
+             *(st[k] for k in (*PERCENTILE_KEYS, "mean")))
             for name, st in summary["percentiles"].items()]
     sections = [("Runs", status),
                 ("Metrics over the runs that finished",
-                 html.table(("metric", "unit", "n", "p5", "p25", "p50", "p75", "p95", "max",
-                             "mean"), rows, left=2))]
+                 html.table(("metric", "unit", "n", *PERCENTILE_KEYS, "mean"), rows, left=2))]
     table = summary.get("beyond_limit")
     if table:
         cells = [(label, *(f"{b}/{n}" if n else "" for b, n in
