@@ -100,10 +100,23 @@ class LoadedScenario:
             problem, each with its key.
 
         """
-        words = [*(f"{k} = {v!r}" for k, v in (changes or {}).items()),
-                 *(f"{k}=..." for k in tables)]
-        return changed(self, changes or {}, tables,
-                       source=f"{self.path} with {', '.join(words) or 'no change'}")
+        from cosim_formation.scenario import keypath
+
+        changes = changes or {}
+        words = [*(f"{k} = {v!r}" for k, v in changes.items()), *(f"{k}=..." for k in tables)]
+        source = f"{self.path} with {', '.join(words) or 'no change'}"
+        data = flown_data(self)  # the plants found already stay found
+        for key, value in tables.items():
+            if isinstance(value, Mapping) and isinstance(data.get(key), dict):
+                data[key] = {**data[key], **value}
+            else:
+                data[key] = value
+        for key, value in changes.items():
+            try:
+                keypath.assign(data, key, value)
+            except ScenarioError as exc:
+                raise ScenarioError(f"{source}: {exc}") from None
+        return scenario_from_data(data, path=self.path, source=source)
 
 
 def flown_data(loaded: LoadedScenario) -> dict[str, Any]:
@@ -113,26 +126,6 @@ def flown_data(loaded: LoadedScenario) -> dict[str, Any]:
         if vehicle["name"] in loaded.plants:
             vehicle["plant"] = str(loaded.plants[vehicle["name"]])
     return data
-
-
-def changed(loaded: LoadedScenario, changes: Mapping[str, Any], tables: Mapping[str, Any],
-            *, source: str, fmu_dirs: Sequence[str | os.PathLike[str]] | None = None
-            ) -> LoadedScenario:
-    """:meth:`LoadedScenario.with_changes` with the name the messages give it (``source``)."""
-    from cosim_formation.scenario import keypath
-
-    data = flown_data(loaded)  # the plants found already stay found
-    for key, value in tables.items():
-        if isinstance(value, Mapping) and isinstance(data.get(key), dict):
-            data[key] = {**data[key], **value}
-        else:
-            data[key] = value
-    for key, value in changes.items():
-        try:
-            keypath.assign(data, key, value)
-        except ScenarioError as exc:
-            raise ScenarioError(f"{source}: {exc}") from None
-    return scenario_from_data(data, path=loaded.path, source=source, fmu_dirs=fmu_dirs)
 
 
 def read_toml(path: Path) -> dict[str, Any]:
@@ -318,11 +311,10 @@ def _messages(exc: ValidationError, *, at: tuple[str, ...] = ()) -> list[str]:
     merged: dict[tuple[Any, ...], list[str]] = {}
     for err in exc.errors(include_url=False):
         loc = at + _clean(tuple(err["loc"]))
-        merged.setdefault(loc, [])
-        text = _message(err, loc)
-        for line in text.split("\n"):
-            if line not in merged[loc]:
-                merged[loc].append(line)
+        lines = merged.setdefault(loc, [])
+        for line in _message(err, loc).split("\n"):
+            if line not in lines:
+                lines.append(line)
     problems = []
     for loc, texts in merged.items():
         if len(texts) > 1 and all(t.startswith("expected") for t in texts):
