@@ -163,9 +163,8 @@ def compare(outcomes: Mapping[str, Outcome], cases: Mapping[str, LoadedScenario]
                           for f, m in s["followers"].items()},
             "min_distance": s["min_distance"],
         }
-    pairs = {}
-    for a, b in itertools.combinations(outcomes, 2):
-        pairs[f"{b} - {a}"] = difference(outcomes[a].record, outcomes[b].record)
+    pairs = {f"{b} - {a}": difference(outcomes[a].record, outcomes[b].record)
+             for a, b in itertools.combinations(outcomes, 2)}
     return {"scenario": str(first.path), "design": first.scenario.design.method,
             "settle_time": first.scenario.settle_time,
             "reference": REFERENCE if REFERENCE in outcomes else next(iter(outcomes)),

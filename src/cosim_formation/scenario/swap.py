@@ -37,8 +37,7 @@ def parse_plant_options(options: Sequence[str]) -> dict[str, str]:
     """
     plants: dict[str, str] = {}
     for option in options:
-        name, sep, path = option.partition("=")
-        name, path = name.strip(), path.strip()
+        name, sep, path = (part.strip() for part in option.partition("="))
         if not sep or not name or not path:
             raise ScenarioError(f"--plant {option!r}: expected VEHICLE=PATH, e.g. "
                                 "follower1=fmus/HighFidelity.fmu")
