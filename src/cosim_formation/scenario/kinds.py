@@ -241,10 +241,7 @@ def registered(kind: BlockKind) -> Iterator[BlockKind]:
 
 def kind(name: str) -> BlockKind:
     """The registered kind ``name`` (KeyError when there is none)."""
-    for k in KINDS:
-        if k.name == name:
-            return k
-    raise KeyError(name)
+    return {k.name: k for k in KINDS}[name]
 
 
 def signal_names(scenario: schema.Scenario, vehicle: schema.Vehicle) -> tuple[str, ...]:

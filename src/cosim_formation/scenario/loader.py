@@ -385,10 +385,7 @@ def _allowed_keys(loc: tuple[Any, ...]) -> list[str]:
         current = following
     models = [alt for tp in current for alt in _unwrap(tp)
               if isinstance(alt, type) and issubclass(alt, BaseModel)]
-    keys: list[str] = []
-    for model in models:
-        keys += [k for k in model.model_fields if k not in keys]
-    return keys
+    return list(dict.fromkeys(k for model in models for k in model.model_fields))
 
 
 def _child(tp: Any, part: Any) -> list[Any]:
