@@ -142,12 +142,9 @@ def _beyond(records: list[dict[str, Any]], metric: str, limit: float
 
 def _axes(records: list[dict[str, Any]], loaded: LoadedCampaign) -> list[Axis]:
     campaign = loaded.campaign
-    names = [n for n in (campaign.report.x, campaign.report.y) if n is not None]
-    for column in campaign.columns:
-        if len(names) >= 2:
-            break
-        if column not in names:
-            names.append(column)
+    # the report's x and y, else the first parameters (each column is one parameter's)
+    chosen = [n for n in (campaign.report.x, campaign.report.y) if n is not None]
+    names = [*chosen, *(c for c in campaign.columns if c not in chosen)][:2]
     units = campaign.units
     return [make_axis(n, [r["parameters"].get(n) for r in records], units.get(n, "-"))
             for n in names]
