@@ -33,14 +33,13 @@ from cosim_formation.errors import ScenarioError
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import formation_error
 from cosim_formation.scenario.loader import LoadedScenario
-from cosim_formation.scenario.run import Outcome, run_scenario
+from cosim_formation.scenario.run import SUMMARY, Outcome, run_scenario
 from cosim_formation.scenario.swap import check_plants, with_plants
 
 #: the plants of the study by default
 PLANTS = ("LinearHover", "Nonlinear", "HighFidelity")
 #: the plant the others are compared with in the figure (the first one when absent)
 REFERENCE = "Nonlinear"
-SUMMARY = "summary.json"
 FIGURE = "fidelity.png"
 
 

@@ -55,10 +55,8 @@ def estimate(loaded: LoadedScenario) -> Estimate:
     sc = loaded.scenario
     rows = sc.steps // sc.simulation.record_every + 1
     memory_columns = sum(len(kinds.signal_names(sc, v)) for v in sc.vehicles)
-    if sc.simulation.record is not None:
-        csv_columns = 1 + len(set(sc.simulation.record))
-    else:
-        csv_columns = 1 + memory_columns
+    record = sc.simulation.record
+    csv_columns = 1 + (memory_columns if record is None else len(set(record)))
     return Estimate(rows=rows, memory_columns=memory_columns, csv_columns=csv_columns,
                     memory_bytes=8 * rows * memory_columns,
                     disk_bytes=CSV_BYTES * rows * csv_columns)
