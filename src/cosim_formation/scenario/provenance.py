@@ -37,12 +37,6 @@ def flown_text(loaded: LoadedScenario) -> str:
     return head + scenario_text(flown_data(loaded))
 
 
-def plant_fmus(loaded: LoadedScenario) -> dict[str, dict[str, str]]:
-    """Vehicle -> ``{"name", "path", "sha256"}`` of its plant FMU."""
-    return {name: {"name": Path(path).name, "path": str(path), "sha256": sha256(path)}
-            for name, path in loaded.plants.items()}
-
-
 def run_provenance(loaded: LoadedScenario, engine: Mapping[str, Any], *,
                    command: str | None = None,
                    overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -65,4 +59,6 @@ def run_provenance(loaded: LoadedScenario, engine: Mapping[str, Any], *,
         scenario["sha256"] = sha256(loaded.path)
     return {**engine, "package_version": __version__, "command": command,
             "overrides": dict(overrides or {}), "scenario": scenario,
-            "fmus": plant_fmus(loaded)}
+            # vehicle -> its plant FMU
+            "fmus": {name: {"name": Path(path).name, "path": str(path), "sha256": sha256(path)}
+                     for name, path in loaded.plants.items()}}

@@ -51,11 +51,6 @@ class RunSpec:
     scenario: dict[str, Any]
 
 
-def _plain(value: Any) -> Any:
-    """Turn numpy scalars into Python numbers."""
-    return value.item() if isinstance(value, np.generic) else value
-
-
 def draw(campaign: Campaign, index: int) -> dict[str, Any]:
     """The parameter values of run ``index`` (column -> value)."""
     sizes = [len(p.values) for p in campaign.grid]
@@ -78,7 +73,8 @@ def draw(campaign: Campaign, index: int) -> dict[str, Any]:
                                   np.inf if p.high is None else p.high))
         else:  # pragma: no cover - the schema admits no other kind
             raise TypeError(type(p).__name__)
-        values[p.column] = _plain(value)
+        # numpy scalars as Python numbers
+        values[p.column] = value.item() if isinstance(value, np.generic) else value
     return values
 
 
