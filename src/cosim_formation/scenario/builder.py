@@ -146,9 +146,7 @@ def _compute_design(loaded: LoadedScenario) -> tuple[LeaderDesign, dict[str, Fol
             mass = d.follower_mass or f.mass
             key = models.key(f, mass=mass)
             if key not in by_model:
-                by_model[key] = design_follower(
-                    models.model(f, mass=mass), leader,
-                    Q=Q, R=R)
+                by_model[key] = design_follower(models.model(f, mass=mass), leader, Q=Q, R=R)
             followers[f.name] = by_model[key]
     except (CosimError, ValueError) as exc:
         raise ScenarioError(f"{loaded.path}: design: {exc}") from exc
@@ -180,7 +178,6 @@ def build(loaded: LoadedScenario, *, policy: ExecutionPolicy | None = None) -> F
     leader_design, follower_designs = design(loaded)
     diagram = Diagram()
     blocks: dict[str, Block] = {}
-
     layout: dict[str, int] = {}
 
     def add(block: Block, group: int = -1) -> Block:
