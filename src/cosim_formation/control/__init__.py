@@ -27,6 +27,8 @@ _WHERE = {
     "LinearModel": "models", "linear_model": "models",
     "hinf_norm": "norms", "matrix_inf_norm": "norms", "singular_values": "norms",
 }
+#: the public names are the table's, in sorted order
+__all__ = sorted(_WHERE)
 
 
 def __getattr__(name: str) -> Any:
@@ -40,23 +42,3 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted([*globals(), *_WHERE])
-
-__all__ = [
-    "Analysis",
-    "FollowerDesign",
-    "LeaderDesign",
-    "LinearModel",
-    "analyze",
-    "closed_loop_transfers",
-    "design_follower",
-    "design_leader",
-    "follower_control",
-    "hinf_norm",
-    "leader_control",
-    "leader_from_gain",
-    "linear_model",
-    "linear_model_from_plant",
-    "matrix_inf_norm",
-    "riccati_residual",
-    "singular_values",
-]
