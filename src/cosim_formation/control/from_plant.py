@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from cosim_formation.control.models import OUTPUT_NAMES, STATE_NAMES, LinearModel
+from cosim_formation.control.models import OUTPUT_MATRIX, LinearModel
 from cosim_formation.control.properties import is_hurwitz
 from cosim_formation.errors import ControlDesignError, CosimError, FMUError
 
@@ -174,8 +174,4 @@ def linear_model_from_plant(
             f"{where}: not at an equilibrium at hover (u = 0, at rest): "
             f"der({lin.state_names[worst]}) = {lin.dx0[worst]:.6g}")
     reduced = reduce_to_outputs(lin.A, lin.B, lin.C, lin.D, where=where)
-    index = {name: i for i, name in enumerate(STATE_NAMES)}
-    C = np.zeros((len(OUTPUT_NAMES), len(STATE_NAMES)))
-    for row, name in enumerate(OUTPUT_NAMES):
-        C[row, index[name]] = 1.0
-    return LinearModel(A=reduced.A, B=reduced.B, C=C)
+    return LinearModel(A=reduced.A, B=reduced.B, C=OUTPUT_MATRIX)

@@ -24,6 +24,9 @@ STATE_NAMES: tuple[str, ...] = (
 INPUT_NAMES: tuple[str, ...] = ("u1", "u2", "u3", "u4")
 #: Performance output names.
 OUTPUT_NAMES: tuple[str, ...] = ("x", "y", "z")
+#: Performance output matrix: the rows of the identity that select x, y, z, shape (3, 12).
+OUTPUT_MATRIX = np.eye(len(STATE_NAMES))[[STATE_NAMES.index(name) for name in OUTPUT_NAMES]]
+OUTPUT_MATRIX.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -134,7 +137,4 @@ def linear_model(*, mass: float, g: float = 9.81) -> LinearModel:
     B[index["dpsi"], 1] = 1.0
     B[index["dtheta"], 2] = 1.0
     B[index["dphi"], 3] = 1.0
-    C = np.zeros((3, 12))
-    for row, name in enumerate(OUTPUT_NAMES):
-        C[row, index[name]] = 1.0
-    return LinearModel(A=A, B=B, C=C)
+    return LinearModel(A=A, B=B, C=OUTPUT_MATRIX)
