@@ -68,24 +68,16 @@ def decoupled_chains(A: np.ndarray, B: np.ndarray) -> list[Chain]:
         per-axis placement is then not defined; the Tits-Yang method handles it).
 
     """
+    import scipy.sparse.csgraph
+
     n, m = B.shape
     scale = max(np.abs(A).max(initial=0.0), np.abs(B).max(initial=0.0), 1.0)
-    links = np.hstack([np.abs(A) + np.abs(A.T), np.abs(B)]) > COUPLING_TOLERANCE * scale
-    parent = list(range(n + m))  # union-find over states 0..n-1 and inputs n..n+m-1
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i, j in zip(*np.nonzero(links), strict=True):
-        parent[root(int(i))] = root(int(j))
-    groups: dict[int, list[int]] = {}
-    for node in range(n + m):
-        groups.setdefault(root(node), []).append(node)
+    links = np.zeros((n + m, n + m), dtype=bool)  # states 0..n-1, inputs n..n+m-1
+    links[:n] = np.hstack([np.abs(A) + np.abs(A.T), np.abs(B)]) > COUPLING_TOLERANCE * scale
+    _, labels = scipy.sparse.csgraph.connected_components(links, directed=False)
     chains = []
-    for nodes in groups.values():
+    for label in dict.fromkeys(labels.tolist()):  # groups by their first node
+        nodes = np.flatnonzero(labels == label).tolist()
         states = tuple(i for i in nodes if i < n)
         inputs = [i - n for i in nodes if i >= n]
         if not states:
