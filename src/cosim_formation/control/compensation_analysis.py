@@ -195,7 +195,6 @@ def compensation_summary(design: FollowerDesign, *, ages: tuple[float, ...] = (1
     from cosim_formation.control.properties import pole_errors
 
     aug = design.augmented
-    zero = np.zeros((aug.n_outputs, aug.B.shape[1]))
     poles = np.linalg.eigvals(design.A_cl)
     w = np.asarray(omega, dtype=float)
     modes = {}
@@ -204,10 +203,10 @@ def compensation_summary(design: FollowerDesign, *, ages: tuple[float, ...] = (1
         modes[mode] = {
             "largest_pole_shift": max(float(pole_errors(np.linalg.eigvals(A), poles).max())
                                       for A in loops),
-            "hinf_norm": [hinf_norm(A, aug.B, aug.C, zero).norm for A in loops],
+            "hinf_norm": [hinf_norm(A, aug.B, aug.C).norm for A in loops],
             "error_per_motion": {f"{a:g}": error_gain(design, mode=mode, delay=a,
                                                       omega=w).tolist() for a in ages},
         }
     return {"ages": list(ages), "omega": list(omega),
-            "design_hinf_norm": hinf_norm(design.A_cl, aug.B, aug.C, zero).norm,
+            "design_hinf_norm": hinf_norm(design.A_cl, aug.B, aug.C).norm,
             "modes": modes}
