@@ -148,14 +148,11 @@ def link_problems(loaded: LoadedScenario) -> list[str]:
             problems.append(f"vehicles[{i}].parameters: {sorted(v.parameters)}; the "
                             "continuous reference knows eq. (1) / (2) with the vehicle's mass "
                             "and g only (leave them out)")
-    if sc.design.compensation != "none":
-        problems.append(f"design.compensation: {sc.design.compensation!r}; the continuous "
-                        "reference has the controllers without compensation (allowed: "
-                        "'none')")
-    problems += [f"vehicles[{i}].compensation: {v.compensation!r}; the continuous reference "
-                 "has the controllers without compensation (allowed: 'none')"
-                 for i, v in enumerate(sc.vehicles)
-                 if v.compensation is not None and v.compensation != "none"]
+    compensations = [("design.compensation", sc.design.compensation)]
+    compensations += [(f"vehicles[{i}].compensation", v.compensation)
+                      for i, v in enumerate(sc.vehicles) if v.compensation is not None]
+    problems += [f"{key}: {mode!r}; the continuous reference has the controllers without "
+                 "compensation (allowed: 'none')" for key, mode in compensations if mode != "none"]
     if sc.channel.relay == "shortest" and any(k.down for k in sc.links):
         problems.append("channel.relay: 'shortest' with down windows has no continuous "
                         "reference (allowed: 'newest' or 'none', or no down windows)")
