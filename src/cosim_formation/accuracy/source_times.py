@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -61,8 +62,12 @@ class Piecewise:
 
     def __call__(self, t: float) -> float:
         """Value at ``t`` (s)."""
-        i = max(0, int(np.searchsorted(self.start, t, side="right")) - 1)
-        return float(self.left[i] + self.slope[i] * (t - self.start[i]))
+        return self.at(t)[0]
+
+    def at(self, t: float, *, side: Literal["left", "right"] = "right") -> tuple[float, float]:
+        """Value and slope at ``t`` (s); ``side="left"``: the left limit at a knot."""
+        i = max(0, int(np.searchsorted(self.start, t, side=side)) - 1)
+        return float(self.left[i] + self.slope[i] * (t - self.start[i])), float(self.slope[i])
 
     def segments(self) -> list[tuple[float, float, float, float]]:
         """``(start, stop, left value, slope)`` of each segment."""
@@ -126,13 +131,8 @@ def through_link(sender: Piecewise, *, delay: float, up: Sequence[tuple[float, f
                 pieces.append((lo, v + s * (lo - delay - s0), s))
         nxt = up[i + 1][0] if i + 1 < len(up) else t_end
         if b < nxt:  # held from the end of the window (left limit of the sender there)
-            pieces.append((b, _left_limit(sender, b - delay), 0.0))
+            pieces.append((b, sender.at(b - delay, side="left")[0], 0.0))
     return _from_pieces(sorted(pieces, key=lambda p: p[0]), t_end)
-
-
-def _left_limit(f: Piecewise, t: float) -> float:
-    i = max(0, int(np.searchsorted(f.start, t, side="left")) - 1)
-    return float(f.left[i] + f.slope[i] * (t - f.start[i]))
 
 
 def maximum(f: Piecewise, g: Piecewise) -> Piecewise:
@@ -141,10 +141,7 @@ def maximum(f: Piecewise, g: Piecewise) -> Piecewise:
     pieces: list[tuple[float, float, float]] = []
     for i, a in enumerate(knots):
         b = knots[i + 1] if i + 1 < len(knots) else f.t_end
-        fi = max(0, int(np.searchsorted(f.start, a, side="right")) - 1)
-        gi = max(0, int(np.searchsorted(g.start, a, side="right")) - 1)
-        fa, fs = f.left[fi] + f.slope[fi] * (a - f.start[fi]), f.slope[fi]
-        ga, gs = g.left[gi] + g.slope[gi] * (a - g.start[gi]), g.slope[gi]
+        (fa, fs), (ga, gs) = f.at(a), g.at(a)
         first = (fa, fs) if (fa, fs) >= (ga, gs) else (ga, gs)
         second = (ga, gs) if first == (fa, fs) else (fa, fs)
         pieces.append((a, first[0], first[1]))
