@@ -130,18 +130,11 @@ class Result:
             return
         names, cells = ["time"], [[f"{t:.17g}" for t in self.time.tolist()]]
         for port in self.order:
-            if port in self.typed:
-                samples = self.typed[port]
-                shape = samples.shape[1:]
-                names += column_names(port, shape)
-                flat = samples.reshape(len(self), -1)
-                cells += [[format_cell(v) for v in flat[:, j]] for j in range(flat.shape[1])]
-            else:
-                first, shape = self.ports[port]
-                size = int(np.prod(shape, dtype=int))
-                names += list(self.columns[first:first + size])
-                cells += [[f"{v:.17g}" for v in self.values[:, j].tolist()]
-                          for j in range(first, first + size)]
+            samples = self[port]
+            names += column_names(port, samples.shape[1:])
+            cell = format_cell if port in self.typed else "{:.17g}".format
+            flat = samples.reshape(len(self), -1)
+            cells += [[cell(v) for v in flat[:, j]] for j in range(flat.shape[1])]
         handle.write(csv_header(names) + "\n")
         for row in zip(*cells, strict=True):
             handle.write(",".join(row) + "\n")
