@@ -5,29 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 
-def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Build the controllability matrix ``P = [B, A B, ..., A^(n-1) B]`` (the paper's P).
-
-    Parameters
-    ----------
-    A : numpy.ndarray
-        State matrix, shape (n, n).
-    B : numpy.ndarray
-        Input matrix, shape (n, m).
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (n, n*m).
-
-    """
-    import control as ct  # python-control only when designing
-
-    return np.asarray(ct.ctrb(A, B))
-
-
 def controllability_rank(A: np.ndarray, B: np.ndarray) -> int:
-    """Rank of the controllability matrix; equal to n for a controllable pair.
+    """Rank of the controllability matrix ``P = [B, A B, ..., A^(n-1) B]`` (the paper's P).
+
+    Equal to n for a controllable pair.
 
     Parameters
     ----------
@@ -42,7 +23,9 @@ def controllability_rank(A: np.ndarray, B: np.ndarray) -> int:
         Numerical rank (SVD with numpy's default tolerance).
 
     """
-    return int(np.linalg.matrix_rank(controllability_matrix(A, B)))
+    import control as ct  # python-control only when designing
+
+    return int(np.linalg.matrix_rank(np.asarray(ct.ctrb(A, B))))
 
 
 def uncontrollable_unstable_modes(
