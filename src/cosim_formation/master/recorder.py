@@ -43,8 +43,6 @@ def column_names(endpoint: str, shape: tuple[int, ...]) -> list[str]:
     """Column names of one port: ``name``, ``name[i]`` or ``name[i,j]`` in C order."""
     if shape == ():
         return [endpoint]
-    if len(shape) == 1:
-        return [f"{endpoint}[{i}]" for i in range(shape[0])]
     return [
         f"{endpoint}[{','.join(map(str, idx))}]"
         for idx in itertools.product(*(range(n) for n in shape))
