@@ -107,29 +107,27 @@ class Solution:
 def plant_rhs(kind: str, mass: float, g: float) -> Callable[[np.ndarray, np.ndarray],
                                                              np.ndarray]:
     """dX/dt of one quadcopter: eq. (2) (``"linear"``) or eq. (1) (``"nonlinear"``)."""
-    def linear(x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        dx = np.empty(12)
-        dx[0::2] = x[1::2]
-        dx[1] = -g * x[8]
-        dx[3] = g * x[10]
-        dx[5] = u[0] / mass
-        dx[7], dx[9], dx[11] = u[1], u[2], u[3]
-        return dx
+    def linear(x: np.ndarray, u: np.ndarray) -> tuple[float, float, float]:
+        return -g * x[8], g * x[10], u[0] / mass
 
-    def nonlinear(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def nonlinear(x: np.ndarray, u: np.ndarray) -> tuple[float, float, float]:
         a = u[0] / mass + g
         theta, phi = x[8], x[10]
-        dx = np.empty(12)
-        dx[0::2] = x[1::2]
-        dx[1] = -a * np.sin(theta)
-        dx[3] = a * np.cos(theta) * np.sin(phi)
-        dx[5] = a * np.cos(theta) * np.cos(phi) - g
-        dx[7], dx[9], dx[11] = u[1], u[2], u[3]
-        return dx
+        return (-a * np.sin(theta), a * np.cos(theta) * np.sin(phi),
+                a * np.cos(theta) * np.cos(phi) - g)
 
     if kind not in PLANTS:
         raise ScenarioError(f"continuous reference: plant {kind!r} is not one of {PLANTS}")
-    return linear if kind == "linear" else nonlinear
+    accelerations = linear if kind == "linear" else nonlinear
+
+    def rhs(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        dx = np.empty(12)
+        dx[0::2] = x[1::2]
+        dx[1], dx[3], dx[5] = accelerations(x, u)  # of vx, vy, vz
+        dx[7], dx[9], dx[11] = u[1], u[2], u[3]
+        return dx
+
+    return rhs
 
 
 def link_problems(loaded: LoadedScenario) -> list[str]:
