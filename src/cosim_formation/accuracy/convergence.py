@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, astuple, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -275,9 +275,8 @@ def table_text(study: Study) -> str:
     names = list(Row.__dataclass_fields__)
     lines = [",".join(names)]
     for r in study.rows:
-        values = [getattr(r, n) for n in names]
         lines.append(",".join("" if v is None else (repr(v) if isinstance(v, float) else str(v))
-                              for v in values))
+                              for v in astuple(r)))
     return "\n".join(lines) + "\n"
 
 
