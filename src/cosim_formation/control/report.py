@@ -1,13 +1,9 @@
-"""Text and JSON forms of an :class:`~cosim_formation.control.analysis.Analysis`."""
+"""The text form of an :class:`~cosim_formation.control.analysis.Analysis`."""
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 from typing import Any
-
-from cosim_formation.atomic import write_text_atomically
 
 
 def format_report(data: dict[str, Any]) -> str:
@@ -87,24 +83,6 @@ def _compensation_lines(comp: dict[str, Any]) -> list[str]:
             lines.append(f"    {name:9s} data {age:>3s} s old  "
                          + "  ".join(f"{g:.2e}" for g in gains))
     return lines
-
-
-def write_json(path: str | Path, data: dict[str, Any]) -> Path:
-    """Write JSON atomically: a temporary file in the same folder, then ``os.replace``.
-
-    Parameters
-    ----------
-    path : str or pathlib.Path
-        Target file; its folder is created.
-    data : dict
-        JSON-serialisable data.
-
-    Returns
-    -------
-    pathlib.Path
-
-    """
-    return write_text_atomically(path, json.dumps(data, indent=2, allow_nan=True) + "\n")
 
 
 def _poles(pairs: list[list[float]]) -> str:

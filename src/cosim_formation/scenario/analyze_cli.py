@@ -14,10 +14,11 @@ models and weights by :mod:`cosim_formation.scenario.design_models`, as ``run`` 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 from typing import Any
 
-from cosim_formation.atomic import check_output, staged_folder
+from cosim_formation.atomic import check_output, staged_folder, write_text_atomically
 from cosim_formation.atomic import identity as output_identity
 from cosim_formation.control import LinearModel, linear_model
 from cosim_formation.control.analysis import (
@@ -29,7 +30,7 @@ from cosim_formation.control.analysis import (
 from cosim_formation.control.compensation_analysis import compensation_summary
 from cosim_formation.control.paper import PAPER_FOLLOWER_MASS, PAPER_LEADER_MASS
 from cosim_formation.control.plot import plot_sigma
-from cosim_formation.control.report import format_report, write_json
+from cosim_formation.control.report import format_report
 from cosim_formation.errors import ScenarioError
 from cosim_formation.resources import resolve_scenario
 from cosim_formation.scenario.design_models import DesignModels, leader_poles, weights
@@ -150,7 +151,8 @@ def run(args: argparse.Namespace) -> int:
     data["source"] = str(args.scenario) if args.scenario is not None else "paper"
     data["compensation"] = {"mode": mode, **compensation_summary(result.follower)}
     with staged_folder(args.out, identity=identity) as stage:
-        write_json(stage / "analysis.json", data)
+        write_text_atomically(stage / "analysis.json",
+                              json.dumps(data, indent=2, allow_nan=True) + "\n")
         plot_sigma(stage / "sigma.png", open_loop=open_loop_transfer(result.follower),
                    closed_loop=closed_loop_transfers(result.follower)[PAPER_TRANSFER],
                    peak=result.paper_norm)
