@@ -13,28 +13,6 @@ from cosim_formation.control.norms import HinfNorm, singular_values
 SIGMA_OMEGA = np.logspace(-3, 3, 600)
 
 
-def sigma_range(db: np.ndarray, peak_db: float, *, pad: float = 10.0) -> tuple[float, float]:
-    """The dB range of the plot: every singular value drawn and the peak, with ``pad`` dB.
-
-    Parameters
-    ----------
-    db : ndarray
-        Singular values in dB (of non-zero singular values), any shape.
-    peak_db : float
-        The marked peak, dB.
-    pad : float
-        Margin below and above, dB.
-
-    Returns
-    -------
-    (low, high) : tuple of float
-        dB.
-
-    """
-    values = np.append(db[np.isfinite(db)], peak_db)
-    return float(values.min() - pad), float(values.max() + pad)
-
-
 def plot_sigma(path: str | Path, *, open_loop: Transfer, closed_loop: Transfer,
                peak: HinfNorm, omega: np.ndarray = SIGMA_OMEGA) -> Path:
     """Write a PNG with every singular value of both systems, dB against rad/s (log).
@@ -79,7 +57,10 @@ def plot_sigma(path: str | Path, *, open_loop: Transfer, closed_loop: Transfer,
     ax.set_xlabel("frequency [rad/s]")
     ax.set_ylabel("singular values [dB]")
     ax.set_title(f"Sigma plot ({closed_loop.name}); x and y channels coincide")
-    ax.set_ylim(*sigma_range(np.concatenate(finite), peak.db))
+    # the range: every singular value drawn and the peak, 10 dB below and above
+    shown = np.concatenate(finite)
+    shown = np.append(shown[np.isfinite(shown)], peak.db)
+    ax.set_ylim(float(shown.min() - 10.0), float(shown.max() + 10.0))
     ax.set_xlim(omega[0], omega[-1])
     ax.grid(True, which="both", lw=0.3)
     ax.legend(loc="best", fontsize=9)
