@@ -358,10 +358,7 @@ _memmove = ctypes.memmove
 def _copy_runs(buffer: np.ndarray, index: np.ndarray) -> list[tuple[int, int, int]]:
     """(source address, byte offset in the row, bytes) for each run of adjacent indices."""
     base = buffer.__array_interface__["data"][0]
-    runs: list[list[int]] = []
-    for column, i in enumerate(index.tolist()):
-        if runs and runs[-1][0] + runs[-1][2] == i:
-            runs[-1][2] += 1
-        else:
-            runs.append([i, column, 1])
-    return [(base + 8 * i, 8 * column, 8 * n) for i, column, n in runs]
+    starts = np.flatnonzero(np.diff(index, prepend=-2) != 1)  # the columns that begin a run
+    sizes = np.diff(starts, append=index.size)
+    return [(base + 8 * int(index[column]), 8 * int(column), 8 * int(n))
+            for column, n in zip(starts, sizes, strict=True)]
