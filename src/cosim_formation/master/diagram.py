@@ -14,7 +14,7 @@ feedthrough input whose source block is not added before the block that reads it
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 
 from cosim_formation.errors import DiagramError
@@ -316,43 +316,34 @@ def _strong_components(
     on_stack: set[str] = set()
     components: list[list[str]] = []
 
-    def visit(root: str) -> None:
-        # iterative Tarjan: (node, iterator over successors)
-        work = [(root, iter(edges[root]))]
-        index[root] = low[root] = len(index)
-        stack.append(root)
-        on_stack.add(root)
+    def enter(node: str) -> tuple[str, Iterator[tuple[Endpoint, Endpoint]]]:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        return node, iter(edges[node])
+
+    for root in names:
+        if root in index:
+            continue
+        work = [enter(root)]  # iterative Tarjan: (node, iterator over successors)
         while work:
             node, successors = work[-1]
-            advanced = False
             for _, dst in successors:
                 nxt = dst.block
                 if nxt not in index:
-                    index[nxt] = low[nxt] = len(index)
-                    stack.append(nxt)
-                    on_stack.add(nxt)
-                    work.append((nxt, iter(edges[nxt])))
-                    advanced = True
+                    work.append(enter(nxt))
                     break
                 if nxt in on_stack:
                     low[node] = min(low[node], index[nxt])
-            if advanced:
-                continue
-            work.pop()
-            if work:
-                parent = work[-1][0]
-                low[parent] = min(low[parent], low[node])
-            if low[node] == index[node]:
-                component = []
-                while True:
-                    member = stack.pop()
-                    on_stack.discard(member)
-                    component.append(member)
-                    if member == node:
-                        break
-                components.append(sorted(component, key=names.index))
-
-    for name in names:
-        if name not in index:
-            visit(name)
+            else:  # every successor seen: the node is done
+                work.pop()
+                if work:
+                    parent = work[-1][0]
+                    low[parent] = min(low[parent], low[node])
+                if low[node] == index[node]:
+                    at = stack.index(node)  # the node and the members above it
+                    component = stack[at:]
+                    del stack[at:]
+                    on_stack.difference_update(component)
+                    components.append(sorted(component, key=names.index))
     return components
