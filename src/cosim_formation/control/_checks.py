@@ -81,14 +81,10 @@ def weight(name: str, value: object, size: int, *, definite: bool) -> np.ndarray
         raise ControlDesignError(f"{name}: expected a symmetric matrix")
     smallest = float(np.linalg.eigvalsh(array).min())
     scale = max(float(np.abs(array).max()), 1.0)
-    if definite and smallest <= 1e-12 * scale:
+    if (smallest <= 1e-12 * scale) if definite else (smallest < -1e-12 * scale):
+        kind = "positive definite" if definite else "positive semi-definite"
         raise ControlDesignError(
-            f"{name}: expected a positive definite matrix, found smallest eigenvalue "
-            f"{smallest:.6g}")
-    if not definite and smallest < -1e-12 * scale:
-        raise ControlDesignError(
-            f"{name}: expected a positive semi-definite matrix, found smallest "
-            f"eigenvalue {smallest:.6g}")
+            f"{name}: expected a {kind} matrix, found smallest eigenvalue {smallest:.6g}")
     return array
 
 
