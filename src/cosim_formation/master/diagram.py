@@ -32,21 +32,6 @@ class Endpoint:
         return f"{self.block}.{self.port}"
 
 
-def parse_endpoint(text: str) -> Endpoint:
-    """Split ``"block.port"`` into an :class:`Endpoint`.
-
-    Raises
-    ------
-    DiagramError
-        When the text is not of the form ``block.port``.
-
-    """
-    parts = text.split(".") if isinstance(text, str) else []
-    if len(parts) != 2 or not all(parts):
-        raise DiagramError(f"endpoint {text!r} is not of the form 'block.port'")
-    return Endpoint(parts[0], parts[1])
-
-
 @dataclass(frozen=True)
 class Wiring:
     """A checked diagram.
@@ -155,11 +140,11 @@ def _unique_blocks(blocks: list[Block], problems: list[str]) -> dict[str, Block]
 def _lookup(
     text: str, blocks: Mapping[str, Block], want: str, problems: list[str]
 ) -> tuple[Endpoint, Port] | None:
-    try:
-        end = parse_endpoint(text)
-    except DiagramError as exc:
-        problems.append(str(exc))
+    parts = text.split(".") if isinstance(text, str) else []
+    if len(parts) != 2 or not all(parts):
+        problems.append(f"endpoint {text!r} is not of the form 'block.port'")
         return None
+    end = Endpoint(parts[0], parts[1])
     block = blocks.get(end.block)
     if block is None:
         problems.append(f"{want} {end}: no block {end.block!r} (blocks: {sorted(blocks)})")
