@@ -31,9 +31,13 @@ SE_ONLY = """<?xml version="1.0"?>
 
 
 def _one_error_line(capsys):
-    """The error: one line after the FMU's own log lines (which start with [instance])."""
+    """The error: one line after the FMU's own log lines (which start with [instance]).
+
+    The notice that the plain loop runs is said once per process, so it comes or not with
+    the order the tests run in; it is not part of the error.
+    """
     err = [line for line in capsys.readouterr().err.strip().splitlines()
-           if not line.startswith("[")]
+           if not line.startswith(("[", "cosim-formation: the plain loop runs"))]
     assert len(err) == 1, err
     return err[0]
 
