@@ -65,3 +65,15 @@ def test_float64_only_diagrams_keep_the_flat_buffer():
 def test_an_unknown_dtype_is_refused():
     with pytest.raises(DiagramError, match="dtype 'complex'"):
         Port("p", (), None, "complex")
+
+
+def test_a_result_without_rows_writes_the_header_of_its_typed_ports(tmp_path):
+    from cosim_formation.master.recorder import Result
+
+    result = Result(time=np.empty(0), columns=("a.x",), values=np.empty((0, 1)),
+                    ports={"a.x": (0, ())}, complete=False,
+                    typed={"b.s": np.empty(0, dtype=object),
+                           "b.v": np.empty((0, 2), dtype=np.int32)},
+                    order=("a.x", "b.s", "b.v"))
+    path = result.write_csv(tmp_path / "empty.csv")
+    assert path.read_text() == "time,a.x,b.s,b.v[0],b.v[1]\n"

@@ -131,7 +131,7 @@ class Result:
             samples = self[port]
             names += column_names(port, samples.shape[1:])
             cell = format_cell if port in self.typed else "{:.17g}".format
-            flat = samples.reshape(len(self), -1)
+            flat = samples.reshape(len(self), int(np.prod(samples.shape[1:], dtype=int)))
             cells += [[cell(v) for v in flat[:, j]] for j in range(flat.shape[1])]
         handle.write(csv_header(names) + "\n")
         for row in zip(*cells, strict=True):
