@@ -39,7 +39,6 @@ import json
 import os
 import re
 import sys
-import tempfile
 import typing
 from collections.abc import Callable
 from pathlib import Path
@@ -47,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim_formation.atomic import atomic_open
 from cosim_formation.cachedir import cache_dir
 
 #: bump when the stored layout changes
@@ -189,15 +189,8 @@ def _store(path: Path, designs: Designs) -> None:
         index.append(found)
     arrays["followers#str"] = np.array(list(followers), dtype=str)
     arrays["follower_index"] = np.array(index, dtype=np.int64)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".design.", suffix=".npz", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)  # type: ignore[arg-type]
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path, "wb") as handle:  # its folder made; a reader sees it whole
+        np.savez(handle, **arrays)  # type: ignore[arg-type]
 
 
 #: entries read or written by this process, by file: a campaign's worker reads its
