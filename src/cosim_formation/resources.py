@@ -55,7 +55,7 @@ def default_fmu_dirs() -> list[Path]:
 
 
 def fmu_candidates(given: str | os.PathLike[str], *, folder: Path | None = None,
-                   fmu_dirs: Iterable[Path] | None = None) -> list[Path]:
+                   fmu_dirs: Iterable[str | os.PathLike[str]] | None = None) -> list[Path]:
     """Where an FMU named ``given`` is looked for, in order (every command the same).
 
     An absolute path is itself. A relative one is looked for in ``folder`` (the
@@ -75,7 +75,7 @@ def fmu_candidates(given: str | os.PathLike[str], *, folder: Path | None = None,
 
 
 def find_fmu(given: str | os.PathLike[str], *, folder: Path | None = None,
-             fmu_dirs: Iterable[Path] | None = None) -> Path | None:
+             fmu_dirs: Iterable[str | os.PathLike[str]] | None = None) -> Path | None:
     """The first of :func:`fmu_candidates` that is a file, resolved; None when none is."""
     for candidate in fmu_candidates(given, folder=folder, fmu_dirs=fmu_dirs):
         with contextlib.suppress(OSError):
@@ -85,7 +85,8 @@ def find_fmu(given: str | os.PathLike[str], *, folder: Path | None = None,
 
 
 def missing_fmu(given: str | os.PathLike[str], *, folder: Path | None = None,
-                fmu_dirs: Iterable[Path] | None = None, what: str = "") -> str:
+                fmu_dirs: Iterable[str | os.PathLike[str]] | None = None,
+                what: str = "") -> str:
     """The message of an FMU not found: what, the places searched, how to build ours."""
     places = ", ".join(str(p) for p in fmu_candidates(given, folder=folder,
                                                         fmu_dirs=fmu_dirs))

@@ -30,7 +30,6 @@ from cosim_formation.resources import (
     resolve_scenario,
     suggest,
 )
-from cosim_formation.resources import default_fmu_dirs as default_fmu_dirs
 from cosim_formation.scenario.kinds import record_problems
 from cosim_formation.scenario.schema import Scenario
 
@@ -161,7 +160,7 @@ def load_scenario(path: str | os.PathLike[str], *,
         :func:`cosim_formation.resources.resolve_scenario`, as every command does).
     fmu_dirs : sequence of path-like, optional
         Folders searched for plant FMUs after the scenario's own folder;
-        :func:`default_fmu_dirs` when omitted.
+        :func:`~cosim_formation.resources.default_fmu_dirs` when omitted.
 
     Returns
     -------
@@ -197,7 +196,7 @@ def scenario_from_data(data: Any, *, path: Path, source: str,
     source : str
         What error messages call it (the file, or a campaign run).
     fmu_dirs : sequence of path-like, optional
-        Further folders for plant FMUs; :func:`default_fmu_dirs` when omitted.
+        Further folders for plant FMUs, as for :func:`load_scenario`.
 
     Raises
     ------
@@ -206,12 +205,11 @@ def scenario_from_data(data: Any, *, path: Path, source: str,
 
     """
     scenario = validate(data, source=source)
-    dirs = default_fmu_dirs() if fmu_dirs is None else [Path(d) for d in fmu_dirs]
     plants, problems = {}, []
     for i, vehicle in enumerate(scenario.vehicles):
-        found = find_fmu(vehicle.plant, folder=path.parent, fmu_dirs=dirs)
+        found = find_fmu(vehicle.plant, folder=path.parent, fmu_dirs=fmu_dirs)
         if found is None:
-            problems.append(missing_fmu(vehicle.plant, folder=path.parent, fmu_dirs=dirs,
+            problems.append(missing_fmu(vehicle.plant, folder=path.parent, fmu_dirs=fmu_dirs,
                                         what=f"vehicles[{i}].plant"))
         else:
             plants[vehicle.name] = found

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 from cosim_formation.errors import CosimError, ScenarioError
 from cosim_formation.resources import find_fmu, missing_fmu, suggest
 from cosim_formation.scenario import keypath
-from cosim_formation.scenario.loader import LoadedScenario, default_fmu_dirs, validate
+from cosim_formation.scenario.loader import LoadedScenario, validate
 
 if TYPE_CHECKING:
     from fmpy.model_description import ModelDescription
@@ -94,7 +94,7 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
         (:func:`cosim_formation.resources.fmu_candidates`): relative to the scenario's
         folder, then to the working folder; a bare file name also in ``fmu_dirs``.
     fmu_dirs : sequence of path-like, optional
-        :func:`~cosim_formation.scenario.loader.default_fmu_dirs` when omitted.
+        :func:`~cosim_formation.resources.default_fmu_dirs` when omitted.
     maps : mapping of str to dict, optional
         Vehicle name -> the plant mapping of its new plant (:func:`parse_plant_maps`);
         a swapped plant without one has none.
@@ -112,16 +112,15 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
     """
     sc = loaded.scenario
     names = [v.name for v in sc.vehicles]
-    dirs = default_fmu_dirs() if fmu_dirs is None else [Path(d) for d in fmu_dirs]
     problems, found = [], {}
     for name, path in plants.items():
         if name not in names:
             problems.append(f"--plant {name}={path}: no vehicle {name!r} in "
                             f"{loaded.path}{suggest(name, names)} (vehicles: {names})")
             continue
-        resolved = find_fmu(path, folder=loaded.path.parent, fmu_dirs=dirs)
+        resolved = find_fmu(path, folder=loaded.path.parent, fmu_dirs=fmu_dirs)
         if resolved is None:
-            problems.append(missing_fmu(path, folder=loaded.path.parent, fmu_dirs=dirs,
+            problems.append(missing_fmu(path, folder=loaded.path.parent, fmu_dirs=fmu_dirs,
                                         what=f"--plant {name}={path}"))
             continue
         found[name] = resolved
