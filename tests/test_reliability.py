@@ -276,5 +276,5 @@ def test_an_unexpected_error_after_a_signal_is_the_interruption(tmp_path, capsys
 def test_the_sigint_handler_records_the_signal(monkeypatch):
     monkeypatch.setattr(cli, "RECEIVED", [])
     with pytest.raises(KeyboardInterrupt):
-        cli._keyboard(signal.SIGINT, None)
+        cli._interrupt(signal.SIGINT, None)
     assert cli.RECEIVED == ["SIGINT"]

@@ -45,6 +45,8 @@ RECEIVED: list[str] = []
 
 def _interrupt(signum: int, frame: object) -> None:
     RECEIVED.append(signal.Signals(signum).name)
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
     raise Interrupted(RECEIVED[-1])
 
 
@@ -57,15 +59,9 @@ def signal_status(name: str) -> int:
     return 128 + int(signal.Signals.__members__.get(name, signal.SIGINT))
 
 
-def _keyboard(signum: int, frame: object) -> None:
-    RECEIVED.append("SIGINT")
-    raise KeyboardInterrupt
-
-
 def install_signal_handlers() -> None:
     """SIGINT raises KeyboardInterrupt; SIGTERM, SIGHUP and SIGPIPE raise Interrupted."""
-    signal.signal(signal.SIGINT, _keyboard)
-    for name in ("SIGTERM", "SIGHUP", "SIGPIPE"):
+    for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGPIPE"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), _interrupt)
 
