@@ -329,15 +329,12 @@ def output_lock(path: str | os.PathLike[str]) -> Iterator[Path]:
         os.close(fd)
 
 
-def remove_stale_stages(out: Path) -> list[Path]:
+def remove_stale_stages(out: Path) -> None:
     """Remove the staging folders of ``out`` left by killed runs (call with the lock held)."""
-    removed = []
     for pattern in (f".{out.name}.stage-*", f".{out.name}.*.tmp", f".{out.name}.old-*"):
         for stale in out.parent.glob(pattern):
             if stale.is_dir() and not stale.is_symlink():
                 shutil.rmtree(stale, ignore_errors=True)
-                removed.append(stale)
-    return removed
 
 
 # --- folders --------------------------------------------------------------------------------
