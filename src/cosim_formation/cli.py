@@ -120,7 +120,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "Exchange), or write a plant map for it",
     ),
     "run": ("cosim_formation.scenario.cli", "fly a formation scenario, write results and figures"),
-    "report": ("cosim_formation.scenario.report_cli",
+    "report": ("cosim_formation.scenario.redraw",
                "redraw the figures and report.html of a results folder (nothing is flown)"),
     "scenarios": ("cosim_formation.scenario.catalog_cli",
                   "list the shipped scenarios (paper-table1, ...) or copy one out to edit"),

@@ -1,4 +1,4 @@
-"""Redraw the figures and report.html of a results folder from what it holds.
+"""``cosim-formation report RESULTS``: redraw the figures and report.html of a results folder.
 
 A results folder of ``run`` holds its time series (``timeseries.csv``, ``.npz`` or
 ``.mat``), ``summary.json`` and ``scenario.toml`` (the scenario as flown):
@@ -12,15 +12,17 @@ files are kept, its marker says the same run.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cosim_formation.atomic import MARKER, read_identity, staged_folder
+from cosim_formation.atomic import MARKER, output_lock, read_identity, staged_folder
 from cosim_formation.errors import ResultFileError
 from cosim_formation.report.events import flight_events
 from cosim_formation.report.figures import FIGURES
@@ -124,3 +126,22 @@ def redraw(folder: str | os.PathLike[str], *, animate: bool = False) -> list[Pat
                                   "draw (the run recorded a [simulation] record list): "
                                   "fly it again without one") from None
     return [out / p.name for p in staged]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``report``."""
+    parser.add_argument("results", type=Path,
+                        help="a results folder of 'cosim-formation run' (its time series, "
+                             "summary.json and scenario.toml)")
+    parser.add_argument("--animate", action="store_true",
+                        help="also write the animation again (animation.gif, and .mp4 with "
+                             "ffmpeg)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Redraw, and say what was written."""
+    with output_lock(args.results):
+        written = redraw(args.results, animate=args.animate)
+    sys.stdout.write(f"{args.results}: {len(written)} files drawn again; report: "
+                     f"{args.results / 'report.html'}\n")
+    return 0
