@@ -283,15 +283,9 @@ def replacing_file(path: str | os.PathLike[str], *, force: bool = False) -> Iter
 
 
 # --- locks ----------------------------------------------------------------------------------
-def lock_path(path: str | os.PathLike[str]) -> Path:
-    """The lock file of an output ``path``: ``.NAME.lock`` beside it."""
-    target = Path(os.path.abspath(path))
-    return target.parent / f".{target.name}.lock"
-
-
 @contextmanager
 def output_lock(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Hold the lock of ``path`` (see :func:`lock_path`) for the block.
+    """Hold the lock of ``path`` (its lock file ``.NAME.lock`` beside it) for the block.
 
     Taken again inside the block by the same process, it is not locked twice.
 
@@ -301,7 +295,8 @@ def output_lock(path: str | os.PathLike[str]) -> Iterator[Path]:
         Another process holds it (its pid, when it wrote one, is named).
 
     """
-    lock = lock_path(path)
+    target = Path(os.path.abspath(path))
+    lock = target.parent / f".{target.name}.lock"
     if lock in _HELD:
         yield lock
         return
