@@ -285,9 +285,7 @@ def _main(argv: Sequence[str] | None) -> int:
         parser, subparsers = _parser()
         # Parse the command name first (after the main parser's --debug), then let its
         # module add its own arguments.
-        head = 0
-        while head < len(args_list) and args_list[head] == DEBUG:
-            head += 1
+        head = next((i for i, a in enumerate(args_list) if a != DEBUG), len(args_list))
         if head < len(args_list) and not args_list[head].startswith("-") and \
                 args_list[head] not in COMMANDS:
             import difflib
