@@ -35,17 +35,16 @@ class Estimate:
     ----------
     rows : int
         Recorded rows.
-    memory_columns, csv_columns : int
-        Columns kept in memory (every vehicle signal) and written (``record``), time
-        included in the file.
+    memory_columns : int
+        Columns kept in memory (every vehicle signal).
     memory_bytes, disk_bytes : int
-        The recording in memory and timeseries.csv on disk, bytes.
+        The recording in memory and timeseries.csv on disk (time and the ``record``
+        columns), bytes.
 
     """
 
     rows: int
     memory_columns: int
-    csv_columns: int
     memory_bytes: int
     disk_bytes: int
 
@@ -57,7 +56,7 @@ def estimate(loaded: LoadedScenario) -> Estimate:
     memory_columns = sum(len(kinds.signal_names(sc, v)) for v in sc.vehicles)
     record = sc.simulation.record
     csv_columns = 1 + (memory_columns if record is None else len(set(record)))
-    return Estimate(rows=rows, memory_columns=memory_columns, csv_columns=csv_columns,
+    return Estimate(rows=rows, memory_columns=memory_columns,
                     memory_bytes=8 * rows * memory_columns,
                     disk_bytes=CSV_BYTES * rows * csv_columns)
 
@@ -86,8 +85,8 @@ def free_disk(path: Path) -> int | None:
 
 
 def check_resources(loaded: LoadedScenario, out: Path | None, *,
-                    memory: int | None = None, disk: int | None = None) -> Estimate:
-    """Refuse a run whose recording would not fit; return the estimate.
+                    memory: int | None = None, disk: int | None = None) -> None:
+    """Refuse a run whose recording would not fit.
 
     Parameters
     ----------
@@ -116,7 +115,6 @@ def check_resources(loaded: LoadedScenario, out: Path | None, *,
             problems.append(_refusal(loaded, need, f"disk at {out}", need.disk_bytes, disk))
     if problems:
         raise ScenarioError(f"{loaded.path}: " + "; ".join(problems))
-    return need
 
 
 def _refusal(loaded: LoadedScenario, need: Estimate, what: str, bytes_needed: int,
