@@ -129,8 +129,7 @@ def run(args: argparse.Namespace) -> int:
                          maps=parse_plant_maps(args.plant_map))
     loaded = with_timing(loaded, stop_time=args.stop_time, settle_time=args.settle_time)
     loaded = with_isolation(loaded, args.isolation, args.call_timeout)
-    if args.design is not None:
-        loaded = with_design(loaded, args.design)
+    loaded = with_design(loaded, args.design)
     check_resources(loaded, out)
     check_plants(loaded)  # every plant's interface, before anything runs or is written
     if args.digits != 17:

@@ -50,8 +50,7 @@ def run(args: argparse.Namespace) -> int:
         "--plant": args.plant, "--plant-map": args.plant_map, "--design": args.design})
     check_output(out, folder=True, identity=identity, force=args.force)
     loaded = load_scenario(args.scenario, fmu_dirs=args.fmu_dir)
-    if args.design is not None:
-        loaded = with_design(loaded, args.design)
+    loaded = with_design(loaded, args.design)
     plants = parse_plant_options(args.plant) or {p: f"{p}.fmu" for p in PLANTS}
     cases = swapped(loaded, plants, fmu_dirs=args.fmu_dir,
                     maps=parse_plant_maps(args.plant_map))

@@ -136,8 +136,8 @@ def with_plants(loaded: LoadedScenario, plants: Mapping[str, str | os.PathLike[s
                                plants={**loaded.plants, **found})
 
 
-def with_design(loaded: LoadedScenario, method: str) -> LoadedScenario:
-    """The scenario with ``[design] method`` set to ``method`` (``paper``, ``from-plant``).
+def with_design(loaded: LoadedScenario, method: str | None) -> LoadedScenario:
+    """The scenario with ``[design] method`` = ``method`` (``paper``, ``from-plant``; None: kept).
 
     Raises
     ------
@@ -147,11 +147,9 @@ def with_design(loaded: LoadedScenario, method: str) -> LoadedScenario:
     """
     from cosim_formation.scenario.design_models import METHODS
 
-    if method not in METHODS:
+    if method is not None and method not in METHODS:
         raise ScenarioError(f"--design {method!r}: allowed {list(METHODS)}")
-    sc = loaded.scenario
-    design = sc.design.model_copy(update={"method": method})
-    return dataclasses.replace(loaded, scenario=sc.model_copy(update={"design": design}))
+    return _with_options(loaded, {"--design": ("design.method", method)})
 
 
 def with_timing(loaded: LoadedScenario, *, stop_time: float | None = None,
