@@ -43,15 +43,11 @@ def scenarios_dir() -> Path:
     return _first([SOURCE_TREE / "scenarios", PACKAGED / "scenarios"])
 
 
-def source_fmu_dir() -> list[Path]:
-    """The source tree's ``fmus/`` when the package runs from a clone (else nothing)."""
-    folder = SOURCE_TREE / "fmus"
-    return [folder] if (SOURCE_TREE / "pyproject.toml").is_file() and folder.is_dir() else []
-
-
 def default_fmu_dirs() -> list[Path]:
     """The FMU folders searched by file name: ``./fmus``, and a clone's ``fmus/``."""
-    return [Path.cwd() / "fmus", *source_fmu_dir()]
+    clone = SOURCE_TREE / "fmus"
+    in_clone = (SOURCE_TREE / "pyproject.toml").is_file() and clone.is_dir()
+    return [Path.cwd() / "fmus", *([clone] if in_clone else [])]
 
 
 def fmu_candidates(given: str | os.PathLike[str], *, folder: Path | None = None,
