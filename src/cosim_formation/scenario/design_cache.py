@@ -178,17 +178,14 @@ def _store(path: Path, designs: Designs) -> None:
     leader, followers = designs
     arrays: dict[str, np.ndarray] = {}
     _flatten(leader, "L.", arrays)
-    unique: list[Any] = []
-    index = []
+    numbers: dict[int, int] = {}  # a design that followers share is stored once
     for design in followers.values():
-        found = next((i for i, u in enumerate(unique) if u is design), None)
-        if found is None:
-            found = len(unique)
-            unique.append(design)
-            _flatten(design, f"F{found}.", arrays)
-        index.append(found)
+        if id(design) not in numbers:
+            numbers[id(design)] = len(numbers)
+            _flatten(design, f"F{numbers[id(design)]}.", arrays)
     arrays["followers#str"] = np.array(list(followers), dtype=str)
-    arrays["follower_index"] = np.array(index, dtype=np.int64)
+    arrays["follower_index"] = np.array([numbers[id(d)] for d in followers.values()],
+                                        dtype=np.int64)
     with atomic_open(path, "wb") as handle:  # its folder made; a reader sees it whole
         np.savez(handle, **arrays)  # type: ignore[arg-type]
 
