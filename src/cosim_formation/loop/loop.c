@@ -186,63 +186,41 @@ static int watchers(cl_ctx *c, int64_t k, double t) {
     return 0;
 }
 
-static int fmu_get(cl_ctx *c, int i) {
-    int function = 0, s = cf_get(&c->units[i], &function);
-    if (s) { c->failed_unit = (size_t)i; c->failed_function = function; c->status = s; }
-    return s;
-}
-
-static int fmu_step(cl_ctx *c, int i, double t, double h) {
-    int function = 0, s = cf_step(&c->units[i], t, h, &function);
-    if (s || function) { c->failed_unit = (size_t)i; c->failed_function = function; c->status = s; }
-    return s || function;
-}
-
-static int outputs(cl_ctx *c, int64_t k) {
-    int n, s;
-    for (n = c->op; n < c->n_out; n++) {
-        const cl_op *op = &c->out[n];
-        if (op->period > 1 && k % op->period) continue;
-        switch (op->kind) {
-        case OP_FMU:
-            if (fmu_get(c, op->index)) { c->op = n; return CL_FMU; }
-            break;
-        case OP_LINEAR:
-            linear_output(c, &c->linear[op->index]);
-            break;
-        case OP_CORE:
-            if ((s = core_output(c, op->index)) != 0) { c->op = n; return s; }
-            break;
-        case OP_PYTHON:
-            c->op = n;
-            return CL_PYTHON;
-        }
-    }
-    c->op = 0;
-    return 0;
-}
-
-static int updates(cl_ctx *c, int64_t k, double t) {
-    int n, s;
-    if (c->op == 0 && c->n_post) {  /* the phase starts: isolated FMUs' steps, at once */
-        for (n = 0; n < c->n_upd; n++) {
-            const cl_op *op = &c->upd[n];
+/* The ops of a phase due at k, from op c->op on: the outputs, or (update) the updates
+ * over the step from t, with the isolated FMUs' steps posted first when the phase starts. */
+static int phase(cl_ctx *c, int64_t k, double t, int update) {
+    const cl_op *ops = update ? c->upd : c->out;
+    int n, s, function, count = update ? c->n_upd : c->n_out;
+    if (update && c->op == 0 && c->n_post) {
+        for (n = 0; n < count; n++) {
+            const cl_op *op = &ops[n];
             if (op->kind != OP_FMU || (op->period > 1 && k % op->period)) continue;
             cf_post(&c->units[op->index], t, op->h);
         }
     }
-    for (n = c->op; n < c->n_upd; n++) {
-        const cl_op *op = &c->upd[n];
+    for (n = c->op; n < count; n++) {
+        const cl_op *op = &ops[n];
         if (op->period > 1 && k % op->period) continue;
         switch (op->kind) {
         case OP_FMU:
-            if (fmu_step(c, op->index, t, op->h)) { c->op = n; return CL_FMU; }
+            function = 0;
+            s = update ? cf_step(&c->units[op->index], t, op->h, &function)
+                       : cf_get(&c->units[op->index], &function);
+            if (s || function) {  /* a doStep that asked to end the run: function only */
+                c->failed_unit = (size_t)op->index;
+                c->failed_function = function;
+                c->status = s;
+                c->op = n;
+                return CL_FMU;
+            }
             break;
         case OP_LINEAR:
-            linear_update(&c->linear[op->index], op->h);
+            if (update) linear_update(&c->linear[op->index], op->h);
+            else linear_output(c, &c->linear[op->index]);
             break;
         case OP_CORE:
-            if ((s = core_update(c, op->index, t, op->h)) != 0) { c->op = n; return s; }
+            s = update ? core_update(c, op->index, t, op->h) : core_output(c, op->index);
+            if (s != 0) { c->op = n; return s; }
             break;
         case OP_PYTHON:
             c->op = n;
@@ -283,7 +261,7 @@ int cl_run(cl_ctx *c, int64_t k_end) {
         int s, i;
         switch (c->stage) {
         case CL_OUTPUT:
-            if ((s = outputs(c, k)) != 0) return s;
+            if ((s = phase(c, k, t, 0)) != 0) return s;
             c->stage = CL_CHECK;
             /* fall through */
         case CL_CHECK:
@@ -308,7 +286,7 @@ int cl_run(cl_ctx *c, int64_t k_end) {
             /* fall through */
         case CL_UPDATE:
             if (k >= c->k_last) return CL_DONE;
-            if ((s = updates(c, k, t)) != 0) return s;
+            if ((s = phase(c, k, t, 1)) != 0) return s;
             c->k = k + 1;
             c->stage = CL_OUTPUT;
             if (c->k >= k_end) return CL_CHUNK;
