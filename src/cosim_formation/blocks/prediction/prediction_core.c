@@ -106,25 +106,19 @@ static void matmul(const double *a, const double *b, double *out) {
     }
 }
 
-/* rows = (M^n)[:NS], by numpy.linalg.matrix_power's decomposition of n. */
+/* rows = (M^n)[:NS], by numpy.linalg.matrix_power's decomposition of n (its special
+ * cases n = 1 and 2, M and M M, are what the loop gives). */
 static void power_rows(BlockCore *core, long n, double *rows) {
     double *z = core->work[0], *result = core->work[1], *tmp = core->work[2];
-    const double *out = NULL;
     int i, have_z = 0, have_result = 0;
     if (n == 0) {
         memset(rows, 0, NS * NZ * sizeof(double));
         for (i = 0; i < NS; i++) rows[i * NZ + i] = 1.0;
         return;
     }
-    if (n == 1) {
-        out = core->M;
-    } else if (n == 2) {
-        matmul(core->M, core->M, result);
-        out = result;
-    } else if (n == 3) {
+    if (n == 3) {  /* numpy's (M M) M, not the loop's M (M M) */
         matmul(core->M, core->M, tmp);
         matmul(tmp, core->M, result);
-        out = result;
     } else {
         while (n > 0) {
             if (!have_z) {
@@ -145,9 +139,8 @@ static void power_rows(BlockCore *core, long n, double *rows) {
             }
             n /= 2;
         }
-        out = result;
     }
-    memcpy(rows, out, NS * NZ * sizeof(double));
+    memcpy(rows, result, NS * NZ * sizeof(double));
 }
 
 /* compensation.LeaderPredictor.steps: the whole number of steps of an age, or -1. */
