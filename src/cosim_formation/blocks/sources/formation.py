@@ -5,6 +5,7 @@ The separations switch at given times (paper Figs. 6-7).
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -13,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from cosim_formation.blocks.sources.forms import formation_form
-from cosim_formation.blocks.sources.timefunctions import TIME_EPS, active
+from cosim_formation.blocks.sources.timefunctions import TIME_EPS
 from cosim_formation.blocks.units import OUTPUT_UNITS
 from cosim_formation.errors import BlockParameterError
 from cosim_formation.master.block import Block, Port
@@ -58,6 +59,8 @@ class FormationGeometry(Block):
         self.followers = tuple(followers)
         self.times = tuple(times)
         self.table = table
+        #: a row is in force from its time less TIME_EPS on (the comparison of ``active``)
+        self._thresholds = [time - TIME_EPS for time in times]
 
     def on_bind(self) -> None:
         """Cache the views."""
@@ -72,11 +75,7 @@ class FormationGeometry(Block):
 
     def row(self, t: float) -> int:
         """Index of the geometry in force at time ``t`` (s)."""
-        row = 0
-        for i, time in enumerate(self.times):
-            if active(t, time):
-                row = i
-        return row
+        return max(0, bisect.bisect_right(self._thresholds, t) - 1)
 
     def output(self, t: float) -> None:
         """Write the separations in force at ``t`` (only when they change: outputs hold)."""
@@ -84,7 +83,7 @@ class FormationGeometry(Block):
             return
         row = self.row(t)
         nxt = row + 1
-        self._until = self.times[nxt] - TIME_EPS if nxt < len(self.times) else math.inf
+        self._until = self._thresholds[nxt] if nxt < len(self.times) else math.inf
         if row == self._written:
             return
         current = self.table[row]
@@ -107,10 +106,7 @@ class FormationGeometry(Block):
 
     def rows(self, t: np.ndarray) -> np.ndarray:
         """Index of the geometry in force at each of the times ``t`` (s), shape of ``t``."""
-        rows = np.zeros(np.shape(t), dtype=np.intp)
-        for i, time in enumerate(self.times):
-            rows = np.where(np.asarray(t) >= time - TIME_EPS, i, rows)
-        return rows
+        return np.maximum(np.searchsorted(self._thresholds, t, side="right") - 1, 0)
 
 
 def formation_schedule(formation: object) -> list[tuple[float, dict[str, Any]]]:
