@@ -25,9 +25,7 @@ from cosim_formation.control.follower import FollowerDesign
 from cosim_formation.control.leader import LeaderDesign
 from cosim_formation.errors import DiagramError
 from cosim_formation.loop.kernels import (
-    Combination,
     LinearKernel,
-    Row,
     Slots,
     dense_rows,
     gain_terms,
@@ -155,16 +153,8 @@ class FollowerController(Block):
 
     def kernels(self, slots: Slots, *, step: float) -> list[LinearKernel]:
         """Eq. (21) and the forward-Euler integrator as a linear map with state."""
-        d, x, xl, yl = slots("d"), slots("x"), slots("xl"), slots("yl")
-        gains = np.hstack([self.K_XFE, -self.K_XF, -self.K_XL, -self.K_I])
-        rows = dense_rows(gains, d + x + xl + state_operands(3))
-        rows += [[(1.0, -1 - i)] for i in range(3)]
-        made = follower_terms("", self.design_E, self.K_I, self.K_XF, self.K_XL,
-                              order=("K_XFE", "K_XF", "K_XL", "K_I"))
-        return [LinearKernel(y_dst=slots("U") + slots("e_y"), y_rows=rows, state=self.e_y,
-                             x_rows=integrator_rows(x, yl, d), euler=True,
-                             gains=follower_gains("", self.K_I, self.K_XF, self.K_XL),
-                             y_gains=kept_terms(gains, made) + [[()] for _ in range(3)])]
+        return [follower_kernel(slots, "", self.K_I, self.K_XF, self.K_XL, self.design_E,
+                                state=self.e_y, order=("K_XFE", "K_XF", "K_XL", "K_I"))]
 
     def get_state(self) -> Any:
         """Return a copy of e_y."""
@@ -269,21 +259,10 @@ class FollowerControllers(Block):
 
     def kernels(self, slots: Slots, *, step: float) -> list[LinearKernel]:
         """Each follower's eq. (21) and integrator as a linear map with state."""
-        kernels = []
-        for j, (f, design) in enumerate(zip(self.followers, self.designs, strict=True)):
-            d, x, xl, yl = (slots(f"{f}__{p}") for p in ("d", "x", "xl", "yl"))
-            rows = dense_rows(self.G[j], d + state_operands(3) + x + xl)
-            rows += [[(1.0, -1 - i)] for i in range(3)]
-            K_I, K_XF, K_XL = (np.asarray(g, dtype=float)
-                               for g in (design.K_I, design.K_XF, design.K_XL))
-            made = follower_terms(f"{f}__", np.asarray(design.E, dtype=float), K_I, K_XF, K_XL,
-                                  order=("K_XFE", "K_I", "K_XF", "K_XL"))
-            kernels.append(LinearKernel(
-                y_dst=slots(f"{f}__U") + slots(f"{f}__e_y"), y_rows=rows,
-                state=self.e_y[j], x_rows=integrator_rows(x, yl, d), euler=True,
-                gains=follower_gains(f"{f}__", K_I, K_XF, K_XL),
-                y_gains=kept_terms(self.G[j], made) + [[()] for _ in range(3)]))
-        return kernels
+        return [follower_kernel(slots, f"{f}__", *(np.asarray(g, dtype=float) for g in
+                                                  (d.K_I, d.K_XF, d.K_XL, d.E)),
+                                state=self.e_y[j], order=("K_XFE", "K_I", "K_XF", "K_XL"))
+                for j, (f, d) in enumerate(zip(self.followers, self.designs, strict=True))]
 
     def fmu_form(self, *, step: float) -> FmuForm:
         """A ``FollowerFeedback`` and a ``TrackingErrorIntegrator`` FMU per follower."""
@@ -298,30 +277,31 @@ class FollowerControllers(Block):
         self.e_y[...] = np.array(state, dtype=float).reshape(len(self.followers), 3)
 
 
-def follower_gains(prefix: str, K_I: np.ndarray, K_XF: np.ndarray, K_XL: np.ndarray
-                   ) -> dict[str, float]:
-    """A follower's gains by name: ``{prefix}K_I[i,j]``, ``..K_XF[i,j]``, ``..K_XL[i,j]``."""
-    return {**named_gains(f"{prefix}K_I", K_I), **named_gains(f"{prefix}K_XF", K_XF),
-            **named_gains(f"{prefix}K_XL", K_XL)}
+def follower_kernel(slots: Slots, prefix: str, K_I: np.ndarray, K_XF: np.ndarray,
+                    K_XL: np.ndarray, E: np.ndarray, *, state: np.ndarray,
+                    order: tuple[str, ...]) -> LinearKernel:
+    """Eq. (21) of the follower of ports ``{prefix}d`` .. and its integrator, a linear map.
 
-
-def follower_terms(prefix: str, E: np.ndarray, K_I: np.ndarray, K_XF: np.ndarray,
-                   K_XL: np.ndarray, *, order: tuple[str, ...]) -> list[list[Combination]]:
-    """How the columns of eq. (21)'s gain blocks, in ``order``, are made of the gains.
-
-    The blocks: ``K_XFE`` = K_XF E (d), ``K_I`` = -K_I (e_y), ``K_XF`` = -K_XF (X_F),
-    ``K_XL`` = -K_XL (X_L), each gain named with ``prefix``.
+    The output's gain blocks, summed in ``order``: ``K_XFE`` = K_XF E (on d), ``K_I`` =
+    -K_I (e_y, the ``state``), ``K_XF`` = -K_XF (X_F), ``K_XL`` = -K_XL (X_L); the gains
+    named ``{prefix}K_I[i,j]``, ``..K_XF[i,j]``, ``..K_XL[i,j]``. The integrator's rate is
+    ``(x_pos - yl) - d``, the order of the controllers' update.
     """
-    blocks = {"K_XFE": gain_terms(f"{prefix}K_XF", K_XF, right=E),
-              "K_I": gain_terms(f"{prefix}K_I", K_I, factor=-1.0),
-              "K_XF": gain_terms(f"{prefix}K_XF", K_XF, factor=-1.0),
-              "K_XL": gain_terms(f"{prefix}K_XL", K_XL, factor=-1.0)}
-    return side_by_side(*(blocks[name] for name in order))
-
-
-def integrator_rows(x: list[int], yl: list[int], d: list[int]) -> list[Row]:
-    """e_y' = (x_pos - yl) - d over buffer indices, the order of the controllers' update."""
-    return [[(1.0, x[p]), (-1.0, yl[i]), (-1.0, d[i])] for i, p in enumerate(POSITION_INDEX)]
+    d, x, xl, yl = (slots(f"{prefix}{p}") for p in ("d", "x", "xl", "yl"))
+    blocks = {"K_XFE": (K_XF @ E, d, gain_terms(f"{prefix}K_XF", K_XF, right=E)),
+              "K_I": (-K_I, state_operands(3), gain_terms(f"{prefix}K_I", K_I, factor=-1.0)),
+              "K_XF": (-K_XF, x, gain_terms(f"{prefix}K_XF", K_XF, factor=-1.0)),
+              "K_XL": (-K_XL, xl, gain_terms(f"{prefix}K_XL", K_XL, factor=-1.0))}
+    gains = np.hstack([blocks[name][0] for name in order])
+    rows = dense_rows(gains, [o for name in order for o in blocks[name][1]])
+    rows += [[(1.0, -1 - i)] for i in range(3)]
+    made = side_by_side(*(blocks[name][2] for name in order))
+    named = {**named_gains(f"{prefix}K_I", K_I), **named_gains(f"{prefix}K_XF", K_XF),
+             **named_gains(f"{prefix}K_XL", K_XL)}
+    rates = [[(1.0, x[p]), (-1.0, yl[i]), (-1.0, d[i])] for i, p in enumerate(POSITION_INDEX)]
+    return LinearKernel(y_dst=slots(f"{prefix}U") + slots(f"{prefix}e_y"), y_rows=rows,
+                        state=state, x_rows=rates, euler=True, gains=named,
+                        y_gains=kept_terms(gains, made) + [[()] for _ in range(3)])
 
 
 def gain_matrix(design: FollowerDesign) -> np.ndarray:
