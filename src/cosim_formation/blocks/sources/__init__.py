@@ -9,8 +9,8 @@ at the same instant). One folder holds all that they are:
 - their one C core, ``source_core.c`` on ``timefn_core.c`` (the time functions in C, the
   same arithmetic in the same order), compiled into the compiled step loop and into the
   source FMUs alike: :mod:`~.spec` its configurations, :mod:`~.layout` how time functions
-  sit in it, :mod:`~.parameters` the values that make it a given block, :mod:`~.forms`
-  each block's core.
+  sit in it, :mod:`~.parameters` the values that make it a given block and each block's
+  core.
 """
 
 from cosim_formation.blocks.sources.command import CommandGenerator, CommandStream, Constant

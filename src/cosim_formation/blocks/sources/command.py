@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from cosim_formation.blocks.sources.forms import constant_form, functions_form
+from cosim_formation.blocks.sources.parameters import constant_form, functions_form
 from cosim_formation.blocks.sources.spec import AXES, command_spec, command_stream_spec
 from cosim_formation.blocks.sources.timefunctions import HeldFunction, TimeFunction
 from cosim_formation.blocks.units import COMMAND_STREAM_UNITS, OUTPUT_UNITS

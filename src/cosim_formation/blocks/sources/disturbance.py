@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.blocks.sources.forms import functions_form
+from cosim_formation.blocks.sources.parameters import functions_form
 from cosim_formation.blocks.sources.spec import (
     AXES,
     CHANNELS,

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.blocks.sources.forms import formation_form
+from cosim_formation.blocks.sources.parameters import formation_form
 from cosim_formation.blocks.sources.timefunctions import TIME_EPS
 from cosim_formation.blocks.units import OUTPUT_UNITS
 from cosim_formation.errors import BlockParameterError

@@ -1,4 +1,4 @@
-"""The parameter values of the source cores: from time functions, schedules, constants.
+"""The parameter values of the source cores, and the source blocks' :class:`CoreForm` s.
 
 What makes a configured source core (:mod:`cosim_formation.blocks.sources.spec`) the
 block it is built for: the terms of its time functions in their slots
@@ -6,20 +6,35 @@ block it is built for: the terms of its time functions in their slots
 (:func:`schedule_parameters`), a constant's values (:func:`constant_parameters`). Every
 function raises :class:`~cosim_formation.errors.ExportError` naming the block and the
 function when a value does not fit the core.
+
+A block's form is one kind of configuration of ``source_core.c`` with its values: sums
+of time functions (the command generator, the command stream, the disturbances,
+:func:`functions_form`), a formation schedule (:func:`formation_form`), a constant
+(:func:`constant_form`). Each configures the core exactly for the block (the exact
+layout of each of its time functions, its rows) and gives the block's values, with the
+master's base step as the core's time grid ``h``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from cosim_formation.blocks.sources.layout import (
+    FunctionLayout,
     TermSlot,
     function_layout,
     function_parameters,
 )
+from cosim_formation.blocks.sources.spec import (
+    SourceSpec,
+    constant_spec,
+    core_spec,
+    formation_spec,
+)
 from cosim_formation.blocks.sources.timefunctions import TimeFunction
 from cosim_formation.errors import ExportError
+from cosim_formation.master.forms import CoreForm
 
 
 def grid(step: float) -> dict[str, float]:
@@ -140,3 +155,30 @@ def constant_parameters(value: Sequence[float]) -> dict[str, float]:
     if not all(math.isfinite(x) for x in values):
         raise ExportError(f"constant: every value must be finite, got {values}")
     return {f"value[{i + 1}]": x for i, x in enumerate(values)}
+
+
+def functions_form(block: str, identifier: str,
+                   spec: Callable[[Sequence[FunctionLayout]], SourceSpec],
+                   functions: Sequence[TimeFunction], *, names: Sequence[str],
+                   step: float) -> CoreForm:
+    """The core of a block whose outputs are sums of ``functions`` (named ``names``)."""
+    layouts = [function_layout(f) for f in functions]
+    values = {**grid(step), **functions_parameters(
+        functions, names=names, where=[f"block {block!r}, {name}" for name in names])}
+    return CoreForm(core_spec(spec(layouts), identifier=identifier), values)
+
+
+def formation_form(block: str, schedule: Sequence[tuple[float, dict[str, list[float]]]],
+                   followers: Sequence[str], *, step: float) -> CoreForm:
+    """The core of a formation geometry with ``schedule`` (every row names every follower)."""
+    spec = formation_spec(followers, len(schedule))
+    values = schedule_parameters(schedule, followers, step=step, where=f"block {block!r}")
+    return CoreForm(core_spec(spec, identifier="FormationGeometry"), values)
+
+
+def constant_form(value: Sequence[float], unit: str | Sequence[str | None] | None, *,
+                  step: float) -> CoreForm:
+    """The core of a constant (no time: it does not advance)."""
+    spec = constant_spec(len(value), unit)
+    return CoreForm(core_spec(spec, identifier="Constant"),
+                    {**grid(step), **constant_parameters(value)}, update=False)
