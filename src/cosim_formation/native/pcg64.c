@@ -14,9 +14,10 @@
 /* PCG's default 128-bit multiplier */
 static const pcg64_u128 MULTIPLIER = {2549297995355413924ULL, 4865540595714422341ULL};
 
-static uint32_t hashmix(uint32_t value, uint32_t *hash_const) {
+/* numpy's hashmix (mult MULT_A) and the same hash of generate_state (MULT_B) */
+static uint32_t hashmix(uint32_t value, uint32_t *hash_const, uint32_t mult) {
     value ^= *hash_const;
-    *hash_const *= MULT_A;
+    *hash_const *= mult;
     value *= *hash_const;
     value ^= value >> XSHIFT;
     return value;
@@ -60,20 +61,13 @@ void pcg64_seed_words(pcg64 *rng, const uint32_t *entropy, int n) {
     pcg64_u128 initstate, initseq;
     /* a missing entropy word hashes as a zero word, as numpy runs the hash over the pool */
     for (i = 0; i < POOL; i++)
-        pool[i] = hashmix(i < n ? entropy[i] : 0u, &hash_const);
+        pool[i] = hashmix(i < n ? entropy[i] : 0u, &hash_const, MULT_A);
     for (src = 0; src < POOL; src++)
         for (dst = 0; dst < POOL; dst++)
             if (src != dst)
-                pool[dst] = mix(pool[dst], hashmix(pool[src], &hash_const));
+                pool[dst] = mix(pool[dst], hashmix(pool[src], &hash_const, MULT_A));
     hash_const = INIT_B;
-    for (i = 0; i < 2 * POOL; i++) {
-        uint32_t value = pool[i % POOL];
-        value ^= hash_const;
-        hash_const *= MULT_B;
-        value *= hash_const;
-        value ^= value >> XSHIFT;
-        words[i] = value;
-    }
+    for (i = 0; i < 2 * POOL; i++) words[i] = hashmix(pool[i % POOL], &hash_const, MULT_B);
     /* generate_state(4, uint64): little-endian pairs of 32-bit words */
     initstate.hi = (uint64_t)words[0] | ((uint64_t)words[1] << 32);
     initstate.lo = (uint64_t)words[2] | ((uint64_t)words[3] << 32);
