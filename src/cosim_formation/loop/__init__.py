@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim_formation.loop import library
 from cosim_formation.loop.kernels import CoreKernel, Kernel
 from cosim_formation.loop.runner import CompiledLoop
 
@@ -57,8 +58,6 @@ def compile_loop(master: Any, steps: list[tuple[Any, list[Kernel] | None]], *,
         The library cannot be built here (the master then takes its plain loop).
 
     """
-    from cosim_formation.loop import library
-
     specs = [k.spec for _, kernels in steps if kernels for k in kernels
              if isinstance(k, CoreKernel)]
     specs += [k.spec for _, k in watchers]
