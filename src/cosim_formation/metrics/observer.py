@@ -269,12 +269,9 @@ def metrics_spec(vehicles: int, followers: int, windows: int) -> CoreSpec:
         ("settle_time", "parameter", 0.0, "s"), ("h", "parameter", 0.01, "s")]
     rows += [(f"window[{w + 1},{j + 1}]", "parameter", 0.0, None)
              for w in range(windows) for j in range(3)]
-    rows += [(f"p[{v + 1},{i + 1}]", "input", 0.0, "m") for v in range(vehicles)
-             for i in range(3)]
-    rows += [(f"q[{v + 1},{i + 1}]", "input", 0.0, "m") for v in range(vehicles)
-             for i in range(3)]
-    rows += [(f"d[{f + 1},{i + 1}]", "input", 0.0, "m") for f in range(followers)
-             for i in range(3)]
+    for name, count in (("p", vehicles), ("q", vehicles), ("d", followers)):
+        rows += [(f"{name}[{v + 1},{i + 1}]", "input", 0.0, "m") for v in range(count)
+                 for i in range(3)]
     rows += [(f"age[{f + 1},{j + 1}]", "input", 0.0, "s") for f in range(followers)
              for j in range(2)]
     rows += [(f"follower[{f + 1},{j + 1}]", "output", None, None) for f in range(followers)
