@@ -180,11 +180,10 @@ def function_parameters(function: TimeFunction, layout: FunctionLayout, *, name:
     """
     slots = placement(function, layout, where=where)
     terms: list[Term | None] = [None] * len(layout)
-    for term, j in zip(function.terms, slots, strict=True):
+    for i, (term, j) in enumerate(zip(function.terms, slots, strict=True)):
+        _check_term(term, where=f"{where}[{i}]")
         terms[j] = term
     values: dict[str, float] = {}
-    for i, term in enumerate(function.terms):
-        _check_term(term, where=f"{where}[{i}]")
     for j, (slot, held) in enumerate(zip(layout, terms, strict=True)):
         for field_, value in zip(slot.fields, term_values(held, slot), strict=True):
             values[f"{name}__{j + 1}__{field_}"] = float(value)
@@ -198,8 +197,7 @@ def _check_term(term: Term, *, where: str) -> None:
             if not all(math.isfinite(v) for v in getattr(term, key)):
                 raise ExportError(f"{where}.{key}: must be finite, got {getattr(term, key)}")
         return
-    fields = TERM_FIELDS[slot_of(term).kind]
-    for field_ in fields:
+    for field_ in TERM_FIELDS[slot_of(term).kind]:
         raw = getattr(term, field_)
         if raw is None:
             continue

@@ -137,7 +137,6 @@ def core_spec(spec: SourceSpec, *, identifier: str) -> CoreSpec:
         step_size="h" if h > 0.0 else None, fixed=("h",))
 
 
-
 def _rate_unit(unit: str | None) -> str | None:
     if unit is None:
         return None
