@@ -7,14 +7,13 @@ values (the command input of a sender whose own command nobody receives).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from cosim_formation.blocks.sources.parameters import constant_form, functions_form
 from cosim_formation.blocks.sources.spec import AXES, command_spec, command_stream_spec
-from cosim_formation.blocks.sources.timefunctions import HeldFunction, TimeFunction
+from cosim_formation.blocks.sources.timefunctions import HeldVector, TimeFunction
 from cosim_formation.blocks.units import COMMAND_STREAM_UNITS, OUTPUT_UNITS
 from cosim_formation.errors import BlockParameterError
 from cosim_formation.master.block import Block, Port
@@ -39,29 +38,15 @@ class CommandGenerator(Block):
         if len(self.axes) != 3:
             raise BlockParameterError(
                 f"block {name!r}: expected 3 axis functions, got {len(self.axes)}")
-        self._held = [HeldFunction(a) for a in self.axes]
-        self._varying = [(i, f) for i, f in enumerate(self._held) if not f.constant]
-        self._constant = [(i, f) for i, f in enumerate(self._held) if f.constant]
-        self.initialize(0.0)
+        self._held = HeldVector(self.axes)
 
     def on_bind(self) -> None:
         """Cache the output view."""
         self._r = self.y["r"]
 
-    def initialize(self, t0: float) -> None:
-        """Write every axis again at the first step."""
-        self._lo, self._hi = math.inf, -math.inf
-
     def output(self, t: float) -> None:
-        """Write r(t), m (sums of steps written only when t crosses a switch time)."""
-        r = self._r
-        for i, f in self._varying:
-            r[i] = f(t)
-        if not self._lo <= t < self._hi:  # the outputs hold between two writes
-            for i, f in self._constant:
-                r[i] = f(t)
-            self._lo = max((f.lo for _, f in self._constant), default=-math.inf)
-            self._hi = min((f.hi for _, f in self._constant), default=math.inf)
+        """Write r(t), m (sums of steps evaluated only when t crosses a switch time)."""
+        self._r[...] = self._held(t)
 
     def values(self, t: np.ndarray) -> np.ndarray:
         """The command at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
