@@ -168,11 +168,9 @@ class CompiledLoop:
         item = lib_c.Linear()
         item.n_y, item.y_dst = len(k.y_dst), self._hold(k.y_dst)
         item.y_start, item.y_src, item.y_coef = self._rows(k.y_rows, k.state)
-        n_x = 0 if k.state is None else k.state.size
-        item.n_x = n_x
-        if k.state is not None:
-            item.x = _ptr(k.state)
-            item.x_next = self._hold([0.0] * n_x, float, 0.0)
+        if k.state is not None:  # else n_x stays 0
+            item.n_x, item.x = k.state.size, _ptr(k.state)
+            item.x_next = self._hold([0.0] * k.state.size, float, 0.0)
         item.x_start, item.x_src, item.x_coef = self._rows(k.x_rows, k.state)
         item.euler = int(k.euler)
         return item
