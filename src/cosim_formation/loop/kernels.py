@@ -253,11 +253,6 @@ def kept_terms(matrix: np.ndarray, made: list[list[Combination]]) -> list[list[C
     return [[made[i][j] for j, c in enumerate(row) if c != 0.0] for i, row in enumerate(values)]
 
 
-def state_operands(n: int) -> list[int]:
-    """Operand codes of the state entries 0 .. n-1."""
-    return [-1 - j for j in range(n)]
-
-
 def variable_names(port: PortLike) -> list[str]:
     """The core variables of a port: ``p[1]`` .. ``p[n]``, or ``p`` for a scalar."""
     if port.shape == ():

@@ -31,7 +31,6 @@ from cosim_formation.loop.kernels import (
     gain_terms,
     kept_terms,
     side_by_side,
-    state_operands,
 )
 from cosim_formation.master.block import Block, Gather, Port, stack_views
 from cosim_formation.master.forms import FmuForm
@@ -283,13 +282,13 @@ def follower_kernel(slots: Slots, prefix: str, K_I: np.ndarray, K_XF: np.ndarray
     """Eq. (21) of the follower of ports ``{prefix}d`` .. and its integrator, a linear map.
 
     The output's gain blocks, summed in ``order``: ``K_XFE`` = K_XF E (on d), ``K_I`` =
-    -K_I (e_y, the ``state``), ``K_XF`` = -K_XF (X_F), ``K_XL`` = -K_XL (X_L); the gains
-    named ``{prefix}K_I[i,j]``, ``..K_XF[i,j]``, ``..K_XL[i,j]``. The integrator's rate is
-    ``(x_pos - yl) - d``, the order of the controllers' update.
+    -K_I (e_y, the ``state``: operands -1, -2, -3), ``K_XF`` = -K_XF (X_F), ``K_XL`` =
+    -K_XL (X_L); the gains named ``{prefix}K_I[i,j]``, ``..K_XF[i,j]``, ``..K_XL[i,j]``.
+    The integrator's rate is ``(x_pos - yl) - d``, the order of the controllers' update.
     """
     d, x, xl, yl = (slots(f"{prefix}{p}") for p in ("d", "x", "xl", "yl"))
     blocks = {"K_XFE": (K_XF @ E, d, gain_terms(f"{prefix}K_XF", K_XF, right=E)),
-              "K_I": (-K_I, state_operands(3), gain_terms(f"{prefix}K_I", K_I, factor=-1.0)),
+              "K_I": (-K_I, [-1, -2, -3], gain_terms(f"{prefix}K_I", K_I, factor=-1.0)),
               "K_XF": (-K_XF, x, gain_terms(f"{prefix}K_XF", K_XF, factor=-1.0)),
               "K_XL": (-K_XL, xl, gain_terms(f"{prefix}K_XL", K_XL, factor=-1.0))}
     gains = np.hstack([blocks[name][0] for name in order])
