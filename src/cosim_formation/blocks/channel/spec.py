@@ -116,12 +116,6 @@ def link_prefix(sender: str, receiver: str) -> str:
     return f"{sender}__to__{receiver}"
 
 
-def _unit(stream: Stream, e: int) -> str | None:
-    if isinstance(stream.unit, tuple):
-        return stream.unit[e]
-    return stream.unit
-
-
 def variables(topology: ChannelTopology) -> list[Variable]:
     """Every variable, in value-reference order (Reals first, then Integers).
 
@@ -175,8 +169,8 @@ def variables(topology: ChannelTopology) -> list[Variable]:
 def _per_stream(t: ChannelTopology, before: list[Variable], name: Any, causality: str,
                 description: str) -> list[Variable]:
     start = 0.0 if causality != "output" else None
-    return [Variable(name(st, e), "Real", len(before) + i, causality, start, _unit(st, e),
-                     description)
+    return [Variable(name(st, e), "Real", len(before) + i, causality, start,
+                     st.unit[e] if isinstance(st.unit, tuple) else st.unit, description)
             for i, (st, e) in enumerate((st, e) for st in t.streams for e in range(st.size))]
 
 
