@@ -73,15 +73,11 @@ class FormationGeometry(Block):
         self._written = -1
         self._until = -math.inf
 
-    def row(self, t: float) -> int:
-        """Index of the geometry in force at time ``t`` (s)."""
-        return max(0, bisect.bisect_right(self._thresholds, t) - 1)
-
     def output(self, t: float) -> None:
         """Write the separations in force at ``t`` (only when they change: outputs hold)."""
         if self._written >= 0 and t < self._until:
             return
-        row = self.row(t)
+        row = max(0, bisect.bisect_right(self._thresholds, t) - 1)  # the row in force
         nxt = row + 1
         self._until = self._thresholds[nxt] if nxt < len(self.times) else math.inf
         if row == self._written:
@@ -93,7 +89,8 @@ class FormationGeometry(Block):
 
     def values(self, t: np.ndarray, follower: str) -> np.ndarray:
         """Separation of ``follower`` at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
-        return self.table[self.rows(t), self.followers.index(follower)]
+        rows = np.maximum(np.searchsorted(self._thresholds, t, side="right") - 1, 0)
+        return self.table[rows, self.followers.index(follower)]
 
     def schedule(self) -> list[tuple[float, dict[str, list[float]]]]:
         """The schedule with every follower's separation in every row."""
@@ -103,10 +100,6 @@ class FormationGeometry(Block):
     def core_form(self, *, step: float) -> CoreForm:
         """The source core holding this schedule's rows."""
         return formation_form(self.name, self.schedule(), self.followers, step=step)
-
-    def rows(self, t: np.ndarray) -> np.ndarray:
-        """Index of the geometry in force at each of the times ``t`` (s), shape of ``t``."""
-        return np.maximum(np.searchsorted(self._thresholds, t, side="right") - 1, 0)
 
 
 def formation_schedule(formation: object) -> list[tuple[float, dict[str, Any]]]:
