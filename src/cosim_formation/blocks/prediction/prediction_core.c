@@ -110,7 +110,7 @@ static void matmul(const double *a, const double *b, double *out) {
  * cases n = 1 and 2, M and M M, are what the loop gives). */
 static void power_rows(BlockCore *core, long n, double *rows) {
     double *z = core->work[0], *result = core->work[1], *tmp = core->work[2];
-    int i, have_z = 0, have_result = 0;
+    int i, have_result = 0;
     if (n == 0) {
         memset(rows, 0, NS * NZ * sizeof(double));
         for (i = 0; i < NS; i++) rows[i * NZ + i] = 1.0;
@@ -120,14 +120,8 @@ static void power_rows(BlockCore *core, long n, double *rows) {
         matmul(core->M, core->M, tmp);
         matmul(tmp, core->M, result);
     } else {
+        memcpy(z, core->M, sizeof core->M);  /* M^(2^j) for bit j of n */
         while (n > 0) {
-            if (!have_z) {
-                memcpy(z, core->M, sizeof core->M);
-                have_z = 1;
-            } else {
-                matmul(z, z, tmp);
-                memcpy(z, tmp, sizeof core->M);
-            }
             if (n % 2) {
                 if (!have_result) {
                     memcpy(result, z, sizeof core->M);
@@ -138,6 +132,10 @@ static void power_rows(BlockCore *core, long n, double *rows) {
                 }
             }
             n /= 2;
+            if (n > 0) {  /* numpy squares z only for a bit that follows */
+                matmul(z, z, tmp);
+                memcpy(z, tmp, sizeof core->M);
+            }
         }
     }
     memcpy(rows, result, NS * NZ * sizeof(double));
