@@ -517,6 +517,19 @@ static void close_proxy(proxy *p, uint32_t id) {
 #define SEND do { if (transport(P)) return 3; } while (0)
 #define B (&P->req)
 #define R (&P->rep)
+/* a call's start: refuse a missing or dead instance, then begin the request of `id` */
+#define BEGIN(id, keeps) do { ALIVE; begin(P, id, keeps); } while (0)
+
+/* send the request: the reply's status */
+static int sent(proxy *p) { return transport(p) ? 3 : status_of(p); }
+
+/* send the request: the reply's status, then its `n` bytes of results copied to `out` */
+static int fetched(proxy *p, void *out, size_t n) {
+    if (transport(p)) return 3;
+    int s = status_of(p);
+    get_into(&p->rep, out, n);
+    return p->rep.bad ? 3 : s;
+}
 
 /* the failure of instantiating, to the FMU's logger (the instance does not exist) */
 static void say(proxy *p, const char *name, const char *what) {
@@ -528,10 +541,8 @@ static void say(proxy *p, const char *name, const char *what) {
 
 /* a call with no arguments and no results but its status */
 static int plain(void *c, uint32_t id) {
-    ALIVE;
-    begin(P, id, 0);
-    SEND;
-    return status_of(P);
+    BEGIN(id, 0);
+    return sent(P);
 }
 
 /* the FMI functions (fmi2 or fmi3, V) named NAME that have only that shape */
@@ -540,8 +551,7 @@ static int plain(void *c, uint32_t id) {
 
 /* ExitInitializationMode: the reply brings the outputs' first values */
 static int exit_initialization(void *c, uint32_t id) {
-    ALIVE;
-    begin(P, id, 0);
+    BEGIN(id, 0);
     SEND;
     int s = status_of(P);
     take_fill(P);
@@ -550,8 +560,7 @@ static int exit_initialization(void *c, uint32_t id) {
 
 /* FMU states are the host's pointers, handed back and forth as they are: Get and Free */
 static int state_call(void *c, uint32_t id, void **state) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_u64(B, (uint64_t)(uintptr_t)*state);
     SEND;
     int s = status_of(P);
@@ -561,16 +570,13 @@ static int state_call(void *c, uint32_t id, void **state) {
 }
 
 static int set_state(void *c, uint32_t id, void *state) {
-    ALIVE;
-    begin(P, id, 0);
+    BEGIN(id, 0);
     put_u64(B, (uint64_t)(uintptr_t)state);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 static int state_size(void *c, uint32_t id, void *state, size_t *size) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_u64(B, (uint64_t)(uintptr_t)state);
     SEND;
     int s = status_of(P);
@@ -579,19 +585,14 @@ static int state_size(void *c, uint32_t id, void *state, size_t *size) {
 }
 
 static int serialize(void *c, uint32_t id, void *state, void *bytes, size_t size) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_u64(B, (uint64_t)(uintptr_t)state);
     put_u64(B, size);
-    SEND;
-    int s = status_of(P);
-    get_into(R, bytes, size);
-    return R->bad ? 3 : s;
+    return fetched(P, bytes, size);
 }
 
 static int deserialize(void *c, uint32_t id, const void *bytes, size_t size, void **state) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_u64(B, size);
     put(B, bytes, size);
     SEND;
@@ -653,13 +654,9 @@ static int do_step(void *c, double t, double h, int no_set) {
 
 /* the Model Exchange getters of n doubles (the count: FMI 2.0 32 bits, 3.0 64) */
 static int get_array(void *c, uint32_t id, double x[], size_t n) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     if (id < F3_InstantiateCoSimulation) put_u32(B, (uint32_t)n); else put_u64(B, n);
-    SEND;
-    int s = status_of(P);
-    get_into(R, x, n * 8);
-    return R->bad ? 3 : s;
+    return fetched(P, x, n * 8);
 }
 #define GET_ARRAY(V, NAME)                                                                   \
     EXPORT int fmi##V##NAME(void *c, double x[], size_t n) {                                 \

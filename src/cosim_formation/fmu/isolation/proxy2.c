@@ -65,23 +65,19 @@ EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const
 EXPORT void fmi2FreeInstance(void *c) { close_proxy(c, F2_FreeInstance); }
 
 EXPORT int fmi2SetDebugLogging(void *c, int on, size_t n, const char *const categories[]) {
-    ALIVE;
-    begin(P, F2_SetDebugLogging, 1);
+    BEGIN(F2_SetDebugLogging, 1);
     put_i32(B, on);
     put_u32(B, (uint32_t)n);
     for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 EXPORT int fmi2SetupExperiment(void *c, int tol_defined, double tol, double start,
                                int stop_defined, double stop) {
-    ALIVE;
-    begin(P, F2_SetupExperiment, 0);
+    BEGIN(F2_SetupExperiment, 0);
     put_i32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
     put_i32(B, stop_defined); put_f64(B, stop);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 PLAIN(2, EnterInitializationMode)
@@ -93,25 +89,19 @@ PLAIN(2, Reset)
 
 static int get_values(void *c, uint32_t id, const unsigned vr[], size_t n, void *values,
                       size_t size) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
-    SEND;
-    int s = status_of(P);
-    get_into(R, values, n * size);
-    return R->bad ? 3 : s;
+    return fetched(P, values, n * size);
 }
 
 static int set_values(void *c, uint32_t id, const unsigned vr[], size_t n, const void *values,
                       size_t size) {
-    ALIVE;
-    begin(P, id, 0);
+    BEGIN(id, 0);
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
     put(B, values, n * size);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 EXPORT int fmi2GetReal(void *c, const unsigned vr[], size_t n, double values[]) {
@@ -126,8 +116,7 @@ EXPORT int fmi2GetBoolean(void *c, const unsigned vr[], size_t n, int values[]) 
     return get_values(c, F2_GetBoolean, vr, n, values, 4);
 }
 EXPORT int fmi2GetString(void *c, const unsigned vr[], size_t n, const char *values[]) {
-    ALIVE;
-    begin(P, F2_GetString, 1);
+    BEGIN(F2_GetString, 1);
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
     SEND;
@@ -147,35 +136,28 @@ EXPORT int fmi2SetBoolean(void *c, const unsigned vr[], size_t n, const int valu
     return set_values(c, F2_SetBoolean, vr, n, values, 4);
 }
 EXPORT int fmi2SetString(void *c, const unsigned vr[], size_t n, const char *const values[]) {
-    ALIVE;
-    begin(P, F2_SetString, 0);
+    BEGIN(F2_SetString, 0);
     put_u32(B, (uint32_t)n);
     put(B, vr, n * 4);
     for (size_t i = 0; i < n; i++) put_str(B, values[i]);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 STATE_FUNCTIONS(2, FMUstate, DeSerialize, char)
 EXPORT int fmi2GetDirectionalDerivative(void *c, const unsigned unknown[], size_t nu,
                                         const unsigned known[], size_t nk,
                                         const double dv_known[], double dv_unknown[]) {
-    ALIVE;
-    begin(P, F2_GetDirectionalDerivative, 1);
+    BEGIN(F2_GetDirectionalDerivative, 1);
     put_u32(B, (uint32_t)nu); put(B, unknown, nu * 4);
     put_u32(B, (uint32_t)nk); put(B, known, nk * 4);
     put(B, dv_known, nk * 8);
-    SEND;
-    int s = status_of(P);
-    get_into(R, dv_unknown, nu * 8);
-    return R->bad ? 3 : s;
+    return fetched(P, dv_unknown, nu * 8);
 }
 
 /* --- Model Exchange ----------------------------------------------------------------------- */
 PLAIN(2, EnterEventMode)
 EXPORT int fmi2NewDiscreteStates(void *c, event_info2 *info) {
-    ALIVE;
-    begin(P, F2_NewDiscreteStates, 0);
+    BEGIN(F2_NewDiscreteStates, 0);
     SEND;
     int s = status_of(P);
     info->need = get_i32(R); info->terminate = get_i32(R); info->nominals = get_i32(R);
@@ -184,8 +166,7 @@ EXPORT int fmi2NewDiscreteStates(void *c, event_info2 *info) {
 }
 PLAIN(2, EnterContinuousTimeMode)
 EXPORT int fmi2CompletedIntegratorStep(void *c, int no_set, int *enter, int *terminate) {
-    ALIVE;
-    begin(P, F2_CompletedIntegratorStep, 0);
+    BEGIN(F2_CompletedIntegratorStep, 0);
     put_i32(B, no_set);
     SEND;
     int s = status_of(P);
@@ -203,21 +184,15 @@ GET_ARRAY(2, GetNominalsOfContinuousStates)
 /* --- Co-Simulation -------------------------------------------------------------------------- */
 EXPORT int fmi2SetRealInputDerivatives(void *c, const unsigned vr[], size_t n, const int order[],
                                        const double values[]) {
-    ALIVE;
-    begin(P, F2_SetRealInputDerivatives, 0);
+    BEGIN(F2_SetRealInputDerivatives, 0);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, order, n * 4); put(B, values, n * 8);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 EXPORT int fmi2GetRealOutputDerivatives(void *c, const unsigned vr[], size_t n,
                                         const int order[], double values[]) {
-    ALIVE;
-    begin(P, F2_GetRealOutputDerivatives, 1);
+    BEGIN(F2_GetRealOutputDerivatives, 1);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, order, n * 4);
-    SEND;
-    int s = status_of(P);
-    get_into(R, values, n * 8);
-    return R->bad ? 3 : s;
+    return fetched(P, values, n * 8);
 }
 static void step_request(void *c, double t, double h, int no_set) {
     begin(P, F2_DoStep, 0);
@@ -233,11 +208,9 @@ EXPORT int fmi2DoStep(void *c, double t, double h, int no_set) {
 PLAIN(2, CancelStep)
 
 static int status_call(void *c, uint32_t id, int kind) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_i32(B, kind);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 /* fmi2Get<KIND>Status: the value, of C type TYPE, read by GET */
 #define STATUS(KIND, TYPE, GET)                                                              \

@@ -88,23 +88,19 @@ EXPORT void *fmi3InstantiateScheduledExecution(const char *name, const char *tok
 EXPORT void fmi3FreeInstance(void *c) { close_proxy(c, F3_FreeInstance); }
 
 EXPORT int fmi3SetDebugLogging(void *c, bool on, size_t n, const char *const categories[]) {
-    ALIVE;
-    begin(P, F3_SetDebugLogging, 1);
+    BEGIN(F3_SetDebugLogging, 1);
     put_u32(B, on);
     put_u32(B, (uint32_t)n);
     for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 EXPORT int fmi3EnterInitializationMode(void *c, bool tol_defined, double tol, double start,
                                        bool stop_defined, double stop) {
-    ALIVE;
-    begin(P, F3_EnterInitializationMode, 0);
+    BEGIN(F3_EnterInitializationMode, 0);
     put_u32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
     put_u32(B, stop_defined); put_f64(B, stop);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 EXPORT int fmi3ExitInitializationMode(void *c) {
@@ -122,27 +118,21 @@ PLAIN(3, EnterStepMode)
 /* --- typed values --------------------------------------------------------------------------- */
 static int get_typed(void *c, int type, const uint32_t vr[], size_t nvr, void *values,
                      size_t count) {
-    ALIVE;
-    begin(P, (uint32_t)(F3_Get + type), 1);
+    BEGIN((uint32_t)(F3_Get + type), 1);
     put_u32(B, (uint32_t)nvr);
     put(B, vr, nvr * 4);
     put_u64(B, count);
-    SEND;
-    int s = status_of(P);
-    get_into(R, values, count * TYPE_SIZE[type]);
-    return R->bad ? 3 : s;
+    return fetched(P, values, count * TYPE_SIZE[type]);
 }
 
 static int set_typed(void *c, int type, const uint32_t vr[], size_t nvr, const void *values,
                      size_t count) {
-    ALIVE;
-    begin(P, (uint32_t)(F3_Set + type), 0);
+    BEGIN((uint32_t)(F3_Set + type), 0);
     put_u32(B, (uint32_t)nvr);
     put(B, vr, nvr * 4);
     put_u64(B, count);
     put(B, values, count * TYPE_SIZE[type]);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 #define TYPED(NAME, CTYPE, TYPE)                                                                \
@@ -180,8 +170,7 @@ EXPORT int fmi3SetFloat64(void *c, const uint32_t vr[], size_t nvr, const double
 
 EXPORT int fmi3GetString(void *c, const uint32_t vr[], size_t nvr, const char *values[],
                          size_t count) {
-    ALIVE;
-    begin(P, F3_GetString, 1);
+    BEGIN(F3_GetString, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
     SEND;
     int s = status_of(P);
@@ -190,17 +179,14 @@ EXPORT int fmi3GetString(void *c, const uint32_t vr[], size_t nvr, const char *v
 }
 EXPORT int fmi3SetString(void *c, const uint32_t vr[], size_t nvr, const char *const values[],
                          size_t count) {
-    ALIVE;
-    begin(P, F3_SetString, 0);
+    BEGIN(F3_SetString, 0);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
     for (size_t i = 0; i < count; i++) put_str(B, values[i]);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 EXPORT int fmi3GetBinary(void *c, const uint32_t vr[], size_t nvr, size_t sizes[],
                          const uint8_t *values[], size_t count) {
-    ALIVE;
-    begin(P, F3_GetBinary, 1);
+    BEGIN(F3_GetBinary, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
     SEND;
     int s = status_of(P);
@@ -212,37 +198,28 @@ EXPORT int fmi3GetBinary(void *c, const uint32_t vr[], size_t nvr, size_t sizes[
 }
 EXPORT int fmi3SetBinary(void *c, const uint32_t vr[], size_t nvr, const size_t sizes[],
                          const uint8_t *const values[], size_t count) {
-    ALIVE;
-    begin(P, F3_SetBinary, 0);
+    BEGIN(F3_SetBinary, 0);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put_u64(B, count);
     for (size_t i = 0; i < count; i++) {
         put_u64(B, sizes[i]);
         put(B, values[i], sizes[i]);
     }
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 EXPORT int fmi3GetClock(void *c, const uint32_t vr[], size_t nvr, bool values[]) {
-    ALIVE;
-    begin(P, F3_GetClock, 1);
+    BEGIN(F3_GetClock, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4);
-    SEND;
-    int s = status_of(P);
-    get_into(R, values, nvr);
-    return R->bad ? 3 : s;
+    return fetched(P, values, nvr);
 }
 EXPORT int fmi3SetClock(void *c, const uint32_t vr[], size_t nvr, const bool values[]) {
-    ALIVE;
-    begin(P, F3_SetClock, 0);
+    BEGIN(F3_SetClock, 0);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put(B, values, nvr);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 /* --- dependencies, state, derivatives --------------------------------------------------------- */
 EXPORT int fmi3GetNumberOfVariableDependencies(void *c, uint32_t vr, size_t *n) {
-    ALIVE;
-    begin(P, F3_GetNumberOfVariableDependencies, 1);
+    BEGIN(F3_GetNumberOfVariableDependencies, 1);
     put_u32(B, vr);
     SEND;
     int s = status_of(P);
@@ -252,8 +229,7 @@ EXPORT int fmi3GetNumberOfVariableDependencies(void *c, uint32_t vr, size_t *n) 
 EXPORT int fmi3GetVariableDependencies(void *c, uint32_t dependent, size_t element_dependent[],
                                        uint32_t independents[], size_t element_independent[],
                                        int kinds[], size_t n) {
-    ALIVE;
-    begin(P, F3_GetVariableDependencies, 1);
+    BEGIN(F3_GetVariableDependencies, 1);
     put_u32(B, dependent);
     put_u64(B, n);
     SEND;
@@ -268,16 +244,12 @@ STATE_FUNCTIONS(3, FMUState, Deserialize, uint8_t)
 static int derivative(void *c, uint32_t id, const uint32_t unknowns[], size_t nu,
                       const uint32_t knowns[], size_t nk, const double seed[], size_t nseed,
                       double sensitivity[], size_t nsens) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_u32(B, (uint32_t)nu); put(B, unknowns, nu * 4);
     put_u32(B, (uint32_t)nk); put(B, knowns, nk * 4);
     put_u64(B, nseed); put(B, seed, nseed * 8);
     put_u64(B, nsens);
-    SEND;
-    int s = status_of(P);
-    get_into(R, sensitivity, nsens * 8);
-    return R->bad ? 3 : s;
+    return fetched(P, sensitivity, nsens * 8);
 }
 EXPORT int fmi3GetDirectionalDerivative(void *c, const uint32_t unknowns[], size_t nu,
                                         const uint32_t knowns[], size_t nk,
@@ -298,8 +270,7 @@ EXPORT int fmi3GetAdjointDerivative(void *c, const uint32_t unknowns[], size_t n
  * resolutions of a fraction, then the qualifiers of an interval */
 static int get_clock(void *c, uint32_t id, const uint32_t vr[], size_t n, void *values,
                      uint64_t resolutions[], int qualifiers[]) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4);
     SEND;
     int s = status_of(P);
@@ -326,19 +297,15 @@ EXPORT int fmi3GetShiftFraction(void *c, const uint32_t vr[], size_t n, uint64_t
     return get_clock(c, F3_GetShiftFraction, vr, n, counters, resolutions, NULL);
 }
 static int set_decimal(void *c, uint32_t id, const uint32_t vr[], size_t n, const double v[]) {
-    ALIVE;
-    begin(P, id, 0);
+    BEGIN(id, 0);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, v, n * 8);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 static int set_fraction(void *c, uint32_t id, const uint32_t vr[], size_t n, const uint64_t a[],
                         const uint64_t b[]) {
-    ALIVE;
-    begin(P, id, 0);
+    BEGIN(id, 0);
     put_u32(B, (uint32_t)n); put(B, vr, n * 4); put(B, a, n * 8); put(B, b, n * 8);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 EXPORT int fmi3SetIntervalDecimal(void *c, const uint32_t vr[], size_t n, const double v[]) {
     return set_decimal(c, F3_SetIntervalDecimal, vr, n, v);
@@ -355,18 +322,15 @@ EXPORT int fmi3SetShiftFraction(void *c, const uint32_t vr[], size_t n, const ui
     return set_fraction(c, F3_SetShiftFraction, vr, n, a, b);
 }
 EXPORT int fmi3ActivateModelPartition(void *c, uint32_t clock, double when) {
-    ALIVE;
-    begin(P, F3_ActivateModelPartition, 0);
+    BEGIN(F3_ActivateModelPartition, 0);
     put_u32(B, clock); put_f64(B, when);
-    SEND;
-    return status_of(P);
+    return sent(P);
 }
 
 /* --- events and Model Exchange ------------------------------------------------------------------ */
 EXPORT int fmi3UpdateDiscreteStates(void *c, bool *need, bool *terminate, bool *nominals,
                                     bool *values, bool *defined, double *next) {
-    ALIVE;
-    begin(P, F3_UpdateDiscreteStates, 0);
+    BEGIN(F3_UpdateDiscreteStates, 0);
     SEND;
     int s = status_of(P);
     bool a = get_u32(R), b = get_u32(R), d = get_u32(R), e = get_u32(R), f = get_u32(R);
@@ -380,8 +344,7 @@ EXPORT int fmi3UpdateDiscreteStates(void *c, bool *need, bool *terminate, bool *
     return R->bad ? 3 : s;
 }
 EXPORT int fmi3CompletedIntegratorStep(void *c, bool no_set, bool *enter, bool *terminate) {
-    ALIVE;
-    begin(P, F3_CompletedIntegratorStep, 0);
+    BEGIN(F3_CompletedIntegratorStep, 0);
     put_u32(B, no_set);
     SEND;
     int s = status_of(P);
@@ -396,8 +359,7 @@ GET_ARRAY(3, GetEventIndicators)
 GET_ARRAY(3, GetContinuousStates)
 GET_ARRAY(3, GetNominalsOfContinuousStates)
 static int count_call(void *c, uint32_t id, size_t *n) {
-    ALIVE;
-    begin(P, id, 1);
+    BEGIN(id, 1);
     SEND;
     int s = status_of(P);
     *n = (size_t)get_u64(R);
@@ -413,13 +375,9 @@ EXPORT int fmi3GetNumberOfContinuousStates(void *c, size_t *n) {
 /* --- Co-Simulation ------------------------------------------------------------------------------- */
 EXPORT int fmi3GetOutputDerivatives(void *c, const uint32_t vr[], size_t nvr,
                                     const int32_t orders[], double values[], size_t count) {
-    ALIVE;
-    begin(P, F3_GetOutputDerivatives, 1);
+    BEGIN(F3_GetOutputDerivatives, 1);
     put_u32(B, (uint32_t)nvr); put(B, vr, nvr * 4); put(B, orders, nvr * 4); put_u64(B, count);
-    SEND;
-    int s = status_of(P);
-    get_into(R, values, count * 8);
-    return R->bad ? 3 : s;
+    return fetched(P, values, count * 8);
 }
 static void step_request(void *c, double t, double h, int no_set) {
     begin(P, F3_DoStep, 0);
