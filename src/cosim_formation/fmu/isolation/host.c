@@ -305,20 +305,26 @@ static int call(int id) {
         FN(id, void (*)(void *))(c);
         H.instance = NULL;
         return 0;
-    case F2_SetDebugLogging: {
+    case F2_SetDebugLogging: case F3_SetDebugLogging: {  /* fmi2Boolean is an int */
         int on = get_i32(IN);
         n = get_u32(IN);
         const char **cat = strings(n);
-        s = FN(id, int (*)(void *, int, size_t, const char *const *))(c, on, n, cat);
+        if (id == F2_SetDebugLogging)
+            s = FN(id, int (*)(void *, int, size_t, const char *const *))(c, on, n, cat);
+        else
+            s = FN(id, int (*)(void *, bool, size_t, const char *const *))(c, on != 0, n, cat);
         free(cat);
         return s;
     }
-    case F2_SetupExperiment: {
+    case F2_SetupExperiment: case F3_EnterInitializationMode: {  /* the same arguments */
         int td = get_i32(IN);
         double tol = get_f64(IN), start = get_f64(IN);
         int sd = get_i32(IN);
         double stop = get_f64(IN);
-        return FN(id, int (*)(void *, int, double, double, int, double))(c, td, tol, start, sd, stop);
+        if (id == F2_SetupExperiment)
+            return FN(id, int (*)(void *, int, double, double, int, double))(c, td, tol, start, sd, stop);
+        return FN(id, int (*)(void *, bool, double, double, bool, double))(c, td != 0, tol, start,
+                                                                             sd != 0, stop);
     }
     case F2_ExitInitializationMode: case F3_ExitInitializationMode:
         s = FN(id, s_v)(c);
@@ -467,21 +473,6 @@ static int call(int id) {
                                           void *, void *))(
                 name, token, H.resources, visible, logging, NULL, (void *)logger3);
         return H.instance ? 0 : 3;
-    }
-    case F3_SetDebugLogging: {
-        bool on = get_u32(IN);
-        n = get_u32(IN);
-        const char **cat = strings(n);
-        s = FN(id, int (*)(void *, bool, size_t, const char *const *))(c, on, n, cat);
-        free(cat);
-        return s;
-    }
-    case F3_EnterInitializationMode: {
-        bool td = get_u32(IN);
-        double tol = get_f64(IN), start = get_f64(IN);
-        bool sd = get_u32(IN);
-        double stop = get_f64(IN);
-        return FN(id, int (*)(void *, bool, double, double, bool, double))(c, td, tol, start, sd, stop);
     }
     case F3_GetString: {
         vr = vrs(&n);
