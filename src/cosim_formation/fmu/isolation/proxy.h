@@ -470,22 +470,6 @@ static ch_buf *keep_call(proxy *p, uint32_t id) {
     return &p->later;
 }
 
-static proxy *new_proxy(int version) {
-    char path[4096];
-    proxy *p = calloc(1, sizeof *p);
-    if (!p) return NULL;
-    p->wstatus = -1;
-    p->current = version == 2 ? "fmi2Instantiate" : "fmi3Instantiate";
-    if (config_path(path, sizeof path) || read_config(p, path)) {
-        set_failure(p, FAIL_START, 0, "the proxy's cosim-proxy.conf cannot be read");
-        return p;
-    }
-    if (next_timeout > 0) p->timeout = next_timeout;
-    next_timeout = 0;
-    start_host(p, path);
-    return p;
-}
-
 static void free_proxy(proxy *p) {
     if (!p) return;
     if (p->pid > 0 && p->wstatus == -1) {
@@ -537,6 +521,48 @@ static void say(proxy *p, const char *name, const char *what) {
     if (!p->logger) return;
     snprintf(text, sizeof text, "%s: %s", what, p->fail_text);
     p->deliver(p, 3, name, "error", text);
+}
+
+/* a new instance's proxy, its host started and the instantiate request `id` begun, with
+ * the importer's log callback; NULL when the host cannot start (said to the logger) */
+static proxy *instantiating(uint32_t id, const char *name, void *logger, void *env,
+                            void (*deliver)(proxy *, int, const char *, const char *,
+                                            const char *)) {
+    char path[4096];
+    last_kind = 0;
+    last_text[0] = 0;
+    proxy *p = calloc(1, sizeof *p);
+    if (!p) return NULL;
+    p->wstatus = -1;
+    p->current = id < F3_InstantiateCoSimulation ? "fmi2Instantiate" : "fmi3Instantiate";
+    p->logger = logger;
+    p->env = env;
+    p->deliver = deliver;
+    if (config_path(path, sizeof path) || read_config(p, path)) {
+        set_failure(p, FAIL_START, 0, "the proxy's cosim-proxy.conf cannot be read");
+    } else {
+        if (next_timeout > 0) p->timeout = next_timeout;
+        next_timeout = 0;
+        start_host(p, path);
+    }
+    if (p->dead) {
+        say(p, name, FN_NAMES[id]);
+        free_proxy(p);
+        return NULL;
+    }
+    begin(p, id, 0);
+    return p;
+}
+
+/* the instance once the request is answered with ok (NULL: freed, the failure of a host
+ * that went away said to the logger as `what`) */
+static void *instantiated(proxy *p, const char *name, const char *what) {
+    if (transport(p) || status_of(p) != 0) {
+        if (p->dead) say(p, name, what);
+        free_proxy(p);
+        return NULL;
+    }
+    return p;
 }
 
 /* a call with no arguments and no results but its status */

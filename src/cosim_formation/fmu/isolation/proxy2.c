@@ -34,32 +34,15 @@ EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
 EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const char *res,
                              const callbacks2 *functions, int visible, int logging) {
     (void)res;  /* the host passes the isolated FMU's own resources */
-    last_kind = 0;
-    last_text[0] = 0;
-    proxy *p = new_proxy(2);
+    proxy *p = instantiating(F2_Instantiate, name, functions ? (void *)functions->logger : NULL,
+                             functions ? functions->env : NULL, deliver2);
     if (!p) return NULL;
-    if (functions) {
-        p->logger = (void *)functions->logger;
-        p->env = functions->env;
-    }
-    p->deliver = deliver2;
-    if (p->dead) {
-        say(p, name, "fmi2Instantiate");
-        free_proxy(p);
-        return NULL;
-    }
-    begin(p, F2_Instantiate, 0);
     put_str(&p->req, name);
     put_i32(&p->req, type);
     put_str(&p->req, guid);
     put_i32(&p->req, visible);
     put_i32(&p->req, logging);
-    if (transport(p) || status_of(p) != 0) {
-        if (p->dead) say(p, name, "fmi2Instantiate: the host process failed");
-        free_proxy(p);
-        return NULL;
-    }
-    return p;
+    return instantiated(p, name, "fmi2Instantiate: the host process failed");
 }
 
 EXPORT void fmi2FreeInstance(void *c) { close_proxy(c, F2_FreeInstance); }

@@ -24,19 +24,8 @@ EXPORT const char *fmi3GetVersion(void) { return "3.0"; }
 static void *instantiate(uint32_t id, const char *name, const char *token, bool visible,
                          bool logging, int cs, bool event_mode, bool early,
                          const uint32_t required[], size_t n_required, void *env, log3_t log) {
-    last_kind = 0;
-    last_text[0] = 0;
-    proxy *p = new_proxy(3);
+    proxy *p = instantiating(id, name, (void *)log, env, deliver3);
     if (!p) return NULL;
-    p->logger = (void *)log;
-    p->env = env;
-    p->deliver = deliver3;
-    if (p->dead) {
-        say(p, name, FN_NAMES[id]);
-        free_proxy(p);
-        return NULL;
-    }
-    begin(p, id, 0);
     put_str(&p->req, name);
     put_str(&p->req, token);
     put_u32(&p->req, visible);
@@ -47,12 +36,7 @@ static void *instantiate(uint32_t id, const char *name, const char *token, bool 
         put_u32(&p->req, (uint32_t)n_required);
         put(&p->req, required, n_required * 4);
     }
-    if (transport(p) || status_of(p) != 0) {
-        if (p->dead) say(p, name, "the host process failed");
-        free_proxy(p);
-        return NULL;
-    }
-    return p;
+    return instantiated(p, name, "the host process failed");
 }
 
 EXPORT void *fmi3InstantiateCoSimulation(const char *name, const char *token, const char *res,
