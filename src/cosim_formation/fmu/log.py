@@ -20,7 +20,8 @@ from typing import TextIO
 KEEP = 5
 #: log level name -> lowest FMI status written (None: nothing)
 LEVELS: dict[str, int | None] = {"off": None, "error": 3, "warning": 1, "info": 0}
-_LABELS = ("ok", "warning", "discard", "error", "fatal", "pending")
+#: the FMI statuses' names, by value
+STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 
 
 class FMULog:
@@ -49,7 +50,7 @@ class FMULog:
 
     def message(self, instance: str, status: int, category: str, text: str) -> None:
         """Receive one message from the FMU ``instance``."""
-        label = _LABELS[status] if 0 <= status < len(_LABELS) else str(status)
+        label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
         line = f"[{instance}] {label}: {text}" + (f" ({category})" if category else "")
         self.recent.append(line)
         lowest = LEVELS[self.level]

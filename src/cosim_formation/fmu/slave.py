@@ -71,9 +71,8 @@ from fmpy.model_description import ModelDescription, ModelVariable
 from cosim_formation.errors import EndRun, FMUError
 from cosim_formation.fmu.description import INTERFACES, model_identifier
 from cosim_formation.fmu.isolation import Host, HostFailure, Isolation, proxy_folder
-from cosim_formation.fmu.log import FMULog, default_log
+from cosim_formation.fmu.log import STATUS, FMULog, default_log
 
-STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 DISCARD, ERROR, FATAL = 2, 3, 4
 #: relative tolerance for a do-step that ended the simulation to have reached t + h
 END_TOLERANCE = 1e-9
@@ -211,10 +210,7 @@ class Slave:
             raise self.error(exc.function, exc.status, t) from exc
 
     def _on_message(self, status: int, category: bytes | None, message: bytes | None) -> None:
-        def text(b: bytes | None) -> str:
-            return "" if not b else b.decode("utf-8", "replace")
-
-        self.log.message(self.block, int(status), text(category), text(message))
+        self.log.message(self.block, int(status), _text(category), _text(message))
 
     # --- life cycle -------------------------------------------------------------------
     def instantiate(self) -> None:
@@ -388,7 +384,9 @@ class Slave:
         return [self._float_args(comp, run) for run in runs]
 
     def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
-        raise NotImplementedError
+        """FMI 2.0's arguments of a run: (instance, vrs, nvr, values)."""
+        vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
+        return (comp, vrs, ctypes.c_size_t(len(run)), ctypes.c_void_p(run[0][0]))
 
     def step_call(self) -> StepCall:
         """The raw do-step with its prebuilt arguments (see the module docstring)."""
@@ -507,10 +505,6 @@ class Slave2(Slave):
             return lambda values: method(vrs, [int(bool(v)) for v in values])
         return lambda values: method(vrs, list(values))
 
-    def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
-        vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
-        return (comp, vrs, ctypes.c_size_t(len(run)), ctypes.c_void_p(run[0][0]))
-
     def step_call(self) -> StepCall:
         """fmi2DoStep(instance, t, h, noSetFMUStatePriorToCurrentPoint = true)."""
         tc, hc = ctypes.c_double(), ctypes.c_double()
@@ -572,9 +566,8 @@ class Slave3(Slave):
         return lambda values: method(vrs, list(values))
 
     def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
-        vrs = (ctypes.c_uint * len(run))(*[vr for _, vr, _ in run])
-        count = ctypes.c_size_t(sum(c for _, _, c in run))
-        return (comp, vrs, ctypes.c_size_t(len(run)), ctypes.c_void_p(run[0][0]), count)
+        """FMI 3.0's: FMI 2.0's and the number of values, nvalues."""
+        return (*super()._float_args(comp, run), ctypes.c_size_t(sum(c for _, _, c in run)))
 
     def step_call(self) -> StepCall:
         """fmi3DoStep(instance, t, h, true, &event, &terminate, &early, &lastTime)."""
@@ -608,13 +601,17 @@ class Slave3(Slave):
 _FMI2_LOGS: dict[str, FMULog] = {}
 
 
+def _text(b: bytes | None) -> str:
+    """An FMU's C string as text ("" for NULL)."""
+    return "" if not b else b.decode("utf-8", "replace")
+
+
 def _fmi2_message(env: object, name: bytes | None, status: int, category: bytes | None,
                   message: bytes | None) -> None:
     """The one FMI 2.0 logger of the process (fmpy's proxy has formatted the message)."""
-    instance = name.decode("utf-8", "replace") if name else ""
+    instance = _text(name)
     log = _FMI2_LOGS.get(instance) or default_log()
-    log.message(instance, int(status), category.decode("utf-8", "replace") if category else "",
-                message.decode("utf-8", "replace") if message else "")
+    log.message(instance, int(status), _text(category), _text(message))
 
 
 # Kept for the life of the process: fmpy's proxy (which formats the variadic message)
@@ -630,27 +627,13 @@ def _fmi2_callbacks() -> fmi2CallbackFunctions:
     was freed (another caller of the proxy, e.g. ``fmpy.simulate_fmu``, may have pointed it
     at one of its own).
     """
+    from fmpy import calloc, free
+    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
     from fmpy.logging import addLoggerProxy
 
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = _FMI2_LOGGER
-    callbacks.allocateMemory = fmpy_calloc()
-    callbacks.freeMemory = fmpy_free()
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)  # fmpy's C calloc
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     addLoggerProxy(ctypes.byref(callbacks))
     return callbacks
-
-
-def fmpy_calloc() -> object:
-    """The C ``calloc`` that fmpy loads, as an FMI 2.0 allocate-memory callback."""
-    from fmpy import calloc
-    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE
-
-    return fmi2CallbackAllocateMemoryTYPE(calloc)
-
-
-def fmpy_free() -> object:
-    """The C ``free`` that fmpy loads, as an FMI 2.0 free-memory callback."""
-    from fmpy import free
-    from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE
-
-    return fmi2CallbackFreeMemoryTYPE(free)
