@@ -80,16 +80,13 @@ VALIDATE_STEP = 0.01
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``info``, ``validate`` and ``simulate`` sub-commands."""
     sub = parser.add_subparsers(dest="fmu_command", metavar="ACTION", required=True)
-    path_help = "the FMU file (.fmu), FMI 2.0 or 3.0"
     info = sub.add_parser("info", help="list the FMU's variables, types and dimensions",
                           description="List the FMU's variables: name, causality, "
                           "variability, type, dimensions, unit, start value, description.")
-    info.add_argument("path", type=Path, metavar="PATH", help=path_help)
     val = sub.add_parser("validate", help="fmpy validation and a short, bounded simulation",
                          description="Check the model description with fmpy's validation, "
                          "then simulate the FMU alone in our master for a short, bounded "
                          "time (--max-steps, --wall-time).")
-    val.add_argument("path", type=Path, metavar="PATH", help=path_help)
     val.add_argument("--max-steps", type=int, default=VALIDATE_MAX_STEPS,
                      help=f"most steps simulated (default {VALIDATE_MAX_STEPS})")
     val.add_argument("--wall-time", type=float, default=VALIDATE_WALL_TIME,
@@ -97,7 +94,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sim = sub.add_parser("simulate", help="simulate the FMU alone and write a CSV",
                          description="Simulate the FMU alone in our master and write a CSV: "
                          "time, then one column per output, named as in the FMU.")
-    sim.add_argument("path", type=Path, metavar="PATH", help=path_help)
     sim.add_argument("--start-time", type=number(-MAX_TIME, MAX_TIME),
                      help="start time, s (default: the FMU's)")
     sim.add_argument("--stop-time", type=number(-MAX_TIME, MAX_TIME),
@@ -132,7 +128,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                           "variable of that name, else the closest one; the units it leaves "
                           "out declared. Check the entries marked '#', then give it to "
                           "run --plant-map.")
-    pmap.add_argument("path", type=Path, metavar="PATH", help=path_help)
     pmap.add_argument("--out", type=Path, metavar="FILE",
                       help="TOML file to write (default stdout)")
     pmap.add_argument("--force", action="store_true",
@@ -141,6 +136,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="replace --out even when it holds something else (the same "
                           "simulation replaces its own CSV without it)")
     for p in (info, val, sim, pmap):
+        p.add_argument("path", type=Path, metavar="PATH",
+                       help="the FMU file (.fmu), FMI 2.0 or 3.0")
         p.add_argument("--log-level", choices=list(LEVELS), default="warning",
                        help="FMU log messages written (default warning)")
         p.add_argument("--log-file", type=Path, metavar="FILE",
