@@ -344,12 +344,17 @@ static int call(int id) {
         s = FN(id, int (*)(void *, const uint32_t *, size_t, void *))(c, vr, n, v);
         return reply_with(s, v, n * size);
     }
-    case F2_GetString: {
+    case F2_GetString: case F3_GetString: {  /* FMI 3.0: the count of values besides */
         vr = vrs(&n);
-        const char **v = calloc(n ? n : 1, sizeof *v);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, const char **))(c, vr, n, v);
+        size_t count = id == F2_GetString ? n : (size_t)get_u64(IN);
+        const char **v = calloc(count ? count : 1, sizeof *v);
+        if (id == F2_GetString)
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, const char **))(c, vr, n, v);
+        else
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, const char **, size_t))(
+                c, vr, n, v, count);
         put_i32(OUT, s);
-        for (uint32_t i = 0; i < n; i++) put_str(OUT, s <= 1 ? v[i] : NULL);
+        for (size_t i = 0; i < count; i++) put_str(OUT, s <= 1 ? v[i] : NULL);
         free(v);
         return -1;
     }
@@ -358,10 +363,15 @@ static int call(int id) {
         const void *v = take(IN, (size_t)n * (id == F2_SetReal ? 8 : 4));
         return FN(id, int (*)(void *, const uint32_t *, size_t, const void *))(c, vr, n, v);
     }
-    case F2_SetString: {
+    case F2_SetString: case F3_SetString: {
         vr = vrs(&n);
-        const char **v = strings(n);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, const char *const *))(c, vr, n, v);
+        size_t count = id == F2_SetString ? n : (size_t)get_u64(IN);
+        const char **v = strings(count);
+        if (id == F2_SetString)
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, const char *const *))(c, vr, n, v);
+        else
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, const char *const *, size_t))(
+                c, vr, n, v, count);
         free(v);
         return s;
     }
@@ -411,13 +421,18 @@ static int call(int id) {
         return FN(id, int (*)(void *, const uint32_t *, size_t, const int32_t *, const double *))(
             c, vr, n, order, v);
     }
-    case F2_GetRealOutputDerivatives: {
+    case F2_GetRealOutputDerivatives: case F3_GetOutputDerivatives: {
         vr = vrs(&n);
         const int32_t *order = take(IN, (size_t)n * 4);
-        double *v = calloc(n ? n : 1, 8);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, const int32_t *, double *))(
-            c, vr, n, order, v);
-        return reply_with(s, v, (size_t)n * 8);
+        size_t count = id == F2_GetRealOutputDerivatives ? n : (size_t)get_u64(IN);
+        double *v = calloc(count ? count : 1, 8);
+        if (id == F2_GetRealOutputDerivatives)
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, const int32_t *, double *))(
+                c, vr, n, order, v);
+        else
+            s = FN(id, int (*)(void *, const uint32_t *, size_t, const int32_t *, double *,
+                               size_t))(c, vr, n, order, v, count);
+        return reply_with(s, v, count * 8);
     }
     case F2_DoStep: {
         double t = get_f64(IN), h = get_f64(IN);
@@ -473,25 +488,6 @@ static int call(int id) {
                                           void *, void *))(
                 name, token, H.resources, visible, logging, NULL, (void *)logger3);
         return H.instance ? 0 : 3;
-    }
-    case F3_GetString: {
-        vr = vrs(&n);
-        size_t count = (size_t)get_u64(IN);
-        const char **v = calloc(count ? count : 1, sizeof *v);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, const char **, size_t))(c, vr, n, v, count);
-        put_i32(OUT, s);
-        for (size_t i = 0; i < count; i++) put_str(OUT, s <= 1 ? v[i] : NULL);
-        free(v);
-        return -1;
-    }
-    case F3_SetString: {
-        vr = vrs(&n);
-        size_t count = (size_t)get_u64(IN);
-        const char **v = strings(count);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, const char *const *, size_t))(
-            c, vr, n, v, count);
-        free(v);
-        return s;
     }
     case F3_GetBinary: {
         vr = vrs(&n);
@@ -635,15 +631,6 @@ static int call(int id) {
         put_i32(OUT, s);
         put_u64(OUT, count);
         return -1;
-    }
-    case F3_GetOutputDerivatives: {
-        vr = vrs(&n);
-        const int32_t *order = take(IN, (size_t)n * 4);
-        size_t count = (size_t)get_u64(IN);
-        double *v = calloc(count ? count : 1, 8);
-        s = FN(id, int (*)(void *, const uint32_t *, size_t, const int32_t *, double *, size_t))(
-            c, vr, n, order, v, count);
-        return reply_with(s, v, count * 8);
     }
     case F3_DoStep: {
         double t = get_f64(IN), h = get_f64(IN);
