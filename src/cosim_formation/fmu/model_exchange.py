@@ -74,6 +74,8 @@ class _Integrated(Slave):
     interface = "me"
     #: the fmpy method that returns the state derivatives
     _derivatives = "getDerivatives"
+    #: fmi2NewDiscreteStates / fmi3UpdateDiscreteStates: (needed, terminate, ...)
+    _discrete_states = "newDiscreteStates"
 
     def __init__(self, *, block: str, description: ModelDescription, unzip_dir: str,
                  log: FMULog | None = None, solver: str = "LSODA",
@@ -102,7 +104,7 @@ class _Integrated(Slave):
 
     def _event_iteration(self, t: float) -> None:
         for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, _, _, defined, when = self._update_discrete_states(t)
+            needed, terminate, _, _, defined, when = self._call(t, self._discrete_states)
             if terminate:
                 self._terminate_requested = True
             if not needed:
@@ -175,7 +177,8 @@ class _Integrated(Slave):
                    stop: float) -> tuple[float, np.ndarray, bool]:
         """Integrate towards ``stop``; return where it ended and whether at an event."""
         if not self.nx:
-            return stop, x, self._step_event(stop, x)
+            self._set(stop, x)
+            return stop, x, self._completed(stop)
         solver_cls = getattr(integrate, self.solver)
         solver = solver_cls(self._rhs, t, x, stop, rtol=self.rtol,
                             atol=self.rtol * ATOL_FACTOR)
@@ -198,10 +201,6 @@ class _Integrated(Slave):
                 return tn, xn, True
             z0 = z
         return solver.t, solver.y.copy(), False
-
-    def _step_event(self, t: float, x: np.ndarray) -> bool:
-        self._set(t, x)
-        return self._completed(t)
 
     def _completed(self, t: float) -> bool:
         """fmi2CompletedIntegratorStep at the time and states last set."""
@@ -233,10 +232,6 @@ class _Integrated(Slave):
         self._call(t, "enterContinuousTimeMode")
         return self.states(t)
 
-    def _update_discrete_states(self, t: float) -> tuple:
-        """fmi2NewDiscreteStates / fmi3UpdateDiscreteStates: (needed, terminate, ...)."""
-        raise NotImplementedError
-
     def _terminated(self, call: StepCall, status: int, t: float) -> bool:
         return bool(call.terminate.value)
 
@@ -253,15 +248,10 @@ class MESlave2(_Integrated, Slave2):
 
     _fmu_type = FMU2Model
 
-    def _update_discrete_states(self, t: float) -> tuple:
-        return self._call(t, "newDiscreteStates")
-
 
 class MESlave3(_Integrated, Slave3):
     """An FMI 3.0 Model Exchange instance integrated between communication points."""
 
     _derivatives = "getContinuousStateDerivatives"
+    _discrete_states = "updateDiscreteStates"
     _fmu_type = FMU3Model
-
-    def _update_discrete_states(self, t: float) -> tuple:
-        return self._call(t, "updateDiscreteStates")

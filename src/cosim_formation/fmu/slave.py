@@ -255,9 +255,8 @@ class Slave:
     def set_values(self, values: Sequence[tuple[ModelVariable, object]], t: float) -> None:
         """Set start values or inputs of any type, one call per variable."""
         for var, value in values:
-            n = len(value) if isinstance(value, list) else 1
             items = value if isinstance(value, list) else [value]
-            self.setter(var.type, [var.valueReference], n, t)(items)
+            self.setter(var.type, [var.valueReference], len(items), t)(items)
 
     def reset(self, t: float) -> None:
         """Return the instance to the instantiated state (fmi2Reset / fmi3Reset)."""
