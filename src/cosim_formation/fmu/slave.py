@@ -64,7 +64,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave
 from fmpy.model_description import ModelDescription, ModelVariable
 
@@ -626,13 +626,10 @@ def _fmi2_callbacks() -> fmi2CallbackFunctions:
     was freed (another caller of the proxy, e.g. ``fmpy.simulate_fmu``, may have pointed it
     at one of its own).
     """
-    from fmpy import calloc, free
-    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
     from fmpy.logging import addLoggerProxy
 
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _FMI2_LOGGER
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)  # fmpy's C calloc
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks = fmi2CallbackFunctions(logger=_FMI2_LOGGER,  # fmpy's calloc and free
+                                      allocateMemory=defaultCallbacks.allocateMemory,
+                                      freeMemory=defaultCallbacks.freeMemory)
     addLoggerProxy(ctypes.byref(callbacks))
     return callbacks
