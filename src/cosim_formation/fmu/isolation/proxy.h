@@ -651,6 +651,25 @@ static int deserialize(void *c, uint32_t id, const void *bytes, size_t size, voi
         return deserialize(c, F##V##_##DESERIALIZE##STATE, bytes, size, state);              \
     }
 
+/* fmiVSetDebugLogging and fmiVEXPERIMENT, which sets the experiment up (fmi2SetupExperiment,
+ * fmi3EnterInitializationMode); BOOL is the version's boolean, sent as 32 bits */
+#define SETUP_CALLS(V, EXPERIMENT, BOOL)                                                     \
+    EXPORT int fmi##V##SetDebugLogging(void *c, BOOL on, size_t n,                           \
+                                       const char *const categories[]) {                     \
+        BEGIN(F##V##_SetDebugLogging, 1);                                                    \
+        put_u32(B, (uint32_t)on);                                                            \
+        put_u32(B, (uint32_t)n);                                                             \
+        for (size_t i = 0; i < n; i++) put_str(B, categories[i]);                            \
+        return sent(P);                                                                      \
+    }                                                                                        \
+    EXPORT int fmi##V##EXPERIMENT(void *c, BOOL tol_defined, double tol, double start,       \
+                                  BOOL stop_defined, double stop) {                          \
+        BEGIN(F##V##_##EXPERIMENT, 0);                                                       \
+        put_u32(B, (uint32_t)tol_defined); put_f64(B, tol); put_f64(B, start);               \
+        put_u32(B, (uint32_t)stop_defined); put_f64(B, stop);                                \
+        return sent(P);                                                                      \
+    }
+
 /* fmiVSetTime and fmiVSetContinuousStates, kept for the next call (which reports their
  * status); PUT_COUNT writes the count of states (FMI 2.0: 32 bits, 3.0: 64) */
 #define KEPT_CALLS(V, PUT_COUNT)                                                             \

@@ -47,22 +47,7 @@ EXPORT void *fmi2Instantiate(const char *name, int type, const char *guid, const
 
 EXPORT void fmi2FreeInstance(void *c) { close_proxy(c, F2_FreeInstance); }
 
-EXPORT int fmi2SetDebugLogging(void *c, int on, size_t n, const char *const categories[]) {
-    BEGIN(F2_SetDebugLogging, 1);
-    put_i32(B, on);
-    put_u32(B, (uint32_t)n);
-    for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
-    return sent(P);
-}
-
-EXPORT int fmi2SetupExperiment(void *c, int tol_defined, double tol, double start,
-                               int stop_defined, double stop) {
-    BEGIN(F2_SetupExperiment, 0);
-    put_i32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
-    put_i32(B, stop_defined); put_f64(B, stop);
-    return sent(P);
-}
-
+SETUP_CALLS(2, SetupExperiment, int)
 PLAIN(2, EnterInitializationMode)
 EXPORT int fmi2ExitInitializationMode(void *c) {
     return exit_initialization(c, F2_ExitInitializationMode);

@@ -71,22 +71,7 @@ EXPORT void *fmi3InstantiateScheduledExecution(const char *name, const char *tok
 
 EXPORT void fmi3FreeInstance(void *c) { close_proxy(c, F3_FreeInstance); }
 
-EXPORT int fmi3SetDebugLogging(void *c, bool on, size_t n, const char *const categories[]) {
-    BEGIN(F3_SetDebugLogging, 1);
-    put_u32(B, on);
-    put_u32(B, (uint32_t)n);
-    for (size_t i = 0; i < n; i++) put_str(B, categories[i]);
-    return sent(P);
-}
-
-EXPORT int fmi3EnterInitializationMode(void *c, bool tol_defined, double tol, double start,
-                                       bool stop_defined, double stop) {
-    BEGIN(F3_EnterInitializationMode, 0);
-    put_u32(B, tol_defined); put_f64(B, tol); put_f64(B, start);
-    put_u32(B, stop_defined); put_f64(B, stop);
-    return sent(P);
-}
-
+SETUP_CALLS(3, EnterInitializationMode, bool)
 EXPORT int fmi3ExitInitializationMode(void *c) {
     return exit_initialization(c, F3_ExitInitializationMode);
 }
