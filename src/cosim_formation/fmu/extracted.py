@@ -31,10 +31,6 @@ def _key(path: Path) -> tuple[str, int, int]:
     return (str(Path(path).resolve()), stat.st_size, stat.st_mtime_ns)
 
 
-def _remove(folder: str) -> Callable[[], None]:
-    return lambda: shutil.rmtree(folder, ignore_errors=True)
-
-
 def acquire(path: str | os.PathLike[str], *, shareable: bool) -> tuple[str, Callable[[], None]]:
     """Return an extracted folder of the FMU ``path`` and the call that releases it.
 
@@ -56,18 +52,14 @@ def acquire(path: str | os.PathLike[str], *, shareable: bool) -> tuple[str, Call
     """
     if not shareable:
         folder = fmpy.extract(str(path))
-        return folder, _remove(folder)
+        return folder, lambda: shutil.rmtree(folder, ignore_errors=True)
     key = _key(Path(path))
     with _lock:
         folder = _shared.get(key)
         if folder is None or not os.path.isdir(folder):
             folder = fmpy.extract(str(path))
             _shared[key] = folder
-    return folder, _no_release
-
-
-def _no_release() -> None:
-    """Shared folders are deleted at exit."""
+    return folder, lambda: None  # shared folders are deleted at exit
 
 
 @atexit.register

@@ -209,9 +209,6 @@ class Slave:
         except FMICallException as exc:
             raise self.error(exc.function, exc.status, t) from exc
 
-    def _on_message(self, status: int, category: bytes | None, message: bytes | None) -> None:
-        self.log.message(self.block, int(status), _text(category), _text(message))
-
     # --- life cycle -------------------------------------------------------------------
     def instantiate(self) -> None:
         """Load the library and instantiate (FMUError on failure).
@@ -285,16 +282,13 @@ class Slave:
             fmu.freeLibrary()
 
     # --- typed values -----------------------------------------------------------------
-    def _method(self, fmi_type: str) -> str:
+    def _checked(self, action: str, fmi_type: str, t: float) -> Callable[..., Any]:
+        """The fmpy ``action`` (``get``/``set``) of ``fmi_type``; its failure the error at ``t``."""
         suffix = self._methods.get(fmi_type)
         if suffix is None:
             raise FMUError(f"block {self.block!r}: FMI {self.md.fmiVersion} values of type "
                            f"{fmi_type} cannot be read or written")
-        return suffix
-
-    def _checked(self, action: str, fmi_type: str, t: float) -> Callable[..., Any]:
-        """The fmpy ``action`` (``get``/``set``) of ``fmi_type``; its failure the error at ``t``."""
-        method = getattr(self.fmu, action + self._method(fmi_type))
+        method = getattr(self.fmu, action + suffix)
 
         def checked(*args: object) -> Any:
             try:
@@ -538,7 +532,7 @@ class Slave3(Slave):
 
     def _instantiate(self) -> None:
         def log_message(env: object, status: int, category: bytes, message: bytes) -> None:
-            self._on_message(status, category, message)
+            self.log.message(self.block, int(status), _text(category), _text(message))
 
         self._live().instantiate(loggingOn=self.log.debug, logMessage=log_message)
 

@@ -54,10 +54,6 @@ def _platform(version: int) -> str:
     return fmi3_platform() if version == 3 else fmi2_platform()
 
 
-def _float_type(md: ModelDescription) -> str:
-    return "Float64" if _version(md) == 3 else "Real"
-
-
 def _scalar(variable: object) -> bool:
     return not getattr(variable, "dimensions", None)
 
@@ -67,7 +63,7 @@ def value_references(md: ModelDescription) -> tuple[list[int], list[int], list[i
 
     An output whose dependencies are not declared depends on every input.
     """
-    real = _float_type(md)
+    real = "Float64" if _version(md) == 3 else "Real"
     inputs = [v.valueReference for v in md.modelVariables
               if v.causality == "input" and v.type == real and _scalar(v)]
     outputs, feedthrough = [], []
