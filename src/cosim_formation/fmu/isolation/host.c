@@ -47,12 +47,6 @@ typedef struct {
 
 static host H;
 
-/* --- the FMU's functions ----------------------------------------------------------- */
-static void bind_functions(void) {
-    for (size_t i = 0; i < FN_COUNT; i++)
-        if (FN_NAMES[i]) H.fn[i] = dlsym(H.lib, FN_NAMES[i]);
-}
-
 /* --- the log: records into the shared log area, handed over when it is full ---------- */
 static int wait_request(void) {
     int status = 0;
@@ -69,11 +63,6 @@ static void reply(uint32_t kind, uint32_t len) {
     ch_post(&H.sh->rep, H.seq, &H.sh->proxy_waiting);
 }
 
-static void flush_logs(void) {
-    reply(KIND_LOG, 0);
-    (void)wait_request();  /* REQ_CONTINUE, the area emptied */
-}
-
 static void add_log(int status, const char *instance, const char *category, const char *text) {
     ch_log head;
     size_t room = H.sh->log_cap - sizeof head - 3;
@@ -86,7 +75,8 @@ static void add_log(int status, const char *instance, const char *category, cons
     size = (size + 7) & ~(size_t)7;
     uint32_t at = __atomic_load_n(&H.sh->log_len, __ATOMIC_ACQUIRE);
     if (at + size > H.sh->log_cap) {
-        flush_logs();
+        reply(KIND_LOG, 0);
+        (void)wait_request();  /* REQ_CONTINUE, the area emptied */
         at = 0;
     }
     unsigned char *p = CH_LOGS(H.sh) + at;
@@ -194,7 +184,8 @@ static int load(const char *name, int id, const char *none) {
         add_log(3, name, "error", dlerror());
         return 3;
     }
-    bind_functions();
+    for (size_t i = 0; i < FN_COUNT; i++)
+        if (FN_NAMES[i]) H.fn[i] = dlsym(H.lib, FN_NAMES[i]);
     if (!H.fn[id]) {
         add_log(3, name, "error", none);
         return 3;

@@ -393,11 +393,6 @@ static int finish_flight(proxy *p) {
     return receive(p);
 }
 
-/* whether a step from t over h was posted and its reply is still to be taken */
-static int in_flight(proxy *p, double t, double h) {
-    return p->flight && p->flight_t == t && p->flight_h == h;
-}
-
 /* the status that starts every reply (error when the host is gone or the reply short) */
 static int status_of(proxy *p) {
     int s = get_i32(&p->rep);
@@ -692,7 +687,7 @@ static void step_request(void *c, double t, double h, int no_set);
 /* a doStep from t over h, its reply into p->rep: the one of the step posted before
  * (cosim_proxy_step_post) when it is of the same t and h; 0, or -1 (the host is gone) */
 static int do_step(void *c, double t, double h, int no_set) {
-    if (no_set && in_flight(P, t, h)) return finish_flight(P);
+    if (no_set && P->flight && P->flight_t == t && P->flight_h == h) return finish_flight(P);
     step_request(c, t, h, no_set);
     return transport(P);
 }
