@@ -109,10 +109,29 @@ def test_states_and_log_messages_cross_unchanged(c_fmus, name):
     assert ("f", 0, "info", "10 steps done") in logs["none"]
 
 
-def test_a_model_exchange_fmu_isolated_with_its_calls_gives_the_same_bits(c_fmus):
+@pytest.mark.parametrize("name", ["Faulty2", "Faulty3"])
+def test_debug_logging_crosses_with_its_categories(c_fmus, name):
+    logs = {}
+    for isolation in ("none", "process"):
+        log = Everything()
+        block = FMUBlock("f", c_fmus[name], outputs=["x"], isolation=isolation, log=log)
+        d = Diagram().add(Ramp("src"), block).connect("src.y", "f.u")
+        Master(d, step=0.1, policy=ExecutionPolicy(engine="plain")).run(0.2)
+        block.initialize(0.0)
+        block._slave._live().setDebugLogging(True, ["events", "logStatusError"])
+        block._slave._live().setDebugLogging(False, [])
+        block.close()
+        logs[isolation] = [entry for entry in log.all if "debug logging" in entry[3]]
+    assert logs["process"] == logs["none"] == [
+        ("f", 0, "info", "debug logging on, 2 categories, the last logStatusError"),
+        ("f", 0, "info", "debug logging off, 0 categories, the last -")]
+
+
+@pytest.mark.parametrize("name", ["Ball2", "Ball3"])
+def test_a_model_exchange_fmu_isolated_with_its_calls_gives_the_same_bits(c_fmus, name):
     runs = {}
     for isolation in ("none", "process"):
-        block = FMUBlock("ball", c_fmus["Ball2"], inputs=[], isolation=isolation)
+        block = FMUBlock("ball", c_fmus[name], inputs=[], isolation=isolation)
         master = Master(Diagram().add(block), step=0.05)
         runs[isolation] = master.run(1.0), master.provenance.blocks["ball"]
     assert runs["process"][1]["isolation"] == "process"

@@ -25,7 +25,13 @@ typedef struct {
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) { return fmi2OK; }
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) {
+    Instance *s = (Instance *)c;  /* says what it was given, for the isolation tests */
+    s->cb.logger(s->cb.componentEnvironment, s->name, fmi2OK, "info",
+                 "debug logging %s, %d categories, the last %s", on ? "on" : "off", (int)n,
+                 n ? cat[n - 1] : "-");
+    return fmi2OK;
+}
 
 static void reset(Instance *s) {
     s->u = 0; s->x = 0; s->level = 1; s->fault_at = 1e300; s->stop_count = 1e300;

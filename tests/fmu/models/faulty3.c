@@ -20,7 +20,14 @@ typedef struct {
 } Instance;
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
-fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cat[]) { return fmi3OK; }
+fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cat[]) {
+    Instance *s = (Instance *)c;  /* says what it was given, for the isolation tests */
+    char text[128];
+    snprintf(text, sizeof text, "debug logging %s, %d categories, the last %s", on ? "on" : "off",
+             (int)n, n ? cat[n - 1] : "-");
+    if (s->log) s->log(s->env, fmi3OK, "info", text);
+    return fmi3OK;
+}
 
 static void reset(Instance *s) {
     s->u = 0; s->x = 0; s->level = 1; s->fault_at = 1e300; s->stop_count = 1e300; s->t = 0;
