@@ -39,7 +39,6 @@ def run(args: argparse.Namespace) -> int:
     from cosim_formation.errors import ExportError
     from cosim_formation.resources import resolve_scenario
     from cosim_formation.scenario import load_scenario
-    from cosim_formation.ssp.controllers import find_controllers
     from cosim_formation.ssp.expressible import check_expressible
     from cosim_formation.ssp.fmus import PackageFmus
     from cosim_formation.ssp.package import write_ssp
@@ -52,8 +51,9 @@ def run(args: argparse.Namespace) -> int:
     check_expressible(loaded)  # before any FMU is built
     controllers = None
     if args.controllers is not None:
-        controllers = find_controllers([args.controllers])
-        if controllers is None:
+        # the Controllers package's models, carried as they are instead of built
+        controllers = {m: args.controllers / f"{m}.fmu" for m in CONTROLLER_MODELS}
+        if not all(p.is_file() for p in controllers.values()):
             raise ExportError(f"--controllers {args.controllers}: needs "
                               f"{[f'{m}.fmu' for m in CONTROLLER_MODELS]} "
                               "(cosim-formation build-fmus --package Controllers)")
