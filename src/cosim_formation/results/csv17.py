@@ -52,10 +52,6 @@ def _load(execution: policy.ExecutionPolicy | None) -> tuple[ctypes.CDLL | None,
     return lib, None
 
 
-def _library(execution: policy.ExecutionPolicy | None = None) -> ctypes.CDLL | None:
-    return _load(execution)[0]
-
-
 def formatter(execution: policy.ExecutionPolicy | None = None) -> dict[str, str | None]:
     """Which formatter writes a 17-digit CSV under ``execution`` (default: the env's policy).
 
@@ -73,7 +69,7 @@ def formatter(execution: policy.ExecutionPolicy | None = None) -> dict[str, str 
 
 def available(execution: policy.ExecutionPolicy | None = None) -> bool:
     """Tell whether the C formatter is used here (by ``execution``, default the env's)."""
-    return _library(execution) is not None
+    return _load(execution)[0] is not None
 
 
 def csv17_chunks(table: np.ndarray, *, execution: policy.ExecutionPolicy | None = None
@@ -94,7 +90,7 @@ def csv17_chunks(table: np.ndarray, *, execution: policy.ExecutionPolicy | None 
         a newline; None when the C formatter is not available (see the module docstring).
 
     """
-    lib = _library(execution)
+    lib = _load(execution)[0]
     if lib is None:
         return None
     data = np.ascontiguousarray(table, dtype=np.float64)
