@@ -210,7 +210,8 @@ def summarize_campaign(records: list[dict[str, Any]], loaded: LoadedCampaign
     return out
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def _save(fig: Figure, path: Path, title: str) -> Path:
+    fig.suptitle(title, fontsize=11)
     with atomic_path(path) as staging:  # a figure appears whole or not at all
         fig.savefig(staging, dpi=DPI, format=path.suffix.lstrip(".") or "png")
     return path
@@ -260,8 +261,7 @@ def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path,
             bar = fig.colorbar(points, ax=ax, ticks=range(len(other.labels)))
             bar.ax.set_yticklabels(other.labels)
             bar.set_label(other.label)
-    fig.suptitle(title, fontsize=11)
-    return _save(fig, path)
+    return _save(fig, path, title)
 
 
 def figure_hist(records: list[dict[str, Any]], path: Path, *, metric: str,
@@ -283,8 +283,7 @@ def figure_hist(records: list[dict[str, Any]], path: Path, *, metric: str,
     ax.grid(alpha=0.3)
     ax.set_title(f"{values.size} finished runs, {n_failed} failed "
                  f"({n_failed / max(1, len(records)):.1%})", fontsize=10)
-    fig.suptitle(title, fontsize=11)
-    return _save(fig, path)
+    return _save(fig, path, title)
 
 
 def figure_beyond(table: dict[str, Any], path: Path, *, metric: str, limit: float,
@@ -320,8 +319,7 @@ def figure_beyond(table: dict[str, Any], path: Path, *, metric: str, limit: floa
         ax.grid(alpha=0.3)
     ax.set_xticks(range(len(table["x"])), table["x"], rotation=30)
     ax.set_xlabel(table["x_name"])
-    fig.suptitle(title, fontsize=11)
-    return _save(fig, path)
+    return _save(fig, path, title)
 
 
 def _markdown(summary: dict[str, Any]) -> str:
@@ -341,10 +339,7 @@ def _markdown(summary: dict[str, Any]) -> str:
                   f"or failed ({summary['beyond_limit_rate']:.1%} overall), rows "
                   f"{table['y_name'] or '-'}, columns {table['x_name']}:", "",
                   "| | " + " | ".join(table["x"]) + " |", "|---|" + "---|" * len(table["x"])]
-        for row, label in enumerate(table["y"]):
-            cells = [f"{b}/{n}" if n else "" for b, n in
-                     zip(table["beyond"][row], table["runs"][row], strict=True)]
-            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines += ["| " + " | ".join(row) + " |" for row in _beyond_rows(table)]
         lines += ["", f"Largest {table['x_name']} with every run within the limit:", ""]
         lines += [f"- {table['y_name']} = {y}: {x if x is not None else 'none'}"
                   if table["y_name"] else f"- {x if x is not None else 'none'}"
@@ -353,6 +348,13 @@ def _markdown(summary: dict[str, Any]) -> str:
         lines += ["", "Errors (first line of each kind):", ""]
         lines += [f"- {e}" for e in summary["errors"]]
     return "\n".join(lines) + "\n"
+
+
+def _beyond_rows(table: dict[str, Any]) -> list[list[str]]:
+    """Each row of the beyond-limit table: its y label, then ``beyond/runs`` per x cell."""
+    return [[label, *(f"{b}/{n}" if n else "" for b, n in
+                      zip(table["beyond"][row], table["runs"][row], strict=True))]
+            for row, label in enumerate(table["y"])]
 
 
 #: unit of each campaign metric (by the last part of its name for the follower metrics)
@@ -383,9 +385,6 @@ def _html(summary: dict[str, Any], figures: list[Path]) -> str:
                  html.table(("metric", "unit", "n", *PERCENTILE_KEYS, "mean"), rows, left=2))]
     table = summary.get("beyond_limit")
     if table:
-        cells = [(label, *(f"{b}/{n}" if n else "" for b, n in
-                           zip(table["beyond"][row], table["runs"][row], strict=True)))
-                 for row, label in enumerate(table["y"])]
         text = (f"<p>Runs with {html.esc(summary['metric'])} &gt; {summary['limit']:g} "
                 f"{metric_unit(summary['metric'])} or failed: "
                 f"{html.number(summary['beyond_limit_rate'])} of all; by "
@@ -393,7 +392,7 @@ def _html(summary: dict[str, Any], figures: list[Path]) -> str:
                 "(columns), beyond / runs:</p>")
         tolerated = [(y, x if x is not None else "none") for y, x in table["tolerated"].items()]
         sections.append(("Beyond the limit", text + html.table(
-            (table["y_name"] or "", *table["x"]), cells, left=len(table["x"]) + 1)
+            (table["y_name"] or "", *table["x"]), _beyond_rows(table), left=len(table["x"]) + 1)
             + f"<p>Largest {html.esc(table['x_name'])} with every run within the limit:</p>"
             + html.table((table["y_name"] or "", table["x_name"]), tolerated, left=2)))
     if summary["errors"]:
