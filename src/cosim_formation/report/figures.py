@@ -98,20 +98,22 @@ class _Look:
         bar.set_label("follower number (order of the scenario)", fontsize=8)
 
 
-def _time_axes(fig: Figure, rows: int) -> list[Axes]:
+def _time_figure(record: FlightRecord, events: Sequence[Event], size: tuple[float, float],
+                 rows: int) -> tuple[_Look, Figure, list[Axes]]:
+    """The record's look, a new figure of ``size`` inches and its ``rows`` time axes."""
+    look = _Look(record, events)
+    fig = style.new_figure(*size)
     axes = list(np.atleast_1d(fig.subplots(rows, 1, sharex=True)))
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
-    return axes
+    return look, fig, axes
 
 
 def positions(record: FlightRecord, events: Sequence[Event] = (), *, note: str = ""
               ) -> Figure:
     """Positions on the three axes over time (measured outputs), with the command."""
-    look = _Look(record, events)
-    fig = style.new_figure(11, 7.5)
-    axes = _time_axes(fig, 3)
+    look, fig, axes = _time_figure(record, events, (11, 7.5), 3)
     t = record.time
     for ax, axis in zip(axes, "xyz", strict=True):
         look.mark(ax)
@@ -230,9 +232,7 @@ def _distances(record: FlightRecord, ax: Axes, look: _Look) -> list[Any]:
 def separations(record: FlightRecord, events: Sequence[Event] = (), *, note: str = ""
                 ) -> Figure:
     """Relative positions per axis (or the formation error), and the distances."""
-    look = _Look(record, events)
-    fig = style.new_figure(11, 9)
-    axes = _time_axes(fig, 4)
+    look, fig, axes = _time_figure(record, events, (11, 9), 4)
     t = record.time
     leader = record.positions(record.leader)
     few = len(record.followers) <= FEW
@@ -268,11 +268,8 @@ def separations(record: FlightRecord, events: Sequence[Event] = (), *, note: str
 def formation_error_figure(record: FlightRecord, events: Sequence[Event] = (), *,
                            note: str = "") -> Figure:
     """``|e|`` per follower over time; with four followers or more, also a heat map."""
-    look = _Look(record, events)
-    n = len(record.followers)
-    heat = n >= FEW
-    fig = style.new_figure(11, 8 if heat else 5)
-    axes = _time_axes(fig, 2 if heat else 1)
+    heat = len(record.followers) >= FEW
+    look, fig, axes = _time_figure(record, events, (11, 8 if heat else 5), 2 if heat else 1)
     t = record.time
     norms = np.linalg.norm(_error_rows(record), axis=2)  # (followers, n)
     look.mark(axes[0])
@@ -310,9 +307,7 @@ def _heat_map(fig: Figure, ax: Axes, t: np.ndarray, norms: np.ndarray, look: _Lo
 
 def _channels(record: FlightRecord, events: Sequence[Event], names: Sequence[str],
               labels: Sequence[str], title_text: str, shows: str, note: str) -> Figure:
-    look = _Look(record, events)
-    fig = style.new_figure(11, 8.5)
-    axes = _time_axes(fig, len(names))
+    look, fig, axes = _time_figure(record, events, (11, 8.5), len(names))
     t = record.time
     extra: list[Any] = []
     for ax, name, label in zip(axes, names, labels, strict=True):
@@ -401,20 +396,15 @@ def _pwm_bands(record: FlightRecord, events: Sequence[Event], note: str) -> Figu
     return fig
 
 
-def _pwm_lines(record: FlightRecord, events: Sequence[Event], note: str) -> Figure:
-    """Some vehicles: one panel per motor, one line per vehicle."""
-    return _channels(record, events, ("pwm1", "pwm2", "pwm3", "pwm4"),
-                     tuple(f"PWM M{i} [-]" for i in range(1, 5)), "Motor PWM values",
-                     PWM_SHOWS, note)
-
-
 def pwm(record: FlightRecord, events: Sequence[Event] = (), *, note: str = "") -> Figure:
     """The motor PWM values of eq. (22): a grid, lines per motor, or bands per vehicle."""
     n = len(record.vehicles)
     if n <= FEW:
         return _pwm_grid(record, events, note)
-    if n <= style.MANY:
-        return _pwm_lines(record, events, note)
+    if n <= style.MANY:  # one panel per motor, one line per vehicle
+        return _channels(record, events, ("pwm1", "pwm2", "pwm3", "pwm4"),
+                         tuple(f"PWM M{i} [-]" for i in range(1, 5)), "Motor PWM values",
+                         PWM_SHOWS, note)
     return _pwm_bands(record, events, note)
 
 
