@@ -189,12 +189,15 @@ def _provenance(summary: dict[str, Any]) -> str:
     return out
 
 
-def run_page(summary: dict[str, Any], *, scenario_text: str, title: str, description: str,
-             figures: Sequence[Path], animation: Path | None = None, note: str = "") -> str:
-    """The page of one run.
+def write_run_page(folder: Path, summary: dict[str, Any], *, scenario_text: str, title: str,
+                   description: str, figures: Sequence[Path], animation: Path | None = None,
+                   note: str = "") -> Path:
+    """Write the page of one run as ``report.html`` in ``folder``; returns the path.
 
     Parameters
     ----------
+    folder : Path
+        The run's results folder.
     summary : dict
         The content of summary.json.
     scenario_text : str
@@ -225,17 +228,8 @@ def run_page(summary: dict[str, Any], *, scenario_text: str, title: str, descrip
     if figures:
         sections.append(("Figures", "".join(figure(p) for p in figures)))
     sections.append(("Scenario as flown (scenario.toml)", f"<pre>{esc(scenario_text)}</pre>"))
-    return page(title or "Formation flight", sections, intro=intro)
-
-
-def write_run_page(folder: Path, summary: dict[str, Any], *, scenario_text: str, title: str,
-                   description: str, figures: Sequence[Path], animation: Path | None = None,
-                   note: str = "") -> Path:
-    """Write :func:`run_page` as ``report.html`` in ``folder``; returns the path."""
     path = Path(folder) / REPORT
-    path.write_text(run_page(summary, scenario_text=scenario_text, title=title,
-                             description=description, figures=figures, animation=animation,
-                             note=note), encoding="utf-8")
+    path.write_text(page(title or "Formation flight", sections, intro=intro), encoding="utf-8")
     return path
 
 
