@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim_formation.errors import ScenarioError
-from cosim_formation.sweep.schema import METRICS
+from cosim_formation.sweep.schema import FIXED_COLUMNS, METRICS
 
 RUNS = "runs"
 TABLE = "runs.csv"
@@ -128,7 +128,7 @@ def columns(records: Iterable[dict[str, Any]], parameters: list[str]) -> list[st
     extra: list[str] = []
     for record in records:
         extra += [k for k in record["metrics"] if k not in METRICS and k not in extra]
-    return ["run", "status", "error", "scenario_seed", *parameters, *METRICS, *extra]
+    return [*FIXED_COLUMNS, *parameters, *METRICS, *extra]
 
 
 def rows(records: list[dict[str, Any]], parameters: list[str]) -> tuple[list[str],
