@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import Any
 
 from cosim_formation.atomic import check_output
-from cosim_formation.errors import CosimError, SimulationError
+from cosim_formation.errors import CosimError, ScenarioError, SimulationError
 from cosim_formation.options import add_fmu_dir, show_progress
 from cosim_formation.resources import resolve_scenario
-from cosim_formation.sweep.campaign import load_campaign
+from cosim_formation.sweep.campaign import LoadedCampaign, load_campaign
 from cosim_formation.sweep.execute import check_security, run_campaign
 
 
@@ -113,17 +113,45 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fly(args: argparse.Namespace, loaded: Any, out: Path) -> int:
-    """``--fly N``: one run again, with its figures."""
-    from cosim_formation.scenario.cli import command_line
-    from cosim_formation.sweep.fly import fly_again
+def _fly(args: argparse.Namespace, loaded: LoadedCampaign, out: Path) -> int:
+    """``--fly N``: run N again, written like ``run`` writes a scenario, into ``DIR/run-NNNNNN/``.
 
-    outcome, folder, values = fly_again(
-        loaded, args.fly, out_dir=out, progress=show_progress(no_progress=args.no_progress),
-        force=args.force, command=command_line(args))
+    The run's scenario is the base, ``[set]``, its drawn parameter values and seed
+    (:func:`cosim_formation.sweep.sampling.spec`, the same on every machine); the folder
+    gets the time series, summary.json, the figures, report.html and scenario.toml (which
+    ``run`` flies again).
+    """
+    from cosim_formation.atomic import identity as output_identity
+    from cosim_formation.atomic import output_lock
+    from cosim_formation.scenario.cli import command_line
+    from cosim_formation.scenario.loader import scenario_from_data
+    from cosim_formation.scenario.run import run_scenario
+    from cosim_formation.scenario.swap import check_plants
+    from cosim_formation.sweep import sampling
+
+    index, total = args.fly, loaded.campaign.total_runs
+    if not 0 <= index < total:
+        raise ScenarioError(f"--fly {index}: {loaded.path} has runs 0 to {total - 1}")
+    run = sampling.spec(loaded, index)
+    folder = out / f"run-{index:06d}"
+    identity = output_identity("sweep", loaded.path, {"--fly": index})
+    check_output(folder, folder=True, identity=identity, force=args.force)
+    scenario = scenario_from_data(run.scenario, path=loaded.base_path,
+                                  source=f"{loaded.path} run {index}",
+                                  fmu_dirs=loaded.fmu_dirs)
+    check_plants(scenario)
+    overrides: dict[str, Any] = {"--fly": index, **{f"parameter {k}": v
+                                                    for k, v in run.values.items()}}
+    if run.scenario_seed is not None:
+        overrides["simulation.seed"] = run.scenario_seed
+    with output_lock(folder):
+        outcome = run_scenario(scenario, out_dir=folder,
+                               progress=show_progress(no_progress=args.no_progress),
+                               command=command_line(args), overrides=overrides,
+                               identity=identity)
     summary = outcome.summary
-    shown = ", ".join(f"{k} = {v}" for k, v in values.items())
-    lines = [f"{args.campaign}: run {args.fly} ({shown or 'no parameters'}) flown again: "
+    shown = ", ".join(f"{k} = {v}" for k, v in run.values.items())
+    lines = [f"{args.campaign}: run {index} ({shown or 'no parameters'}) flown again: "
              f"{summary['steps']} steps; results in {folder}"]
     for name, metrics in summary["followers"].items():
         if metrics["max_after_settle"] is not None:
@@ -132,6 +160,6 @@ def _fly(args: argparse.Namespace, loaded: Any, out: Path) -> int:
     lines.append(f"  report: {folder / 'report.html'}")
     sys.stdout.write("\n".join(lines) + "\n")
     if not outcome.complete:
-        raise SimulationError(f"{args.campaign}: run {args.fly} stopped at t = "
+        raise SimulationError(f"{args.campaign}: run {index} stopped at t = "
                               f"{summary['time_reached']} s: {outcome.error}")
     return 0
