@@ -123,12 +123,16 @@ def frame_steps(record: FlightRecord, frames: int) -> np.ndarray:
 
 
 class _Scene:
-    """The artists of one animation and how a frame moves them."""
+    """The artists of one animation, how a frame moves them, and the frames' pixels.
+
+    :meth:`freeze` draws the still background once; each :meth:`frame` then restores it
+    and draws only what moves.
+    """
 
     def __init__(self, record: FlightRecord, links: Sequence[LinkSchedule]) -> None:
         self.record, self.links = record, list(links)
         self.fig = style.new_figure(12, 6)
-        FigureCanvasAgg(self.fig)
+        self.canvas = FigureCanvasAgg(self.fig)
         self.top = self.fig.add_subplot(1, 2, 1)
         self.ax3 = self.fig.add_subplot(1, 2, 2, projection="3d")
         self.p = np.stack([record.true_positions(v) for v in record.vehicles], axis=1)
@@ -227,27 +231,20 @@ class _Scene:
             text.set_text(f" {age:.2f} s")
         self.clock.set_text(f"t = {self.record.time[k]:.2f} s")
 
-
-class _Frames:
-    """Draws the frames of a scene: the still background once, then what moves."""
-
-    def __init__(self, scene: _Scene) -> None:
-        self.scene = scene
-        fig = scene.fig
-        fig.set_dpi(DPI)
-        self.canvas = FigureCanvasAgg(fig)
-        for artist in scene.moving:
+    def freeze(self) -> None:
+        """Draw the still background at :data:`DPI` once, without what moves."""
+        self.fig.set_dpi(DPI)
+        for artist in self.moving:
             artist.set_animated(True)  # left out of the full drawing
         self.canvas.draw()
-        self.background = self.canvas.copy_from_bbox(fig.bbox)
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
 
     def frame(self, k: int) -> np.ndarray:
         """The RGBA pixels of the frame at the record's step ``k``, (height, width, 4)."""
-        scene = self.scene
-        scene.draw(k)
+        self.draw(k)
         self.canvas.restore_region(self.background)
         renderer = self.canvas.get_renderer()
-        for artist in scene.moving:
+        for artist in self.moving:
             projection = getattr(artist, "do_3d_projection", None)
             if projection is not None:
                 projection()  # what Axes3D.draw does for its collections first
@@ -318,18 +315,18 @@ def animate(record: FlightRecord, links: Sequence[LinkSchedule], folder: Path, *
     scene.draw(int(steps[0]))
     scene.fig.draw_without_rendering()
     scene.fig.set_layout_engine("none")  # laid out once: every frame keeps the same axes
-    drawn = _Frames(scene)
+    scene.freeze()
     files = [folder / GIF]
     movie = None
     if mp4 if mp4 is not None else animation.writers.is_available("ffmpeg"):
-        width, height = drawn.canvas.get_width_height()
+        width, height = scene.canvas.get_width_height()
         movie = _Mp4(folder / MP4, size=(width, height), fps=fps)
         files.append(movie.path)
     images: list[Any] = []
     palette = None
     try:
         for k in steps:  # one drawing of what moves per frame, for both files
-            pixels = drawn.frame(int(k))
+            pixels = scene.frame(int(k))
             image = Image.fromarray(pixels[:, :, :3], "RGB")
             if palette is None:  # one palette for every frame, from the first
                 palette = image.quantize(256, method=Image.Quantize.MEDIANCUT)
