@@ -7,7 +7,7 @@ import pytest
 
 from cosim_formation.blocks.channel import Link, Stream
 from cosim_formation.blocks.channel.spec import ChannelTopology, channel_spec
-from cosim_formation.ssp.blocks import BlockFmus
+from cosim_formation.ssp.fmus import BlockFmus
 from cosim_formation.ssp.timing import feedthrough_depths, has_feedthrough, sub_steps
 
 

@@ -67,7 +67,7 @@ def channel_example_system(*, sender: Path, receiver: Path,
         An FMU with Real inputs ``yl_x, yl_y, yl_z``.
     channel : callable
         ``channel(spec, values)`` -> the FMU of a core's configuration with those values
-        as its defaults, here the channel's (:class:`cosim_formation.ssp.blocks.BlockFmus`).
+        as its defaults, here the channel's (:class:`cosim_formation.ssp.fmus.BlockFmus`).
     step, stop_time : float
         s.
     link : ExampleLink
@@ -113,7 +113,7 @@ def write_channel_example(path: str | os.PathLike[str], *, sender: Path, receive
         s.
 
     """
-    from cosim_formation.ssp.blocks import BlockFmus
+    from cosim_formation.ssp.fmus import BlockFmus
     from cosim_formation.ssp.package import write_ssp
 
     blocks = BlockFmus()
