@@ -14,11 +14,11 @@ import csv
 import io
 import json
 import os
-import uuid
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from cosim_formation.atomic import atomic_open
 from cosim_formation.errors import ScenarioError
 from cosim_formation.sweep.schema import FIXED_COLUMNS, METRICS
 
@@ -29,16 +29,10 @@ CAMPAIGN = "campaign.json"
 
 def write_atomic(path: Path, text: str) -> Path:
     """Write a text file whole or not at all (temporary file, fsync, rename)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        with tmp.open("x", encoding="utf-8", newline="") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_open(path, "w", encoding="utf-8", newline="") as handle:
+        handle.write(text)
+        handle.flush()
+        os.fsync(handle.fileno())
     return path
 
 
