@@ -159,14 +159,6 @@ def dask_client(*, workers: int | None, scheduler: str | None,
         cluster.close()
 
 
-def _progress_bar(enabled: bool, *, total: int, initial: int, title: str) -> Any:
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=initial, unit="run", desc=title, dynamic_ncols=True)
-
-
 def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
                  workers: int | None = None, scheduler: str | None = None,
                  progress: bool = False, max_runs: int | None = None,
@@ -224,8 +216,12 @@ def run_campaign(loaded: LoadedCampaign, *, out_dir: str | os.PathLike[str],
     missing = [i for i in sampling.run_order(campaign) if i not in done]
     if max_runs is not None:
         missing = missing[:max_runs]
-    bar = _progress_bar(progress, total=total, initial=len(done),
-                        title=campaign.title or loaded.path.stem)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, initial=len(done), unit="run",
+                   desc=campaign.title or loaded.path.stem, dynamic_ncols=True)
     failed = sum(r["status"] != "ok" for r in done.values())
 
     def record(rec: dict[str, Any]) -> None:
