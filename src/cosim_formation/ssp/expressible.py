@@ -33,20 +33,19 @@ def ssp_problems(scenario: schema.Scenario) -> list[str]:
         ``"key: what it is; what the SSP allows"`` lines, empty when the scenario fits.
 
     """
-    return [*_kind_problems(scenario),
-            *_vehicle_problems(scenario),
-            *_algorithm_problems(scenario)]
-
-
-def _kind_problems(sc: schema.Scenario) -> list[str]:
-    """What each registered block kind says the SSP cannot carry of it."""
     problems = []
-    for kind in KINDS:
+    for kind in KINDS:  # what each registered block kind says the SSP cannot carry of it
         if kind.ssp_problems is None:
             problems.append(f"every vehicle has a {kind.name!r} block; the SSP package "
                             "carries none")
         else:
-            problems += kind.ssp_problems(sc)
+            problems += kind.ssp_problems(scenario)
+    problems += [f"vehicles[{i}].plant_map: the package wires the plant by the plant "
+                 "interface's names (u1..u4, x..dphi); leave the map out"
+                 for i, v in enumerate(scenario.vehicles) if v.plant_map is not None]
+    if scenario.simulation.algorithm != "jacobi":
+        problems.append(f"simulation.algorithm: {scenario.simulation.algorithm!r}; an SSP "
+                        "master exchanges values only between steps (allowed: 'jacobi')")
     return problems
 
 
@@ -63,16 +62,3 @@ def check_expressible(loaded: LoadedScenario) -> None:
     if problems:
         raise ScenarioError(f"{loaded.path}: an SSP package cannot reproduce this scenario:\n"
                             + "\n".join(f"  {p}" for p in problems))
-
-
-def _vehicle_problems(sc: schema.Scenario) -> list[str]:
-    return [f"vehicles[{i}].plant_map: the package wires the plant by the plant interface's "
-            "names (u1..u4, x..dphi); leave the map out"
-            for i, v in enumerate(sc.vehicles) if v.plant_map is not None]
-
-
-def _algorithm_problems(sc: schema.Scenario) -> list[str]:
-    if sc.simulation.algorithm == "jacobi":
-        return []
-    return [f"simulation.algorithm: {sc.simulation.algorithm!r}; an SSP master exchanges "
-            "values only between steps (allowed: 'jacobi')"]
