@@ -7,15 +7,13 @@ The archive is written whole or not at all (:mod:`cosim_formation.atomic`).
 
 from __future__ import annotations
 
-import io
 import os
-import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
 from cosim_formation.atomic import atomic_path
 from cosim_formation.errors import ExportError
-from cosim_formation.ssp.ssd import ssd_tree, ssv_tree
+from cosim_formation.ssp.ssd import ssd_xml, ssv_xml
 from cosim_formation.ssp.system import SystemSpec
 
 SSD_NAME = "SystemStructure.ssd"
@@ -56,18 +54,12 @@ def write_ssp(system: SystemSpec, path: str | os.PathLike[str]) -> Path:
     try:
         with atomic_path(path) as staging, zipfile.ZipFile(
                 staging, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr(SSD_NAME, _xml(ssd_tree(system, resources=resources)))
+            zf.writestr(SSD_NAME, ssd_xml(system, resources=resources))
             for comp in system.components:
                 if comp.parameters:
-                    zf.writestr(f"ssv/{comp.name}.ssv", _xml(ssv_tree(comp.parameters)))
+                    zf.writestr(f"ssv/{comp.name}.ssv", ssv_xml(comp.parameters))
             for resource, fmu in {resources[c.name]: c.fmu for c in system.components}.items():
                 zf.write(fmu, resource)
     except OSError as exc:
         raise ExportError(f"SSP {path}: cannot write the file ({exc})") from exc
     return path
-
-
-def _xml(tree: ET.ElementTree) -> bytes:
-    buffer = io.BytesIO()
-    tree.write(buffer, encoding="UTF-8", xml_declaration=True)
-    return buffer.getvalue()

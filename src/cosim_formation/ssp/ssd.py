@@ -35,8 +35,8 @@ def qname(prefix: str, tag: str) -> str:
     return f"{{{NAMESPACES[prefix]}}}{tag}"
 
 
-def ssd_tree(system: SystemSpec, *, resources: Mapping[str, str]) -> ET.ElementTree:
-    """The ``SystemStructure.ssd`` of ``system``.
+def ssd_xml(system: SystemSpec, *, resources: Mapping[str, str]) -> bytes:
+    """The ``SystemStructure.ssd`` of ``system``: UTF-8, with the XML declaration.
 
     Parameters
     ----------
@@ -80,12 +80,11 @@ def ssd_tree(system: SystemSpec, *, resources: Mapping[str, str]) -> ET.ElementT
     ET.SubElement(algorithm, qname("osp", "FixedStepAlgorithm"),
                   {"baseStepSize": repr(system.base_step)})
     ET.indent(root)
-    return ET.ElementTree(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
-def ssv_tree(parameters: Mapping[str, float | int], *,
-             name: str = PARAMETER_SET) -> ET.ElementTree:
-    """An SSP 1.0 parameter set (``.ssv``): ints as Integer, the rest as Real.
+def ssv_xml(parameters: Mapping[str, float | int], *, name: str = PARAMETER_SET) -> bytes:
+    """An SSP 1.0 parameter set (``.ssv``, as :func:`ssd_xml`): ints as Integer, the rest as Real.
 
     Reals are written with 17 digits, infinities as ``INF`` / ``-INF`` (xs:double).
     """
@@ -98,7 +97,7 @@ def ssv_tree(parameters: Mapping[str, float | int], *,
         else:
             ET.SubElement(p, qname("ssv", "Real"), {"value": _double(float(value))})
     ET.indent(root)
-    return ET.ElementTree(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
 def _double(value: float) -> str:
