@@ -57,13 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     tls = parser.add_argument_group(
         "TLS", "for --scheduler tls://HOST:PORT: an unsecured (tcp://) Dask scheduler runs "
                "any code that anyone who can reach it sends")
-    tls.add_argument("--tls-ca", type=Path, default=None, metavar="PEM",
-                     help="certificate of the authority that signed the cluster's "
-                           "certificates (default: none, plain tcp://)")
-    tls.add_argument("--tls-cert", type=Path, default=None, metavar="PEM",
-                     help="this client's certificate (default: none)")
-    tls.add_argument("--tls-key", type=Path, default=None, metavar="PEM",
-                     help="this client's private key (default: none)")
+    for option, text in (("--tls-ca", "certificate of the authority that signed the "
+                          "cluster's certificates (default: none, plain tcp://)"),
+                         ("--tls-cert", "this client's certificate (default: none)"),
+                         ("--tls-key", "this client's private key (default: none)")):
+        tls.add_argument(option, type=Path, default=None, metavar="PEM", help=text)
     parser.add_argument("--max-runs", type=_count, default=None,
                         help="fly at most this many of the missing runs, spread over the "
                              "grid, then stop (default: all of them)")
