@@ -84,18 +84,14 @@ class _Look:
             handles = style.vehicle_handles({rec.leader: self.colors[rec.leader]}, rec.leader)
             handles = handles if leader else []
             if bar:
-                self.colorbar(fig, axes)
+                cmap, norm = style.follower_colormap(len(rec.followers))
+                colorbar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=list(axes),
+                                        location="bottom", shrink=0.5, aspect=50, pad=0.01)
+                colorbar.set_label("follower number (order of the scenario)", fontsize=8)
         else:
             handles = style.vehicle_handles(self.colors, rec.leader)[0 if leader else 1:]
         handles += list(extra) + style.event_handles(self.kinds, self.events)
         style.outside_legend(fig, handles)
-
-    def colorbar(self, fig: Figure, axes: Sequence[Axes]) -> None:
-        n = len(self.record.followers)
-        cmap, norm = style.follower_colormap(n)
-        bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=list(axes),
-                           location="bottom", shrink=0.5, aspect=50, pad=0.01)
-        bar.set_label("follower number (order of the scenario)", fontsize=8)
 
 
 def _time_figure(record: FlightRecord, events: Sequence[Event], size: tuple[float, float],
