@@ -174,10 +174,7 @@ def read_table(path: str | os.PathLike[str]) -> tuple[np.ndarray, list[str], np.
         except (OSError, ValueError, KeyError) as exc:
             raise ResultFileError(f"{path}: not a time series .npz of cosim-formation "
                                   f"(time, values, columns): {exc}") from exc
-    if suffix == ".csv" or suffix not in FORMATS.values():
-        return _read_csv(path)
-    raise ResultFileError(f"{path}: not a time series file (allowed: "
-                          f"{', '.join(FORMATS.values())})")
+    return _read_csv(path)  # any other suffix is read as CSV
 
 
 def _read_csv(path: Path) -> tuple[np.ndarray, list[str], np.ndarray]:
