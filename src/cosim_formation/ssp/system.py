@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cosim_formation.errors import ScenarioError, SspError
-from cosim_formation.master import Block, Endpoint
+from cosim_formation.master import Endpoint
 from cosim_formation.master.forms import Alias, Element, FmuComponent, FmuForm
 from cosim_formation.scenario.loader import LoadedScenario
 from cosim_formation.ssp.expressible import check_expressible
@@ -152,7 +152,13 @@ def diagram_system(flight: Flight, *, name: str, step: float, stop_time: float,
 
     """
     wiring = flight.diagram.check()
-    forms = {b.name: _form(b, step=step, where=where) for b in wiring.blocks}
+    forms: dict[str, FmuForm] = {}
+    for b in wiring.blocks:
+        form = b.fmu_form(step=step)
+        if form is None:
+            raise ScenarioError(f"{where}: block {b.name!r} ({type(b).__name__}) has no "
+                                "FMU form, so an SSP package cannot carry it")
+        forms[b.name] = form
     components = [Component(c.name, fmus(c), step, dict(c.parameters))
                   for form in forms.values() for c in form.components]
 
@@ -173,14 +179,6 @@ def diagram_system(flight: Flight, *, name: str, step: float, stop_time: float,
         signals[signal] = source(Endpoint(block, port_name), element or 0)
     return timed_system(name, step=step, stop_time=stop_time, components=components,
                         connections=connections, description=description, signals=signals)
-
-
-def _form(block: Block, *, step: float, where: str) -> FmuForm:
-    form = block.fmu_form(step=step)
-    if form is None:
-        raise ScenarioError(f"{where}: block {block.name!r} ({type(block).__name__}) has no "
-                            "FMU form, so an SSP package cannot carry it")
-    return form
 
 
 def timed_system(name: str, *, step: float, stop_time: float,
