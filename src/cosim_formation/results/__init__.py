@@ -154,7 +154,8 @@ def read_table(path: str | os.PathLike[str]) -> tuple[np.ndarray, list[str], np.
     Raises
     ------
     ResultFileError
-        A missing file, another suffix, or a file not of that form (naming the file).
+        A missing file, or a file not of its suffix's form (naming the file); every suffix
+        but ``.mat`` and ``.npz`` is read as CSV.
 
     """
     path = Path(path)

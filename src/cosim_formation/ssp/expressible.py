@@ -7,7 +7,8 @@ with its switches, the disturbances, the mixer, the measurement noise, the comma
 and the prediction blocks of delay compensation.
 What it refuses, each naming its key:
 
-- ``vehicles[i].tolerance``: SSP cannot pass an integrator tolerance to an FMU's setup;
+- ``vehicles[i].tolerance`` (said by the plant kind): SSP cannot pass an integrator
+  tolerance to an FMU's setup;
 - ``vehicles[i].plant_map``: the package wires a plant by the plant interface's names
   (a map's renaming and scaling are not connections);
 - ``simulation.algorithm = "gauss-seidel"``: an SSP master such as ECOS exchanges values
