@@ -16,9 +16,7 @@ typedef struct {
     fmi2CallbackFunctions callbacks;
 } Instance;
 
-#define SHELL(c) ((Shell *)(c))
 #define FAIL(c, ...) ((fmi2Status)shell_fail(SHELL(c), __VA_ARGS__))
-#define ALLOWED(c, function, phases) shell_allowed(SHELL(c), function, phases)
 #define STATUS(call) ((fmi2Status)(call))
 
 static void emit(Shell *s, int status, const char *category, const char *message) {
@@ -47,26 +45,7 @@ const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
-void fmi2FreeInstance(fmi2Component c) { shell_free(SHELL(c)); }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[]) {
-    (void)nCategories;
-    (void)categories;
-    if (!ALLOWED(c, "fmi2SetDebugLogging", ALL_PHASES)) return fmi2Error;
-    SHELL(c)->logging_on = loggingOn;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return STATUS(shell_exit_initialization(SHELL(c), "fmi2ExitInitializationMode"));
-}
-
-fmi2Status fmi2Terminate(fmi2Component c) {
-    return STATUS(shell_terminate(SHELL(c), "fmi2Terminate"));
-}
-
-fmi2Status fmi2Reset(fmi2Component c) { return STATUS(shell_reset(SHELL(c), "fmi2Reset")); }
+SHELL_LIFE_CYCLE(2, fmi2Component)
 
 /* Accessors of the types the FMU has no variables of: only empty calls succeed. */
 #define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \

@@ -63,38 +63,7 @@ NO_VARIABLES_OF_TYPE(fmi2SetInteger, fmi2Integer, const)
 
 /* ---------------------------------------------------------------- FMU state */
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    return STATUS(shell_get_state(SHELL(c), "fmi2GetFMUstate", state));
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    return STATUS(shell_set_state(SHELL(c), "fmi2SetFMUstate", state));
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)c;
-    shell_free_state(state);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    (void)c;
-    (void)state;
-    *size = core_serialized_size();
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[],
-                                 size_t size) {
-    return STATUS(shell_serialize_state(SHELL(c), "fmi2SerializeFMUstate", state,
-                                        (unsigned char *)bytes, size));
-}
-
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
-                                   fmi2FMUstate *state) {
-    return STATUS(shell_deserialize_state(SHELL(c), "fmi2DeSerializeFMUstate",
-                                          (const unsigned char *)bytes, size, state));
-}
+SHELL_STATE_FUNCTIONS(2, fmi2Component, FMUstate, DeSerialize)
 
 /* ---------------------------------------------------------------- directional derivatives */
 
@@ -179,9 +148,7 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 
 /* ---------------------------------------------------------------- Model Exchange */
 
-fmi2Status fmi2EnterEventMode(fmi2Component c) {
-    return ALLOWED(c, "fmi2EnterEventMode", PHASE_RUNNING) ? fmi2OK : fmi2Error;
-}
+SHELL_MODEL_EXCHANGE(2, fmi2Component, fmi2Real, GetDerivatives)
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
     if (!ALLOWED(c, "fmi2NewDiscreteStates", PHASE_RUNNING)) return fmi2Error;
@@ -192,45 +159,4 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
     eventInfo->nextEventTimeDefined = fmi2False;
     eventInfo->nextEventTime = 0.0;
     return fmi2OK;
-}
-
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
-    return ALLOWED(c, "fmi2EnterContinuousTimeMode", PHASE_RUNNING) ? fmi2OK : fmi2Error;
-}
-
-fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
-                                       fmi2Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi2Boolean *enterEventMode,
-                                       fmi2Boolean *terminateSimulation) {
-    (void)noSetFMUStatePriorToCurrentPoint;
-    if (!ALLOWED(c, "fmi2CompletedIntegratorStep", PHASE_RUNNING)) return fmi2Error;
-    *enterEventMode = fmi2False;
-    *terminateSimulation = fmi2False;
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
-    return STATUS(shell_set_time(SHELL(c), "fmi2SetTime", time));
-}
-
-fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-    return STATUS(shell_set_states(SHELL(c), "fmi2SetContinuousStates", x, nx));
-}
-
-fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
-    return STATUS(shell_get_derivatives(SHELL(c), "fmi2GetDerivatives", derivatives, nx));
-}
-
-fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
-    (void)eventIndicators;
-    return STATUS(shell_no_event_indicators(SHELL(c), "fmi2GetEventIndicators", ni));
-}
-
-fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    return STATUS(shell_get_states(SHELL(c), "fmi2GetContinuousStates", x, nx));
-}
-
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
-    return STATUS(shell_get_nominals(SHELL(c), "fmi2GetNominalsOfContinuousStates", x_nominal,
-                                     nx));
 }

@@ -18,9 +18,7 @@ typedef struct {
     int co_simulation; /* 1: instantiated for Co-Simulation, 0: for Model Exchange */
 } Instance;
 
-#define SHELL(c) ((Shell *)(c))
 #define FAIL(c, ...) ((fmi3Status)shell_fail(SHELL(c), __VA_ARGS__))
-#define ALLOWED(c, function, phases) shell_allowed(SHELL(c), function, phases)
 #define STATUS(call) ((fmi3Status)(call))
 
 /* In an accessor: fail unless there are as many values as value references. */
@@ -96,28 +94,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(
                   "fmi3InstantiateScheduledExecution: this FMU has no Scheduled Execution");
 }
 
-void fmi3FreeInstance(fmi3Instance instance) { shell_free(SHELL(instance)); }
-
-fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
-                               size_t nCategories, const fmi3String categories[]) {
-    (void)nCategories;
-    (void)categories;
-    if (!ALLOWED(instance, "fmi3SetDebugLogging", ALL_PHASES)) return fmi3Error;
-    SHELL(instance)->logging_on = loggingOn;
-    return fmi3OK;
-}
-
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    return STATUS(shell_exit_initialization(SHELL(instance), "fmi3ExitInitializationMode"));
-}
-
-fmi3Status fmi3Terminate(fmi3Instance instance) {
-    return STATUS(shell_terminate(SHELL(instance), "fmi3Terminate"));
-}
-
-fmi3Status fmi3Reset(fmi3Instance instance) {
-    return STATUS(shell_reset(SHELL(instance), "fmi3Reset"));
-}
+SHELL_LIFE_CYCLE(3, fmi3Instance)
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
     return FAIL(instance, "fmi3EnterConfigurationMode",

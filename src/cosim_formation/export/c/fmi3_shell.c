@@ -47,10 +47,6 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     return STATUS(shell_enter_initialization(SHELL(instance), "fmi3EnterInitializationMode"));
 }
 
-fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    return ALLOWED(instance, "fmi3EnterEventMode", PHASE_RUNNING) ? fmi3OK : fmi3Error;
-}
-
 /* ---------------------------------------------------------------- get and set */
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -123,39 +119,7 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 
 /* ---------------------------------------------------------------- FMU state */
 
-fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    return STATUS(shell_get_state(SHELL(instance), "fmi3GetFMUState", FMUState));
-}
-
-fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    return STATUS(shell_set_state(SHELL(instance), "fmi3SetFMUState", FMUState));
-}
-
-fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    (void)instance;
-    shell_free_state(FMUState);
-    return fmi3OK;
-}
-
-fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState,
-                                      size_t *size) {
-    (void)instance;
-    (void)FMUState;
-    *size = core_serialized_size();
-    return fmi3OK;
-}
-
-fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
-                                 fmi3Byte serializedState[], size_t size) {
-    return STATUS(shell_serialize_state(SHELL(instance), "fmi3SerializeFMUState", FMUState,
-                                        serializedState, size));
-}
-
-fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
-                                   size_t size, fmi3FMUState *FMUState) {
-    return STATUS(shell_deserialize_state(SHELL(instance), "fmi3DeserializeFMUState",
-                                          serializedState, size, FMUState));
-}
+SHELL_STATE_FUNCTIONS(3, fmi3Instance, FMUState, Deserialize)
 
 /* ---------------------------------------------------------------- partial derivatives */
 
@@ -252,58 +216,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 
 /* ---------------------------------------------------------------- Model Exchange */
 
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    return ALLOWED(instance, "fmi3EnterContinuousTimeMode", PHASE_RUNNING)
-               ? fmi3OK
-               : fmi3Error;
-}
-
-fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
-                                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi3Boolean *enterEventMode,
-                                       fmi3Boolean *terminateSimulation) {
-    (void)noSetFMUStatePriorToCurrentPoint;
-    if (!ALLOWED(instance, "fmi3CompletedIntegratorStep", PHASE_RUNNING))
-        return fmi3Error;
-    *enterEventMode = fmi3False;
-    *terminateSimulation = fmi3False;
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    return STATUS(shell_set_time(SHELL(instance), "fmi3SetTime", time));
-}
-
-fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
-                                   size_t nContinuousStates) {
-    return STATUS(shell_set_states(SHELL(instance), "fmi3SetContinuousStates",
-                                   continuousStates, nContinuousStates));
-}
-
-fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
-                                             size_t nContinuousStates) {
-    return STATUS(shell_get_derivatives(SHELL(instance), "fmi3GetContinuousStateDerivatives",
-                                        derivatives, nContinuousStates));
-}
-
-fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[],
-                                  size_t nEventIndicators) {
-    (void)eventIndicators;
-    return STATUS(shell_no_event_indicators(SHELL(instance), "fmi3GetEventIndicators",
-                                            nEventIndicators));
-}
-
-fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
-                                   size_t nContinuousStates) {
-    return STATUS(shell_get_states(SHELL(instance), "fmi3GetContinuousStates",
-                                   continuousStates, nContinuousStates));
-}
-
-fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
-                                             size_t nContinuousStates) {
-    return STATUS(shell_get_nominals(SHELL(instance), "fmi3GetNominalsOfContinuousStates",
-                                     nominals, nContinuousStates));
-}
+SHELL_MODEL_EXCHANGE(3, fmi3Instance, fmi3Float64, GetContinuousStateDerivatives)
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
     if (!ALLOWED(instance, "fmi3GetNumberOfEventIndicators", ALL_PHASES))
