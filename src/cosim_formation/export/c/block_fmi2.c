@@ -44,25 +44,19 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 
 /* ---------------------------------------------------------------- variables */
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       fmi2Real value[]) {
-    return STATUS(block_get_reals(SHELL(c), "fmi2GetReal", vr, nvr, value, -1));
-}
+/* An accessor NAME of the values of type TYPE (CONST: for a setter) that hands them to
+ * FUNCTION of block_shell.h, with its last argument LAST (no time variable; the Integers'
+ * references from 0). */
+#define ACCESSOR(NAME, CONST, TYPE, FUNCTION, LAST)                                        \
+    fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,            \
+                    CONST TYPE value[]) {                                                  \
+        return STATUS(FUNCTION(SHELL(c), #NAME, vr, nvr, value, LAST));                    \
+    }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       const fmi2Real value[]) {
-    return STATUS(block_set_reals(SHELL(c), "fmi2SetReal", vr, nvr, value, -1));
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Integer value[]) {
-    return STATUS(block_get_integers(SHELL(c), "fmi2GetInteger", vr, nvr, value, 0));
-}
-
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Integer value[]) {
-    return STATUS(block_set_integers(SHELL(c), "fmi2SetInteger", vr, nvr, value, 0));
-}
+ACCESSOR(fmi2GetReal, , fmi2Real, block_get_reals, -1)
+ACCESSOR(fmi2SetReal, const, fmi2Real, block_set_reals, -1)
+ACCESSOR(fmi2GetInteger, , fmi2Integer, block_get_integers, 0)
+ACCESSOR(fmi2SetInteger, const, fmi2Integer, block_set_integers, 0)
 
 /* ---------------------------------------------------------------- not supported */
 

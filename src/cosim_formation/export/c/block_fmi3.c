@@ -51,41 +51,24 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
 
 /* ---------------------------------------------------------------- get and set */
 
-fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
-    COUNTS(instance, "fmi3GetFloat64")
-    return STATUS(block_get_reals(SHELL(instance), "fmi3GetFloat64", valueReferences,
-                                  nValueReferences, values, VR_TIME));
-}
+/* An accessor NAME of the values of type TYPE (CONST: for a setter) that checks their
+ * count and hands them to FUNCTION of block_shell.h, with its last argument LAST. */
+#define ACCESSOR(NAME, CONST, TYPE, FUNCTION, LAST)                                        \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[],     \
+                    size_t nValueReferences, CONST TYPE values[], size_t nValues) {        \
+        COUNTS(instance, #NAME)                                                            \
+        return STATUS(FUNCTION(SHELL(instance), #NAME, valueReferences, nValueReferences,  \
+                               values, LAST));                                             \
+    }
 
-fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, const fmi3Float64 values[],
-                          size_t nValues) {
-    COUNTS(instance, "fmi3SetFloat64")
-    return STATUS(block_set_reals(SHELL(instance), "fmi3SetFloat64", valueReferences,
-                                  nValueReferences, values, VR_TIME));
-}
-
-fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, fmi3Int32 values[], size_t nValues) {
-    COUNTS(instance, "fmi3GetInt32")
-    return STATUS(block_get_integers(SHELL(instance), "fmi3GetInt32", valueReferences,
-                                     nValueReferences, values, VR_INT32));
-}
-
-fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
-    COUNTS(instance, "fmi3SetInt32")
-    return STATUS(block_set_integers(SHELL(instance), "fmi3SetInt32", valueReferences,
-                                     nValueReferences, values, VR_INT32));
-}
+ACCESSOR(fmi3GetFloat64, , fmi3Float64, block_get_reals, VR_TIME)
+ACCESSOR(fmi3SetFloat64, const, fmi3Float64, block_set_reals, VR_TIME)
+ACCESSOR(fmi3GetInt32, , fmi3Int32, block_get_integers, VR_INT32)
+ACCESSOR(fmi3SetInt32, const, fmi3Int32, block_set_integers, VR_INT32)
 
 /* ---------------------------------------------------------------- not provided */
 
-#define NOT_PROVIDED(NAME, ...)                                                            \
-    fmi3Status NAME(fmi3Instance instance, __VA_ARGS__) {                                  \
-        return FAIL(instance, #NAME, "not provided by this FMU");                          \
-    }
+#define NOT_PROVIDED(NAME, ...) FAILS(NAME, "not provided by this FMU", __VA_ARGS__)
 
 NOT_PROVIDED(fmi3GetClock, const fmi3ValueReference vr[], size_t n, fmi3Clock values[])
 NOT_PROVIDED(fmi3SetClock, const fmi3ValueReference vr[], size_t n, const fmi3Clock values[])

@@ -48,12 +48,6 @@ int shell_exit_initialization(Shell *s, const char *function) {
     return SHELL_OK;
 }
 
-int shell_terminate(Shell *s, const char *function) {
-    if (!shell_allowed(s, function, PHASE_RUNNING | PHASE_ERROR)) return SHELL_ERROR;
-    s->core.phase = PHASE_TERMINATED;
-    return SHELL_OK;
-}
-
 int shell_reset(Shell *s, const char *function) {
     if (!s) return SHELL_ERROR;
     if (block_shell_reset(&s->core)) return shell_fail(s, function, "out of memory");

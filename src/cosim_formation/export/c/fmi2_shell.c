@@ -113,12 +113,18 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
     return FAIL(c, "fmi2CancelStep", "doStep is never asynchronous here");
 }
 
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    (void)c;
-    (void)s;
-    (void)value;
-    return fmi2Discard;
-}
+/* The status getters of what this FMU has no value of (doStep is never asynchronous). */
+#define NO_STATUS(NAME, TYPE)                                                              \
+    fmi2Status NAME(fmi2Component c, const fmi2StatusKind s, TYPE *value) {                \
+        (void)c;                                                                           \
+        (void)s;                                                                           \
+        (void)value;                                                                       \
+        return fmi2Discard;                                                                \
+    }
+
+NO_STATUS(fmi2GetStatus, fmi2Status)
+NO_STATUS(fmi2GetIntegerStatus, fmi2Integer)
+NO_STATUS(fmi2GetStringStatus, fmi2String)
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
     if (!c || s != fmi2LastSuccessfulTime) return fmi2Discard;
@@ -126,24 +132,10 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
     return fmi2OK;
 }
 
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)c;
-    (void)s;
-    (void)value;
-    return fmi2Discard;
-}
-
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     if (!c || s != fmi2Terminated) return fmi2Discard;
     *value = fmi2False;
     return fmi2OK;
-}
-
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)c;
-    (void)s;
-    (void)value;
-    return fmi2Discard;
 }
 
 /* ---------------------------------------------------------------- Model Exchange */

@@ -21,6 +21,25 @@ typedef struct {
 #define FAIL(c, ...) ((fmi3Status)shell_fail(SHELL(c), __VA_ARGS__))
 #define STATUS(call) ((fmi3Status)(call))
 
+/* A function NAME that always fails with MESSAGE; its parameters after the instance are
+ * __VA_ARGS__. */
+#define FAILS(NAME, MESSAGE, ...)                                                          \
+    fmi3Status NAME(fmi3Instance instance, __VA_ARGS__) {                                  \
+        return FAIL(instance, #NAME, MESSAGE);                                             \
+    }
+
+/* An accessor of variables the FMU has none of (WHAT names them in the message): only
+ * empty calls succeed; its parameters after the value references are __VA_ARGS__. */
+#define NONE_OF(NAME, WHAT, ...)                                                           \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[],     \
+                    size_t nValueReferences, __VA_ARGS__) {                                \
+        (void)valueReferences;                                                             \
+        if (!ALLOWED(instance, #NAME, ALL_PHASES)) return fmi3Error;                       \
+        if (nValueReferences > 0)                                                          \
+            return FAIL(instance, #NAME, "this FMU has no " WHAT);                         \
+        return fmi3OK;                                                                     \
+    }
+
 /* In an accessor: fail unless there are as many values as value references. */
 #define COUNTS(instance, NAME)                                                             \
     if (nValues != nValueReferences)                                                       \
@@ -108,18 +127,9 @@ fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
 
 /* ---------------------------------------------------------------- variables it has not */
 
-/* Accessors of the types the FMU has no variables of: only empty calls succeed. */
+/* Accessors of the types the FMU has no variables of. */
 #define NO_VARIABLES_OF_TYPE(NAME, TYPE, CONST)                                            \
-    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[],     \
-                    size_t nValueReferences, CONST TYPE values[], size_t nValues) {        \
-        (void)valueReferences;                                                             \
-        (void)values;                                                                      \
-        (void)nValues;                                                                     \
-        if (!ALLOWED(instance, #NAME, ALL_PHASES)) return fmi3Error;                       \
-        if (nValueReferences > 0)                                                          \
-            return FAIL(instance, #NAME, "this FMU has no variables of this type");        \
-        return fmi3OK;                                                                     \
-    }
+    NONE_OF(NAME, "variables of this type", CONST TYPE values[], size_t nValues)
 
 /* Neither has these types (Float64: both; Int32: the blocks only). */
 NO_VARIABLES_OF_TYPE(fmi3GetFloat32, fmi3Float32, )
@@ -143,38 +153,14 @@ NO_VARIABLES_OF_TYPE(fmi3SetUInt64, fmi3UInt64, const)
 NO_VARIABLES_OF_TYPE(fmi3SetBoolean, fmi3Boolean, const)
 NO_VARIABLES_OF_TYPE(fmi3SetString, fmi3String, const)
 
-fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
-                         size_t nValues) {
-    (void)valueReferences;
-    (void)valueSizes;
-    (void)values;
-    (void)nValues;
-    if (!ALLOWED(instance, "fmi3GetBinary", ALL_PHASES)) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3GetBinary", "this FMU has no Binary variables");
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, const size_t valueSizes[],
-                         const fmi3Binary values[], size_t nValues) {
-    (void)valueReferences;
-    (void)valueSizes;
-    (void)values;
-    (void)nValues;
-    if (!ALLOWED(instance, "fmi3SetBinary", ALL_PHASES)) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3SetBinary", "this FMU has no Binary variables");
-    return fmi3OK;
-}
+NONE_OF(fmi3GetBinary, "Binary variables", size_t valueSizes[], fmi3Binary values[],
+        size_t nValues)
+NONE_OF(fmi3SetBinary, "Binary variables", const size_t valueSizes[],
+        const fmi3Binary values[], size_t nValues)
 
 /* ---------------------------------------------------------------- clocks it has not */
 
-#define NO_CLOCKS(NAME, ...)                                                               \
-    fmi3Status NAME(fmi3Instance instance, __VA_ARGS__) {                                  \
-        return FAIL(instance, #NAME, "this FMU has no clocks");                            \
-    }
+#define NO_CLOCKS(NAME, ...) FAILS(NAME, "this FMU has no clocks", __VA_ARGS__)
 
 NO_CLOCKS(fmi3GetIntervalDecimal, const fmi3ValueReference vr[], size_t n,
           fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[])

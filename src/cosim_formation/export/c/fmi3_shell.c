@@ -70,52 +70,19 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 NO_VARIABLES_OF_TYPE(fmi3GetInt32, fmi3Int32, )
 NO_VARIABLES_OF_TYPE(fmi3SetInt32, fmi3Int32, const)
 
-fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, fmi3Clock values[]) {
-    (void)valueReferences;
-    (void)values;
-    if (!ALLOWED(instance, "fmi3GetClock", ALL_PHASES)) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3GetClock", "this FMU has no clocks");
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, const fmi3Clock values[]) {
-    (void)valueReferences;
-    (void)values;
-    if (!ALLOWED(instance, "fmi3SetClock", ALL_PHASES)) return fmi3Error;
-    if (nValueReferences > 0)
-        return FAIL(instance, "fmi3SetClock", "this FMU has no clocks");
-    return fmi3OK;
-}
+NONE_OF(fmi3GetClock, "clocks", fmi3Clock values[])
+NONE_OF(fmi3SetClock, "clocks", const fmi3Clock values[])
 
 /* ---------------------------------------------------------------- dependencies */
 
-fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
-                                               fmi3ValueReference valueReference,
-                                               size_t *nDependencies) {
-    (void)valueReference;
-    (void)nDependencies;
-    return FAIL(instance, "fmi3GetNumberOfVariableDependencies",
-                "not provided (providesPerElementDependencies=false); see ModelStructure");
-}
+#define PER_ELEMENT "not provided (providesPerElementDependencies=false); see ModelStructure"
 
-fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
-                                       size_t elementIndicesOfDependent[],
-                                       fmi3ValueReference independents[],
-                                       size_t elementIndicesOfIndependents[],
-                                       fmi3DependencyKind dependencyKinds[],
-                                       size_t nDependencies) {
-    (void)dependent;
-    (void)elementIndicesOfDependent;
-    (void)independents;
-    (void)elementIndicesOfIndependents;
-    (void)dependencyKinds;
-    (void)nDependencies;
-    return FAIL(instance, "fmi3GetVariableDependencies",
-                "not provided (providesPerElementDependencies=false); see ModelStructure");
-}
+FAILS(fmi3GetNumberOfVariableDependencies, PER_ELEMENT, fmi3ValueReference valueReference,
+      size_t *nDependencies)
+FAILS(fmi3GetVariableDependencies, PER_ELEMENT, fmi3ValueReference dependent,
+      size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
+      size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
+      size_t nDependencies)
 
 /* ---------------------------------------------------------------- FMU state */
 

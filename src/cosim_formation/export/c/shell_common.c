@@ -88,6 +88,12 @@ void shell_free(Shell *s) {
     free(s);
 }
 
+int shell_terminate(Shell *s, const char *function) {
+    if (!shell_allowed(s, function, PHASE_RUNNING | PHASE_ERROR)) return SHELL_ERROR;
+    SHELL_PHASE(s) = PHASE_TERMINATED;
+    return SHELL_OK;
+}
+
 #ifndef SHELL_BLOCK_CORE
 
 /* ---------------------------------------------------------------- life cycle */
@@ -120,12 +126,6 @@ int shell_exit_initialization(Shell *s, const char *function) {
     if ((bad = core_first_not_finite(&s->core, 0, NV)))
         return shell_fail(s, function, "%s is not finite", bad);
     s->core.s.phase = PHASE_RUNNING;
-    return SHELL_OK;
-}
-
-int shell_terminate(Shell *s, const char *function) {
-    if (!shell_allowed(s, function, PHASE_RUNNING | PHASE_ERROR)) return SHELL_ERROR;
-    s->core.s.phase = PHASE_TERMINATED;
     return SHELL_OK;
 }
 

@@ -73,9 +73,9 @@ Shell *shell_check_token(Shell *s, const char *function, const char *what,
                          const char *token);
 void shell_free(Shell *s);
 
-/* Life cycle steps either kind of shell has (block_shell.c defines them for a block):
- * the end of initialization (a block reads and checks its parameters there: a bad one
- * fails with a message naming it), terminate, and reset to the start values. */
+/* Life cycle steps either kind of shell has (block_shell.c defines the first and the last
+ * for a block): the end of initialization (a block reads and checks its parameters there:
+ * a bad one fails with a message naming it), terminate, and reset to the start values. */
 int shell_exit_initialization(Shell *s, const char *function);
 int shell_terminate(Shell *s, const char *function);
 int shell_reset(Shell *s, const char *function);
