@@ -226,6 +226,11 @@ def start_values(model: FlatModel) -> list[float]:
     return values
 
 
+#: the :class:`Layout` attributes ``model_defs.h`` defines, in its order (upper case)
+LAYOUT_DEFINES = ("nx", "nu", "np", "nya", "vr_x", "vr_dx", "vr_u", "vr_p", "vr_tol", "vr_ya",
+                  "nv")
+
+
 def _defs_header(model: FlatModel, guid: str) -> str:
     layout = Layout.of(model)
     names = variable_names(model)
@@ -239,17 +244,7 @@ def _defs_header(model: FlatModel, guid: str) -> str:
         "",
         f"#define MODEL_IDENTIFIER {_c_string(model.identifier)}",
         f"#define MODEL_GUID {_c_string(guid)}",
-        f"#define NX {layout.nx}",
-        f"#define NU {layout.nu}",
-        f"#define NP {layout.np}",
-        f"#define NYA {layout.nya}",
-        f"#define VR_X {layout.vr_x}",
-        f"#define VR_DX {layout.vr_dx}",
-        f"#define VR_U {layout.vr_u}",
-        f"#define VR_P {layout.vr_p}",
-        f"#define VR_TOL {layout.vr_tol}",
-        f"#define VR_YA {layout.vr_ya}",
-        f"#define NV {layout.nv}",
+        *[f"#define {name.upper()} {getattr(layout, name)}" for name in LAYOUT_DEFINES],
         "",
         "static const char *const MODEL_VARIABLE_NAMES[NV] = {",
         *[f"    {_c_string(n)}," for n in names],

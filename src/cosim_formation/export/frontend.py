@@ -174,7 +174,10 @@ def parse_library(folder: Path) -> ParsedLibrary:
             raise ExportError(f"{path}: the Modelica parser returned nothing")
         for class_name in _defined_classes(parsed):
             class_files.setdefault(class_name, path)
-        tree = parsed if tree is None else _extend(tree, parsed)
+        if tree is None:
+            tree = parsed
+        else:
+            tree.extend(parsed)
     return ParsedLibrary(tree=tree, class_files=class_files)
 
 
@@ -191,11 +194,6 @@ def _defined_classes(parsed: object, prefix: str = "") -> list[str]:
         inner = _defined_classes(cls, f"{full}.")
         names.extend(inner if inner else [full])
     return names
-
-
-def _extend(tree: object, other: object) -> object:
-    tree.extend(other)  # type: ignore[attr-defined]
-    return tree
 
 
 def flatten_model(library: ParsedLibrary, model_name: str) -> FlatModel:

@@ -303,16 +303,12 @@ def _unknown(parent: ET.Element, index: int, dependencies: list[int]) -> None:
 def _model_structure(root: ET.Element, model: FlatModel) -> None:
     outputs, derivatives, initial = structure_unknowns(model, base=1)
     structure = ET.SubElement(root, "ModelStructure")
-    element = ET.SubElement(structure, "Outputs")
-    for index, deps in outputs:
-        _unknown(element, index, deps)
-    if derivatives:  # the schema wants no empty Derivatives element
-        element = ET.SubElement(structure, "Derivatives")
-        for index, deps in derivatives:
-            _unknown(element, index, deps)
-    element = ET.SubElement(structure, "InitialUnknowns")
-    for index, deps in initial:
-        _unknown(element, index, deps)
+    for tag, unknowns in (("Outputs", outputs), ("Derivatives", derivatives),
+                          ("InitialUnknowns", initial)):
+        if unknowns or tag != "Derivatives":  # the schema wants no empty Derivatives element
+            element = ET.SubElement(structure, tag)
+            for index, deps in unknowns:
+                _unknown(element, index, deps)
 
 
 Unknowns = list[tuple[int, list[int]]]
