@@ -30,13 +30,10 @@ from cosim_formation.export.model_description import (
     ToolVersions,
     model_description_xml,
     model_guid,
+    serialize,
 )
-from cosim_formation.export.model_description3 import (
-    build_description_xml,
-    instantiation_token,
-    model_description3_xml,
-)
-from cosim_formation.export.package import finish_fmu, new_sources
+from cosim_formation.export.model_description3 import instantiation_token, model_description3_xml
+from cosim_formation.export.package import build_description_element, finish_fmu, new_sources
 from cosim_formation.resources import modelica_dir as default_modelica_dir
 
 #: The package whose models ``build-fmus`` exports by default.
@@ -89,7 +86,7 @@ def _describe2(model: FlatModel, content: Path, c_files: list[str], guid: str,
 def _describe3(model: FlatModel, content: Path, c_files: list[str], token: str,
                tools: ToolVersions) -> None:
     (content / "sources" / "buildDescription.xml").write_bytes(
-        build_description_xml(model, sources=c_files))
+        serialize(build_description_element(model.identifier, sources=c_files)))
     (content / "modelDescription.xml").write_bytes(
         model_description3_xml(model, token=token, tools=tools))
 
@@ -99,6 +96,13 @@ FMI_VERSIONS = {
     3: FMIVersion(3, "FMI 3.0", "fmi3_shell.c", "fmi3_common.h",
                   instantiation_token, _describe3),
 }
+
+
+def fmi_version_of(number: int) -> FMIVersion:
+    """The :class:`FMIVersion` of ``number`` (2 or 3), else ExportError."""
+    if number not in FMI_VERSIONS:
+        raise ExportError(f"FMI version must be 2 or 3, got {number!r}")
+    return FMI_VERSIONS[number]
 
 
 def plant_models(library: ParsedLibrary, package: str = PLANTS_PACKAGE) -> list[str]:
@@ -180,9 +184,7 @@ def build_fmus(
         the failure stay; the failing one is not written.
 
     """
-    if fmi_version not in FMI_VERSIONS:
-        raise ExportError(f"FMI version must be 2 or 3, got {fmi_version!r}")
-    version = FMI_VERSIONS[fmi_version]
+    version = fmi_version_of(fmi_version)
     library = parse_library(modelica_dir or default_modelica_dir())
     tools = ToolVersions.installed()
     out_dir = Path(out_dir)

@@ -1,12 +1,13 @@
-"""The FMI 3.0 modelDescription.xml and sources/buildDescription.xml of an exported model.
+"""The FMI 3.0 modelDescription.xml of an exported model.
 
 The same model, value references and units as the FMI 2.0 description
 (:mod:`cosim_formation.export.model_description`), in FMI 3.0 form: ``Float64`` variables,
 the independent variable ``time`` (value reference ``Layout.nv``, one past the model's own),
 ``derivative`` attributes and ``ModelStructure`` dependencies that name value references
 (``Output``, ``ContinuousStateDerivative``, ``InitialUnknown``), and the C files listed in
-``sources/buildDescription.xml`` instead of the model description. Deterministic like the
-FMI 2.0 one: the same model gives the same bytes.
+``sources/buildDescription.xml`` (:func:`~cosim_formation.export.package.
+build_description_element`) instead of the model description. Deterministic like the FMI
+2.0 one: the same model gives the same bytes.
 """
 
 from __future__ import annotations
@@ -27,12 +28,6 @@ from cosim_formation.export.model_description import (
     unit_definitions,
     units_used,
 )
-from cosim_formation.export.package import build_description_element
-
-
-def time_value_reference(model: FlatModel) -> int:
-    """Value reference of the independent variable ``time``: one past the model's own."""
-    return Layout.of(model).nv
 
 
 def instantiation_token(model: FlatModel, tools: ToolVersions) -> str:
@@ -43,25 +38,6 @@ def instantiation_token(model: FlatModel, tools: ToolVersions) -> str:
     """
     digest = hashlib.sha256(("FMI 3.0 " + model_guid(model, tools)).encode()).digest()
     return "{" + str(uuid.UUID(bytes=digest[:16], version=5)) + "}"
-
-
-def build_description_xml(model: FlatModel, *, sources: list[str]) -> bytes:
-    """The ``sources/buildDescription.xml``: the C files to compile, in C99.
-
-    Parameters
-    ----------
-    model : FlatModel
-        The model (its identifier names the build configuration).
-    sources : list of str
-        The C files in ``sources/`` to compile (headers are found in ``sources/`` too).
-
-    Returns
-    -------
-    bytes
-        UTF-8 XML.
-
-    """
-    return serialize(build_description_element(model.identifier, sources=sources))
 
 
 def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions) -> bytes:
@@ -114,7 +90,7 @@ FLOAT64_ORDER = ("start", "unit", "min", "max", "derivative")
 def _model_variables(root: ET.Element, model: FlatModel) -> None:
     variables = ET.SubElement(root, "ModelVariables")
     ET.SubElement(variables, "Float64", {
-        "name": "time", "valueReference": str(time_value_reference(model)),
+        "name": "time", "valueReference": str(Layout.of(model).nv),
         "description": "Simulation time", "causality": "independent",
         "variability": "continuous", "unit": "s"})
     for attrs, typed in model_variables(model, base=0, setup="fmi3EnterInitializationMode"):

@@ -141,13 +141,9 @@ class ModelicaFmus:
             An unknown model or parameter, a value it cannot take, a failed build.
 
         """
-        from cosim_formation.export.build import FMI_VERSIONS
+        from cosim_formation.export.build import fmi_version_of
 
-        if fmi_version not in FMI_VERSIONS:
-            from cosim_formation.errors import ExportError
-
-            raise ExportError(f"FMI version must be 2 or 3, got {fmi_version!r}")
-        version = FMI_VERSIONS[fmi_version]
+        version = fmi_version_of(fmi_version)
         values = {name: float(value) for name, value in sorted((start or {}).items())}
         if self._digest is None:
             self._digest = library_digest(self.modelica_dir) + sources_digest()

@@ -36,20 +36,6 @@ from cosim_formation.native.toolchain import FMU_FLAGS, compile_shared
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 
-def compile_binary(sources_dir: Path, c_files: list[str], output: Path, *, model: str) -> None:
-    """Compile ``c_files`` of ``sources_dir`` into the shared library ``output``.
-
-    Raises
-    ------
-    CompileError
-        The compiler failed (an :class:`~cosim_formation.errors.ExportError`); the
-        message names the model and has the compiler's output.
-
-    """
-    compile_shared([sources_dir / name for name in c_files], output, include=[sources_dir],
-                   flags=FMU_FLAGS, what=f"model {model}")
-
-
 def write_fmu_atomically(content_dir: Path, target: Path) -> None:
     """Zip ``content_dir`` into ``target``, replacing it only once the archive is whole.
 
@@ -134,13 +120,16 @@ def finish_fmu(content_dir: Path, target: Path, *, identifier: str, c_files: lis
     Raises
     ------
     ExportError
-        The compiler failed, or fmpy finds the FMU invalid (the message lists why);
-        ``target`` is then untouched.
+        The compiler failed (a :class:`~cosim_formation.native.toolchain.CompileError`
+        whose message names the model and has the compiler's output), or fmpy finds the
+        FMU invalid (the message lists why); ``target`` is then untouched.
 
     """
     platform = fmi2_platform() if fmi_version == 2 else fmi3_platform()
     binary = content_dir / "binaries" / platform / (identifier + shared_library_suffix())
-    compile_binary(content_dir / "sources", c_files, binary, model=model)
+    sources = content_dir / "sources"
+    compile_shared([sources / name for name in c_files], binary, include=[sources],
+                   flags=FMU_FLAGS, what=f"model {model}")
     problems = validation_problems(content_dir)
     if problems:
         raise ExportError(f"{what} fails fmpy's validation:\n  " + "\n  ".join(problems))
