@@ -20,13 +20,13 @@ from __future__ import annotations
 import hashlib
 import os
 from collections.abc import Mapping
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cosim_formation.export.fmu_cache import FmuCache, sources_digest
 
 if TYPE_CHECKING:
-    from cosim_formation.export.build import FMIVersion
     from cosim_formation.export.frontend import FlatModel, ParsedLibrary
     from cosim_formation.export.model_description import ToolVersions
 
@@ -64,30 +64,24 @@ class ModelicaFmus:
         self.modelica_dir = Path(modelica_dir) if modelica_dir is not None else \
             default_modelica_dir()
         self._cache = FmuCache("modelica-fmus", cache)
-        self._library: ParsedLibrary | None = None
         self._models: dict[str, FlatModel] = {}
-        self._tools: ToolVersions | None = None
         self._digest: str | None = None
         self._ours: dict[tuple[str, float], str | None] = {}
 
     # --- the library ------------------------------------------------------------------
-    @property
+    @cached_property
     def library(self) -> ParsedLibrary:
         """The parsed library (parsed on first use)."""
-        if self._library is None:
-            from cosim_formation.export.frontend import parse_library
+        from cosim_formation.export.frontend import parse_library
 
-            self._library = parse_library(self.modelica_dir)
-        return self._library
+        return parse_library(self.modelica_dir)
 
-    @property
+    @cached_property
     def tools(self) -> ToolVersions:
         """The versions of the tools that build the FMUs."""
-        if self._tools is None:
-            from cosim_formation.export.model_description import ToolVersions
+        from cosim_formation.export.model_description import ToolVersions
 
-            self._tools = ToolVersions.installed()
-        return self._tools
+        return ToolVersions.installed()
 
     def flat(self, model_name: str) -> FlatModel:
         """The flattened model ``model_name`` (a full class name), flattened once.
@@ -164,10 +158,9 @@ class ModelicaFmus:
 
         With ``start``: of the FMU with those defaults.
         """
-        from cosim_formation.export.build import FMI_VERSIONS
+        from cosim_formation.export.build import fmi_version_of
 
-        version: FMIVersion = FMI_VERSIONS[fmi_version]
-        return version.identity(self.model(model_name, start), self.tools)
+        return fmi_version_of(fmi_version).identity(self.model(model_name, start), self.tools)
 
     def defaults_of(self, fmu: str | os.PathLike[str]) -> dict[str, float]:
         """The start values of ``fmu``'s parameters (the integrator tolerance left out)."""
