@@ -57,9 +57,7 @@ def run(blocks, connections, stop=1.0, h=0.1):
      lambda t: np.interp(t, [1.0, 3.0, 6.0], [0.0, 2.0, -1.0])),
 ])
 def test_time_functions_match_their_closed_forms(term, closed_form):
-    expected = closed_form(T)
-    np.testing.assert_allclose(term.values(T), expected, atol=1e-15)
-    np.testing.assert_allclose([term.value_at(t) for t in T], expected, atol=1e-15)
+    np.testing.assert_allclose([term.value_at(t) for t in T], closed_form(T), atol=1e-15)
 
 
 def test_switch_on_a_communication_point_counts_there():
@@ -72,7 +70,7 @@ def test_switch_on_a_communication_point_counts_there():
 
 def test_sum_of_terms():
     f = TimeFunction((Step(0.1), Ramp(0.01)))
-    np.testing.assert_allclose(f.values(T), 0.1 + 0.01 * T, atol=1e-15)
+    np.testing.assert_allclose([f.value_at(t) for t in T], 0.1 + 0.01 * T, atol=1e-15)
     assert f.switch_times() == (0.0,)
 
 
@@ -139,12 +137,12 @@ def test_formation_geometry_switches_and_keeps_unnamed_followers():
     late = res.time >= 0.5 - 1e-9
     np.testing.assert_allclose(res["geo.a"][:, 0], np.where(late, 2.0, 1.0))
     np.testing.assert_allclose(res["geo.b"], np.tile([0.0, 1.0, 0.0], (len(res), 1)))
-    np.testing.assert_allclose(geo.values(res.time, "a")[:, 0], np.where(late, 2.0, 1.0))
 
 
 def test_command_generator():
     gen = CommandGenerator("cmd", axes=[TimeFunction((Sine(1.0, 2.0),)),
                                         TimeFunction((Ramp(0.5),)), TimeFunction()])
     res = run([gen], [])
-    np.testing.assert_allclose(res["cmd.r"], gen.values(res.time), atol=1e-15)
+    np.testing.assert_allclose(res["cmd.r"][:, 0], np.sin(2.0 * res.time), atol=1e-15)
     np.testing.assert_allclose(res["cmd.r"][:, 1], 0.5 * res.time, atol=1e-15)
+    assert not res["cmd.r"][:, 2].any()

@@ -48,10 +48,6 @@ class CommandGenerator(Block):
         """Write r(t), m (sums of steps evaluated only when t crosses a switch time)."""
         self._r[...] = self._held(t)
 
-    def values(self, t: np.ndarray) -> np.ndarray:
-        """The command at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
-        return np.stack([axis.values(t) for axis in self.axes], axis=-1)
-
     def core_form(self, *, step: float) -> CoreForm:
         """The source core summing this command's terms on x, y, z."""
         return functions_form(self.name, "CommandGenerator", command_spec, self.axes,

@@ -87,11 +87,6 @@ class FormationGeometry(Block):
             view[...] = current[i]
         self._written = row
 
-    def values(self, t: np.ndarray, follower: str) -> np.ndarray:
-        """Separation of ``follower`` at the times ``t`` (s), shape ``t.shape + (3,)``, m."""
-        rows = np.maximum(np.searchsorted(self._thresholds, t, side="right") - 1, 0)
-        return self.table[rows, self.followers.index(follower)]
-
     def schedule(self) -> list[tuple[float, dict[str, list[float]]]]:
         """The schedule with every follower's separation in every row."""
         return [(t, {f: self.table[r, i].tolist() for i, f in enumerate(self.followers)})

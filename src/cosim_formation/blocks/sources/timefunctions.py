@@ -5,10 +5,9 @@ that switches at a time ``start`` is active at every communication point t with
 ``t >= start - TIME_EPS``, so a switch placed on a communication point t0 + k*h takes
 effect at that point even when k*h rounds slightly below it.
 
-Every term offers ``value(t)`` for one time (s) and ``values(t)`` for an array of times;
-both give the same numbers. ``rate_at(t)`` is the term's rate of change just after ``t``
-(its right derivative, unit of the signal per second): what a receiver of the command
-needs to integrate it forward (delay compensation).
+Every term offers ``value_at(t)``, its value at a time (s), and ``rate_at(t)``, its rate
+of change just after ``t`` (its right derivative, unit of the signal per second): what a
+receiver of the command needs to integrate it forward (delay compensation).
 """
 
 from __future__ import annotations
@@ -30,10 +29,6 @@ TIME_EPS = 1e-9
 
 def active(t: float, start: float) -> bool:
     """Tell whether a switch at ``start`` (s) has happened at time ``t`` (s)."""
-    return t >= start - TIME_EPS
-
-
-def _active(t: np.ndarray, start: float) -> np.ndarray:
     return t >= start - TIME_EPS
 
 
@@ -63,13 +58,6 @@ class Step:
         if self.duration is not None and active(t, self.start + self.duration):
             return 0.0
         return self.value
-
-    def values(self, t: np.ndarray) -> np.ndarray:
-        """Values at the times ``t`` (s), shape of ``t``."""
-        on = _active(t, self.start)
-        if self.duration is not None:
-            on &= ~_active(t, self.start + self.duration)
-        return np.where(on, self.value, 0.0)
 
     def rate_at(self, t: float) -> float:
         """Rate just after ``t`` (s): zero (a step is constant between its switches)."""
@@ -101,11 +89,6 @@ class Ramp:
             return 0.0
         end = t if self.stop is None else min(t, self.stop)
         return self.slope * (end - self.start)
-
-    def values(self, t: np.ndarray) -> np.ndarray:
-        """Values at the times ``t`` (s), shape of ``t``."""
-        end = t if self.stop is None else np.minimum(t, self.stop)
-        return np.where(_active(t, self.start), self.slope * (end - self.start), 0.0)
 
     def rate_at(self, t: float) -> float:
         """Rate just after ``t`` (s): ``slope`` while ramping, else zero."""
@@ -145,11 +128,6 @@ class Sine:
             return 0.0
         return self.bias + self.amplitude * math.sin(self.omega * (t - self.start) + self.phase)
 
-    def values(self, t: np.ndarray) -> np.ndarray:
-        """Values at the times ``t`` (s), shape of ``t``."""
-        wave = self.bias + self.amplitude * np.sin(self.omega * (t - self.start) + self.phase)
-        return np.where(_active(t, self.start), wave, 0.0)
-
     def rate_at(self, t: float) -> float:
         """Rate at ``t`` (s): ``amplitude * omega * cos(omega (t - start) + phase)``."""
         if not active(t, self.start):
@@ -185,10 +163,6 @@ class Waypoints:
     def value_at(self, t: float) -> float:
         """Value at time ``t`` (s)."""
         return float(np.interp(t, self.times, self.points))
-
-    def values(self, t: np.ndarray) -> np.ndarray:
-        """Values at the times ``t`` (s), shape of ``t``."""
-        return np.interp(t, self.times, self.points)
 
     def rate_at(self, t: float) -> float:
         """Rate just after ``t`` (s): the slope of the segment that starts at or before it."""
@@ -229,14 +203,6 @@ class TimeFunction:
         total = 0.0
         for term in self.terms:
             total += term.rate_at(t)
-        return total
-
-    def values(self, t: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Values at the times ``t`` (s), shape of ``t``."""
-        t = np.asarray(t, dtype=float)
-        total = np.zeros_like(t)
-        for term in self.terms:
-            total = total + term.values(t)
         return total
 
     def switch_times(self) -> tuple[float, ...]:
