@@ -312,8 +312,8 @@ class CompiledLoop:
                     continue
                 if code == PAUSE:
                     self._observe(self.python, k, t)
-                elif code == FLAG:
-                    self._observe_flagged(k, t)
+                elif code == FLAG:  # every observer due at k, in the master's order
+                    self._observe(self.master.observers, k, t)
                     c.stage = STAGE_UPDATE
                 elif code == PYTHON:
                     self._step_or_end(self._python_block, t)
@@ -354,17 +354,10 @@ class CompiledLoop:
         c.op += 1
 
     def _observe(self, observers: list[Any], k: int, t: float) -> None:
-        self.culprit, self.phase = None, "observe"
-        for observer in observers:
-            if observer.period and k % observer.period == 0:
-                observer.step(k, t)
-        self.phase = "output"
-
-    def _observe_flagged(self, k: int, t: float) -> None:
-        """Every observer due at k in the master's order, a watcher's core from Python."""
+        """Every one of ``observers`` due at k, in order; a watcher's core from Python."""
         self.culprit, self.phase = None, "observe"
         buf = self.master.buffer
-        for observer in self.master.observers:
+        for observer in observers:
             if not observer.period or k % observer.period:
                 continue
             watched = self._watching.get(id(observer))
