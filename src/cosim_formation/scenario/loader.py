@@ -362,37 +362,29 @@ def _message(err: Mapping[str, Any], loc: tuple[Any, ...]) -> str:
     return message
 
 
-def _unwrap(tp: Any) -> list[Any]:
-    """The concrete alternatives of an annotation (Annotated and unions removed)."""
-    origin = typing.get_origin(tp)
+def _models_at(tp: Any, loc: tuple[Any, ...]) -> list[Any]:
+    """The schema classes the annotation ``tp`` allows at ``loc`` below it.
+
+    Annotated and unions are unwrapped; none where the keys cannot be followed.
+    """
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
     if origin is typing.Annotated:
-        return _unwrap(typing.get_args(tp)[0])
+        return _models_at(args[0], loc)
     if origin in (typing.Union, types.UnionType):
-        return [alt for arg in typing.get_args(tp) for alt in _unwrap(arg)]
-    return [tp]
+        return [model for arg in args for model in _models_at(arg, loc)]
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        if not loc:
+            return [tp]
+        info = tp.model_fields.get(loc[0]) if isinstance(loc[0], str) else None
+        return [] if info is None else _models_at(info.annotation, loc[1:])
+    if loc and origin is list and isinstance(loc[0], int):
+        return _models_at(args[0], loc[1:])
+    if loc and origin is dict and isinstance(loc[0], str):
+        return _models_at(args[1], loc[1:])
+    return []
 
 
 def _allowed_keys(loc: tuple[Any, ...]) -> list[str]:
     """The keys allowed in the table at ``loc`` (empty when it cannot be told)."""
-    current: list[Any] = [Scenario]
-    for part in loc:
-        following: list[Any] = []
-        for tp in current:
-            for alt in _unwrap(tp):
-                following += _child(alt, part)
-        current = following
-    models = [alt for tp in current for alt in _unwrap(tp)
-              if isinstance(alt, type) and issubclass(alt, BaseModel)]
-    return list(dict.fromkeys(k for model in models for k in model.model_fields))
-
-
-def _child(tp: Any, part: Any) -> list[Any]:
-    if isinstance(tp, type) and issubclass(tp, BaseModel):
-        info = tp.model_fields.get(part) if isinstance(part, str) else None
-        return [] if info is None else [info.annotation]
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if origin is list and isinstance(part, int):
-        return [args[0]]
-    if origin is dict and isinstance(part, str):
-        return [args[1]]
-    return []
+    return list(dict.fromkeys(k for model in _models_at(Scenario, loc)
+                              for k in model.model_fields))
