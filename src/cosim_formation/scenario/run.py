@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim_formation.atomic import staged_folder
+from cosim_formation.atomic import staged_folder, write_text_atomically
 from cosim_formation.policy import ExecutionPolicy
 from cosim_formation.report.events import Event, flight_events
 from cosim_formation.report.html import write_run_page
@@ -335,14 +335,12 @@ def _write_all(out: Path, record: FlightRecord, loaded: LoadedScenario,
     with staged_folder(out, identity=identity) as stage:
         staged = [write_timeseries(record, signal_names(loaded), stage / series,
                                    format=results, digits=digits, execution=execution)]
-        flown, text = stage / FLOWN, flown_text(loaded)
-        flown.write_text(text, encoding="utf-8")
-        staged.append(flown)
+        text = flown_text(loaded)
+        staged.append(write_text_atomically(stage / FLOWN, text))
         drawn, seconds = draw_run(stage, record, loaded, summary, drawing, text=text)
         staged += drawn
-        summary_path = stage / SUMMARY
-        summary_path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        staged.append(summary_path)
+        staged.append(write_text_atomically(stage / SUMMARY,
+                                            json.dumps(summary, indent=2) + "\n"))
     out = Path(os.path.abspath(out))
     return [out / path.name for path in staged], seconds
 
