@@ -40,7 +40,6 @@ from cosim_formation.report.html import write_run_page
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import missing_metrics, summarize
 from cosim_formation.scenario import kinds
-from cosim_formation.scenario.builder import Flight
 from cosim_formation.scenario.flying import Flown, fly_run
 from cosim_formation.scenario.loader import LoadedScenario, load_scenario
 from cosim_formation.scenario.provenance import FLOWN, flown_text, run_provenance
@@ -155,15 +154,6 @@ def csv_provenance(digits: int, execution: ExecutionPolicy | None) -> dict[str, 
     return described
 
 
-def master_description(loaded: LoadedScenario, flight: Flight) -> dict[str, Any]:
-    """The algorithm of the run and, for Gauss-Seidel, the order the blocks were stepped in."""
-    algorithm = loaded.scenario.simulation.algorithm
-    described: dict[str, Any] = {"algorithm": algorithm, "step": loaded.scenario.simulation.step}
-    if algorithm == "gauss-seidel":
-        described["order"] = list(flight.diagram.blocks)
-    return described
-
-
 def write_timeseries(record: FlightRecord, names: list[str], path: Path, *,
                      format: str = "csv", digits: int = 17,
                      execution: ExecutionPolicy | None = None) -> Path:
@@ -254,7 +244,11 @@ def flight_summary(loaded: LoadedScenario, flown: Flown, *, command: str | None 
     summary = summary_of(loaded, flown)
     summary["provenance"] = run_provenance(loaded, summary["provenance"], command=command,
                                            overrides=overrides)
-    summary["master"] = master_description(loaded, flown.flight)
+    # the algorithm of the run and, for Gauss-Seidel, the order the blocks were stepped in
+    sim = loaded.scenario.simulation
+    summary["master"] = {"algorithm": sim.algorithm, "step": sim.step}
+    if sim.algorithm == "gauss-seidel":
+        summary["master"]["order"] = list(flown.flight.diagram.blocks)
     return summary
 
 
