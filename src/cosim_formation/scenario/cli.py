@@ -24,7 +24,7 @@ from cosim_formation.scenario.swap import (
     parse_plant_maps,
     parse_plant_options,
     with_design,
-    with_isolation,
+    with_options,
     with_plants,
     with_timing,
 )
@@ -128,7 +128,9 @@ def run(args: argparse.Namespace) -> int:
                          parse_plant_options(args.plant), fmu_dirs=args.fmu_dir,
                          maps=parse_plant_maps(args.plant_map))
     loaded = with_timing(loaded, stop_time=args.stop_time, settle_time=args.settle_time)
-    loaded = with_isolation(loaded, args.isolation, args.call_timeout)
+    loaded = with_options(loaded, {"--isolation": ("simulation.isolation", args.isolation),
+                                   "--call-timeout": ("simulation.call_timeout",
+                                                      args.call_timeout)})
     loaded = with_design(loaded, args.design)
     check_resources(loaded, out)
     check_plants(loaded)  # every plant's interface, before anything runs or is written

@@ -149,7 +149,7 @@ def with_design(loaded: LoadedScenario, method: str | None) -> LoadedScenario:
 
     if method is not None and method not in METHODS:
         raise ScenarioError(f"--design {method!r}: allowed {list(METHODS)}")
-    return _with_options(loaded, {"--design": ("design.method", method)})
+    return with_options(loaded, {"--design": ("design.method", method)})
 
 
 def with_timing(loaded: LoadedScenario, *, stop_time: float | None = None,
@@ -166,7 +166,7 @@ def with_timing(loaded: LoadedScenario, *, stop_time: float | None = None,
 
     """
     try:
-        return _with_options(loaded, {
+        return with_options(loaded, {
             "--stop-time": ("simulation.stop_time", stop_time),
             "--settle-time": ("report.settle_time", settle_time)})
     except ScenarioError as exc:
@@ -177,25 +177,18 @@ def with_timing(loaded: LoadedScenario, *, stop_time: float | None = None,
         raise
 
 
-def with_isolation(loaded: LoadedScenario, isolation: str | None,
-                   call_timeout: float | None) -> LoadedScenario:
-    """The scenario with another ``[simulation] isolation`` and ``call_timeout`` (None: kept).
+def with_options(loaded: LoadedScenario, options: dict[str, tuple[str, Any]]
+                 ) -> LoadedScenario:
+    """The scenario with each option's key set to its value (None: kept), validated again.
+
+    ``options``: option -> (key path, value), e.g. ``{"--isolation":
+    ("simulation.isolation", "all")}``; the messages name the options given.
 
     Raises
     ------
     ScenarioError
         The changed scenario is invalid.
 
-    """
-    return _with_options(loaded, {"--isolation": ("simulation.isolation", isolation),
-                                  "--call-timeout": ("simulation.call_timeout", call_timeout)})
-
-
-def _with_options(loaded: LoadedScenario, options: dict[str, tuple[str, Any]]
-                  ) -> LoadedScenario:
-    """The scenario with each option's key set to its value (None: kept), validated again.
-
-    ``options``: option -> (key path, value); the messages name the options given.
     """
     given = {option: kv for option, kv in options.items() if kv[1] is not None}
     if not given:
