@@ -181,13 +181,12 @@ def formation_scenario(
     _check(topology, TOPOLOGIES, "topology")
     if isinstance(followers, bool) or not isinstance(followers, int) or followers < 1:
         raise ScenarioError(f"followers: expected a whole number >= 1, found {followers!r}")
-    seps = separations(shape, followers, spacing=spacing)
+    seps = separations(shape, followers, spacing=spacing).tolist()
     names = [f"follower{k}" for k in range(1, followers + 1)]
     vehicles = [{"name": LEADER, "role": "leader", "plant": plant, "mass": 2.0,
                  "position": [0.0, 0.0, 0.0]}]
     vehicles += [{"name": n, "role": "follower", "plant": plant, "mass": 0.64,
-                  "position": [float(c) for c in sep]} for n, sep in zip(names, seps,
-                                                                        strict=True)]
+                  "position": list(sep)} for n, sep in zip(names, seps, strict=True)]
     return {
         "title": f"{shape} formation, {followers} followers, {topology} links",
         "description": (f"One leader and {followers} followers in a {shape} of spacing "
@@ -196,8 +195,7 @@ def formation_scenario(
         "vehicles": vehicles,
         "command": {"x": [{"kind": "ramp", "slope": speed}],
                     "z": [{"kind": "step", "value": 1.0}]},
-        "formation": {"separation": {n: [float(c) for c in sep]
-                                     for n, sep in zip(names, seps, strict=True)}},
+        "formation": {"separation": dict(zip(names, seps, strict=True))},
         "links": links(shape, topology, followers, spacing=spacing, delay=delay, step=step),
         "channel": {"relay": relay},
         "simulation": {"step": step, "stop_time": stop_time, "seed": seed},
