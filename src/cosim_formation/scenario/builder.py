@@ -192,14 +192,13 @@ def build(loaded: LoadedScenario, *, policy: ExecutionPolicy | None = None) -> F
     add(CommandGenerator(COMMAND, axes=[function_from_terms(getattr(sc.command, a))
                                         for a in "xyz"]))
     followers = [f.name for f in sc.followers]
-    if followers:
-        add(FormationGeometry(FORMATION, schedule=formation_schedule(sc.formation)))
     modes = {f: sc.compensation(f) for f in followers}
     sends_command = "model" in modes.values()
-    channel = _channel(loaded, sends_command=sends_command) if followers else None
-    if channel is not None:
-        add(channel)
+    channel: Channel | None = None
     if followers:
+        add(FormationGeometry(FORMATION, schedule=formation_schedule(sc.formation)))
+        channel = _channel(loaded, sends_command=sends_command)
+        add(channel)
         add(FollowerControllers(FOLLOWERS, designs=follower_designs), kind("ctrl").layout)
     if sends_command:
         _command_stream(loaded, add, diagram)
