@@ -137,12 +137,8 @@ class Vehicle(_Table):
     call_timeout: Positive | None = None
 
     @model_validator(mode="after")
-    def _plant_map(self) -> Vehicle:
+    def _plant_checks(self) -> Vehicle:
         self.mapping()  # a plant_map that is not a valid mapping raises here
-        return self
-
-    @model_validator(mode="after")
-    def _timeout_needs_a_host(self) -> Vehicle:
         if self.isolation == "none" and self.call_timeout is not None:
             raise ValueError("call_timeout cannot be enforced for a plant that runs in this "
                              'process (isolation = "none"); leave one of them out')
