@@ -300,16 +300,15 @@ def _prediction(v: str, mode: str, leader: str, diagram: Diagram,
     """Route follower ``v``'s leader data through its prediction block."""
     block = PREDICTION.format(mode=mode)
     tap = f"{CHANNEL}.{v}__{leader}"
-    diagram.connect(f"{tap}__states", f"{block}.{v}__xl")
-    diagram.connect(f"{tap}__outputs", f"{block}.{v}__yl")
-    diagram.connect(f"{tap}__states_age", f"{block}.{v}__xl_age")
-    diagram.connect(f"{tap}__outputs_age", f"{block}.{v}__yl_age")
+    for stream, port in (("states", "xl"), ("outputs", "yl"), ("states_age", "xl_age"),
+                         ("outputs_age", "yl_age")):
+        diagram.connect(f"{tap}__{stream}", f"{block}.{v}__{port}")
     if mode == "model":
         diagram.connect(f"{tap}__command", f"{block}.{v}__c")
     diagram.connect(f"{block}.{v}__xl_hat", f"{FOLLOWERS}.{v}__xl")
     diagram.connect(f"{block}.{v}__yl_hat", f"{FOLLOWERS}.{v}__yl")
-    for j, axis in enumerate("xyz"):
-        signals[f"{v}.leader_pred_{axis}"] = (f"{block}.{v}__yl_hat", j)
+    for j, name in enumerate(schema.PREDICTION_SIGNALS):
+        signals[f"{v}.{name}"] = (f"{block}.{v}__yl_hat", j)
 
 
 def _initial_state(vehicle: schema.Vehicle) -> np.ndarray:
