@@ -44,7 +44,6 @@ from cosim_formation.scenario.flying import Flown, fly_run
 from cosim_formation.scenario.loader import LoadedScenario, load_scenario
 from cosim_formation.scenario.provenance import FLOWN, flown_text, run_provenance
 
-TIMESERIES = "timeseries.csv"
 SUMMARY = "summary.json"
 
 
@@ -325,9 +324,8 @@ def _write_all(out: Path, record: FlightRecord, loaded: LoadedScenario,
                digits: int = 17, identity: Mapping[str, Any] | None = None,
                execution: ExecutionPolicy | None = None) -> tuple[list[Path], float | None]:
     """Stage every file, then exchange the staging folder with ``out``."""
-    series = TIMESERIES if results == "csv" else f"timeseries.{results}"
     with staged_folder(out, identity=identity) as stage:
-        staged = [write_timeseries(record, signal_names(loaded), stage / series,
+        staged = [write_timeseries(record, signal_names(loaded), stage / f"timeseries.{results}",
                                    format=results, digits=digits, execution=execution)]
         text = flown_text(loaded)
         staged.append(write_text_atomically(stage / FLOWN, text))
