@@ -229,13 +229,10 @@ def scenario_text(data: Mapping[str, Any]) -> str:
     for key, value in data.items():
         if key not in tables:
             lines.append(f"{key} = {_value(value)}")
-    for key, value in tables.items():
-        if isinstance(value, list):
-            for item in value:
-                lines += ["", f"[[{key}]]",
-                          *(f"{_key(k)} = {_value(v)}" for k, v in item.items())]
-        else:
-            lines += ["", f"[{key}]", *(f"{_key(k)} = {_value(v)}" for k, v in value.items())]
+    for key, value in tables.items():  # an array of tables, or one table
+        header, items = (f"[[{key}]]", value) if isinstance(value, list) else (f"[{key}]", [value])
+        for item in items:
+            lines += ["", header, *(f"{_key(k)} = {_value(v)}" for k, v in item.items())]
     return "\n".join(lines) + "\n"
 
 
