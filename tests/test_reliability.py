@@ -191,7 +191,7 @@ def test_numbers_in_options_are_checked_before_arithmetic(args, tmp_path, capsys
 def test_a_mesh_with_too_many_links_is_refused(tmp_path, capsys):
     code = cli.main(["make-formation", "--followers", "500", "--topology", "mesh",
                      "--out", str(tmp_path / "f.toml")])
-    assert code == 2 and "links (allowed: at most" in capsys.readouterr().err
+    assert code == 2 and "250000 links (allowed: at most" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
 
 

@@ -6,7 +6,7 @@ import pytest
 from cosim_formation.cli import main
 from cosim_formation.errors import ScenarioError
 from cosim_formation.scenario.flying import fly
-from cosim_formation.scenario.formations import formation_scenario, links, separations
+from cosim_formation.scenario.formations import formation_scenario, link_count, links, separations
 from cosim_formation.scenario.loader import load_scenario, read_toml, validate
 
 
@@ -28,7 +28,9 @@ def test_every_place_is_distinct_and_away_from_the_leader(shape):
 @pytest.mark.parametrize(("topology", "count"), [("star", 7), ("chain", 7), ("mesh", 7 * 7)])
 def test_topologies_have_their_links_and_reach_every_follower(topology, count):
     data = formation_scenario(shape="v", followers=7, topology=topology)
-    assert len(data["links"]) == count
+    assert len(data["links"]) == count == link_count(topology, 7)
+    assert all(len(links(shape, topology, n, spacing=1.0, delay=0.0, step=0.01))
+               == link_count(topology, n) for n in range(1, 9) for shape in ("v", "line", "grid"))
     validate(data, source="generated")  # every follower reachable from the leader
     if topology == "chain":
         senders = {k["receiver"]: k["sender"] for k in data["links"]}

@@ -14,6 +14,7 @@ from cosim_formation.scenario.formations import (
     SHAPES,
     TOPOLOGIES,
     formation_scenario,
+    link_count,
     write_scenario,
 )
 from cosim_formation.scenario.loader import validate
@@ -49,8 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Build, validate and write the scenario."""
     check_output(args.out, folder=False)
-    links = {"star": args.followers, "chain": args.followers,
-             "mesh": (args.followers + 1) * args.followers}.get(args.topology, 0)
+    links = link_count(args.topology, args.followers)
     if links > MAX_LINKS:
         raise ScenarioError(f"--followers {args.followers} --topology {args.topology}: "
                             f"{links} links (allowed: at most {MAX_LINKS})")

@@ -84,6 +84,11 @@ def predecessors(shape: str, followers: int) -> list[int]:
     return list(range(followers))
 
 
+def link_count(topology: str, followers: int) -> int:
+    """How many links :func:`links` makes of ``topology`` for N = ``followers`` (mesh: N^2)."""
+    return followers * followers if topology == "mesh" else followers
+
+
 def links(shape: str, topology: str, followers: int, *, spacing: float, delay: float,
           step: float) -> list[dict[str, Any]]:
     """The ``[[links]]`` tables of a topology.
