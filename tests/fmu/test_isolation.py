@@ -257,14 +257,14 @@ def test_a_foreign_plant_is_linearised_through_its_host_to_the_same_bits(c_fmus,
     import tomllib
     from pathlib import Path
 
-    from cosim_formation.fmu import linearize
+    from cosim_formation.fmu import linearize, slave
     from cosim_formation.fmu.plant_map import PlantMap
 
     table = tomllib.loads((Path(__file__).parent / "models" / "aero2-map.toml").read_text())
     mapping = PlantMap.from_table(table, where="aero2-map.toml")
     proxies = []
-    real = linearize.proxy_folder
-    monkeypatch.setattr(linearize, "proxy_folder",
+    real = slave.proxy_folder
+    monkeypatch.setattr(slave, "proxy_folder",
                         lambda *a, **k: proxies.append(a[0]) or real(*a, **k))
     models = {}
     for rule in ("foreign", "none"):  # Aero2 is hand-written: isolated, then in process

@@ -17,21 +17,19 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from ctypes import POINTER
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import fmpy
 import numpy as np
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, fmi2Real
 from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import FMUError
 from cosim_formation.fmu.description import REAL_TYPES, load_description, variables_by_name
-from cosim_formation.fmu.isolation import Host, HostFailure, Isolation, by_policy, proxy_folder
+from cosim_formation.fmu.isolation import by_policy
 from cosim_formation.fmu.linearization import Linearization
+from cosim_formation.fmu.model_exchange import MESlave2
 from cosim_formation.fmu.plant import INPUTS, OUTPUTS, WIND
 from cosim_formation.fmu.plant_map import PlantMap
 
@@ -76,7 +74,11 @@ def linearize_fmu(
 
     """
     path = Path(path)
-    md = _model_exchange_description(path)
+    md = load_description(path)
+    if md.fmiVersion != "2.0":
+        raise FMUError(f"{path.name}: FMI version {md.fmiVersion!r}; linearisation needs 2.0")
+    if md.modelExchange is None:
+        raise FMUError(f"{path.name}: no Model Exchange interface; linearisation needs one")
     variables = variables_by_name(md)
     in_vars = [_variable(md, variables, n, ("input",)) for n in inputs]
     out_vars = [_variable(md, variables, n, ("output", "local")) for n in outputs]
@@ -87,14 +89,15 @@ def linearize_fmu(
         raise FMUError(f"{path.name}: the FMU does not provide directional derivatives")
     use = "directional" if method != "finite-differences" and provides else "finite-differences"
     unzip = fmpy.extract(str(path))
+    # an FMU of another tool: in a host process
+    slave = MESlave2(block=path.stem, description=md, unzip_dir=unzip,
+                     isolation=by_policy(md, path))
     try:
-        isolation = by_policy(md, path)  # an FMU of another tool: in a host process
-        folder = unzip if isolation is None else proxy_folder(
-            unzip, md, "me", timeout=isolation.call_timeout)
-        with _ModelInstance(md, folder, name=path.stem, isolation=isolation) as model:
-            model.initialize(start_vars)
-            return model.linearize(in_vars, out_vars, method=use)
+        slave.instantiate()
+        slave.initialize(t0=0.0, tolerance=None, values=start_vars)
+        return _linearize(slave, in_vars, out_vars, method=use)
     finally:
+        slave.free()
         shutil.rmtree(unzip, ignore_errors=True)
 
 
@@ -169,20 +172,6 @@ def on_interface(lin: Linearization, mapping: PlantMap) -> Linearization:
         u0=gu * lin.u0 + ou, y0=gy * lin.y0 + oy)
 
 
-def _model_exchange_description(path: Path) -> ModelDescription:
-    if not path.is_file():
-        raise FMUError(f"no FMU file at {str(path)!r}")
-    try:
-        md = fmpy.read_model_description(str(path), validate=False)
-    except Exception as exc:  # fmpy raises bare exceptions for broken archives
-        raise FMUError(f"cannot read the model description of {str(path)!r}: {exc}") from exc
-    if md.fmiVersion != "2.0":
-        raise FMUError(f"{path.name}: FMI version {md.fmiVersion!r}; linearisation needs 2.0")
-    if md.modelExchange is None:
-        raise FMUError(f"{path.name}: no Model Exchange interface; linearisation needs one")
-    return md
-
-
 def _variable(md: ModelDescription, variables: Mapping[str, ModelVariable], name: str,
               causalities: tuple[str, ...]) -> ModelVariable:
     var = variables.get(name)
@@ -193,149 +182,68 @@ def _variable(md: ModelDescription, variables: Mapping[str, ModelVariable], name
     return var
 
 
-class _ModelInstance:
-    """One Model Exchange instance, every call checked, freed on exit."""
+def _linearize(slave: MESlave2, inputs: Sequence[ModelVariable],
+               outputs: Sequence[ModelVariable], *, method: str) -> Linearization:
+    """The matrices at the initialised slave's point, by ``method``."""
+    states = [d.variable.derivative for d in slave.md.derivatives]
+    get_u = slave.getter("Real", [v.valueReference for v in inputs], len(inputs))
+    get_y = slave.getter("Real", [v.valueReference for v in outputs], len(outputs))
+    x0, u0 = slave.states(0.0), np.array(get_u(), dtype=float)
+    dx0, y0 = slave.derivatives(0.0), np.array(get_y(), dtype=float)
+    if method == "directional":
+        jac = _directional(slave, states, inputs, outputs)
+    else:
+        jac = _finite_differences(slave, inputs, get_y, x0, u0)
+    n = len(states)
+    return Linearization(
+        A=jac[:n, :n], B=jac[:n, n:], C=jac[n:, :n], D=jac[n:, n:],
+        state_names=tuple(v.name for v in states),
+        input_names=tuple(v.name for v in inputs),
+        output_names=tuple(v.name for v in outputs),
+        x0=x0, u0=u0, y0=y0, dx0=dx0, method=method,
+    )
 
-    def __init__(self, md: ModelDescription, unzip: str, *, name: str,
-                 isolation: Isolation | None = None) -> None:
-        self.md = md
-        self.name = name
-        self.isolation = isolation
-        self.fmu = FMU2Model(guid=md.guid, unzipDirectory=unzip,
-                             modelIdentifier=md.modelExchange.modelIdentifier,
-                             instanceName=name)
-        self.states = [d.variable.derivative for d in md.derivatives]
-        self.derivatives = [d.variable for d in md.derivatives]
-        self.n = len(self.states)
-        self.instantiated = False
 
-    def __enter__(self) -> _ModelInstance:
-        self._call("fmi2Instantiate", self.fmu.instantiate)
-        self.instantiated = True
-        return self
+def _directional(slave: MESlave2, states: Sequence[ModelVariable],
+                 inputs: Sequence[ModelVariable],
+                 outputs: Sequence[ModelVariable]) -> np.ndarray:
+    """d[dx; y]/d[x; u], one directional derivative per column."""
+    derivatives = [d.variable for d in slave.md.derivatives]
+    unknowns = [v.valueReference for v in (*derivatives, *outputs)]
+    knowns = [v.valueReference for v in (*states, *inputs)]
+    jac = np.zeros((len(unknowns), len(knowns)))
+    for j in range(len(knowns)):
+        seed = [0.0] * len(knowns)
+        seed[j] = 1.0
+        jac[:, j] = slave.directional_derivative(unknowns, knowns, seed)
+    return jac
 
-    def __exit__(self, *exc: object) -> None:
-        if self.instantiated:
-            self.fmu.freeInstance()
-        else:
-            self.fmu.freeLibrary()
 
-    def _call(self, function: str, method: Callable[..., Any], *args: object) -> Any:
-        """Call fmpy's ``method`` (its result is untyped), naming ``function`` on failure."""
-        try:
-            return method(*args)
-        except FMICallException as exc:
-            gone = self._host_failure()
-            if gone is not None and self.isolation is not None:
-                said = gone.sentence(self.isolation.fmu, 0.0, self.isolation.call_timeout)
-                raise FMUError(f"{self.name}: {said}") from exc
-            raise FMUError(f"{self.name}: {exc.function} returned status {exc.status}") from exc
-        except Exception as exc:  # fmpy raises bare exceptions (library, instantiation)
-            raise FMUError(f"{self.name}: {function} failed: {exc}") from exc
+def _finite_differences(slave: MESlave2, inputs: Sequence[ModelVariable],
+                        get_y: Callable[[], list], x0: np.ndarray,
+                        u0: np.ndarray) -> np.ndarray:
+    """d[dx; y]/d[x; u] by central differences, restoring the point after each."""
+    def evaluate() -> np.ndarray:
+        return np.concatenate([slave.derivatives(0.0), get_y()])
 
-    def _host_failure(self) -> HostFailure | None:
-        """Why the host of an isolated FMU went away (None: in process, or alive)."""
-        component = getattr(self.fmu, "component", None)
-        if component is None or self.isolation is None:
-            return None
-        return Host(self.fmu.dll).failure(component)
-
-    def initialize(self, start: Sequence[tuple[ModelVariable, float]]) -> None:
-        """Set up, set the start values, initialise, settle events, continuous-time mode."""
-        self._call("fmi2SetupExperiment", self.fmu.setupExperiment, None, 0.0)
-        for var, value in start:
-            self._call("fmi2SetReal", self.fmu.setReal, [var.valueReference], [value])
-        self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
-        self._call("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
-        for _ in range(100):
-            if not self._call("fmi2NewDiscreteStates", self.fmu.newDiscreteStates)[0]:
-                break
-        self._call("fmi2EnterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
-
-    # --- evaluation ---------------------------------------------------------------
-    def get_states(self) -> np.ndarray:
-        x = np.zeros(self.n)
-        if self.n:
-            self._call("fmi2GetContinuousStates", self.fmu.getContinuousStates,
-                       x.ctypes.data_as(POINTER(fmi2Real)), self.n)
-        return x
-
-    def set_states(self, x: np.ndarray) -> None:
-        x = np.ascontiguousarray(x, dtype=float)
-        if self.n:
-            self._call("fmi2SetContinuousStates", self.fmu.setContinuousStates,
-                       x.ctypes.data_as(POINTER(fmi2Real)), self.n)
-
-    def get_derivatives(self) -> np.ndarray:
-        dx = np.zeros(self.n)
-        if self.n:
-            self._call("fmi2GetDerivatives", self.fmu.getDerivatives,
-                       dx.ctypes.data_as(POINTER(fmi2Real)), self.n)
-        return dx
-
-    def get_reals(self, variables: Sequence[ModelVariable]) -> np.ndarray:
-        refs = [v.valueReference for v in variables]
-        return np.array(self._call("fmi2GetReal", self.fmu.getReal, refs), dtype=float)
-
-    def set_reals(self, variables: Sequence[ModelVariable], values: Iterable[float]) -> None:
-        self._call("fmi2SetReal", self.fmu.setReal, [v.valueReference for v in variables],
-                   [float(v) for v in values])
-
-    # --- linearisation --------------------------------------------------------------
-    def linearize(self, inputs: Sequence[ModelVariable], outputs: Sequence[ModelVariable], *,
-                  method: str) -> Linearization:
-        x0, u0 = self.get_states(), self.get_reals(inputs)
-        dx0, y0 = self.get_derivatives(), self.get_reals(outputs)
-        if method == "directional":
-            jac = self._directional(inputs, outputs)
-        else:
-            jac = self._finite_differences(inputs, outputs, x0, u0)
-        n = self.n
-        return Linearization(
-            A=jac[:n, :n], B=jac[:n, n:], C=jac[n:, :n], D=jac[n:, n:],
-            state_names=tuple(v.name for v in self.states),
-            input_names=tuple(v.name for v in inputs),
-            output_names=tuple(v.name for v in outputs),
-            x0=x0, u0=u0, y0=y0, dx0=dx0, method=method,
-        )
-
-    def _directional(self, inputs: Sequence[ModelVariable],
-                     outputs: Sequence[ModelVariable]) -> np.ndarray:
-        """d[dx; y]/d[x; u], one directional derivative per column."""
-        unknowns = [v.valueReference for v in (*self.derivatives, *outputs)]
-        knowns = [v.valueReference for v in (*self.states, *inputs)]
-        jac = np.zeros((len(unknowns), len(knowns)))
-        for j in range(len(knowns)):
-            seed = [0.0] * len(knowns)
-            seed[j] = 1.0
-            jac[:, j] = self._call("fmi2GetDirectionalDerivative",
-                                   self.fmu.getDirectionalDerivative, unknowns, knowns, seed)
-        return jac
-
-    def _finite_differences(self, inputs: Sequence[ModelVariable],
-                            outputs: Sequence[ModelVariable], x0: np.ndarray,
-                            u0: np.ndarray) -> np.ndarray:
-        """d[dx; y]/d[x; u] by central differences, restoring the point after each."""
-        def evaluate() -> np.ndarray:
-            return np.concatenate([self.get_derivatives(), self.get_reals(outputs)])
-
-        columns = []
-        for j in range(self.n):
-            h = FD_STEP * max(1.0, abs(x0[j]))
-            sides = []
-            for sign in (1.0, -1.0):
-                x = x0.copy()
-                x[j] += sign * h
-                self.set_states(x)
-                sides.append(evaluate())
-            columns.append((sides[0] - sides[1]) / (2 * h))
-        self.set_states(x0)
-        for j, var in enumerate(inputs):
-            h = FD_STEP * max(1.0, abs(u0[j]))
-            sides = []
-            for sign in (1.0, -1.0):
-                self.set_reals([var], [u0[j] + sign * h])
-                sides.append(evaluate())
-            self.set_reals([var], [u0[j]])
-            columns.append((sides[0] - sides[1]) / (2 * h))
-        return np.column_stack(columns)
+    columns = []
+    for j in range(len(x0)):
+        h = FD_STEP * max(1.0, abs(x0[j]))
+        sides = []
+        for sign in (1.0, -1.0):
+            x = x0.copy()
+            x[j] += sign * h
+            slave.set_states(0.0, x)
+            sides.append(evaluate())
+        columns.append((sides[0] - sides[1]) / (2 * h))
+    slave.set_states(0.0, x0)
+    for j, var in enumerate(inputs):
+        put = slave.setter("Real", [var.valueReference], 1)
+        h = FD_STEP * max(1.0, abs(u0[j]))
+        sides = []
+        for sign in (1.0, -1.0):
+            put([u0[j] + sign * h])
+            sides.append(evaluate())
+        put([u0[j]])
+        columns.append((sides[0] - sides[1]) / (2 * h))
+    return np.column_stack(columns)
