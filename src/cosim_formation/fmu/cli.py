@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import sys
 import time
 from collections.abc import Mapping
@@ -48,7 +49,7 @@ from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
-from fmpy.model_description import ModelVariable
+from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import FMUError, SimulationError
 from cosim_formation.fmu.block import FMUBlock
@@ -231,25 +232,26 @@ def _plant_map(path: Path, *, out: Path | None, force: bool) -> int:
 def _experiment(path: Path, start: float | None, stop: float | None,
                 step: float | None) -> tuple[float, float, float]:
     """Start, stop and step from the options, else the FMU's default experiment."""
-    experiment = load_description(path).defaultExperiment
-
-    def default(name: str) -> float | None:
-        value = getattr(experiment, name, None) if experiment is not None else None
-        return None if value in (None, "") else float(value)
-
-    start = default("startTime") if start is None else start
+    md = load_description(path)
+    start = _default(md, "startTime") if start is None else start
     start = 0.0 if start is None else start
-    stop = default("stopTime") if stop is None else stop
+    stop = _default(md, "stopTime") if stop is None else stop
     if stop is None:
         raise FMUError(f"{path.name}: no default experiment stop time; give --stop-time")
     if stop <= start:
         raise FMUError(f"{path.name}: stop time {stop:g} s is not after start time {start:g} s")
-    step = default("stepSize") if step is None else step
+    step = _default(md, "stepSize") if step is None else step
     step = (stop - start) / 500 if step is None else step
     if not step > 0:
         raise FMUError(f"--step {step!r}: must be positive")
     n = max(1, round((stop - start) / step))
     return start, start + n * step, step
+
+
+def _default(md: ModelDescription, name: str) -> float | None:
+    """The default experiment's ``name`` (startTime, stopTime, stepSize), s; None: not given."""
+    value = getattr(md.defaultExperiment, name, None)
+    return None if value in (None, "") else float(value)
 
 
 def _info(path: Path) -> int:
@@ -295,13 +297,13 @@ def _validate(path: Path, *, max_steps: int, wall_time: float) -> int:
     if problems:
         raise FMUError(f"{path.name}: fmpy's validation found {len(problems)} problem(s): "
                        + "; ".join(str(p) for p in problems))
-    experiment = md.defaultExperiment
-    start = float(getattr(experiment, "startTime", None) or 0.0)
-    stop = getattr(experiment, "stopTime", None)
-    span = float(stop) - start if stop not in (None, "") else None
-    step = getattr(experiment, "stepSize", None)
-    step = float(step) if step not in (None, "") else (
-        VALIDATE_STEP if span is None else min(VALIDATE_STEP, span / 100))
+    start = _default(md, "startTime")
+    start = 0.0 if start is None else start
+    stop = _default(md, "stopTime")
+    span = None if stop is None else stop - start
+    step = _default(md, "stepSize")
+    if step is None:
+        step = VALIDATE_STEP if span is None else min(VALIDATE_STEP, span / 100)
     steps = max_steps if span is None else min(max_steps, max(1, round(span / step)))
     result = simulate_alone(path, start_time=start, stop_time=start + steps * step, step=step,
                             start={}, input_csv=None, wall_time=wall_time)
@@ -470,11 +472,9 @@ def _renamed(result: Result, rename: dict[str, str]) -> Result:
         port, bracket, rest = column.partition("[")
         return rename.get(port, port) + bracket + rest
 
-    return Result(time=result.time, columns=tuple(name(c) for c in result.columns),
-                  values=result.values,
-                  ports={rename.get(k, k): v for k, v in result.ports.items()},
-                  complete=result.complete,
-                  typed={rename.get(k, k): v for k, v in result.typed.items()},
-                  order=tuple(rename.get(k, k) for k in result.order),
-                  ended=result.ended, end_time=result.end_time)
+    return dataclasses.replace(
+        result, columns=tuple(name(c) for c in result.columns),
+        ports={rename.get(k, k): v for k, v in result.ports.items()},
+        typed={rename.get(k, k): v for k, v in result.typed.items()},
+        order=tuple(rename.get(k, k) for k in result.order))
 
