@@ -33,7 +33,7 @@ from cosim_formation.fmu.isolation.build import prepare
 from cosim_formation.fmu.isolation.choice import CALL_TIMEOUT, MODES, decide, own, supported
 from cosim_formation.fmu.isolation.folder import proxy_folder
 from cosim_formation.fmu.isolation.host import Host, HostFailure
-from cosim_formation.policy import ExecutionPolicy, default_policy, fallback
+from cosim_formation.policy import default_policy, fallback
 
 __all__ = ["CALL_TIMEOUT", "MODES", "Host", "HostFailure", "Isolation", "by_policy", "choose",
            "decide", "own", "prepare", "proxy_folder"]
@@ -76,15 +76,14 @@ def choose(md: ModelDescription, *, asked: str | None, rule: str
     return isolated, reason, None
 
 
-def by_policy(md: ModelDescription, path: str | os.PathLike[str], *,
-              policy: ExecutionPolicy | None = None) -> Isolation | None:
-    """The isolation the policy's rule gives an FMU used outside a run (None: in process).
+def by_policy(md: ModelDescription, path: str | os.PathLike[str]) -> Isolation | None:
+    """The isolation the environment's policy gives an FMU used outside a run (None: in process).
 
-    For the FMUs that are loaded without a block: linearisation of a plant. ``policy``
-    defaults to the environment's; an FMU that cannot be isolated here (not Linux, no
-    compiler) runs in this process, said once on stderr.
+    For the FMUs that are loaded without a block: linearisation of a plant. An FMU that
+    cannot be isolated here (not Linux, no compiler) runs in this process, said once on
+    stderr.
     """
-    run = default_policy() if policy is None else policy
+    run = default_policy()
     isolated, _, unable = choose(md, asked=None, rule=run.isolation)
     if unable is not None:
         fallback(f"FMUs run in this process: {unable}")
