@@ -146,6 +146,8 @@ class Slave:
     #: "cs" (Co-Simulation) or "me" (Model Exchange, integrated by the slave)
     interface = "cs"
     _methods: ClassVar[dict[str, str]] = {}
+    #: whether fmpy's getters take the number of values besides the references (FMI 3.0)
+    _counted: ClassVar[bool] = False
     #: fmpy's class of the instance
     _fmu_type: ClassVar[type]
 
@@ -300,12 +302,16 @@ class Slave:
     def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[], list]:
         """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
-        raise NotImplementedError
+        method = self._checked("get", fmi_type, t)
+        args = (list(vrs), n) if self._counted else (list(vrs),)
+        return lambda: list(method(*args))
 
     def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[Sequence[object]], None]:
         """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
-        raise NotImplementedError
+        method = self._checked("set", fmi_type, t)
+        vrs = list(vrs)
+        return lambda values: method(vrs, list(values))
 
     # --- state ------------------------------------------------------------------------
     def can_save_state(self) -> bool:
@@ -481,22 +487,20 @@ class Slave2(Slave):
 
     def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[], list]:
-        """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
-        method = self._checked("get", fmi_type, t)
-        vrs = list(vrs)
-        if fmi_type == "String":  # fmpy gives FMI 2.0 strings as bytes
+        """The base's; strings, which fmpy gives as bytes for FMI 2.0, decoded."""
+        get = super().getter(fmi_type, vrs, n, t)
+        if fmi_type == "String":
             return lambda: [b.decode("utf-8", "replace") if b is not None else ""
-                            for b in method(vrs)]
-        return lambda: list(method(vrs))
+                            for b in get()]
+        return get
 
     def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[Sequence[object]], None]:
-        """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
-        method = self._checked("set", fmi_type, t)
-        vrs = list(vrs)
+        """The base's; booleans given to fmpy as 0 or 1 for FMI 2.0."""
+        put = super().setter(fmi_type, vrs, n, t)
         if fmi_type == "Boolean":
-            return lambda values: method(vrs, [int(bool(v)) for v in values])
-        return lambda values: method(vrs, list(values))
+            return lambda values: put([int(bool(v)) for v in values])
+        return put
 
     def step_call(self) -> StepCall:
         """fmi2DoStep(instance, t, h, noSetFMUStatePriorToCurrentPoint = true)."""
@@ -525,6 +529,7 @@ class Slave3(Slave):
     version = 3
     prefix = "fmi3"
     _methods: ClassVar[dict[str, str]] = _METHODS_3
+    _counted = True
     _state_methods = ("getFMUState", "serializeFMUState", "deserializeFMUState",
                       "setFMUState", "freeFMUState")
     _float_names = ("fmi3SetFloat64", "fmi3GetFloat64")
@@ -543,20 +548,6 @@ class Slave3(Slave):
         self._call(t0, "enterInitializationMode", tolerance, t0)
         self._call(t0, "exitInitializationMode")
         self.initialized = True
-
-    def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
-               t: float = 0.0) -> Callable[[], list]:
-        """A callable returning the ``n`` values of ``vrs`` (one FMI type) as a list."""
-        method = self._checked("get", fmi_type, t)
-        vrs = list(vrs)
-        return lambda: list(method(vrs, n))
-
-    def setter(self, fmi_type: str, vrs: Sequence[int], n: int,
-               t: float = 0.0) -> Callable[[Sequence[object]], None]:
-        """A callable writing ``n`` values to ``vrs`` (one FMI type)."""
-        method = self._checked("set", fmi_type, t)
-        vrs = list(vrs)
-        return lambda values: method(vrs, list(values))
 
     def _float_args(self, comp: ctypes.c_void_p, run: list[tuple[int, int, int]]) -> tuple:
         """FMI 3.0's: FMI 2.0's and the number of values, nvalues."""
