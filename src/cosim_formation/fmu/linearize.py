@@ -40,16 +40,15 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import shutil
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Literal
 
-import fmpy
 import numpy as np
 from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import FMUError
+from cosim_formation.fmu import extracted
 from cosim_formation.fmu.description import (
     REAL_TYPES,
     check_binary,
@@ -163,17 +162,16 @@ def linearize_fmu(
     if method == "directional" and not provides:
         raise FMUError(f"{path.name}: the FMU does not provide directional derivatives")
     use = "directional" if method != "finite-differences" and provides else "finite-differences"
-    unzip = fmpy.extract(str(path))
-    # an FMU of another tool: in a host process
-    slave = MESlave2(block=path.stem, description=md, unzip_dir=unzip,
-                     isolation=by_policy(md, path))
+    isolation = by_policy(md, path)  # an FMU of another tool: in a host process
+    unzip, release = extracted.acquire(path, shareable=False)
+    slave = MESlave2(block=path.stem, description=md, unzip_dir=unzip, isolation=isolation)
     try:
         slave.instantiate()
         slave.initialize(t0=0.0, tolerance=None, values=start_vars)
         return _linearize(slave, in_vars, out_vars, method=use)
     finally:
         slave.free()
-        shutil.rmtree(unzip, ignore_errors=True)
+        release()
 
 
 def linearize_plant(
@@ -372,9 +370,10 @@ def linearize_plant_cs(path: str | os.PathLike[str], *,
     states = [on(n) for n in OUTPUTS]
     inputs = [on(n) for n in INPUTS]
     routes = {on(n): _route(n, variables, path, mapping) for n in OUTPUTS}
-    unzip = fmpy.extract(str(path))
+    isolation = by_policy(md, path)
+    unzip, release = extracted.acquire(path, shareable=False)
     slave = make_slave(block=path.stem.replace(".", "_"), description=md, unzip_dir=unzip,
-                       isolation=by_policy(md, path))
+                       isolation=isolation)
     try:
         slave.instantiate()
         return _measure(slave, variables, base, routes, states, inputs)
@@ -383,7 +382,7 @@ def linearize_plant_cs(path: str | os.PathLike[str], *,
             slave.terminate(0.0)
         finally:
             slave.free()
-            shutil.rmtree(unzip, ignore_errors=True)
+            release()
 
 
 def _route(state: str, variables: Mapping, path: Path, mapping: PlantMap) -> str:
