@@ -58,6 +58,7 @@ The raw pointers refer to the instance: they are valid from :meth:`Slave.instant
 from __future__ import annotations
 
 import ctypes
+import functools
 from _ctypes import CFuncPtr
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -290,14 +291,7 @@ class Slave:
         if suffix is None:
             raise FMUError(f"block {self.block!r}: FMI {self.md.fmiVersion} values of type "
                            f"{fmi_type} cannot be read or written")
-        method = getattr(self.fmu, action + suffix)
-
-        def checked(*args: object) -> Any:
-            try:
-                return method(*args)
-            except FMICallException as exc:
-                raise self.error(exc.function, exc.status, t) from exc
-        return checked
+        return functools.partial(self._call, t, action + suffix)
 
     def getter(self, fmi_type: str, vrs: Sequence[int], n: int,
                t: float = 0.0) -> Callable[[], list]:
