@@ -71,7 +71,7 @@ from fmpy.model_description import ModelDescription, ModelVariable
 
 from cosim_formation.errors import EndRun, FMUError
 from cosim_formation.fmu.description import INTERFACES, model_identifier
-from cosim_formation.fmu.isolation import Host, HostFailure, Isolation, proxy_folder
+from cosim_formation.fmu.isolation import Host, Isolation, proxy_folder
 from cosim_formation.fmu.log import STATUS, FMULog, default_log
 
 DISCARD, ERROR, FATAL = 2, 3, 4
@@ -174,10 +174,8 @@ class Slave:
         FMU, the FMI function, the signal (exit status, time limit) and the time.
         """
         self.worst = max(self.worst, status)
-        gone = self._host_failure()
-        if gone is not None:
-            assert self.isolation is not None
-            said = gone.sentence(self.isolation.fmu, t, self.isolation.call_timeout)
+        said = self._host_gone(t)
+        if said is not None:
             return FMUError(f"block {self.block!r}: {said}{self.log.tail()}")
         extra = f"; {detail}" if detail else ""
         return FMUError(
@@ -185,14 +183,14 @@ class Slave:
             f"at t = {t:.10g} s{extra}{self.log.tail()}"
         )
 
-    def _host_failure(self, *, instantiating: bool = False) -> HostFailure | None:
-        """Why an isolated FMU's host went away (None: in process, or alive)."""
-        if self.host is None:
+    def _host_gone(self, t: float, *, instantiating: bool = False) -> str | None:
+        """Why an isolated FMU's host went away at ``t`` (s), in words (None: in process, alive)."""
+        instance = None if instantiating else getattr(self.fmu, "component", None)
+        if self.host is None or self.isolation is None or (instance is None and not instantiating):
             return None
-        if instantiating:
-            return self.host.failure(None)
-        component = getattr(self.fmu, "component", None)
-        return None if component is None else self.host.failure(component)
+        gone = self.host.failure(instance)
+        return None if gone is None else gone.sentence(self.isolation.fmu, t,
+                                                       self.isolation.call_timeout)
 
     def host_pid(self) -> int:
         """The process id of an isolated FMU's host (0: in this process, or none)."""
@@ -236,9 +234,8 @@ class Slave:
         try:
             self._instantiate()
         except Exception as exc:
-            gone = self._host_failure(instantiating=True)
-            if gone is not None and self.isolation is not None:
-                said = gone.sentence(self.isolation.fmu, 0.0, self.isolation.call_timeout)
+            said = self._host_gone(0.0, instantiating=True)
+            if said is not None:
                 raise FMUError(f"block {self.block!r}: {self.prefix}Instantiate failed: "
                                f"{said}{self.log.tail()}") from exc
             raise FMUError(
