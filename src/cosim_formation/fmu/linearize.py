@@ -308,10 +308,10 @@ def _finite_differences(slave: MESlave2, inputs: Sequence[ModelVariable],
         for sign in (1.0, -1.0):
             x = x0.copy()
             x[j] += sign * h
-            slave.set_states(0.0, x)
+            slave.set_continuous_states(0.0, x)
             sides.append(evaluate())
         columns.append((sides[0] - sides[1]) / (2 * h))
-    slave.set_states(0.0, x0)
+    slave.set_continuous_states(0.0, x0)
     for j, var in enumerate(inputs):
         put = slave.setter("Real", [var.valueReference], 1)
         h = FD_STEP * max(1.0, abs(u0[j]))

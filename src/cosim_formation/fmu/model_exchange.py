@@ -115,7 +115,7 @@ class _Integrated(Slave):
                        f"t = {t:.10g} s")
 
     # --- evaluation -------------------------------------------------------------------
-    def set_states(self, t: float, x: np.ndarray) -> None:
+    def set_continuous_states(self, t: float, x: np.ndarray) -> None:
         """Set the time ``t`` (s) and the continuous states ``x``, shape (nx,)."""
         self._call(t, "setTime", t)
         if self.nx:
@@ -130,7 +130,7 @@ class _Integrated(Slave):
         return x
 
     def _rhs(self, t: float, x: np.ndarray) -> np.ndarray:
-        self.set_states(t, x)
+        self.set_continuous_states(t, x)
         return self.derivatives(t)
 
     def derivatives(self, t: float) -> np.ndarray:
@@ -145,7 +145,7 @@ class _Integrated(Slave):
         return list(self._call(0.0, "getDirectionalDerivative", unknowns, knowns, seed))
 
     def _indicators(self, t: float, x: np.ndarray) -> np.ndarray:
-        self.set_states(t, x)
+        self.set_continuous_states(t, x)
         return self._indicators_here(t)
 
     def _indicators_here(self, t: float) -> np.ndarray:
@@ -180,14 +180,14 @@ class _Integrated(Slave):
                 1.0, abs(t))
             if event or timed:
                 x = self._handle_event(t, x)
-        self.set_states(t1 if not self._terminate_requested else t, x)
+        self.set_continuous_states(t1 if not self._terminate_requested else t, x)
         self.time = t if self._terminate_requested else t1
 
     def _integrate(self, t: float, x: np.ndarray,
                    stop: float) -> tuple[float, np.ndarray, bool]:
         """Integrate towards ``stop``; return where it ended and whether at an event."""
         if not self.nx:
-            self.set_states(stop, x)
+            self.set_continuous_states(stop, x)
             return stop, x, self._completed(stop)
         solver_cls = getattr(integrate, self.solver)
         solver = solver_cls(self._rhs, t, x, stop, rtol=self.rtol,
@@ -199,13 +199,13 @@ class _Integrated(Slave):
                 raise FMUError(f"block {self.block!r}: the {self.solver} integration failed "
                                f"at t = {solver.t:.10g} s: {message}")
             tn, xn = solver.t, solver.y.copy()
-            self.set_states(tn, xn)  # once per accepted step: indicators, completed step
+            self.set_continuous_states(tn, xn)  # once per accepted step: indicators, completed step
             z = self._indicators_here(tn)
             crossed = ((z0 > 0) & (z <= 0)) | ((z0 < 0) & (z >= 0))
             if crossed.any():
                 te = self._locate(solver.dense_output(), solver.t_old, tn, z0, crossed)
                 xe = solver.dense_output()(te)
-                self.set_states(te, xe)
+                self.set_continuous_states(te, xe)
                 return te, xe, True
             if self._completed(tn):
                 return tn, xn, True
@@ -236,7 +236,7 @@ class _Integrated(Slave):
         return b
 
     def _handle_event(self, t: float, x: np.ndarray) -> np.ndarray:
-        self.set_states(t, x)
+        self.set_continuous_states(t, x)
         self._call(t, "enterEventMode")
         self._event_iteration(t)
         self._call(t, "enterContinuousTimeMode")
