@@ -62,7 +62,7 @@ def check_plant_interface(md: ModelDescription, *, where: str,
     variables = variables_by_name(md)
     problems: list[str] = []
 
-    def need(name: str, causality: str, unit: str | None) -> bool:
+    def need(name: str, causality: str, unit: str | None) -> None:
         entry = mapping.entry(name)
         fmu_name = entry.name
         label = repr(name) if fmu_name == name else f"{fmu_name!r} (mapped to {name!r})"
@@ -70,8 +70,7 @@ def check_plant_interface(md: ModelDescription, *, where: str,
         var = variables.get(fmu_name)
         if var is None:
             problems.append(f"missing {causality} {label}")
-            return False
-        if var.causality != causality:
+        elif var.causality != causality:
             problems.append(f"{label} is a {var.causality}, expected {causality}")
         elif var.type not in REAL_TYPES:
             problems.append(f"{label} is {var.type}, expected a real")
@@ -79,7 +78,6 @@ def check_plant_interface(md: ModelDescription, *, where: str,
             have = variable_unit(var)
             problems.append(f"{label} has unit {have!r}, expected {want!r}" if have else
                             f"{label} declares no unit, expected {want!r}")
-        return True
 
     for name, unit in INPUTS.items():
         need(name, "input", unit)
