@@ -90,23 +90,32 @@ def _form(kernels: list[Kernel]) -> str:
 
 
 def split_observers(master: Any) -> tuple[np.ndarray | None, list[Observer],
-                                         list[tuple[Observer, CoreKernel]]] | None:
-    """(bounds of the checks done in C, observers called from Python, observers in C).
+                                         list[tuple[Observer, CoreKernel]],
+                                         dict[str, dict[str, Any]]] | None:
+    """(bounds of checks in C, observers in Python, observers in C, provenance entries).
 
+    The entries are each observer's ``provenance.observers`` entry, by its class name.
     None when an observer in Python runs at every step, or the master's order is not the
     compiled loop's (checks, then observers in C, then observers in Python).
     """
     bounds: np.ndarray | None = None
     python: list[Observer] = []
     cores: list[tuple[Observer, CoreKernel]] = []
+    entries: dict[str, dict[str, Any]] = {}
     for observer in master.observers:
-        if observer is master.recorder or not observer.period:
+        name = type(observer).__name__
+        if observer is master.recorder:
+            entries[name] = {"path": "compiled", "form": "rows copied in C"}
+            continue
+        if not observer.period:
+            entries[name] = {"path": "python"}
             continue
         kernel = observer.kernel(master)
         if kernel is not None:
             if python:
                 return None
             cores.append((observer, kernel))
+            entries[name] = {"path": "compiled", "form": _form([kernel])}
             continue
         if isinstance(observer, FiniteCheck) and type(observer).step is FiniteCheck.step:
             if python or cores:
@@ -114,11 +123,13 @@ def split_observers(master: Any) -> tuple[np.ndarray | None, list[Observer],
             if bounds is None:
                 bounds = np.full(master.buffer.shape, np.inf)
             bounds = np.minimum(bounds, observer.bounds)
+            entries[name] = {"path": "compiled", "form": "bounds checked in C"}
         elif observer.period == 1:
             return None
         else:
             python.append(observer)
-    return bounds, python, cores
+            entries[name] = {"path": "python"}
+    return bounds, python, cores, entries
 
 
 def kernels_of(block: Any, master: Any) -> list[Kernel] | None:
@@ -169,24 +180,8 @@ def choose(master: Any) -> tuple[CompiledLoop | None, Provenance]:
         entry: dict[str, Any] = {"path": "python"} if kernels is None else \
             {"path": "compiled", "form": _form(kernels)}
         provenance.blocks[block.name] = {**entry, **block.details()}
-    _compiled_observers(master, provenance, split[1], split[2])
+    provenance.observers = split[3]
     if python:
         policy.fallback(f"blocks without a C form are called from Python in the compiled "
                         f"loop: {_names(python)}")
     return loop, provenance
-
-
-def _compiled_observers(master: Any, provenance: Provenance, python: list[Observer],
-                        cores: list[tuple[Observer, CoreKernel]]) -> None:
-    in_c = {id(o): k for o, k in cores}
-    for observer in master.observers:
-        kernel = in_c.get(id(observer))
-        if kernel is not None:
-            entry = {"path": "compiled", "form": _form([kernel])}
-        elif observer is master.recorder:
-            entry = {"path": "compiled", "form": "rows copied in C"}
-        elif any(observer is o for o in python) or not observer.period:
-            entry = {"path": "python"}
-        else:
-            entry = {"path": "compiled", "form": "bounds checked in C"}
-        provenance.observers[type(observer).__name__] = entry
