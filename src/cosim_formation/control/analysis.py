@@ -140,7 +140,7 @@ class Analysis:
                 "desired_poles": _pairs(desired),
                 "poles": _pairs(leader.poles),
                 "pole_error_max": float(errors.max()),
-                "gain": follower_gain_rows(leader.K),
+                "gain": leader.K.tolist(),
                 "appendix_gain": {
                     "poles": _pairs(self.appendix_leader.poles),
                     "pole_error_max": float(np.max(appendix_errors)),
@@ -161,9 +161,9 @@ class Analysis:
                 "K_inf_norm": matrix_inf_norm(follower.K),
                 "K_inf_norm_definition": "max absolute row sum of K (4x27)",
                 "riccati_residual": riccati_residual(follower),
-                "K_I": follower_gain_rows(follower.K_I),
-                "K_XF": follower_gain_rows(follower.K_XF),
-                "K_XL": follower_gain_rows(follower.K_XL),
+                "K_I": follower.K_I.tolist(),
+                "K_XF": follower.K_XF.tolist(),
+                "K_XL": follower.K_XL.tolist(),
             },
             "closed_loop": {
                 "poles": _pairs(closed),
@@ -236,11 +236,6 @@ def analyze(
     norms = {name: t.hinf() for name, t in closed_loop_transfers(follower).items()}
     return Analysis(leader=leader, appendix_leader=appendix, follower=follower,
                     leader_norm=leader_transfer(leader).hinf(), closed_loop_norms=norms)
-
-
-def follower_gain_rows(K: np.ndarray) -> list[list[float]]:
-    """Convert a gain matrix to nested lists of floats (rows are inputs)."""
-    return [[float(v) for v in row] for row in np.asarray(K)]
 
 
 def _pairs(poles: np.ndarray) -> list[list[float]]:
