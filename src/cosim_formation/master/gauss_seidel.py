@@ -78,15 +78,13 @@ def sweeps(blocks: tuple[Block, ...], *, step: float, period: int) -> list[list[
     return plan
 
 
+@dataclass(slots=True)
 class SweepPosition:
     """Where a sweep is (the call being made and its time), for the error message."""
 
-    __slots__ = ("call", "k", "time")
-
-    def __init__(self) -> None:
-        self.call: Call | None = None
-        self.k = 0
-        self.time = 0.0
+    call: Call | None = None
+    k: int = 0
+    time: float = 0.0
 
     @property
     def phase(self) -> str:
