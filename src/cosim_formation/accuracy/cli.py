@@ -11,7 +11,6 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 from cosim_formation.accuracy.convergence import (
     figure,
@@ -76,7 +75,10 @@ def run(args: argparse.Namespace) -> int:
                       plant=args.reference_plant, stop_time=args.stop_time)
     data = study.to_json()
     data["target"] = {a: step_for(study, a, target=args.target) for a in study.orders}
-    _write(out, study, data, identity=identity)
+    with staged_folder(out, identity=identity) as stage:  # the three files replace out whole
+        (stage / FILES[0]).write_text(table_text(study), encoding="utf-8")
+        (stage / FILES[1]).write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        figure(study, stage / FILES[2])
     lines = [f"{args.scenario}: {study.plant} reference, {study.stop_time:g} s; "
              f"results in {out}"]
     for r in study.rows:
@@ -93,11 +95,3 @@ def run(args: argparse.Namespace) -> int:
     sys.stdout.write("\n".join(lines) + "\n")
     return 0
 
-
-def _write(out: Path, study: Any, data: dict[str, Any], *,
-           identity: dict[str, Any] | None = None) -> None:
-    """Write the three files into a staged folder that replaces ``out`` whole."""
-    with staged_folder(out, identity=identity) as stage:
-        (stage / FILES[0]).write_text(table_text(study), encoding="utf-8")
-        (stage / FILES[1]).write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-        figure(study, stage / FILES[2])
