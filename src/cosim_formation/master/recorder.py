@@ -32,6 +32,7 @@ import numpy as np
 from cosim_formation.atomic import atomic_open
 from cosim_formation.errors import DiagramError
 from cosim_formation.master.observers import Observer
+from cosim_formation.results import csv_header
 
 #: rows per chunk when the number of rows is not known in advance
 CHUNK_ROWS = 4096
@@ -136,11 +137,6 @@ class Result:
         handle.write(csv_header(names) + "\n")
         for row in zip(*cells, strict=True):
             handle.write(",".join(row) + "\n")
-
-
-def csv_header(names: Sequence[str]) -> str:
-    """The CSV header line of ``names`` (no newline), quoting a name with ``,`` or ``"``."""
-    return ",".join(format_cell(n) if ("," in n or '"' in n) else n for n in names)
 
 
 def format_cell(value: object) -> str:
