@@ -176,24 +176,19 @@ class Master:
             )
         return period
 
-    def _schedule(self) -> tuple[list, list, list, list]:
+    def _schedule(self) -> tuple[list, list]:
         """Due calls for each residue k % L, taken after the blocks started.
 
         The bound ``output`` / ``update`` attributes are read here, once per run, so a
         block may install faster callables for them in :meth:`Block.initialize`.
         """
-        period = self._hyperperiod()
+        residues = range(self._hyperperiod())
         emitting = [b for b in self.blocks if b.emits]
         stateful = [b for b in self.blocks if b.stateful]
-        outs, upds, out_owner, upd_owner = [], [], [], []
-        for r in range(period):
-            due_out = [b for b in emitting if r % b.period == 0]
-            due_upd = [b for b in stateful if r % b.period == 0]
-            outs.append([b.output for b in due_out])
-            upds.append([(b.update, b.period * self.step) for b in due_upd])
-            out_owner.append(due_out)
-            upd_owner.append(due_upd)
-        return outs, upds, out_owner, upd_owner
+        outs = [[b.output for b in emitting if r % b.period == 0] for r in residues]
+        upds = [[(b.update, b.period * self.step) for b in stateful if r % b.period == 0]
+                for r in residues]
+        return outs, upds
 
     def _steps_to(self, start_time: float, stop_time: float) -> int:
         span = (float(stop_time) - float(start_time)) / self.step
@@ -242,7 +237,7 @@ class Master:
                     block.start(t0)
                 except Exception as exc:
                     raise _failure(block, "initialize", t0, 0, exc, recorder) from exc
-            self._outs, self._upds, self._out_owner, self._upd_owner = self._schedule()
+            self._outs, self._upds = self._schedule()
             for observer in self.observers:
                 watching.append(observer)
                 try:
@@ -311,7 +306,7 @@ class Master:
             self.ended = end
         except Exception as exc:
             self._reached = (k, t)
-            block = self._culprit(k % period, phase, f)
+            block = self._culprit(phase, f)
             raise _failure(block, phase, t, k, exc, recorder) from exc
         self._reached = (k, t)
 
@@ -356,24 +351,20 @@ class Master:
             self._reached = (where.k, where.time)
         except Exception as exc:
             if f is not None:
-                block, phase, t, k = self._culprit(0, "output", f), "output", t0, 0
+                block, phase, t, k = self._culprit("output", f), "output", t0, 0
             else:
                 block, phase, t, k = where.block, where.phase, where.time, where.k
             self._reached = (k, t)
             raise _failure(block, phase, t, k, exc, recorder) from exc
 
-    def _culprit(self, r: int, phase: str, fn: object) -> Block | None:
-        """Find the block that owns the call ``fn`` that raised."""
-        if phase == "output":
-            calls, owners = self._outs[r], self._out_owner[r]
-        elif phase == "update":
-            calls, owners = [c for c, _ in self._upds[r]], self._upd_owner[r]
-        else:
+    def _culprit(self, phase: str, fn: object) -> Block | None:
+        """Find the block whose ``output`` or ``update`` is the call ``fn`` that raised.
+
+        A bound method equals the others of its function and block, and only those.
+        """
+        if phase not in ("output", "update"):
             return None
-        for call, owner in zip(calls, owners, strict=True):
-            if call is fn:
-                return owner
-        return None
+        return next((b for b in self.blocks if getattr(b, phase) == fn), None)
 
 
 def _failure(
