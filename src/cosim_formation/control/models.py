@@ -55,9 +55,10 @@ class LinearModel:
 
     def __post_init__(self) -> None:
         n, m, p = len(self.state_names), len(self.input_names), len(self.output_names)
-        object.__setattr__(self, "A", _frozen(_checks.matrix("A", self.A, (n, n))))
-        object.__setattr__(self, "B", _frozen(_checks.matrix("B", self.B, (n, m))))
-        object.__setattr__(self, "C", _frozen(_checks.matrix("C", self.C, (p, n))))
+        for name, shape in (("A", (n, n)), ("B", (n, m)), ("C", (p, n))):
+            array = _checks.matrix(name, getattr(self, name), shape)  # a checked float copy
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
 
     @property
     def n_states(self) -> int:
@@ -94,11 +95,6 @@ class LinearModel:
             raise ControlDesignError(
                 "C: expected rows of the identity (outputs that select states)")
         return self.C.T.copy()
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
 
 
 def linear_model(*, mass: float, g: float = 9.81) -> LinearModel:
