@@ -123,9 +123,6 @@ class FlightMetrics(Observer):
         self._buffer = master.buffer
         self._index = self._indices(master)
         self._pairs = np.triu_indices(len(self.vehicles), 1)  # first < second, in order
-        self._reset()
-
-    def _reset(self) -> None:
         n_f = len(self.followers)
         acc = self.accumulators
         acc[...] = 0.0
