@@ -39,7 +39,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -254,11 +255,13 @@ class Master:
                 self._sweep_loop(t0, n, recorder)
             self.timings["steps"] = time.perf_counter() - clock - self.timings["start"]
         except BaseException as exc:
-            _stop_observers(watching, self._reached, exc)
-            _terminate(started, exc)
+            _finish(watching, "stop", (*self._reached, exc), exc)
+            _finish(reversed(started), "terminate", (), exc)  # the last started first
             raise
-        problems = _stop_observers(watching, self._reached, None)
-        _terminate(started, None)
+        problems = _finish(watching, "stop", (*self._reached, None), None)
+        failed = _finish(reversed(started), "terminate", (), None)
+        if failed:
+            raise SimulationError("; ".join(failed))
         self.timings["stop"] = (time.perf_counter() - clock - self.timings["start"]
                                 - self.timings["steps"])
         if problems:
@@ -380,36 +383,24 @@ def _failure(
     )
 
 
-def _stop_observers(watching: list[Observer], reached: tuple[int, float],
-                    running: BaseException | None) -> list[str]:
-    """Call every started observer's ``stop``; return (and note on ``running``) failures."""
-    k, t = reached
+def _finish(items: Iterable[Any], phase: str, args: tuple,
+            running: BaseException | None) -> list[str]:
+    """Call the method ``phase`` of every item with ``args``, also after a failure.
+
+    The items are the observers (``stop``) or the blocks (``terminate``). Returns the
+    failures, each also noted on ``running`` when a run is failing.
+    """
     problems = []
-    for observer in watching:
+    for item in items:
         try:
-            observer.stop(k, t, running)
-        except Exception as exc:  # keep stopping the others
-            problems.append(f"observer {type(observer).__name__} failed in stop(): {exc}")
+            getattr(item, phase)(*args)
+        except Exception as exc:  # keep stopping and freeing the others
+            who = f"block {item.name!r}" if isinstance(item, Block) else \
+                f"observer {type(item).__name__}"
+            problems.append(f"{who} failed in {phase}(): {exc}")
             if running is not None:
                 running.add_note(problems[-1])
     return problems
-
-
-def _terminate(started: list[Block], running: BaseException | None) -> None:
-    """Terminate every started block, last started first; report failures."""
-    problems = []
-    for block in reversed(started):
-        try:
-            block.terminate()
-        except Exception as exc:  # keep freeing the others
-            problems.append(f"block {block.name!r} failed in terminate(): {exc}")
-    if not problems:
-        return
-    if running is not None:
-        for problem in problems:
-            running.add_note(problem)
-        return
-    raise SimulationError("; ".join(problems))
 
 
 def simulate(
