@@ -40,6 +40,7 @@ from scipy.integrate import solve_ivp
 
 from cosim_formation.accuracy.source_times import NONE, LinkTimes, Piecewise, source_times
 from cosim_formation.blocks.sources.disturbance import disturbance_functions
+from cosim_formation.blocks.sources.formation import formation_schedule
 from cosim_formation.blocks.sources.timefunctions import TIME_EPS, function_from_terms
 from cosim_formation.blocks.units import POSITION_INDEX
 from cosim_formation.errors import ScenarioError
@@ -205,12 +206,9 @@ class ContinuousLoop:
 
     # --- inputs as functions of time ----------------------------------------------------
     def _separations(self) -> None:
-        sc = self.scenario
-        schedule = [(0.0, dict(sc.formation.separation))]
-        schedule += [(s.time, dict(s.separation)) for s in sc.formation.switches]
+        schedule = formation_schedule(self.scenario.formation)
         self.switch_times = [t for t, _ in schedule]
-        current = {f: np.asarray(sc.formation.separation[f], dtype=float)
-                   for f in self.followers}
+        current = {f: np.asarray(schedule[0][1][f], dtype=float) for f in self.followers}
         self.table = []
         for _, sep in schedule:
             current = {**current, **{f: np.asarray(v, dtype=float) for f, v in sep.items()}}
