@@ -294,9 +294,7 @@ class Recorder(Observer):
         self._rows_in_chunk += 1
         self._rows += 1
 
-    def step(self, k: int, t: float) -> None:
-        """Observer hook: :meth:`sample` (:meth:`attach` binds it to the right one)."""
-        self.sample()
+    step = sample  # the observer hook; attach() binds it to the instance's sample
 
     # --- the compiled loop writes rows itself (cosim_formation.loop) ---------
     @property
