@@ -21,6 +21,7 @@ from pathlib import Path
 import casadi as ca
 
 from cosim_formation.export.frontend import FlatModel
+from cosim_formation.native.core import c_string
 
 #: Default relative and absolute tolerance of the embedded integrator.
 DEFAULT_TOLERANCE = 1e-8
@@ -154,34 +155,32 @@ def write_model_code(model: FlatModel, folder: Path, *, guid: str, prefix: str =
     return [f"{casadi_name}.c", "model_glue.c"]
 
 
+#: the functions of ``c/model_interface.h``, one per CasADi function of
+#: :func:`casadi_functions` (in its order): their name, arguments and result
+GLUE = (("model_derivatives", ("x", "u", "p"), "dx"), ("model_outputs", ("x", "u", "p"), "ya"),
+        ("model_start", ("p",), "x_start"), ("model_jacobian", ("x", "u", "p"), "jac"))
+
+
 def _glue_code(functions: list[ca.Function], casadi_name: str) -> str:
-    derivatives, outputs, start, jacobian = functions
     parts = [
         "/* Generated: the model functions of model_interface.h over CasADi's code. */",
         '#include "model_interface.h"',
         f'#include "{casadi_name}.h"',
         "",
-        _wrapper("model_derivatives", derivatives, "const double *x, const double *u, "
-                 "const double *p, double *dx", ["x", "u", "p"], ["dx"]),
-        _wrapper("model_outputs", outputs, "const double *x, const double *u, "
-                 "const double *p, double *ya", ["x", "u", "p"], ["ya"]),
-        _wrapper("model_start", start, "const double *p, double *x_start", ["p"], ["x_start"]),
-        _wrapper("model_jacobian", jacobian, "const double *x, const double *u, "
-                 "const double *p, double *jac", ["x", "u", "p"], ["jac"]),
+        *[_wrapper(name, fn, args, result)
+          for (name, args, result), fn in zip(GLUE, functions, strict=True)],
     ]
     return "\n".join(parts)
 
 
-def _wrapper(name: str, fn: ca.Function, signature: str, args: list[str],
-             results: list[str]) -> str:
-    sz_arg, sz_res = max(fn.sz_arg(), len(args)), max(fn.sz_res(), len(results))
+def _wrapper(name: str, fn: ca.Function, args: tuple[str, ...], result: str) -> str:
+    signature = ", ".join([*(f"const double *{a}" for a in args), f"double *{result}"])
+    sz_arg, sz_res = max(fn.sz_arg(), len(args)), max(fn.sz_res(), 1)
     sz_iw, sz_w = max(fn.sz_iw(), 1), max(fn.sz_w(), 1)
-    arg_list = ", ".join(args)
-    res_list = ", ".join(results)
     return (
         f"int {name}({signature}) {{\n"
-        f"    const casadi_real *arg[{sz_arg}] = {{{arg_list}}};\n"
-        f"    casadi_real *res[{sz_res}] = {{{res_list}}};\n"
+        f"    const casadi_real *arg[{sz_arg}] = {{{', '.join(args)}}};\n"
+        f"    casadi_real *res[{sz_res}] = {{{result}}};\n"
         f"    casadi_int iw[{sz_iw}];\n"
         f"    casadi_real w[{sz_w}];\n"
         f"    return {fn.name()}(arg, res, iw, w, 0);\n"
@@ -195,10 +194,6 @@ def _c_double(value: float) -> str:
     if math.isinf(value):
         return "INFINITY" if value > 0 else "-INFINITY"
     return repr(float(value))
-
-
-def _c_string(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def variable_names(model: FlatModel) -> list[str]:
@@ -242,12 +237,12 @@ def _defs_header(model: FlatModel, guid: str) -> str:
         "#define COSIM_MODEL_DEFS_H",
         "#include <math.h>",
         "",
-        f"#define MODEL_IDENTIFIER {_c_string(model.identifier)}",
-        f"#define MODEL_GUID {_c_string(guid)}",
+        f"#define MODEL_IDENTIFIER {c_string(model.identifier)}",
+        f"#define MODEL_GUID {c_string(guid)}",
         *[f"#define {name.upper()} {getattr(layout, name)}" for name in LAYOUT_DEFINES],
         "",
         "static const char *const MODEL_VARIABLE_NAMES[NV] = {",
-        *[f"    {_c_string(n)}," for n in names],
+        *[f"    {c_string(n)}," for n in names],
         "};",
         "static const double MODEL_START_VALUES[NV] = {",
         *[f"    {_c_double(v)}," for v in starts],
