@@ -7,7 +7,8 @@ Dormand-Prince 5(4) integrator (``c/``) wraps that C, the C compiler makes the b
 or not at all. ``manifest`` then describes every FMU of the folder in its README.md.
 
 FMI 2.0 and 3.0 share all of it but the shell, the headers, the model description and the
-binaries folder name: :class:`FMIVersion` holds those differences.
+binaries folder name: :class:`FMIVersion` holds those differences, and
+:func:`write_model_fmu` writes each version's model description.
 """
 
 from __future__ import annotations
@@ -28,11 +29,12 @@ from cosim_formation.export.frontend import (
 from cosim_formation.export.manifest import write_manifest
 from cosim_formation.export.model_description import (
     ToolVersions,
+    instantiation_token,
+    model_description3_xml,
     model_description_xml,
     model_guid,
     serialize,
 )
-from cosim_formation.export.model_description3 import instantiation_token, model_description3_xml
 from cosim_formation.export.package import build_description_element, finish_fmu, new_sources
 from cosim_formation.resources import modelica_dir as default_modelica_dir
 
@@ -63,9 +65,6 @@ class FMIVersion:
         The header it shares with the discrete blocks' interface of the same version.
     identity : callable
         ``(model, tools) -> str``: the GUID (2.0) or instantiation token (3.0).
-    describe : callable
-        ``(model, content_dir, c_files, identity, tools) -> None``: writes the model
-        description (and for 3.0 ``sources/buildDescription.xml``).
 
     """
 
@@ -74,27 +73,11 @@ class FMIVersion:
     shell: str
     common: str
     identity: Callable[[FlatModel, ToolVersions], str]
-    describe: Callable[[FlatModel, Path, list[str], str, ToolVersions], None]
-
-
-def _describe2(model: FlatModel, content: Path, c_files: list[str], guid: str,
-               tools: ToolVersions) -> None:
-    (content / "modelDescription.xml").write_bytes(
-        model_description_xml(model, guid=guid, sources=c_files, tools=tools))
-
-
-def _describe3(model: FlatModel, content: Path, c_files: list[str], token: str,
-               tools: ToolVersions) -> None:
-    (content / "sources" / "buildDescription.xml").write_bytes(
-        serialize(build_description_element(model.identifier, sources=c_files)))
-    (content / "modelDescription.xml").write_bytes(
-        model_description3_xml(model, token=token, tools=tools))
 
 
 FMI_VERSIONS = {
-    2: FMIVersion(2, "FMI 2.0", "fmi2_shell.c", "fmi2_common.h", model_guid, _describe2),
-    3: FMIVersion(3, "FMI 3.0", "fmi3_shell.c", "fmi3_common.h",
-                  instantiation_token, _describe3),
+    2: FMIVersion(2, "FMI 2.0", "fmi2_shell.c", "fmi2_common.h", model_guid),
+    3: FMIVersion(3, "FMI 3.0", "fmi3_shell.c", "fmi3_common.h", instantiation_token),
 }
 
 
@@ -237,7 +220,14 @@ def write_model_fmu(model: FlatModel, target: Path, *, tools: ToolVersions,
                               fmi_version=version.number)
         c_files = sorted([n for n in shell if n.endswith(".c")]
                          + write_model_code(model, sources, guid=identity))
-        version.describe(model, content, c_files, identity, tools)
+        if version.number == 2:
+            description = model_description_xml(model, guid=identity, sources=c_files,
+                                                 tools=tools)
+        else:
+            description = model_description3_xml(model, token=identity, tools=tools)
+            (sources / "buildDescription.xml").write_bytes(
+                serialize(build_description_element(model.identifier, sources=c_files)))
+        (content / "modelDescription.xml").write_bytes(description)
         finish_fmu(content, target, identifier=model.identifier, c_files=c_files,
                    fmi_version=version.number, model=model_name,
                    what=f"model {model_name}: the {version.label} FMU")

@@ -1,4 +1,4 @@
-"""The FMI 2.0 modelDescription.xml of an exported model.
+"""The FMI 2.0 and 3.0 modelDescription.xml of an exported model.
 
 Deterministic: the same model gives the same bytes (no date, attributes in a fixed order,
 the GUID a hash of the model's interface and equations).
@@ -8,6 +8,14 @@ states (outputs of the plant), their derivatives, inputs, parameters, the integr
 tolerance, algebraic outputs. ``ModelStructure`` lists the outputs, the derivatives and the
 initial unknowns with their dependencies, computed from the sparsity of the CasADi
 expressions.
+
+FMI 3.0 (:func:`model_description3_xml`) has the same model, value references and units
+in its own form: ``Float64`` variables, the independent variable ``time`` (value reference
+``Layout.nv``, one past the model's own), ``derivative`` attributes and ``ModelStructure``
+dependencies that name value references (``Output``, ``ContinuousStateDerivative``,
+``InitialUnknown``), and the C files listed in ``sources/buildDescription.xml``
+(:func:`~cosim_formation.export.package.build_description_element`) instead of the model
+description.
 """
 
 from __future__ import annotations
@@ -295,11 +303,6 @@ def dependencies_of(expr: ca.SX, knowns: ca.SX, indices: list[int]) -> list[list
     return [sorted(set(r)) for r in rows]
 
 
-def _unknown(parent: ET.Element, index: int, dependencies: list[int]) -> None:
-    ET.SubElement(parent, "Unknown", {"index": str(index),
-                                      "dependencies": " ".join(map(str, dependencies))})
-
-
 def _model_structure(root: ET.Element, model: FlatModel) -> None:
     outputs, derivatives, initial = structure_unknowns(model, base=1)
     structure = ET.SubElement(root, "ModelStructure")
@@ -308,7 +311,8 @@ def _model_structure(root: ET.Element, model: FlatModel) -> None:
         if unknowns or tag != "Derivatives":  # the schema wants no empty Derivatives element
             element = ET.SubElement(structure, tag)
             for index, deps in unknowns:
-                _unknown(element, index, deps)
+                ET.SubElement(element, "Unknown", {"index": str(index),
+                                                   "dependencies": " ".join(map(str, deps))})
 
 
 Unknowns = list[tuple[int, list[int]]]
@@ -379,3 +383,81 @@ def _initial_unknowns(model: FlatModel, layout: Layout, base: int) -> Unknowns:
     for i, deps in enumerate(dependencies_of(ya, knowns, known_index)):
         entries.append((base + layout.vr_ya + i, deps))
     return sorted(entries)
+
+
+def instantiation_token(model: FlatModel, tools: ToolVersions) -> str:
+    """The FMI 3.0 instantiation token: a name-based UUID of the FMI 2.0 GUID.
+
+    It changes whenever the model's variables or equations change, and differs from the
+    FMI 2.0 GUID of the same model, so that the binaries of the two are never mixed up.
+    """
+    digest = hashlib.sha256(("FMI 3.0 " + model_guid(model, tools)).encode()).digest()
+    return "{" + str(uuid.UUID(bytes=digest[:16], version=5)) + "}"
+
+
+def model_description3_xml(model: FlatModel, *, token: str, tools: ToolVersions) -> bytes:
+    """The FMI 3.0 modelDescription.xml of ``model``.
+
+    Parameters
+    ----------
+    model : FlatModel
+        The model.
+    token : str
+        From :func:`instantiation_token`.
+    tools : ToolVersions
+        Written into ``generationTool``.
+
+    Returns
+    -------
+    bytes
+        UTF-8 XML.
+
+    """
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0",
+        "modelName": model.name,
+        "instantiationToken": token,
+        "description": model.description,
+        "generationTool": tools.text(),
+        "variableNamingConvention": "structured",
+    })
+    common = {
+        "modelIdentifier": model.identifier,
+        "canGetAndSetFMUState": "true",
+        "canSerializeFMUState": "true",
+        "providesDirectionalDerivatives": "true",
+        "providesAdjointDerivatives": "true",
+    }
+    ET.SubElement(root, "ModelExchange", common)
+    ET.SubElement(root, "CoSimulation", {**common,
+                                         "canHandleVariableCommunicationStepSize": "true"})
+    unit_definitions(root, sorted({*units_used(model), "s"}))  # and s for time
+    log_categories_and_experiment(root)
+    _model_variables3(root, model)
+    _model_structure3(root, model)
+    return serialize(root)
+
+
+#: the order of the attributes of a ``Float64`` variable after its own
+FLOAT64_ORDER = ("start", "unit", "min", "max", "derivative")
+
+
+def _model_variables3(root: ET.Element, model: FlatModel) -> None:
+    variables = ET.SubElement(root, "ModelVariables")
+    ET.SubElement(variables, "Float64", {
+        "name": "time", "valueReference": str(Layout.of(model).nv),
+        "description": "Simulation time", "causality": "independent",
+        "variability": "continuous", "unit": "s"})
+    for attrs, typed in model_variables(model, base=0, setup="fmi3EnterInitializationMode"):
+        ET.SubElement(variables, "Float64",
+                      {**attrs, **{k: typed[k] for k in FLOAT64_ORDER if k in typed}})
+
+
+def _model_structure3(root: ET.Element, model: FlatModel) -> None:
+    outputs, derivatives, initial = structure_unknowns(model, base=0)
+    structure = ET.SubElement(root, "ModelStructure")
+    for tag, unknowns in (("Output", outputs), ("ContinuousStateDerivative", derivatives),
+                          ("InitialUnknown", initial)):
+        for vr, deps in unknowns:
+            ET.SubElement(structure, tag, {"valueReference": str(vr),
+                                           "dependencies": " ".join(map(str, deps))})
