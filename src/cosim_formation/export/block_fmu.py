@@ -50,11 +50,6 @@ def check_fmi_version(fmi_version: object) -> int:
     return int(fmi_version)
 
 
-def shell_files(fmi_version: int) -> tuple[Path, ...]:
-    """The FMI interface's C files a block FMU of ``fmi_version`` carries in ``sources/``."""
-    return tuple(C_DIR / name for name in (*SHELL_FILES, *INTERFACES[fmi_version]))
-
-
 def _xml_number(value: float | int) -> str:
     """An xs:double or xs:int literal (infinities as ``INF`` / ``-INF``)."""
     if isinstance(value, float) and math.isinf(value):
@@ -212,7 +207,7 @@ def build_block_fmu(spec: CoreSpec, target: Path | str, *, fmi_version: int = 2,
     if not spec.identifier.isidentifier() or not spec.identifier.isascii():
         raise ExportError(f"block FMU: identifier {spec.identifier!r} is not a C identifier")
     version = check_fmi_version(fmi_version)
-    shell = shell_files(version)
+    shell = tuple(C_DIR / name for name in (*SHELL_FILES, *INTERFACES[version]))
     token = token_of(spec, version, files=shell)
     target = Path(target)
     files = [*spec.files, *shell]

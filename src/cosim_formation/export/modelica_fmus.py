@@ -152,16 +152,6 @@ class ModelicaFmus:
 
         return self._cache.get(model_name.rsplit(".", 1)[-1], parts, build)
 
-    def identity(self, model_name: str, fmi_version: int,
-                 start: Mapping[str, float] | None = None) -> str:
-        """The GUID (FMI 2.0) or instantiation token (3.0) of the model's FMU.
-
-        With ``start``: of the FMU with those defaults.
-        """
-        from cosim_formation.export.build import fmi_version_of
-
-        return fmi_version_of(fmi_version).identity(self.model(model_name, start), self.tools)
-
     def defaults_of(self, fmu: str | os.PathLike[str]) -> dict[str, float]:
         """The start values of ``fmu``'s parameters (the integrator tolerance left out)."""
         from cosim_formation.export.frontend import TOLERANCE_NAME
@@ -197,17 +187,19 @@ class ModelicaFmus:
 
     def _model_of(self, path: Path) -> str | None:
         from cosim_formation.errors import CosimError
+        from cosim_formation.export.build import FMI_VERSIONS
         from cosim_formation.fmu.description import load_description
 
         md = load_description(str(path))
         if not (md.generationTool or "").startswith(GENERATION_TOOL):
             return None
         name = md.modelName
-        version = int(str(md.fmiVersion).split(".")[0])
-        if name not in self.library.class_files or version not in (2, 3):
+        version = FMI_VERSIONS.get(int(str(md.fmiVersion).split(".")[0]))
+        if name not in self.library.class_files or version is None:
             return None
         try:
-            identity = self.identity(name, version, self.defaults_of(path))
+            # the GUID (FMI 2.0) or instantiation token (3.0) of a build with its defaults
+            identity = version.identity(self.model(name, self.defaults_of(path)), self.tools)
         except (CosimError, ValueError):
             return None
         return name if identity == md.guid else None
