@@ -24,8 +24,15 @@ from cosim_formation.export.modelica_fmus import ModelicaFmus
 from cosim_formation.scenario.loader import LoadedScenario
 
 
-def problems(loaded: LoadedScenario, models: ModelicaFmus) -> list[str]:
-    """Every feature of the scenario the single FMU cannot carry, one line each."""
+def check_carried(loaded: LoadedScenario, models: ModelicaFmus) -> None:
+    """Raise when the single FMU cannot carry the scenario.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every such feature with its key.
+
+    """
     from cosim_formation.fmu.description import load_description
 
     sc = loaded.scenario
@@ -52,19 +59,6 @@ def problems(loaded: LoadedScenario, models: ModelicaFmus) -> list[str]:
                          "of this package's Modelica library as build-fmus builds it, so "
                          "its code cannot be compiled into the single FMU (fly it with "
                          "export-ssp, which carries it as it is)")
-    return found
-
-
-def check_carried(loaded: LoadedScenario, models: ModelicaFmus) -> None:
-    """Raise when the single FMU cannot carry the scenario.
-
-    Raises
-    ------
-    ScenarioError
-        Listing every such feature with its key.
-
-    """
-    found = problems(loaded, models)
     if found:
         raise ScenarioError(f"{loaded.path}: the single FMU cannot carry this scenario:\n"
                             + "\n".join(f"  {p}" for p in found))
