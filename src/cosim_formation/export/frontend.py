@@ -16,7 +16,7 @@ import logging
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -494,11 +494,10 @@ def _variable(v: Any, flat_class: Any) -> Variable:
 
 
 def _input(v: Any, flat_class: Any) -> Input:
-    base = _variable(v, flat_class)
     start = _number(getattr(v, "start", None))
     if start is None or start != start:
         start = 0.0
-    return Input(name=base.name, unit=base.unit, description=base.description, start=start)
+    return Input(**asdict(_variable(v, flat_class)), start=start)
 
 
 def _parameter(v: Any, flat_class: Any, where: str) -> Parameter:
@@ -511,9 +510,7 @@ def _parameter(v: Any, flat_class: Any, where: str) -> Parameter:
         )
     low, high = _number(getattr(v, "min", None)), _number(getattr(v, "max", None))
     return Parameter(
-        name=base.name,
-        unit=base.unit,
-        description=base.description,
+        **asdict(base),
         value=value,
         min=low if low is not None and abs(low) != float("inf") else None,
         max=high if high is not None and abs(high) != float("inf") else None,
