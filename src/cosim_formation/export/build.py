@@ -173,21 +173,12 @@ def build_fmus(
     out_dir = Path(out_dir)
     written: dict[str, Path] = {}
     for name in resolve_models(library, models, package):
-        path = build_fmu(library, name, out_dir=out_dir, tools=tools, version=version)
+        model = flatten_model(library, name)
+        path = write_model_fmu(model, out_dir / f"{model.identifier}.fmu", tools=tools,
+                               version=version)
         written[path.stem] = path
     write_manifest(out_dir)
     return written
-
-
-def build_fmu(library: ParsedLibrary, model_name: str, *, out_dir: Path,
-              tools: ToolVersions, version: FMIVersion = FMI_VERSIONS[2]) -> Path:
-    """Export one model to ``out_dir/<identifier>.fmu``; see :func:`build_fmus`.
-
-    Other parameter defaults: :class:`~cosim_formation.export.modelica_fmus.ModelicaFmus`.
-    """
-    model = flatten_model(library, model_name)
-    return write_model_fmu(model, out_dir / f"{model.identifier}.fmu", tools=tools,
-                           version=version)
 
 
 def write_model_fmu(model: FlatModel, target: Path, *, tools: ToolVersions,
@@ -211,7 +202,6 @@ def write_model_fmu(model: FlatModel, target: Path, *, tools: ToolVersions,
         A compiler failure or an FMU fmpy finds invalid; ``target`` is then untouched.
 
     """
-    model_name = model.name
     identity = version.identity(model, tools)
     with tempfile.TemporaryDirectory(prefix="cosim-fmu-") as tmp:
         content = Path(tmp) / model.identifier
@@ -229,6 +219,6 @@ def write_model_fmu(model: FlatModel, target: Path, *, tools: ToolVersions,
                 serialize(build_description_element(model.identifier, sources=c_files)))
         (content / "modelDescription.xml").write_bytes(description)
         finish_fmu(content, target, identifier=model.identifier, c_files=c_files,
-                   fmi_version=version.number, model=model_name,
-                   what=f"model {model_name}: the {version.label} FMU")
+                   fmi_version=version.number, model=model.name,
+                   what=f"model {model.name}: the {version.label} FMU")
     return target
