@@ -36,27 +36,6 @@ from cosim_formation.native.toolchain import FMU_FLAGS, compile_shared
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 
-def write_fmu_atomically(content_dir: Path, target: Path) -> None:
-    """Zip ``content_dir`` into ``target``, replacing it only once the archive is whole.
-
-    Parameters
-    ----------
-    content_dir : Path
-        Folder with ``modelDescription.xml``, ``binaries/``, ``sources/``.
-    target : Path
-        The ``.fmu`` file to write.
-
-    """
-    with atomic_path(target) as temporary, \
-            zipfile.ZipFile(temporary, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-        for path in sorted(p for p in content_dir.rglob("*") if p.is_file()):
-            name = path.relative_to(content_dir).as_posix()
-            info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = (0o755 if os.access(path, os.X_OK) else 0o644) << 16
-            archive.writestr(info, path.read_bytes())
-
-
 def new_sources(content_dir: Path, *, files: Sequence[Path], fmi_version: int) -> Path:
     """Create ``content_dir/sources`` with the C ``files`` and the standard's headers.
 
@@ -133,7 +112,15 @@ def finish_fmu(content_dir: Path, target: Path, *, identifier: str, c_files: lis
     problems = validation_problems(content_dir)
     if problems:
         raise ExportError(f"{what} fails fmpy's validation:\n  " + "\n  ".join(problems))
-    write_fmu_atomically(content_dir, target)
+    # the zip replaces target only once it is whole
+    with atomic_path(target) as temporary, \
+            zipfile.ZipFile(temporary, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for path in sorted(p for p in content_dir.rglob("*") if p.is_file()):
+            name = path.relative_to(content_dir).as_posix()
+            info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if os.access(path, os.X_OK) else 0o644) << 16
+            archive.writestr(info, path.read_bytes())
 
 
 def build_description_element(identifier: str, *, sources: Sequence[str]) -> ET.Element:
