@@ -93,24 +93,22 @@ def sources(form: ScenarioForm, *, token: str) -> Sources:
 
     specs = [u.spec for u in form.units if u.spec is not None]
     texts, units, prefixes = library.sources(specs)
-    by_spec = iter(prefixes)
-    unit_prefix: list[str] = []
-    plants = 0
-    for unit in form.units:
-        if unit.spec is not None:
-            unit_prefix.append(next(by_spec))
-        else:
-            unit_prefix.append(f"p{plants}_")
-            plants += 1
     files: dict[str, Path | str] = dict(texts)
     compiled = [n for n in units if n != library.LOOP_SOURCES[0].name]
     files[SCENARIO_CORE.name] = SCENARIO_CORE
     for path in ABI_FILES:
         files[path.name] = path
+    by_spec = iter(prefixes)
+    unit_prefix: list[str] = []
     generated: dict[str, str] = {}
-    for unit, prefix in zip(form.units, unit_prefix, strict=True):
+    plants = 0
+    for unit in form.units:
         if unit.model is None:
+            unit_prefix.append(next(by_spec))
             continue
+        prefix = f"p{plants}_"
+        plants += 1
+        unit_prefix.append(prefix)
         generated.update(_plant_unit(unit.model, prefix, token=token))
         compiled += [f"{prefix}plant.c", f"{prefix}{unit.model.identifier}_casadi.c"]
     if plants:
