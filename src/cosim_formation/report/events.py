@@ -68,18 +68,29 @@ def _disturbances(sc: Any) -> list[Event]:
     return events
 
 
-def scenario_events(sc: Any) -> list[Event]:
-    """The events a scenario states: switches, link down windows, disturbances.
+def flight_events(sc: Any, record: FlightRecord, relay: Iterable[dict[str, Any]] = ()
+                  ) -> list[Event]:
+    """Every event of a flight: what the scenario states, and when the relay took over.
 
     Parameters
     ----------
     sc : cosim_formation.scenario.schema.Scenario
-        The scenario (not imported here: the scenario package imports this one).
+        The scenario (not imported here: the scenario package imports this one): its
+        geometry switches, link down windows (one without an end ends at the stop time)
+        and disturbances.
+    record : FlightRecord
+        The run; events after its last recorded time are left out (a run that stopped
+        early).
+    relay : iterable of dict
+        Per down window of a link from the leader: ``follower`` and ``time`` (s, None when
+        nothing came through a relay), as summary.json's ``relay_takeover``
+        (:class:`~cosim_formation.metrics.FlightMetrics`, from every step): one ``relay
+        takes over`` instant per down window in which relayed data arrived.
 
     Returns
     -------
     list of Event
-        Sorted by start time; a window without an end ends at the stop time.
+        Sorted by start time, then by kind in the order of :data:`KINDS`.
 
     """
     stop = sc.simulation.stop_time
@@ -92,37 +103,9 @@ def scenario_events(sc: Any) -> list[Event]:
                                 f"{link.sender}->{link.receiver} down",
                                 (link.sender, link.receiver)))
     events += _disturbances(sc)
-    return sorted(events, key=lambda e: (e.start, KINDS.index(e.kind)))
-
-
-def relay_events(relay: Iterable[dict[str, Any]]) -> list[Event]:
-    """The instants the relay took over, from the flight metrics.
-
-    Parameters
-    ----------
-    relay : iterable of dict
-        Per down window of a link from the leader: ``follower`` and ``time`` (s, None when
-        nothing came through a relay), as summary.json's ``relay_takeover``
-        (:class:`~cosim_formation.metrics.FlightMetrics`, from every step).
-
-    Returns
-    -------
-    list of Event
-        One ``relay takes over`` instant per down window in which relayed data arrived.
-
-    """
-    return [Event("relay takes over", float(r["time"]), None,
-                  f"{r['follower']}: relayed leader data", (r["follower"],))
-            for r in relay if r["time"] is not None]
-
-
-def flight_events(sc: Any, record: FlightRecord, relay: Iterable[dict[str, Any]] = ()
-                  ) -> list[Event]:
-    """Every event of a flight: :func:`scenario_events` and :func:`relay_events`.
-
-    Events after the last recorded time are left out (a run that stopped early).
-    """
-    events = scenario_events(sc) + relay_events(relay)
+    events += [Event("relay takes over", float(r["time"]), None,
+                     f"{r['follower']}: relayed leader data", (r["follower"],))
+               for r in relay if r["time"] is not None]
     last = float(record.time[-1]) if len(record) else -math.inf
     return sorted((e for e in events if e.start <= last + 1e-9),
                   key=lambda e: (e.start, KINDS.index(e.kind)))

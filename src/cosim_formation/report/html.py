@@ -80,17 +80,12 @@ def table(headers: Sequence[str], rows: Iterable[Sequence[Any]], *, left: int = 
     return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
-def data_uri(path: Path) -> str:
-    """The file as a ``data:`` URI (PNG, GIF)."""
-    kind = {".png": "image/png", ".gif": "image/gif"}[path.suffix.lower()]
-    return f"data:{kind};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
-
-
 def figure(path: Path, caption: str = "") -> str:
-    """An embedded image with its caption (the file name when none is given)."""
-    text = caption or path.name
-    return (f'<figure><img src="{data_uri(path)}" alt="{esc(path.name)}">'
-            f"<figcaption>{esc(text)}</figcaption></figure>")
+    """An embedded image (PNG, GIF: a ``data:`` URI) with its caption (default: its name)."""
+    kind = {".png": "image/png", ".gif": "image/gif"}[path.suffix.lower()]
+    uri = f"data:{kind};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
+    return (f'<figure><img src="{uri}" alt="{esc(path.name)}">'
+            f"<figcaption>{esc(caption or path.name)}</figcaption></figure>")
 
 
 def definitions(items: Iterable[tuple[str, str]]) -> str:
@@ -125,7 +120,7 @@ def _run_table(summary: dict[str, Any]) -> str:
         start, end = r["down"]
         rows.append((f"relay takes over for {r['follower']} (leader link down {start:g} to "
                      f"{end:g} s)", "none" if r["time"] is None else r["time"], "s"))
-    out = table(("quantity", "value", "unit"), [(a, b, c) for a, b, c in rows], left=1)
+    out = table(("quantity", "value", "unit"), rows, left=1)
     if summary.get("error"):
         out += f'<p class="note">stopped: {esc(summary["error"])}</p>'
     return out
