@@ -56,18 +56,6 @@ def _channel_times(start: float | list[float], duration: float | list[float] | N
     return [(s, None if d is None else s + d) for s, d in zip(starts, durations, strict=True)]
 
 
-def _disturbances(sc: Any) -> list[Event]:
-    events = []
-    for kind, items, n in (("input disturbance", sc.disturbances.input, 4),
-                           ("output disturbance", sc.disturbances.output, 3)):
-        for d in items:
-            windows = {w for w, value in zip(_channel_times(d.start, d.duration, n),
-                                             d.value, strict=True) if value != 0.0}
-            for start, end in sorted(windows, key=lambda w: (w[0], w[1] or math.inf)):
-                events.append(Event(kind, start, end, f"{kind} on {d.vehicle}", (d.vehicle,)))
-    return events
-
-
 def flight_events(sc: Any, record: FlightRecord, relay: Iterable[dict[str, Any]] = ()
                   ) -> list[Event]:
     """Every event of a flight: what the scenario states, and when the relay took over.
@@ -102,7 +90,13 @@ def flight_events(sc: Any, record: FlightRecord, relay: Iterable[dict[str, Any]]
             events.append(Event("link down", w.start, end,
                                 f"{link.sender}->{link.receiver} down",
                                 (link.sender, link.receiver)))
-    events += _disturbances(sc)
+    for kind, items, n in (("input disturbance", sc.disturbances.input, 4),
+                           ("output disturbance", sc.disturbances.output, 3)):
+        for d in items:
+            windows = {w for w, value in zip(_channel_times(d.start, d.duration, n),
+                                             d.value, strict=True) if value != 0.0}
+            for start, end in sorted(windows, key=lambda w: (w[0], w[1] or math.inf)):
+                events.append(Event(kind, start, end, f"{kind} on {d.vehicle}", (d.vehicle,)))
     events += [Event("relay takes over", float(r["time"]), None,
                      f"{r['follower']}: relayed leader data", (r["follower"],))
                for r in relay if r["time"] is not None]

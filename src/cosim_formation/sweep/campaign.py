@@ -113,7 +113,12 @@ def load_campaign(path: str | os.PathLike[str], *,
     dirs = None if fmu_dirs is None else [Path(d) for d in fmu_dirs]
     load_scenario(base_path, fmu_dirs=dirs)
     base = read_toml(base_path)
-    problems = _apply_set(base, campaign)
+    problems = []
+    for key, value in campaign.set.items():
+        try:
+            keypath.assign(base, key, value)
+        except ScenarioError as exc:
+            problems.append(f"set.{json.dumps(key)}: {exc}")
     if problems:
         raise loader.problems_error(str(path), problems, shown=None)
     validate(base, source=f"{path} (base {campaign.base} with [set] applied)")
@@ -125,16 +130,6 @@ def load_campaign(path: str | os.PathLike[str], *,
     fingerprint = hashlib.sha256(text.encode("utf-8")).hexdigest()
     return LoadedCampaign(path=path, campaign=campaign, base_path=base_path, base=base,
                           fmu_dirs=dirs, fingerprint=fingerprint)
-
-
-def _apply_set(base: dict[str, Any], campaign: Campaign) -> list[str]:
-    problems = []
-    for key, value in campaign.set.items():
-        try:
-            keypath.assign(base, key, value)
-        except ScenarioError as exc:
-            problems.append(f"set.{json.dumps(key)}: {exc}")
-    return problems
 
 
 def _first_value(parameter: Any) -> Any:
@@ -161,21 +156,16 @@ def _key_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:
                 problems.append(f"{where}: {exc}")
                 continue
             owners.update({new: f"{where} ({key!r})" for _, _, new in places if new})
-    if owners:
-        problems += _unknown(trial, owners)
-    return problems
-
-
-def _unknown(trial: dict[str, Any], owners: dict[tuple[Any, ...], str]) -> list[str]:
-    """The added keys (``owners``: location -> who added it) the scenario refuses."""
-    try:
+    if not owners:
+        return problems
+    try:  # the added keys (owners: location -> who added it) the scenario refuses
         scenario_schema.Scenario.model_validate(trial)
     except ValidationError as exc:
-        return [f"{owners[tuple(err['loc'])]}: the scenario has no key "
-                f"{key_name(tuple(err['loc']))!r}"
-                for err in exc.errors(include_url=False)
-                if err["type"] == "extra_forbidden" and tuple(err["loc"]) in owners]
-    return []
+        problems += [f"{owners[tuple(err['loc'])]}: the scenario has no key "
+                     f"{key_name(tuple(err['loc']))!r}"
+                     for err in exc.errors(include_url=False)
+                     if err["type"] == "extra_forbidden" and tuple(err["loc"]) in owners]
+    return problems
 
 
 def _metric_problems(base: dict[str, Any], campaign: Campaign) -> list[str]:

@@ -105,19 +105,15 @@ def make_axis(name: str, raw: list[Any], unit: str = "-") -> Axis:
     return Axis(name, distinct_texts, index, values, None, unit)
 
 
-def _metric_names(records: list[dict[str, Any]]) -> list[str]:
+def percentiles(records: list[dict[str, Any]]) -> dict[str, dict[str, float | None]]:
+    """Percentiles of each metric over the runs that finished (status ``ok``)."""
+    ok = [r for r in records if r["status"] == "ok"]
     names = [m for m in METRICS if m != "time_reached"]
     for record in records:
         names += [k for k in record["metrics"]
                   if k.rpartition(".")[2] in FOLLOWER_METRICS[:3] and k not in names]
-    return names
-
-
-def percentiles(records: list[dict[str, Any]]) -> dict[str, dict[str, float | None]]:
-    """Percentiles of each metric over the runs that finished (status ``ok``)."""
-    ok = [r for r in records if r["status"] == "ok"]
     out = {}
-    for name in _metric_names(records):
+    for name in names:
         values = np.array([r["metrics"].get(name) for r in ok
                            if r["metrics"].get(name) is not None], dtype=float)
         stats: dict[str, float | None] = {"n": float(len(values))}
@@ -217,12 +213,6 @@ def _save(fig: Figure, path: Path, title: str) -> Path:
     return path
 
 
-def _positions(axis: Axis) -> np.ndarray:
-    if axis.centers is not None and axis.centers == sorted(set(axis.values.tolist())):
-        return axis.values
-    return axis.index.astype(float)
-
-
 def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path, *,
                     metric: str, limit: float | None, title: str) -> Path:
     """The metric against each plotted parameter, one dot per run."""
@@ -234,7 +224,8 @@ def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path,
     for k, axis in enumerate(axes):
         ax = fig.add_subplot(1, max(1, len(axes)), k + 1)
         other = axes[1 - k] if len(axes) > 1 else None
-        x = _positions(axis)
+        by_value = axis.centers is not None and axis.centers == sorted(set(axis.values.tolist()))
+        x = axis.values if by_value else axis.index.astype(float)
         rng = np.random.default_rng(0)
         spread = 0.0 if axis.centers is None or len(axis.labels) < 2 else \
             0.012 * (max(axis.centers) - min(axis.centers))
