@@ -126,14 +126,13 @@ def event_handles(kinds: Iterable[str], events: Sequence[Event]) -> list[Any]:
     return handles
 
 
-def outside_legend(fig: Figure, handles: Sequence[Any], *, title_text: str | None = None
-                   ) -> None:
+def outside_legend(fig: Figure, handles: Sequence[Any]) -> None:
     """One legend for the figure, right of the axes (constrained layout makes room)."""
     if not handles:
         return
     ncol = 1 if len(handles) <= 24 else 2
     fig.legend(handles=list(handles), loc="outside right upper", fontsize=8, ncol=ncol,
-               title=title_text, title_fontsize=8, frameon=False)
+               frameon=False)
 
 
 def vehicle_handles(colors: dict[str, str], leader: str) -> list[Line2D]:
