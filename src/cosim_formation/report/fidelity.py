@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from cosim_formation.atomic import atomic_path
+from cosim_formation.report import style
 from cosim_formation.report.record import FlightRecord
 from cosim_formation.report.summary import formation_error
 
@@ -76,6 +76,4 @@ def fidelity_figure(records: Mapping[str, FlightRecord], path: str | Path, *,
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     fig.suptitle("The same scenario on " + ", ".join(records), fontsize=11)
-    with atomic_path(path) as temporary:
-        fig.savefig(temporary, dpi=DPI, format="png")
-    return Path(path)
+    return style.save(fig, path, dpi=DPI)

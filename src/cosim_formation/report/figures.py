@@ -410,12 +410,6 @@ MAKERS: dict[str, Callable[..., Figure]] = dict(zip(FIGURES, (
     strict=True))
 
 
-def save(fig: Figure, path: Path) -> Path:
-    """Write a figure as PNG at :data:`DPI`."""
-    fig.savefig(path, dpi=DPI)
-    return path
-
-
 def write_figures(record: FlightRecord, folder: Path, *, note: str = "",
                   events: Sequence[Event] = ()) -> list[Path]:
     """Write every figure of :data:`FIGURES` into ``folder``; returns the paths.
@@ -436,5 +430,5 @@ def write_figures(record: FlightRecord, folder: Path, *, note: str = "",
     # a run stopped by a diverging signal has huge values: draw them without warnings
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
-        return [save(make(record, events, note=note), folder / name)
+        return [style.save(make(record, events, note=note), folder / name)
                 for name, make in MAKERS.items()]

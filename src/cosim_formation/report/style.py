@@ -12,8 +12,10 @@
 
 from __future__ import annotations
 
+import os
 import textwrap
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any, cast
 
 import matplotlib as mpl
@@ -27,6 +29,7 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.axes3d import Axes3D
 
+from cosim_formation.atomic import atomic_path
 from cosim_formation.report.events import KINDS, Event
 
 #: resolution of the PNGs, dots per inch
@@ -82,6 +85,13 @@ def follower_colormap(n: int) -> tuple[ListedColormap, Normalize]:
 def new_figure(width: float, height: float) -> Figure:
     """A figure in constrained layout, ``width`` x ``height`` inches."""
     return Figure(figsize=(width, height), layout="constrained", dpi=DPI)
+
+
+def save(fig: Figure, path: str | os.PathLike[str], *, dpi: float = DPI) -> Path:
+    """Write a figure as PNG at ``dpi``, whole or not at all (:mod:`cosim_formation.atomic`)."""
+    with atomic_path(path) as temporary:
+        fig.savefig(temporary, dpi=dpi, format="png")
+    return Path(path)
 
 
 def title(fig: Figure, text: str, shows: str, note: str = "") -> None:

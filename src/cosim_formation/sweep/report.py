@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from cosim_formation.atomic import atomic_path
+from cosim_formation.report import style
 from cosim_formation.sweep.campaign import LoadedCampaign
 from cosim_formation.sweep.schema import FOLLOWER_METRICS, METRICS
 from cosim_formation.sweep.store import write_atomic
@@ -208,9 +208,7 @@ def summarize_campaign(records: list[dict[str, Any]], loaded: LoadedCampaign
 
 def _save(fig: Figure, path: Path, title: str) -> Path:
     fig.suptitle(title, fontsize=11)
-    with atomic_path(path) as staging:  # a figure appears whole or not at all
-        fig.savefig(staging, dpi=DPI, format=path.suffix.lstrip(".") or "png")
-    return path
+    return style.save(fig, path, dpi=DPI)
 
 
 def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path, *,
