@@ -324,14 +324,6 @@ def output_lock(path: str | os.PathLike[str]) -> Iterator[Path]:
         os.close(fd)
 
 
-def remove_stale_stages(out: Path) -> None:
-    """Remove the staging folders of ``out`` left by killed runs (call with the lock held)."""
-    for pattern in (f".{out.name}.stage-*", f".{out.name}.*.tmp", f".{out.name}.old-*"):
-        for stale in out.parent.glob(pattern):
-            if stale.is_dir() and not stale.is_symlink():
-                shutil.rmtree(stale, ignore_errors=True)
-
-
 # --- folders --------------------------------------------------------------------------------
 def _renameat2() -> Any | None:
     try:
@@ -403,8 +395,11 @@ def staged_folder(path: str | os.PathLike[str], *,
     """
     out = check_output(path, folder=True)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with output_lock(out):
-        remove_stale_stages(out)
+    with output_lock(out):  # the lock held: the staging folders of killed runs can go
+        for pattern in (f".{out.name}.stage-*", f".{out.name}.*.tmp", f".{out.name}.old-*"):
+            for stale in out.parent.glob(pattern):
+                if stale.is_dir() and not stale.is_symlink():
+                    shutil.rmtree(stale, ignore_errors=True)
         stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.stage-{os.getpid()}-",
                                       dir=out.parent))
         try:

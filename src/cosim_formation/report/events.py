@@ -49,13 +49,6 @@ class Event:
     vehicles: tuple[str, ...] = ()
 
 
-def _channel_times(start: float | list[float], duration: float | list[float] | None,
-                   n: int) -> list[tuple[float, float | None]]:
-    starts = start if isinstance(start, list) else [start] * n
-    durations = duration if isinstance(duration, list) else [duration] * n
-    return [(s, None if d is None else s + d) for s, d in zip(starts, durations, strict=True)]
-
-
 def flight_events(sc: Any, record: FlightRecord, relay: Iterable[dict[str, Any]] = ()
                   ) -> list[Event]:
     """Every event of a flight: what the scenario states, and when the relay took over.
@@ -92,9 +85,11 @@ def flight_events(sc: Any, record: FlightRecord, relay: Iterable[dict[str, Any]]
                                 (link.sender, link.receiver)))
     for kind, items, n in (("input disturbance", sc.disturbances.input, 4),
                            ("output disturbance", sc.disturbances.output, 3)):
-        for d in items:
-            windows = {w for w, value in zip(_channel_times(d.start, d.duration, n),
-                                             d.value, strict=True) if value != 0.0}
+        for d in items:  # a start and a duration for all n channels, or one per channel
+            starts = d.start if isinstance(d.start, list) else [d.start] * n
+            durations = d.duration if isinstance(d.duration, list) else [d.duration] * n
+            windows = {(s, None if length is None else s + length) for s, length, value
+                       in zip(starts, durations, d.value, strict=True) if value != 0.0}
             for start, end in sorted(windows, key=lambda w: (w[0], w[1] or math.inf)):
                 events.append(Event(kind, start, end, f"{kind} on {d.vehicle}", (d.vehicle,)))
     events += [Event("relay takes over", float(r["time"]), None,

@@ -80,15 +80,10 @@ class Axis:
         return f"{self.name} [{self.unit}]" if self.name else ""
 
 
-def _number(value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return math.nan
-    return float(value)
-
-
 def make_axis(name: str, raw: list[Any], unit: str = "-") -> Axis:
     """Categories of a parameter over the runs (by value, or in equal-width bins)."""
-    values = np.array([_number(v) for v in raw])
+    values = np.array([math.nan if isinstance(v, bool) or not isinstance(v, int | float)
+                       else float(v) for v in raw])
     if len(raw) and not np.isnan(values).any():
         distinct = sorted(set(values.tolist()))
         if len(distinct) <= MAX_CATEGORIES:
