@@ -88,11 +88,6 @@ def figure(path: Path, caption: str = "") -> str:
             f"<figcaption>{esc(caption or path.name)}</figcaption></figure>")
 
 
-def definitions(items: Iterable[tuple[str, str]]) -> str:
-    """A definition list."""
-    return "<dl>" + "".join(f"<dt>{esc(k)}</dt><dd>{esc(v)}</dd>" for k, v in items) + "</dl>"
-
-
 def page(title: str, sections: Sequence[tuple[str, str]], *, intro: str = "") -> str:
     """A whole page: ``sections`` are (heading, HTML body) pairs."""
     parts = [f"<h2>{esc(h)}</h2>\n{body}" for h, body in sections]
@@ -132,12 +127,10 @@ def _follower_table(summary: dict[str, Any]) -> str:
                "final e_z [m]",
                "age of leader outputs: mean [s]", "max [s]",
                "age of leader states: mean [s]", "max [s]")
-    rows = []
-    for name, m in summary["followers"].items():
-        rows.append((name, m.get("compensation", "none"), m["rms_after_settle"],
-                     m["max_after_settle"],
-                     m["final_error_norm"], *m["final_error"], m["age_outputs"]["mean"],
-                     m["age_outputs"]["max"], m["age_states"]["mean"], m["age_states"]["max"]))
+    rows = [(name, m.get("compensation", "none"), m["rms_after_settle"], m["max_after_settle"],
+             m["final_error_norm"], *m["final_error"], m["age_outputs"]["mean"],
+             m["age_outputs"]["max"], m["age_states"]["mean"], m["age_states"]["max"])
+            for name, m in summary["followers"].items()]
     return ("<p>Formation error e = p_F - p_L - d of the measured positions, with the "
             "desired separation d in force.</p>" + table(headers, rows, left=2))
 
@@ -158,8 +151,9 @@ def _link_tables(links: dict[str, Any] | None) -> str:
                 links.get("receivers", {}).items() for stream, v in streams.items()]
     if received:
         out += table(("receiver <- origin", "stream", "relayed steps"), received, left=2)
-    return out + "<p>What the counters count (numbers of packets, or of steps):</p>" + \
-        definitions(COUNTERS_EXPLAINED)
+    return (out + "<p>What the counters count (numbers of packets, or of steps):</p><dl>"
+            + "".join(f"<dt>{esc(k)}</dt><dd>{esc(v)}</dd>" for k, v in COUNTERS_EXPLAINED)
+            + "</dl>")
 
 
 def _provenance(summary: dict[str, Any]) -> str:
@@ -249,12 +243,10 @@ def fidelity_page(summary: dict[str, Any], *, figure_path: Path | None,
     plants = table(("plant", "follower", "RMS |e| after settle [m]",
                     "max |e| after settle [m]", "final |e| [m]", "complete", "wall time [s]"),
                    rows, left=2)
-    diffs = []
-    for pair, d in summary["differences"].items():
-        for v, peak in d["position"].items():
-            diffs.append((pair, v, "true position", peak["max"], peak["time"]))
-        for f, peak in d["formation_error"].items():
-            diffs.append((pair, f, "formation error", peak["max"], peak["time"]))
+    diffs = [(pair, who, of, peak["max"], peak["time"])
+             for pair, d in summary["differences"].items()
+             for key, of in (("position", "true position"), ("formation_error", "formation error"))
+             for who, peak in d[key].items()]
     differences = table(("runs", "vehicle", "of", "largest difference [m]", "at [s]"),
                         diffs, left=3)
     links = "".join(f'<li><a href="{esc(r)}/{REPORT}">{esc(r)}</a></li>' for r in runs)

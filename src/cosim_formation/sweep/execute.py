@@ -81,14 +81,6 @@ class CampaignResult:
         return sum(r["status"] != "ok" for r in self.records)
 
 
-def worker_failure(loaded: LoadedCampaign, index: int, exc: BaseException) -> dict[str, Any]:
-    """The record of a run whose worker raised or died (its parameters, the error)."""
-    run = sampling.spec(loaded, index)
-    return {"run": index, "status": "error", "error": f"{type(exc).__name__}: {exc}",
-            "scenario_seed": run.scenario_seed, "parameters": dict(run.values),
-            "metrics": {}}
-
-
 @contextlib.contextmanager
 def _children_ignore_sigint() -> Iterator[None]:
     """Worker processes started in the block ignore SIGINT (the terminal's Ctrl-C).
@@ -284,8 +276,11 @@ def _on_dask(client: Any, loaded: LoadedCampaign, missing: list[int],
         index = index_of.pop(future.key)
         try:
             rec = future.result()
-        except Exception as exc:  # the worker died or could not run the task
-            rec = worker_failure(loaded, index, exc)
+        except Exception as exc:  # the worker died or could not run the task: its record
+            run = sampling.spec(loaded, index)
+            rec = {"run": index, "status": "error", "error": f"{type(exc).__name__}: {exc}",
+                   "scenario_seed": run.scenario_seed, "parameters": dict(run.values),
+                   "metrics": {}}
         future.release()
         record(rec)
         submit_next()
