@@ -138,13 +138,10 @@ def _follower_table(summary: dict[str, Any]) -> str:
 def _link_tables(links: dict[str, Any] | None) -> str:
     if not links:
         return "<p>No links: the followers get no leader data.</p>"
-    rows = []
-    for label, streams in links["links"].items():
-        for stream, c in streams.items():
-            delay = links.get("delay_steps", {}).get(label, {}).get(stream)
-            rows.append((label, stream, c["sent"], c["delivered"], c["lost"], c["down"],
-                         c["relayed"], c["sent"] - c["delivered"] - c["lost"] - c["down"],
-                         delay))
+    rows = [(label, stream, c["sent"], c["delivered"], c["lost"], c["down"], c["relayed"],
+             c["sent"] - c["delivered"] - c["lost"] - c["down"],
+             links.get("delay_steps", {}).get(label, {}).get(stream))
+            for label, streams in links["links"].items() for stream, c in streams.items()]
     out = table(("link", "stream", "sent", "delivered", "lost", "down", "relayed",
                  "in flight at the end", "delay steps"), rows, left=2)
     received = [(tap, stream, v["relayed_steps"]) for tap, streams in

@@ -121,19 +121,11 @@ def mark_events(ax: Axes, events: Iterable[Event]) -> set[str]:
 
 def event_handles(kinds: Iterable[str], events: Sequence[Event]) -> list[Any]:
     """Legend entries of the event kinds drawn (a line for instants, a patch for spans)."""
-    handles: list[Artist] = []
-    present = set(kinds)
-    for kind in KINDS:
-        if kind not in present:
-            continue
-        style = EVENT_STYLE[kind]
-        spans = any(e.kind == kind and e.end is not None for e in events)
-        if spans:
-            handles.append(Patch(color=style["color"], alpha=0.3, label=kind))
-        else:
-            handles.append(Line2D([], [], color=style["color"], ls=style.get("ls", "-"),
-                                  label=kind))
-    return handles
+    present, spans = set(kinds), {e.kind for e in events if e.end is not None}
+    return [Patch(color=EVENT_STYLE[kind]["color"], alpha=0.3, label=kind) if kind in spans
+            else Line2D([], [], color=EVENT_STYLE[kind]["color"],
+                        ls=EVENT_STYLE[kind].get("ls", "-"), label=kind)
+            for kind in KINDS if kind in present]
 
 
 def outside_legend(fig: Figure, handles: Sequence[Any]) -> None:
