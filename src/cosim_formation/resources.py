@@ -16,6 +16,7 @@ import contextlib
 import difflib
 import os
 import shutil
+import tomllib
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -181,9 +182,10 @@ def copy_scenario(name: str, folder: Path) -> list[Path]:
         raise ScenarioError(f"{name}: not a shipped scenario (see 'cosim-formation "
                             "scenarios')")
     wanted = [source]
-    base = _campaign_base(source)
-    if base is not None and base.is_relative_to(root):
-        wanted.append(base)
+    with source.open("rb") as handle:  # a campaign: its base scenario too
+        base = tomllib.load(handle).get("base")
+    if isinstance(base, str) and (source.parent / base).resolve().is_relative_to(root):
+        wanted.append((source.parent / base).resolve())
     targets = [folder / p.relative_to(root) for p in wanted]
     existing = [str(t) for t in targets if t.exists()]
     if existing:
@@ -192,12 +194,3 @@ def copy_scenario(name: str, folder: Path) -> list[Path]:
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, dst)
     return targets
-
-
-def _campaign_base(path: Path) -> Path | None:
-    import tomllib
-
-    with path.open("rb") as handle:
-        data = tomllib.load(handle)
-    base = data.get("base") if isinstance(data, dict) else None
-    return (path.parent / base).resolve() if isinstance(base, str) else None

@@ -20,6 +20,7 @@ parameterisation (content-addressed names; components with the same values share
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import partial
 from pathlib import Path
 
 from cosim_formation.export.block_fmu import build_block_fmu
@@ -66,11 +67,8 @@ class BlockFmus:
         values = dict(sorted((start or {}).items()))
         parts = [repr((spec, values, self._digest)).encode(),
                  *(path.read_bytes() for path in spec.files)]
-
-        def build(target: Path) -> Path:
-            return build_block_fmu(spec, target, start=values, what=what)
-
-        return self._cache.get(spec.identifier, parts, build)
+        return self._cache.get(spec.identifier, parts,
+                               partial(build_block_fmu, spec, start=values, what=what))
 
     def close(self) -> None:
         """Remove the scratch folder (the cached FMUs stay)."""
