@@ -69,10 +69,6 @@ class LinkSchedule:
     receiver: str
     down: tuple[tuple[float, float], ...] = ()
 
-    def is_down(self, t: float) -> bool:
-        """Whether ``t`` (s) lies in a down window."""
-        return any(a <= t < b for a, b in self.down)
-
 
 @dataclass(frozen=True)
 class Written:
@@ -96,7 +92,7 @@ def link_states(record: FlightRecord, links: Sequence[LinkSchedule], k: int) -> 
     t = float(record.time[k])
     direct = {link.receiver: link for link in links if link.sender == record.leader}
     relayed_into = {r for r, link in direct.items() if _fresher_than_direct(record, link, k)}
-    return ["down" if link.is_down(t)
+    return ["down" if any(a <= t < b for a, b in link.down)
             else "relayed" if link.sender != record.leader and link.receiver in relayed_into
             else "up" for link in links]
 
