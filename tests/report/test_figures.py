@@ -13,7 +13,8 @@ from matplotlib.legend import Legend
 
 from cosim_formation.report import style
 from cosim_formation.report.events import KINDS
-from cosim_formation.report.figures import DPI, FIGURES, MAKERS, write_figures
+from cosim_formation.report.figures import FIGURES, MAKERS, write_figures
+from cosim_formation.report.style import DPI
 
 MAX_PX = 3000
 

@@ -49,7 +49,6 @@ FEW_PAIRS = 10
 MEASURED = "measured outputs (plant position + output disturbance)"
 TRUE = "true positions (plant states, without output disturbance)"
 INPUTS = "plant inputs (controller output + input disturbance)"
-DPI = style.DPI
 
 
 class _Look:

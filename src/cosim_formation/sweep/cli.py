@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from cosim_formation.atomic import check_output
+from cosim_formation.atomic import check_output, output_lock
+from cosim_formation.atomic import identity as output_identity
 from cosim_formation.errors import CosimError, ScenarioError, SimulationError
 from cosim_formation.options import add_fmu_dir, show_progress
 from cosim_formation.resources import resolve_scenario
@@ -119,8 +120,6 @@ def _fly(args: argparse.Namespace, loaded: LoadedCampaign, out: Path) -> int:
     gets the time series, summary.json, the figures, report.html and scenario.toml (which
     ``run`` flies again).
     """
-    from cosim_formation.atomic import identity as output_identity
-    from cosim_formation.atomic import output_lock
     from cosim_formation.scenario.cli import command_line
     from cosim_formation.scenario.loader import scenario_from_data
     from cosim_formation.scenario.run import run_scenario

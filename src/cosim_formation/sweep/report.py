@@ -42,7 +42,6 @@ PERCENTILES = (5, 25, 50, 75, 95, 100)
 PERCENTILE_KEYS = tuple("max" if p == 100 else f"p{p}" for p in PERCENTILES)
 MAX_CATEGORIES = 12
 BINS = 8
-DPI = 110
 FIGURES = ("error_vs_parameters.png", "error_hist.png", "beyond_limit.png")
 
 
@@ -203,7 +202,7 @@ def summarize_campaign(records: list[dict[str, Any]], loaded: LoadedCampaign
 
 def _save(fig: Figure, path: Path, title: str) -> Path:
     fig.suptitle(title, fontsize=11)
-    return style.save(fig, path, dpi=DPI)
+    return style.save(fig, path)
 
 
 def figure_error_vs(records: list[dict[str, Any]], axes: list[Axis], path: Path, *,
