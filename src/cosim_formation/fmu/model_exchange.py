@@ -136,7 +136,8 @@ class _Integrated(Slave):
     def derivatives(self, t: float) -> np.ndarray:
         """The state derivatives at the time and states last set, shape (nx,)."""
         dx = np.zeros(self.nx)
-        self._call(t, self._derivatives, dx.ctypes.data_as(_P), self.nx)
+        if self.nx:
+            self._call(t, self._derivatives, dx.ctypes.data_as(_P), self.nx)
         return dx
 
     def directional_derivative(self, unknowns: Sequence[int], knowns: Sequence[int],
