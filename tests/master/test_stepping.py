@@ -206,3 +206,44 @@ def test_a_run_says_how_long_its_phases_took():
     assert min(master.timings.values()) >= 0.0
     assert master.timings["start"] >= 0.05 > master.timings["steps"]
     assert sum(master.timings.values()) <= wall
+
+
+class _Fast(Integrator):
+    """An integrator that installs its own output and update when it starts (as an FMU does)."""
+
+    def __init__(self, name, *, fail_step=None, phase="update"):
+        super().__init__(name)
+        self.fail_step, self.phase = fail_step, phase
+
+    def initialize(self, t0):
+        super().initialize(t0)
+        output, update = type(self).output.__get__(self), type(self).update.__get__(self)
+
+        def fast_output(t):
+            if self.phase == "output" and self.fail_step is not None and t >= self.fail_step:
+                raise SimulationError(f"{self.name}: output broke")
+            output(t)
+
+        def fast_update(t, h):
+            if self.phase == "update" and self.fail_step is not None and t >= self.fail_step:
+                raise SimulationError(f"{self.name}: update broke")
+            update(t, h)
+
+        self.__dict__["output"], self.__dict__["update"] = fast_output, fast_update
+
+    def terminate(self):
+        super().terminate()
+        self.__dict__.pop("output", None)
+        self.__dict__.pop("update", None)
+
+
+@pytest.mark.parametrize("phase", ["output", "update"])
+def test_a_failing_block_with_callables_of_its_own_is_named(phase):
+    from cosim_formation.policy import ExecutionPolicy
+
+    d = Diagram().add(Constant("one", 1.0), _Fast("first"), _Fast("second", fail_step=2.0,
+                                                                     phase=phase))
+    d.connect("one.y", "first.u").connect("one.y", "second.u")
+    with pytest.raises(BlockFailedError) as exc:
+        simulate(d, step=0.5, stop_time=5.0, policy=ExecutionPolicy(engine="plain"))
+    assert exc.value.block == "second" and exc.value.phase == phase and exc.value.step == 4
