@@ -68,6 +68,16 @@ def test_switch_on_a_communication_point_counts_there():
     assert step.value_at(0.299) == 0.0
 
 
+def test_held_vector_gives_every_entry_at_every_time():
+    from cosim_formation.blocks.sources.timefunctions import HeldVector
+
+    functions = [TimeFunction((Step(1.0, 2.0), Step(-0.5, 4.0, 1.0))),
+                 TimeFunction((Step(0.2, 3.0), Sine(1.0, 2.0))), TimeFunction()]
+    held = HeldVector(functions)
+    for t in T:
+        assert held(t).tolist() == [f.value_at(t) for f in functions]
+
+
 def test_sum_of_terms():
     f = TimeFunction((Step(0.1), Ramp(0.01)))
     np.testing.assert_allclose([f.value_at(t) for t in T], 0.1 + 0.01 * T, atol=1e-15)

@@ -270,8 +270,8 @@ class HeldFunction:
 class HeldVector:
     """The values of several time functions at ``t`` as one array, kept between switches.
 
-    When every function is a sum of steps the array is computed again only when ``t``
-    crosses a switch time of any of them; otherwise each entry is a :class:`HeldFunction`.
+    The entries that are sums of steps are computed again only when ``t`` crosses a
+    switch time of any of them; every other entry is its :class:`HeldFunction` at ``t``.
 
     Parameters
     ----------
@@ -282,19 +282,20 @@ class HeldVector:
 
     def __init__(self, functions: Sequence[TimeFunction]) -> None:
         self.functions = [HeldFunction(f) for f in functions]
-        self.constant = all(f.constant for f in self.functions)
-        self.thresholds = sorted({x for f in self.functions for x in f.thresholds})
+        self._steps = [(i, f) for i, f in enumerate(self.functions) if f.constant]
+        self._varying = [(i, f) for i, f in enumerate(self.functions) if not f.constant]
+        self.thresholds = sorted({x for _, f in self._steps for x in f.thresholds})
         self.values = np.zeros(len(self.functions))
         self.lo, self.hi = math.inf, -math.inf  # nothing kept: the first call evaluates
 
     def __call__(self, t: float) -> np.ndarray:
         """The values at ``t`` (s), shape (n,); the same array object at every call."""
         values = self.values
-        if self.constant:
-            if self.lo <= t < self.hi:
-                return values
+        if not self.lo <= t < self.hi:  # a sum of steps switches: compute them again
             self.lo, self.hi = _interval(self.thresholds, t)
-        for i, f in enumerate(self.functions):
+            for i, f in self._steps:
+                values[i] = f(t)
+        for i, f in self._varying:
             values[i] = f(t)
         return values
 
