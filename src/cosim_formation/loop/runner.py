@@ -311,9 +311,9 @@ class CompiledLoop:
                 if code in (CHUNK_END, ROWS):
                     continue
                 if code == PAUSE:
-                    self._observe(self.python, k, t)
+                    self._observe_python(k, t)
                 elif code == FLAG:  # every observer due at k, in the master's order
-                    self._observe(self.master.observers, k, t)
+                    self._observe_flagged(k, t)
                     c.stage = STAGE_UPDATE
                 elif code == PYTHON:
                     self._step_or_end(self._python_block, t)
@@ -353,11 +353,19 @@ class CompiledLoop:
             update(t, hh)
         c.op += 1
 
-    def _observe(self, observers: list[Any], k: int, t: float) -> None:
-        """Every one of ``observers`` due at k, in order; a watcher's core from Python."""
+    def _observe_python(self, k: int, t: float) -> None:
+        """Every Python observer due at k, in order (none of them has a core)."""
+        self.culprit, self.phase = None, "observe"
+        for observer in self.python:
+            if observer.period and k % observer.period == 0:
+                observer.step(k, t)
+        self.phase = "output"
+
+    def _observe_flagged(self, k: int, t: float) -> None:
+        """Every observer due at k in the master's order, a watcher's core from Python."""
         self.culprit, self.phase = None, "observe"
         buf = self.master.buffer
-        for observer in observers:
+        for observer in self.master.observers:
             if not observer.period or k % observer.period:
                 continue
             watched = self._watching.get(id(observer))
